@@ -1,0 +1,65 @@
+cmake_minimum_required(VERSION 3.22)
+project(dfmrac VERSION 0.1.0 LANGUAGES CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(DFMRAC_BUILD_TESTS "Build the test suite" ON)
+option(DFMRAC_BUILD_BENCH "Build the benchmarks" ON)
+option(DFMRAC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(NLopt REQUIRED)
+find_package(Ceres REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(DFMRAC_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Version and commit recorded in every result folder.
+execute_process(COMMAND git rev-parse --short HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                OUTPUT_VARIABLE DFMRAC_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT DFMRAC_GIT_COMMIT)
+  set(DFMRAC_GIT_COMMIT "unknown")
+endif()
+configure_file(src/dfmrac/version.hpp.in ${CMAKE_BINARY_DIR}/generated/dfmrac/version.hpp @ONLY)
+
+add_library(dfmrac_lib
+  src/dfmrac/linalg.cpp
+  src/dfmrac/signals.cpp
+  src/dfmrac/basis.cpp
+  src/dfmrac/problem.cpp
+  src/dfmrac/simulator.cpp
+  src/dfmrac/bounds.cpp
+  src/dfmrac/scenario.cpp
+  src/dfmrac/toml_reader.cpp
+  src/dfmrac/io.cpp
+  src/dfmrac/batch.cpp
+)
+target_include_directories(dfmrac_lib PUBLIC src ${CMAKE_BINARY_DIR}/generated)
+target_link_libraries(dfmrac_lib PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
+                      PRIVATE tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
+set_target_properties(dfmrac_lib PROPERTIES OUTPUT_NAME dfmrac)
+
+add_executable(dfmrac src/cli/main.cpp)
+target_link_libraries(dfmrac PRIVATE dfmrac_lib CLI11::CLI11)
+
+if(DFMRAC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(DFMRAC_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,53 @@
+#pragma once
+// Regressor bases sigma(x) in R^s and their Jacobians sigma_x = d sigma / d x in R^{s x n}.
+//
+//   linear       sigma = x_S                      (S: the chosen state indices, default all)
+//   bias_linear  sigma = [1; x_S]                 (VI.B: [1, x, x_i])
+//   sigmoid      sigma = [1; g(x_S)],  g(v) = (1 - e^{-v}) / (1 + e^{-v}) = tanh(v/2)
+//                g'(v) = (1 - g^2) / 2, so sup ||sigma_x||_2^2 = 1/4   (spec section 10)
+//
+// s* = sup ||sigma_x||_2^2 enters Theorem 3 (Remark 10): 1 for the linear bases, 1/4 for sigmoid.
+#include <Eigen/Dense>
+#include <string>
+#include <vector>
+
+namespace dfmrac {
+
+struct Basis {
+  enum class Kind { kLinear, kBiasLinear, kSigmoid };
+  Kind kind = Kind::kLinear;
+  std::vector<int> states;  ///< indices into x (0-based); filled by `resolve`
+
+  /// Number of basis functions s.
+  int size() const { return static_cast<int>(states.size()) + (kind == Kind::kLinear ? 0 : 1); }
+  /// sup_x ||sigma_x(x)||_2^2.
+  double jacobian_bound() const { return kind == Kind::kSigmoid ? 0.25 : 1.0; }
+
+  template <class X, class S>
+  void eval(const X& x, S& sigma) const {
+    int k = 0;
+    if (kind != Kind::kLinear) sigma(k++) = 1.0;
+    for (int i : states) sigma(k++) = kind == Kind::kSigmoid ? std::tanh(0.5 * x(i)) : x(i);
+  }
+
+  /// Jacobian, s x n; every entry is written.
+  template <class X, class J>
+  void jacobian(const X& x, J& jac) const {
+    jac.setZero();
+    int k = kind == Kind::kLinear ? 0 : 1;
+    for (int i : states) {
+      if (kind == Kind::kSigmoid) {
+        const double g = std::tanh(0.5 * x(i));
+        jac(k, i) = 0.5 * (1.0 - g * g);
+      } else {
+        jac(k, i) = 1.0;
+      }
+      ++k;
+    }
+  }
+
+  static Kind kind_from_string(const std::string& name, const std::string& key);
+  static const char* kind_name(Kind k);
+};
+
+}  // namespace dfmrac

@@ -1,0 +1,39 @@
+#pragma once
+// A batch study: a list of runs (a scenario file plus --set overrides each), simulated in
+// parallel with OpenMP, each written to OUT/<name>/, with a metrics table for all of them
+// (metrics.csv, metrics.md) and an optional gnuplot script run afterwards.
+//
+//   [batch]  name, description, plot = "script.gp" (relative to the batch file; run as
+//            gnuplot -e "dir='OUT'" script)
+//   [[run]]  name (required, [A-Za-z0-9_-]), scenario (required, relative to the batch file),
+//            set = ["key=value", ...], caption
+//
+// Every scenario is loaded and validated before anything runs or is written.
+#include <string>
+#include <vector>
+
+namespace dfmrac {
+
+struct BatchRun {
+  std::string name, scenario, caption;
+  std::vector<std::string> overrides;
+};
+
+struct BatchFile {
+  std::string name, description, plot_script;  ///< plot_script resolved to a path, or empty
+  std::vector<BatchRun> runs;                  ///< scenario paths resolved
+};
+
+BatchFile load_batch(const std::string& path);
+
+struct BatchOutcome {
+  int completed = 0, diverged = 0;
+  std::vector<std::string> diverged_names;
+};
+
+/// Runs every run (OpenMP over runs; `threads` <= 0 keeps the default) and writes the results.
+/// Extra overrides are applied to every run after its own.
+BatchOutcome run_batch(const BatchFile& batch, const std::string& out_dir, int threads,
+                       const std::vector<std::string>& extra_overrides, const std::string& command_line);
+
+}  // namespace dfmrac

@@ -1,0 +1,66 @@
+#pragma once
+// Delay line for delayed quantities, e.g. W_hat(t - tau) in (19) and d_hat_i(t - tau_di) in (58).
+//
+// Values are stored at the grid points t_j = j h. With tau = N h (N >= 1 whole), an RK stage at
+// t_k + c h (0 <= c <= 1) reads
+//     v(t_k + c h - tau) = (1 - c) v_{k-N} + c v_{k-N+1}       (spec section 9)
+// which is exact at grid points (c = 0 or 1). Indices before the first stored value return the
+// initial history v(theta), theta in [-tau, 0). The ring holds N + 1 slots, so a read costs the
+// same for any N and nothing is allocated after construction.
+#include <cstddef>
+#include <vector>
+
+namespace dfmrac {
+
+class DelayLine {
+ public:
+  DelayLine() = default;
+  /// `width` doubles per sample; `initial` (size width) is the history before t = 0.
+  DelayLine(int delay_steps, int width, const double* initial)
+      : n_(delay_steps), w_(width), ring_(static_cast<std::size_t>(delay_steps + 1) * width),
+        init_(initial, initial + width) {}
+
+  int delay_steps() const { return n_; }
+  int width() const { return w_; }
+  /// Number of values pushed so far.
+  long count() const { return count_; }
+
+  /// Stores the value at the next grid point.
+  void push(const double* v) {
+    double* slot = &ring_[static_cast<std::size_t>(count_ % (n_ + 1)) * w_];
+    for (int i = 0; i < w_; ++i) slot[i] = v[i];
+    ++count_;
+  }
+
+  /// The value `lag` grid steps before the latest pushed one (lag 0 = latest), or the initial
+  /// history if that point lies before the first push.
+  const double* at_lag(int lag) const {
+    const long idx = count_ - 1 - lag;
+    if (idx < 0) return init_.data();
+    return &ring_[static_cast<std::size_t>(idx % (n_ + 1)) * w_];
+  }
+
+  /// v(t_k + c h - N h), with t_k the latest pushed grid point; c in [0, 1].
+  void read(double c, double* out) const {
+    const double* a = at_lag(n_);
+    if (c == 0.0) {
+      for (int i = 0; i < w_; ++i) out[i] = a[i];
+      return;
+    }
+    const double* b = at_lag(n_ - 1);
+    if (c == 1.0) {
+      for (int i = 0; i < w_; ++i) out[i] = b[i];
+      return;
+    }
+    for (int i = 0; i < w_; ++i) out[i] = (1.0 - c) * a[i] + c * b[i];
+  }
+
+ private:
+  int n_ = 1;
+  int w_ = 0;
+  long count_ = 0;
+  std::vector<double> ring_;
+  std::vector<double> init_;
+};
+
+}  // namespace dfmrac

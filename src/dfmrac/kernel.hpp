@@ -1,0 +1,378 @@
+#pragma once
+// The simulation kernel, templated on the dimensions (n, m, s, rdim) so that small problems such
+// as the scalar VI.A example run on fixed-size Eigen types; Eigen::Dynamic covers the rest.
+// Internal to simulator.cpp (and the benchmark); the public API is simulator.hpp.
+//
+// Model (immutable, one per problem) and State (everything that changes, one per run) are kept
+// apart, so parallel runs share a Model and need no locks. After construction nothing allocates.
+#include <Eigen/Dense>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "dfmrac/history.hpp"
+#include "dfmrac/integrator.hpp"
+#include "dfmrac/laws.hpp"
+#include "dfmrac/problem.hpp"
+#include "dfmrac/simulator.hpp"
+
+namespace dfmrac::detail {
+
+/// ODE state: plant x, reference model xm, MRAC weights w (unused for DF-MRAC, whose weights are
+/// algebraic) and the window integrals of the q and k rows, win = [int sigma; int e; int u_ad;
+/// vec(int W_hat)] (empty unless those rows are used).
+template <int N, int M, int S>
+struct OdeState {
+  Eigen::Matrix<double, N, 1> x, xm;
+  Eigen::Matrix<double, S, M> w;
+  Eigen::VectorXd win;
+};
+
+template <int N, int M, int S>
+void lincomb(OdeState<N, M, S>& out, const OdeState<N, M, S>& a, double s, const OdeState<N, M, S>& b) {
+  out.x.noalias() = a.x + s * b.x;
+  out.xm.noalias() = a.xm + s * b.xm;
+  out.w.noalias() = a.w + s * b.w;
+  out.win.noalias() = a.win + s * b.win;
+}
+
+template <int N, int M, int S, int R>
+class Kernel {
+ public:
+  using VecN = Eigen::Matrix<double, N, 1>;
+  using VecM = Eigen::Matrix<double, M, 1>;
+  using VecS = Eigen::Matrix<double, S, 1>;
+  using VecR = Eigen::Matrix<double, R, 1>;
+  using MatNN = Eigen::Matrix<double, N, N>;
+  using MatNM = Eigen::Matrix<double, N, M>;
+  using MatNR = Eigen::Matrix<double, N, R>;
+  using MatMN = Eigen::Matrix<double, M, N>;
+  using MatMR = Eigen::Matrix<double, M, R>;
+  using MatMM = Eigen::Matrix<double, M, M>;
+  using MatSM = Eigen::Matrix<double, S, M>;
+  using MatSS = Eigen::Matrix<double, S, S>;
+  using MatSN = Eigen::Matrix<double, S, N>;
+  using Z = OdeState<N, M, S>;
+  using Kind = LawOptions::Kind;
+  using Mod = LawOptions::Modification;
+
+  /// Fixed-size copies of the problem's matrices and the derived constants.
+  struct Model {
+    int n, m, s, rd;
+    MatNN A, Am;
+    MatNM B, PB;
+    MatNR Br, Bm;
+    MatMN K1, Bplus;
+    MatMR K2;
+    VecM lambda, bias, gamma2, phi_d, gamma_d;
+    MatSM W0, w_hist0;
+    VecN unmatched;
+    MatSS omega1;
+    VecS gamma;
+    MatMM M0;  // B' P Am^{-1} B (Optimal row)
+    Basis basis;
+    Signal w_signal, unmatched_signal;
+    std::vector<Signal> r;
+    Kind kind;
+    Mod mod;
+    double kappa, kappa_d, h, div_limit;
+    bool input_law, has_window;
+    long steps, record_every;
+    int tau_steps, tau_d_steps, win_steps;
+    int win_size() const { return has_window ? s + n + m + s * m : 0; }
+
+    explicit Model(const Problem& p)
+        : n(p.n()), m(p.m()), s(p.s()), rd(p.rdim()), A(p.A), Am(p.Am), B(p.B), PB(p.P * p.B),
+          Br(p.Br), Bm(p.Bm), K1(p.K1), K2(p.K2), lambda(p.lambda), bias(p.bias), W0(p.W0),
+          unmatched(p.unmatched), basis(p.basis), w_signal(p.w_signal),
+          unmatched_signal(p.unmatched_signal), r(p.r), kind(p.law.kind), mod(p.law.modification),
+          kappa(p.law.kappa), kappa_d(p.law.kappa_d), h(p.run.step_s),
+          div_limit(p.run.divergence_limit), input_law(p.law.input_law) {
+      Bplus = MatMN::Zero(m, n);
+      M0 = MatMM::Zero(m, m);
+      gamma2 = VecM::Ones(m);
+      phi_d = VecM::Zero(m);
+      gamma_d = VecM::Zero(m);
+      omega1 = MatSS::Zero(s, s);
+      gamma = VecS::Ones(s);
+      w_hist0 = MatSM::Zero(s, m);
+      has_window = kind == Kind::kDfmrac && (mod == Mod::kQ || mod == Mod::kK);
+      steps = p.steps();
+      record_every = p.run.record_every_s > 0.0
+                         ? whole_steps(p.run.record_every_s, h, "run.record_every_s")
+                         : 1;
+      tau_steps = tau_d_steps = win_steps = 1;
+      if (kind == Kind::kMrac) gamma = p.law.gamma;
+      if (kind == Kind::kDfmrac) {
+        omega1 = p.law.omega1;
+        gamma2 = p.law.gamma2;
+        w_hist0 = p.law.w_hat_history;
+        tau_steps = p.tau_steps();
+        if (has_window) win_steps = p.window_steps();
+        if (mod == Mod::kOptimal) M0 = p.B.transpose() * p.P * p.Am.inverse() * p.B;
+        if (mod == Mod::kQ) Bplus = (p.B.transpose() * p.B).inverse() * p.B.transpose();
+        if (input_law) {
+          phi_d = p.law.phi_d;
+          gamma_d = p.law.gamma_d;
+          tau_d_steps = p.tau_d_steps();
+        }
+      }
+    }
+  };
+
+  /// Everything that changes during a run.
+  struct State {
+    long k = 0;  // grid index of z
+    Z z;
+    Rk4Scratch<Z> rk;
+    DelayLine w_line, d_line, win_line;
+    // Stage values (after a grid evaluation they hold the grid point's values).
+    VecS sigma, q;
+    VecN e, vn1, vn2;
+    VecM pbe, un, u, uad, dhat, dd, c, zm1, zm2;
+    VecR r;
+    MatSM what, wd, wtrue, wwin;
+    MatSS Ss, ss_scratch;
+    MatSN jac;
+    MatMM mm;
+    Eigen::LLT<MatSS> llt;
+    Eigen::PartialPivLU<MatMM> lu;
+    Eigen::VectorXd win_read, win_push;
+
+    State(const Model& md, const Problem& p)
+        : z(make_z(md, p)), rk(z), sigma(VecS::Zero(md.s)), q(VecS::Zero(md.s)), e(VecN::Zero(md.n)),
+          vn1(e), vn2(e), pbe(VecM::Zero(md.m)), un(pbe), u(pbe), uad(pbe), dhat(pbe), dd(pbe), c(pbe), zm1(pbe),
+          zm2(pbe), r(VecR::Zero(md.rd)), what(MatSM::Zero(md.s, md.m)), wd(what), wtrue(what),
+          wwin(what), Ss(MatSS::Zero(md.s, md.s)), ss_scratch(Ss), jac(MatSN::Zero(md.s, md.n)),
+          mm(MatMM::Zero(md.m, md.m)), llt(md.s), lu(md.m),
+          win_read(Eigen::VectorXd::Zero(md.win_size() ? md.win_size() + md.n : 0)),
+          win_push(win_read) {
+      w_line = DelayLine(md.tau_steps, md.s * md.m, md.w_hist0.data());
+      const Eigen::VectorXd zero_m = Eigen::VectorXd::Zero(md.m);
+      d_line = DelayLine(md.tau_d_steps, md.m, zero_m.data());
+      win_line = DelayLine(md.win_steps, static_cast<int>(win_read.size()), win_read.data());
+    }
+
+    static Z make_z(const Model& md, const Problem& p) {
+      Z z;
+      z.x = p.x0;
+      z.xm = p.xm0;
+      z.w = MatSM::Zero(md.s, md.m);
+      if (md.kind == Kind::kMrac && p.law.w_hat_history.size()) z.w = p.law.w_hat_history;
+      z.win = Eigen::VectorXd::Zero(md.win_size());
+      return z;
+    }
+  };
+
+  /// f(t, z) with the delayed values read at stage fraction c of the current step.
+  static void eval(const Model& md, State& st, double t, double c, const Z& z, Z& dz) {
+    st.e = z.x - z.xm;
+    md.basis.eval(z.x, st.sigma);
+    for (int i = 0; i < md.rd; ++i) st.r(i) = md.r[static_cast<std::size_t>(i)](t);
+    st.pbe.noalias() = md.PB.transpose() * st.e;
+    st.un.noalias() = md.K1 * z.x;
+    st.un.noalias() += md.K2 * st.r;
+
+    switch (md.kind) {
+      case Kind::kNone:
+        st.what.setZero();
+        break;
+      case Kind::kMrac:
+        st.what = z.w;
+        break;
+      case Kind::kDfmrac:
+        dfmrac_weights(md, st, c, z);
+        break;
+    }
+    st.uad.noalias() = st.what.transpose() * st.sigma;
+    if (md.input_law) {
+      st.d_line.read(c, st.dd.data());
+      for (int i = 0; i < md.m; ++i)
+        st.dhat(i) = (md.phi_d(i) * st.dd(i) + md.gamma_d(i) * st.un(i) * st.pbe(i)) /
+                     (1.0 + md.gamma_d(i) * md.kappa_d);
+      st.uad += st.dhat.cwiseProduct(st.un);
+    }
+    st.u = st.un - st.uad;
+
+    // Plant: xdot = A x + B Lambda (u + W(t)' sigma + b) + Br r + d_u g(t)
+    const double w_t = md.w_signal(t);
+    st.zm1.noalias() = md.W0.transpose() * st.sigma;
+    st.zm1 = st.u + w_t * st.zm1 + md.bias;
+    st.zm1 = md.lambda.cwiseProduct(st.zm1);
+    dz.x.noalias() = md.A * z.x;
+    dz.x.noalias() += md.B * st.zm1;
+    dz.x.noalias() += md.Br * st.r;
+    dz.x += md.unmatched_signal(t) * md.unmatched;
+    dz.xm.noalias() = md.Am * z.xm;
+    dz.xm.noalias() += md.Bm * st.r;
+
+    if (md.kind == Kind::kMrac) {
+      // (7) with (10)/(11): Gamma [sigma e'PB - sigma_0 (|e|) W_hat]
+      dz.w.noalias() = st.sigma * st.pbe.transpose();
+      if (md.mod == Mod::kSigma) dz.w -= md.kappa * z.w;
+      if (md.mod == Mod::kE) dz.w -= (md.kappa * st.e.norm()) * z.w;
+      dz.w = md.gamma.asDiagonal() * dz.w;
+    } else {
+      dz.w.setZero();
+    }
+    if (md.has_window) {
+      const int s = md.s, n = md.n, m = md.m;
+      dz.win.segment(0, s) = st.sigma;
+      dz.win.segment(s, n) = st.e;
+      dz.win.segment(s + n, m) = st.uad;
+      dz.win.segment(s + n + m, s * m) = Eigen::Map<const Eigen::VectorXd>(st.what.data(), s * m);
+    }
+  }
+
+  /// Eq. (19) with the Table 1 row: W_hat = Omega1 W_hat(t - tau) + [sigma e'PB + M] Gamma2.
+  static void dfmrac_weights(const Model& md, State& st, double c, const Z& z) {
+    st.w_line.read(c, st.wd.data());
+    st.what.noalias() = md.omega1 * st.wd;
+    st.what.noalias() += st.sigma * st.pbe.cwiseProduct(md.gamma2).transpose();
+    switch (md.mod) {
+      case Mod::kNone:
+        break;
+      case Mod::kSigma:
+        laws::solve_scalar_leak(st.what, md.kappa, md.gamma2);
+        break;
+      case Mod::kE:
+        laws::solve_scalar_leak(st.what, md.kappa * st.e.norm(), md.gamma2);
+        break;
+      case Mod::kAlr:
+        md.basis.jacobian(z.x, st.jac);
+        st.Ss.noalias() = st.jac * st.jac.transpose();
+        laws::solve_alr(st.what, st.Ss, md.kappa, md.gamma2, st.llt, st.ss_scratch);
+        break;
+      case Mod::kOptimal:
+        laws::solve_optimal(st.what, st.sigma, md.M0, md.kappa, md.gamma2, st.lu, st.mm, st.zm1, st.zm2);
+        break;
+      case Mod::kQ: {
+        // q = int_{t-td}^t sigma, c = B^+[e - e(t-td) - Am int e] + int u_ad   (Table 1, Q row)
+        const int s = md.s, n = md.n, m = md.m;
+        st.win_line.read(c, st.win_read.data());
+        st.q = z.win.segment(0, s) - st.win_read.segment(0, s);
+        st.vn1 = z.win.segment(s, n) - st.win_read.segment(s, n);  // int e over the window
+        st.vn2.noalias() = md.Am * st.vn1;
+        st.vn1 = st.e - st.win_read.segment(md.win_size(), n) - st.vn2;
+        st.c.noalias() = md.Bplus * st.vn1;
+        st.c += z.win.segment(s + n, m) - st.win_read.segment(s + n, m);
+        laws::solve_q(st.what, st.q, st.c, md.kappa, md.gamma2);
+        break;
+      }
+      case Mod::kK: {
+        const int s = md.s, n = md.n, m = md.m;
+        st.win_line.read(c, st.win_read.data());
+        st.wwin = Eigen::Map<const MatSM>(z.win.data() + s + n + m, s, m) -
+                  Eigen::Map<const MatSM>(st.win_read.data() + s + n + m, s, m);
+        st.what -= md.kappa * st.wwin * md.gamma2.asDiagonal();
+        break;
+      }
+    }
+  }
+
+  /// Stores the grid point's delayed quantities (after eval at that point).
+  static void push_grid(const Model& md, State& st) {
+    if (md.kind == Kind::kDfmrac) st.w_line.push(st.what.data());
+    if (md.input_law) st.d_line.push(st.dhat.data());
+    if (md.has_window) {
+      st.win_push.head(md.win_size()) = st.z.win;
+      st.win_push.tail(md.n) = st.e;
+      st.win_line.push(st.win_push.data());
+    }
+  }
+
+  static SimulationResult run(const Problem& p, bool every_step) {
+    const Model md(p);
+    State st(md, p);
+    const long K = md.steps;
+    const long every = every_step ? 1 : md.record_every;
+    const long rows = K / every + 1 + (K % every ? 1 : 0);
+    SimulationResult res;
+    res.t.reserve(static_cast<std::size_t>(rows));
+    res.r.resize(rows, md.rd);
+    res.x.resize(rows, md.n);
+    res.xm.resize(rows, md.n);
+    res.u.resize(rows, md.m);
+    res.w_hat.resize(rows, md.s * md.m);
+    res.w_true.resize(rows, md.s * md.m);
+    res.d_hat.resize(rows, md.m);
+    long row = 0;
+    auto record = [&](double t) {
+      res.t.push_back(t);
+      res.r.row(row) = st.r.transpose();
+      res.x.row(row) = st.z.x.transpose();
+      res.xm.row(row) = st.z.xm.transpose();
+      res.u.row(row) = st.u.transpose();
+      res.w_hat.row(row) = Eigen::Map<const Eigen::RowVectorXd>(st.what.data(), md.s * md.m);
+      st.wtrue = md.W0 * md.w_signal(t);
+      res.w_true.row(row) = Eigen::Map<const Eigen::RowVectorXd>(st.wtrue.data(), md.s * md.m);
+      if (md.input_law)
+        res.d_hat.row(row) = st.dhat.transpose();
+      else
+        res.d_hat.row(row).setZero();
+      ++row;
+    };
+
+    auto f = [&](double t, double c, const Z& z, Z& dz) { eval(md, st, t, c, z, dz); };
+    // Grid point 0: W_hat(0) from the initial history.
+    eval(md, st, 0.0, 1.0, st.z, st.rk.k1);
+    push_grid(md, st);
+    record(0.0);
+
+    Metrics& mt = res.metrics;
+    double sum_e2 = st.e.squaredNorm();
+    mt.max_e = std::sqrt(sum_e2);
+    mt.max_u = st.u.cwiseAbs().maxCoeff();
+    VecM u_prev = st.u;
+    const long half = (K + 1) / 2;  // grid points k >= K/2 form the last half
+
+    for (long k = 0; k < K; ++k) {
+      const double t = static_cast<double>(k) * md.h;
+      rk4_step_from_k1(f, t, md.h, st.z, st.rk);
+      const double t1 = static_cast<double>(k + 1) * md.h;
+      eval(md, st, t1, 1.0, st.z, st.rk.k1);
+      st.k = k + 1;
+      const double xinf = st.z.x.cwiseAbs().maxCoeff();
+      if (!std::isfinite(xinf) || !st.what.allFinite() || !st.u.allFinite() || xinf > md.div_limit) {
+        res.status = SimulationResult::Status::kDiverged;
+        res.message = !std::isfinite(xinf) || !st.what.allFinite() || !st.u.allFinite()
+                          ? "diverged at t = " + fmt(t1) + " s: a state, weight or input became non-finite"
+                          : "diverged at t = " + fmt(t1) + " s: ||x||_inf = " + fmt(xinf) +
+                                " exceeds run.divergence_limit = " + fmt(md.div_limit);
+        res.t_end = t1;
+        res.steps = k + 1;
+        break;
+      }
+      push_grid(md, st);
+      const double e2 = st.e.squaredNorm(), en = std::sqrt(e2);
+      sum_e2 += e2;
+      mt.max_e = std::max(mt.max_e, en);
+      if (k + 1 >= half) mt.max_e_last_half = std::max(mt.max_e_last_half, en);
+      mt.max_u = std::max(mt.max_u, st.u.cwiseAbs().maxCoeff());
+      mt.tv_u += (st.u - u_prev).cwiseAbs().sum();
+      u_prev = st.u;
+      if ((k + 1) % every == 0 || k + 1 == K) record(t1);
+      res.steps = k + 1;
+      res.t_end = t1;
+    }
+    mt.rms_e = std::sqrt(sum_e2 / static_cast<double>(res.steps + 1));
+    res.r.conservativeResize(row, Eigen::NoChange);
+    res.x.conservativeResize(row, Eigen::NoChange);
+    res.xm.conservativeResize(row, Eigen::NoChange);
+    res.u.conservativeResize(row, Eigen::NoChange);
+    res.w_hat.conservativeResize(row, Eigen::NoChange);
+    res.w_true.conservativeResize(row, Eigen::NoChange);
+    res.d_hat.conservativeResize(row, Eigen::NoChange);
+    return res;
+  }
+
+ private:
+  static std::string fmt(double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.6g", v);
+    return buf;
+  }
+};
+
+}  // namespace dfmrac::detail

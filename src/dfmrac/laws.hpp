@@ -1,0 +1,81 @@
+#pragma once
+// Weight laws and their implicit solves.
+//
+// Standard MRAC (7), (10), (11):
+//   dW_hat/dt = Gamma [ sigma e' P B - sigma_0 W_hat ]          (sigma-modification)
+//   dW_hat/dt = Gamma [ sigma e' P B - sigma_0 |e| W_hat ]      (e-modification)
+//
+// DF-MRAC (19)-(21) with the Table 1 modification rows and a diagonal right factor
+// Gamma2 = diag(gamma2) (eq. 68; a scalar gamma2 is Gamma2 = gamma2 I):
+//   W_hat(t) = Omega1 W_hat(t - tau) + [ sigma e' P B + M(t) ] Gamma2
+// With R := Omega1 W_hat(t - tau) + sigma e' P B Gamma2 each row solves for the current W_hat:
+//   Original  M = 0                               W = R
+//   sigma     M = -k W                            W_:j = R_:j / (1 + k g_j)
+//   e         M = -k |e| W                        W_:j = R_:j / (1 + k |e| g_j)
+//   ALR       M = -k S W,  S = sigma_x sigma_x'   (I + k g_j S) W_:j = R_:j        (SPD)
+//   Optimal   M = +k sigma sigma' W M0,  M0 = B' P Am^{-1} B
+//             z := sigma' W = sigma' R (I - k |sigma|^2 M0 Gamma2)^{-1},  W = R + k sigma z M0 Gamma2
+//   Q         M = -k q (W' q - c)'                (I + k g_j q q') W_:j = R_:j + k g_j q c_j
+//                                                 (Sherman-Morrison)
+//   K         M = -k int_{t-td}^t W ds             explicit: W = R - k (window integral) Gamma2
+// Input uncertainty (58)-(59), with the leakage of (69) when kappa_d > 0:
+//   d_hat_i(t) = [ phi_i d_hat_i(t - tau_d) + gamma_d,i u_n,i e' P B_i ] / (1 + gamma_d,i kappa_d)
+//
+// The functions are templates over Eigen types so that the simulator's fixed-size kernel and the
+// tests use the same code. None allocates for fixed sizes.
+#include <Eigen/Dense>
+
+namespace dfmrac::laws {
+
+/// W_:j = R_:j / (1 + k_j g_j), with k_j = k (sigma) or k |e| (e).
+template <class W, class G>
+void solve_scalar_leak(Eigen::MatrixBase<W>& w, double k, const Eigen::MatrixBase<G>& gamma2) {
+  for (Eigen::Index j = 0; j < w.cols(); ++j) w.col(j) /= (1.0 + k * gamma2(j));
+}
+
+/// (I + k g_j S) W_:j = R_:j for every column, S symmetric positive semidefinite. `w` holds R
+/// on entry. `llt` and `mat` are scratch (s x s).
+template <class W, class S, class G, class LLT, class M>
+void solve_alr(Eigen::MatrixBase<W>& w, const Eigen::MatrixBase<S>& S_, double k,
+               const Eigen::MatrixBase<G>& gamma2, LLT& llt, M& mat) {
+  for (Eigen::Index j = 0; j < w.cols(); ++j) {
+    mat = (k * gamma2(j)) * S_;
+    mat.diagonal().array() += 1.0;
+    llt.compute(mat);
+    auto col = w.col(j);
+    llt.solveInPlace(col);
+  }
+}
+
+/// Optimal row. `w` holds R on entry. M0 = B' P Am^{-1} B (m x m). `lu` and `mm` are m x m
+/// scratch, `z` and `zt` vectors of m.
+template <class W, class Sg, class M0t, class G, class LU, class MM, class Z>
+void solve_optimal(Eigen::MatrixBase<W>& w, const Eigen::MatrixBase<Sg>& sigma,
+                   const Eigen::MatrixBase<M0t>& M0, double k, const Eigen::MatrixBase<G>& gamma2,
+                   LU& lu, MM& mm, Z& z, Z& zt) {
+  const double s2 = sigma.squaredNorm();
+  mm = -(k * s2) * (M0 * gamma2.asDiagonal());
+  mm.diagonal().array() += 1.0;
+  lu.compute(mm.transpose());
+  z.noalias() = w.transpose() * sigma;  // (sigma' R)'
+  zt = lu.solve(z);                     // z' = sigma' R (I - k |s|^2 M0 G)^{-1}
+  mm.noalias() = M0 * gamma2.asDiagonal();
+  z.noalias() = mm.transpose() * zt;    // (z M0 G)'
+  w.noalias() += k * sigma * z.transpose();
+}
+
+/// Q row, per column by Sherman-Morrison. `w` holds R on entry; q in R^s, c in R^m.
+template <class W, class Qv, class Cv, class G>
+void solve_q(Eigen::MatrixBase<W>& w, const Eigen::MatrixBase<Qv>& q, const Eigen::MatrixBase<Cv>& c,
+             double k, const Eigen::MatrixBase<G>& gamma2) {
+  const double q2 = q.squaredNorm();
+  for (Eigen::Index j = 0; j < w.cols(); ++j) {
+    const double a = k * gamma2(j);
+    auto col = w.col(j);
+    col += (a * c(j)) * q;                                 // b = R_:j + a q c_j
+    const double qb = q.dot(col);
+    col -= (a * qb / (1.0 + a * q2)) * q;                  // (I + a q q')^{-1} b
+  }
+}
+
+}  // namespace dfmrac::laws

@@ -1,0 +1,236 @@
+#include "dfmrac/problem.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include "dfmrac/error.hpp"
+#include "dfmrac/linalg.hpp"
+
+namespace dfmrac {
+
+const char* LawOptions::kind_name(Kind k) {
+  switch (k) {
+    case Kind::kNone: return "none";
+    case Kind::kMrac: return "mrac";
+    case Kind::kDfmrac: return "dfmrac";
+  }
+  return "?";
+}
+
+const char* LawOptions::modification_name(Modification m) {
+  switch (m) {
+    case Modification::kNone: return "none";
+    case Modification::kSigma: return "sigma";
+    case Modification::kE: return "e";
+    case Modification::kAlr: return "alr";
+    case Modification::kOptimal: return "optimal";
+    case Modification::kQ: return "q";
+    case Modification::kK: return "k";
+  }
+  return "?";
+}
+
+long whole_steps(double seconds, double step_s, const std::string& key) {
+  const double ratio = seconds / step_s;
+  const double k = std::round(ratio);
+  if (!std::isfinite(ratio) || std::fabs(ratio - k) > 1e-9 * std::max(1.0, k)) {
+    std::ostringstream os;
+    os.precision(12);
+    os << key << " = " << seconds << ": need a whole number of steps of run.step_s = " << step_s
+       << " (ratio is " << ratio << ")";
+    throw InputError(os.str());
+  }
+  return static_cast<long>(k);
+}
+
+long Problem::steps() const { return whole_steps(run.duration_s, run.step_s, "run.duration_s"); }
+int Problem::tau_steps() const { return static_cast<int>(whole_steps(law.tau_s, run.step_s, "law.dfmrac.tau_s")); }
+int Problem::tau_d_steps() const {
+  return static_cast<int>(whole_steps(law.tau_d_s, run.step_s, "law.input.tau_s"));
+}
+int Problem::window_steps() const {
+  return static_cast<int>(whole_steps(law.window_s, run.step_s, "law.dfmrac.window_s"));
+}
+
+namespace {
+
+std::string num(double v) {
+  std::ostringstream os;
+  os.precision(10);
+  os << v;
+  return os.str();
+}
+
+void need_size(const Eigen::MatrixXd& M, Eigen::Index rows, Eigen::Index cols, const std::string& key) {
+  if (M.rows() != rows || M.cols() != cols) {
+    std::ostringstream os;
+    os << key << " is " << M.rows() << " x " << M.cols() << ": need " << rows << " x " << cols;
+    throw InputError(os.str());
+  }
+  for (Eigen::Index i = 0; i < M.rows(); ++i)
+    for (Eigen::Index j = 0; j < M.cols(); ++j)
+      if (!std::isfinite(M(i, j))) {
+        std::ostringstream os;
+        os << key << '[' << i << "][" << j << "] = " << M(i, j) << ": need a finite number";
+        throw InputError(os.str());
+      }
+}
+
+void need_positive_entries(const Eigen::VectorXd& v, const std::string& key) {
+  for (Eigen::Index i = 0; i < v.size(); ++i)
+    if (!(v(i) > 0.0)) throw InputError(key + "[" + std::to_string(i) + "] = " + num(v(i)) + ": need > 0");
+}
+
+void need_nonnegative(double v, const std::string& key) {
+  if (!(v >= 0.0) || !std::isfinite(v)) throw InputError(key + " = " + num(v) + ": need a finite value >= 0");
+}
+
+bool is_identity(const Eigen::MatrixXd& M) {
+  return M.isApprox(Eigen::MatrixXd::Identity(M.rows(), M.cols()), 0.0) ||
+         (M - Eigen::MatrixXd::Identity(M.rows(), M.cols())).cwiseAbs().maxCoeff() == 0.0;
+}
+
+}  // namespace
+
+void Problem::set_matching_gains() {
+  if (B.rows() != A.rows() || B.cols() < 1) throw InputError("plant.B: need n rows and at least one column");
+  const Eigen::MatrixXd Bp = B.completeOrthogonalDecomposition().pseudoInverse();
+  K1 = Bp * (Am - A);
+  Eigen::MatrixXd Brr = Br.size() ? Br : Eigen::MatrixXd::Zero(Bm.rows(), Bm.cols());
+  K2 = Bp * (Bm - Brr);
+  const double e1 = (A + B * K1 - Am).norm(), e2 = (B * K2 + Brr - Bm).norm();
+  const double tol = 1e-9 * (1.0 + Am.norm() + Bm.norm());
+  if (e1 > tol)
+    throw InputError("reference.Am = " + format_matrix(Am) +
+                     ": not matchable, Am - A is not in the range of B (eq. 12 residual " + num(e1) + ")");
+  if (e2 > tol)
+    throw InputError("reference.Bm = " + format_matrix(Bm) +
+                     ": not matchable, Bm - Br is not in the range of B (eq. 13 residual " + num(e2) + ")");
+}
+
+void Problem::validate() {
+  const Eigen::Index n = A.rows();
+  if (n < 1) throw InputError("plant.A: need a non-empty square matrix");
+  need_size(A, n, n, "plant.A");
+  if (B.rows() != n || B.cols() < 1) need_size(B, n, std::max<Eigen::Index>(B.cols(), 1), "plant.B");
+  need_size(B, n, B.cols(), "plant.B");
+  const Eigen::Index m = B.cols();
+  if (r.empty()) throw InputError("reference.signals: need at least one reference signal");
+  const Eigen::Index rd = static_cast<Eigen::Index>(r.size());
+  if (Br.size() == 0) Br = Eigen::MatrixXd::Zero(n, rd);
+  need_size(Br, n, rd, "plant.Br");
+  if (lambda.size() == 0) lambda = Eigen::VectorXd::Ones(m);
+  need_size(lambda, m, 1, "plant.lambda");
+  need_positive_entries(lambda, "plant.lambda");
+
+  // Basis and uncertainty
+  if (basis.states.empty())
+    for (int i = 0; i < n; ++i) basis.states.push_back(i);
+  for (int i : basis.states)
+    if (i < 0 || i >= n)
+      throw InputError("uncertainty.states contains " + std::to_string(i) + ": need indices in [0, " +
+                       std::to_string(n - 1) + "]");
+  const Eigen::Index s = basis.size();
+  if (W0.size() == 0) W0 = Eigen::MatrixXd::Zero(s, m);
+  need_size(W0, s, m, "uncertainty.weights");
+  w_signal.validate("uncertainty.signal");
+  if (bias.size() == 0) bias = Eigen::VectorXd::Zero(m);
+  need_size(bias, m, 1, "uncertainty.bias");
+  if (unmatched.size() == 0) unmatched = Eigen::VectorXd::Zero(n);
+  need_size(unmatched, n, 1, "uncertainty.unmatched");
+  unmatched_signal.validate("uncertainty.unmatched_signal");
+  if (x0.size() == 0) x0 = Eigen::VectorXd::Zero(n);
+  need_size(x0, n, 1, "plant.x0");
+
+  // Reference model
+  need_size(Am, n, n, "reference.Am");
+  need_size(Bm, n, rd, "reference.Bm");
+  for (std::size_t i = 0; i < r.size(); ++i) r[i].validate("reference.signals[" + std::to_string(i) + "]");
+  if (xm0.size() == 0) xm0 = Eigen::VectorXd::Zero(n);
+  need_size(xm0, n, 1, "reference.xm0");
+
+  // Run options
+  if (!(run.step_s > 0.0) || !std::isfinite(run.step_s))
+    throw InputError("run.step_s = " + num(run.step_s) + ": need a finite value > 0");
+  if (!(run.duration_s > 0.0) || !std::isfinite(run.duration_s))
+    throw InputError("run.duration_s = " + num(run.duration_s) + ": need a finite value > 0");
+  steps();
+  if (!(run.divergence_limit > 0.0))
+    throw InputError("run.divergence_limit = " + num(run.divergence_limit) + ": need > 0");
+  need_nonnegative(run.record_every_s, "run.record_every_s");
+  if (run.record_every_s > 0.0) whole_steps(run.record_every_s, run.step_s, "run.record_every_s");
+
+  // Nominal controller
+  if (K1.size() == 0 && K2.size() == 0) set_matching_gains();
+  need_size(K1, m, n, "nominal.K1");
+  need_size(K2, m, rd, "nominal.K2");
+
+  // Law
+  if (law.kind == LawOptions::Kind::kNone) {
+    if (law.Q.size() == 0) law.Q = Eigen::MatrixXd::Identity(n, n);
+  }
+  need_size(law.Q, n, n, "law.Q");
+  {
+    const LyapunovSolution sol = solve_lyapunov(Am, law.Q, "reference.Am");
+    P = sol.P;
+    lyapunov_residual = sol.residual;
+  }
+  // The matching conditions are what makes (16) hold; check given gains against them.
+  if (law.kind != LawOptions::Kind::kNone) {
+    const double e1 = (A + B * K1 - Am).norm();
+    if (e1 > 1e-9 * (1.0 + Am.norm()))
+      throw InputError("nominal.K1 = " + format_matrix(K1) + ": violates Am = A + B K1 (eq. 12), residual " + num(e1));
+    const double e2 = (B * K2 + Br - Bm).norm();
+    if (e2 > 1e-9 * (1.0 + Bm.norm()))
+      throw InputError("nominal.K2 = " + format_matrix(K2) + ": violates Bm = B K2 + Br (eq. 13), residual " + num(e2));
+  }
+  need_nonnegative(law.kappa, law.kind == LawOptions::Kind::kMrac ? "law.mrac.kappa" : "law.dfmrac.kappa");
+  using Mod = LawOptions::Modification;
+  if (law.kind == LawOptions::Kind::kMrac) {
+    if (law.gamma.size() == 1 && s > 1) law.gamma = Eigen::VectorXd::Constant(s, law.gamma(0));
+    need_size(law.gamma, s, 1, "law.mrac.gamma");
+    need_positive_entries(law.gamma, "law.mrac.gamma");
+    if (law.modification != Mod::kNone && law.modification != Mod::kSigma && law.modification != Mod::kE)
+      throw InputError(std::string("law.mrac.modification = \"") + LawOptions::modification_name(law.modification) +
+                       "\": MRAC (7) allows none, sigma (10) or e (11)");
+    if (law.input_law) throw InputError("law.input: the input-uncertainty law (58) needs law.kind = \"dfmrac\"");
+  }
+  if (law.kind == LawOptions::Kind::kDfmrac) {
+    if (law.omega1.size() == 1 && s > 1) law.omega1 = law.omega1(0, 0) * Eigen::MatrixXd::Identity(s, s);
+    need_size(law.omega1, s, s, "law.dfmrac.omega1");
+    const double nrm = norm2(law.omega1);
+    if (!(nrm < 1.0) && !is_identity(law.omega1))
+      throw InputError("law.dfmrac.omega1 = " + format_matrix(law.omega1) + ": ||omega1||_2 = " + num(nrm) +
+                       ", need < 1 (eq. 20), or exactly the identity (Theorem 2)");
+    if (law.gamma2.size() == 1 && m > 1) law.gamma2 = Eigen::VectorXd::Constant(m, law.gamma2(0));
+    need_size(law.gamma2, m, 1, "law.dfmrac.gamma2");
+    need_positive_entries(law.gamma2, "law.dfmrac.gamma2");
+    if (!(law.tau_s > 0.0)) throw InputError("law.dfmrac.tau_s = " + num(law.tau_s) + ": need > 0 (eq. 19)");
+    tau_steps();
+    if (law.w_hat_history.size() == 0) law.w_hat_history = Eigen::MatrixXd::Zero(s, m);
+    need_size(law.w_hat_history, s, m, "law.dfmrac.w_hat_history");
+    if (law.modification == Mod::kQ || law.modification == Mod::kK) {
+      if (!(law.window_s > 0.0))
+        throw InputError("law.dfmrac.window_s = " + num(law.window_s) + ": need > 0 for the q and k modifications");
+      window_steps();
+    }
+    if (law.modification == Mod::kQ && (B.transpose() * B).fullPivLu().rank() < m)
+      throw InputError("law.dfmrac.modification = \"q\": needs B of full column rank for B^+");
+    if (law.input_law) {
+      if (law.phi_d.size() == 1 && m > 1) law.phi_d = Eigen::VectorXd::Constant(m, law.phi_d(0));
+      if (law.gamma_d.size() == 1 && m > 1) law.gamma_d = Eigen::VectorXd::Constant(m, law.gamma_d(0));
+      need_size(law.phi_d, m, 1, "law.input.phi");
+      need_size(law.gamma_d, m, 1, "law.input.gamma");
+      for (Eigen::Index i = 0; i < m; ++i)
+        if (!(std::fabs(law.phi_d(i)) < 1.0) && law.phi_d(i) != 1.0)
+          throw InputError("law.input.phi[" + std::to_string(i) + "] = " + num(law.phi_d(i)) +
+                           ": need |phi| < 1 (eq. 58), or exactly 1 (Remark 11)");
+      need_positive_entries(law.gamma_d, "law.input.gamma");
+      if (!(law.tau_d_s > 0.0)) throw InputError("law.input.tau_s = " + num(law.tau_d_s) + ": need > 0 (eq. 58)");
+      tau_d_steps();
+      need_nonnegative(law.kappa_d, "law.input.kappa");
+    }
+  }
+}
+
+}  // namespace dfmrac

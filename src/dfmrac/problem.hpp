@@ -1,0 +1,108 @@
+#pragma once
+// The immutable description of one closed-loop simulation: plant, uncertainty, reference model,
+// nominal controller, adaptive law and run options. Built from a scenario file (scenario.hpp) or
+// in code, then `validate()`d, which also derives P from (9) and checks the matching conditions.
+//
+// Plant (1), (55), with an optional known reference feed-through Br (VI.B, eq. 63):
+//   xdot = A x + B Lambda (u + Delta(t, x)) + Br r + f_u(t),
+//   Delta(t, x) = W(t)' sigma(x) + b,   W(t) = W0 * w(t)   (s x m; w a scalar signal),
+//   f_u(t) = d_u * g(t)                                   (unmatched disturbance, n)
+// Reference model (2): xm_dot = Am xm + Bm r.
+// Nominal control (5): u_n = K1 x + K2 r, with the matching conditions (12)-(13) extended by Br:
+//   Am = A + B K1,   Bm = B K2 + Br.
+// Control (4), (6), (56): u = (I - D_hat) u_n - W_hat' sigma(x).
+#include <Eigen/Dense>
+#include <string>
+#include <vector>
+
+#include "dfmrac/basis.hpp"
+#include "dfmrac/signals.hpp"
+
+namespace dfmrac {
+
+/// The adaptive law and its gains (sections 1, 2, 7, 8 of the spec).
+struct LawOptions {
+  enum class Kind { kNone, kMrac, kDfmrac };
+  /// MRAC (7) modifications: none, sigma (10), e (11). DF-MRAC Table 1 rows: none (Original),
+  /// sigma, e, alr, optimal, q, k.
+  enum class Modification { kNone, kSigma, kE, kAlr, kOptimal, kQ, kK };
+
+  Kind kind = Kind::kNone;
+  Eigen::MatrixXd Q;                 ///< (9); n x n, symmetric positive definite
+  Modification modification = Modification::kNone;
+  double kappa = 0.0;                ///< sigma_0 in (10)-(11), kappa_m in Table 1; >= 0
+  double window_s = 0.0;             ///< td of the Q and K rows; a whole number of steps
+
+  // MRAC (7)
+  Eigen::VectorXd gamma;             ///< Gamma = diag(gamma), s entries > 0
+
+  // DF-MRAC (19)-(21), (68)
+  Eigen::MatrixXd omega1;            ///< s x s, ||omega1||_2 < 1, or exactly I (Theorem 2)
+  Eigen::VectorXd gamma2;            ///< right factor diag(gamma2), m entries > 0
+  double tau_s = 0.0;                ///< > 0, a whole number of steps
+  Eigen::MatrixXd w_hat_history;     ///< W_hat(theta), theta in [-tau, 0); s x m (default 0)
+
+  // Input-uncertainty law (58)-(59), with the sigma-type leakage of (69) when kappa_d > 0.
+  bool input_law = false;
+  Eigen::VectorXd phi_d;             ///< m entries, |phi| < 1 or exactly 1 (Remark 11)
+  Eigen::VectorXd gamma_d;           ///< m entries > 0
+  double tau_d_s = 0.0;              ///< > 0, a whole number of steps
+  double kappa_d = 0.0;              ///< >= 0
+
+  static const char* kind_name(Kind k);
+  static const char* modification_name(Modification m);
+};
+
+struct RunOptions {
+  double duration_s = 20.0;
+  double step_s = 1e-3;
+  double divergence_limit = 1e6;  ///< a run ends as diverged when ||x||_inf exceeds this
+  double record_every_s = 0.0;    ///< trajectory sampling; 0 records every step
+};
+
+struct Problem {
+  std::string name;
+  // Plant
+  Eigen::MatrixXd A, B, Br;       ///< n x n, n x m, n x rdim (Br may be all zero)
+  Eigen::VectorXd lambda;         ///< diag(Lambda), m entries > 0
+  Basis basis;
+  Eigen::MatrixXd W0;             ///< s x m
+  Signal w_signal;                ///< W(t) = W0 * w_signal(t)
+  Eigen::VectorXd bias;           ///< b, m entries (matched constant)
+  Eigen::VectorXd unmatched;      ///< d_u, n entries
+  Signal unmatched_signal;
+  Eigen::VectorXd x0;
+  // Reference model
+  Eigen::MatrixXd Am, Bm;         ///< n x n, n x rdim
+  std::vector<Signal> r;          ///< rdim signals
+  Eigen::VectorXd xm0;
+  // Nominal controller
+  Eigen::MatrixXd K1, K2;         ///< m x n, m x rdim
+  // Law and run
+  LawOptions law;
+  RunOptions run;
+
+  // Derived by validate()
+  Eigen::MatrixXd P;              ///< from (9)
+  double lyapunov_residual = 0.0;
+
+  int n() const { return static_cast<int>(A.rows()); }
+  int m() const { return static_cast<int>(B.cols()); }
+  int s() const { return basis.size(); }
+  int rdim() const { return static_cast<int>(r.size()); }
+  long steps() const;             ///< duration / step, rounded (validated to be whole)
+  int tau_steps() const;          ///< tau / step
+  int tau_d_steps() const;
+  int window_steps() const;
+
+  /// Checks sizes, ranges and the theory's conditions; derives P. Throws InputError with a
+  /// one-line message naming the scenario key, the value and what is allowed.
+  void validate();
+  /// K1 = B^+ (Am - A), K2 = B^+ (Bm - Br); throws if (12)-(13) cannot hold.
+  void set_matching_gains();
+};
+
+/// Whole number of steps in `seconds`, or InputError naming `key`.
+long whole_steps(double seconds, double step_s, const std::string& key);
+
+}  // namespace dfmrac

@@ -1,0 +1,253 @@
+#include "dfmrac/scenario.hpp"
+
+#include <fstream>
+#include <sstream>
+
+#include "dfmrac/error.hpp"
+#include "dfmrac/toml_reader.hpp"
+
+namespace dfmrac {
+
+using detail::TableReader;
+
+std::string read_text_file(const std::string& path) {
+  std::ifstream is(path, std::ios::binary);
+  if (!is) throw InputError("cannot read '" + path + "': no such file or not readable");
+  std::ostringstream os;
+  os << is.rdbuf();
+  return os.str();
+}
+
+namespace {
+
+Signal read_signal(const toml::node& node, const std::string& key) {
+  const toml::table* t = node.as_table();
+  if (!t) throw InputError(key + ": need a signal table such as {kind = \"square\", amplitude = 1.0, period_s = 5.0}");
+  // The kind decides which fields are allowed.
+  std::string kind_name = "constant";
+  if (auto k = t->get("kind")) {
+    if (!k->is_string()) throw InputError(key + ".kind: need a string");
+    kind_name = k->as_string()->get();
+  }
+  Signal s;
+  s.kind = Signal::kind_from_string(kind_name, key);
+  std::vector<std::string> allowed = {"kind", "amplitude"};
+  switch (s.kind) {
+    case Signal::Kind::kConstant: break;
+    case Signal::Kind::kStep: allowed.push_back("time_s"); break;
+    case Signal::Kind::kSquare: allowed.push_back("period_s"); break;
+    case Signal::Kind::kSine: allowed.insert(allowed.end(), {"freq_rad_s", "phase_rad"}); break;
+    case Signal::Kind::kChirp: allowed.insert(allowed.end(), {"f0_rad_s", "f1_rad_s", "sweep_s"}); break;
+    case Signal::Kind::kNoise: allowed.insert(allowed.end(), {"hold_s", "seed"}); break;
+    case Signal::Kind::kDoublet: allowed.insert(allowed.end(), {"time_s", "width_s"}); break;
+  }
+  TableReader r(*t, key, allowed);
+  s.amplitude = r.number("amplitude", s.amplitude);
+  s.time_s = r.number("time_s", s.time_s);
+  s.period_s = r.number("period_s", s.period_s);
+  s.freq_rad_s = r.number("freq_rad_s", s.freq_rad_s);
+  s.phase_rad = r.number("phase_rad", s.phase_rad);
+  s.f0_rad_s = r.number("f0_rad_s", s.f0_rad_s);
+  s.f1_rad_s = r.number("f1_rad_s", s.f1_rad_s);
+  s.sweep_s = r.number("sweep_s", s.sweep_s);
+  s.hold_s = r.number("hold_s", s.hold_s);
+  s.width_s = r.number("width_s", s.width_s);
+  const long seed = r.integer("seed", 1);
+  if (seed < 0) throw InputError(key + ".seed = " + std::to_string(seed) + ": need an integer >= 0");
+  s.seed = static_cast<std::uint64_t>(seed);
+  return s;
+}
+
+LawOptions::Modification read_modification(const TableReader& r, bool dfmrac) {
+  using M = LawOptions::Modification;
+  const std::string name = r.string("modification", "none");
+  if (name == "none") return M::kNone;
+  if (name == "sigma") return M::kSigma;
+  if (name == "e") return M::kE;
+  if (dfmrac) {
+    if (name == "alr") return M::kAlr;
+    if (name == "optimal") return M::kOptimal;
+    if (name == "q") return M::kQ;
+    if (name == "k") return M::kK;
+  }
+  throw InputError(r.key("modification") + " = \"" + name + "\": unknown modification (allowed: " +
+                   (dfmrac ? "none, sigma, e, alr, optimal, q, k)" : "none, sigma, e)"));
+}
+
+const toml::table& need_table(const toml::table& root, const std::string& k) {
+  const toml::node* n = root.get(k);
+  if (!n) throw InputError("missing table [" + k + "]");
+  if (!n->is_table()) throw InputError(k + ": need a table");
+  return *n->as_table();
+}
+
+const toml::table kEmpty;
+
+Problem build(const toml::table& root) {
+  TableReader top(root, "", {"meta", "plant", "uncertainty", "reference", "nominal", "law", "run"});
+  Problem p;
+
+  if (const toml::table* t = top.table("meta")) {
+    TableReader r(*t, "meta", {"name", "description"});
+    p.name = r.string("name", "");
+    r.string("description", "");
+  }
+
+  {
+    TableReader r(need_table(root, "plant"), "plant", {"A", "B", "Br", "lambda", "x0"});
+    r.require("A", "an n x n matrix");
+    r.require("B", "an n x m matrix");
+    p.A = r.matrix("A");
+    p.B = r.matrix("B");
+    p.Br = r.matrix("Br");
+    p.lambda = r.vector("lambda");
+    p.x0 = r.vector("x0");
+  }
+
+  {
+    const toml::table* t = top.table("uncertainty");
+    TableReader r(t ? *t : kEmpty, "uncertainty",
+                  {"basis", "states", "weights", "signal", "bias", "unmatched", "unmatched_signal"});
+    p.basis.kind = Basis::kind_from_string(r.string("basis", "linear"), "uncertainty.basis");
+    if (const toml::node* n = r.node("states")) {
+      const toml::array* a = n->as_array();
+      if (!a || a->empty()) throw InputError("uncertainty.states: need a non-empty array of 1-based state indices");
+      for (std::size_t i = 0; i < a->size(); ++i) {
+        auto v = (*a)[i].as_integer();
+        if (!v) throw InputError("uncertainty.states[" + std::to_string(i) + "]: need an integer (1-based state index)");
+        p.basis.states.push_back(static_cast<int>(v->get()) - 1);
+      }
+    }
+    p.W0 = r.matrix("weights");
+    if (const toml::node* n = r.node("signal")) p.w_signal = read_signal(*n, "uncertainty.signal");
+    p.bias = r.vector("bias");
+    p.unmatched = r.vector("unmatched");
+    if (const toml::node* n = r.node("unmatched_signal"))
+      p.unmatched_signal = read_signal(*n, "uncertainty.unmatched_signal");
+  }
+
+  {
+    TableReader r(need_table(root, "reference"), "reference", {"Am", "Bm", "signals", "xm0"});
+    r.require("Am", "an n x n Hurwitz matrix");
+    r.require("Bm", "an n x rdim matrix");
+    r.require("signals", "a signal table, or an array of them (one per reference input)");
+    p.Am = r.matrix("Am");
+    p.Bm = r.matrix("Bm");
+    const toml::node* sig = r.node("signals");
+    if (const toml::array* a = sig->as_array()) {
+      for (std::size_t i = 0; i < a->size(); ++i)
+        p.r.push_back(read_signal((*a)[i], "reference.signals[" + std::to_string(i) + "]"));
+    } else {
+      p.r.push_back(read_signal(*sig, "reference.signals"));
+    }
+    p.xm0 = r.vector("xm0");
+  }
+
+  if (const toml::table* t = top.table("nominal")) {
+    TableReader r(*t, "nominal", {"K1", "K2"});
+    if (r.has("K1") != r.has("K2"))
+      throw InputError("nominal: give both K1 and K2, or neither (then they come from the matching conditions 12-13)");
+    p.K1 = r.matrix("K1");
+    p.K2 = r.matrix("K2");
+  }
+
+  {
+    TableReader r(need_table(root, "law"), "law", {"kind", "Q", "mrac", "dfmrac", "input"});
+    r.require("kind", "\"none\", \"mrac\" or \"dfmrac\"");
+    const std::string kind = r.string("kind", "none");
+    if (kind == "none") p.law.kind = LawOptions::Kind::kNone;
+    else if (kind == "mrac") p.law.kind = LawOptions::Kind::kMrac;
+    else if (kind == "dfmrac") p.law.kind = LawOptions::Kind::kDfmrac;
+    else throw InputError("law.kind = \"" + kind + "\": unknown law (allowed: none, mrac, dfmrac)");
+    if (p.law.kind != LawOptions::Kind::kNone) r.require("Q", "a symmetric positive definite n x n matrix (eq. 9)");
+    p.law.Q = r.matrix("Q");
+
+    // Every sub-table present is read and checked; the kind picks which one is used, so one
+    // file can carry both laws and be switched with --set law.kind=...
+    if (const toml::table* t = r.table("mrac")) {
+      TableReader m(*t, "law.mrac", {"gamma", "modification", "kappa", "w_hat0"});
+      const Eigen::VectorXd gamma = m.vector("gamma");
+      const auto mod = read_modification(m, false);
+      const double kappa = m.number("kappa", 0.0);
+      const Eigen::MatrixXd w0 = m.matrix("w_hat0");
+      if (p.law.kind == LawOptions::Kind::kMrac) {
+        p.law.gamma = gamma;
+        p.law.modification = mod;
+        p.law.kappa = kappa;
+        p.law.w_hat_history = w0;
+      }
+    } else if (p.law.kind == LawOptions::Kind::kMrac) {
+      throw InputError("missing table [law.mrac]: law.kind = \"mrac\" needs at least law.mrac.gamma");
+    }
+    if (const toml::table* t = r.table("dfmrac")) {
+      TableReader d(*t, "law.dfmrac",
+                    {"omega1", "gamma2", "tau_s", "modification", "kappa", "window_s", "w_hat_history"});
+      if (p.law.kind == LawOptions::Kind::kDfmrac) {
+        d.require("omega1", "a scalar or s x s matrix with ||omega1|| < 1 (eq. 20)");
+        d.require("gamma2", "a scalar or m entries > 0 (eq. 21)");
+        d.require("tau_s", "a delay > 0 that is a whole number of steps (eq. 19)");
+      }
+      const Eigen::MatrixXd omega1 = d.matrix("omega1");
+      const Eigen::VectorXd gamma2 = d.vector("gamma2");
+      const double tau = d.number("tau_s", 0.0);
+      const auto mod = read_modification(d, true);
+      const double kappa = d.number("kappa", 0.0), window = d.number("window_s", 0.0);
+      const Eigen::MatrixXd hist = d.matrix("w_hat_history");
+      if (p.law.kind == LawOptions::Kind::kDfmrac) {
+        p.law.omega1 = omega1;
+        p.law.gamma2 = gamma2;
+        p.law.tau_s = tau;
+        p.law.modification = mod;
+        p.law.kappa = kappa;
+        p.law.window_s = window;
+        p.law.w_hat_history = hist;
+      }
+    } else if (p.law.kind == LawOptions::Kind::kDfmrac) {
+      throw InputError("missing table [law.dfmrac]: law.kind = \"dfmrac\" needs omega1, gamma2 and tau_s");
+    }
+    if (const toml::table* t = r.table("input")) {
+      TableReader in(*t, "law.input", {"enabled", "phi", "gamma", "tau_s", "kappa"});
+      const bool enabled = in.boolean("enabled", true);
+      if (enabled) {
+        in.require("phi", "a scalar or m entries with |phi| < 1 (eq. 58)");
+        in.require("gamma", "a scalar or m entries > 0 (eq. 59)");
+        in.require("tau_s", "a delay > 0 that is a whole number of steps (eq. 58)");
+      }
+      p.law.input_law = enabled && p.law.kind == LawOptions::Kind::kDfmrac;
+      if (enabled && p.law.kind == LawOptions::Kind::kMrac)
+        throw InputError("law.input: the input-uncertainty law (58) needs law.kind = \"dfmrac\" (or law.input.enabled = false)");
+      p.law.phi_d = in.vector("phi");
+      p.law.gamma_d = in.vector("gamma");
+      p.law.tau_d_s = in.number("tau_s", 0.0);
+      p.law.kappa_d = in.number("kappa", 0.0);
+    }
+  }
+
+  if (const toml::table* t = top.table("run")) {
+    TableReader r(*t, "run", {"duration_s", "step_s", "divergence_limit", "record_every_s"});
+    p.run.duration_s = r.number("duration_s", p.run.duration_s);
+    p.run.step_s = r.number("step_s", p.run.step_s);
+    p.run.divergence_limit = r.number("divergence_limit", p.run.divergence_limit);
+    p.run.record_every_s = r.number("record_every_s", p.run.record_every_s);
+  }
+  p.validate();
+  return p;
+}
+
+}  // namespace
+
+Problem parse_scenario(const std::string& text, const std::string& source, const std::vector<std::string>& overrides) {
+  toml::table root = detail::parse_toml(text, source);
+  for (const auto& o : overrides) detail::apply_override(root, o);
+  try {
+    return build(root);
+  } catch (const InputError& e) {
+    throw InputError(source + ": " + e.what());
+  }
+}
+
+Problem load_scenario(const std::string& path, const std::vector<std::string>& overrides) {
+  return parse_scenario(read_text_file(path), path, overrides);
+}
+
+}  // namespace dfmrac

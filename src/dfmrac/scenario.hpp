@@ -1,0 +1,43 @@
+#pragma once
+// Scenario files (TOML) <-> Problem. The schema, with every key optional unless marked:
+//
+//   [meta]         name, description
+//   [plant]        A (required, n x n), B (required, n x m), Br (n x rdim), lambda (m), x0 (n)
+//   [uncertainty]  basis = "linear" | "bias_linear" | "sigmoid", states (1-based indices),
+//                  weights (s x m), signal = {kind = ..., ...}, bias (m), unmatched (n),
+//                  unmatched_signal = {...}
+//   [reference]    Am (required), Bm (required), signals (required: a table or an array of
+//                  tables, one per reference input), xm0 (n)
+//   [nominal]      K1 (m x n), K2 (m x rdim); both absent: from the matching conditions (12)-(13)
+//   [law]          kind = "none" | "mrac" | "dfmrac" (required), Q (n x n; required unless none)
+//   [law.mrac]     gamma (scalar or s), modification = "none" | "sigma" | "e", kappa
+//   [law.dfmrac]   omega1 (scalar or s x s), gamma2 (scalar or m), tau_s,
+//                  modification = "none" | "sigma" | "e" | "alr" | "optimal" | "q" | "k",
+//                  kappa, window_s, w_hat_history (s x m)
+//   [law.input]    enabled (default true), phi, gamma (scalar or m), tau_s, kappa
+//   [run]          duration_s, step_s, divergence_limit, record_every_s
+// Signals: kind = constant | step | square | sine | chirp | noise | doublet with the fields of
+// signals.hpp; a field that the kind does not use is rejected.
+//
+// A matrix is an array of rows; a number stands for a 1 x 1 matrix; a vector is a flat array.
+// Unknown keys, wrong types and out-of-range values throw InputError with one line naming the
+// key, the value and what is allowed.
+#include <string>
+#include <vector>
+
+#include "dfmrac/problem.hpp"
+
+namespace dfmrac {
+
+/// Parses scenario text (source names it in messages), applies `--set key=value` overrides,
+/// and returns the validated Problem.
+Problem parse_scenario(const std::string& text, const std::string& source,
+                       const std::vector<std::string>& overrides = {});
+
+/// Reads and parses a scenario file. Throws InputError if it cannot be read.
+Problem load_scenario(const std::string& path, const std::vector<std::string>& overrides = {});
+
+/// Reads a whole text file, or throws InputError naming it.
+std::string read_text_file(const std::string& path);
+
+}  // namespace dfmrac

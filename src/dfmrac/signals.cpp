@@ -1,0 +1,109 @@
+#include "dfmrac/signals.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include "dfmrac/error.hpp"
+
+namespace dfmrac {
+
+double hash_uniform(std::uint64_t seed, std::uint64_t index) {
+  std::uint64_t z = seed * 0x9E3779B97F4A7C15ULL + index + 0x632BE59BD9B4E019ULL;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  z ^= z >> 31;
+  return static_cast<double>(z >> 11) * 0x1.0p-53;
+}
+
+double Signal::operator()(double t) const {
+  switch (kind) {
+    case Kind::kConstant:
+      return amplitude;
+    case Kind::kStep:
+      return t >= time_s ? amplitude : 0.0;
+    case Kind::kSquare: {
+      const double phase = t / period_s - std::floor(t / period_s);
+      return phase < 0.5 ? amplitude : -amplitude;
+    }
+    case Kind::kSine:
+      return amplitude * std::sin(freq_rad_s * t + phase_rad);
+    case Kind::kChirp: {
+      if (t <= sweep_s) return amplitude * std::sin(f0_rad_s * t + (f1_rad_s - f0_rad_s) * t * t / (2.0 * sweep_s));
+      const double phase_T = f0_rad_s * sweep_s + (f1_rad_s - f0_rad_s) * sweep_s / 2.0;
+      return amplitude * std::sin(phase_T + f1_rad_s * (t - sweep_s));
+    }
+    case Kind::kNoise: {
+      const double k = std::floor(t / hold_s);
+      const auto index = static_cast<std::uint64_t>(static_cast<std::int64_t>(k));
+      return amplitude * (2.0 * hash_uniform(seed, index) - 1.0);
+    }
+    case Kind::kDoublet:
+      if (t < time_s || t >= time_s + 2.0 * width_s) return 0.0;
+      return t < time_s + width_s ? amplitude : -amplitude;
+  }
+  return 0.0;
+}
+
+double Signal::bound() const { return std::fabs(amplitude); }
+
+namespace {
+void need_positive(double v, const std::string& key, const char* field) {
+  if (!(v > 0.0) || !std::isfinite(v)) {
+    std::ostringstream os;
+    os << key << '.' << field << " = " << v << ": need a finite value > 0";
+    throw InputError(os.str());
+  }
+}
+void need_finite(double v, const std::string& key, const char* field) {
+  if (!std::isfinite(v)) {
+    std::ostringstream os;
+    os << key << '.' << field << " = " << v << ": need a finite number";
+    throw InputError(os.str());
+  }
+}
+}  // namespace
+
+void Signal::validate(const std::string& key) const {
+  need_finite(amplitude, key, "amplitude");
+  need_finite(time_s, key, "time_s");
+  need_finite(phase_rad, key, "phase_rad");
+  switch (kind) {
+    case Kind::kSquare: need_positive(period_s, key, "period_s"); break;
+    case Kind::kSine: need_finite(freq_rad_s, key, "freq_rad_s"); break;
+    case Kind::kChirp:
+      need_finite(f0_rad_s, key, "f0_rad_s");
+      need_finite(f1_rad_s, key, "f1_rad_s");
+      need_positive(sweep_s, key, "sweep_s");
+      break;
+    case Kind::kNoise: need_positive(hold_s, key, "hold_s"); break;
+    case Kind::kDoublet: need_positive(width_s, key, "width_s"); break;
+    default: break;
+  }
+}
+
+Signal::Kind Signal::kind_from_string(const std::string& name, const std::string& key) {
+  if (name == "constant") return Kind::kConstant;
+  if (name == "step") return Kind::kStep;
+  if (name == "square") return Kind::kSquare;
+  if (name == "sine") return Kind::kSine;
+  if (name == "chirp") return Kind::kChirp;
+  if (name == "noise") return Kind::kNoise;
+  if (name == "doublet") return Kind::kDoublet;
+  throw InputError(key + ".kind = \"" + name +
+                   "\": unknown signal (allowed: constant, step, square, sine, chirp, noise, doublet)");
+}
+
+const char* Signal::kind_name(Kind k) {
+  switch (k) {
+    case Kind::kConstant: return "constant";
+    case Kind::kStep: return "step";
+    case Kind::kSquare: return "square";
+    case Kind::kSine: return "sine";
+    case Kind::kChirp: return "chirp";
+    case Kind::kNoise: return "noise";
+    case Kind::kDoublet: return "doublet";
+  }
+  return "?";
+}
+
+}  // namespace dfmrac

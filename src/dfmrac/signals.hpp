@@ -1,0 +1,47 @@
+#pragma once
+// Scalar time signals for reference inputs r(t) and ideal weights W(t) (spec section 9).
+//
+//   constant  a
+//   step      a * [t >= t0]
+//   square    +a on [k P, k P + P/2), -a on [k P + P/2, (k+1) P)   (starts at +a)
+//   sine      a sin(w t + phi)
+//   chirp     a sin(w0 t + (w1 - w0) t^2 / (2 T)) for t <= T, then continues at w1 (rad/s)
+//   noise     a (2 u_k - 1), u_k ~ U[0,1) i.i.d., held on [k h, (k+1) h); u_k is a pure
+//             function of (seed, k), so a run is the same on every machine and thread count
+//   doublet   +a on [t0, t0 + w), -a on [t0 + w, t0 + 2 w), 0 elsewhere
+//
+// A Signal is an immutable value; evaluation is const and allocation-free.
+#include <cstdint>
+#include <string>
+
+namespace dfmrac {
+
+struct Signal {
+  enum class Kind { kConstant, kStep, kSquare, kSine, kChirp, kNoise, kDoublet };
+  Kind kind = Kind::kConstant;
+  double amplitude = 1.0;
+  double time_s = 0.0;      ///< step time, doublet start
+  double period_s = 1.0;    ///< square
+  double freq_rad_s = 1.0;  ///< sine
+  double phase_rad = 0.0;   ///< sine
+  double f0_rad_s = 0.5;    ///< chirp start frequency
+  double f1_rad_s = 50.0;   ///< chirp end frequency
+  double sweep_s = 20.0;    ///< chirp sweep duration T
+  double hold_s = 0.05;     ///< noise sample-and-hold interval
+  double width_s = 1.0;     ///< doublet half-width
+  std::uint64_t seed = 1;   ///< noise seed
+
+  double operator()(double t) const;
+  /// sup_t |s(t)|; used for w* in the bounds.
+  double bound() const;
+  /// Throws InputError naming `key` (e.g. "uncertainty.signal") if a parameter is out of range.
+  void validate(const std::string& key) const;
+
+  static Kind kind_from_string(const std::string& name, const std::string& key);
+  static const char* kind_name(Kind k);
+};
+
+/// Uniform [0,1) from (seed, index): splitmix64 finaliser on a combined key.
+double hash_uniform(std::uint64_t seed, std::uint64_t index);
+
+}  // namespace dfmrac

@@ -1,0 +1,50 @@
+#pragma once
+// Fixed-step RK4 simulation of a validated Problem (problem.hpp).
+//
+// DF-MRAC weights are algebraic in (x, e) and the stored history (19): they are evaluated at
+// every RK stage from W_hat(t_k + c h - tau), read from a DelayLine by linear interpolation
+// (spec section 9), and stored at the grid points. MRAC weights (7) are ODE states.
+// A run that produces a non-finite value or ||x||_inf > run.divergence_limit ends with status
+// kDiverged and the time it happened; it is an outcome, not an exception.
+#include <Eigen/Dense>
+#include <string>
+#include <vector>
+
+#include "dfmrac/problem.hpp"
+
+namespace dfmrac {
+
+struct Metrics {
+  double max_e = 0.0;            ///< max_t |e(t)| (Euclidean)
+  double rms_e = 0.0;            ///< sqrt(mean_k |e_k|^2) over the grid
+  double max_e_last_half = 0.0;  ///< max |e(t)| for t >= duration / 2
+  double max_u = 0.0;            ///< max_t ||u(t)||_inf
+  double tv_u = 0.0;             ///< sum_k ||u_{k+1} - u_k||_1 over the grid
+};
+
+struct SimulationResult {
+  enum class Status { kCompleted, kDiverged };
+  Status status = Status::kCompleted;
+  std::string message;           ///< empty when completed
+  double t_end = 0.0;            ///< last grid time reached
+  long steps = 0;                ///< steps taken
+  Metrics metrics;
+
+  // Recorded samples, one row per sample (every run.record_every_s, and the last grid point).
+  std::vector<double> t;
+  Eigen::MatrixXd r, x, xm, u;   ///< samples x rdim, n, n, m
+  Eigen::MatrixXd w_hat, w_true; ///< samples x (s m), column-major vec of the s x m matrices
+  Eigen::MatrixXd d_hat;         ///< samples x m (zero unless the input law is on)
+
+  bool completed() const { return status == Status::kCompleted; }
+  static const char* status_name(Status s) { return s == Status::kCompleted ? "completed" : "diverged"; }
+};
+
+/// Runs the problem. `problem` must have been validated.
+SimulationResult simulate(const Problem& problem);
+
+/// The same with every grid point recorded, whatever run.record_every_s says (for checks that
+/// need each step, e.g. the Lyapunov identity along trajectories).
+SimulationResult simulate_every_step(const Problem& problem);
+
+}  // namespace dfmrac

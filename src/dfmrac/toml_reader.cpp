@@ -1,0 +1,212 @@
+#include "dfmrac/toml_reader.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include "dfmrac/error.hpp"
+
+namespace dfmrac::detail {
+
+namespace {
+std::string type_name(const toml::node& n) {
+  switch (n.type()) {
+    case toml::node_type::table: return "a table";
+    case toml::node_type::array: return "an array";
+    case toml::node_type::string: return "a string";
+    case toml::node_type::integer: return "an integer";
+    case toml::node_type::floating_point: return "a number";
+    case toml::node_type::boolean: return "a boolean";
+    default: return "a date/time";
+  }
+}
+
+std::string join(const std::vector<std::string>& v) {
+  std::string out;
+  for (const auto& s : v) out += (out.empty() ? "" : ", ") + s;
+  return out;
+}
+
+bool as_double(const toml::node& n, double& out) {
+  if (auto v = n.as_floating_point()) {
+    out = v->get();
+    return true;
+  }
+  if (auto v = n.as_integer()) {
+    out = static_cast<double>(v->get());
+    return true;
+  }
+  return false;
+}
+}  // namespace
+
+TableReader::TableReader(const toml::table& table, std::string path, std::vector<std::string> allowed)
+    : table_(table), path_(std::move(path)) {
+  const std::set<std::string> ok(allowed.begin(), allowed.end());
+  for (const auto& [k, v] : table) {
+    const std::string name(k.str());
+    if (!ok.count(name))
+      throw InputError("unknown key '" + key(name) + "'" + (allowed.empty() ? std::string(" (this table takes no keys)")
+                                                                            : " (allowed here: " + join(allowed) + ")"));
+  }
+}
+
+void TableReader::require(const std::string& k, const char* what) const {
+  if (!has(k)) throw InputError("missing key '" + key(k) + "': need " + what);
+}
+
+double TableReader::number(const std::string& k, double fallback) const {
+  const toml::node* n = table_.get(k);
+  if (!n) return fallback;
+  double v;
+  if (!as_double(*n, v)) throw InputError(key(k) + ": need a number, got " + type_name(*n));
+  return v;
+}
+
+long TableReader::integer(const std::string& k, long fallback) const {
+  const toml::node* n = table_.get(k);
+  if (!n) return fallback;
+  if (auto v = n->as_integer()) return static_cast<long>(v->get());
+  throw InputError(key(k) + ": need an integer, got " + type_name(*n));
+}
+
+bool TableReader::boolean(const std::string& k, bool fallback) const {
+  const toml::node* n = table_.get(k);
+  if (!n) return fallback;
+  if (auto v = n->as_boolean()) return v->get();
+  throw InputError(key(k) + ": need true or false, got " + type_name(*n));
+}
+
+std::string TableReader::string(const std::string& k, const std::string& fallback) const {
+  const toml::node* n = table_.get(k);
+  if (!n) return fallback;
+  if (auto v = n->as_string()) return v->get();
+  throw InputError(key(k) + ": need a string, got " + type_name(*n));
+}
+
+const toml::table* TableReader::table(const std::string& k) const {
+  const toml::node* n = table_.get(k);
+  if (!n) return nullptr;
+  if (auto t = n->as_table()) return t;
+  throw InputError(key(k) + ": need a table, got " + type_name(*n));
+}
+
+Eigen::MatrixXd TableReader::matrix(const std::string& k) const {
+  const toml::node* n = table_.get(k);
+  if (!n) return {};
+  double v;
+  if (as_double(*n, v)) return Eigen::MatrixXd::Constant(1, 1, v);
+  const toml::array* rows = n->as_array();
+  if (!rows) throw InputError(key(k) + ": need a matrix (array of rows) or a number, got " + type_name(*n));
+  if (rows->empty()) throw InputError(key(k) + ": need a non-empty matrix");
+  // A flat array of numbers is a column vector.
+  if (!(*rows)[0].is_array()) {
+    Eigen::MatrixXd M(static_cast<Eigen::Index>(rows->size()), 1);
+    for (std::size_t i = 0; i < rows->size(); ++i)
+      if (!as_double((*rows)[i], M(static_cast<Eigen::Index>(i), 0)))
+        throw InputError(key(k) + "[" + std::to_string(i) + "]: need a number, got " + type_name((*rows)[i]));
+    return M;
+  }
+  const std::size_t cols = (*rows)[0].as_array()->size();
+  Eigen::MatrixXd M(static_cast<Eigen::Index>(rows->size()), static_cast<Eigen::Index>(cols));
+  for (std::size_t i = 0; i < rows->size(); ++i) {
+    const toml::array* row = (*rows)[i].as_array();
+    if (!row) throw InputError(key(k) + "[" + std::to_string(i) + "]: need a row (array), got " + type_name((*rows)[i]));
+    if (row->size() != cols) {
+      std::ostringstream os;
+      os << key(k) << "[" << i << "] has " << row->size() << " entries: need " << cols << " like row 0";
+      throw InputError(os.str());
+    }
+    for (std::size_t j = 0; j < cols; ++j)
+      if (!as_double((*row)[j], M(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j))))
+        throw InputError(key(k) + "[" + std::to_string(i) + "][" + std::to_string(j) + "]: need a number, got " +
+                         type_name((*row)[j]));
+  }
+  return M;
+}
+
+Eigen::VectorXd TableReader::vector(const std::string& k) const {
+  const Eigen::MatrixXd M = matrix(k);
+  if (M.size() && M.cols() != 1) throw InputError(key(k) + ": need a number or a flat array, got a matrix");
+  return M.size() ? Eigen::VectorXd(M.col(0)) : Eigen::VectorXd();
+}
+
+toml::table parse_toml(const std::string& text, const std::string& source) {
+  try {
+    return toml::parse(text, source);
+  } catch (const toml::parse_error& err) {
+    std::ostringstream os;
+    os << source << ":" << err.source().begin.line << ": " << err.description();
+    throw InputError(os.str());
+  }
+}
+
+void apply_override(toml::table& root, const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw InputError("--set '" + assignment + "': need key=value, e.g. law.dfmrac.gamma2=300");
+  const std::string path = assignment.substr(0, eq), text = assignment.substr(eq + 1);
+  // The value as TOML (numbers, arrays, booleans, quoted strings); otherwise a bare string.
+  toml::table holder;
+  bool parsed = true;
+  try {
+    holder = toml::parse("v = " + text);
+  } catch (const toml::parse_error&) {
+    parsed = false;
+  }
+  if (parsed && (text.find('\n') != std::string::npos || holder.size() != 1)) parsed = false;
+
+  // Walk the dotted path; segments may carry one [index].
+  toml::node* cur = &root;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t dot = path.find('.', start);
+    std::string seg = path.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
+    long index = -1;
+    const auto lb = seg.find('[');
+    if (lb != std::string::npos) {
+      const auto rb = seg.find(']', lb);
+      if (rb == std::string::npos || rb != seg.size() - 1)
+        throw InputError("--set '" + assignment + "': bad index in '" + seg + "'");
+      try {
+        index = std::stol(seg.substr(lb + 1, rb - lb - 1));
+      } catch (const std::exception&) {
+        throw InputError("--set '" + assignment + "': bad index in '" + seg + "'");
+      }
+      seg = seg.substr(0, lb);
+    }
+    if (seg.empty()) throw InputError("--set '" + assignment + "': empty key segment");
+    toml::table* tbl = cur->as_table();
+    if (!tbl) throw InputError("--set '" + assignment + "': '" + seg + "' is inside a value that is not a table");
+    const bool last = dot == std::string::npos;
+    if (last && index < 0) {
+      if (parsed)
+        tbl->insert_or_assign(seg, *holder.get("v"));
+      else
+        tbl->insert_or_assign(seg, text);
+      return;
+    }
+    if (!tbl->contains(seg)) {
+      if (index >= 0) throw InputError("--set '" + assignment + "': '" + seg + "' is not in the scenario");
+      tbl->insert(seg, toml::table{});
+    }
+    cur = tbl->get(seg);
+    if (index >= 0) {
+      toml::array* arr = cur->as_array();
+      if (!arr) throw InputError("--set '" + assignment + "': '" + seg + "' is not an array");
+      if (index < 0 || static_cast<std::size_t>(index) >= arr->size())
+        throw InputError("--set '" + assignment + "': index " + std::to_string(index) + " outside '" + seg +
+                         "' (size " + std::to_string(arr->size()) + ")");
+      if (last) {
+        if (parsed)
+          arr->replace(arr->cbegin() + index, *holder.get("v"));
+        else
+          arr->replace(arr->cbegin() + index, text);
+        return;
+      }
+      cur = arr->get(static_cast<std::size_t>(index));
+    }
+    start = dot + 1;
+  }
+}
+
+}  // namespace dfmrac::detail

@@ -1,0 +1,45 @@
+#pragma once
+// Strict reading of toml++ tables (internal): every key must be known, every value of the
+// expected type, and every message names the full dotted key.
+#include <Eigen/Dense>
+#include <set>
+#include <string>
+#include <toml++/toml.h>
+#include <vector>
+
+namespace dfmrac::detail {
+
+class TableReader {
+ public:
+  /// Throws InputError if `table` holds a key that is not in `allowed`.
+  TableReader(const toml::table& table, std::string path, std::vector<std::string> allowed);
+
+  bool has(const std::string& key) const { return table_.contains(key); }
+  std::string key(const std::string& k) const { return path_.empty() ? k : path_ + "." + k; }
+
+  double number(const std::string& k, double fallback) const;
+  long integer(const std::string& k, long fallback) const;
+  bool boolean(const std::string& k, bool fallback) const;
+  std::string string(const std::string& k, const std::string& fallback) const;
+  /// A matrix (array of arrays), or a number as 1 x 1, or a flat array as a column; empty if
+  /// the key is absent.
+  Eigen::MatrixXd matrix(const std::string& k) const;
+  /// A number or a flat array; empty if absent.
+  Eigen::VectorXd vector(const std::string& k) const;
+  const toml::table* table(const std::string& k) const;
+  const toml::node* node(const std::string& k) const { return table_.get(k); }
+  void require(const std::string& k, const char* what) const;
+
+ private:
+  const toml::table& table_;
+  std::string path_;
+};
+
+/// Applies one `key.path=value` override; the value is read as TOML, or as a string if it
+/// does not parse. Path segments may index arrays: reference.signals[0].period_s.
+void apply_override(toml::table& root, const std::string& assignment);
+
+/// Parses TOML text; throws InputError with the source, line and the parser's message.
+toml::table parse_toml(const std::string& text, const std::string& source);
+
+}  // namespace dfmrac::detail
