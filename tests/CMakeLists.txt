@@ -1,1 +1,26 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
 
+set(DFMRAC_TESTS
+  test_integrator test_linalg test_history test_signals test_laws test_simulator
+  test_lyapunov_identity test_scenario test_bounds test_io)
+foreach(t ${DFMRAC_TESTS})
+  add_executable(${t} ${t}.cpp)
+  target_link_libraries(${t} PRIVATE dfmrac_lib GTest::gtest_main)
+  target_compile_definitions(${t} PRIVATE DFMRAC_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60)
+endforeach()
+
+# No heap allocation per step: the kernel is compiled here with Eigen's runtime allocation
+# guard on (a separate build of the sources, so no ODR clash with the library's instantiation).
+add_executable(test_no_alloc test_no_alloc.cpp
+  ${CMAKE_SOURCE_DIR}/src/dfmrac/linalg.cpp ${CMAKE_SOURCE_DIR}/src/dfmrac/signals.cpp
+  ${CMAKE_SOURCE_DIR}/src/dfmrac/basis.cpp ${CMAKE_SOURCE_DIR}/src/dfmrac/problem.cpp
+  ${CMAKE_SOURCE_DIR}/src/dfmrac/scenario.cpp ${CMAKE_SOURCE_DIR}/src/dfmrac/toml_reader.cpp)
+target_include_directories(test_no_alloc PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_BINARY_DIR}/generated)
+target_compile_definitions(test_no_alloc PRIVATE EIGEN_RUNTIME_NO_MALLOC DFMRAC_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_link_libraries(test_no_alloc PRIVATE Eigen3::Eigen tomlplusplus::tomlplusplus GTest::gtest_main)
+gtest_discover_tests(test_no_alloc DISCOVERY_TIMEOUT 60)
+
+# The command-line program: exit codes, one-line messages, no files left behind.
+add_test(NAME cli_bad_inputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_bad_inputs.sh $<TARGET_FILE:dfmrac> ${CMAKE_SOURCE_DIR})

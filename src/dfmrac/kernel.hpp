@@ -209,10 +209,8 @@ class Kernel {
 
     if (md.kind == Kind::kMrac) {
       // (7) with (10)/(11): Gamma [sigma e'PB - sigma_0 (|e|) W_hat]
-      dz.w.noalias() = st.sigma * st.pbe.transpose();
-      if (md.mod == Mod::kSigma) dz.w -= md.kappa * z.w;
-      if (md.mod == Mod::kE) dz.w -= (md.kappa * st.e.norm()) * z.w;
-      dz.w = md.gamma.asDiagonal() * dz.w;
+      const double leak = md.mod == Mod::kSigma ? md.kappa : md.mod == Mod::kE ? md.kappa * st.e.norm() : 0.0;
+      laws::mrac_rate(md.gamma, st.sigma, st.pbe, leak, z.w, dz.w);
     } else {
       dz.w.setZero();
     }
@@ -228,8 +226,7 @@ class Kernel {
   /// Eq. (19) with the Table 1 row: W_hat = Omega1 W_hat(t - tau) + [sigma e'PB + M] Gamma2.
   static void dfmrac_weights(const Model& md, State& st, double c, const Z& z) {
     st.w_line.read(c, st.wd.data());
-    st.what.noalias() = md.omega1 * st.wd;
-    st.what.noalias() += st.sigma * st.pbe.cwiseProduct(md.gamma2).transpose();
+    laws::dfmrac_original(md.omega1, st.wd, st.sigma, st.pbe, md.gamma2, st.what);
     switch (md.mod) {
       case Mod::kNone:
         break;
@@ -282,6 +279,27 @@ class Kernel {
     }
   }
 
+  /// Grid point 0: W_hat(0) from the initial history; st.rk.k1 becomes the first stage.
+  static void start(const Model& md, State& st) {
+    eval(md, st, 0.0, 1.0, st.z, st.rk.k1);
+    push_grid(md, st);
+  }
+
+  /// One RK4 step from grid point k to k + 1, then the grid evaluation (reused as the next
+  /// first stage) and the history push. Returns false, leaving the history as it was, if the
+  /// new point is non-finite or beyond the divergence limit. Allocates nothing.
+  static bool step(const Model& md, State& st) {
+    auto f = [&](double t, double c, const Z& z, Z& dz) { eval(md, st, t, c, z, dz); };
+    const double t = static_cast<double>(st.k) * md.h;
+    rk4_step_from_k1(f, t, md.h, st.z, st.rk);
+    ++st.k;
+    eval(md, st, static_cast<double>(st.k) * md.h, 1.0, st.z, st.rk.k1);
+    const double xinf = st.z.x.cwiseAbs().maxCoeff();
+    if (!std::isfinite(xinf) || !st.what.allFinite() || !st.u.allFinite() || xinf > md.div_limit) return false;
+    push_grid(md, st);
+    return true;
+  }
+
   static SimulationResult run(const Problem& p, bool every_step) {
     const Model md(p);
     State st(md, p);
@@ -314,39 +332,33 @@ class Kernel {
       ++row;
     };
 
-    auto f = [&](double t, double c, const Z& z, Z& dz) { eval(md, st, t, c, z, dz); };
-    // Grid point 0: W_hat(0) from the initial history.
-    eval(md, st, 0.0, 1.0, st.z, st.rk.k1);
-    push_grid(md, st);
+    start(md, st);
     record(0.0);
 
     Metrics& mt = res.metrics;
     double sum_e2 = st.e.squaredNorm();
+    long points = 1;
     mt.max_e = std::sqrt(sum_e2);
     mt.max_u = st.u.cwiseAbs().maxCoeff();
     VecM u_prev = st.u;
     const long half = (K + 1) / 2;  // grid points k >= K/2 form the last half
 
     for (long k = 0; k < K; ++k) {
-      const double t = static_cast<double>(k) * md.h;
-      rk4_step_from_k1(f, t, md.h, st.z, st.rk);
       const double t1 = static_cast<double>(k + 1) * md.h;
-      eval(md, st, t1, 1.0, st.z, st.rk.k1);
-      st.k = k + 1;
-      const double xinf = st.z.x.cwiseAbs().maxCoeff();
-      if (!std::isfinite(xinf) || !st.what.allFinite() || !st.u.allFinite() || xinf > md.div_limit) {
+      if (!step(md, st)) {
+        const double xinf = st.z.x.cwiseAbs().maxCoeff();
         res.status = SimulationResult::Status::kDiverged;
-        res.message = !std::isfinite(xinf) || !st.what.allFinite() || !st.u.allFinite()
-                          ? "diverged at t = " + fmt(t1) + " s: a state, weight or input became non-finite"
-                          : "diverged at t = " + fmt(t1) + " s: ||x||_inf = " + fmt(xinf) +
-                                " exceeds run.divergence_limit = " + fmt(md.div_limit);
+        res.message = std::isfinite(xinf) && xinf > md.div_limit
+                          ? "diverged at t = " + fmt(t1) + " s: ||x||_inf = " + fmt(xinf) +
+                                " exceeds run.divergence_limit = " + fmt(md.div_limit)
+                          : "diverged at t = " + fmt(t1) + " s: a state, weight or input became non-finite";
         res.t_end = t1;
         res.steps = k + 1;
         break;
       }
-      push_grid(md, st);
       const double e2 = st.e.squaredNorm(), en = std::sqrt(e2);
       sum_e2 += e2;
+      ++points;
       mt.max_e = std::max(mt.max_e, en);
       if (k + 1 >= half) mt.max_e_last_half = std::max(mt.max_e_last_half, en);
       mt.max_u = std::max(mt.max_u, st.u.cwiseAbs().maxCoeff());
@@ -356,7 +368,7 @@ class Kernel {
       res.steps = k + 1;
       res.t_end = t1;
     }
-    mt.rms_e = std::sqrt(sum_e2 / static_cast<double>(res.steps + 1));
+    mt.rms_e = std::sqrt(sum_e2 / static_cast<double>(points));
     res.r.conservativeResize(row, Eigen::NoChange);
     res.x.conservativeResize(row, Eigen::NoChange);
     res.xm.conservativeResize(row, Eigen::NoChange);

@@ -27,6 +27,25 @@
 
 namespace dfmrac::laws {
 
+/// The Original row, R = Omega1 W_d + sigma (B'Pe)' Gamma2; pbe = B' P e.
+template <class O, class Wd, class Sg, class Pb, class G, class W>
+void dfmrac_original(const Eigen::MatrixBase<O>& omega1, const Eigen::MatrixBase<Wd>& w_delayed,
+                     const Eigen::MatrixBase<Sg>& sigma, const Eigen::MatrixBase<Pb>& pbe,
+                     const Eigen::MatrixBase<G>& gamma2, Eigen::MatrixBase<W>& w) {
+  w.noalias() = omega1 * w_delayed;
+  w.noalias() += sigma * pbe.cwiseProduct(gamma2).transpose();
+}
+
+/// MRAC (7) weight rate Gamma [sigma (B'Pe)' - leak W], leak = sigma_0 (10) or sigma_0 |e| (11).
+template <class Gm, class Sg, class Pb, class Wc, class D>
+void mrac_rate(const Eigen::MatrixBase<Gm>& gamma, const Eigen::MatrixBase<Sg>& sigma,
+               const Eigen::MatrixBase<Pb>& pbe, double leak, const Eigen::MatrixBase<Wc>& w,
+               Eigen::MatrixBase<D>& dw) {
+  dw.noalias() = sigma * pbe.transpose();
+  if (leak != 0.0) dw -= leak * w;
+  dw = gamma.asDiagonal() * dw;
+}
+
 /// W_:j = R_:j / (1 + k_j g_j), with k_j = k (sigma) or k |e| (e).
 template <class W, class G>
 void solve_scalar_leak(Eigen::MatrixBase<W>& w, double k, const Eigen::MatrixBase<G>& gamma2) {

@@ -1,0 +1,78 @@
+// The strongest check of the implementation (spec section 12, check 6): along simulated VI.A
+// trajectories, at every grid point with t >= tau,
+//   Vdot = -e'Qe - beta rho |W~|^2 + beta alpha |Omega1 W~_d + Omega2|^2 - gamma2 |B'Pe|^2 |sigma|^2 - beta |W~_d|^2
+// holds to rounding (spec section 2), where Vdot = 2 e'P edot + beta (|W~|^2 - |W~_d|^2) and
+// edot = Am e + B W~' sigma (16), and inequality (30) holds with no violation.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "dfmrac/bounds.hpp"
+#include "dfmrac/simulator.hpp"
+#include "test_util.hpp"
+
+namespace dfmrac {
+namespace {
+
+void check_identity(const std::string& file, double gamma1, double alpha) {
+  const Problem p = test::load(file);
+  const SimulationResult r = simulate_every_step(p);
+  ASSERT_TRUE(r.completed());
+  const int N = p.tau_steps();
+  const double om = p.law.omega1(0, 0), g2 = p.law.gamma2(0), Q = p.law.Q(0, 0), P = p.P(0, 0);
+  const double Am = p.Am(0, 0), B = p.B(0, 0);
+  BoundsDesign d;
+  d.omega1 = p.law.omega1;
+  d.gamma2 = g2;
+  d.tau_s = p.law.tau_s;
+  d.Q = p.law.Q;
+  d.P = p.P;
+  d.delta_star = BoundsDesign::delta_star_spectral(d.omega1, 1.0);
+  const Theorem1Bounds tb = theorem1_bounds(d, gamma1, alpha);
+  const double beta = tb.beta, rho = tb.rho;
+  double worst_identity = 0.0, worst_margin = INFINITY;
+  for (std::size_t k = static_cast<std::size_t>(N); k < r.t.size(); ++k) {
+    const auto i = static_cast<Eigen::Index>(k), j = static_cast<Eigen::Index>(k - N);
+    const double x = r.x(i, 0), e = x - r.xm(i, 0);
+    const double wt = r.w_true(i, 0) - r.w_hat(i, 0), wtd = r.w_true(j, 0) - r.w_hat(j, 0);
+    const double omega2 = r.w_true(i, 0) - om * r.w_true(j, 0);
+    const double sigma = x, pbe = B * P * e;
+    const double edot = Am * e + B * wt * sigma;
+    const double vdot = 2.0 * e * P * edot + beta * (wt * wt - wtd * wtd);
+    const double rhs = -Q * e * e - beta * rho * wt * wt + beta * alpha * std::pow(om * wtd + omega2, 2) -
+                       g2 * pbe * pbe * sigma * sigma - beta * wtd * wtd;
+    const double scale = 1.0 + std::fabs(Q * e * e) + beta * (wt * wt + wtd * wtd) + g2 * pbe * pbe * sigma * sigma;
+    worst_identity = std::max(worst_identity, std::fabs(vdot - rhs) / scale);
+    const double bound30 = -tb.c1 * e * e - tb.c2 * wt * wt - tb.c3 * wtd * wtd + tb.d;
+    worst_margin = std::min(worst_margin, bound30 - vdot);
+  }
+  EXPECT_LT(worst_identity, 1e-12) << file;
+  EXPECT_GE(worst_margin, 0.0) << file << ": inequality (30) violated";
+}
+
+TEST(LyapunovIdentity, SquareWaveWeight) {
+  check_identity("vi_a_square.toml", 0.5, std::sqrt(2.0));
+  check_identity("vi_a_square.toml", 0.3, 1.5);
+}
+TEST(LyapunovIdentity, ChirpWeight) { check_identity("vi_a_chirp.toml", 0.5, std::sqrt(2.0)); }
+TEST(LyapunovIdentity, NoiseWeight) { check_identity("vi_a_noise.toml", 0.3, 1.5); }
+
+TEST(LyapunovIdentity, FailsWhenTheDelayIsOffByOneStep) {
+  // The same check with W_hat(t - tau - h) in place of W_hat(t - tau) must break the identity:
+  // this is what makes the test able to catch a delay-line indexing error.
+  const Problem p = test::load("vi_a_square.toml");
+  const SimulationResult r = simulate_every_step(p);
+  const int N = p.tau_steps() + 1;
+  const double om = p.law.omega1(0, 0), P = p.P(0, 0);
+  double worst = 0.0;
+  for (std::size_t k = static_cast<std::size_t>(N); k < r.t.size(); ++k) {
+    const auto i = static_cast<Eigen::Index>(k), j = static_cast<Eigen::Index>(k - N);
+    const double x = r.x(i, 0), e = x - r.xm(i, 0);
+    // W_hat_k - Omega1 W_hat_{k-N} - gamma2 sigma e P B is zero only for the true delay.
+    worst = std::max(worst, std::fabs(r.w_hat(i, 0) - om * r.w_hat(j, 0) - p.law.gamma2(0) * x * e * P));
+  }
+  EXPECT_GT(worst, 1e-3);
+}
+
+}  // namespace
+}  // namespace dfmrac

@@ -1,0 +1,135 @@
+// Scenario validation: each invalid field is rejected with its key named, one test per field
+// family; overrides reach every key.
+#include <gtest/gtest.h>
+
+#include "dfmrac/error.hpp"
+#include "dfmrac/scenario.hpp"
+#include "test_util.hpp"
+
+namespace dfmrac {
+namespace {
+
+// The error message for the VI.A scenario with these overrides (empty if accepted).
+std::string error_for(const std::vector<std::string>& sets, const std::string& file = "vi_a_square.toml") {
+  try {
+    test::load(file, sets);
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(m.find('\n'), std::string::npos) << "message is not one line: " << m;
+    return m;
+  }
+  return "";
+}
+
+void expect_rejected(const std::vector<std::string>& sets, const std::string& needle,
+                     const std::string& file = "vi_a_square.toml") {
+  const std::string m = error_for(sets, file);
+  EXPECT_NE(m, "") << "accepted: " << sets.back();
+  EXPECT_NE(m.find(needle), std::string::npos) << "message '" << m << "' does not name '" << needle << "'";
+}
+
+TEST(Scenario, ShippedFilesLoad) {
+  for (const char* f : {"vi_a_square.toml", "vi_a_chirp.toml", "vi_a_noise.toml", "vi_b.toml", "vi_c.toml"})
+    EXPECT_EQ(error_for({}, f), "") << f;
+  const Problem p = test::load("vi_b.toml");
+  EXPECT_NEAR(p.K1(0, 0), -1.5, 1e-12);
+  EXPECT_NEAR(p.K1(0, 1), 3.0, 1e-12);
+  EXPECT_NEAR(p.K2(0, 0), 0.0, 1e-12);
+}
+
+TEST(Scenario, PrintedVIBIsRejected) {
+  try {
+    load_scenario(test::scenario_path("vi_b_printed.toml"));
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("not Hurwitz"), std::string::npos);
+  }
+}
+
+TEST(Scenario, UnknownKeysAnywhere) {
+  expect_rejected({"law.dfmrac.gama2=300"}, "law.dfmrac.gama2");
+  expect_rejected({"plant.C=[[1.0]]"}, "plant.C");
+  expect_rejected({"runn.step_s=0.001"}, "runn");
+  expect_rejected({"uncertainty.signal.periodd_s=3.0"}, "uncertainty.signal.periodd_s");
+  expect_rejected({"uncertainty.signal.freq_rad_s=3.0"}, "freq_rad_s");  // not a square-wave field
+}
+
+TEST(Scenario, PlantFamily) {
+  expect_rejected({"plant.A=[[1.0, 2.0]]"}, "plant.A");
+  expect_rejected({"plant.B=[[1.0], [2.0]]"}, "plant.B");
+  expect_rejected({"plant.lambda=[-0.5]"}, "plant.lambda");
+  expect_rejected({"plant.A=[[nan]]"}, "plant.A");
+  expect_rejected({"plant.A=\"minus one\""}, "plant.A");
+}
+
+TEST(Scenario, UncertaintyFamily) {
+  expect_rejected({"uncertainty.basis=\"cubic\""}, "uncertainty.basis");
+  expect_rejected({"uncertainty.weights=[[1.0, 2.0]]"}, "uncertainty.weights");
+  expect_rejected({"uncertainty.states=[3]"}, "uncertainty.states");
+  expect_rejected({"uncertainty.signal.kind=\"sawtooth\""}, "uncertainty.signal.kind");
+  expect_rejected({"uncertainty.signal.period_s=-5.0"}, "uncertainty.signal.period_s");
+}
+
+TEST(Scenario, ReferenceFamily) {
+  expect_rejected({"reference.Am=[[2.0]]"}, "reference.Am");
+  expect_rejected({"reference.Bm=[[2.0, 1.0]]"}, "reference.Bm");
+  expect_rejected({"reference.signals.kind=\"step\"", "reference.signals.time_s=inf"}, "reference.signals");
+}
+
+TEST(Scenario, NominalFamily) {
+  expect_rejected({"nominal.K1=[[-1.0]]"}, "nominal");  // K2 missing
+  expect_rejected({"nominal.K1=[[-3.0]]", "nominal.K2=[[2.0]]"}, "nominal.K1");  // violates (12)
+}
+
+TEST(Scenario, LawFamily) {
+  expect_rejected({"law.kind=\"lqr\""}, "law.kind");
+  expect_rejected({"law.Q=[[-2.0]]"}, "law.Q");
+  expect_rejected({"law.dfmrac.omega1=1.2"}, "law.dfmrac.omega1");
+  expect_rejected({"law.dfmrac.omega1=-1.0"}, "law.dfmrac.omega1");
+  expect_rejected({"law.dfmrac.gamma2=-200.0"}, "law.dfmrac.gamma2");
+  expect_rejected({"law.dfmrac.tau_s=0.0105"}, "law.dfmrac.tau_s");
+  expect_rejected({"law.dfmrac.tau_s=0.0"}, "law.dfmrac.tau_s");
+  expect_rejected({"law.dfmrac.modification=\"x\""}, "law.dfmrac.modification");
+  expect_rejected({"law.dfmrac.modification=\"k\""}, "law.dfmrac.window_s");
+  expect_rejected({"law.dfmrac.kappa=-1.0"}, "law.dfmrac.kappa");
+  expect_rejected({"law.kind=mrac", "law.mrac.gamma=0.0"}, "law.mrac.gamma");
+  expect_rejected({"law.kind=mrac", "law.mrac.modification=\"alr\""}, "law.mrac.modification");
+  // omega1 = I is Theorem 2 mode and allowed.
+  EXPECT_EQ(error_for({"law.dfmrac.omega1=1.0"}), "");
+}
+
+TEST(Scenario, InputLawFamily) {
+  expect_rejected({"law.input.phi=1.5"}, "law.input.phi", "vi_c.toml");
+  expect_rejected({"law.input.gamma=-1.0"}, "law.input.gamma", "vi_c.toml");
+  expect_rejected({"law.input.tau_s=0.0013"}, "law.input.tau_s", "vi_c.toml");
+  expect_rejected({"law.input.enabled=1"}, "law.input.enabled", "vi_c.toml");
+}
+
+TEST(Scenario, RunFamily) {
+  expect_rejected({"run.step_s=0.0"}, "run.step_s");
+  expect_rejected({"run.duration_s=20.0005"}, "run.duration_s");
+  expect_rejected({"run.record_every_s=0.0015"}, "run.record_every_s");
+  expect_rejected({"run.divergence_limit=-1.0"}, "run.divergence_limit");
+  // tau = 0.01 s is not a whole number of steps of 3e-3 s.
+  expect_rejected({"run.step_s=0.003", "run.duration_s=19.2", "run.record_every_s=0.0"}, "law.dfmrac.tau_s");
+}
+
+TEST(Scenario, OverrideSyntax) {
+  expect_rejected({"law.dfmrac.gamma2"}, "--set");
+  expect_rejected({"=3"}, "--set");
+  expect_rejected({"reference.signals[0].period_s=3.0"}, "not an array");
+  const Problem p = test::load("vi_a_square.toml", {"law.dfmrac.gamma2=300", "law.kind=mrac"});
+  EXPECT_EQ(p.law.kind, LawOptions::Kind::kMrac);
+}
+
+TEST(Scenario, SyntaxErrorsGiveTheLine) {
+  try {
+    parse_scenario("[plant]\nA = [[1.0]\n", "bad.toml");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.toml:2"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace dfmrac

@@ -1,0 +1,108 @@
+// The simulator on the Section VI examples: Theorem 2, the rigorous ultimate bound of spec
+// section 4.4, step-size convergence, divergence as an outcome, every Table 1 row.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "dfmrac/io.hpp"
+#include "dfmrac/simulator.hpp"
+#include "test_util.hpp"
+
+namespace dfmrac {
+namespace {
+
+using test::load;
+
+const char* kConstantW = "uncertainty.signal={kind=\"constant\", amplitude=1.0}";
+
+double final_abs_e(const SimulationResult& r) {
+  const auto last = static_cast<Eigen::Index>(r.t.size() - 1);
+  return (r.x.row(last) - r.xm.row(last)).norm();
+}
+
+TEST(Theorem2, UnitOmegaAndConstantWeightDriveTheErrorToZero) {
+  const SimulationResult r = simulate(load("vi_a_square.toml", {kConstantW, "law.dfmrac.omega1=1.0"}));
+  ASSERT_TRUE(r.completed());
+  EXPECT_LT(final_abs_e(r), 1e-8);  // spec section 6: about 2e-12 at 20 s
+  // With Omega1 = 0.5, Omega2 = 0.5 W != 0 leaves a residual error (spec check 8: about 0.005).
+  const SimulationResult half = simulate(load("vi_a_square.toml", {kConstantW}));
+  EXPECT_GT(final_abs_e(half), 1e-3);
+  EXPECT_LT(final_abs_e(half), 1e-2);
+}
+
+TEST(UltimateBound, VIAErrorStaysBelowTheRigorousBoundForEveryWeightShape) {
+  for (const char* f : {"vi_a_square.toml", "vi_a_chirp.toml", "vi_a_noise.toml"}) {
+    const Problem p = load(f);
+    const BoundReport br = bound_report(p);
+    ASSERT_TRUE(br.applicable) << br.reason;
+    EXPECT_NEAR(br.rigorous_e_bound, 0.0872, 1e-4);
+    EXPECT_NEAR(br.psi1_inf, 0.0866, 1e-4);
+    const SimulationResult r = simulate(p);
+    ASSERT_TRUE(r.completed()) << f;
+    EXPECT_LT(r.metrics.max_e_last_half, br.rigorous_e_bound) << f;
+  }
+}
+
+TEST(Numerics, HalvingTheStepConverges) {
+  // h, h/2, h/4 on the chirp case: the differences are small and shrink at least linearly (the
+  // square-wave r and the interpolated delay limit the order below RK4's 4).
+  const SimulationResult a = simulate(load("vi_a_chirp.toml"));
+  const SimulationResult b = simulate(load("vi_a_chirp.toml", {"run.step_s=5e-4"}));
+  const SimulationResult c = simulate(load("vi_a_chirp.toml", {"run.step_s=2.5e-4"}));
+  ASSERT_EQ(a.t.size(), b.t.size());
+  ASSERT_EQ(a.t.size(), c.t.size());
+  const double d1 = (a.x - b.x).cwiseAbs().maxCoeff(), d2 = (b.x - c.x).cwiseAbs().maxCoeff();
+  EXPECT_LT(d1, 1e-3);
+  EXPECT_LT(d2, 0.6 * d1);
+  EXPECT_LT((b.w_hat - c.w_hat).cwiseAbs().maxCoeff(), 1e-2);
+}
+
+TEST(Divergence, IsAnOutcomeWithTheTime) {
+  // An unstable plant with no adaptation and a large weight leaves the limit quickly.
+  const SimulationResult r = simulate(load("vi_a_square.toml", {"law.kind=none", "uncertainty.weights=[[30.0]]",
+                                                                "run.divergence_limit=100.0"}));
+  EXPECT_EQ(r.status, SimulationResult::Status::kDiverged);
+  EXPECT_GT(r.t_end, 0.0);
+  EXPECT_LT(r.t_end, 2.0);
+  EXPECT_NE(r.message.find("run.divergence_limit"), std::string::npos) << r.message;
+}
+
+TEST(Laws, EveryTableOneRowRunsOnVIBAndTracks) {
+  for (const char* mod : {"none", "sigma", "e", "alr", "optimal", "q", "k"}) {
+    std::vector<std::string> sets = {std::string("law.dfmrac.modification=") + mod, "law.dfmrac.kappa=0.002",
+                                     "law.dfmrac.window_s=0.1"};
+    const SimulationResult r = simulate(load("vi_b.toml", sets));
+    ASSERT_TRUE(r.completed()) << mod << ": " << r.message;
+    EXPECT_LT(r.metrics.max_e, 0.1) << mod;
+  }
+}
+
+TEST(Laws, MracWithModificationsTracks) {
+  for (const char* mod : {"none", "sigma", "e"}) {
+    const SimulationResult r = simulate(load("vi_a_square.toml", {"law.kind=mrac", std::string("law.mrac.modification=") + mod,
+                                                                  "law.mrac.kappa=0.1"}));
+    ASSERT_TRUE(r.completed()) << mod;
+    EXPECT_LT(r.metrics.max_e_last_half, 0.3) << mod;
+  }
+}
+
+TEST(InputLaw, ImprovesTrackingUnderInputUncertainty) {
+  // VI.C: Fig. 14 (with eq. 58) against Fig. 13 (eq. 19 only).
+  const SimulationResult without = simulate(load("vi_c.toml", {"law.input.enabled=false"}));
+  const SimulationResult with = simulate(load("vi_c.toml"));
+  ASSERT_TRUE(without.completed());
+  ASSERT_TRUE(with.completed());
+  EXPECT_LT(with.metrics.max_e_last_half, 0.5 * without.metrics.max_e_last_half);
+}
+
+TEST(Reproducibility, SameScenarioAndSeedGiveIdenticalResults) {
+  const Problem p = load("vi_a_noise.toml");
+  const SimulationResult a = simulate(p), b = simulate(p);
+  EXPECT_EQ(trajectory_csv(p, a), trajectory_csv(p, b));
+  EXPECT_EQ(summary_json(p, a, "x", {}), summary_json(p, b, "x", {}));
+  const Problem q = load("vi_a_noise.toml", {"uncertainty.signal.seed=2"});
+  EXPECT_NE(trajectory_csv(q, simulate(q)), trajectory_csv(p, a));
+}
+
+}  // namespace
+}  // namespace dfmrac
