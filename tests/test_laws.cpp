@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "dfmrac/basis.hpp"
 #include "dfmrac/history.hpp"
 #include "dfmrac/laws.hpp"
 
@@ -14,7 +15,7 @@ using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
 struct Data {
-  MatrixXd R, S;
+  MatrixXd R;
   VectorXd sigma, gamma2, q, c;
   MatrixXd M0;
   double k = 0.7;
@@ -24,8 +25,6 @@ Data random_data(int s, int m, unsigned seed) {
   std::srand(seed);
   Data d;
   d.R = MatrixXd::Random(s, m);
-  const MatrixXd J = MatrixXd::Random(s, s + 2);
-  d.S = J * J.transpose();
   d.sigma = VectorXd::Random(s);
   d.gamma2 = VectorXd::Random(m).cwiseAbs().array() + 0.5;
   d.q = VectorXd::Random(s);
@@ -54,12 +53,22 @@ TEST(ImplicitSolve, SigmaAndE) {
   EXPECT_LT((W - (d.R - d.k * W * d.gamma2.asDiagonal())).norm(), 1e-14);
 }
 
-TEST(ImplicitSolve, Alr) {
-  const Data d = random_data(5, 3, 2);
-  MatrixXd W = d.R, scratch(5, 5);
-  Eigen::LLT<MatrixXd> llt(5);
-  laws::solve_alr(W, d.S, d.k, d.gamma2, llt, scratch);
-  EXPECT_LT((W - (d.R - d.k * d.S * W * d.gamma2.asDiagonal())).norm(), 1e-13);
+TEST(ImplicitSolve, AlrWithTheSigmoidBasisJacobian) {
+  const Data d = random_data(4, 3, 2);
+  Basis b;
+  b.kind = Basis::Kind::kSigmoid;
+  b.states = {0, 2, 4};
+  const VectorXd x = VectorXd::Random(5) * 3.0;
+  MatrixXd J(4, 5);
+  b.jacobian(x, J);
+  const MatrixXd S = J * J.transpose();  // the full sigma_x sigma_x'
+  VectorXd sd(4);
+  b.jacobian_gram_diagonal(x, sd);
+  EXPECT_LT((MatrixXd(sd.asDiagonal()) - S).norm(), 1e-15);  // it is diagonal
+  EXPECT_LE(sd.maxCoeff(), 0.25);                             // s* = 1/4 (Remark 10)
+  MatrixXd W = d.R;
+  laws::solve_alr(W, sd, d.k, d.gamma2);
+  EXPECT_LT((W - (d.R - d.k * S * W * d.gamma2.asDiagonal())).norm(), 1e-14);
 }
 
 TEST(ImplicitSolve, Optimal) {

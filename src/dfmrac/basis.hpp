@@ -46,6 +46,22 @@ struct Basis {
     }
   }
 
+  /// diag(sigma_x sigma_x'): (d sigma_i / d x)^2. sigma_x sigma_x' is diagonal because each
+  /// sigma_i depends on one state and the states are distinct (checked by Problem::validate).
+  template <class X, class S>
+  void jacobian_gram_diagonal(const X& x, S& d) const {
+    int k = 0;
+    if (kind != Kind::kLinear) d(k++) = 0.0;
+    for (int i : states) {
+      if (kind == Kind::kSigmoid) {
+        const double g = std::tanh(0.5 * x(i)), dg = 0.5 * (1.0 - g * g);
+        d(k++) = dg * dg;
+      } else {
+        d(k++) = 1.0;
+      }
+    }
+  }
+
   static Kind kind_from_string(const std::string& name, const std::string& key);
   static const char* kind_name(Kind k);
 };

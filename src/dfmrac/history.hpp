@@ -17,7 +17,7 @@ class DelayLine {
   DelayLine() = default;
   /// `width` doubles per sample; `initial` (size width) is the history before t = 0.
   DelayLine(int delay_steps, int width, const double* initial)
-      : n_(delay_steps), w_(width), ring_(static_cast<std::size_t>(delay_steps + 1) * width),
+      : n_(delay_steps), w_(width), head_(delay_steps), ring_(static_cast<std::size_t>(delay_steps + 1) * width),
         init_(initial, initial + width) {}
 
   int delay_steps() const { return n_; }
@@ -27,17 +27,18 @@ class DelayLine {
 
   /// Stores the value at the next grid point.
   void push(const double* v) {
-    double* slot = &ring_[static_cast<std::size_t>(count_ % (n_ + 1)) * w_];
+    head_ = head_ == n_ ? 0 : head_ + 1;
+    double* slot = &ring_[static_cast<std::size_t>(head_) * w_];
     for (int i = 0; i < w_; ++i) slot[i] = v[i];
     ++count_;
   }
 
-  /// The value `lag` grid steps before the latest pushed one (lag 0 = latest), or the initial
-  /// history if that point lies before the first push.
+  /// The value `lag` grid steps before the latest pushed one (lag 0 = latest, lag <= N), or
+  /// the initial history if that point lies before the first push.
   const double* at_lag(int lag) const {
-    const long idx = count_ - 1 - lag;
-    if (idx < 0) return init_.data();
-    return &ring_[static_cast<std::size_t>(idx % (n_ + 1)) * w_];
+    if (count_ - 1 - lag < 0) return init_.data();
+    const int slot = head_ >= lag ? head_ - lag : head_ - lag + n_ + 1;
+    return &ring_[static_cast<std::size_t>(slot) * w_];
   }
 
   /// v(t_k + c h - N h), with t_k the latest pushed grid point; c in [0, 1].
@@ -59,6 +60,7 @@ class DelayLine {
   int n_ = 1;
   int w_ = 0;
   long count_ = 0;
+  int head_ = 0;  // slot of the latest value (the ring holds N + 1 slots)
   std::vector<double> ring_;
   std::vector<double> init_;
 };

@@ -34,7 +34,7 @@ void lincomb(OdeState<N, M, S>& out, const OdeState<N, M, S>& a, double s, const
   out.x.noalias() = a.x + s * b.x;
   out.xm.noalias() = a.xm + s * b.xm;
   out.w.noalias() = a.w + s * b.w;
-  out.win.noalias() = a.win + s * b.win;
+  if (a.win.size()) out.win.noalias() = a.win + s * b.win;
 }
 
 template <int N, int M, int S, int R>
@@ -77,7 +77,7 @@ class Kernel {
     Kind kind;
     Mod mod;
     double kappa, kappa_d, h, div_limit;
-    bool input_law, has_window;
+    bool input_law, has_window, unit_lambda, has_bias, has_br, has_unmatched;
     long steps, record_every;
     int tau_steps, tau_d_steps, win_steps;
     int win_size() const { return has_window ? s + n + m + s * m : 0; }
@@ -98,6 +98,11 @@ class Kernel {
       gamma = VecS::Ones(s);
       w_hist0 = MatSM::Zero(s, m);
       has_window = kind == Kind::kDfmrac && (mod == Mod::kQ || mod == Mod::kK);
+      // Terms that are identically zero (or one) are skipped in the hot path.
+      unit_lambda = (p.lambda.array() == 1.0).all();
+      has_bias = p.bias.cwiseAbs().maxCoeff() > 0.0;
+      has_br = p.Br.size() && p.Br.cwiseAbs().maxCoeff() > 0.0;
+      has_unmatched = p.unmatched.cwiseAbs().maxCoeff() > 0.0;
       steps = p.steps();
       record_every = p.run.record_every_s > 0.0
                          ? whole_steps(p.run.record_every_s, h, "run.record_every_s")
@@ -133,10 +138,7 @@ class Kernel {
     VecM pbe, un, u, uad, dhat, dd, c, zm1, zm2;
     VecR r;
     MatSM what, wd, wtrue, wwin;
-    MatSS Ss, ss_scratch;
-    MatSN jac;
     MatMM mm;
-    Eigen::LLT<MatSS> llt;
     Eigen::PartialPivLU<MatMM> lu;
     Eigen::VectorXd win_read, win_push;
 
@@ -144,8 +146,7 @@ class Kernel {
         : z(make_z(md, p)), rk(z), sigma(VecS::Zero(md.s)), q(VecS::Zero(md.s)), e(VecN::Zero(md.n)),
           vn1(e), vn2(e), pbe(VecM::Zero(md.m)), un(pbe), u(pbe), uad(pbe), dhat(pbe), dd(pbe), c(pbe), zm1(pbe),
           zm2(pbe), r(VecR::Zero(md.rd)), what(MatSM::Zero(md.s, md.m)), wd(what), wtrue(what),
-          wwin(what), Ss(MatSS::Zero(md.s, md.s)), ss_scratch(Ss), jac(MatSN::Zero(md.s, md.n)),
-          mm(MatMM::Zero(md.m, md.m)), llt(md.s), lu(md.m),
+          wwin(what), mm(MatMM::Zero(md.m, md.m)), lu(md.m),
           win_read(Eigen::VectorXd::Zero(md.win_size() ? md.win_size() + md.n : 0)),
           win_push(win_read) {
       w_line = DelayLine(md.tau_steps, md.s * md.m, md.w_hist0.data());
@@ -198,12 +199,13 @@ class Kernel {
     // Plant: xdot = A x + B Lambda (u + W(t)' sigma + b) + Br r + d_u g(t)
     const double w_t = md.w_signal(t);
     st.zm1.noalias() = md.W0.transpose() * st.sigma;
-    st.zm1 = st.u + w_t * st.zm1 + md.bias;
-    st.zm1 = md.lambda.cwiseProduct(st.zm1);
+    st.zm1 = st.u + w_t * st.zm1;
+    if (md.has_bias) st.zm1 += md.bias;
+    if (!md.unit_lambda) st.zm1 = md.lambda.cwiseProduct(st.zm1);
     dz.x.noalias() = md.A * z.x;
     dz.x.noalias() += md.B * st.zm1;
-    dz.x.noalias() += md.Br * st.r;
-    dz.x += md.unmatched_signal(t) * md.unmatched;
+    if (md.has_br) dz.x.noalias() += md.Br * st.r;
+    if (md.has_unmatched) dz.x += md.unmatched_signal(t) * md.unmatched;
     dz.xm.noalias() = md.Am * z.xm;
     dz.xm.noalias() += md.Bm * st.r;
 
@@ -237,9 +239,8 @@ class Kernel {
         laws::solve_scalar_leak(st.what, md.kappa * st.e.norm(), md.gamma2);
         break;
       case Mod::kAlr:
-        md.basis.jacobian(z.x, st.jac);
-        st.Ss.noalias() = st.jac * st.jac.transpose();
-        laws::solve_alr(st.what, st.Ss, md.kappa, md.gamma2, st.llt, st.ss_scratch);
+        md.basis.jacobian_gram_diagonal(z.x, st.q);
+        laws::solve_alr(st.what, st.q, md.kappa, md.gamma2);
         break;
       case Mod::kOptimal:
         laws::solve_optimal(st.what, st.sigma, md.M0, md.kappa, md.gamma2, st.lu, st.mm, st.zm1, st.zm2);

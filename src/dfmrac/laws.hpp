@@ -12,7 +12,7 @@
 //   Original  M = 0                               W = R
 //   sigma     M = -k W                            W_:j = R_:j / (1 + k g_j)
 //   e         M = -k |e| W                        W_:j = R_:j / (1 + k |e| g_j)
-//   ALR       M = -k S W,  S = sigma_x sigma_x'   (I + k g_j S) W_:j = R_:j        (SPD)
+//   ALR       M = -k S W,  S = sigma_x sigma_x'   (I + k g_j S) W_:j = R_:j; S is diagonal here
 //   Optimal   M = +k sigma sigma' W M0,  M0 = B' P Am^{-1} B
 //             z := sigma' W = sigma' R (I - k |sigma|^2 M0 Gamma2)^{-1},  W = R + k sigma z M0 Gamma2
 //   Q         M = -k q (W' q - c)'                (I + k g_j q q') W_:j = R_:j + k g_j q c_j
@@ -52,18 +52,14 @@ void solve_scalar_leak(Eigen::MatrixBase<W>& w, double k, const Eigen::MatrixBas
   for (Eigen::Index j = 0; j < w.cols(); ++j) w.col(j) /= (1.0 + k * gamma2(j));
 }
 
-/// (I + k g_j S) W_:j = R_:j for every column, S symmetric positive semidefinite. `w` holds R
-/// on entry. `llt` and `mat` are scratch (s x s).
-template <class W, class S, class G, class LLT, class M>
-void solve_alr(Eigen::MatrixBase<W>& w, const Eigen::MatrixBase<S>& S_, double k,
-               const Eigen::MatrixBase<G>& gamma2, LLT& llt, M& mat) {
-  for (Eigen::Index j = 0; j < w.cols(); ++j) {
-    mat = (k * gamma2(j)) * S_;
-    mat.diagonal().array() += 1.0;
-    llt.compute(mat);
-    auto col = w.col(j);
-    llt.solveInPlace(col);
-  }
+/// ALR row (I + k g_j S) W_:j = R_:j with S = sigma_x sigma_x' diagonal, which it is for every
+/// basis here (each sigma_i depends on one state, and the states are distinct): then the solve
+/// is elementwise, W_ij = R_ij / (1 + k g_j S_ii) (spec section 10). `w` holds R on entry.
+template <class W, class Sd, class G>
+void solve_alr(Eigen::MatrixBase<W>& w, const Eigen::MatrixBase<Sd>& s_diag, double k,
+               const Eigen::MatrixBase<G>& gamma2) {
+  for (Eigen::Index j = 0; j < w.cols(); ++j)
+    for (Eigen::Index i = 0; i < w.rows(); ++i) w(i, j) /= 1.0 + k * gamma2(j) * s_diag(i);
 }
 
 /// Optimal row. `w` holds R on entry. M0 = B' P Am^{-1} B (m x m). `lu` and `mm` are m x m

@@ -126,10 +126,15 @@ void Problem::validate() {
   // Basis and uncertainty
   if (basis.states.empty())
     for (int i = 0; i < n; ++i) basis.states.push_back(i);
+  for (std::size_t a = 0; a < basis.states.size(); ++a)
+    for (std::size_t b = a + 1; b < basis.states.size(); ++b)
+      if (basis.states[a] == basis.states[b])
+        throw InputError("uncertainty.states lists state " + std::to_string(basis.states[a] + 1) +
+                         " twice: need distinct states");
   for (int i : basis.states)
     if (i < 0 || i >= n)
-      throw InputError("uncertainty.states contains " + std::to_string(i) + ": need indices in [0, " +
-                       std::to_string(n - 1) + "]");
+      throw InputError("uncertainty.states contains " + std::to_string(i + 1) + ": need 1-based indices in [1, " +
+                       std::to_string(n) + "]");
   const Eigen::Index s = basis.size();
   if (W0.size() == 0) W0 = Eigen::MatrixXd::Zero(s, m);
   need_size(W0, s, m, "uncertainty.weights");

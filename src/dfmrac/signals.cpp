@@ -15,35 +15,6 @@ double hash_uniform(std::uint64_t seed, std::uint64_t index) {
   return static_cast<double>(z >> 11) * 0x1.0p-53;
 }
 
-double Signal::operator()(double t) const {
-  switch (kind) {
-    case Kind::kConstant:
-      return amplitude;
-    case Kind::kStep:
-      return t >= time_s ? amplitude : 0.0;
-    case Kind::kSquare: {
-      const double phase = t / period_s - std::floor(t / period_s);
-      return phase < 0.5 ? amplitude : -amplitude;
-    }
-    case Kind::kSine:
-      return amplitude * std::sin(freq_rad_s * t + phase_rad);
-    case Kind::kChirp: {
-      if (t <= sweep_s) return amplitude * std::sin(f0_rad_s * t + (f1_rad_s - f0_rad_s) * t * t / (2.0 * sweep_s));
-      const double phase_T = f0_rad_s * sweep_s + (f1_rad_s - f0_rad_s) * sweep_s / 2.0;
-      return amplitude * std::sin(phase_T + f1_rad_s * (t - sweep_s));
-    }
-    case Kind::kNoise: {
-      const double k = std::floor(t / hold_s);
-      const auto index = static_cast<std::uint64_t>(static_cast<std::int64_t>(k));
-      return amplitude * (2.0 * hash_uniform(seed, index) - 1.0);
-    }
-    case Kind::kDoublet:
-      if (t < time_s || t >= time_s + 2.0 * width_s) return 0.0;
-      return t < time_s + width_s ? amplitude : -amplitude;
-  }
-  return 0.0;
-}
-
 double Signal::bound() const { return std::fabs(amplitude); }
 
 namespace {

@@ -1,0 +1,147 @@
+// Kernel benchmarks (issue 2): VI.A DF-MRAC 20 s at h = 1e-3 against a hand-written scalar loop
+// of the same model; an 11-state, 6-input, 7-basis problem (the GTM size); step cost against
+// tau/h. Run: build/bench/bench_kernel  (add --benchmark_repetitions=5 for spread).
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <vector>
+
+#include "dfmrac/kernel.hpp"
+#include "dfmrac/linalg.hpp"
+#include "dfmrac/scenario.hpp"
+
+namespace {
+
+using namespace dfmrac;
+
+Problem via(const std::vector<std::string>& sets = {}) {
+  return load_scenario(std::string(DFMRAC_SOURCE_DIR) + "/studies/scenarios/vi_a_square.toml", sets);
+}
+
+template <int N, int M, int S, int R>
+double run_steps(const Problem& p, long steps) {
+  using K = detail::Kernel<N, M, S, R>;
+  const typename K::Model md(p);
+  typename K::State st(md, p);
+  K::start(md, st);
+  for (long k = 0; k < steps; ++k) K::step(md, st);
+  return st.z.x(0);
+}
+
+void BM_ViaKernelFixed(benchmark::State& state) {
+  const Problem p = via();
+  for (auto _ : state) benchmark::DoNotOptimize(run_steps<1, 1, 1, 1>(p, 20000));
+  state.SetItemsProcessed(state.iterations() * 20000);
+}
+BENCHMARK(BM_ViaKernelFixed)->Unit(benchmark::kMillisecond);
+
+void BM_ViaKernelDynamic(benchmark::State& state) {
+  const Problem p = via();
+  constexpr int D = Eigen::Dynamic;
+  for (auto _ : state) benchmark::DoNotOptimize(run_steps<D, D, D, D>(p, 20000));
+  state.SetItemsProcessed(state.iterations() * 20000);
+}
+BENCHMARK(BM_ViaKernelDynamic)->Unit(benchmark::kMillisecond);
+
+void BM_ViaSimulateWithRecording(benchmark::State& state) {
+  const Problem p = via();
+  for (auto _ : state) benchmark::DoNotOptimize(simulate(p).metrics.max_e);
+  state.SetItemsProcessed(state.iterations() * 20000);
+}
+BENCHMARK(BM_ViaSimulateWithRecording)->Unit(benchmark::kMillisecond);
+
+// The same VI.A DF-MRAC closed loop written out by hand: the baseline for the kernel.
+double hand_loop(long steps) {
+  const double h = 1e-3, om = 0.5, g2 = 200.0, PB = 0.5;
+  const int N = 10;
+  std::vector<double> ring(N + 1, 0.0);
+  long count = 0;
+  auto push = [&](double v) { ring[static_cast<std::size_t>(count++ % (N + 1))] = v; };
+  auto lag = [&](int l) { const long i = count - 1 - l; return i < 0 ? 0.0 : ring[static_cast<std::size_t>(i % (N + 1))]; };
+  auto sq = [](double t, double P) { const double ph = t / P - std::floor(t / P); return ph < 0.5 ? 1.0 : -1.0; };
+  double w_hat = 0.0;
+  auto f = [&](double t, double c, double x, double xm, double& dx, double& dxm) {
+    const double wd = c == 0.0 ? lag(N) : c == 1.0 ? lag(N - 1) : (1 - c) * lag(N) + c * lag(N - 1);
+    const double r = sq(t, 10.0), e = x - xm;
+    w_hat = om * wd + g2 * x * (PB * e);
+    const double u = -x + 2.0 * r - w_hat * x;
+    dx = -x + (u + sq(t, 5.0) * x);
+    dxm = -2.0 * xm + 2.0 * r;
+  };
+  double x = 0, xm = 0, k1x, k1m, k2x, k2m, k3x, k3m, k4x, k4m;
+  f(0.0, 1.0, x, xm, k1x, k1m);
+  push(w_hat);
+  for (long k = 0; k < steps; ++k) {
+    const double t = k * h;
+    f(t + h / 2, 0.5, x + h / 2 * k1x, xm + h / 2 * k1m, k2x, k2m);
+    f(t + h / 2, 0.5, x + h / 2 * k2x, xm + h / 2 * k2m, k3x, k3m);
+    f(t + h, 1.0, x + h * k3x, xm + h * k3m, k4x, k4m);
+    x += h / 6 * (k1x + 2 * k2x + 2 * k3x + k4x);
+    xm += h / 6 * (k1m + 2 * k2m + 2 * k3m + k4m);
+    f((k + 1) * h, 1.0, x, xm, k1x, k1m);
+    push(w_hat);
+  }
+  return x;
+}
+
+void BM_ViaHandLoop(benchmark::State& state) {
+  for (auto _ : state) benchmark::DoNotOptimize(hand_loop(20000));
+  state.SetItemsProcessed(state.iterations() * 20000);
+}
+BENCHMARK(BM_ViaHandLoop)->Unit(benchmark::kMillisecond);
+
+// 11 states, 6 inputs, sigmoid basis on 6 states (s = 7), W 7 x 6, 3 reference inputs, with
+// the ALR row (the GTM case's law) and without.
+Problem gtm_sized(const char* mod) {
+  const int n = 11, m = 6, rd = 3;
+  std::srand(3);
+  Problem p;
+  p.A = Eigen::MatrixXd::Random(n, n);
+  p.A -= (spectral_abscissa(p.A) + 1.0) * Eigen::MatrixXd::Identity(n, n);
+  p.B = Eigen::MatrixXd::Random(n, m);
+  p.Am = p.A;  // K1 = 0 matches exactly
+  p.Bm = p.B * Eigen::MatrixXd::Random(m, rd);
+  p.basis.kind = Basis::Kind::kSigmoid;
+  p.basis.states = {0, 1, 2, 3, 4, 5};
+  p.W0 = 0.1 * Eigen::MatrixXd::Random(7, m);
+  p.w_signal.kind = Signal::Kind::kSquare;
+  p.w_signal.period_s = 5.0;
+  for (int i = 0; i < rd; ++i) {
+    Signal s;
+    s.kind = Signal::Kind::kSine;
+    s.freq_rad_s = 1.0 + i;
+    p.r.push_back(s);
+  }
+  p.law.kind = LawOptions::Kind::kDfmrac;
+  p.law.Q = Eigen::MatrixXd::Identity(n, n);
+  p.law.omega1 = Eigen::MatrixXd::Constant(1, 1, 0.1);
+  p.law.gamma2 = Eigen::VectorXd::Constant(1, 10.0);
+  p.law.tau_s = 0.5;
+  p.law.kappa = 2.5;
+  p.law.modification = std::string(mod) == "alr" ? LawOptions::Modification::kAlr : LawOptions::Modification::kNone;
+  p.run.duration_s = 30.0;
+  p.validate();
+  return p;
+}
+
+void BM_GtmSized(benchmark::State& state, const char* mod) {
+  const Problem p = gtm_sized(mod);
+  constexpr int D = Eigen::Dynamic;
+  for (auto _ : state) benchmark::DoNotOptimize(run_steps<D, D, D, D>(p, 30000));
+  state.SetItemsProcessed(state.iterations() * 30000);
+}
+BENCHMARK_CAPTURE(BM_GtmSized, original_30s, "none")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_GtmSized, alr_30s, "alr")->Unit(benchmark::kMillisecond);
+
+// Step cost against tau/h: a ring buffer read costs the same for any delay.
+void BM_StepCostVsDelay(benchmark::State& state) {
+  const long n_tau = state.range(0);
+  const Problem p = via({"law.dfmrac.tau_s=" + std::to_string(n_tau * 1e-3), "run.duration_s=20.0"});
+  for (auto _ : state) benchmark::DoNotOptimize(run_steps<1, 1, 1, 1>(p, 20000));
+  state.SetItemsProcessed(state.iterations() * 20000);
+}
+BENCHMARK(BM_StepCostVsDelay)->Arg(1)->Arg(10)->Arg(100)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
