@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "dfmrac/history.hpp"
@@ -53,6 +54,7 @@ class Kernel {
   using MatSM = Eigen::Matrix<double, S, M>;
   using MatSS = Eigen::Matrix<double, S, S>;
   using MatSN = Eigen::Matrix<double, S, N>;
+  using VecSM = Eigen::Matrix<double, (S == Eigen::Dynamic || M == Eigen::Dynamic) ? Eigen::Dynamic : S * M, 1>;
   using Z = OdeState<N, M, S>;
   using Kind = LawOptions::Kind;
   using Mod = LawOptions::Modification;
@@ -167,83 +169,102 @@ class Kernel {
   };
 
   /// f(t, z) with the delayed values read at stage fraction c of the current step.
+  /// Stage values: a local (register) copy for fixed sizes, a reference to the preallocated
+  /// member for dynamic ones, so that neither allocates and the fixed path avoids store/load
+  /// chains through the State object.
+  template <class T>
+  using Scratch = std::conditional_t<T::SizeAtCompileTime == Eigen::Dynamic, T&, T>;
+  static constexpr bool kFixed = N != Eigen::Dynamic && M != Eigen::Dynamic && S != Eigen::Dynamic;
+
   static void eval(const Model& md, State& st, double t, double c, const Z& z, Z& dz) {
-    st.e = z.x - z.xm;
-    md.basis.eval(z.x, st.sigma);
-    for (int i = 0; i < md.rd; ++i) st.r(i) = md.r[static_cast<std::size_t>(i)](t);
-    st.pbe.noalias() = md.PB.transpose() * st.e;
-    st.un.noalias() = md.K1 * z.x;
-    st.un.noalias() += md.K2 * st.r;
+    Scratch<VecN> e = st.e;
+    Scratch<VecS> sigma = st.sigma;
+    Scratch<VecR> r = st.r;
+    Scratch<VecM> pbe = st.pbe, un = st.un, uad = st.uad, u = st.u, zm1 = st.zm1;
+    Scratch<MatSM> what = st.what;
+    e = z.x - z.xm;
+    md.basis.eval(z.x, sigma);
+    for (int i = 0; i < md.rd; ++i) r(i) = md.r[static_cast<std::size_t>(i)](t);
+    pbe.noalias() = md.PB.transpose() * e;
+    un.noalias() = md.K1 * z.x;
+    un.noalias() += md.K2 * r;
 
     switch (md.kind) {
       case Kind::kNone:
-        st.what.setZero();
+        what.setZero();
         break;
       case Kind::kMrac:
-        st.what = z.w;
+        what = z.w;
         break;
       case Kind::kDfmrac:
-        dfmrac_weights(md, st, c, z);
+        dfmrac_weights(md, st, c, z, e, sigma, pbe, what);
         break;
     }
-    st.uad.noalias() = st.what.transpose() * st.sigma;
+    uad.noalias() = what.transpose() * sigma;
     if (md.input_law) {
       st.d_line.read(c, st.dd.data());
       for (int i = 0; i < md.m; ++i)
-        st.dhat(i) = (md.phi_d(i) * st.dd(i) + md.gamma_d(i) * st.un(i) * st.pbe(i)) /
-                     (1.0 + md.gamma_d(i) * md.kappa_d);
-      st.uad += st.dhat.cwiseProduct(st.un);
+        st.dhat(i) = (md.phi_d(i) * st.dd(i) + md.gamma_d(i) * un(i) * pbe(i)) / (1.0 + md.gamma_d(i) * md.kappa_d);
+      uad += st.dhat.cwiseProduct(un);
     }
-    st.u = st.un - st.uad;
+    u = un - uad;
 
     // Plant: xdot = A x + B Lambda (u + W(t)' sigma + b) + Br r + d_u g(t)
     const double w_t = md.w_signal(t);
-    st.zm1.noalias() = md.W0.transpose() * st.sigma;
-    st.zm1 = st.u + w_t * st.zm1;
-    if (md.has_bias) st.zm1 += md.bias;
-    if (!md.unit_lambda) st.zm1 = md.lambda.cwiseProduct(st.zm1);
+    zm1.noalias() = md.W0.transpose() * sigma;
+    zm1 = u + w_t * zm1;
+    if (md.has_bias) zm1 += md.bias;
+    if (!md.unit_lambda) zm1 = md.lambda.cwiseProduct(zm1);
     dz.x.noalias() = md.A * z.x;
-    dz.x.noalias() += md.B * st.zm1;
-    if (md.has_br) dz.x.noalias() += md.Br * st.r;
+    dz.x.noalias() += md.B * zm1;
+    if (md.has_br) dz.x.noalias() += md.Br * r;
     if (md.has_unmatched) dz.x += md.unmatched_signal(t) * md.unmatched;
     dz.xm.noalias() = md.Am * z.xm;
-    dz.xm.noalias() += md.Bm * st.r;
+    dz.xm.noalias() += md.Bm * r;
 
     if (md.kind == Kind::kMrac) {
       // (7) with (10)/(11): Gamma [sigma e'PB - sigma_0 (|e|) W_hat]
-      const double leak = md.mod == Mod::kSigma ? md.kappa : md.mod == Mod::kE ? md.kappa * st.e.norm() : 0.0;
-      laws::mrac_rate(md.gamma, st.sigma, st.pbe, leak, z.w, dz.w);
+      const double leak = md.mod == Mod::kSigma ? md.kappa : md.mod == Mod::kE ? md.kappa * e.norm() : 0.0;
+      laws::mrac_rate(md.gamma, sigma, pbe, leak, z.w, dz.w);
     } else {
       dz.w.setZero();
     }
     if (md.has_window) {
       const int s = md.s, n = md.n, m = md.m;
-      dz.win.segment(0, s) = st.sigma;
-      dz.win.segment(s, n) = st.e;
-      dz.win.segment(s + n, m) = st.uad;
-      dz.win.segment(s + n + m, s * m) = Eigen::Map<const Eigen::VectorXd>(st.what.data(), s * m);
+      dz.win.segment(0, s) = sigma;
+      dz.win.segment(s, n) = e;
+      dz.win.segment(s + n, m) = uad;
+      dz.win.segment(s + n + m, s * m) = Eigen::Map<const VecSM>(what.data(), s * m);
+    }
+    if constexpr (kFixed) {  // what record() and push_grid() read
+      st.e = e;
+      st.r = r;
+      st.u = u;
+      st.what = what;
     }
   }
 
   /// Eq. (19) with the Table 1 row: W_hat = Omega1 W_hat(t - tau) + [sigma e'PB + M] Gamma2.
-  static void dfmrac_weights(const Model& md, State& st, double c, const Z& z) {
+  template <class E, class Sg, class Pb, class W>
+  static void dfmrac_weights(const Model& md, State& st, double c, const Z& z, const E& e, const Sg& sigma,
+                             const Pb& pbe, W& what) {
     st.w_line.read(c, st.wd.data());
-    laws::dfmrac_original(md.omega1, st.wd, st.sigma, st.pbe, md.gamma2, st.what);
+    laws::dfmrac_original(md.omega1, st.wd, sigma, pbe, md.gamma2, what);
     switch (md.mod) {
       case Mod::kNone:
         break;
       case Mod::kSigma:
-        laws::solve_scalar_leak(st.what, md.kappa, md.gamma2);
+        laws::solve_scalar_leak(what, md.kappa, md.gamma2);
         break;
       case Mod::kE:
-        laws::solve_scalar_leak(st.what, md.kappa * st.e.norm(), md.gamma2);
+        laws::solve_scalar_leak(what, md.kappa * e.norm(), md.gamma2);
         break;
       case Mod::kAlr:
         md.basis.jacobian_gram_diagonal(z.x, st.q);
-        laws::solve_alr(st.what, st.q, md.kappa, md.gamma2);
+        laws::solve_alr(what, st.q, md.kappa, md.gamma2);
         break;
       case Mod::kOptimal:
-        laws::solve_optimal(st.what, st.sigma, md.M0, md.kappa, md.gamma2, st.lu, st.mm, st.zm1, st.zm2);
+        laws::solve_optimal(what, sigma, md.M0, md.kappa, md.gamma2, st.lu, st.mm, st.zm1, st.zm2);
         break;
       case Mod::kQ: {
         // q = int_{t-td}^t sigma, c = B^+[e - e(t-td) - Am int e] + int u_ad   (Table 1, Q row)
@@ -252,10 +273,10 @@ class Kernel {
         st.q = z.win.segment(0, s) - st.win_read.segment(0, s);
         st.vn1 = z.win.segment(s, n) - st.win_read.segment(s, n);  // int e over the window
         st.vn2.noalias() = md.Am * st.vn1;
-        st.vn1 = st.e - st.win_read.segment(md.win_size(), n) - st.vn2;
+        st.vn1 = e - st.win_read.segment(md.win_size(), n) - st.vn2;
         st.c.noalias() = md.Bplus * st.vn1;
         st.c += z.win.segment(s + n, m) - st.win_read.segment(s + n, m);
-        laws::solve_q(st.what, st.q, st.c, md.kappa, md.gamma2);
+        laws::solve_q(what, st.q, st.c, md.kappa, md.gamma2);
         break;
       }
       case Mod::kK: {
@@ -263,7 +284,7 @@ class Kernel {
         st.win_line.read(c, st.win_read.data());
         st.wwin = Eigen::Map<const MatSM>(z.win.data() + s + n + m, s, m) -
                   Eigen::Map<const MatSM>(st.win_read.data() + s + n + m, s, m);
-        st.what -= md.kappa * st.wwin * md.gamma2.asDiagonal();
+        what -= md.kappa * st.wwin * md.gamma2.asDiagonal();
         break;
       }
     }
