@@ -42,18 +42,19 @@ add_library(dfmrac_lib
   src/dfmrac/problem.cpp
   src/dfmrac/simulator.cpp
   src/dfmrac/bounds.cpp
+  src/dfmrac/analysis.cpp
   src/dfmrac/scenario.cpp
   src/dfmrac/toml_reader.cpp
   src/dfmrac/io.cpp
   src/dfmrac/batch.cpp
 )
 target_include_directories(dfmrac_lib PUBLIC src ${CMAKE_BINARY_DIR}/generated)
-target_link_libraries(dfmrac_lib PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
+target_link_libraries(dfmrac_lib PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX NLopt::nlopt Ceres::ceres
                       PRIVATE tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
 set_target_properties(dfmrac_lib PROPERTIES OUTPUT_NAME dfmrac)
 
 add_executable(dfmrac src/cli/main.cpp)
-target_link_libraries(dfmrac PRIVATE dfmrac_lib CLI11::CLI11)
+target_link_libraries(dfmrac PRIVATE dfmrac_lib CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 if(DFMRAC_BUILD_TESTS)
   enable_testing()

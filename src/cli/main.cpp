@@ -7,7 +7,11 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
+#include "dfmrac/analysis.hpp"
 #include "dfmrac/batch.hpp"
+#include "dfmrac/linalg.hpp"
 #include "dfmrac/error.hpp"
 #include "dfmrac/io.hpp"
 #include "dfmrac/scenario.hpp"
@@ -50,6 +54,111 @@ int cmd_batch(const std::string& file, const std::vector<std::string>& sets, con
   return 0;  // a diverged run inside a study is a finding, reported in the table
 }
 
+struct BoundsArgs {
+  double gamma1 = 0.0, alpha = 0.0, r_star = 0.0;
+  bool json = false;
+};
+
+int cmd_bounds(const std::string& scenario, const std::vector<std::string>& sets, const BoundsArgs& a) {
+  using dfmrac::InputError;
+  dfmrac::Problem p = dfmrac::load_scenario(scenario, sets);
+  // Theorem 3 covers the sigma and ALR rows with the Theorem 1 constants and d_S = d + kappa s* w*^2.
+  const auto mod = p.law.modification;
+  const bool theorem3 = p.law.kind == dfmrac::LawOptions::Kind::kDfmrac &&
+                        (mod == dfmrac::LawOptions::Modification::kSigma || mod == dfmrac::LawOptions::Modification::kAlr);
+  if (theorem3) p.law.modification = dfmrac::LawOptions::Modification::kNone;
+  dfmrac::BoundsDesign d;
+  std::string why;
+  if (!dfmrac::theorem1_design(p, d, why)) throw InputError(scenario + ": the bounds do not apply: " + why);
+  if ((a.gamma1 > 0.0) != (a.alpha > 0.0)) throw InputError("--gamma1 and --alpha: give both or neither");
+
+  dfmrac::BoundObjective by_r;
+  by_r.w_psi1 = 0.0;
+  by_r.w_r = 1.0;
+  dfmrac::BoundObjective by_psi2 = by_r;
+  by_psi2.w_r = 0.0;
+  by_psi2.w_psi2 = 1.0;
+  const dfmrac::TightestBound t1 = dfmrac::tightest_bound(d, dfmrac::BoundObjective{});
+  const dfmrac::TightestBound t2 = dfmrac::tightest_bound(d, by_psi2);
+  const dfmrac::TightestBound tr = dfmrac::tightest_bound(d, by_r);
+  const dfmrac::Theorem1Bounds b = a.gamma1 > 0.0 ? dfmrac::theorem1_bounds(d, a.gamma1, a.alpha) : tr.at;
+  const dfmrac::RigorousBound rb = dfmrac::rigorous_bound(d);
+  const double w_star = dfmrac::weight_bound(p);
+
+  nlohmann::ordered_json j;
+  j["scenario"] = scenario;
+  j["analysis_point"] = a.gamma1 > 0.0 ? "given" : "argmin r";
+  j["gamma1"] = b.gamma1;
+  j["alpha"] = b.alpha;
+  j["mu"] = b.mu;
+  j["beta"] = b.beta;
+  j["gamma2"] = d.gamma2;
+  j["tau_s"] = d.tau_s;
+  j["lambda_max_omega1"] = dfmrac::lambda_max_sym(d.omega1.transpose() * d.omega1);
+  j["lambda_min_q"] = dfmrac::lambda_min_sym(d.Q);
+  j["lambda_min_p"] = dfmrac::lambda_min_sym(d.P);
+  j["lambda_max_p"] = dfmrac::lambda_max_sym(d.P);
+  j["w_star"] = w_star;
+  j["delta_star"] = d.delta_star;
+  j["c1"] = b.c1;
+  j["c2"] = b.c2;
+  j["c3"] = b.c3;
+  j["d"] = b.d;
+  j["psi1"] = b.psi1;
+  j["psi2"] = b.psi2;
+  j["psi3"] = b.psi3;
+  j["r"] = b.r;
+  j["r_printed"] = b.r_printed;
+  j["eta"] = b.eta;
+  j["cr_printed"] = b.cr_printed;
+  j["cr_ecr1"] = b.cr_ecr1;
+  j["cr_ecr2"] = b.cr_ecr2;
+  j["psi1_inf"] = dfmrac::psi1_infimum(d);
+  j["rigorous_e_bound"] = rb.e_bound;
+  j["rigorous_lambda"] = rb.lambda;
+  j["rigorous_kappa"] = rb.kappa;
+  auto tight = [](const dfmrac::TightestBound& t) {
+    return nlohmann::ordered_json{{"value", t.value}, {"gamma1", t.at.gamma1}, {"alpha", t.at.alpha}, {"evaluations", t.evaluations}};
+  };
+  j["tightest"] = {{"psi1", tight(t1)}, {"psi2", tight(t2)}, {"r", tight(tr)}};
+  if (a.r_star > 0.0) {
+    const dfmrac::Remark5 r5 = dfmrac::remark5(d, b, a.r_star);
+    j["remark5"] = {{"r_star", a.r_star},
+                    {"r_star_min_printed", r5.r_star_min_printed},
+                    {"r_star_min_sufficient", r5.r_star_min_sufficient},
+                    {"beta_lower_printed", r5.beta_lower_printed},
+                    {"gamma2_upper_printed", r5.gamma2_upper_printed},
+                    {"beta_at_most_lambda_min_p", r5.beta_at_most_lambda_min_p},
+                    {"satisfied", a.r_star > r5.r_star_min_sufficient}};
+  }
+  if (theorem3) {
+    const double s_star = mod == dfmrac::LawOptions::Modification::kSigma ? 1.0 : p.basis.jacobian_bound();
+    const double dS = dfmrac::theorem3_d(b.d, p.law.kappa, s_star, w_star);
+    j["theorem3"] = {{"modification", dfmrac::LawOptions::modification_name(mod)},
+                     {"s_star", s_star},
+                     {"kappa", p.law.kappa},
+                     {"d_s", dS},
+                     {"psi1_s", std::sqrt(dS / b.c1)}};
+  }
+  if (a.json) {
+    std::printf("%s\n", j.dump(2).c_str());
+    return 0;
+  }
+  std::printf("bounds for %s at (gamma1, alpha) = (%.6g, %.6g) [%s]\n", scenario.c_str(), b.gamma1, b.alpha,
+              a.gamma1 > 0.0 ? "given" : "argmin r");
+  std::printf("  delta* = %.6g (w* = %.6g), gamma2 = %.6g, tau = %.6g s\n", d.delta_star, w_star, d.gamma2, d.tau_s);
+  std::printf("  Psi1 = %.6g   Psi2 = %.6g   Psi3 = %.6g   r = %.6g (without tau: %.6g)\n", b.psi1, b.psi2, b.psi3, b.r,
+              b.r_printed);
+  std::printf("  eta = %.6g   c_r: printed %.6g, E-CR1 %.6g, E-CR2 %.6g\n", b.eta, b.cr_printed, b.cr_ecr1, b.cr_ecr2);
+  std::printf("  inf Psi1 = %.6g; rigorous limsup|e| <= %.6g (lambda = %.6g)\n", dfmrac::psi1_infimum(d), rb.e_bound,
+              rb.lambda);
+  std::printf("  tightest: Psi1 %.6g at (%.4g, %.4g); Psi2 %.6g at (%.4g, %.4g); r %.6g at (%.4g, %.4g)\n", t1.value,
+              t1.at.gamma1, t1.at.alpha, t2.value, t2.at.gamma1, t2.at.alpha, tr.value, tr.at.gamma1, tr.at.alpha);
+  if (theorem3) std::printf("  Theorem 3 (%s): d_S = %.6g, Psi1_S = %.6g\n", dfmrac::LawOptions::modification_name(mod),
+                            j["theorem3"]["d_s"].get<double>(), j["theorem3"]["psi1_s"].get<double>());
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -72,6 +181,15 @@ int main(int argc, char** argv) {
   bat->add_option("--out", out, "Output folder (created if missing)")->capture_default_str();
   bat->add_option("--threads", threads, "OpenMP threads (default: OMP_NUM_THREADS or all cores)");
 
+  BoundsArgs bargs;
+  CLI::App* bnd = app.add_subcommand("bounds", "Theorem 1 / Corollary 1-2 bounds of a DF-MRAC scenario, and the tightest ones");
+  bnd->add_option("scenario", scenario, "Scenario file (TOML)")->required();
+  bnd->add_option("--set", sets, "Override a scenario key (repeatable)");
+  bnd->add_option("--gamma1", bargs.gamma1, "Analysis parameter gamma1 in (lambda_max(omega1'omega1), 1); default: argmin r");
+  bnd->add_option("--alpha", bargs.alpha, "Analysis parameter alpha in (1, 1/gamma1)");
+  bnd->add_option("--r-star", bargs.r_star, "Radius of the largest ball in D_q, for the Remark 5 conditions");
+  bnd->add_flag("--json", bargs.json, "Print JSON instead of the table");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -81,6 +199,7 @@ int main(int argc, char** argv) {
 
   try {
     if (*sim) return cmd_simulate(scenario, sets, out);
+    if (*bnd) return cmd_bounds(scenario, sets, bargs);
     if (*bat) return cmd_batch(batch_file, sets, out, threads, joined_command_line(argc, argv));
   } catch (const dfmrac::InputError& e) {
     std::fprintf(stderr, "dfmrac: %s\n", e.what());

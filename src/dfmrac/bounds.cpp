@@ -1,6 +1,7 @@
 #include "dfmrac/bounds.hpp"
 
 #include <cmath>
+#include <nlopt.hpp>
 #include <sstream>
 
 #include "dfmrac/error.hpp"
@@ -105,6 +106,103 @@ RigorousBound rigorous_bound(const BoundsDesign& d) {
     }
   }
   return rigorous_bound_at(d, best);
+}
+
+Remark5 remark5(const BoundsDesign& d, const Theorem1Bounds& b, double r_star) {
+  const double lpmax = lambda_max_sym(d.P), lpmin = lambda_min_sym(d.P);
+  const double tp2 = d.tau_s * b.psi2 * b.psi2, p1 = lpmax * b.psi1 * b.psi1;
+  Remark5 r;
+  r.r_star_min_printed = std::sqrt(d.gamma2 * p1 + tp2);
+  r.r_star_min_sufficient = std::sqrt(b.alpha * d.gamma2 * p1 + tp2);
+  const double room = r_star * r_star - tp2;
+  r.beta_lower_printed = room > 0.0 ? p1 / room : INFINITY;
+  r.gamma2_upper_printed = room > 0.0 ? room / p1 : 0.0;
+  r.beta_at_most_lambda_min_p = b.beta <= lpmin;
+  return r;
+}
+
+double theorem3_d(double d, double kappa, double s_star, double w_star) { return d + kappa * s_star * w_star * w_star; }
+
+Theorem4Bounds theorem4_bounds(const BoundsDesign& d, const Eigen::VectorXd& lambda, double gamma1, double alpha,
+                               const Eigen::VectorXd& phi, const Eigen::VectorXd& gamma_d,
+                               const Eigen::VectorXd& delta_d, const Eigen::VectorXd& gamma1_i,
+                               const Eigen::VectorXd& alpha_i) {
+  const Theorem1Bounds b = theorem1_bounds(d, gamma1, alpha);
+  const Eigen::Index m = lambda.size();
+  if (phi.size() != m || gamma_d.size() != m || delta_d.size() != m || gamma1_i.size() != m || alpha_i.size() != m)
+    throw InputError("Theorem 4: lambda, phi, gamma_d, delta_d, gamma1_i and alpha_i need one entry per channel");
+  Theorem4Bounds t;
+  // W part in the Lambda-weighted inner product: d_W = beta (alpha + alpha^2/mu) lambda_max(Lambda) delta*^2.
+  t.d_w = b.d * lambda.maxCoeff();
+  for (Eigen::Index i = 0; i < m; ++i) {
+    const double g1 = gamma1_i(i), a = alpha_i(i), p2 = phi(i) * phi(i);
+    std::ostringstream os;
+    if (!(lambda(i) > 0.0)) os << "lambda[" << i << "] = " << lambda(i) << ": need > 0 (eq. 55)";
+    else if (!(gamma_d(i) > 0.0)) os << "gamma_d[" << i << "] = " << gamma_d(i) << ": need > 0 (eq. 59)";
+    else if (!(g1 > p2 && g1 < 1.0)) os << "gamma1_i[" << i << "] = " << g1 << ": need phi^2 = " << p2 << " < gamma1_i < 1";
+    else if (!(a > 1.0 && a < 1.0 / g1)) os << "alpha_i[" << i << "] = " << a << ": need 1 < alpha_i < 1/gamma1_i = " << 1.0 / g1;
+    if (!os.str().empty()) throw InputError("Theorem 4: " + os.str());
+    const double mu = 1.0 / g1 - a;
+    // beta_di = 1/(gamma_di alpha_i): d_i' = beta_di (alpha_i + alpha_i^2/mu_i) lambda_i delta_di^2
+    t.d_input += (a + a * a / mu) / (gamma_d(i) * a) * lambda(i) * delta_d(i) * delta_d(i);
+  }
+  t.psi1 = std::sqrt((t.d_w + t.d_input) / lambda_min_sym(d.Q));
+  return t;
+}
+
+TightestBound tightest_bound(const BoundsDesign& d, const BoundObjective& objective, int max_evaluations) {
+  check_design(d);
+  if (objective.w_psi1 < 0 || objective.w_psi2 < 0 || objective.w_psi3 < 0 || objective.w_r < 0 ||
+      objective.w_psi1 + objective.w_psi2 + objective.w_psi3 + objective.w_r <= 0)
+    throw InputError("bound objective: need weights >= 0, not all zero");
+  const double a = lambda_max_oo(d);
+  struct Ctx {
+    const BoundsDesign* d;
+    const BoundObjective* obj;
+    double a;
+    int evals;
+  } ctx{&d, &objective, a, 0};
+  auto to_params = [](const double* uv, double a0, double& g1, double& al) {
+    g1 = a0 + (1.0 - a0) * uv[0];
+    al = 1.0 + (1.0 / g1 - 1.0) * uv[1];
+  };
+  auto f = [](unsigned, const double* uv, double*, void* data) -> double {
+    auto* c = static_cast<Ctx*>(data);
+    ++c->evals;
+    const double g1 = c->a + (1.0 - c->a) * uv[0];
+    const double al = 1.0 + (1.0 / g1 - 1.0) * uv[1];
+    return (*c->obj)(theorem1_bounds(*c->d, g1, al));
+  };
+  const double eps = 1e-9;
+  const std::vector<double> lo = {eps, eps}, hi = {1.0 - eps, 1.0 - eps};
+  std::vector<double> x = {0.5, 0.5};
+  double best = 0.0;
+  nlopt::opt global(nlopt::GN_DIRECT_L, 2);
+  global.set_lower_bounds(lo);
+  global.set_upper_bounds(hi);
+  global.set_min_objective(f, &ctx);
+  global.set_maxeval(max_evaluations / 2);
+  try {
+    global.optimize(x, best);
+  } catch (const nlopt::roundoff_limited&) {  // x holds the best point found
+  }
+  nlopt::opt local(nlopt::LN_BOBYQA, 2);
+  local.set_lower_bounds(lo);
+  local.set_upper_bounds(hi);
+  local.set_min_objective(f, &ctx);
+  local.set_maxeval(max_evaluations / 2);
+  local.set_xtol_rel(1e-12);
+  try {
+    local.optimize(x, best);
+  } catch (const nlopt::roundoff_limited&) {
+  }
+  TightestBound tb;
+  double g1, al;
+  to_params(x.data(), a, g1, al);
+  tb.at = theorem1_bounds(d, g1, al);
+  tb.value = objective(tb.at);
+  tb.evaluations = ctx.evals;
+  return tb;
 }
 
 }  // namespace dfmrac

@@ -52,4 +52,49 @@ RigorousBound rigorous_bound(const BoundsDesign& d);
 /// Section 4.4 at a given lambda (InputError outside [0, ln(1/a)/tau)).
 RigorousBound rigorous_bound_at(const BoundsDesign& d, double lambda);
 
+/// Remark 5 (spec section 3): how large the ball B_{r*} inside D_q must be.
+struct Remark5 {
+  double r_star_min_printed = 0.0;     ///< "D_q sufficiently large": sqrt(gamma2 lmax(P) Psi1^2 + tau Psi2^2)
+  double r_star_min_sufficient = 0.0;  ///< corrected [E]: sqrt(alpha gamma2 lmax(P) Psi1^2 + tau Psi2^2)
+  double beta_lower_printed = 0.0;     ///< (42) at r* = r_star: lmax(P) Psi1^2 / (r*^2 - tau Psi2^2)
+  double gamma2_upper_printed = 0.0;   ///< (43) at r* = r_star: (r*^2 - tau Psi2^2) / (lmax(P) Psi1^2)
+  bool beta_at_most_lambda_min_p = false;  ///< "lambda_min(P~) = beta" requires beta <= lambda_min(P)
+};
+/// Remark 5 for a design at (gamma1, alpha) and a given r* (the largest ball in D_q; > 0).
+Remark5 remark5(const BoundsDesign& d, const Theorem1Bounds& b, double r_star);
+
+/// Theorem 3 (spec section 7, re-derived): for S symmetric, 0 <= S, ||S||_2 <= s*, (30) holds with
+/// c1, c2, c3 unchanged and d_S = d + kappa s* w*^2. s* = 1 for sigma-mod, sup ||sigma_x||^2 for
+/// ALR, and the projection bound on |e| for e-mod (Remark 9: e-mod needs a projection).
+double theorem3_d(double d, double kappa, double s_star, double w_star);
+
+/// Theorem 4 (spec section 8) for input uncertainty Lambda = diag(lambda_i), with the same
+/// (gamma1, alpha) for W and per-channel (gamma1_i, alpha_i) for d_hat_i. Psi1 = sqrt((d_W +
+/// sum d_i)/lambda_min(Q)). delta_d[i] bounds |d_i(t) - phi_i d_i(t - tau_d)|.
+struct Theorem4Bounds {
+  double d_w = 0.0, d_input = 0.0, psi1 = 0.0;
+};
+Theorem4Bounds theorem4_bounds(const BoundsDesign& d, const Eigen::VectorXd& lambda, double gamma1, double alpha,
+                               const Eigen::VectorXd& phi, const Eigen::VectorXd& gamma_d,
+                               const Eigen::VectorXd& delta_d, const Eigen::VectorXd& gamma1_i,
+                               const Eigen::VectorXd& alpha_i);
+
+/// What the tightest-bound search minimises over (gamma1, alpha).
+struct BoundObjective {
+  double w_psi1 = 1.0, w_psi2 = 0.0, w_psi3 = 0.0, w_r = 0.0;  ///< weights of a mix; >= 0, not all 0
+  double operator()(const Theorem1Bounds& b) const {
+    return w_psi1 * b.psi1 + w_psi2 * b.psi2 + w_psi3 * b.psi3 + w_r * b.r;
+  }
+};
+
+struct TightestBound {
+  Theorem1Bounds at;   ///< the bounds at the minimiser
+  double value = 0.0;  ///< objective there
+  int evaluations = 0;
+};
+/// Minimises the objective over gamma1 in (lambda_max(Omega1'Omega1), 1), alpha in (1, 1/gamma1)
+/// with NLopt (DIRECT-L globally, then BOBYQA from its best point), on the unit square
+/// gamma1 = a + (1 - a) u, alpha = 1 + (1/gamma1 - 1) v, u, v in [eps, 1 - eps].
+TightestBound tightest_bound(const BoundsDesign& d, const BoundObjective& objective, int max_evaluations = 4000);
+
 }  // namespace dfmrac

@@ -102,41 +102,6 @@ std::string trajectory_csv(const Problem& p, const SimulationResult& res) {
   return out;
 }
 
-BoundReport bound_report(const Problem& p) {
-  BoundReport br;
-  auto no = [&](const char* why) {
-    br.reason = why;
-    return br;
-  };
-  if (p.law.kind != LawOptions::Kind::kDfmrac) return no("law.kind is not dfmrac");
-  if (p.law.modification != LawOptions::Modification::kNone) return no("Theorem 1 bounds are for the original law (no modification)");
-  if (p.law.input_law) return no("the input-uncertainty law is on (Theorem 4 constants not reported here)");
-  if ((p.lambda.array() != 1.0).any()) return no("plant.lambda is not 1 (Theorem 1 assumes no input uncertainty)");
-  if (p.unmatched.cwiseAbs().maxCoeff() > 0.0 || p.bias.cwiseAbs().maxCoeff() > 0.0)
-    return no("the plant has a bias or an unmatched term outside W(t)' sigma(x)");
-  if ((p.law.gamma2.array() != p.law.gamma2(0)).any()) return no("law.dfmrac.gamma2 is not a scalar");
-  const Eigen::MatrixXd& O = p.law.omega1;
-  if (!(norm2(O) < 1.0)) return no("omega1 = I (Theorem 2 mode): the Theorem 1 bounds need ||omega1|| < 1");
-  br.applicable = true;
-  br.w_star = p.W0.norm() * p.w_signal.bound();
-  BoundsDesign d;
-  d.omega1 = O;
-  d.gamma2 = p.law.gamma2(0);
-  d.tau_s = p.law.tau_s;
-  d.Q = p.law.Q;
-  d.P = p.P;
-  // For a constant W the exact value ||(I - Omega1) W|| replaces the spectral bound (22).
-  d.delta_star = p.w_signal.kind == Signal::Kind::kConstant
-                     ? ((Eigen::MatrixXd::Identity(O.rows(), O.cols()) - O) * p.W0 * p.w_signal.amplitude).norm()
-                     : BoundsDesign::delta_star_spectral(O, br.w_star);
-  br.delta_star = d.delta_star;
-  br.psi1_inf = psi1_infimum(d);
-  const RigorousBound rb = rigorous_bound(d);
-  br.rigorous_lambda = rb.lambda;
-  br.rigorous_e_bound = rb.e_bound;
-  return br;
-}
-
 std::string summary_json(const Problem& p, const SimulationResult& res, const std::string& source,
                          const std::vector<std::string>& overrides) {
   using nlohmann::ordered_json;

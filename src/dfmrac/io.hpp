@@ -6,6 +6,7 @@
 
 #include "dfmrac/problem.hpp"
 #include "dfmrac/simulator.hpp"
+#include "dfmrac/analysis.hpp"
 
 namespace dfmrac {
 
@@ -40,14 +41,5 @@ std::string summary_json(const Problem& p, const SimulationResult& res, const st
 /// Writes DIR/trajectory.csv and DIR/summary.json together.
 void write_simulation(const std::string& dir, const Problem& p, const SimulationResult& res,
                       const std::string& source, const std::vector<std::string>& overrides);
-
-/// Whether the spec's bounds (Theorem 1, section 4.4) apply to this problem, and their values.
-struct BoundReport {
-  bool applicable = false;
-  std::string reason;  ///< why not, when not applicable
-  double w_star = 0.0, delta_star = 0.0, psi1_inf = 0.0;
-  double rigorous_lambda = 0.0, rigorous_e_bound = 0.0;
-};
-BoundReport bound_report(const Problem& p);
 
 }  // namespace dfmrac

@@ -1,0 +1,49 @@
+#include "dfmrac/analysis.hpp"
+
+#include "dfmrac/linalg.hpp"
+
+namespace dfmrac {
+
+double weight_bound(const Problem& p) { return p.W0.norm() * p.w_signal.bound(); }
+
+bool theorem1_design(const Problem& p, BoundsDesign& d, std::string& why_not) {
+  auto no = [&](const char* why) {
+    why_not = why;
+    return false;
+  };
+  if (p.law.kind != LawOptions::Kind::kDfmrac) return no("law.kind is not dfmrac");
+  if (p.law.modification != LawOptions::Modification::kNone)
+    return no("Theorem 1 bounds are for the original law (no modification)");
+  if (p.law.input_law) return no("the input-uncertainty law is on (Theorem 4 constants not reported here)");
+  if ((p.lambda.array() != 1.0).any()) return no("plant.lambda is not 1 (Theorem 1 assumes no input uncertainty)");
+  if (p.unmatched.cwiseAbs().maxCoeff() > 0.0 || p.bias.cwiseAbs().maxCoeff() > 0.0)
+    return no("the plant has a bias or an unmatched term outside W(t)' sigma(x)");
+  if ((p.law.gamma2.array() != p.law.gamma2(0)).any()) return no("law.dfmrac.gamma2 is not a scalar");
+  const Eigen::MatrixXd& O = p.law.omega1;
+  if (!(norm2(O) < 1.0)) return no("omega1 = I (Theorem 2 mode): the Theorem 1 bounds need ||omega1|| < 1");
+  d.omega1 = O;
+  d.gamma2 = p.law.gamma2(0);
+  d.tau_s = p.law.tau_s;
+  d.Q = p.law.Q;
+  d.P = p.P;
+  d.delta_star = p.w_signal.kind == Signal::Kind::kConstant
+                     ? ((Eigen::MatrixXd::Identity(O.rows(), O.cols()) - O) * p.W0 * p.w_signal.amplitude).norm()
+                     : BoundsDesign::delta_star_spectral(O, weight_bound(p));
+  return true;
+}
+
+BoundReport bound_report(const Problem& p) {
+  BoundReport br;
+  BoundsDesign d;
+  if (!theorem1_design(p, d, br.reason)) return br;
+  br.applicable = true;
+  br.w_star = weight_bound(p);
+  br.delta_star = d.delta_star;
+  br.psi1_inf = psi1_infimum(d);
+  const RigorousBound rb = rigorous_bound(d);
+  br.rigorous_lambda = rb.lambda;
+  br.rigorous_e_bound = rb.e_bound;
+  return br;
+}
+
+}  // namespace dfmrac

@@ -1,0 +1,29 @@
+#pragma once
+// The bridge from a scenario's Problem to the bounds of bounds.hpp: which theorem applies to it,
+// with which design constants.
+#include <string>
+
+#include "dfmrac/bounds.hpp"
+#include "dfmrac/problem.hpp"
+
+namespace dfmrac {
+
+/// w* = ||W0||_F sup|w(t)|, the bound of Assumption 3 for W(t) = W0 w(t).
+double weight_bound(const Problem& p);
+
+/// The Theorem 1 design of a DF-MRAC problem. Returns false, with the reason, when Theorem 1 does
+/// not apply: another law, a modification row, the input law, Lambda != I, a bias or unmatched
+/// term, a non-scalar gamma2, or Omega1 = I. For a constant W, delta* is the exact
+/// ||(I - Omega1) W||; otherwise the spectral bound (22).
+bool theorem1_design(const Problem& p, BoundsDesign& design, std::string& why_not);
+
+/// What summary.json reports.
+struct BoundReport {
+  bool applicable = false;
+  std::string reason;  ///< why not, when not applicable
+  double w_star = 0.0, delta_star = 0.0, psi1_inf = 0.0;
+  double rigorous_lambda = 0.0, rigorous_e_bound = 0.0;
+};
+BoundReport bound_report(const Problem& p);
+
+}  // namespace dfmrac
