@@ -16,6 +16,7 @@
 #include "dfmrac/io.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
+#include "dfmrac/study.hpp"
 #include "dfmrac/version.hpp"
 
 namespace {
@@ -181,6 +182,15 @@ int main(int argc, char** argv) {
   bat->add_option("--out", out, "Output folder (created if missing)")->capture_default_str();
   bat->add_option("--threads", threads, "OpenMP threads (default: OMP_NUM_THREADS or all cores)");
 
+  std::string study_file, study_out;
+  dfmrac::StudyRunOptions sopt;
+  CLI::App* stu = app.add_subcommand("study", "Evaluate a sweep study over a grid, in parallel, streamed to CSV");
+  stu->add_option("file", study_file, "Study file (TOML)")->required();
+  stu->add_option("--out", study_out, "CSV to write (default: out/<study name>.csv)");
+  stu->add_option("--threads", sopt.threads, "OpenMP threads (default: OMP_NUM_THREADS or all cores)");
+  stu->add_flag("--resume", sopt.resume, "Continue an interrupted run from its .partial file");
+  stu->add_flag("!--progress", sopt.progress, "Do not print progress on stderr");
+
   BoundsArgs bargs;
   CLI::App* bnd = app.add_subcommand("bounds", "Theorem 1 / Corollary 1-2 bounds of a DF-MRAC scenario, and the tightest ones");
   bnd->add_option("scenario", scenario, "Scenario file (TOML)")->required();
@@ -200,6 +210,13 @@ int main(int argc, char** argv) {
   try {
     if (*sim) return cmd_simulate(scenario, sets, out);
     if (*bnd) return cmd_bounds(scenario, sets, bargs);
+    if (*stu) {
+      const dfmrac::StudySpec spec = dfmrac::load_study(study_file);
+      const std::string out_csv = study_out.empty() ? "out/" + spec.name + ".csv" : study_out;
+      const long n = dfmrac::run_study(spec, out_csv, sopt);
+      std::printf("%s: %ld of %ld points evaluated; wrote %s\n", spec.name.c_str(), n, spec.points(), out_csv.c_str());
+      return 0;
+    }
     if (*bat) return cmd_batch(batch_file, sets, out, threads, joined_command_line(argc, argv));
   } catch (const dfmrac::InputError& e) {
     std::fprintf(stderr, "dfmrac: %s\n", e.what());

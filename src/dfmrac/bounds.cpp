@@ -27,37 +27,46 @@ void check_design(const BoundsDesign& d) {
 }
 }  // namespace
 
-Theorem1Bounds theorem1_bounds(const BoundsDesign& d, double gamma1, double alpha) {
-  check_design(d);
-  const double a = lambda_max_oo(d);
-  std::ostringstream os;
-  if (!(gamma1 > a && gamma1 < 1.0)) {
-    os << "gamma1 = " << gamma1 << ": need lambda_max(omega1' omega1) = " << a << " < gamma1 < 1";
+DesignScalars DesignScalars::of(const BoundsDesign& d) {
+  return {lambda_min_sym(d.Q), lambda_min_sym(d.P), lambda_max_sym(d.P), lambda_max_oo(d),
+          d.gamma2, d.tau_s, d.delta_star};
+}
+
+const char* theorem1_domain_error(const DesignScalars& d, double gamma1, double alpha) {
+  if (!(d.gamma2 > 0.0)) return "need gamma2 > 0 (eq. 21)";
+  if (!(d.a < 1.0)) return "need lambda_max(omega1' omega1) < 1 (eq. 20)";
+  if (!(d.tau_s > 0.0)) return "need tau > 0 (eq. 19)";
+  if (!(gamma1 > d.a && gamma1 < 1.0)) return "need lambda_max(omega1' omega1) < gamma1 < 1";
+  if (!(alpha > 1.0 && alpha < 1.0 / gamma1)) return "need 1 < alpha < 1/gamma1";
+  return nullptr;
+}
+
+Theorem1Bounds theorem1_bounds(const DesignScalars& d, double gamma1, double alpha) {
+  if (const char* err = theorem1_domain_error(d, gamma1, alpha)) {
+    std::ostringstream os;
+    os << "(gamma1, alpha) = (" << gamma1 << ", " << alpha << ") with gamma2 = " << d.gamma2
+       << ", lambda_max(omega1' omega1) = " << d.a << ": " << err;
+    if (!(gamma1 > d.a && gamma1 < 1.0)) os << " (gamma1 = " << gamma1 << ")";
+    else if (!(alpha > 1.0 && alpha < 1.0 / gamma1)) os << " (alpha = " << alpha << ", 1/gamma1 = " << 1.0 / gamma1 << ")";
     throw InputError(os.str());
   }
-  if (!(alpha > 1.0 && alpha < 1.0 / gamma1)) {
-    os << "alpha = " << alpha << ": need 1 < alpha < 1/gamma1 = " << 1.0 / gamma1;
-    throw InputError(os.str());
-  }
-  const Eigen::Index s = d.omega1.rows();
   Theorem1Bounds b{};
   b.gamma1 = gamma1;
   b.alpha = alpha;
   b.mu = 1.0 / gamma1 - alpha;
   b.rho = alpha - 1.0;
   b.beta = 1.0 / (d.gamma2 * alpha);
-  const double lq = lambda_min_sym(d.Q), lpmin = lambda_min_sym(d.P), lpmax = lambda_max_sym(d.P);
+  const double lq = d.lambda_min_q;
   b.c1 = lq;
   b.c2 = b.beta * b.rho;
-  b.c3 = lambda_min_sym(gamma1 * Eigen::MatrixXd::Identity(s, s) - d.omega1.transpose() * d.omega1) /
-         (gamma1 * d.gamma2 * alpha);
+  b.c3 = (gamma1 - d.a) / (gamma1 * d.gamma2 * alpha);
   b.d = d.delta_star * d.delta_star / (gamma1 * d.gamma2 * b.mu);
   b.psi1 = std::sqrt(b.d / b.c1);
   b.psi2 = std::sqrt(b.d / b.c2);
   b.psi3 = std::sqrt(b.d / b.c3);
-  const double ptilde_min = std::min(lpmin, b.beta), ptilde_max = std::max(lpmax, b.beta);
-  b.r = std::sqrt((lpmax * b.psi1 * b.psi1 + b.beta * d.tau_s * b.psi2 * b.psi2) / ptilde_min);
-  b.r_printed = std::sqrt((lpmax * b.psi1 * b.psi1 + b.beta * b.psi2 * b.psi2) / ptilde_min);
+  const double ptilde_min = std::min(d.lambda_min_p, b.beta), ptilde_max = std::max(d.lambda_max_p, b.beta);
+  b.r = std::sqrt((d.lambda_max_p * b.psi1 * b.psi1 + b.beta * d.tau_s * b.psi2 * b.psi2) / ptilde_min);
+  b.r_printed = std::sqrt((d.lambda_max_p * b.psi1 * b.psi1 + b.beta * b.psi2 * b.psi2) / ptilde_min);
   b.eta = b.beta * b.rho / lq;
   b.cr_printed = b.eta / (2.0 * (1.0 + b.eta) * ptilde_max * b.psi1 * b.psi1);
   b.cr_ecr1 = lq * b.eta / (2.0 * (1.0 + b.eta) * ptilde_max);
@@ -65,14 +74,21 @@ Theorem1Bounds theorem1_bounds(const BoundsDesign& d, double gamma1, double alph
   return b;
 }
 
-double psi1_infimum(const BoundsDesign& d) {
+Theorem1Bounds theorem1_bounds(const BoundsDesign& d, double gamma1, double alpha) {
   check_design(d);
-  return d.delta_star / std::sqrt(d.gamma2 * lambda_min_sym(d.Q) * (1.0 - lambda_max_oo(d)));
+  return theorem1_bounds(DesignScalars::of(d), gamma1, alpha);
 }
 
-RigorousBound rigorous_bound_at(const BoundsDesign& d, double lambda) {
+double psi1_infimum(const DesignScalars& d) {
+  return d.delta_star / std::sqrt(d.gamma2 * d.lambda_min_q * (1.0 - d.a));
+}
+double psi1_infimum(const BoundsDesign& d) {
   check_design(d);
-  const double a = lambda_max_oo(d);
+  return psi1_infimum(DesignScalars::of(d));
+}
+
+RigorousBound rigorous_bound_at(const DesignScalars& d, double lambda) {
+  const double a = d.a;
   const double lam_sup = a > 0.0 ? std::log(1.0 / a) / d.tau_s : INFINITY;
   if (!(lambda >= 0.0 && lambda < lam_sup)) {
     std::ostringstream os;
@@ -81,16 +97,19 @@ RigorousBound rigorous_bound_at(const BoundsDesign& d, double lambda) {
   }
   RigorousBound rb;
   rb.lambda = lambda;
-  rb.kappa = std::min(lambda_min_sym(d.Q) / lambda_max_sym(d.P), lambda);
+  rb.kappa = std::min(d.lambda_min_q / d.lambda_max_p, lambda);
   rb.d = d.delta_star * d.delta_star / (d.gamma2 * (1.0 - a * std::exp(lambda * d.tau_s)));
-  rb.e_bound = rb.kappa > 0.0 ? std::sqrt(rb.d / (rb.kappa * lambda_min_sym(d.P))) : INFINITY;
+  rb.e_bound = rb.kappa > 0.0 ? std::sqrt(rb.d / (rb.kappa * d.lambda_min_p)) : INFINITY;
   return rb;
 }
-
-RigorousBound rigorous_bound(const BoundsDesign& d) {
+RigorousBound rigorous_bound_at(const BoundsDesign& d, double lambda) {
   check_design(d);
-  const double a = lambda_max_oo(d);
-  const double lqp = lambda_min_sym(d.Q) / lambda_max_sym(d.P);
+  return rigorous_bound_at(DesignScalars::of(d), lambda);
+}
+
+RigorousBound rigorous_bound(const DesignScalars& d) {
+  const double a = d.a;
+  const double lqp = d.lambda_min_q / d.lambda_max_p;
   // d/kappa is minimised where kappa = lambda <= lqp and g(lambda) = lambda (1 - a e^{lambda tau})
   // is largest: g'(lambda) = 1 - a e^{lambda tau}(1 + lambda tau) decreases, so bisect its root.
   double best = lqp;
@@ -106,6 +125,10 @@ RigorousBound rigorous_bound(const BoundsDesign& d) {
     }
   }
   return rigorous_bound_at(d, best);
+}
+RigorousBound rigorous_bound(const BoundsDesign& d) {
+  check_design(d);
+  return rigorous_bound(DesignScalars::of(d));
 }
 
 Remark5 remark5(const BoundsDesign& d, const Theorem1Bounds& b, double r_star) {
@@ -152,16 +175,22 @@ Theorem4Bounds theorem4_bounds(const BoundsDesign& d, const Eigen::VectorXd& lam
 
 TightestBound tightest_bound(const BoundsDesign& d, const BoundObjective& objective, int max_evaluations) {
   check_design(d);
+  return tightest_bound(DesignScalars::of(d), objective, max_evaluations);
+}
+
+TightestBound tightest_bound(const DesignScalars& ds, const BoundObjective& objective, int max_evaluations) {
+  if (const char* err = theorem1_domain_error(ds, 0.5 * (ds.a + 1.0), 1.0 + 0.5 * (2.0 / (ds.a + 1.0) - 1.0)))
+    throw InputError(std::string("tightest bound: ") + err);
   if (objective.w_psi1 < 0 || objective.w_psi2 < 0 || objective.w_psi3 < 0 || objective.w_r < 0 ||
       objective.w_psi1 + objective.w_psi2 + objective.w_psi3 + objective.w_r <= 0)
     throw InputError("bound objective: need weights >= 0, not all zero");
-  const double a = lambda_max_oo(d);
+  const double a = ds.a;
   struct Ctx {
-    const BoundsDesign* d;
+    const DesignScalars* d;
     const BoundObjective* obj;
     double a;
     int evals;
-  } ctx{&d, &objective, a, 0};
+  } ctx{&ds, &objective, a, 0};
   auto to_params = [](const double* uv, double a0, double& g1, double& al) {
     g1 = a0 + (1.0 - a0) * uv[0];
     al = 1.0 + (1.0 / g1 - 1.0) * uv[1];
@@ -199,7 +228,7 @@ TightestBound tightest_bound(const BoundsDesign& d, const BoundObjective& object
   TightestBound tb;
   double g1, al;
   to_params(x.data(), a, g1, al);
-  tb.at = theorem1_bounds(d, g1, al);
+  tb.at = theorem1_bounds(ds, g1, al);
   tb.value = objective(tb.at);
   tb.evaluations = ctx.evals;
   return tb;

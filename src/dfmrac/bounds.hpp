@@ -30,6 +30,14 @@ struct BoundsDesign {
   static double delta_star_spectral(const Eigen::MatrixXd& omega1, double w_star);
 };
 
+/// The scalars every closed form needs: lambda_min(Q), lambda_min/max(P), a = lambda_max(Omega1'
+/// Omega1) (so lambda_min(gamma1 I - Omega1'Omega1) = gamma1 - a), gamma2, tau, delta*. A sweep
+/// computes them once per design, then each point is plain arithmetic.
+struct DesignScalars {
+  double lambda_min_q, lambda_min_p, lambda_max_p, a, gamma2, tau_s, delta_star;
+  static DesignScalars of(const BoundsDesign& d);
+};
+
 struct Theorem1Bounds {
   double gamma1, alpha, mu, rho, beta;
   double c1, c2, c3, d;
@@ -40,17 +48,23 @@ struct Theorem1Bounds {
 
 /// Throws InputError naming the violated condition when (gamma1, alpha) is outside the domain.
 Theorem1Bounds theorem1_bounds(const BoundsDesign& d, double gamma1, double alpha);
+Theorem1Bounds theorem1_bounds(const DesignScalars& d, double gamma1, double alpha);
+/// The same without exceptions: returns the failed condition, or nullptr when in the domain.
+const char* theorem1_domain_error(const DesignScalars& d, double gamma1, double alpha);
 
 /// inf over (gamma1, alpha) of Psi1: delta*/sqrt(gamma2 lambda_min(Q) (1 - lambda_max(Omega1'Omega1))).
 double psi1_infimum(const BoundsDesign& d);
+double psi1_infimum(const DesignScalars& d);
 
 struct RigorousBound {
   double lambda = 0.0, kappa = 0.0, d = 0.0, e_bound = 0.0;
 };
 /// Section 4.4 with the best lambda (maximises kappa (1 - a e^{lambda tau})).
 RigorousBound rigorous_bound(const BoundsDesign& d);
+RigorousBound rigorous_bound(const DesignScalars& d);
 /// Section 4.4 at a given lambda (InputError outside [0, ln(1/a)/tau)).
 RigorousBound rigorous_bound_at(const BoundsDesign& d, double lambda);
+RigorousBound rigorous_bound_at(const DesignScalars& d, double lambda);
 
 /// Remark 5 (spec section 3): how large the ball B_{r*} inside D_q must be.
 struct Remark5 {
@@ -96,5 +110,6 @@ struct TightestBound {
 /// with NLopt (DIRECT-L globally, then BOBYQA from its best point), on the unit square
 /// gamma1 = a + (1 - a) u, alpha = 1 + (1/gamma1 - 1) v, u, v in [eps, 1 - eps].
 TightestBound tightest_bound(const BoundsDesign& d, const BoundObjective& objective, int max_evaluations = 4000);
+TightestBound tightest_bound(const DesignScalars& d, const BoundObjective& objective, int max_evaluations = 4000);
 
 }  // namespace dfmrac

@@ -119,7 +119,10 @@ std::string summary_json(const Problem& p, const SimulationResult& res, const st
                   {"rms_e", res.metrics.rms_e},
                   {"max_e_last_half", res.metrics.max_e_last_half},
                   {"max_u", res.metrics.max_u},
-                  {"tv_u", res.metrics.tv_u}};
+                  {"tv_u", res.metrics.tv_u},
+                  {"tail_start_s", p.run.tail_start_s},
+                  {"max_e_tail", res.metrics.max_e_tail},
+                  {"max_w_tilde_tail", res.metrics.max_w_tilde_tail}};
   const BoundReport br = bound_report(p);
   if (br.applicable) {
     j["bounds"] = {{"w_star", br.w_star},

@@ -364,6 +364,13 @@ class Kernel {
     mt.max_u = st.u.cwiseAbs().maxCoeff();
     VecM u_prev = st.u;
     const long half = (K + 1) / 2;  // grid points k >= K/2 form the last half
+    const long tail = static_cast<long>(std::ceil(p.run.tail_start_s / md.h - 1e-9));
+    auto tail_metrics = [&](double t) {
+      mt.max_e_tail = std::max(mt.max_e_tail, st.e.norm());
+      st.wtrue = md.W0 * md.w_signal(t) - st.what;
+      mt.max_w_tilde_tail = std::max(mt.max_w_tilde_tail, st.wtrue.norm());
+    };
+    if (tail <= 0) tail_metrics(0.0);
 
     for (long k = 0; k < K; ++k) {
       const double t1 = static_cast<double>(k + 1) * md.h;
@@ -383,6 +390,7 @@ class Kernel {
       ++points;
       mt.max_e = std::max(mt.max_e, en);
       if (k + 1 >= half) mt.max_e_last_half = std::max(mt.max_e_last_half, en);
+      if (k + 1 >= tail) tail_metrics(t1);
       mt.max_u = std::max(mt.max_u, st.u.cwiseAbs().maxCoeff());
       mt.tv_u += (st.u - u_prev).cwiseAbs().sum();
       u_prev = st.u;

@@ -163,6 +163,10 @@ void Problem::validate() {
   if (!(run.divergence_limit > 0.0))
     throw InputError("run.divergence_limit = " + num(run.divergence_limit) + ": need > 0");
   need_nonnegative(run.record_every_s, "run.record_every_s");
+  if (run.tail_start_s < 0.0) run.tail_start_s = 0.5 * run.duration_s;
+  if (!(run.tail_start_s <= run.duration_s))
+    throw InputError("run.tail_start_s = " + num(run.tail_start_s) + ": need 0 <= tail_start_s <= run.duration_s = " +
+                     num(run.duration_s));
   if (run.record_every_s > 0.0) whole_steps(run.record_every_s, run.step_s, "run.record_every_s");
 
   // Nominal controller

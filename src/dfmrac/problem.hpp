@@ -58,6 +58,7 @@ struct RunOptions {
   double step_s = 1e-3;
   double divergence_limit = 1e6;  ///< a run ends as diverged when ||x||_inf exceeds this
   double record_every_s = 0.0;    ///< trajectory sampling; 0 records every step
+  double tail_start_s = -1.0;     ///< start of the "tail" for max_e_tail, max_w_tilde_tail; < 0: duration / 2
 };
 
 struct Problem {

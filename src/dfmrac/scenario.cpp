@@ -40,6 +40,7 @@ Signal read_signal(const toml::node& node, const std::string& key) {
     case Signal::Kind::kChirp: allowed.insert(allowed.end(), {"f0_rad_s", "f1_rad_s", "sweep_s"}); break;
     case Signal::Kind::kNoise: allowed.insert(allowed.end(), {"hold_s", "seed"}); break;
     case Signal::Kind::kDoublet: allowed.insert(allowed.end(), {"time_s", "width_s"}); break;
+    case Signal::Kind::kPiecewise: allowed.insert(allowed.end(), {"hold_s", "values"}); break;
   }
   TableReader r(*t, key, allowed);
   s.amplitude = r.number("amplitude", s.amplitude);
@@ -55,6 +56,8 @@ Signal read_signal(const toml::node& node, const std::string& key) {
   const long seed = r.integer("seed", 1);
   if (seed < 0) throw InputError(key + ".seed = " + std::to_string(seed) + ": need an integer >= 0");
   s.seed = static_cast<std::uint64_t>(seed);
+  const Eigen::VectorXd v = r.vector("values");
+  s.values.assign(v.data(), v.data() + v.size());
   return s;
 }
 
@@ -224,11 +227,14 @@ Problem build(const toml::table& root) {
   }
 
   if (const toml::table* t = top.table("run")) {
-    TableReader r(*t, "run", {"duration_s", "step_s", "divergence_limit", "record_every_s"});
+    TableReader r(*t, "run", {"duration_s", "step_s", "divergence_limit", "record_every_s", "tail_start_s"});
     p.run.duration_s = r.number("duration_s", p.run.duration_s);
     p.run.step_s = r.number("step_s", p.run.step_s);
     p.run.divergence_limit = r.number("divergence_limit", p.run.divergence_limit);
     p.run.record_every_s = r.number("record_every_s", p.run.record_every_s);
+    p.run.tail_start_s = r.number("tail_start_s", p.run.tail_start_s);
+    if (r.has("tail_start_s") && p.run.tail_start_s < 0.0)
+      throw InputError("run.tail_start_s = " + std::to_string(p.run.tail_start_s) + ": need >= 0");
   }
   p.validate();
   return p;

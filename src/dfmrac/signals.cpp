@@ -15,7 +15,12 @@ double hash_uniform(std::uint64_t seed, std::uint64_t index) {
   return static_cast<double>(z >> 11) * 0x1.0p-53;
 }
 
-double Signal::bound() const { return std::fabs(amplitude); }
+double Signal::bound() const {
+  if (kind != Kind::kPiecewise) return std::fabs(amplitude);
+  double m = 0.0;
+  for (double v : values) m = std::max(m, std::fabs(v));
+  return std::fabs(amplitude) * m;
+}
 
 namespace {
 void need_positive(double v, const std::string& key, const char* field) {
@@ -48,6 +53,16 @@ void Signal::validate(const std::string& key) const {
       break;
     case Kind::kNoise: need_positive(hold_s, key, "hold_s"); break;
     case Kind::kDoublet: need_positive(width_s, key, "width_s"); break;
+    case Kind::kPiecewise:
+      need_positive(hold_s, key, "hold_s");
+      if (values.empty()) throw InputError(key + ".values: need at least one value");
+      for (std::size_t i = 0; i < values.size(); ++i)
+        if (!std::isfinite(values[i])) {
+          std::ostringstream os;
+          os << key << ".values[" << i << "] = " << values[i] << ": need a finite number";
+          throw InputError(os.str());
+        }
+      break;
     default: break;
   }
 }
@@ -60,8 +75,9 @@ Signal::Kind Signal::kind_from_string(const std::string& name, const std::string
   if (name == "chirp") return Kind::kChirp;
   if (name == "noise") return Kind::kNoise;
   if (name == "doublet") return Kind::kDoublet;
+  if (name == "piecewise") return Kind::kPiecewise;
   throw InputError(key + ".kind = \"" + name +
-                   "\": unknown signal (allowed: constant, step, square, sine, chirp, noise, doublet)");
+                   "\": unknown signal (allowed: constant, step, square, sine, chirp, noise, doublet, piecewise)");
 }
 
 const char* Signal::kind_name(Kind k) {
@@ -73,6 +89,7 @@ const char* Signal::kind_name(Kind k) {
     case Kind::kChirp: return "chirp";
     case Kind::kNoise: return "noise";
     case Kind::kDoublet: return "doublet";
+    case Kind::kPiecewise: return "piecewise";
   }
   return "?";
 }

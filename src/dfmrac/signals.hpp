@@ -9,16 +9,18 @@
 //   noise     a (2 u_k - 1), u_k ~ U[0,1) i.i.d., held on [k h, (k+1) h); u_k is a pure
 //             function of (seed, k), so a run is the same on every machine and thread count
 //   doublet   +a on [t0, t0 + w), -a on [t0 + w, t0 + 2 w), 0 elsewhere
+//   piecewise a v_k on [k h, (k+1) h), k = 0..K-1, and a v_{K-1} after (the worst-case search)
 //
 // A Signal is an immutable value; evaluation is const and allocation-free.
 #include <cmath>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace dfmrac {
 
 struct Signal {
-  enum class Kind { kConstant, kStep, kSquare, kSine, kChirp, kNoise, kDoublet };
+  enum class Kind { kConstant, kStep, kSquare, kSine, kChirp, kNoise, kDoublet, kPiecewise };
   Kind kind = Kind::kConstant;
   double amplitude = 1.0;
   double time_s = 0.0;      ///< step time, doublet start
@@ -31,6 +33,7 @@ struct Signal {
   double hold_s = 0.05;     ///< noise sample-and-hold interval
   double width_s = 1.0;     ///< doublet half-width
   std::uint64_t seed = 1;   ///< noise seed
+  std::vector<double> values;  ///< piecewise values v_k (hold_s each)
 
   double operator()(double t) const;
   /// sup_t |s(t)|; used for w* in the bounds.
@@ -71,6 +74,12 @@ inline double Signal::operator()(double t) const {
     case Kind::kDoublet:
       if (t < time_s || t >= time_s + 2.0 * width_s) return 0.0;
       return t < time_s + width_s ? amplitude : -amplitude;
+    case Kind::kPiecewise: {
+      const double k = std::floor(t / hold_s);
+      const std::size_t last = values.size() - 1;
+      const std::size_t i = k <= 0.0 ? 0 : k >= static_cast<double>(last) ? last : static_cast<std::size_t>(k);
+      return amplitude * values[i];
+    }
   }
   return 0.0;
 }

@@ -20,6 +20,8 @@ struct Metrics {
   double max_e_last_half = 0.0;  ///< max |e(t)| for t >= duration / 2
   double max_u = 0.0;            ///< max_t ||u(t)||_inf
   double tv_u = 0.0;             ///< sum_k ||u_{k+1} - u_k||_1 over the grid
+  double max_e_tail = 0.0;       ///< max |e(t)| for t >= run.tail_start_s
+  double max_w_tilde_tail = 0.0; ///< max ||W(t) - W_hat(t)||_F for t >= run.tail_start_s
 };
 
 struct SimulationResult {

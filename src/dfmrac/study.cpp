@@ -1,0 +1,525 @@
+#include "dfmrac/study.hpp"
+
+#include <omp.h>
+#include <unistd.h>
+
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlopt.hpp>
+#include <sstream>
+
+#include "dfmrac/analysis.hpp"
+#include "dfmrac/error.hpp"
+#include "dfmrac/fit.hpp"
+#include "dfmrac/io.hpp"
+#include "dfmrac/linalg.hpp"
+#include "dfmrac/scenario.hpp"
+#include "dfmrac/simulator.hpp"
+#include "dfmrac/toml_reader.hpp"
+
+namespace fs = std::filesystem;
+
+namespace dfmrac {
+
+namespace {
+
+const std::vector<std::string> kBoundsAxes = {"gamma1", "alpha", "alpha_frac", "mu", "gamma2",
+                                              "tau_s", "omega1", "lambda_min_q", "w_star"};
+const std::vector<std::string> kBoundsOutputs = {
+    "gamma1", "alpha", "mu", "beta", "c1", "c2", "c3", "d", "psi1", "psi2", "psi3", "r", "r_printed", "eta",
+    "cr_printed", "cr_ecr1", "cr_ecr2", "delta_star", "psi1_inf", "rigorous_e_bound", "rigorous_lambda"};
+const std::vector<std::string> kSimulationOutputs = {
+    "status_time_s", "max_e", "rms_e", "max_e_tail", "max_w_tilde_tail", "worst_family_member", "max_u", "tv_u",
+    "psi1_inf", "psi1_at_r",
+    "rigorous_e_bound", "ratio_rigorous", "cr_printed", "cr_ecr1", "cr_ecr2", "worst_max_e_tail", "worst_ratio_rigorous",
+    "fit_rate", "fit_e_inf"};
+
+std::string join(const std::vector<std::string>& v) {
+  std::string out;
+  for (const auto& s : v) out += (out.empty() ? "" : ", ") + s;
+  return out;
+}
+
+bool contains(const std::vector<std::string>& v, const std::string& s) {
+  return std::find(v.begin(), v.end(), s) != v.end();
+}
+
+std::string num(double v) {
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char buf[32];
+  const auto res = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, res.ptr);
+}
+
+// A signal table as a one-line TOML inline table, for a --set override.
+std::string inline_toml(const toml::table& t) {
+  toml::table copy = t;
+  copy.is_inline(true);
+  std::ostringstream os;
+  os << toml::toml_formatter{copy, toml::format_flags::none};
+  std::string s = os.str();
+  for (char& c : s)
+    if (c == '\n') c = ' ';
+  return s;
+}
+
+std::string sim_key(const std::string& axis) {
+  if (axis == "gamma2") return "law.dfmrac.gamma2";
+  if (axis == "tau_s") return "law.dfmrac.tau_s";
+  if (axis == "omega1") return "law.dfmrac.omega1";
+  return axis;
+}
+
+}  // namespace
+
+long StudySpec::points() const {
+  long n = 1;
+  for (const auto& a : axes) n *= static_cast<long>(a.values.size());
+  return n;
+}
+
+std::vector<double> StudySpec::point(long index) const {
+  std::vector<double> p(axes.size());
+  for (std::size_t i = axes.size(); i-- > 0;) {
+    const long n = static_cast<long>(axes[i].values.size());
+    p[i] = axes[i].values[static_cast<std::size_t>(index % n)];
+    index /= n;
+  }
+  return p;
+}
+
+std::vector<std::string> StudySpec::header() const {
+  std::vector<std::string> h = {"index"};
+  for (const auto& a : axes) h.push_back(a.name);
+  h.insert(h.end(), outputs.begin(), outputs.end());
+  h.push_back("status");
+  return h;
+}
+
+StudySpec load_study(const std::string& path) {
+  const toml::table root = detail::parse_toml(read_text_file(path), path);
+  const fs::path base = fs::path(path).parent_path();
+  StudySpec spec;
+  try {
+    detail::TableReader top(root, "", {"study", "axis", "worst_case", "fit"});
+    const toml::table* st = top.table("study");
+    if (!st) throw InputError("missing table [study]");
+    detail::TableReader r(*st, "study", {"name", "description", "kind", "scenario", "set", "outputs", "weights"});
+    r.require("kind", "\"bounds\" or \"simulation\"");
+    r.require("scenario", "the base scenario file, relative to the study file");
+    spec.name = r.string("name", fs::path(path).stem().string());
+    spec.description = r.string("description", "");
+    spec.kind = r.string("kind", "");
+    if (spec.kind != "bounds" && spec.kind != "simulation")
+      throw InputError("study.kind = \"" + spec.kind + "\": unknown kind (allowed: bounds, simulation)");
+    const bool sim = spec.kind == "simulation";
+    spec.scenario_path = (base / r.string("scenario", "")).string();
+    spec.scenario_text = read_text_file(spec.scenario_path);
+    auto strings = [&](const char* key, std::vector<std::string>& out) {
+      if (const toml::node* n = r.node(key)) {
+        const toml::array* a = n->as_array();
+        if (!a) throw InputError(r.key(key) + ": need an array of strings");
+        for (std::size_t i = 0; i < a->size(); ++i) {
+          auto v = (*a)[i].as_string();
+          if (!v) throw InputError(r.key(key) + "[" + std::to_string(i) + "]: need a string");
+          out.push_back(v->get());
+        }
+      }
+    };
+    strings("set", spec.overrides);
+    strings("outputs", spec.outputs);
+    const std::vector<std::string>& allowed_out = sim ? kSimulationOutputs : kBoundsOutputs;
+    if (spec.outputs.empty()) spec.outputs = allowed_out;
+    for (const auto& o : spec.outputs)
+      if (!contains(allowed_out, o))
+        throw InputError("study.outputs contains '" + o + "': unknown output for a " + spec.kind + " study (allowed: " +
+                         join(allowed_out) + ")");
+    if (const toml::node* n = r.node("weights")) {
+      if (!sim) throw InputError("study.weights: only a simulation study takes weight families");
+      const toml::array* a = n->as_array();
+      if (!a || a->empty()) throw InputError("study.weights: need an array of signal tables");
+      for (std::size_t i = 0; i < a->size(); ++i) {
+        if (!(*a)[i].is_table()) throw InputError("study.weights[" + std::to_string(i) + "]: need a signal table");
+        spec.weights.push_back(inline_toml(*(*a)[i].as_table()));
+      }
+    }
+
+    const toml::node* axes = root.get("axis");
+    if (!axes || !axes->is_array() || axes->as_array()->empty()) throw InputError("missing [[axis]]: need at least one axis");
+    const toml::array& arr = *axes->as_array();
+    for (std::size_t i = 0; i < arr.size(); ++i) {
+      const std::string key = "axis[" + std::to_string(i) + "]";
+      if (!arr[i].is_table()) throw InputError(key + ": need a table");
+      detail::TableReader a(*arr[i].as_table(), key, {"name", "values", "from", "to", "count", "scale"});
+      a.require("name", "an axis name");
+      StudyAxis ax;
+      ax.name = a.string("name", "");
+      if (sim) {
+        if (ax.name.find('.') == std::string::npos && sim_key(ax.name) == ax.name)
+          throw InputError(a.key("name") + " = \"" + ax.name +
+                           "\": a simulation axis is a scenario key (e.g. law.dfmrac.gamma2), gamma2, tau_s or omega1");
+      } else if (!contains(kBoundsAxes, ax.name)) {
+        throw InputError(a.key("name") + " = \"" + ax.name + "\": unknown axis for a bounds study (allowed: " +
+                         join(kBoundsAxes) + ")");
+      }
+      for (const auto& other : spec.axes)
+        if (other.name == ax.name) throw InputError(a.key("name") + " = \"" + ax.name + "\": axis given twice");
+      if (a.has("values")) {
+        if (a.has("from") || a.has("to") || a.has("count") || a.has("scale"))
+          throw InputError(key + ": give either values or from/to/count/scale, not both");
+        const Eigen::VectorXd v = a.vector("values");
+        ax.values.assign(v.data(), v.data() + v.size());
+      } else {
+        a.require("from", "the first value");
+        a.require("to", "the last value");
+        a.require("count", "the number of values (>= 1)");
+        const double from = a.number("from", 0), to = a.number("to", 0);
+        const long count = a.integer("count", 0);
+        const std::string scale = a.string("scale", "linear");
+        if (count < 1 || count > 100000000)
+          throw InputError(a.key("count") + " = " + std::to_string(count) + ": need 1 <= count <= 1e8");
+        if (!std::isfinite(from) || !std::isfinite(to)) throw InputError(key + ": need finite from and to");
+        if (scale != "linear" && scale != "log")
+          throw InputError(a.key("scale") + " = \"" + scale + "\": need \"linear\" or \"log\"");
+        if (scale == "log" && !(from > 0.0 && to > 0.0))
+          throw InputError(key + ": a log scale needs from > 0 and to > 0 (from = " + num(from) + ", to = " + num(to) + ")");
+        for (long k = 0; k < count; ++k) {
+          const double f = count == 1 ? 0.0 : static_cast<double>(k) / static_cast<double>(count - 1);
+          ax.values.push_back(scale == "log" ? std::exp(std::log(from) + f * (std::log(to) - std::log(from)))
+                                             : from + f * (to - from));
+        }
+      }
+      if (ax.values.empty()) throw InputError(key + ": need at least one value");
+      for (double v : ax.values)
+        if (!std::isfinite(v)) throw InputError(key + ": value " + num(v) + " is not finite");
+      spec.axes.push_back(std::move(ax));
+    }
+    // An axis is already a column: drop it from the default outputs, refuse it in explicit ones.
+    for (const auto& ax : spec.axes)
+      if (contains(spec.outputs, ax.name)) {
+        if (r.has("outputs")) throw InputError("study.outputs lists '" + ax.name + "', which is already an axis");
+        spec.outputs.erase(std::find(spec.outputs.begin(), spec.outputs.end(), ax.name));
+      }
+    int analysis = 0;
+    for (const auto& ax : spec.axes)
+      if (ax.name == "alpha" || ax.name == "alpha_frac" || ax.name == "mu") ++analysis;
+    if (analysis > 1) throw InputError("axes: give at most one of alpha, alpha_frac, mu");
+
+    if (const toml::table* w = top.table("worst_case")) {
+      if (!sim) throw InputError("worst_case: only a simulation study searches worst-case weights");
+      detail::TableReader wr(*w, "worst_case", {"segments", "evaluations"});
+      spec.worst_segments = static_cast<int>(wr.integer("segments", 8));
+      spec.worst_evaluations = static_cast<int>(wr.integer("evaluations", 200));
+      if (spec.worst_segments < 1 || spec.worst_segments > 200)
+        throw InputError("worst_case.segments = " + std::to_string(spec.worst_segments) + ": need 1..200");
+      if (spec.worst_evaluations < 10)
+        throw InputError("worst_case.evaluations = " + std::to_string(spec.worst_evaluations) + ": need >= 10");
+    }
+    if (const toml::table* f = top.table("fit")) {
+      if (!sim) throw InputError("fit: only a simulation study fits envelopes");
+      detail::TableReader fr(*f, "fit", {"window_s"});
+      spec.fit_window_s = fr.number("window_s", 0.1);
+      if (!(spec.fit_window_s > 0.0)) throw InputError("fit.window_s = " + num(spec.fit_window_s) + ": need > 0");
+    }
+  } catch (const InputError& e) {
+    throw InputError(path + ": " + e.what());
+  }
+
+  // The base design, and a check that every point's scenario parses (first point).
+  if (spec.kind == "bounds") {
+    const Problem p = parse_scenario(spec.scenario_text, spec.scenario_path, spec.overrides);
+    std::string why;
+    if (!theorem1_design(p, spec.base, why)) throw InputError(path + ": the bounds do not apply to the scenario: " + why);
+    spec.base_w_star = weight_bound(p);
+    if (p.w_signal.kind == Signal::Kind::kConstant) spec.constant_weight_norm = spec.base_w_star;
+  }
+  return spec;
+}
+
+namespace {
+
+std::vector<std::string> bounds_row(const StudySpec& spec, const std::vector<double>& pt) {
+  DesignScalars d = DesignScalars::of(spec.base);
+  double gamma1 = -1, alpha = -1, alpha_frac = -1, mu = -1, w_star = spec.base_w_star;
+  double omega = -2;
+  for (std::size_t i = 0; i < spec.axes.size(); ++i) {
+    const std::string& n = spec.axes[i].name;
+    const double v = pt[i];
+    if (n == "gamma1") gamma1 = v;
+    else if (n == "alpha") alpha = v;
+    else if (n == "alpha_frac") alpha_frac = v;
+    else if (n == "mu") mu = v;
+    else if (n == "gamma2") d.gamma2 = v;
+    else if (n == "tau_s") d.tau_s = v;
+    else if (n == "omega1") omega = v;
+    else if (n == "w_star") w_star = v;
+    else if (n == "lambda_min_q") {
+      // Q -> f Q scales P -> f P (eq. 9 is linear in (P, Q)).
+      const double f = v / d.lambda_min_q;
+      d.lambda_min_q = v;
+      d.lambda_min_p *= f;
+      d.lambda_max_p *= f;
+    }
+  }
+  // delta* (22): spectral form for a time-varying W, exact ||(I - Omega1) W|| for a constant one.
+  const double omega_norm = omega > -2 ? std::fabs(omega) : std::sqrt(d.a);
+  if (omega > -2) d.a = omega * omega;
+  const double scale = spec.base_w_star > 0 ? w_star / spec.base_w_star : 0.0;
+  if (spec.constant_weight_norm >= 0.0 && omega > -2)
+    d.delta_star = std::fabs(1.0 - omega) * spec.constant_weight_norm * scale;
+  else if (spec.constant_weight_norm >= 0.0)
+    d.delta_star *= scale;
+  else
+    d.delta_star = w_star * (1.0 + omega_norm);
+
+  std::vector<std::string> out;
+  std::string status = "ok";
+  if (!(d.gamma2 > 0.0)) status = "need gamma2 > 0 (eq. 21)";
+  else if (!(d.a < 1.0)) status = "need lambda_max(omega1' omega1) < 1 (eq. 20)";
+  else if (!(d.tau_s > 0.0)) status = "need tau > 0 (eq. 19)";
+  else if (!(d.lambda_min_q > 0.0)) status = "need lambda_min(Q) > 0 (eq. 9)";
+  Theorem1Bounds b{};
+  RigorousBound rb{};
+  double p1inf = NAN;
+  bool have_b = false;
+  if (status == "ok") {
+    p1inf = psi1_infimum(d);
+    rb = rigorous_bound(d);
+    if (gamma1 < 0) {  // no analysis axes: the point that minimises r
+      BoundObjective by_r;
+      by_r.w_psi1 = 0.0;
+      by_r.w_r = 1.0;
+      b = tightest_bound(d, by_r, 600).at;
+      have_b = true;
+    } else {
+      if (alpha_frac >= 0) alpha = 1.0 + alpha_frac * (1.0 / gamma1 - 1.0);
+      if (mu >= 0) alpha = 1.0 / gamma1 - mu;
+      if (alpha < 0) alpha = 1.0 / std::sqrt(gamma1);  // argmin Psi2 when alpha is not swept
+      if (const char* err = theorem1_domain_error(d, gamma1, alpha)) status = err;
+      else {
+        b = theorem1_bounds(d, gamma1, alpha);
+        have_b = true;
+      }
+    }
+  }
+  const std::map<std::string, double> v = {
+      {"gamma1", b.gamma1}, {"alpha", b.alpha}, {"mu", b.mu}, {"beta", b.beta}, {"c1", b.c1}, {"c2", b.c2},
+      {"c3", b.c3}, {"d", b.d}, {"psi1", b.psi1}, {"psi2", b.psi2}, {"psi3", b.psi3}, {"r", b.r},
+      {"r_printed", b.r_printed}, {"eta", b.eta}, {"cr_printed", b.cr_printed}, {"cr_ecr1", b.cr_ecr1},
+      {"cr_ecr2", b.cr_ecr2}, {"delta_star", d.delta_star}, {"psi1_inf", p1inf},
+      {"rigorous_e_bound", rb.e_bound}, {"rigorous_lambda", rb.lambda}};
+  for (const auto& o : spec.outputs) {
+    const bool design_level = o == "delta_star" || o == "psi1_inf" || o == "rigorous_e_bound" || o == "rigorous_lambda";
+    out.push_back(have_b || (design_level && std::isfinite(p1inf)) ? num(v.at(o)) : "");
+  }
+  out.push_back(status);
+  return out;
+}
+
+// One simulation of the point's scenario with the W(t) family member `weight` (-1: the scenario's
+// own W(t)); fills the per-run outputs and returns the problem for the bound outputs.
+SimulationResult simulate_member(const StudySpec& spec, const std::vector<std::string>& sets, int weight, Problem& p) {
+  std::vector<std::string> all = sets;
+  if (weight >= 0) all.push_back("uncertainty.signal=" + spec.weights[static_cast<std::size_t>(weight)]);
+  p = parse_scenario(spec.scenario_text, spec.scenario_path, all);
+  return spec.fit_window_s > 0.0 ? simulate_every_step(p) : simulate(p);
+}
+
+std::vector<std::string> simulation_row(const StudySpec& spec, const std::vector<double>& pt) {
+  std::vector<std::string> sets = spec.overrides;
+  for (std::size_t i = 0; i < spec.axes.size(); ++i) sets.push_back(sim_key(spec.axes[i].name) + "=" + num(pt[i]));
+  std::map<std::string, double> v;
+  std::string status;
+  try {
+    // The scenario's own W(t), or every member of the weight family: the family's worst case.
+    Problem p;
+    SimulationResult res;
+    const int members = spec.weights.empty() ? 1 : static_cast<int>(spec.weights.size());
+    for (int w = 0; w < members; ++w) {
+      Problem pw;
+      SimulationResult rw = simulate_member(spec, sets, spec.weights.empty() ? -1 : w, pw);
+      const bool worse = w == 0 || (!rw.completed() && res.completed()) ||
+                         (rw.completed() == res.completed() && rw.metrics.max_e_tail > res.metrics.max_e_tail);
+      if (worse) {
+        p = pw;
+        res = std::move(rw);
+        v["worst_family_member"] = w;
+      }
+      if (w > 0) v["max_w_tilde_tail"] = std::max(v["max_w_tilde_tail"], rw.metrics.max_w_tilde_tail);
+      else v["max_w_tilde_tail"] = rw.metrics.max_w_tilde_tail;
+    }
+    const bool fit = spec.fit_window_s > 0.0;
+    status = SimulationResult::status_name(res.status);
+    v["status_time_s"] = res.t_end;
+    v["max_e"] = res.metrics.max_e;
+    v["rms_e"] = res.metrics.rms_e;
+    v["max_e_tail"] = res.metrics.max_e_tail;
+    v["max_u"] = res.metrics.max_u;
+    v["tv_u"] = res.metrics.tv_u;
+    BoundsDesign d;
+    std::string why;
+    if (theorem1_design(p, d, why)) {
+      const DesignScalars ds = DesignScalars::of(d);
+      v["psi1_inf"] = psi1_infimum(ds);
+      v["rigorous_e_bound"] = rigorous_bound(ds).e_bound;
+      v["ratio_rigorous"] = res.metrics.max_e_tail / v["rigorous_e_bound"];
+      BoundObjective by_r;
+      by_r.w_psi1 = 0.0;
+      by_r.w_r = 1.0;
+      const Theorem1Bounds b = tightest_bound(ds, by_r, 600).at;
+      v["psi1_at_r"] = b.psi1;
+      v["cr_printed"] = b.cr_printed;
+      v["cr_ecr1"] = b.cr_ecr1;
+      v["cr_ecr2"] = b.cr_ecr2;
+    }
+    if (fit && res.completed()) {
+      std::vector<double> abs_e(res.t.size());
+      for (std::size_t k = 0; k < res.t.size(); ++k)
+        abs_e[k] = (res.x.row(static_cast<Eigen::Index>(k)) - res.xm.row(static_cast<Eigen::Index>(k))).norm();
+      const EnvelopeFit f = fit_envelope(res.t, abs_e, spec.fit_window_s);
+      v["fit_rate"] = f.rate;
+      v["fit_e_inf"] = f.e_inf;
+    }
+    if (spec.worst_segments > 0 && res.completed()) {
+      // Worst admissible W(t) = W0 s(t), |s| <= sup|w|, piecewise constant on K segments.
+      const int K = spec.worst_segments;
+      Signal base = p.w_signal;
+      Signal pw;
+      pw.kind = Signal::Kind::kPiecewise;
+      pw.amplitude = base.bound();
+      pw.hold_s = p.run.duration_s / K;
+      struct Ctx {
+        Problem* p;
+        Signal* pw;
+      } ctx{&p, &pw};
+      auto f = [](unsigned n, const double* x, double*, void* data) -> double {
+        auto* c = static_cast<Ctx*>(data);
+        c->pw->values.assign(x, x + n);
+        c->p->w_signal = *c->pw;
+        const SimulationResult r = simulate(*c->p);
+        return r.completed() ? r.metrics.max_e_tail : 1e6;
+      };
+      std::vector<double> x(static_cast<std::size_t>(K), 0.0), lo(x.size(), -1.0), hi(x.size(), 1.0);
+      double best = 0.0;
+      nlopt::opt g(nlopt::GN_DIRECT_L, static_cast<unsigned>(K));
+      g.set_lower_bounds(lo);
+      g.set_upper_bounds(hi);
+      g.set_max_objective(f, &ctx);
+      g.set_maxeval(spec.worst_evaluations * 2 / 3);
+      try {
+        g.optimize(x, best);
+      } catch (const nlopt::roundoff_limited&) {
+      }
+      nlopt::opt l(nlopt::LN_BOBYQA, static_cast<unsigned>(K));
+      l.set_lower_bounds(lo);
+      l.set_upper_bounds(hi);
+      l.set_max_objective(f, &ctx);
+      l.set_maxeval(spec.worst_evaluations - spec.worst_evaluations * 2 / 3);
+      try {
+        l.optimize(x, best);
+      } catch (const nlopt::roundoff_limited&) {
+      }
+      v["worst_max_e_tail"] = best;
+      if (v.count("rigorous_e_bound")) v["worst_ratio_rigorous"] = best / v["rigorous_e_bound"];
+    }
+  } catch (const InputError& e) {
+    status = e.what();
+  }
+  std::vector<std::string> out;
+  for (const auto& o : spec.outputs) out.push_back(v.count(o) ? num(v.at(o)) : "");
+  out.push_back(status);
+  return out;
+}
+
+
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c == '\n' ? ' ' : c);
+  return q + "\"";
+}
+
+std::string csv_line(const std::vector<std::string>& fields) {
+  std::string line;
+  for (std::size_t i = 0; i < fields.size(); ++i) line += (i ? "," : "") + csv_field(fields[i]);
+  return line + "\n";
+}
+
+}  // namespace
+
+std::vector<std::string> evaluate_point(const StudySpec& spec, const std::vector<double>& point) {
+  return spec.kind == "bounds" ? bounds_row(spec, point) : simulation_row(spec, point);
+}
+
+long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRunOptions& options) {
+  const std::string header = csv_line(spec.header());
+  const std::string partial = csv_path + ".partial";
+  const fs::path parent = fs::path(csv_path).parent_path();
+  if (!parent.empty()) ensure_writable_dir(parent.string());
+  long start = 0;
+  if (options.resume && fs::exists(partial)) {
+    std::ifstream is(partial, std::ios::binary);
+    std::string text((std::istreambuf_iterator<char>(is)), std::istreambuf_iterator<char>());
+    if (text.compare(0, header.size(), header) != 0)
+      throw InputError("cannot resume '" + partial + "': its header differs from this study's (" + spec.name + ")");
+    const std::size_t end = text.rfind('\n');  // drop a half-written last line
+    const std::string body = text.substr(header.size(), end + 1 - header.size());
+    start = static_cast<long>(std::count(body.begin(), body.end(), '\n'));
+    fs::resize_file(partial, header.size() + body.size());
+  } else {
+    std::ofstream os(partial, std::ios::binary | std::ios::trunc);
+    if (!os) throw IoError("cannot write '" + partial + "'");
+    os << header;
+  }
+  const long total = spec.points();
+  std::FILE* out = std::fopen(partial.c_str(), "ab");
+  if (!out) throw IoError("cannot append to '" + partial + "'");
+  if (options.threads > 0) omp_set_num_threads(options.threads);
+  const long block = spec.kind == "bounds" ? 16384 : 2L * omp_get_max_threads();
+  std::vector<std::string> rows(static_cast<std::size_t>(block));
+  const auto t0 = std::chrono::steady_clock::now();
+  double last_report = -1e9;
+  const bool tty = ::isatty(2);
+  for (long b = start; b < total; b += block) {
+    const long n = std::min(block, total - b);
+#pragma omp parallel for schedule(dynamic, 1)
+    for (long i = 0; i < n; ++i) {
+      const std::vector<double> pt = spec.point(b + i);
+      std::vector<std::string> fields = {std::to_string(b + i)};
+      for (double v : pt) fields.push_back(num(v));
+      try {
+        const std::vector<std::string> rest = evaluate_point(spec, pt);
+        fields.insert(fields.end(), rest.begin(), rest.end());
+      } catch (const std::exception& e) {  // never let an exception cross the OpenMP region
+        fields.resize(1 + pt.size() + spec.outputs.size(), "");
+        fields.push_back(std::string("error: ") + e.what());
+      }
+      rows[static_cast<std::size_t>(i)] = csv_line(fields);
+    }
+    for (long i = 0; i < n; ++i) std::fputs(rows[static_cast<std::size_t>(i)].c_str(), out);
+    if (std::fflush(out) != 0) {
+      std::fclose(out);
+      throw IoError("cannot write '" + partial + "' (disk full?)");
+    }
+    const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const bool due = b + n == total || el - last_report >= (tty ? 1.0 : 10.0);
+    if (options.progress && due) {
+      std::fprintf(stderr, "study %s: %ld/%ld points (%.0f%%), %.1f s\n", spec.name.c_str(), b + n, total,
+                   100.0 * static_cast<double>(b + n) / static_cast<double>(total), el);
+      last_report = el;
+    }
+  }
+  std::fclose(out);
+  std::error_code ec;
+  fs::rename(partial, csv_path, ec);
+  if (ec) throw IoError("cannot write '" + csv_path + "': " + ec.message());
+  return total - start;
+}
+
+}  // namespace dfmrac

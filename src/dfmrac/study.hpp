@@ -1,0 +1,69 @@
+#pragma once
+// Sweep studies as data: a grid over design and analysis parameters, evaluated point by point
+// through one pure function (a point in, a row out), in parallel with OpenMP, streamed to CSV in
+// grid order (so 1 and 2 threads give the same bytes), resumable after an interruption.
+//
+//   [study]   name, description,
+//             kind = "bounds"      closed-form bounds of bounds.hpp at every point
+//                  | "simulation"  simulate every point, with optional weight families
+//             scenario (the base design; relative to the study file), set = ["key=value", ...],
+//             outputs = [...] (default: all of the kind's outputs),
+//             weights = [{kind = ...}, ...] (simulation: a family of W(t) signals simulated at every
+//             point; the tail outputs are the family's worst)
+//   [[axis]]  name, and either values = [...] or from, to, count, scale = "linear" | "log"
+//   [worst_case] (simulation only) segments, evaluations: also search, with NLopt (DIRECT-L then
+//             BOBYQA), the piecewise-constant W(t) with |w| <= w* that maximises max_e_tail
+//   [fit]     (simulation only) window_s: fit |e(t)| ~ k e^{-c t} + e_inf to the windowed peaks of
+//             |e| with Ceres and report c as fit_rate
+//
+// Axes of a bounds study: gamma1, alpha, alpha_frac (alpha = 1 + f (1/gamma1 - 1), f in (0, 1)),
+// mu (alpha = 1/gamma1 - mu), gamma2, tau_s, omega1 (Omega1 = omega1 I), lambda_min_q (Q scaled
+// so that lambda_min(Q) = value; P scales with it), w_star. Axes of a simulation study: any
+// scenario key (law.dfmrac.gamma2, ...), with the shorthands gamma2, tau_s, omega1.
+#include <string>
+#include <vector>
+
+#include "dfmrac/bounds.hpp"
+
+namespace dfmrac {
+
+struct StudyAxis {
+  std::string name;
+  std::vector<double> values;
+};
+
+struct StudySpec {
+  std::string name, description, kind, scenario_path, scenario_text;
+  std::vector<std::string> overrides;
+  std::vector<StudyAxis> axes;
+  std::vector<std::string> outputs;
+  std::vector<std::string> weights;  ///< simulation: TOML inline tables for uncertainty.signal
+  int worst_segments = 0, worst_evaluations = 0;
+  double fit_window_s = 0.0;
+  // Derived when loading a bounds study: the base design of the scenario.
+  BoundsDesign base;
+  double base_w_star = 0.0, constant_weight_norm = -1.0;  ///< ||W0 w|| for a constant W, else < 0
+
+  long points() const;
+  /// Axis values of point `index` (first axis slowest).
+  std::vector<double> point(long index) const;
+  std::vector<std::string> header() const;
+};
+
+StudySpec load_study(const std::string& path);
+
+/// Evaluates one point: the CSV fields after the inputs (outputs, then status). Pure; never
+/// throws for a point outside a theorem's domain (the status field says which condition failed).
+std::vector<std::string> evaluate_point(const StudySpec& spec, const std::vector<double>& point);
+
+struct StudyRunOptions {
+  int threads = 0;      ///< <= 0: OpenMP default
+  bool resume = false;  ///< continue OUT.partial if it exists
+  bool progress = true; ///< progress lines on stderr
+};
+
+/// Writes the grid to `csv_path` (streamed to csv_path + ".partial", renamed when complete).
+/// Returns the number of points evaluated in this call.
+long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRunOptions& options);
+
+}  // namespace dfmrac
