@@ -3,7 +3,7 @@
 # compares two MRAC gains. Call: gnuplot -e "dir='results/paper'" studies/paper/paper.gp
 if (!exists("dir")) dir = "results/paper"
 set datafile separator ","
-set terminal pngcairo size 900,900 font "Sans,10"
+set terminal pngcairo size 900,900 font "Sans,10" noenhanced
 set grid
 set key top right
 
@@ -14,7 +14,7 @@ panel_w(r, tag) = sprintf("plot '%s/%s/trajectory.csv' using 't':'w_1_1' with li
 
 single(fig, r, title, t0, t1) = sprintf("set output '%s/%s.png'; set multiplot layout 3,1 title '%s'; set xrange [%g:%g]; set xlabel 't (s)'; set ylabel 'r(t), x(t)'; %s; set ylabel 'u(t)'; %s; set ylabel 'weight'; %s; unset multiplot; unset output", dir, fig, title, t0, t1, panel_rx(r, ''), panel_u(r, ''), panel_w(r, ''))
 
-double(fig, ra, rb, ta, tb, title) = sprintf("set output '%s/%s.png'; set terminal pngcairo size 1400,900; set multiplot layout 3,2 title '%s'; set xrange [0:20]; set xlabel 't (s)'; set ylabel 'r(t), x(t)'; set title '%s'; %s; set title '%s'; %s; set title ''; set ylabel 'u(t)'; %s; %s; set ylabel 'weight'; %s; %s; unset multiplot; unset output; set terminal pngcairo size 900,900", dir, fig, title, ta, panel_rx(ra, ''), tb, panel_rx(rb, ''), panel_u(ra, ''), panel_u(rb, ''), panel_w(ra, ''), panel_w(rb, ''))
+double(fig, ra, rb, ta, tb, title) = sprintf("set output '%s/%s.png'; set terminal pngcairo size 1400,900 noenhanced; set multiplot layout 3,2 title '%s'; set xrange [0:20]; set xlabel 't (s)'; set ylabel 'r(t), x(t)'; set title '%s'; %s; set title '%s'; %s; set title ''; set ylabel 'u(t)'; %s; %s; set ylabel 'weight'; %s; %s; unset multiplot; unset output; set terminal pngcairo size 900,900 noenhanced", dir, fig, title, ta, panel_rx(ra, ''), tb, panel_rx(rb, ''), panel_u(ra, ''), panel_u(rb, ''), panel_w(ra, ''), panel_w(rb, ''))
 
 eval single("fig03_square_nominal", "a_square_nominal", "Fig. 3: nominal controller, square-wave ideal weight", 0, 20)
 eval double("fig04_square_mrac", "a_square_mrac_1e2", "a_square_mrac_1e4", "MRAC, Gamma = 1e2", "MRAC, Gamma = 1e4", "Fig. 4: standard MRAC, square-wave ideal weight")
@@ -36,7 +36,7 @@ eval vib("fig12_b_dfmrac", "b_dfmrac", "Fig. 12: DF-MRAC, PI nominal controller"
 eval single("fig13_c_dfmrac_w_only", "c_dfmrac_w_only", "Fig. 13: DF-MRAC with (19) only, Lambda = 0.1", 0, 20)
 panel_d(r) = sprintf("plot '%s/%s/trajectory.csv' using 't':'dhat_1' with lines lw 1 lc rgb '#1f77b4' title 'estimated d', -9 with lines dt 2 lc rgb '#d62728' title 'ideal d = -9'", dir, r)
 set output dir."/fig14_c_dfmrac_input_law.png"
-set terminal pngcairo size 900,1100
+set terminal pngcairo size 900,1100 noenhanced
 set multiplot layout 4,1 title "Fig. 14: DF-MRAC with (19) and (58), Lambda = 0.1"
 set xrange [0:20]
 set xlabel "t (s)"
