@@ -202,7 +202,7 @@ TightestBound tightest_bound(const DesignScalars& ds, const BoundObjective& obje
     const double al = 1.0 + (1.0 / g1 - 1.0) * uv[1];
     return (*c->obj)(theorem1_bounds(*c->d, g1, al));
   };
-  const double eps = 1e-9;
+  const double eps = 1e-12;  // the infima lie on the boundary gamma1 -> a, alpha -> 1
   const std::vector<double> lo = {eps, eps}, hi = {1.0 - eps, 1.0 - eps};
   std::vector<double> x = {0.5, 0.5};
   double best = 0.0;

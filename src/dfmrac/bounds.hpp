@@ -108,7 +108,7 @@ struct TightestBound {
 };
 /// Minimises the objective over gamma1 in (lambda_max(Omega1'Omega1), 1), alpha in (1, 1/gamma1)
 /// with NLopt (DIRECT-L globally, then BOBYQA from its best point), on the unit square
-/// gamma1 = a + (1 - a) u, alpha = 1 + (1/gamma1 - 1) v, u, v in [eps, 1 - eps].
+/// gamma1 = a + (1 - a) u, alpha = 1 + (1/gamma1 - 1) v, u, v in [1e-12, 1 - 1e-12].
 TightestBound tightest_bound(const BoundsDesign& d, const BoundObjective& objective, int max_evaluations = 4000);
 TightestBound tightest_bound(const DesignScalars& d, const BoundObjective& objective, int max_evaluations = 4000);
 

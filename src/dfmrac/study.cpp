@@ -231,7 +231,11 @@ StudySpec load_study(const std::string& path) {
     throw InputError(path + ": " + e.what());
   }
 
-  // The base design, and a check that every point's scenario parses (first point).
+  if (spec.kind == "bounds")
+    for (const auto& o : spec.outputs)
+      spec.output_index.push_back(static_cast<int>(std::find(kBoundsOutputs.begin(), kBoundsOutputs.end(), o) -
+                                                   kBoundsOutputs.begin()));
+  // The base design of a bounds study.
   if (spec.kind == "bounds") {
     const Problem p = parse_scenario(spec.scenario_text, spec.scenario_path, spec.overrides);
     std::string why;
@@ -308,15 +312,14 @@ std::vector<std::string> bounds_row(const StudySpec& spec, const std::vector<dou
       }
     }
   }
-  const std::map<std::string, double> v = {
-      {"gamma1", b.gamma1}, {"alpha", b.alpha}, {"mu", b.mu}, {"beta", b.beta}, {"c1", b.c1}, {"c2", b.c2},
-      {"c3", b.c3}, {"d", b.d}, {"psi1", b.psi1}, {"psi2", b.psi2}, {"psi3", b.psi3}, {"r", b.r},
-      {"r_printed", b.r_printed}, {"eta", b.eta}, {"cr_printed", b.cr_printed}, {"cr_ecr1", b.cr_ecr1},
-      {"cr_ecr2", b.cr_ecr2}, {"delta_star", d.delta_star}, {"psi1_inf", p1inf},
-      {"rigorous_e_bound", rb.e_bound}, {"rigorous_lambda", rb.lambda}};
-  for (const auto& o : spec.outputs) {
-    const bool design_level = o == "delta_star" || o == "psi1_inf" || o == "rigorous_e_bound" || o == "rigorous_lambda";
-    out.push_back(have_b || (design_level && std::isfinite(p1inf)) ? num(v.at(o)) : "");
+  // In the order of kBoundsOutputs; the last four are design-level (no analysis point needed).
+  const double v[] = {b.gamma1, b.alpha,   b.mu,        b.beta,  b.c1,         b.c2,         b.c3,
+                      b.d,      b.psi1,    b.psi2,      b.psi3,  b.r,          b.r_printed,  b.eta,
+                      b.cr_printed, b.cr_ecr1, b.cr_ecr2, d.delta_star, p1inf, rb.e_bound, rb.lambda};
+  static_assert(sizeof v / sizeof v[0] == 21, "one value per bounds output");
+  for (int i : spec.output_index) {
+    const bool design_level = i >= 17;
+    out.push_back(have_b || (design_level && std::isfinite(p1inf)) ? num(v[i]) : "");
   }
   out.push_back(status);
   return out;
@@ -481,7 +484,7 @@ long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRu
   std::FILE* out = std::fopen(partial.c_str(), "ab");
   if (!out) throw IoError("cannot append to '" + partial + "'");
   if (options.threads > 0) omp_set_num_threads(options.threads);
-  const long block = spec.kind == "bounds" ? 16384 : 2L * omp_get_max_threads();
+  const long block = spec.kind == "bounds" ? 16384 : 16L * omp_get_max_threads();
   std::vector<std::string> rows(static_cast<std::size_t>(block));
   const auto t0 = std::chrono::steady_clock::now();
   double last_report = -1e9;

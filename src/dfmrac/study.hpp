@@ -37,6 +37,7 @@ struct StudySpec {
   std::vector<std::string> overrides;
   std::vector<StudyAxis> axes;
   std::vector<std::string> outputs;
+  std::vector<int> output_index;     ///< bounds: position of each output in the evaluator's list
   std::vector<std::string> weights;  ///< simulation: TOML inline tables for uncertainty.signal
   int worst_segments = 0, worst_evaluations = 0;
   double fit_window_s = 0.0;

@@ -1,0 +1,134 @@
+// Sweep studies: rows equal direct evaluations, domain points flagged, identical bytes for 1 and
+// 2 threads, an interrupted run resumes to the same file, bad study files rejected by name.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "dfmrac/bounds.hpp"
+#include "dfmrac/error.hpp"
+#include "dfmrac/study.hpp"
+
+namespace fs = std::filesystem;
+
+namespace dfmrac {
+namespace {
+
+std::string data(const std::string& name) { return std::string(DFMRAC_SOURCE_DIR) + "/tests/data/" + name; }
+
+std::string slurp(const std::string& path) {
+  std::ifstream is(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(is)), std::istreambuf_iterator<char>());
+}
+
+std::string tmp(const std::string& tag) {
+  return (fs::temp_directory_path() / ("dfmrac_study_" + tag + "_" + std::to_string(::getpid()) + ".csv")).string();
+}
+
+StudyRunOptions quiet(int threads) {
+  StudyRunOptions o;
+  o.threads = threads;
+  o.progress = false;
+  return o;
+}
+
+TEST(Study, GridOrderAndRowsEqualDirectEvaluation) {
+  const StudySpec spec = load_study(data("study_bounds.toml"));
+  EXPECT_EQ(spec.points(), 7 * 2 * 9);
+  const std::vector<double> pt = spec.point(9 * 2 * 3 + 9 + 4);  // gamma2 index 3, gamma1 = 0.5, frac 0.5
+  EXPECT_NEAR(pt[0], 100.0, 1e-9);
+  EXPECT_EQ(pt[1], 0.5);
+  EXPECT_EQ(pt[2], 0.5);
+  const std::vector<std::string> row = evaluate_point(spec, pt);
+  const auto& h = spec.header();
+  auto col = [&](const std::string& n) {
+    const auto i = std::find(h.begin(), h.end(), n) - h.begin() - 1 - static_cast<long>(spec.axes.size());
+    return row[static_cast<std::size_t>(i)];
+  };
+  EXPECT_EQ(row.back(), "ok");
+  BoundsDesign d = spec.base;
+  d.gamma2 = pt[0];
+  const Theorem1Bounds b = theorem1_bounds(d, 0.5, 1.5);
+  EXPECT_NEAR(std::stod(col("psi1")), b.psi1, 1e-14 * b.psi1);
+  EXPECT_NEAR(std::stod(col("r")), b.r, 1e-14 * b.r);
+  // gamma1 = 0.1 <= lambda_max(omega1' omega1) = 0.25 is outside the domain: flagged, not thrown.
+  const std::vector<std::string> bad = evaluate_point(spec, spec.point(0));
+  EXPECT_NE(bad.back().find("gamma1"), std::string::npos) << bad.back();
+}
+
+TEST(Study, OneAndTwoThreadsWriteIdenticalFiles) {
+  for (const char* f : {"study_bounds.toml", "study_sim.toml"}) {
+    const StudySpec spec = load_study(data(f));
+    const std::string a = tmp("t1"), b = tmp("t2");
+    run_study(spec, a, quiet(1));
+    run_study(spec, b, quiet(2));
+    EXPECT_EQ(slurp(a), slurp(b)) << f;
+    EXPECT_FALSE(fs::exists(a + ".partial"));
+    fs::remove(a);
+    fs::remove(b);
+  }
+}
+
+TEST(Study, InterruptedRunResumesToTheSameFile) {
+  const StudySpec spec = load_study(data("study_bounds.toml"));
+  const std::string full = tmp("full"), cut = tmp("cut");
+  run_study(spec, full, quiet(2));
+  const std::string text = slurp(full);
+  // An interruption part-way: 40 whole rows and half of the next one in the .partial file.
+  std::size_t pos = 0;
+  for (int i = 0; i < 41; ++i) pos = text.find('\n', pos) + 1;
+  const std::size_t half = pos + (text.find('\n', pos) - pos) / 2;
+  std::ofstream(cut + ".partial", std::ios::binary) << text.substr(0, half);
+  StudyRunOptions o = quiet(2);
+  o.resume = true;
+  EXPECT_EQ(run_study(spec, cut, o), spec.points() - 40);
+  EXPECT_EQ(slurp(cut), text);
+  fs::remove(full);
+  fs::remove(cut);
+}
+
+TEST(Study, SimulationStudyReportsTheFamilyWorstAndTheBound) {
+  const StudySpec spec = load_study(data("study_sim.toml"));
+  const std::vector<std::string> row = evaluate_point(spec, spec.point(0));
+  EXPECT_EQ(row.back(), "completed");
+  const double e = std::stod(row[0]), bound = std::stod(row[2]);
+  EXPECT_GT(e, 0.0);
+  EXPECT_LT(e, bound);
+  EXPECT_NEAR(std::stod(row[3]), e / bound, 1e-12);
+}
+
+std::string study_error(const std::string& body) {
+  const std::string path = tmp("bad");
+  std::ofstream(path) << body;
+  try {
+    load_study(path);
+  } catch (const InputError& e) {
+    fs::remove(path);
+    return e.what();
+  }
+  fs::remove(path);
+  return "";
+}
+
+TEST(Study, BadStudyFilesNameTheProblem) {
+  const std::string head = "[study]\nkind = \"bounds\"\nscenario = \"" + std::string(DFMRAC_SOURCE_DIR) +
+                           "/studies/scenarios/vi_a_square.toml\"\n";
+  // An absolute scenario path is joined as given (fs::path / absolute = absolute).
+  EXPECT_NE(study_error(head + "[[axis]]\nname = \"gama2\"\nvalues = [1.0]\n").find("gama2"), std::string::npos);
+  EXPECT_NE(study_error(head + "[[axis]]\nname = \"gamma2\"\nfrom = -1.0\nto = 10.0\ncount = 3\nscale = \"log\"\n")
+                .find("log scale"),
+            std::string::npos);
+  EXPECT_NE(study_error(head + "[[axis]]\nname = \"gamma2\"\nfrom = 1.0\nto = 10.0\ncount = 0\n").find("count"),
+            std::string::npos);
+  EXPECT_NE(study_error(head + "outputs = [\"psi9\"]\n[[axis]]\nname = \"gamma2\"\nvalues = [1.0]\n").find("psi9"),
+            std::string::npos);
+  EXPECT_NE(study_error("[study]\nkind = \"sweep\"\nscenario = \"x\"\n").find("study.kind"), std::string::npos);
+  EXPECT_NE(study_error(head).find("axis"), std::string::npos);
+  EXPECT_NE(study_error(head + "[[axis]]\nname = \"alpha\"\nvalues = [1.2]\n[[axis]]\nname = \"mu\"\nvalues = [0.1]\n")
+                .find("at most one"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace dfmrac
