@@ -49,6 +49,7 @@ add_library(dfmrac_lib
   src/dfmrac/batch.cpp
   src/dfmrac/study.cpp
   src/dfmrac/fit.cpp
+  src/dfmrac/margin.cpp
 )
 target_include_directories(dfmrac_lib PUBLIC src ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(dfmrac_lib PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX NLopt::nlopt Ceres::ceres

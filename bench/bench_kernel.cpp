@@ -18,9 +18,9 @@ Problem via(const std::vector<std::string>& sets = {}) {
   return load_scenario(std::string(DFMRAC_SOURCE_DIR) + "/studies/scenarios/vi_a_square.toml", sets);
 }
 
-template <int N, int M, int S, int R>
+template <int N, int M, int S, int R, int Q = R>
 double run_steps(const Problem& p, long steps) {
-  using K = detail::Kernel<N, M, S, R>;
+  using K = detail::Kernel<N, M, S, R, Q>;
   const typename K::Model md(p);
   typename K::State st(md, p);
   K::start(md, st);
@@ -132,6 +132,15 @@ void BM_GtmSized(benchmark::State& state, const char* mod) {
 }
 BENCHMARK_CAPTURE(BM_GtmSized, original_30s, "none")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_GtmSized, alr_30s, "alr")->Unit(benchmark::kMillisecond);
+
+// The GTM damage case as shipped (issue 4): 9 states, 6 surfaces with servos, limits and the
+// allocation, DF-MRAC + ALR (68) and the input law (69), 30 s at h = 1e-3, recorded every 0.01 s.
+void BM_GtmLeftWingtip30s(benchmark::State& state) {
+  const Problem p = load_scenario(std::string(DFMRAC_SOURCE_DIR) + "/studies/gtm/gtm_left_wingtip.toml");
+  for (auto _ : state) benchmark::DoNotOptimize(simulate(p).metrics.max_e);
+  state.SetItemsProcessed(state.iterations() * 30000);
+}
+BENCHMARK(BM_GtmLeftWingtip30s)->Unit(benchmark::kMillisecond);
 
 // Step cost against tau/h: a ring buffer read costs the same for any delay.
 void BM_StepCostVsDelay(benchmark::State& state) {

@@ -9,9 +9,9 @@
 namespace dfmrac {
 namespace {
 
-template <int N, int M, int S, int R>
+template <int N, int M, int S, int R, int Q = R>
 void steps_without_allocation(const Problem& p) {
-  using K = detail::Kernel<N, M, S, R>;
+  using K = detail::Kernel<N, M, S, R, Q>;
   const typename K::Model md(p);
   typename K::State st(md, p);
   K::start(md, st);

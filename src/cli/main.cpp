@@ -12,6 +12,7 @@
 #include "dfmrac/analysis.hpp"
 #include "dfmrac/batch.hpp"
 #include "dfmrac/linalg.hpp"
+#include "dfmrac/margin.hpp"
 #include "dfmrac/error.hpp"
 #include "dfmrac/io.hpp"
 #include "dfmrac/scenario.hpp"
@@ -191,6 +192,12 @@ int main(int argc, char** argv) {
   stu->add_flag("--resume", sopt.resume, "Continue an interrupted run from its .partial file");
   stu->add_flag("!--progress", sopt.progress, "Do not print progress on stderr");
 
+  std::string margin_file;
+  CLI::App* mar = app.add_subcommand("margin", "Delay margins by simulation (bisection per channel), in parallel");
+  mar->add_option("file", margin_file, "Margin study file (TOML)")->required();
+  mar->add_option("--out", out, "Output folder (margins.csv, margins.md)")->capture_default_str();
+  mar->add_option("--threads", threads, "OpenMP threads");
+
   BoundsArgs bargs;
   CLI::App* bnd = app.add_subcommand("bounds", "Theorem 1 / Corollary 1-2 bounds of a DF-MRAC scenario, and the tightest ones");
   bnd->add_option("scenario", scenario, "Scenario file (TOML)")->required();
@@ -210,6 +217,13 @@ int main(int argc, char** argv) {
   try {
     if (*sim) return cmd_simulate(scenario, sets, out);
     if (*bnd) return cmd_bounds(scenario, sets, bargs);
+    if (*mar) {
+      const dfmrac::MarginStudy ms = dfmrac::load_margin_study(margin_file);
+      dfmrac::run_margin_study(ms, out, threads);
+      std::printf("%s: %zu runs x %zu channels; wrote %s/margins.csv and margins.md\n", ms.name.c_str(), ms.runs.size(),
+                  ms.channels.size(), out.c_str());
+      return 0;
+    }
     if (*stu) {
       const dfmrac::StudySpec spec = dfmrac::load_study(study_file);
       const std::string out_csv = study_out.empty() ? "out/" + spec.name + ".csv" : study_out;

@@ -2,6 +2,7 @@
 
 #include <omp.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -26,8 +27,14 @@ BatchFile load_batch(const std::string& path) {
   try {
     detail::TableReader top(root, "", {"batch", "run"});
     if (const toml::table* t = top.table("batch")) {
-      detail::TableReader r(*t, "batch", {"name", "description", "plot"});
+      detail::TableReader r(*t, "batch", {"name", "description", "plot", "states", "limits"});
       b.name = r.string("name", "");
+      b.limits = r.boolean("limits", false);
+      const Eigen::VectorXd st = r.vector("states");
+      for (Eigen::Index i = 0; i < st.size(); ++i) {
+        if (st(i) < 1 || st(i) != std::floor(st(i))) throw InputError("batch.states: need 1-based state indices");
+        b.states.push_back(static_cast<int>(st(i)) - 1);
+      }
       b.description = r.string("description", "");
       const std::string plot = r.string("plot", "");
       if (!plot.empty()) b.plot_script = (base / plot).string();
@@ -110,11 +117,23 @@ BatchOutcome run_batch(const BatchFile& batch, const std::string& out_dir, int t
 
   BatchOutcome out;
   std::ostringstream csv, md;
-  csv << "name,caption,law,modification,status,t_end_s,max_e,rms_e,max_e_last_half,max_u,tv_u,rigorous_e_bound\n";
+  std::string extra_csv, extra_md, extra_sep;
+  for (int i : batch.states) {
+    extra_csv += ",max_abs_e_" + std::to_string(i + 1);
+    extra_md += " max abs e_" + std::to_string(i + 1) + " |";
+    extra_sep += "---|";
+  }
+  if (batch.limits) {
+    extra_csv += ",limit_time_s";
+    extra_md += " time on a limit (s) |";
+    extra_sep += "---|";
+  }
+  csv << "name,caption,law,modification,status,t_end_s,max_e,rms_e,max_e_last_half,max_u,tv_u,rigorous_e_bound"
+      << extra_csv << "\n";
   md << "# " << (batch.name.empty() ? "batch" : batch.name) << " metrics\n\n";
   if (!batch.description.empty()) md << batch.description << "\n\n";
-  md << "| run | figure | law | status | max abs e | RMS e | max abs e, last half | max abs u | TV(u) | rigorous bound on e |\n"
-     << "|---|---|---|---|---|---|---|---|---|---|\n";
+  md << "| run | figure | law | status | max abs e | RMS e | max abs e, last half | max abs u | TV(u) | rigorous bound on e |"
+     << extra_md << "\n|---|---|---|---|---|---|---|---|---|---|" << extra_sep << "\n";
   for (int i = 0; i < count; ++i) {
     const auto k = static_cast<std::size_t>(i);
     const Problem& p = problems[k];
@@ -128,12 +147,22 @@ BatchOutcome run_batch(const BatchFile& batch, const std::string& out_dir, int t
     csv << batch.runs[k].name << ",\"" << batch.runs[k].caption << "\"," << LawOptions::kind_name(p.law.kind) << ','
         << LawOptions::modification_name(p.law.modification) << ',' << SimulationResult::status_name(r.status) << ','
         << fmt(r.t_end) << ',' << fmt(r.metrics.max_e) << ',' << fmt(r.metrics.rms_e) << ','
-        << fmt(r.metrics.max_e_last_half) << ',' << fmt(r.metrics.max_u) << ',' << fmt(r.metrics.tv_u) << ',' << bound
-        << '\n';
+        << fmt(r.metrics.max_e_last_half) << ',' << fmt(r.metrics.max_u) << ',' << fmt(r.metrics.tv_u) << ',' << bound;
+    std::string extra;
+    for (int s : batch.states) {
+      if (s >= r.metrics.max_abs_e.size()) throw InputError("batch.states: state " + std::to_string(s + 1) + " is beyond run '" + batch.runs[k].name + "'");
+      csv << ',' << fmt(r.metrics.max_abs_e(s));
+      extra += " " + fmt(r.metrics.max_abs_e(s)) + " |";
+    }
+    if (batch.limits) {
+      csv << ',' << fmt(r.metrics.limit_time_s);
+      extra += " " + fmt(r.metrics.limit_time_s) + " |";
+    }
+    csv << '\n';
     md << "| " << batch.runs[k].name << " | " << batch.runs[k].caption << " | " << law << " | "
        << SimulationResult::status_name(r.status) << " | " << fmt(r.metrics.max_e) << " | " << fmt(r.metrics.rms_e)
        << " | " << fmt(r.metrics.max_e_last_half) << " | " << fmt(r.metrics.max_u) << " | " << fmt(r.metrics.tv_u)
-       << " | " << bound << " |\n";
+       << " | " << bound << " |" << extra << "\n";
     if (r.completed()) {
       ++out.completed;
     } else {

@@ -4,7 +4,8 @@
 // (metrics.csv, metrics.md) and an optional gnuplot script run afterwards.
 //
 //   [batch]  name, description, plot = "script.gp" (relative to the batch file; run as
-//            gnuplot -e "dir='OUT'" script)
+//            gnuplot -e "dir='OUT'" script), states = [i, ...] (1-based: also tabulate max|e_i|),
+//            limits = true (also tabulate the time on an actuator limit)
 //   [[run]]  name (required, [A-Za-z0-9_-]), scenario (required, relative to the batch file),
 //            set = ["key=value", ...], caption
 //
@@ -21,6 +22,8 @@ struct BatchRun {
 
 struct BatchFile {
   std::string name, description, plot_script;  ///< plot_script resolved to a path, or empty
+  std::vector<int> states;                     ///< 0-based states whose max|e_i| is tabulated
+  bool limits = false;
   std::vector<BatchRun> runs;                  ///< scenario paths resolved
 };
 

@@ -69,12 +69,14 @@ std::string trajectory_csv(const Problem& p, const SimulationResult& res) {
   for (int i = 1; i <= n; ++i) out += ",xm_" + std::to_string(i);
   for (int i = 1; i <= n; ++i) out += ",e_" + std::to_string(i);
   for (int i = 1; i <= m; ++i) out += ",u_" + std::to_string(i);
+  if (res.act.size())
+    for (int i = 1; i <= m; ++i) out += ",act_" + std::to_string(i);
   for (int j = 1; j <= m; ++j)
     for (int i = 1; i <= s; ++i) out += ",what_" + std::to_string(i) + "_" + std::to_string(j);
   for (int j = 1; j <= m; ++j)
     for (int i = 1; i <= s; ++i) out += ",w_" + std::to_string(i) + "_" + std::to_string(j);
   if (p.law.input_law)
-    for (int i = 1; i <= m; ++i) out += ",dhat_" + std::to_string(i);
+    for (int i = 1; i <= p.q(); ++i) out += ",dhat_" + std::to_string(i);
   out += '\n';
   out.reserve(out.size() + res.t.size() * static_cast<std::size_t>(12 * (1 + rd + 3 * n + m + 2 * s * m + m)));
   for (std::size_t k = 0; k < res.t.size(); ++k) {
@@ -94,6 +96,7 @@ std::string trajectory_csv(const Problem& p, const SimulationResult& res) {
       put(out, res.x(row, i) - res.xm(row, i));
     }
     cols(res.u);
+    if (res.act.size()) cols(res.act);
     cols(res.w_hat);
     cols(res.w_true);
     if (p.law.input_law) cols(res.d_hat);
@@ -122,7 +125,10 @@ std::string summary_json(const Problem& p, const SimulationResult& res, const st
                   {"tv_u", res.metrics.tv_u},
                   {"tail_start_s", p.run.tail_start_s},
                   {"max_e_tail", res.metrics.max_e_tail},
-                  {"max_w_tilde_tail", res.metrics.max_w_tilde_tail}};
+                  {"max_w_tilde_tail", res.metrics.max_w_tilde_tail},
+                  {"limit_time_s", res.metrics.limit_time_s},
+                  {"max_abs_e_by_state", std::vector<double>(res.metrics.max_abs_e.data(),
+                                                             res.metrics.max_abs_e.data() + res.metrics.max_abs_e.size())}};
   const BoundReport br = bound_report(p);
   if (br.applicable) {
     j["bounds"] = {{"w_star", br.w_star},

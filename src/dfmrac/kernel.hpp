@@ -1,11 +1,12 @@
 #pragma once
-// The simulation kernel, templated on the dimensions (n, m, s, rdim) so that small problems such
-// as the scalar VI.A example run on fixed-size Eigen types; Eigen::Dynamic covers the rest.
+// The simulation kernel, templated on the dimensions (n, m, s, rdim, q) so that small problems
+// such as the scalar VI.A example run on fixed-size Eigen types; Eigen::Dynamic covers the rest.
 // Internal to simulator.cpp (and the benchmark); the public API is simulator.hpp.
 //
 // Model (immutable, one per problem) and State (everything that changes, one per run) are kept
 // apart, so parallel runs share a Model and need no locks. After construction nothing allocates.
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -21,12 +22,13 @@
 namespace dfmrac::detail {
 
 /// ODE state: plant x, reference model xm, MRAC weights w (unused for DF-MRAC, whose weights are
-/// algebraic) and the window integrals of the q and k rows, win = [int sigma; int e; int u_ad;
-/// vec(int W_hat)] (empty unless those rows are used).
+/// algebraic), servo positions act (unused without actuators) and the window integrals of the q
+/// and k rows, win = [int sigma; int e; int u_ad; vec(int W_hat)] (empty unless those rows are used).
 template <int N, int M, int S>
 struct OdeState {
   Eigen::Matrix<double, N, 1> x, xm;
   Eigen::Matrix<double, S, M> w;
+  Eigen::Matrix<double, M, 1> act;
   Eigen::VectorXd win;
 };
 
@@ -35,67 +37,78 @@ void lincomb(OdeState<N, M, S>& out, const OdeState<N, M, S>& a, double s, const
   out.x.noalias() = a.x + s * b.x;
   out.xm.noalias() = a.xm + s * b.xm;
   out.w.noalias() = a.w + s * b.w;
+  out.act.noalias() = a.act + s * b.act;
   if (a.win.size()) out.win.noalias() = a.win + s * b.win;
 }
 
-template <int N, int M, int S, int R>
+template <int N, int M, int S, int R, int Qd>
 class Kernel {
  public:
+  static constexpr int D = Eigen::Dynamic;
   using VecN = Eigen::Matrix<double, N, 1>;
   using VecM = Eigen::Matrix<double, M, 1>;
   using VecS = Eigen::Matrix<double, S, 1>;
   using VecR = Eigen::Matrix<double, R, 1>;
+  using VecQ = Eigen::Matrix<double, Qd, 1>;
   using MatNN = Eigen::Matrix<double, N, N>;
   using MatNM = Eigen::Matrix<double, N, M>;
   using MatNR = Eigen::Matrix<double, N, R>;
+  using MatNQ = Eigen::Matrix<double, N, Qd>;
+  using MatMQ = Eigen::Matrix<double, M, Qd>;
   using MatMN = Eigen::Matrix<double, M, N>;
-  using MatMR = Eigen::Matrix<double, M, R>;
+  using MatQN = Eigen::Matrix<double, Qd, N>;
+  using MatQR = Eigen::Matrix<double, Qd, R>;
   using MatMM = Eigen::Matrix<double, M, M>;
   using MatSM = Eigen::Matrix<double, S, M>;
   using MatSS = Eigen::Matrix<double, S, S>;
-  using MatSN = Eigen::Matrix<double, S, N>;
-  using VecSM = Eigen::Matrix<double, (S == Eigen::Dynamic || M == Eigen::Dynamic) ? Eigen::Dynamic : S * M, 1>;
+  using VecSM = Eigen::Matrix<double, (S == D || M == D) ? D : S * M, 1>;
   using Z = OdeState<N, M, S>;
   using Kind = LawOptions::Kind;
   using Mod = LawOptions::Modification;
 
   /// Fixed-size copies of the problem's matrices and the derived constants.
   struct Model {
-    int n, m, s, rd;
-    MatNN A, Am;
-    MatNM B, PB;
+    int n, m, s, rd, q;
+    MatNN A, Am, Ad;
+    MatNM B, PB, Bd;
+    MatNQ PBG;  // P B G: the input law's B_i are the columns of B G (spec section 10)
+    MatMQ G;
     MatNR Br, Bm;
-    MatMN K1, Bplus;
-    MatMR K2;
-    VecM lambda, bias, gamma2, phi_d, gamma_d;
+    MatQN K1;
+    MatMN Bplus;
+    MatQR K2;
+    VecM lambda, bias, gamma2;
+    VecQ phi_d, gamma_d;
     MatSM W0, w_hist0;
-    VecN unmatched;
+    VecN unmatched, d0, d0d;
     MatSS omega1;
     VecS gamma;
     MatMM M0;  // B' P Am^{-1} B (Optimal row)
+    VecM act_bw, act_rate, act_min, act_max;
     Basis basis;
     Signal w_signal, unmatched_signal;
     std::vector<Signal> r;
+    std::vector<int> act_delay_steps;
     Kind kind;
     Mod mod;
-    double kappa, kappa_d, h, div_limit;
-    bool input_law, has_window, unit_lambda, has_bias, has_br, has_unmatched;
+    double kappa, kappa_d, h, div_limit, damage_time;
+    bool input_law, has_window, unit_lambda, has_bias, has_br, has_unmatched, has_d0, damage, has_act, unit_g;
     long steps, record_every;
     int tau_steps, tau_d_steps, win_steps;
     int win_size() const { return has_window ? s + n + m + s * m : 0; }
 
     explicit Model(const Problem& p)
-        : n(p.n()), m(p.m()), s(p.s()), rd(p.rdim()), A(p.A), Am(p.Am), B(p.B), PB(p.P * p.B),
-          Br(p.Br), Bm(p.Bm), K1(p.K1), K2(p.K2), lambda(p.lambda), bias(p.bias), W0(p.W0),
-          unmatched(p.unmatched), basis(p.basis), w_signal(p.w_signal),
+        : n(p.n()), m(p.m()), s(p.s()), rd(p.rdim()), q(p.q()), A(p.A), Am(p.Am), B(p.B), PB(p.P * p.B),
+          PBG(p.P * p.B * p.G), G(p.G), Br(p.Br), Bm(p.Bm), K1(p.K1), K2(p.K2), lambda(p.lambda), bias(p.bias),
+          W0(p.W0), unmatched(p.unmatched), d0(p.d0), basis(p.basis), w_signal(p.w_signal),
           unmatched_signal(p.unmatched_signal), r(p.r), kind(p.law.kind), mod(p.law.modification),
-          kappa(p.law.kappa), kappa_d(p.law.kappa_d), h(p.run.step_s),
-          div_limit(p.run.divergence_limit), input_law(p.law.input_law) {
+          kappa(p.law.kappa), kappa_d(p.law.kappa_d), h(p.run.step_s), div_limit(p.run.divergence_limit),
+          input_law(p.law.input_law) {
       Bplus = MatMN::Zero(m, n);
       M0 = MatMM::Zero(m, m);
       gamma2 = VecM::Ones(m);
-      phi_d = VecM::Zero(m);
-      gamma_d = VecM::Zero(m);
+      phi_d = VecQ::Zero(q);
+      gamma_d = VecQ::Zero(q);
       omega1 = MatSS::Zero(s, s);
       gamma = VecS::Ones(s);
       w_hist0 = MatSM::Zero(s, m);
@@ -105,10 +118,30 @@ class Kernel {
       has_bias = p.bias.cwiseAbs().maxCoeff() > 0.0;
       has_br = p.Br.size() && p.Br.cwiseAbs().maxCoeff() > 0.0;
       has_unmatched = p.unmatched.cwiseAbs().maxCoeff() > 0.0;
+      unit_g = p.G.rows() == p.G.cols() && p.G.isIdentity(0.0);
+      damage = p.damage.on;
+      damage_time = damage ? p.damage.time_s : INFINITY;
+      Ad = damage ? MatNN(p.damage.A) : A;
+      Bd = damage ? MatNM(p.damage.B) : B;
+      d0d = damage ? VecN(p.damage.d0) : d0;
+      has_d0 = d0.cwiseAbs().maxCoeff() > 0.0 || d0d.cwiseAbs().maxCoeff() > 0.0;
+      has_act = !p.actuators.empty();
+      act_bw = VecM::Zero(m);
+      act_rate = VecM::Constant(m, INFINITY);
+      act_min = VecM::Constant(m, -INFINITY);
+      act_max = VecM::Constant(m, INFINITY);
+      act_delay_steps.assign(static_cast<std::size_t>(m), 0);
+      for (int i = 0; i < m && has_act; ++i) {
+        const Actuator& a = p.actuators[static_cast<std::size_t>(i)];
+        act_bw(i) = a.bandwidth_rad_s;
+        act_rate(i) = a.rate_limit;
+        act_min(i) = a.min;
+        act_max(i) = a.max;
+        act_delay_steps[static_cast<std::size_t>(i)] =
+            static_cast<int>(whole_steps(a.delay_s, h, "actuators.channels[" + std::to_string(i) + "].delay_s"));
+      }
       steps = p.steps();
-      record_every = p.run.record_every_s > 0.0
-                         ? whole_steps(p.run.record_every_s, h, "run.record_every_s")
-                         : 1;
+      record_every = p.run.record_every_s > 0.0 ? whole_steps(p.run.record_every_s, h, "run.record_every_s") : 1;
       tau_steps = tau_d_steps = win_steps = 1;
       if (kind == Kind::kMrac) gamma = p.law.gamma;
       if (kind == Kind::kDfmrac) {
@@ -134,10 +167,12 @@ class Kernel {
     Z z;
     Rk4Scratch<Z> rk;
     DelayLine w_line, d_line, win_line;
+    std::vector<DelayLine> cmd_lines;  // one per actuator channel with a delay
     // Stage values (after a grid evaluation they hold the grid point's values).
     VecS sigma, q;
     VecN e, vn1, vn2;
-    VecM pbe, un, u, uad, dhat, dd, c, zm1, zm2;
+    VecM pbe, u, uad, c, zm1, zm2, uact, saturated;
+    VecQ un, pbg, dhat, dd, v;
     VecR r;
     MatSM what, wd, wtrue, wwin;
     MatMM mm;
@@ -146,15 +181,20 @@ class Kernel {
 
     State(const Model& md, const Problem& p)
         : z(make_z(md, p)), rk(z), sigma(VecS::Zero(md.s)), q(VecS::Zero(md.s)), e(VecN::Zero(md.n)),
-          vn1(e), vn2(e), pbe(VecM::Zero(md.m)), un(pbe), u(pbe), uad(pbe), dhat(pbe), dd(pbe), c(pbe), zm1(pbe),
-          zm2(pbe), r(VecR::Zero(md.rd)), what(MatSM::Zero(md.s, md.m)), wd(what), wtrue(what),
-          wwin(what), mm(MatMM::Zero(md.m, md.m)), lu(md.m),
-          win_read(Eigen::VectorXd::Zero(md.win_size() ? md.win_size() + md.n : 0)),
+          vn1(e), vn2(e), pbe(VecM::Zero(md.m)), u(pbe), uad(pbe), c(pbe), zm1(pbe), zm2(pbe), uact(pbe),
+          saturated(pbe), un(VecQ::Zero(md.q)), pbg(un), dhat(un), dd(un), v(un), r(VecR::Zero(md.rd)),
+          what(MatSM::Zero(md.s, md.m)), wd(what), wtrue(what), wwin(what), mm(MatMM::Zero(md.m, md.m)),
+          lu(md.m), win_read(Eigen::VectorXd::Zero(md.win_size() ? md.win_size() + md.n : 0)),
           win_push(win_read) {
       w_line = DelayLine(md.tau_steps, md.s * md.m, md.w_hist0.data());
-      const Eigen::VectorXd zero_m = Eigen::VectorXd::Zero(md.m);
-      d_line = DelayLine(md.tau_d_steps, md.m, zero_m.data());
+      const Eigen::VectorXd zero_q = Eigen::VectorXd::Zero(md.q);
+      d_line = DelayLine(md.tau_d_steps, md.q, zero_q.data());
       win_line = DelayLine(md.win_steps, static_cast<int>(win_read.size()), win_read.data());
+      const double zero = 0.0;
+      for (int i = 0; i < md.m; ++i) {
+        const int ns = md.act_delay_steps[static_cast<std::size_t>(i)];
+        cmd_lines.emplace_back(std::max(ns, 1), 1, &zero);
+      }
     }
 
     static Z make_z(const Model& md, const Problem& p) {
@@ -163,24 +203,26 @@ class Kernel {
       z.xm = p.xm0;
       z.w = MatSM::Zero(md.s, md.m);
       if (md.kind == Kind::kMrac && p.law.w_hat_history.size()) z.w = p.law.w_hat_history;
+      z.act = VecM::Zero(md.m);
       z.win = Eigen::VectorXd::Zero(md.win_size());
       return z;
     }
   };
 
-  /// f(t, z) with the delayed values read at stage fraction c of the current step.
   /// Stage values: a local (register) copy for fixed sizes, a reference to the preallocated
   /// member for dynamic ones, so that neither allocates and the fixed path avoids store/load
   /// chains through the State object.
   template <class T>
   using Scratch = std::conditional_t<T::SizeAtCompileTime == Eigen::Dynamic, T&, T>;
-  static constexpr bool kFixed = N != Eigen::Dynamic && M != Eigen::Dynamic && S != Eigen::Dynamic;
+  static constexpr bool kFixed = N != D && M != D && S != D && Qd != D;
 
+  /// f(t, z) with the delayed values read at stage fraction c of the current step.
   static void eval(const Model& md, State& st, double t, double c, const Z& z, Z& dz) {
     Scratch<VecN> e = st.e;
     Scratch<VecS> sigma = st.sigma;
     Scratch<VecR> r = st.r;
-    Scratch<VecM> pbe = st.pbe, un = st.un, uad = st.uad, u = st.u, zm1 = st.zm1;
+    Scratch<VecM> pbe = st.pbe, uad = st.uad, u = st.u, zm1 = st.zm1;
+    Scratch<VecQ> un = st.un;
     Scratch<MatSM> what = st.what;
     e = z.x - z.xm;
     md.basis.eval(z.x, sigma);
@@ -200,24 +242,43 @@ class Kernel {
         dfmrac_weights(md, st, c, z, e, sigma, pbe, what);
         break;
     }
-    uad.noalias() = what.transpose() * sigma;
+    // u = G (I - D_hat) u_n - W_hat' sigma   (56), (67)
     if (md.input_law) {
       st.d_line.read(c, st.dd.data());
-      for (int i = 0; i < md.m; ++i)
-        st.dhat(i) = (md.phi_d(i) * st.dd(i) + md.gamma_d(i) * un(i) * pbe(i)) / (1.0 + md.gamma_d(i) * md.kappa_d);
-      uad += st.dhat.cwiseProduct(un);
+      st.pbg.noalias() = md.PBG.transpose() * e;
+      for (int i = 0; i < md.q; ++i)
+        st.dhat(i) = (md.phi_d(i) * st.dd(i) + md.gamma_d(i) * un(i) * st.pbg(i)) / (1.0 + md.gamma_d(i) * md.kappa_d);
+      st.v = un - st.dhat.cwiseProduct(un);
     }
-    u = un - uad;
+    const VecQ& v = md.input_law ? st.v : un;
+    if constexpr (M == Qd) {
+      if (md.unit_g) u = v;
+      else u.noalias() = md.G * v;
+    } else {
+      u.noalias() = md.G * v;
+    }
+    u.noalias() -= what.transpose() * sigma;
+    if (md.has_window) {
+      uad.noalias() = md.G * un;
+      uad -= u;
+    }
 
-    // Plant: xdot = A x + B Lambda (u + W(t)' sigma + b) + Br r + d_u g(t)
+    // Actuators: delayed, position-limited command into a rate-limited first-order servo.
+    const VecM& u_plant = md.has_act ? actuate(md, st, c, z, dz, u) : u;
+    if (!md.has_act) dz.act.setZero();
+
+    // Plant: xdot = A x + B Lambda (u_act + W(t)' sigma + b) + Br r + d0 + d_u g(t), with the
+    // damaged (A, B, d0) from damage.time_s on (switched at a grid point: by the step's start).
+    const bool damaged = md.damage && t - c * md.h >= md.damage_time - 1e-9 * md.h;
     const double w_t = md.w_signal(t);
     zm1.noalias() = md.W0.transpose() * sigma;
-    zm1 = u + w_t * zm1;
+    zm1 = u_plant + w_t * zm1;
     if (md.has_bias) zm1 += md.bias;
     if (!md.unit_lambda) zm1 = md.lambda.cwiseProduct(zm1);
-    dz.x.noalias() = md.A * z.x;
-    dz.x.noalias() += md.B * zm1;
+    dz.x.noalias() = (damaged ? md.Ad : md.A) * z.x;
+    dz.x.noalias() += (damaged ? md.Bd : md.B) * zm1;
     if (md.has_br) dz.x.noalias() += md.Br * r;
+    if (md.has_d0) dz.x += damaged ? md.d0d : md.d0;
     if (md.has_unmatched) dz.x += md.unmatched_signal(t) * md.unmatched;
     dz.xm.noalias() = md.Am * z.xm;
     dz.xm.noalias() += md.Bm * r;
@@ -240,8 +301,30 @@ class Kernel {
       st.e = e;
       st.r = r;
       st.u = u;
+      st.un = un;
       st.what = what;
     }
+  }
+
+  /// The plant input for command u; writes the servo rates into dz.act and the saturation flags.
+  static const VecM& actuate(const Model& md, State& st, double c, const Z& z, Z& dz, const VecM& u) {
+    for (int i = 0; i < md.m; ++i) {
+      double cmd = u(i);
+      if (md.act_delay_steps[static_cast<std::size_t>(i)] > 0) st.cmd_lines[static_cast<std::size_t>(i)].read(c, &cmd);
+      const double target = std::clamp(cmd, md.act_min(i), md.act_max(i));
+      double sat = target != cmd ? 1.0 : 0.0;
+      if (md.act_bw(i) > 0.0) {
+        const double rate = md.act_bw(i) * (target - z.act(i));
+        dz.act(i) = std::clamp(rate, -md.act_rate(i), md.act_rate(i));
+        if (dz.act(i) != rate) sat = 1.0;
+        st.uact(i) = std::clamp(z.act(i), md.act_min(i), md.act_max(i));
+      } else {
+        dz.act(i) = 0.0;
+        st.uact(i) = target;
+      }
+      st.saturated(i) = sat;
+    }
+    return st.uact;
   }
 
   /// Eq. (19) with the Table 1 row: W_hat = Omega1 W_hat(t - tau) + [sigma e'PB + M] Gamma2.
@@ -299,6 +382,9 @@ class Kernel {
       st.win_push.tail(md.n) = st.e;
       st.win_line.push(st.win_push.data());
     }
+    if (md.has_act)
+      for (int i = 0; i < md.m; ++i)
+        if (md.act_delay_steps[static_cast<std::size_t>(i)] > 0) st.cmd_lines[static_cast<std::size_t>(i)].push(&st.u(i));
   }
 
   /// Grid point 0: W_hat(0) from the initial history; st.rk.k1 becomes the first stage.
@@ -334,9 +420,10 @@ class Kernel {
     res.x.resize(rows, md.n);
     res.xm.resize(rows, md.n);
     res.u.resize(rows, md.m);
+    res.act.resize(md.has_act ? rows : 0, md.m);
     res.w_hat.resize(rows, md.s * md.m);
     res.w_true.resize(rows, md.s * md.m);
-    res.d_hat.resize(rows, md.m);
+    res.d_hat.resize(rows, md.q);
     long row = 0;
     auto record = [&](double t) {
       res.t.push_back(t);
@@ -344,6 +431,7 @@ class Kernel {
       res.x.row(row) = st.z.x.transpose();
       res.xm.row(row) = st.z.xm.transpose();
       res.u.row(row) = st.u.transpose();
+      if (md.has_act) res.act.row(row) = st.uact.transpose();
       res.w_hat.row(row) = Eigen::Map<const Eigen::RowVectorXd>(st.what.data(), md.s * md.m);
       st.wtrue = md.W0 * md.w_signal(t);
       res.w_true.row(row) = Eigen::Map<const Eigen::RowVectorXd>(st.wtrue.data(), md.s * md.m);
@@ -362,6 +450,7 @@ class Kernel {
     long points = 1;
     mt.max_e = std::sqrt(sum_e2);
     mt.max_u = st.u.cwiseAbs().maxCoeff();
+    mt.max_abs_e = st.e.cwiseAbs();
     VecM u_prev = st.u;
     const long half = (K + 1) / 2;  // grid points k >= K/2 form the last half
     const long tail = static_cast<long>(std::ceil(p.run.tail_start_s / md.h - 1e-9));
@@ -389,10 +478,12 @@ class Kernel {
       sum_e2 += e2;
       ++points;
       mt.max_e = std::max(mt.max_e, en);
+      mt.max_abs_e = mt.max_abs_e.cwiseMax(st.e.cwiseAbs());
       if (k + 1 >= half) mt.max_e_last_half = std::max(mt.max_e_last_half, en);
       if (k + 1 >= tail) tail_metrics(t1);
       mt.max_u = std::max(mt.max_u, st.u.cwiseAbs().maxCoeff());
       mt.tv_u += (st.u - u_prev).cwiseAbs().sum();
+      if (md.has_act && st.saturated.maxCoeff() > 0.0) mt.limit_time_s += md.h;
       u_prev = st.u;
       if ((k + 1) % every == 0 || k + 1 == K) record(t1);
       res.steps = k + 1;
@@ -403,6 +494,7 @@ class Kernel {
     res.x.conservativeResize(row, Eigen::NoChange);
     res.xm.conservativeResize(row, Eigen::NoChange);
     res.u.conservativeResize(row, Eigen::NoChange);
+    if (md.has_act) res.act.conservativeResize(row, Eigen::NoChange);
     res.w_hat.conservativeResize(row, Eigen::NoChange);
     res.w_true.conservativeResize(row, Eigen::NoChange);
     res.d_hat.conservativeResize(row, Eigen::NoChange);

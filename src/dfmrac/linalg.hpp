@@ -29,6 +29,21 @@ struct LyapunovSolution {
 LyapunovSolution solve_lyapunov(const Eigen::MatrixXd& Am, const Eigen::MatrixXd& Q,
                                 const std::string& what = "reference.Am");
 
+struct RiccatiSolution {
+  Eigen::MatrixXd X;      ///< stabilising solution, X = X' >= 0
+  Eigen::MatrixXd K;      ///< optimal gain R^{-1} B' X (u = -K x)
+  double residual = 0.0;  ///< ||A'X + XA - XBR^{-1}B'X + Q||_F / max(1, ||Q||_F)
+  int newton_steps = 0;
+};
+
+/// Continuous algebraic Riccati equation 0 = A'X + XA - X B R^{-1} B' X + Q (LQR). The matrix sign
+/// function of the Hamiltonian (scaled Newton iteration) gives the stable invariant subspace and a
+/// first X; Newton-Kleinman steps (each a Lyapunov solve) then refine it to a relative residual
+/// below 1e-10. Throws InputError (naming `what`) if (A, B) is not stabilisable, Q or R is not
+/// symmetric (semi)definite as required, or the residual stays above 1e-8.
+RiccatiSolution solve_care(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& Q,
+                           const Eigen::MatrixXd& R, const std::string& what = "nominal.lqr");
+
 /// Formats a matrix on one line, rows separated by ';' (for error messages).
 std::string format_matrix(const Eigen::MatrixXd& M);
 

@@ -94,11 +94,12 @@ bool is_identity(const Eigen::MatrixXd& M) {
 
 void Problem::set_matching_gains() {
   if (B.rows() != A.rows() || B.cols() < 1) throw InputError("plant.B: need n rows and at least one column");
-  const Eigen::MatrixXd Bp = B.completeOrthogonalDecomposition().pseudoInverse();
+  if (G.size() == 0) G = Eigen::MatrixXd::Identity(B.cols(), B.cols());
+  const Eigen::MatrixXd Bp = (B * G).completeOrthogonalDecomposition().pseudoInverse();
   K1 = Bp * (Am - A);
   Eigen::MatrixXd Brr = Br.size() ? Br : Eigen::MatrixXd::Zero(Bm.rows(), Bm.cols());
   K2 = Bp * (Bm - Brr);
-  const double e1 = (A + B * K1 - Am).norm(), e2 = (B * K2 + Brr - Bm).norm();
+  const double e1 = (A + B * G * K1 - Am).norm(), e2 = (B * G * K2 + Brr - Bm).norm();
   const double tol = 1e-9 * (1.0 + Am.norm() + Bm.norm());
   if (e1 > tol)
     throw InputError("reference.Am = " + format_matrix(Am) +
@@ -146,6 +147,33 @@ void Problem::validate() {
   unmatched_signal.validate("uncertainty.unmatched_signal");
   if (x0.size() == 0) x0 = Eigen::VectorXd::Zero(n);
   need_size(x0, n, 1, "plant.x0");
+  if (d0.size() == 0) d0 = Eigen::VectorXd::Zero(n);
+  need_size(d0, n, 1, "plant.d0");
+  if (G.size() == 0) G = Eigen::MatrixXd::Identity(m, m);
+  if (G.rows() != m || G.cols() < 1) need_size(G, m, std::max<Eigen::Index>(G.cols(), 1), "allocation.G");
+  need_size(G, m, G.cols(), "allocation.G");
+  const Eigen::Index q = G.cols();
+  if (damage.on) {
+    need_size(damage.A, n, n, "damage.A");
+    need_size(damage.B, n, m, "damage.B");
+    if (damage.d0.size() == 0) damage.d0 = Eigen::VectorXd::Zero(n);
+    need_size(damage.d0, n, 1, "damage.d0");
+    if (!(damage.time_s >= 0.0)) throw InputError("damage.time_s = " + num(damage.time_s) + ": need >= 0");
+  }
+  if (!actuators.empty() && static_cast<Eigen::Index>(actuators.size()) != m)
+    throw InputError("actuators.channels has " + std::to_string(actuators.size()) + " entries: need one per input (" +
+                     std::to_string(m) + ")");
+  for (std::size_t i = 0; i < actuators.size(); ++i) {
+    const Actuator& a = actuators[i];
+    const std::string k = "actuators.channels[" + std::to_string(i) + "]";
+    if (!(a.bandwidth_rad_s >= 0.0) || !std::isfinite(a.bandwidth_rad_s))
+      throw InputError(k + ".bandwidth_rad_s = " + num(a.bandwidth_rad_s) + ": need a finite value >= 0 (0: no servo)");
+    if (!(a.rate_limit > 0.0)) throw InputError(k + ".rate_limit = " + num(a.rate_limit) + ": need > 0");
+    if (a.bandwidth_rad_s == 0.0 && std::isfinite(a.rate_limit))
+      throw InputError(k + ".rate_limit = " + num(a.rate_limit) + ": a rate limit needs a servo (bandwidth_rad_s > 0)");
+    if (!(a.min < a.max)) throw InputError(k + ": min = " + num(a.min) + ", max = " + num(a.max) + ": need min < max");
+    if (!(a.delay_s >= 0.0)) throw InputError(k + ".delay_s = " + num(a.delay_s) + ": need >= 0");
+  }
 
   // Reference model
   need_size(Am, n, n, "reference.Am");
@@ -160,6 +188,9 @@ void Problem::validate() {
   if (!(run.duration_s > 0.0) || !std::isfinite(run.duration_s))
     throw InputError("run.duration_s = " + num(run.duration_s) + ": need a finite value > 0");
   steps();
+  if (damage.on) whole_steps(damage.time_s, run.step_s, "damage.time_s");
+  for (std::size_t i = 0; i < actuators.size(); ++i)
+    whole_steps(actuators[i].delay_s, run.step_s, "actuators.channels[" + std::to_string(i) + "].delay_s");
   if (!(run.divergence_limit > 0.0))
     throw InputError("run.divergence_limit = " + num(run.divergence_limit) + ": need > 0");
   need_nonnegative(run.record_every_s, "run.record_every_s");
@@ -171,8 +202,8 @@ void Problem::validate() {
 
   // Nominal controller
   if (K1.size() == 0 && K2.size() == 0) set_matching_gains();
-  need_size(K1, m, n, "nominal.K1");
-  need_size(K2, m, rd, "nominal.K2");
+  need_size(K1, q, n, "nominal.K1");
+  need_size(K2, q, rd, "nominal.K2");
 
   // Law
   if (law.kind == LawOptions::Kind::kNone) {
@@ -186,12 +217,12 @@ void Problem::validate() {
   }
   // The matching conditions are what makes (16) hold; check given gains against them.
   if (law.kind != LawOptions::Kind::kNone) {
-    const double e1 = (A + B * K1 - Am).norm();
+    const double e1 = (A + B * G * K1 - Am).norm();
     if (e1 > 1e-9 * (1.0 + Am.norm()))
-      throw InputError("nominal.K1 = " + format_matrix(K1) + ": violates Am = A + B K1 (eq. 12), residual " + num(e1));
-    const double e2 = (B * K2 + Br - Bm).norm();
+      throw InputError("nominal.K1 = " + format_matrix(K1) + ": violates Am = A + B G K1 (eq. 12), residual " + num(e1));
+    const double e2 = (B * G * K2 + Br - Bm).norm();
     if (e2 > 1e-9 * (1.0 + Bm.norm()))
-      throw InputError("nominal.K2 = " + format_matrix(K2) + ": violates Bm = B K2 + Br (eq. 13), residual " + num(e2));
+      throw InputError("nominal.K2 = " + format_matrix(K2) + ": violates Bm = B G K2 + Br (eq. 13), residual " + num(e2));
   }
   need_nonnegative(law.kappa, law.kind == LawOptions::Kind::kMrac ? "law.mrac.kappa" : "law.dfmrac.kappa");
   using Mod = LawOptions::Modification;
@@ -226,11 +257,11 @@ void Problem::validate() {
     if (law.modification == Mod::kQ && (B.transpose() * B).fullPivLu().rank() < m)
       throw InputError("law.dfmrac.modification = \"q\": needs B of full column rank for B^+");
     if (law.input_law) {
-      if (law.phi_d.size() == 1 && m > 1) law.phi_d = Eigen::VectorXd::Constant(m, law.phi_d(0));
-      if (law.gamma_d.size() == 1 && m > 1) law.gamma_d = Eigen::VectorXd::Constant(m, law.gamma_d(0));
-      need_size(law.phi_d, m, 1, "law.input.phi");
-      need_size(law.gamma_d, m, 1, "law.input.gamma");
-      for (Eigen::Index i = 0; i < m; ++i)
+      if (law.phi_d.size() == 1 && q > 1) law.phi_d = Eigen::VectorXd::Constant(q, law.phi_d(0));
+      if (law.gamma_d.size() == 1 && q > 1) law.gamma_d = Eigen::VectorXd::Constant(q, law.gamma_d(0));
+      need_size(law.phi_d, q, 1, "law.input.phi");
+      need_size(law.gamma_d, q, 1, "law.input.gamma");
+      for (Eigen::Index i = 0; i < q; ++i)
         if (!(std::fabs(law.phi_d(i)) < 1.0) && law.phi_d(i) != 1.0)
           throw InputError("law.input.phi[" + std::to_string(i) + "] = " + num(law.phi_d(i)) +
                            ": need |phi| < 1 (eq. 58), or exactly 1 (Remark 11)");

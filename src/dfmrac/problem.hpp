@@ -3,15 +3,21 @@
 // nominal controller, adaptive law and run options. Built from a scenario file (scenario.hpp) or
 // in code, then `validate()`d, which also derives P from (9) and checks the matching conditions.
 //
-// Plant (1), (55), with an optional known reference feed-through Br (VI.B, eq. 63):
-//   xdot = A x + B Lambda (u + Delta(t, x)) + Br r + f_u(t),
+// Plant (1), (55), with an optional known reference feed-through Br (VI.B, eq. 63), a constant
+// bias d0, and a damage switch that replaces (A, B, d0) at damage.time_s (Section VII):
+//   xdot = A x + B Lambda (u_act + Delta(t, x)) + Br r + d0 + f_u(t),
 //   Delta(t, x) = W(t)' sigma(x) + b,   W(t) = W0 * w(t)   (s x m; w a scalar signal),
 //   f_u(t) = d_u * g(t)                                   (unmatched disturbance, n)
 // Reference model (2): xm_dot = Am xm + Bm r.
-// Nominal control (5): u_n = K1 x + K2 r, with the matching conditions (12)-(13) extended by Br:
-//   Am = A + B K1,   Bm = B K2 + Br.
-// Control (4), (6), (56): u = (I - D_hat) u_n - W_hat' sigma(x).
+// Nominal control (5): u_n = K1 x + K2 r in R^q, allocated by G (m x q, default I; eq. 67), with
+// the matching conditions (12)-(13) extended by Br and G:
+//   Am = A + B G K1,   Bm = B G K2 + Br.
+// Control (4), (6), (56), (67): u = G (I - D_hat) u_n - W_hat' sigma(x).
+// Actuators (optional, per channel): the command u, delayed by delay_s, limited to [min, max],
+// drives a first-order servo delta' = sat_rate(bandwidth (u_delayed - delta)); the plant sees delta
+// (u_act = u when there are no actuators; a channel with bandwidth 0 has no servo).
 #include <Eigen/Dense>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -44,13 +50,27 @@ struct LawOptions {
 
   // Input-uncertainty law (58)-(59), with the sigma-type leakage of (69) when kappa_d > 0.
   bool input_law = false;
-  Eigen::VectorXd phi_d;             ///< m entries, |phi| < 1 or exactly 1 (Remark 11)
-  Eigen::VectorXd gamma_d;           ///< m entries > 0
+  Eigen::VectorXd phi_d;             ///< q entries, |phi| < 1 or exactly 1 (Remark 11)
+  Eigen::VectorXd gamma_d;           ///< q entries > 0 (B_i is the i-th column of B G)
   double tau_d_s = 0.0;              ///< > 0, a whole number of steps
   double kappa_d = 0.0;              ///< >= 0
 
   static const char* kind_name(Kind k);
   static const char* modification_name(Modification m);
+};
+
+struct Actuator {
+  double bandwidth_rad_s = 0.0;  ///< first-order servo bandwidth; 0: no servo (u_act = limited command)
+  double rate_limit = INFINITY;  ///< |delta'| limit (units of u per second); needs a servo
+  double min = -INFINITY, max = INFINITY;  ///< position limits
+  double delay_s = 0.0;          ///< pure delay of the command, a whole number of steps
+};
+
+struct Damage {
+  bool on = false;
+  double time_s = 0.0;           ///< from this grid time on, (A, B, d0) are the damaged ones
+  Eigen::MatrixXd A, B;
+  Eigen::VectorXd d0;
 };
 
 struct RunOptions {
@@ -73,12 +93,16 @@ struct Problem {
   Eigen::VectorXd unmatched;      ///< d_u, n entries
   Signal unmatched_signal;
   Eigen::VectorXd x0;
+  Eigen::VectorXd d0;             ///< constant bias, n entries (default 0)
+  Damage damage;
+  Eigen::MatrixXd G;              ///< allocation, m x q (default I_m)
+  std::vector<Actuator> actuators;  ///< empty: ideal actuators; else one per channel
   // Reference model
   Eigen::MatrixXd Am, Bm;         ///< n x n, n x rdim
   std::vector<Signal> r;          ///< rdim signals
   Eigen::VectorXd xm0;
   // Nominal controller
-  Eigen::MatrixXd K1, K2;         ///< m x n, m x rdim
+  Eigen::MatrixXd K1, K2;         ///< q x n, q x rdim
   // Law and run
   LawOptions law;
   RunOptions run;
@@ -91,6 +115,7 @@ struct Problem {
   int m() const { return static_cast<int>(B.cols()); }
   int s() const { return basis.size(); }
   int rdim() const { return static_cast<int>(r.size()); }
+  int q() const { return static_cast<int>(G.cols()); }  ///< nominal (virtual) control dimension
   long steps() const;             ///< duration / step, rounded (validated to be whole)
   int tau_steps() const;          ///< tau / step
   int tau_d_steps() const;
@@ -99,7 +124,7 @@ struct Problem {
   /// Checks sizes, ranges and the theory's conditions; derives P. Throws InputError with a
   /// one-line message naming the scenario key, the value and what is allowed.
   void validate();
-  /// K1 = B^+ (Am - A), K2 = B^+ (Bm - Br); throws if (12)-(13) cannot hold.
+  /// K1 = (B G)^+ (Am - A), K2 = (B G)^+ (Bm - Br); throws if (12)-(13) cannot hold.
   void set_matching_gains();
 };
 

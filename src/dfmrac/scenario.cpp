@@ -1,9 +1,11 @@
 #include "dfmrac/scenario.hpp"
 
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include "dfmrac/error.hpp"
+#include "dfmrac/linalg.hpp"
 #include "dfmrac/toml_reader.hpp"
 
 namespace dfmrac {
@@ -86,8 +88,27 @@ const toml::table& need_table(const toml::table& root, const std::string& k) {
 
 const toml::table kEmpty;
 
-Problem build(const toml::table& root) {
-  TableReader top(root, "", {"meta", "plant", "uncertainty", "reference", "nominal", "law", "run"});
+// Integrator states on chosen plant states: x_i' = x_{states[i]} - r_i (Section VII's p, q, r
+// command errors): A -> [[A, 0], [C, 0]], B -> [B; 0], Br -> [Br; -I].
+void augment_integrators(Eigen::MatrixXd& A, Eigen::MatrixXd& B, const std::vector<int>& states) {
+  const Eigen::Index n = A.rows(), k = static_cast<Eigen::Index>(states.size());
+  Eigen::MatrixXd Aa = Eigen::MatrixXd::Zero(n + k, n + k), Ba = Eigen::MatrixXd::Zero(n + k, B.cols());
+  Aa.topLeftCorner(n, n) = A;
+  for (Eigen::Index i = 0; i < k; ++i) Aa(n + i, states[static_cast<std::size_t>(i)]) = 1.0;
+  Ba.topRows(n) = B;
+  A = Aa;
+  B = Ba;
+}
+
+Eigen::VectorXd pad(const Eigen::VectorXd& v, Eigen::Index n) {
+  Eigen::VectorXd out = Eigen::VectorXd::Zero(n);
+  out.head(v.size()) = v;
+  return out;
+}
+
+Problem build(const toml::table& root, const std::string& base) {
+  TableReader top(root, "", {"meta", "plant", "uncertainty", "reference", "nominal", "law", "run", "allocation",
+                             "actuators", "damage"});
   Problem p;
 
   if (const toml::table* t = top.table("meta")) {
@@ -96,8 +117,10 @@ Problem build(const toml::table& root) {
     r.string("description", "");
   }
 
+  std::vector<int> integrators, keep;
   {
-    TableReader r(need_table(root, "plant"), "plant", {"A", "B", "Br", "lambda", "x0"});
+    TableReader r(need_table(root, "plant"), "plant", {"A", "B", "Br", "lambda", "x0", "d0", "keep_states", "integrators"});
+    r.with_base(base);
     r.require("A", "an n x n matrix");
     r.require("B", "an n x m matrix");
     p.A = r.matrix("A");
@@ -105,6 +128,67 @@ Problem build(const toml::table& root) {
     p.Br = r.matrix("Br");
     p.lambda = r.vector("lambda");
     p.x0 = r.vector("x0");
+    p.d0 = r.vector("d0");
+    if (const toml::node* n = r.node("keep_states")) {
+      const toml::array* a = n->as_array();
+      if (!a || a->empty()) throw InputError("plant.keep_states: need an array of 1-based state indices");
+      for (std::size_t i = 0; i < a->size(); ++i) {
+        auto v = (*a)[i].as_integer();
+        if (!v || v->get() < 1 || v->get() > p.A.rows())
+          throw InputError("plant.keep_states[" + std::to_string(i) + "]: need a state index in [1, " +
+                           std::to_string(p.A.rows()) + "]");
+        keep.push_back(static_cast<int>(v->get()) - 1);
+      }
+    }
+    if (const toml::node* n = r.node("integrators")) {
+      const toml::array* a = n->as_array();
+      if (!a || a->empty()) throw InputError("plant.integrators: need an array of 1-based state indices");
+      for (std::size_t i = 0; i < a->size(); ++i) {
+        auto v = (*a)[i].as_integer();
+        const long nk = keep.empty() ? p.A.rows() : static_cast<long>(keep.size());
+        if (!v || v->get() < 1 || v->get() > nk)
+          throw InputError("plant.integrators[" + std::to_string(i) + "]: need a state index in [1, " +
+                           std::to_string(nk) + "] (after plant.keep_states)");
+        integrators.push_back(static_cast<int>(v->get()) - 1);
+      }
+    }
+  }
+  if (const toml::table* t = top.table("damage")) {
+    TableReader r(*t, "damage", {"time_s", "A", "B", "d0"});
+    r.with_base(base);
+    r.require("time_s", "the time the damaged model takes over");
+    r.require("A", "the damaged n x n matrix");
+    r.require("B", "the damaged n x m matrix");
+    p.damage.on = true;
+    p.damage.time_s = r.number("time_s", 0.0);
+    p.damage.A = r.matrix("A");
+    p.damage.B = r.matrix("B");
+    p.damage.d0 = r.vector("d0");
+  }
+  if (const toml::table* t = top.table("allocation")) {
+    TableReader r(*t, "allocation", {"G"});
+    r.with_base(base);
+    r.require("G", "the m x q control allocation matrix");
+    p.G = r.matrix("G");
+  }
+  if (const toml::table* t = top.table("actuators")) {
+    TableReader r(*t, "actuators", {"channels"});
+    r.require("channels", "an array of channel tables, one per input");
+    const toml::array* a = r.node("channels")->as_array();
+    if (!a) throw InputError("actuators.channels: need an array of tables");
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      const std::string key = "actuators.channels[" + std::to_string(i) + "]";
+      if (!(*a)[i].is_table()) throw InputError(key + ": need a table");
+      TableReader c(*(*a)[i].as_table(), key, {"name", "bandwidth_rad_s", "rate_limit", "min", "max", "delay_s"});
+      Actuator act;
+      c.string("name", "");
+      act.bandwidth_rad_s = c.number("bandwidth_rad_s", act.bandwidth_rad_s);
+      act.rate_limit = c.number("rate_limit", act.rate_limit);
+      act.min = c.number("min", act.min);
+      act.max = c.number("max", act.max);
+      act.delay_s = c.number("delay_s", act.delay_s);
+      p.actuators.push_back(act);
+    }
   }
 
   {
@@ -129,10 +213,17 @@ Problem build(const toml::table& root) {
       p.unmatched_signal = read_signal(*n, "uncertainty.unmatched_signal");
   }
 
+  bool closed_loop = false;
   {
-    TableReader r(need_table(root, "reference"), "reference", {"Am", "Bm", "signals", "xm0"});
-    r.require("Am", "an n x n Hurwitz matrix");
-    r.require("Bm", "an n x rdim matrix");
+    TableReader r(need_table(root, "reference"), "reference", {"Am", "Bm", "signals", "xm0", "closed_loop"});
+    r.with_base(base);
+    closed_loop = r.boolean("closed_loop", false);
+    if (!closed_loop) {
+      r.require("Am", "an n x n Hurwitz matrix (or closed_loop = true)");
+      r.require("Bm", "an n x rdim matrix (or closed_loop = true)");
+    } else if (r.has("Am") || r.has("Bm")) {
+      throw InputError("reference: closed_loop = true computes Am and Bm; give neither");
+    }
     r.require("signals", "a signal table, or an array of them (one per reference input)");
     p.Am = r.matrix("Am");
     p.Bm = r.matrix("Bm");
@@ -146,12 +237,106 @@ Problem build(const toml::table& root) {
     p.xm0 = r.vector("xm0");
   }
 
+  // plant.keep_states: the model restricted to those states (rows and columns of A, rows of B, d0).
+  if (!keep.empty()) {
+    const Eigen::Index nk = static_cast<Eigen::Index>(keep.size());
+    auto restrict_model = [&](Eigen::MatrixXd& A, Eigen::MatrixXd& B, Eigen::VectorXd& d0, const std::string& what) {
+      if (A.rows() != A.cols() || B.rows() != A.rows()) throw InputError(what + ".A, " + what + ".B: sizes do not agree");
+      Eigen::MatrixXd Ak(nk, nk), Bk(nk, B.cols());
+      Eigen::VectorXd dk(d0.size() ? nk : 0);
+      for (Eigen::Index i = 0; i < nk; ++i) {
+        const int ki = keep[static_cast<std::size_t>(i)];
+        Bk.row(i) = B.row(ki);
+        if (d0.size()) dk(i) = d0(ki);
+        for (Eigen::Index j = 0; j < nk; ++j) Ak(i, j) = A(ki, keep[static_cast<std::size_t>(j)]);
+      }
+      A = Ak;
+      B = Bk;
+      d0 = dk;
+    };
+    restrict_model(p.A, p.B, p.d0, "plant");
+    if (p.damage.on) restrict_model(p.damage.A, p.damage.B, p.damage.d0, "damage");
+    if (p.x0.size() > nk) throw InputError("plant.x0: give it for the kept states");
+  }
+  // Integrators (plant.integrators) need the reference dimension: augment now.
+  if (!integrators.empty()) {
+    const Eigen::Index n = p.A.rows(), k = static_cast<Eigen::Index>(integrators.size()), rd = p.rdim();
+    if (rd < k)
+      throw InputError("plant.integrators: " + std::to_string(k) + " integrators need at least as many reference signals (have " +
+                       std::to_string(rd) + ")");
+    if (p.B.rows() != n) throw InputError("plant.B: need as many rows as plant.A");
+    Eigen::MatrixXd Br = Eigen::MatrixXd::Zero(n + k, rd);
+    if (p.Br.size()) {
+      if (p.Br.rows() != n || p.Br.cols() != rd) throw InputError("plant.Br: need n x rdim before the integrators");
+      Br.topRows(n) = p.Br;
+    }
+    for (Eigen::Index i = 0; i < k; ++i) Br(n + i, i) = -1.0;
+    p.Br = Br;
+    augment_integrators(p.A, p.B, integrators);
+    if (p.damage.on) {
+      if (p.damage.A.rows() != n || p.damage.A.cols() != n || p.damage.B.rows() != n || p.damage.B.cols() != p.B.cols())
+        throw InputError("damage.A, damage.B: need the plant's sizes before the integrators");
+      augment_integrators(p.damage.A, p.damage.B, integrators);
+      if (p.damage.d0.size()) p.damage.d0 = pad(p.damage.d0, n + k);
+    }
+    if (p.x0.size() == n) p.x0 = pad(p.x0, n + k);
+    if (p.d0.size() == n) p.d0 = pad(p.d0, n + k);
+  }
+
   if (const toml::table* t = top.table("nominal")) {
-    TableReader r(*t, "nominal", {"K1", "K2"});
+    TableReader r(*t, "nominal", {"K1", "K2", "lqr"});
     if (r.has("K1") != r.has("K2"))
       throw InputError("nominal: give both K1 and K2, or neither (then they come from the matching conditions 12-13)");
     p.K1 = r.matrix("K1");
     p.K2 = r.matrix("K2");
+    if (const toml::table* l = r.table("lqr")) {
+      if (r.has("K1")) throw InputError("nominal: give K1/K2 or lqr, not both");
+      TableReader lq(*l, "nominal.lqr", {"Q", "R", "states"});
+      lq.require("Q", "the state weight (a matrix, or the diagonal as a flat array)");
+      lq.require("R", "the control weight (a matrix, or the diagonal as a flat array)");
+      const Eigen::Index n = p.A.rows();
+      std::vector<int> states;
+      if (const toml::node* sn = lq.node("states")) {
+        const toml::array* a = sn->as_array();
+        if (!a || a->empty()) throw InputError("nominal.lqr.states: need an array of 1-based state indices");
+        for (std::size_t i = 0; i < a->size(); ++i) {
+          auto v = (*a)[i].as_integer();
+          if (!v || v->get() < 1 || v->get() > n)
+            throw InputError("nominal.lqr.states[" + std::to_string(i) + "]: need a state index in [1, " + std::to_string(n) + "]");
+          states.push_back(static_cast<int>(v->get()) - 1);
+        }
+      } else {
+        for (int i = 0; i < n; ++i) states.push_back(i);
+      }
+      const Eigen::Index nd = static_cast<Eigen::Index>(states.size());
+      auto weight = [&](const char* key, Eigen::Index size) {
+        Eigen::MatrixXd W = lq.matrix(key);
+        if (W.cols() == 1 && W.rows() == size && size > 1) W = Eigen::MatrixXd(W.col(0).asDiagonal());
+        if (W.rows() != size || W.cols() != size)
+          throw InputError(lq.key(key) + ": need " + std::to_string(size) + " x " + std::to_string(size) +
+                           " (or its diagonal)");
+        return W;
+      };
+      if (p.G.size() == 0) p.G = Eigen::MatrixXd::Identity(p.B.cols(), p.B.cols());
+      const Eigen::MatrixXd BG = p.B * p.G;
+      Eigen::MatrixXd Ad(nd, nd), Bd(nd, BG.cols());
+      for (Eigen::Index i = 0; i < nd; ++i) {
+        Bd.row(i) = BG.row(states[static_cast<std::size_t>(i)]);
+        for (Eigen::Index j = 0; j < nd; ++j) Ad(i, j) = p.A(states[static_cast<std::size_t>(i)], states[static_cast<std::size_t>(j)]);
+      }
+      const RiccatiSolution care = solve_care(Ad, Bd, weight("Q", nd), weight("R", BG.cols()), "nominal.lqr");
+      p.K1 = Eigen::MatrixXd::Zero(BG.cols(), n);
+      for (Eigen::Index j = 0; j < nd; ++j) p.K1.col(states[static_cast<std::size_t>(j)]) = -care.K.col(j);
+      p.K2 = Eigen::MatrixXd::Zero(BG.cols(), p.rdim());
+    }
+  }
+  if (closed_loop) {
+    if (p.K1.size() == 0) throw InputError("reference.closed_loop = true: needs nominal gains (nominal.K1/K2 or nominal.lqr)");
+    if (p.G.size() == 0) p.G = Eigen::MatrixXd::Identity(p.B.cols(), p.B.cols());
+    if (p.K1.rows() != p.G.cols() || p.K1.cols() != p.A.rows())
+      throw InputError("nominal.K1: need q x n for reference.closed_loop");
+    p.Am = p.A + p.B * p.G * p.K1;
+    p.Bm = (p.Br.size() ? p.Br : Eigen::MatrixXd::Zero(p.A.rows(), p.rdim())) + p.B * p.G * p.K2;
   }
 
   {
@@ -164,6 +349,7 @@ Problem build(const toml::table& root) {
     else throw InputError("law.kind = \"" + kind + "\": unknown law (allowed: none, mrac, dfmrac)");
     if (p.law.kind != LawOptions::Kind::kNone) r.require("Q", "a symmetric positive definite n x n matrix (eq. 9)");
     p.law.Q = r.matrix("Q");
+    if (p.law.Q.cols() == 1 && p.law.Q.rows() > 1) p.law.Q = Eigen::MatrixXd(p.law.Q.col(0).asDiagonal());  // a diagonal
 
     // Every sub-table present is read and checked; the kind picks which one is used, so one
     // file can carry both laws and be switched with --set law.kind=...
@@ -246,7 +432,8 @@ Problem parse_scenario(const std::string& text, const std::string& source, const
   toml::table root = detail::parse_toml(text, source);
   for (const auto& o : overrides) detail::apply_override(root, o);
   try {
-    return build(root);
+    const std::string base = std::filesystem::path(source).parent_path().string();
+    return build(root, base);
   } catch (const InputError& e) {
     throw InputError(source + ": " + e.what());
   }

@@ -22,6 +22,8 @@ struct Metrics {
   double tv_u = 0.0;             ///< sum_k ||u_{k+1} - u_k||_1 over the grid
   double max_e_tail = 0.0;       ///< max |e(t)| for t >= run.tail_start_s
   double max_w_tilde_tail = 0.0; ///< max ||W(t) - W_hat(t)||_F for t >= run.tail_start_s
+  double limit_time_s = 0.0;     ///< time with some actuator channel on a position or rate limit
+  Eigen::VectorXd max_abs_e;     ///< max_t |e_i(t)| per state (for states in different units)
 };
 
 struct SimulationResult {
@@ -34,9 +36,10 @@ struct SimulationResult {
 
   // Recorded samples, one row per sample (every run.record_every_s, and the last grid point).
   std::vector<double> t;
-  Eigen::MatrixXd r, x, xm, u;   ///< samples x rdim, n, n, m
+  Eigen::MatrixXd r, x, xm, u;   ///< samples x rdim, n, n, m (u: the commanded input)
+  Eigen::MatrixXd act;           ///< samples x m: the actuator positions (empty without actuators)
   Eigen::MatrixXd w_hat, w_true; ///< samples x (s m), column-major vec of the s x m matrices
-  Eigen::MatrixXd d_hat;         ///< samples x m (zero unless the input law is on)
+  Eigen::MatrixXd d_hat;         ///< samples x q (zero unless the input law is on)
 
   bool completed() const { return status == Status::kCompleted; }
   static const char* status_name(Status s) { return s == Status::kCompleted ? "completed" : "diverged"; }

@@ -1,6 +1,7 @@
 #include "dfmrac/toml_reader.hpp"
 
 #include <cmath>
+#include <fstream>
 #include <sstream>
 
 #include "dfmrac/error.hpp"
@@ -90,9 +91,51 @@ const toml::table* TableReader::table(const std::string& k) const {
   throw InputError(key(k) + ": need a table, got " + type_name(*n));
 }
 
+Eigen::MatrixXd read_matrix_csv(const std::string& path, const std::string& key) {
+  std::ifstream is(path);
+  if (!is) throw InputError(key + ".file = \"" + path + "\": cannot read it");
+  std::string line;
+  std::getline(is, line);  // header
+  std::vector<std::vector<double>> rows;
+  int lineno = 1;
+  while (std::getline(is, line)) {
+    ++lineno;
+    if (line.empty()) continue;
+    std::stringstream ss(line);
+    std::string cell;
+    std::getline(ss, cell, ',');  // row name
+    std::vector<double> row;
+    while (std::getline(ss, cell, ',')) {
+      char* end = nullptr;
+      const double v = std::strtod(cell.c_str(), &end);
+      if (end == cell.c_str() || !std::isfinite(v))
+        throw InputError(key + ".file = \"" + path + "\": line " + std::to_string(lineno) + " has '" + cell +
+                         "', need a finite number");
+      row.push_back(v);
+    }
+    if (!rows.empty() && row.size() != rows[0].size())
+      throw InputError(key + ".file = \"" + path + "\": line " + std::to_string(lineno) + " has " +
+                       std::to_string(row.size()) + " values, need " + std::to_string(rows[0].size()));
+    rows.push_back(std::move(row));
+  }
+  if (rows.empty() || rows[0].empty()) throw InputError(key + ".file = \"" + path + "\": no matrix rows");
+  Eigen::MatrixXd M(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(rows[0].size()));
+  for (std::size_t i = 0; i < rows.size(); ++i)
+    for (std::size_t j = 0; j < rows[i].size(); ++j) M(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = rows[i][j];
+  return M;
+}
+
 Eigen::MatrixXd TableReader::matrix(const std::string& k) const {
   const toml::node* n = table_.get(k);
   if (!n) return {};
+  if (const toml::table* t = n->as_table()) {
+    const toml::node* f = t->get("file");
+    if (!f || !f->is_string() || t->size() != 1)
+      throw InputError(key(k) + ": a table here must be {file = \"name.csv\"} and nothing else");
+    const std::string rel = f->as_string()->get();
+    const std::string path = base_.empty() || (!rel.empty() && rel[0] == '/') ? rel : base_ + "/" + rel;
+    return read_matrix_csv(path, key(k));
+  }
   double v;
   if (as_double(*n, v)) return Eigen::MatrixXd::Constant(1, 1, v);
   const toml::array* rows = n->as_array();

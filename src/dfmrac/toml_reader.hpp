@@ -21,9 +21,15 @@ class TableReader {
   long integer(const std::string& k, long fallback) const;
   bool boolean(const std::string& k, bool fallback) const;
   std::string string(const std::string& k, const std::string& fallback) const;
-  /// A matrix (array of arrays), or a number as 1 x 1, or a flat array as a column; empty if
-  /// the key is absent.
+  /// A matrix (array of arrays), or a number as 1 x 1, or a flat array as a column, or
+  /// {file = "name.csv"} (a header row, then one row per line with its name first; the path is
+  /// relative to the base folder); empty if the key is absent.
   Eigen::MatrixXd matrix(const std::string& k) const;
+  /// The folder that {file = ...} paths are relative to.
+  TableReader& with_base(std::string dir) {
+    base_ = std::move(dir);
+    return *this;
+  }
   /// A number or a flat array; empty if absent.
   Eigen::VectorXd vector(const std::string& k) const;
   const toml::table* table(const std::string& k) const;
@@ -33,11 +39,15 @@ class TableReader {
  private:
   const toml::table& table_;
   std::string path_;
+  std::string base_;
 };
 
 /// Applies one `key.path=value` override; the value is read as TOML, or as a string if it
 /// does not parse. Path segments may index arrays: reference.signals[0].period_s.
 void apply_override(toml::table& root, const std::string& assignment);
+
+/// Reads a named-row CSV matrix (header row; first column the row name). InputError naming `key`.
+Eigen::MatrixXd read_matrix_csv(const std::string& path, const std::string& key);
 
 /// Parses TOML text; throws InputError with the source, line and the parser's message.
 toml::table parse_toml(const std::string& text, const std::string& source);

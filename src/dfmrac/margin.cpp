@@ -1,0 +1,164 @@
+#include "dfmrac/margin.hpp"
+
+#include <omp.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+
+#include "dfmrac/error.hpp"
+#include "dfmrac/io.hpp"
+#include "dfmrac/scenario.hpp"
+#include "dfmrac/simulator.hpp"
+#include "dfmrac/toml_reader.hpp"
+
+namespace fs = std::filesystem;
+
+namespace dfmrac {
+
+namespace {
+bool within(const Problem& p, const std::vector<int>& states, double tolerance) {
+  const SimulationResult r = simulate(p);
+  if (!r.completed()) return false;
+  if (states.empty()) return r.metrics.max_abs_e.maxCoeff() <= tolerance;
+  for (int i : states)
+    if (r.metrics.max_abs_e(i) > tolerance) return false;
+  return true;
+}
+}  // namespace
+
+DelayMarginResult delay_margin(const Problem& base, int channel, double max_delay_s, double tolerance,
+                               const std::vector<int>& states) {
+  if (channel < 0 || channel >= base.m())
+    throw InputError("delay margin: channel " + std::to_string(channel + 1) + " outside [1, " + std::to_string(base.m()) + "]");
+  if (!(tolerance > 0.0)) throw InputError("margin.tolerance: need > 0");
+  for (int i : states)
+    if (i < 0 || i >= base.n()) throw InputError("margin.states: state " + std::to_string(i + 1) + " outside the plant");
+  const long max_steps = whole_steps(max_delay_s, base.run.step_s, "margin.max_delay_s");
+  Problem p = base;
+  if (p.actuators.empty()) p.actuators.assign(static_cast<std::size_t>(p.m()), Actuator{});
+  DelayMarginResult res;
+  auto ok = [&](long steps) {
+    p.actuators[static_cast<std::size_t>(channel)].delay_s = static_cast<double>(steps) * p.run.step_s;
+    ++res.simulations;
+    return within(p, states, tolerance);
+  };
+  if (!ok(0)) {
+    res.note = "fails with no delay";
+    return res;
+  }
+  if (ok(max_steps)) {
+    res.margin_s = max_delay_s;
+    res.note = "no failure up to max_delay_s";
+    return res;
+  }
+  long lo = 0, hi = max_steps;  // ok(lo), !ok(hi)
+  while (hi - lo > 1) {
+    const long mid = lo + (hi - lo) / 2;
+    (ok(mid) ? lo : hi) = mid;
+  }
+  res.margin_s = static_cast<double>(lo) * p.run.step_s;
+  res.bracketed = true;
+  res.note = "ok";
+  return res;
+}
+
+MarginStudy load_margin_study(const std::string& path) {
+  const toml::table root = detail::parse_toml(read_text_file(path), path);
+  const fs::path base = fs::path(path).parent_path();
+  MarginStudy s;
+  try {
+    detail::TableReader top(root, "", {"margin", "run"});
+    const toml::table* mt = top.table("margin");
+    if (!mt) throw InputError("missing table [margin]");
+    detail::TableReader r(*mt, "margin", {"name", "max_delay_s", "tolerance", "states", "channels"});
+    r.require("tolerance", "the largest allowed max|e_i| (> 0)");
+    r.require("channels", "the 1-based actuator channels to test");
+    s.name = r.string("name", fs::path(path).stem().string());
+    s.max_delay_s = r.number("max_delay_s", s.max_delay_s);
+    s.tolerance = r.number("tolerance", 0.0);
+    if (!(s.max_delay_s > 0.0)) throw InputError("margin.max_delay_s: need > 0");
+    if (!(s.tolerance > 0.0)) throw InputError("margin.tolerance: need > 0");
+    auto indices = [&](const char* key, std::vector<int>& out) {
+      const Eigen::VectorXd v = r.vector(key);
+      for (Eigen::Index i = 0; i < v.size(); ++i) {
+        if (v(i) < 1 || v(i) != std::floor(v(i))) throw InputError(r.key(key) + ": need 1-based indices");
+        out.push_back(static_cast<int>(v(i)) - 1);
+      }
+    };
+    indices("states", s.states);
+    indices("channels", s.channels);
+    const toml::node* runs = root.get("run");
+    if (!runs || !runs->is_array() || runs->as_array()->empty()) throw InputError("missing [[run]] entries");
+    const toml::array& arr = *runs->as_array();
+    for (std::size_t i = 0; i < arr.size(); ++i) {
+      const std::string key = "run[" + std::to_string(i) + "]";
+      if (!arr[i].is_table()) throw InputError(key + ": need a table");
+      detail::TableReader rr(*arr[i].as_table(), key, {"name", "scenario", "set", "caption"});
+      rr.require("name", "a run name");
+      rr.require("scenario", "a scenario file");
+      MarginStudy::Run run;
+      run.name = rr.string("name", "");
+      run.caption = rr.string("caption", "");
+      run.scenario = (base / rr.string("scenario", "")).string();
+      if (const toml::node* n = rr.node("set")) {
+        const toml::array* a = n->as_array();
+        if (!a) throw InputError(rr.key("set") + ": need an array of strings");
+        for (std::size_t j = 0; j < a->size(); ++j) {
+          auto v = (*a)[j].as_string();
+          if (!v) throw InputError(rr.key("set") + ": need strings");
+          run.overrides.push_back(v->get());
+        }
+      }
+      s.runs.push_back(std::move(run));
+    }
+  } catch (const InputError& e) {
+    throw InputError(path + ": " + e.what());
+  }
+  return s;
+}
+
+void run_margin_study(const MarginStudy& study, const std::string& out_dir, int threads) {
+  std::vector<Problem> problems;
+  for (const auto& run : study.runs) problems.push_back(load_scenario(run.scenario, run.overrides));
+  ensure_writable_dir(out_dir);
+  const int nc = static_cast<int>(study.channels.size()), total = static_cast<int>(problems.size()) * nc;
+  std::vector<DelayMarginResult> results(static_cast<std::size_t>(total));
+  std::vector<std::string> errors(static_cast<std::size_t>(total));
+  if (threads > 0) omp_set_num_threads(threads);
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int k = 0; k < total; ++k) {
+    try {
+      results[static_cast<std::size_t>(k)] =
+          delay_margin(problems[static_cast<std::size_t>(k / nc)], study.channels[static_cast<std::size_t>(k % nc)],
+                       study.max_delay_s, study.tolerance, study.states);
+    } catch (const std::exception& e) {
+      errors[static_cast<std::size_t>(k)] = e.what();
+    }
+  }
+  for (int k = 0; k < total; ++k)
+    if (!errors[static_cast<std::size_t>(k)].empty()) throw InputError(errors[static_cast<std::size_t>(k)]);
+  std::ostringstream csv, md;
+  csv << "run,caption,channel,margin_s,bracketed,note,simulations\n";
+  md << "# " << study.name << " delay margins\n\nLargest pure delay (s) on each channel for which the run completes with max|e_i| <= "
+     << study.tolerance << " on the listed states (bisection over whole steps, up to " << study.max_delay_s << " s).\n\n";
+  md << "| run | figure | channel | margin (s) | note |\n|---|---|---|---|---|\n";
+  for (int k = 0; k < total; ++k) {
+    const auto& run = study.runs[static_cast<std::size_t>(k / nc)];
+    const auto& r = results[static_cast<std::size_t>(k)];
+    const int ch = study.channels[static_cast<std::size_t>(k % nc)] + 1;
+    char m[32];
+    std::snprintf(m, sizeof m, "%.4g", r.margin_s);
+    csv << run.name << ",\"" << run.caption << "\"," << ch << ',' << m << ',' << (r.bracketed ? "true" : "false") << ','
+        << r.note << ',' << r.simulations << '\n';
+    md << "| " << run.name << " | " << run.caption << " | " << ch << " | " << (r.note == "no failure up to max_delay_s" ? ">= " : "")
+       << m << " | " << r.note << " |\n";
+  }
+  AtomicFiles files;
+  files.stage((fs::path(out_dir) / "margins.csv").string(), csv.str());
+  files.stage((fs::path(out_dir) / "margins.md").string(), md.str());
+  files.commit();
+}
+
+}  // namespace dfmrac

@@ -1,0 +1,48 @@
+#pragma once
+// Delay margin by simulation: the largest pure input delay on one actuator channel for which the
+// run stays bounded and within a tracking tolerance, found by bisection over whole steps.
+//
+// "Within tolerance" means: the run completes and max_t |e_i(t)| <= tolerance for every listed
+// state i (all states if none are listed). The search assumes that property is monotone in the
+// delay; it reports whether the result is bracketed (OK at the margin, not OK one step above).
+//
+// A margin study file (dfmrac margin FILE):
+//   [margin]  name, max_delay_s, tolerance, states = [...] (1-based), channels = [...] (1-based)
+//   [[run]]   name, scenario (relative to the file), set = [...], caption
+#include <string>
+#include <vector>
+
+#include "dfmrac/problem.hpp"
+
+namespace dfmrac {
+
+struct DelayMarginResult {
+  double margin_s = 0.0;
+  bool bracketed = false;  ///< OK at margin_s and not OK at margin_s + h
+  std::string note;        ///< "ok", "fails with no delay", "no failure up to max_delay_s"
+  int simulations = 0;
+};
+
+/// `channel` 0-based. The problem's own delay on that channel is replaced by the trial delay;
+/// without an [actuators] table, ideal channels (no servo, no limits) are added.
+DelayMarginResult delay_margin(const Problem& base, int channel, double max_delay_s, double tolerance,
+                               const std::vector<int>& states);
+
+struct MarginStudy {
+  std::string name;
+  double max_delay_s = 0.5, tolerance = 0.0;
+  std::vector<int> states, channels;  // 0-based
+  struct Run {
+    std::string name, caption, scenario;
+    std::vector<std::string> overrides;
+  };
+  std::vector<Run> runs;
+};
+
+MarginStudy load_margin_study(const std::string& path);
+
+/// Evaluates every (run, channel) pair in parallel (OpenMP) and writes OUT/margins.csv and
+/// OUT/margins.md whole.
+void run_margin_study(const MarginStudy& study, const std::string& out_dir, int threads);
+
+}  // namespace dfmrac

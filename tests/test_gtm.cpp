@@ -1,0 +1,152 @@
+// The GTM T2 damage cases (Section VII): the loaded models, the LQR design, the integrators, the
+// actuators (limits, pure delay) and the delay-margin search on a loop with a closed-form margin.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <complex>
+
+#include "dfmrac/linalg.hpp"
+#include "dfmrac/margin.hpp"
+#include "dfmrac/scenario.hpp"
+#include "dfmrac/simulator.hpp"
+#include "dfmrac/toml_reader.hpp"
+
+namespace dfmrac {
+namespace {
+
+std::string gtm(const std::string& f) { return std::string(DFMRAC_SOURCE_DIR) + "/studies/gtm/" + f; }
+std::string data(const std::string& f) { return std::string(DFMRAC_SOURCE_DIR) + "/data/gtm/" + f; }
+const char* kScaled = "law.dfmrac.gamma2=[32828.0, 3282.8, 32828.0, 32828.0, 164140.0, 32828.0]";
+
+std::vector<std::complex<double>> eigenvalues(const Eigen::MatrixXd& A) {
+  const Eigen::VectorXcd ev = Eigen::EigenSolver<Eigen::MatrixXd>(A, false).eigenvalues();
+  return {ev.data(), ev.data() + ev.size()};
+}
+
+bool has_eigenvalue(const Eigen::MatrixXd& A, std::complex<double> want, double tol) {
+  for (auto v : eigenvalues(A))
+    if (std::abs(v - want) < tol) return true;
+  return false;
+}
+
+TEST(GtmData, NominalModesMatchTheDataReadme) {
+  const Eigen::MatrixXd A = detail::read_matrix_csv(data("nominal_A.csv"), "A");
+  ASSERT_EQ(A.rows(), 8);
+  EXPECT_TRUE(has_eigenvalue(A, -9.64, 0.01));   // roll
+  EXPECT_TRUE(has_eigenvalue(A, -0.050, 0.002)); // spiral
+  // short period 9.88 rad/s, zeta 0.45; Dutch roll 8.40 rad/s, zeta 0.13; phugoid 0.187 rad/s, zeta 0.19
+  for (auto [wn, z] : {std::pair{9.88, 0.45}, std::pair{8.40, 0.13}, std::pair{0.187, 0.19}})
+    EXPECT_TRUE(has_eigenvalue(A, {-z * wn, wn * std::sqrt(1 - z * z)}, 0.02 * wn)) << wn;
+}
+
+TEST(GtmData, VerticalTailOffHasTheUnstableRealPole) {
+  const Eigen::MatrixXd A = detail::read_matrix_csv(data("vertical_tail_off_A.csv"), "A");
+  EXPECT_TRUE(has_eigenvalue(A, 4.87, 0.01));
+  const Eigen::MatrixXd B = detail::read_matrix_csv(data("vertical_tail_off_B.csv"), "B");
+  EXPECT_EQ(B.col(2).cwiseAbs().maxCoeff(), 0.0);  // the rudder column is gone
+}
+
+TEST(GtmDesign, RiccatiResidualIsSmallAndTheNominalLoopIsHurwitz) {
+  const Problem p = load_scenario(gtm("gtm_nominal.toml"), {"law.kind=none"});
+  ASSERT_EQ(p.n(), 9);
+  EXPECT_LT(spectral_abscissa(p.Am), -0.01);  // Am = A + B G K1 on the nominal model
+  // The LQR itself, re-solved: residual of the CARE.
+  Eigen::VectorXd q(9);
+  q << 1e-4, 1e-2, 1e-3, 60, 30, 15, 10, 10, 10;
+  const RiccatiSolution s = solve_care(p.A, p.B * p.G, q.asDiagonal(), Eigen::MatrixXd::Identity(3, 3));
+  EXPECT_LT(s.residual, 1e-10);
+  EXPECT_LT((p.K1 + s.K).norm(), 1e-8 * s.K.norm());
+  EXPECT_LT(spectral_abscissa(p.A - p.B * p.G * s.K), 0.0);
+}
+
+TEST(GtmDesign, CareMatchesTheScalarClosedForm) {
+  // x' = a x + b u, cost q x^2 + r u^2: X = r (a + sqrt(a^2 + b^2 q / r)) / b^2.
+  const double a = 0.7, b = 2.0, q = 3.0, r = 0.5;
+  const RiccatiSolution s = solve_care(Eigen::MatrixXd::Constant(1, 1, a), Eigen::MatrixXd::Constant(1, 1, b),
+                                       Eigen::MatrixXd::Constant(1, 1, q), Eigen::MatrixXd::Constant(1, 1, r));
+  EXPECT_NEAR(s.X(0, 0), r * (a + std::sqrt(a * a + b * b * q / r)) / (b * b), 1e-12);
+}
+
+TEST(GtmDesign, IntegratorsRemoveTheSteadyRateErrorForSteps) {
+  const std::vector<std::string> steps = {"law.kind=none", "reference.signals[0]={kind=\"step\", amplitude=0.05, time_s=1.0}",
+                                          "reference.signals[1]={kind=\"step\", amplitude=0.02, time_s=1.0}"};
+  const Problem p = load_scenario(gtm("gtm_nominal.toml"), steps);
+  // The equilibrium of the nominal closed loop for constant commands has p = p_cmd, q = q_cmd,
+  // r = 0 exactly (the integrator rows of (A + B G K1) x + Br r = 0 say so).
+  Eigen::Vector3d cmd(0.05, 0.02, 0.0);
+  const Eigen::VectorXd xss = -(p.A + p.B * p.G * p.K1).partialPivLu().solve(p.Br * cmd);
+  EXPECT_NEAR(xss(3), 0.05, 1e-12);
+  EXPECT_NEAR(xss(4), 0.02, 1e-12);
+  EXPECT_NEAR(xss(5), 0.0, 1e-12);
+  // The simulated loop (with servos and one-sided spoilers) approaches it; its slowest modes are
+  // slow (time constant ~ 60 s), so the error shrinks from 40 s to 120 s.
+  auto p_error = [&](double T) {
+    std::vector<std::string> s = steps;
+    s.push_back("run.duration_s=" + std::to_string(T));
+    const SimulationResult r = simulate(load_scenario(gtm("gtm_nominal.toml"), s));
+    const auto last = static_cast<Eigen::Index>(r.t.size() - 1);
+    return std::fabs(r.x(last, 3) - 0.05) + std::fabs(r.x(last, 4) - 0.02) + std::fabs(r.x(last, 5));
+  };
+  const double e40 = p_error(40.0), e120 = p_error(120.0);
+  EXPECT_LT(e40, 2e-3);
+  EXPECT_LT(e120, 0.5 * e40);
+}
+
+TEST(GtmActuators, PositionAndRateLimitsAreNeverExceeded) {
+  // The high-gain run saturates hard: commands reach thousands of degrees.
+  const Problem p = load_scenario(gtm("gtm_left_wingtip.toml"), {kScaled, "run.record_every_s=0.0", "run.duration_s=10.0"});
+  const SimulationResult r = simulate(p);
+  ASSERT_TRUE(r.completed());
+  EXPECT_GT(r.metrics.max_u, 100.0);
+  for (int i = 0; i < p.m(); ++i) {
+    const Actuator& a = p.actuators[static_cast<std::size_t>(i)];
+    EXPECT_GE(r.act.col(i).minCoeff(), a.min) << i;
+    EXPECT_LE(r.act.col(i).maxCoeff(), a.max) << i;
+    double fastest = 0.0;
+    for (Eigen::Index k = 1; k < r.act.rows(); ++k) fastest = std::max(fastest, std::fabs(r.act(k, i) - r.act(k - 1, i)));
+    EXPECT_LE(fastest, a.rate_limit * p.run.step_s * (1 + 1e-9)) << i;
+  }
+}
+
+TEST(GtmActuators, APureDelayOfKStepsShiftsTheInputByExactlyKSteps) {
+  const int k = 37;
+  const std::string base = std::string(DFMRAC_SOURCE_DIR) + "/studies/scenarios/vi_a_square.toml";
+  Problem p = load_scenario(base, {"law.kind=none", "run.record_every_s=0.0", "run.duration_s=2.0"});
+  Actuator a;
+  a.delay_s = k * p.run.step_s;
+  p.actuators = {a};
+  p.validate();
+  const SimulationResult r = simulate(p);
+  ASSERT_TRUE(r.completed());
+  for (Eigen::Index i = 0; i < r.act.rows(); ++i) EXPECT_EQ(r.act(i, 0), i < k ? 0.0 : r.u(i - k, 0)) << i;
+}
+
+TEST(DelayMargin, BracketsTheClosedFormMarginOfADelayedFirstOrderLoop) {
+  // x' = u, u = -2 x(t - d): stable iff d < pi/4 (s = -2 e^{-s d} crosses at w = 2).
+  Problem p = load_scenario(std::string(DFMRAC_SOURCE_DIR) + "/studies/scenarios/vi_a_square.toml",
+                            {"law.kind=none", "plant.A=[[0.0]]", "uncertainty.weights=[[0.0]]", "plant.x0=[1.0]",
+                             "reference.xm0=[1.0]", "reference.signals={kind=\"constant\", amplitude=0.0}",
+                             "run.duration_s=60.0"});
+  ASSERT_NEAR(p.K1(0, 0), -2.0, 1e-12);
+  const DelayMarginResult m = delay_margin(p, 0, 1.5, 2.0, {});
+  EXPECT_TRUE(m.bracketed) << m.note;
+  EXPECT_GT(m.margin_s, 0.75);
+  EXPECT_LT(m.margin_s, 0.83);
+  EXPECT_NEAR(std::acos(0.0) / 2.0, 0.7854, 1e-4);
+}
+
+TEST(GtmClaims, DamageDegradesTheNominalLoopAndDfmracRecovers) {
+  // Left wingtip: DF-MRAC + ALR (printed gains) cuts the roll-rate error at least 2.5-fold (0.37 -> 0.12 rad/s).
+  const SimulationResult lw_nom = simulate(load_scenario(gtm("gtm_left_wingtip.toml"), {"law.kind=none"}));
+  const SimulationResult lw_alr = simulate(load_scenario(gtm("gtm_left_wingtip.toml")));
+  ASSERT_TRUE(lw_nom.completed() && lw_alr.completed());
+  EXPECT_GT(lw_nom.metrics.max_abs_e(3), 2.5 * lw_alr.metrics.max_abs_e(3));
+  // Vertical tail: the nominal loop diverges; DF-MRAC + ALR with the scaled gains stays bounded.
+  EXPECT_FALSE(simulate(load_scenario(gtm("gtm_vertical_tail.toml"), {"law.kind=none"})).completed());
+  const SimulationResult vt = simulate(load_scenario(gtm("gtm_vertical_tail.toml"), {kScaled}));
+  ASSERT_TRUE(vt.completed());
+  EXPECT_LT(vt.metrics.max_abs_e.segment(3, 3).maxCoeff(), 0.01);
+}
+
+}  // namespace
+}  // namespace dfmrac
