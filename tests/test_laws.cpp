@@ -62,8 +62,9 @@ TEST(ImplicitSolve, AlrWithTheSigmoidBasisJacobian) {
   MatrixXd J(4, 5);
   b.jacobian(x, J);
   const MatrixXd S = J * J.transpose();  // the full sigma_x sigma_x'
-  VectorXd sd(4);
-  b.jacobian_gram_diagonal(x, sd);
+  VectorXd sd(4), sig(4);
+  b.eval(x, sig);
+  b.jacobian_gram_diagonal(sig, sd);
   EXPECT_LT((MatrixXd(sd.asDiagonal()) - S).norm(), 1e-15);  // it is diagonal
   EXPECT_LE(sd.maxCoeff(), 0.25);                             // s* = 1/4 (Remark 10)
   MatrixXd W = d.R;

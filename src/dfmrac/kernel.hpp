@@ -93,6 +93,7 @@ class Kernel {
     Mod mod;
     double kappa, kappa_d, h, div_limit, damage_time;
     bool input_law, has_window, unit_lambda, has_bias, has_br, has_unmatched, has_d0, damage, has_act, unit_g;
+    bool scalar_omega1;  // Omega1 = omega I: skip the s x s product
     long steps, record_every;
     int tau_steps, tau_d_steps, win_steps;
     int win_size() const { return has_window ? s + n + m + s * m : 0; }
@@ -143,9 +144,11 @@ class Kernel {
       steps = p.steps();
       record_every = p.run.record_every_s > 0.0 ? whole_steps(p.run.record_every_s, h, "run.record_every_s") : 1;
       tau_steps = tau_d_steps = win_steps = 1;
+      scalar_omega1 = false;
       if (kind == Kind::kMrac) gamma = p.law.gamma;
       if (kind == Kind::kDfmrac) {
         omega1 = p.law.omega1;
+        scalar_omega1 = p.law.omega1.isDiagonal(0.0) && (p.law.omega1.diagonal().array() == p.law.omega1(0, 0)).all();
         gamma2 = p.law.gamma2;
         w_hist0 = p.law.w_hat_history;
         tau_steps = p.tau_steps();
@@ -332,7 +335,12 @@ class Kernel {
   static void dfmrac_weights(const Model& md, State& st, double c, const Z& z, const E& e, const Sg& sigma,
                              const Pb& pbe, W& what) {
     st.w_line.read(c, st.wd.data());
-    laws::dfmrac_original(md.omega1, st.wd, sigma, pbe, md.gamma2, what);
+    if (md.scalar_omega1) {
+      what = md.omega1(0, 0) * st.wd;
+      what.noalias() += sigma * pbe.cwiseProduct(md.gamma2).transpose();
+    } else {
+      laws::dfmrac_original(md.omega1, st.wd, sigma, pbe, md.gamma2, what);
+    }
     switch (md.mod) {
       case Mod::kNone:
         break;
@@ -343,7 +351,7 @@ class Kernel {
         laws::solve_scalar_leak(what, md.kappa * e.norm(), md.gamma2);
         break;
       case Mod::kAlr:
-        md.basis.jacobian_gram_diagonal(z.x, st.q);
+        md.basis.jacobian_gram_diagonal(sigma, st.q);
         laws::solve_alr(what, st.q, md.kappa, md.gamma2);
         break;
       case Mod::kOptimal:
