@@ -18,6 +18,7 @@
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
 #include "dfmrac/study.hpp"
+#include "dfmrac/tune.hpp"
 #include "dfmrac/version.hpp"
 
 namespace {
@@ -190,13 +191,23 @@ int main(int argc, char** argv) {
   stu->add_option("--out", study_out, "CSV to write (default: out/<study name>.csv)");
   stu->add_option("--threads", sopt.threads, "OpenMP threads (default: OMP_NUM_THREADS or all cores)");
   stu->add_flag("--resume", sopt.resume, "Continue an interrupted run from its .partial file");
-  stu->add_flag("!--progress", sopt.progress, "Do not print progress on stderr");
+  bool no_progress = false;
+  stu->add_flag("--no-progress", no_progress, "Do not print progress on stderr");
 
   std::string margin_file;
   CLI::App* mar = app.add_subcommand("margin", "Delay margins by simulation (bisection per channel), in parallel");
   mar->add_option("file", margin_file, "Margin study file (TOML)")->required();
   mar->add_option("--out", out, "Output folder (margins.csv, margins.md)")->capture_default_str();
   mar->add_option("--threads", threads, "OpenMP threads");
+
+  std::string tune_file;
+  dfmrac::TuneRunOptions topt;
+  CLI::App* tun = app.add_subcommand("tune", "Search gains with NLopt against the simulated tracking cost");
+  tun->add_option("file", tune_file, "Tuning file (TOML)")->required();
+  tun->add_option("--out", out, "Output folder (best.toml, history.csv, report.md, plots)")->capture_default_str();
+  tun->add_option("--threads", topt.threads, "OpenMP threads (inside each cost evaluation)");
+  tun->add_flag("--resume", topt.resume, "Replay OUT/history.csv(.partial) and continue");
+  tun->add_flag("--no-progress", no_progress, "Do not print progress on stderr");
 
   BoundsArgs bargs;
   CLI::App* bnd = app.add_subcommand("bounds", "Theorem 1 / Corollary 1-2 bounds of a DF-MRAC scenario, and the tightest ones");
@@ -214,9 +225,17 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : kExitInput;
   }
 
+  sopt.progress = topt.progress = !no_progress;
   try {
     if (*sim) return cmd_simulate(scenario, sets, out);
     if (*bnd) return cmd_bounds(scenario, sets, bargs);
+    if (*tun) {
+      const dfmrac::TuneSpec ts = dfmrac::load_tune(tune_file);
+      const dfmrac::TuneResult r = dfmrac::run_tune(ts, out, topt);
+      std::printf("%s: %d evaluations (%d replayed), stopped on %s; cost %.6g -> %.6g; wrote %s/best.toml, history.csv, report.md\n",
+                  ts.name.c_str(), r.evaluations, r.cached, r.stop_reason.c_str(), r.start.cost, r.best.cost, out.c_str());
+      return 0;
+    }
     if (*mar) {
       const dfmrac::MarginStudy ms = dfmrac::load_margin_study(margin_file);
       dfmrac::run_margin_study(ms, out, threads);

@@ -459,6 +459,7 @@ class Kernel {
     mt.max_e = std::sqrt(sum_e2);
     mt.max_u = st.u.cwiseAbs().maxCoeff();
     mt.max_abs_e = st.e.cwiseAbs();
+    mt.ise = Eigen::VectorXd::Zero(md.n);
     VecM u_prev = st.u;
     const long half = (K + 1) / 2;  // grid points k >= K/2 form the last half
     const long tail = static_cast<long>(std::ceil(p.run.tail_start_s / md.h - 1e-9));
@@ -487,6 +488,7 @@ class Kernel {
       ++points;
       mt.max_e = std::max(mt.max_e, en);
       mt.max_abs_e = mt.max_abs_e.cwiseMax(st.e.cwiseAbs());
+      mt.ise += md.h * st.e.cwiseAbs2();
       if (k + 1 >= half) mt.max_e_last_half = std::max(mt.max_e_last_half, en);
       if (k + 1 >= tail) tail_metrics(t1);
       mt.max_u = std::max(mt.max_u, st.u.cwiseAbs().maxCoeff());

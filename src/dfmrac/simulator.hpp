@@ -24,6 +24,7 @@ struct Metrics {
   double max_w_tilde_tail = 0.0; ///< max ||W(t) - W_hat(t)||_F for t >= run.tail_start_s
   double limit_time_s = 0.0;     ///< time with some actuator channel on a position or rate limit
   Eigen::VectorXd max_abs_e;     ///< max_t |e_i(t)| per state (for states in different units)
+  Eigen::VectorXd ise;           ///< integral of e_i(t)^2 dt per state (rectangle rule on the grid)
 };
 
 struct SimulationResult {

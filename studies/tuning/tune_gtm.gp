@@ -1,0 +1,20 @@
+# Convergence and responses before/after tuning (GTM: roll rate p). gnuplot -e "dir='OUT'" tune_scalar.gp
+if (!exists("dir")) dir = "."
+set datafile separator ","
+set terminal pngcairo size 1000,800 font "Sans,10" noenhanced
+set grid
+set output dir."/tuning.png"
+set multiplot layout 2,1 title "Tuning: cost per evaluation and the responses at the start and best points"
+best = 1e300
+set logscale y
+set xlabel "evaluation"
+set ylabel "cost"
+plot dir."/history.csv" using "evaluation":"cost" with points pt 7 ps 0.5 title "evaluated", \
+     '' using "evaluation":(best = (column("cost") < best ? column("cost") : best)) with lines lw 2 title "best so far"
+unset logscale y
+set xlabel "t (s)"
+set ylabel "p (rad/s)"
+plot dir."/start/trajectory.csv" using "t":"xm_4" with lines lc "black" dt 2 title "reference model", \
+     dir."/start/trajectory.csv" using "t":"x_4" with lines lw 1.5 title "start", \
+     dir."/best/trajectory.csv" using "t":"x_4" with lines lw 1.5 title "best"
+unset multiplot
