@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Regenerates results/tuning/: (a) VI.A DF-MRAC and MRAC tuned against the same cost, (b) the GTM
+# damage-case auto-tuning (left wingtip; then robust over both damage cases with and without the
+# paper's delays), (c) a Pareto front of tracking cost against control activity (total variation
+# of u), by sweeping the TV weight of the VI.A tuning. Needs a build (scripts/build.sh).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+out=results/tuning
+mkdir -p "$out"
+for t in via_dfmrac via_mrac gtm_left_wingtip gtm_robust; do
+  build/dfmrac tune "studies/tuning/$t.toml" --out "$out/$t" --no-progress
+done
+# (c) Pareto front: one tuning per TV weight; the best point's (track, TV) from each history.
+tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
+front="$out/pareto.csv.partial"
+echo "tv_weight,track,tv,gamma2,omega1,tau_s" >"$front"
+for w in 0 1e-6 1e-5 1e-4 1e-3 1e-2 1e-1; do
+  sed -e "s/^tv_weight = .*/tv_weight = $w/" -e 's/^plot = .*//' -e "s|\"../scenarios/|\"$(pwd)/studies/scenarios/|" \
+      studies/tuning/via_dfmrac.toml >"$tmp/w.toml"
+  build/dfmrac tune "$tmp/w.toml" --out "$tmp/w$w" --no-progress >/dev/null
+  # history columns: evaluation,start,u_1..u_3,gamma2,omega1,tau_s,cost,cost_1,track_1,tv_1,limit_1,diverged_1
+  awk -F, -v w="$w" 'NR > 1 && (best == "" || $9 < best) { best = $9; row = w "," $11 "," $12 "," $6 "," $7 "," $8 }
+                     END { print row }' "$tmp/w$w/history.csv" >>"$front"
+done
+mv "$front" "$out/pareto.csv"
+gnuplot -e "dir='$out'" studies/tuning/pareto.gp
+echo "tuning: results in $(pwd)/$out"
