@@ -22,5 +22,8 @@ target_compile_definitions(test_no_alloc PRIVATE EIGEN_RUNTIME_NO_MALLOC DFMRAC_
 target_link_libraries(test_no_alloc PRIVATE Eigen3::Eigen tomlplusplus::tomlplusplus GTest::gtest_main)
 gtest_discover_tests(test_no_alloc DISCOVERY_TIMEOUT 60)
 
-# The command-line program: exit codes, one-line messages, no files left behind.
-add_test(NAME cli_bad_inputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_bad_inputs.sh $<TARGET_FILE:dfmrac> ${CMAKE_SOURCE_DIR})
+# The bad-input catalogue: exit codes, one-line messages, no files left behind.
+add_test(NAME bad_input_catalogue COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs.sh $<TARGET_FILE:dfmrac> ${CMAKE_SOURCE_DIR})
+
+# Crash safety: SIGKILL part-way, no final files, resume to byte-identical results.
+add_test(NAME crash_resume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/crash_resume.sh $<TARGET_FILE:dfmrac> ${CMAKE_SOURCE_DIR})

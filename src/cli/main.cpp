@@ -218,11 +218,28 @@ int main(int argc, char** argv) {
   bnd->add_option("--r-star", bargs.r_star, "Radius of the largest ball in D_q, for the Remark 5 conditions");
   bnd->add_flag("--json", bargs.json, "Print JSON instead of the table");
 
+  if (argc > 1 && argv[1][0] != '-') {
+    bool known = false;
+    std::string names;
+    for (const CLI::App* sub : app.get_subcommands({})) {
+      known = known || sub->get_name() == argv[1];
+      names += (names.empty() ? "" : ", ") + sub->get_name();
+    }
+    if (!known) {
+      std::fprintf(stderr, "dfmrac: unknown command '%s' (allowed: %s)\n", argv[1], names.c_str());
+      return kExitInput;
+    }
+  }
   try {
     app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : kExitInput;
+    if (e.get_exit_code() == 0) return app.exit(e);  // --version
+    std::fprintf(stderr, "dfmrac: %s (see dfmrac --help)\n", e.what());
+    return kExitInput;
   }
 
   sopt.progress = topt.progress = !no_progress;

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <nlopt.hpp>
 #include <sstream>
 
@@ -21,6 +22,7 @@
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
 #include "dfmrac/toml_reader.hpp"
+#include "dfmrac/version.hpp"
 
 namespace fs = std::filesystem;
 
@@ -519,6 +521,13 @@ long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRu
     }
   }
   std::fclose(out);
+  // Provenance beside the CSV (nothing thread- or time-dependent, so reruns are byte-identical).
+  nlohmann::ordered_json meta = {{"program", "dfmrac"}, {"version", kVersion}, {"git_commit", kGitCommit},
+                                 {"study", spec.name}, {"kind", spec.kind}, {"scenario", spec.scenario_path},
+                                 {"overrides", spec.overrides}, {"points", total}};
+  AtomicFiles files;
+  files.stage(csv_path + ".json", meta.dump(2) + "\n");
+  files.commit();
   std::error_code ec;
   fs::rename(partial, csv_path, ec);
   if (ec) throw IoError("cannot write '" + csv_path + "': " + ec.message());

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <nlopt.hpp>
 #include <sstream>
 
@@ -526,6 +527,10 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
   AtomicFiles files;
   files.stage((out / "best.toml").string(), bt.str());
   files.stage((out / "report.md").string(), report(spec, res));
+  nlohmann::ordered_json meta = {{"program", "dfmrac"}, {"version", kVersion}, {"git_commit", kGitCommit},
+                                 {"tuning_file", spec.path}, {"algorithm", spec.algorithm}, {"seed", spec.seed},
+                                 {"evaluations", res.evaluations}, {"stop", res.stop_reason}};
+  files.stage((out / "metadata.json").string(), meta.dump(2) + "\n");
   if (!spec.plot_script.empty()) {
     for (const auto& [name, x] : {std::pair{"start", res.start_x}, std::pair{"best", res.best_x}}) {
       std::vector<std::string> o = s0.overrides;

@@ -1,0 +1,112 @@
+#!/usr/bin/env bash
+# The bad-input catalogue (issue 6): every case must exit with its documented code (README, "Exit
+# codes"), print exactly one line on stderr that names the problem, and leave no output behind.
+# Usage: bad_inputs.sh DFMRAC SOURCE_DIR
+set -u
+bin=$1; src=$(cd "$2" && pwd)
+work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
+sc=$src/studies/scenarios/vi_a_square.toml
+vic=$src/studies/scenarios/vi_c.toml
+fail=0; n=0
+
+# expect CODE NEEDLE OUTPUT_PATH -- ARGS...   (OUTPUT_PATH must not exist afterwards, unless code 4)
+expect() {
+  local want=$1 needle=$2 out=$3; shift 4
+  n=$((n + 1))
+  "$bin" "$@" >"$work/stdout" 2>"$work/stderr"; local code=$?
+  local lines; lines=$(wc -l <"$work/stderr")
+  local msg; msg=$(cat "$work/stderr")
+  if [ "$code" != "$want" ]; then echo "FAIL #$n ($*): exit $code, want $want: $msg"; fail=1; return; fi
+  if [ "$lines" != 1 ]; then echo "FAIL #$n ($*): $lines lines on stderr: $msg"; fail=1; return; fi
+  if ! grep -qF -- "$needle" "$work/stderr"; then echo "FAIL #$n ($*): stderr lacks '$needle': $msg"; fail=1; return; fi
+  if [ "$want" != 4 ] && [ -n "$out" ] && [ -e "$out" ] && [ -n "$(ls -A "$out" 2>/dev/null || echo file)" ]; then
+    echo "FAIL #$n ($*): left $out behind"; fail=1; fi
+}
+o() { echo "$work/out$n"; }  # a fresh output path for the next case
+
+# --- scenario files and --set (simulate) ---------------------------------------------------------
+expect 2 "law.dfmrac.gama2" "$(o)" -- simulate "$sc" --set law.dfmrac.gama2=300 --out "$(o)"
+expect 2 "law.dfmrac.omega1" "$(o)" -- simulate "$sc" --set law.dfmrac.omega1=1.5 --out "$(o)"
+expect 2 "need < 1" "$(o)" -- simulate "$sc" --set law.dfmrac.omega1=-1.0 --out "$(o)"
+expect 2 "law.dfmrac.tau_s = 0.0105" "$(o)" -- simulate "$sc" --set law.dfmrac.tau_s=0.0105 --out "$(o)"
+expect 2 "law.dfmrac.gamma2[0] = -1" "$(o)" -- simulate "$sc" --set law.dfmrac.gamma2=-1 --out "$(o)"
+expect 2 "plant.A[0][0] = nan" "$(o)" -- simulate "$sc" --set 'plant.A=[[nan]]' --out "$(o)"
+expect 2 "plant.A is 1 x 2" "$(o)" -- simulate "$sc" --set 'plant.A=[[1.0, 2.0]]' --out "$(o)"
+expect 2 "not Hurwitz" "$(o)" -- simulate "$src/studies/scenarios/vi_b_printed.toml" --out "$(o)"
+expect 2 "cannot read" "$(o)" -- simulate "$work/missing.toml" --out "$(o)"
+expect 2 "need key=value" "$(o)" -- simulate "$sc" --set gamma2 --out "$(o)"
+expect 2 "law.kind: need a string" "$(o)" -- simulate "$sc" --set law.kind=3 --out "$(o)"
+expect 2 "law.Q" "$(o)" -- simulate "$sc" --set 'law.Q=[[-2.0]]' --out "$(o)"
+expect 2 "uncertainty.signal.kind" "$(o)" -- simulate "$sc" --set 'uncertainty.signal.kind="sawtooth"' --out "$(o)"
+expect 2 "uncertainty.signal.period_s = 0" "$(o)" -- simulate "$sc" --set uncertainty.signal.period_s=0.0 --out "$(o)"
+expect 2 "run.step_s = 0" "$(o)" -- simulate "$sc" --set run.step_s=0.0 --out "$(o)"
+expect 2 "run.duration_s" "$(o)" -- simulate "$sc" --set run.duration_s=20.0004 --out "$(o)"
+expect 2 "unknown key 'plnt'" "$(o)" -- simulate "$sc" --set plnt.A=1.0 --out "$(o)"
+expect 2 "give both K1 and K2" "$(o)" -- simulate "$sc" --set 'nominal.K1=[[-1.0]]' --out "$(o)"
+expect 2 "law.input.phi[0] = 1.5" "$(o)" -- simulate "$vic" --set law.input.phi=1.5 --out "$(o)"
+expect 2 "uncertainty.states" "$(o)" -- simulate "$sc" --set 'uncertainty.states=[4]' --out "$(o)"
+expect 2 "law.mrac.gamma" "$(o)" -- simulate "$sc" --set law.kind=mrac --set law.mrac.gamma=0.0 --out "$(o)"
+expect 2 "actuators.channels[0].delay_s" "$(o)" -- simulate "$sc" --set 'actuators={channels=[{delay_s=0.0005}]}' --out "$(o)"
+expect 2 "min < max" "$(o)" -- simulate "$sc" --set 'actuators={channels=[{min=1.0, max=-1.0}]}' --out "$(o)"
+printf '[plant]\nA = [[1.0]\n' >"$work/syntax.toml"
+expect 2 "syntax.toml:2" "$(o)" -- simulate "$work/syntax.toml" --out "$(o)"
+printf 'x' >"$work/plainfile"
+expect 3 "plainfile/sub" "" -- simulate "$sc" --out "$work/plainfile/sub"
+expect 4 "diverged at t =" "" -- simulate "$sc" --set law.kind=none --set 'uncertainty.weights=[[30.0]]' --set run.divergence_limit=100.0 --out "$work/div"
+
+# --- study files -----------------------------------------------------------------------------------
+study() { printf '[study]\nkind = "bounds"\nscenario = "%s"\n%s\n' "$sc" "$1" >"$work/study$n.toml"; echo "$work/study$n.toml"; }
+expect 2 "gama2" "$(o).csv" -- study "$(study '[[axis]]
+name = "gama2"
+values = [1.0]')" --out "$(o).csv"
+expect 2 "log scale" "$(o).csv" -- study "$(study '[[axis]]
+name = "gamma2"
+from = -1.0
+to = 10.0
+count = 3
+scale = "log"')" --out "$(o).csv"
+expect 2 "count = 0" "$(o).csv" -- study "$(study '[[axis]]
+name = "gamma2"
+from = 1.0
+to = 10.0
+count = 0')" --out "$(o).csv"
+expect 2 "psi9" "$(o).csv" -- study "$(study 'outputs = ["psi9"]
+[[axis]]
+name = "gamma2"
+values = [1.0]')" --out "$(o).csv"
+expect 2 "cannot read" "$(o).csv" -- study "$work/nostudy.toml" --out "$(o).csv"
+
+# --- tuning files -----------------------------------------------------------------------------------
+tune() { printf '[tune]\n%s\n[[scenario]]\nfile = "%s"\n' "$1" "$sc" >"$work/tune$n.toml"; echo "$work/tune$n.toml"; }
+var='[[variable]]
+key = "law.dfmrac.gamma2"'
+expect 2 "LN_NEWUOA2" "$(o)" -- tune "$(tune "algorithm = \"LN_NEWUOA2\"
+$var
+lower = 1.0
+upper = 2.0")" --out "$(o)"
+expect 2 "lower = 3, upper = 2" "$(o)" -- tune "$(tune "$var
+lower = 3.0
+upper = 2.0")" --out "$(o)"
+expect 2 "lower = 2, upper = 2" "$(o)" -- tune "$(tune "$var
+lower = 2.0
+upper = 2.0")" --out "$(o)"
+expect 2 "log scale needs lower > 0" "$(o)" -- tune "$(tune "$var
+lower = 0.0
+upper = 2.0
+scale = \"log\"")" --out "$(o)"
+expect 2 "tune.evalutions" "$(o)" -- tune "$(tune "evalutions = 5
+$var
+lower = 1.0
+upper = 2.0")" --out "$(o)"
+
+# --- batch and margin files, command-line arguments ---------------------------------------------------
+printf '[[run]]\nname = "a/b"\nscenario = "%s"\n' "$sc" >"$work/batch.toml"
+expect 2 "letters, digits" "$(o)" -- batch "$work/batch.toml" --out "$(o)"
+printf '[margin]\ntolerance = 0.0\nchannels = [1]\n[[run]]\nname = "a"\nscenario = "%s"\n' "$sc" >"$work/margin.toml"
+expect 2 "margin.tolerance" "$(o)" -- margin "$work/margin.toml" --out "$(o)"
+expect 2 "simulat" "" -- simulat "$sc"
+expect 2 "--threads" "" -- study "$work/x.toml" --threads abc
+expect 2 "--gamma1 and --alpha" "" -- bounds "$sc" --gamma1 0.5
+
+if [ $fail = 0 ]; then echo "bad_inputs: $n cases passed"; fi
+exit $fail
