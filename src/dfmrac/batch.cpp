@@ -58,15 +58,7 @@ BatchFile load_batch(const std::string& path) {
         if (other.name == run.name) throw InputError(r.key("name") + " = \"" + run.name + "\": used twice");
       run.scenario = (base / r.string("scenario", "")).string();
       run.caption = r.string("caption", "");
-      if (const toml::node* s = r.node("set")) {
-        const toml::array* sa = s->as_array();
-        if (!sa) throw InputError(r.key("set") + ": need an array of \"key=value\" strings");
-        for (std::size_t j = 0; j < sa->size(); ++j) {
-          auto v = (*sa)[j].as_string();
-          if (!v) throw InputError(r.key("set") + "[" + std::to_string(j) + "]: need a \"key=value\" string");
-          run.overrides.push_back(v->get());
-        }
-      }
+      run.overrides = r.strings("set");
       b.runs.push_back(std::move(run));
     }
   } catch (const InputError& e) {

@@ -102,15 +102,7 @@ MarginStudy load_margin_study(const std::string& path) {
       run.name = rr.string("name", "");
       run.caption = rr.string("caption", "");
       run.scenario = (base / rr.string("scenario", "")).string();
-      if (const toml::node* n = rr.node("set")) {
-        const toml::array* a = n->as_array();
-        if (!a) throw InputError(rr.key("set") + ": need an array of strings");
-        for (std::size_t j = 0; j < a->size(); ++j) {
-          auto v = (*a)[j].as_string();
-          if (!v) throw InputError(rr.key("set") + ": need strings");
-          run.overrides.push_back(v->get());
-        }
-      }
+      run.overrides = rr.strings("set");
       s.runs.push_back(std::move(run));
     }
   } catch (const InputError& e) {

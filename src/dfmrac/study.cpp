@@ -123,19 +123,8 @@ StudySpec load_study(const std::string& path) {
     const bool sim = spec.kind == "simulation";
     spec.scenario_path = (base / r.string("scenario", "")).string();
     spec.scenario_text = read_text_file(spec.scenario_path);
-    auto strings = [&](const char* key, std::vector<std::string>& out) {
-      if (const toml::node* n = r.node(key)) {
-        const toml::array* a = n->as_array();
-        if (!a) throw InputError(r.key(key) + ": need an array of strings");
-        for (std::size_t i = 0; i < a->size(); ++i) {
-          auto v = (*a)[i].as_string();
-          if (!v) throw InputError(r.key(key) + "[" + std::to_string(i) + "]: need a string");
-          out.push_back(v->get());
-        }
-      }
-    };
-    strings("set", spec.overrides);
-    strings("outputs", spec.outputs);
+    spec.overrides = r.strings("set");
+    spec.outputs = r.strings("outputs");
     const std::vector<std::string>& allowed_out = sim ? kSimulationOutputs : kBoundsOutputs;
     if (spec.outputs.empty()) spec.outputs = allowed_out;
     for (const auto& o : spec.outputs)

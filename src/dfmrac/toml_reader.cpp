@@ -84,6 +84,20 @@ std::string TableReader::string(const std::string& k, const std::string& fallbac
   throw InputError(key(k) + ": need a string, got " + type_name(*n));
 }
 
+std::vector<std::string> TableReader::strings(const std::string& k) const {
+  std::vector<std::string> out;
+  const toml::node* n = table_.get(k);
+  if (!n) return out;
+  const toml::array* a = n->as_array();
+  if (!a) throw InputError(key(k) + ": need an array of strings, got " + type_name(*n));
+  for (std::size_t i = 0; i < a->size(); ++i) {
+    auto v = (*a)[i].as_string();
+    if (!v) throw InputError(key(k) + "[" + std::to_string(i) + "]: need a string, got " + type_name((*a)[i]));
+    out.push_back(v->get());
+  }
+  return out;
+}
+
 const toml::table* TableReader::table(const std::string& k) const {
   const toml::node* n = table_.get(k);
   if (!n) return nullptr;

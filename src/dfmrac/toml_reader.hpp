@@ -33,6 +33,8 @@ class TableReader {
   /// A number or a flat array; empty if absent.
   Eigen::VectorXd vector(const std::string& k) const;
   const toml::table* table(const std::string& k) const;
+  /// An array of strings (e.g. set = ["key=value", ...]); empty if absent.
+  std::vector<std::string> strings(const std::string& k) const;
   const toml::node* node(const std::string& k) const { return table_.get(k); }
   void require(const std::string& k, const char* what) const;
 

@@ -152,14 +152,7 @@ TuneSpec load_tune(const std::string& path) {
       sc.text = read_text_file(sc.path);
       sc.weight = s.number("weight", 1.0);
       if (!(sc.weight > 0.0)) throw InputError(s.key("weight") + " = " + num(sc.weight) + ": need > 0");
-      if (const toml::node* n = s.node("set")) {
-        const toml::array* a = n->as_array();
-        if (!a) throw InputError(s.key("set") + ": need an array of strings");
-        for (const auto& e : *a) {
-          if (!e.is_string()) throw InputError(s.key("set") + ": need strings");
-          sc.overrides.push_back(e.as_string()->get());
-        }
-      }
+      sc.overrides = s.strings("set");
       spec.scenarios.push_back(std::move(sc));
     }
     if (const toml::table* c = top.table("cost")) {
