@@ -27,3 +27,6 @@ add_test(NAME bad_input_catalogue COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bad_i
 
 # Crash safety: SIGKILL part-way, no final files, resume to byte-identical results.
 add_test(NAME crash_resume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/crash_resume.sh $<TARGET_FILE:dfmrac> ${CMAKE_SOURCE_DIR})
+
+# The fuzz targets' seed corpus and regressions, replayed (tests/fuzz; scripts/fuzz.sh fuzzes).
+add_subdirectory(fuzz)

@@ -226,7 +226,7 @@ int main(int argc, char** argv) {
       names += (names.empty() ? "" : ", ") + sub->get_name();
     }
     if (!known) {
-      std::fprintf(stderr, "dfmrac: unknown command '%s' (allowed: %s)\n", argv[1], names.c_str());
+      std::fprintf(stderr, "dfmrac: unknown command '%s' (allowed: %s)\n", dfmrac::one_line(argv[1]).c_str(), names.c_str());
       return kExitInput;
     }
   }
@@ -238,7 +238,7 @@ int main(int argc, char** argv) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == 0) return app.exit(e);  // --version
-    std::fprintf(stderr, "dfmrac: %s (see dfmrac --help)\n", e.what());
+    std::fprintf(stderr, "dfmrac: %s (see dfmrac --help)\n", dfmrac::one_line(e.what()).c_str());
     return kExitInput;
   }
 
@@ -275,7 +275,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "dfmrac: %s\n", e.what());
     return kExitIo;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "dfmrac: internal error: %s\n", e.what());
+    std::fprintf(stderr, "dfmrac: internal error: %s\n", dfmrac::one_line(e.what()).c_str());
     return kExitInternal;
   }
   return kExitInternal;

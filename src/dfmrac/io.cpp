@@ -123,12 +123,20 @@ std::string summary_json(const Problem& p, const SimulationResult& res, const st
                   {"max_e_last_half", res.metrics.max_e_last_half},
                   {"max_u", res.metrics.max_u},
                   {"tv_u", res.metrics.tv_u},
+                  {"udot2", res.metrics.udot2},
                   {"tail_start_s", p.run.tail_start_s},
                   {"max_e_tail", res.metrics.max_e_tail},
                   {"max_w_tilde_tail", res.metrics.max_w_tilde_tail},
                   {"limit_time_s", res.metrics.limit_time_s},
                   {"max_abs_e_by_state", std::vector<double>(res.metrics.max_abs_e.data(),
                                                              res.metrics.max_abs_e.data() + res.metrics.max_abs_e.size())}};
+  auto vec = [](const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
+  j["metrics"]["max_abs_x_by_state"] = vec(res.metrics.max_abs_x);
+  j["metrics"]["max_abs_xm_by_state"] = vec(res.metrics.max_abs_xm);
+  if (res.metrics.settle_time_s.size() > 0) {
+    j["metrics"]["settle_band"] = vec(p.run.settle_band);
+    j["metrics"]["settle_time_s_by_state"] = vec(res.metrics.settle_time_s);
+  }
   const BoundReport br = bound_report(p);
   if (br.applicable) {
     j["bounds"] = {{"w_star", br.w_star},

@@ -433,8 +433,12 @@ class Kernel {
     res.w_true.resize(rows, md.s * md.m);
     res.d_hat.resize(rows, md.q);
     long row = 0;
+    double udot2_since_record = 0.0;
+    res.udot2.reserve(static_cast<std::size_t>(rows));
     auto record = [&](double t) {
       res.t.push_back(t);
+      res.udot2.push_back(udot2_since_record);
+      udot2_since_record = 0.0;
       res.r.row(row) = st.r.transpose();
       res.x.row(row) = st.z.x.transpose();
       res.xm.row(row) = st.z.xm.transpose();
@@ -460,6 +464,12 @@ class Kernel {
     mt.max_u = st.u.cwiseAbs().maxCoeff();
     mt.max_abs_e = st.e.cwiseAbs();
     mt.ise = Eigen::VectorXd::Zero(md.n);
+    mt.max_abs_x = st.z.x.cwiseAbs();
+    mt.max_abs_xm = st.z.xm.cwiseAbs();
+    const bool settle = p.run.settle_band.size() == md.n;
+    const Eigen::VectorXd& band = p.run.settle_band;
+    mt.settle_time_s = Eigen::VectorXd::Zero(settle ? md.n : 0);
+    const double inv_h = 1.0 / md.h;
     VecM u_prev = st.u;
     const long half = (K + 1) / 2;  // grid points k >= K/2 form the last half
     const long tail = static_cast<long>(std::ceil(p.run.tail_start_s / md.h - 1e-9));
@@ -493,6 +503,14 @@ class Kernel {
       if (k + 1 >= tail) tail_metrics(t1);
       mt.max_u = std::max(mt.max_u, st.u.cwiseAbs().maxCoeff());
       mt.tv_u += (st.u - u_prev).cwiseAbs().sum();
+      const double du2 = (st.u - u_prev).squaredNorm() * inv_h;
+      mt.udot2 += du2;
+      udot2_since_record += du2;
+      mt.max_abs_x = mt.max_abs_x.cwiseMax(st.z.x.cwiseAbs());
+      mt.max_abs_xm = mt.max_abs_xm.cwiseMax(st.z.xm.cwiseAbs());
+      if (settle)
+        for (Eigen::Index i = 0; i < md.n; ++i)
+          if (std::abs(st.e(i)) > band(i)) mt.settle_time_s(i) = t1;
       if (md.has_act && st.saturated.maxCoeff() > 0.0) mt.limit_time_s += md.h;
       u_prev = st.u;
       if ((k + 1) % every == 0 || k + 1 == K) record(t1);

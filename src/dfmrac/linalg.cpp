@@ -1,6 +1,8 @@
 #include "dfmrac/linalg.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <cmath>
+#include <complex>
 #include <sstream>
 
 #include "dfmrac/error.hpp"
@@ -47,6 +49,41 @@ std::string format_matrix(const Eigen::MatrixXd& M) {
   return os.str();
 }
 
+namespace {
+
+// A'X + XA = -C for a general real A with no two eigenvalues summing to zero (Bartels-Stewart
+// with the complex Schur form A = U T U^H): T^H Y + Y T = -U^H C U is solved column by column,
+// (T^H + t_jj I) y_j = f_j - sum_{k<j} t_kj y_k, each a lower-triangular solve; X = Re(U Y U^H).
+// O(n^3), against O(n^6) for the n^2 x n^2 Kronecker system. One step of iterative refinement.
+Eigen::MatrixXd lyapunov_schur(const Eigen::MatrixXd& A, const Eigen::MatrixXd& C) {
+  using CMatrix = Eigen::MatrixXcd;
+  const Eigen::Index n = A.rows();
+  const Eigen::ComplexSchur<Eigen::MatrixXd> schur(A);
+  const CMatrix& U = schur.matrixU();
+  const CMatrix& T = schur.matrixT();
+  const CMatrix TH = T.adjoint();
+  auto solve = [&](const Eigen::MatrixXd& rhs) {
+    const CMatrix F = -(U.adjoint() * rhs.cast<std::complex<double>>() * U);
+    CMatrix Y(n, n);
+    CMatrix M(n, n);
+    for (Eigen::Index j = 0; j < n; ++j) {
+      Eigen::VectorXcd f = F.col(j);
+      if (j > 0) f.noalias() -= Y.leftCols(j) * T.col(j).head(j);
+      M = TH;
+      M.diagonal().array() += T(j, j);
+      Y.col(j) = M.triangularView<Eigen::Lower>().solve(f);
+    }
+    Eigen::MatrixXd X = (U * Y * U.adjoint()).real();
+    return Eigen::MatrixXd(0.5 * (X + X.transpose()));
+  };
+  Eigen::MatrixXd X = solve(C);
+  const Eigen::MatrixXd R = A.transpose() * X + X * A + C;
+  X += solve(R);
+  return X;
+}
+
+}  // namespace
+
 LyapunovSolution solve_lyapunov(const Eigen::MatrixXd& Am, const Eigen::MatrixXd& Q,
                                 const std::string& what) {
   const Eigen::Index n = Am.rows();
@@ -65,19 +102,8 @@ LyapunovSolution solve_lyapunov(const Eigen::MatrixXd& Am, const Eigen::MatrixXd
   if ((Q - Q.transpose()).norm() > 1e-12 * (1.0 + Q.norm()) || !(lambda_min_sym(Q) > 0.0))
     throw InputError("law.Q = " + format_matrix(Q) + ": need Q symmetric positive definite (eq. 9)");
 
-  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(n, n);
   const Eigen::MatrixXd AmT = Am.transpose();
-  // vec(Am' P + P Am) = (I (x) Am' + Am' (x) I) vec(P), column-major vec.
-  Eigen::MatrixXd K(n * n, n * n);
-  for (Eigen::Index i = 0; i < n; ++i)
-    for (Eigen::Index j = 0; j < n; ++j)
-      K.block(i * n, j * n, n, n) = I(i, j) * AmT + AmT(i, j) * I;
-  const Eigen::VectorXd rhs = -Eigen::Map<const Eigen::VectorXd>(Q.data(), n * n);
-  Eigen::PartialPivLU<Eigen::MatrixXd> lu(K);
-  Eigen::VectorXd v = lu.solve(rhs);
-  v += lu.solve(rhs - K * v);  // one step of iterative refinement
-  Eigen::MatrixXd P = Eigen::Map<Eigen::MatrixXd>(v.data(), n, n);
-  P = 0.5 * (P + P.transpose()).eval();
+  Eigen::MatrixXd P = lyapunov_schur(Am, Q);
 
   LyapunovSolution sol;
   sol.residual = (AmT * P + P * Am + Q).norm() / std::max(1.0, Q.norm());
@@ -133,16 +159,8 @@ RiccatiSolution solve_care(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, c
     if (!(spectral_abscissa(Acl) < 0.0)) break;
     Eigen::MatrixXd Qn = Q + X * S * X;
     Qn = 0.5 * (Qn + Qn.transpose()).eval();
-    // solve_lyapunov needs Qn > 0; use the Kronecker solve directly for the semidefinite case.
-    const Eigen::Index nn = n * n;
-    Eigen::MatrixXd K(nn, nn);
-    const Eigen::MatrixXd AT = Acl.transpose();
-    for (Eigen::Index i = 0; i < n; ++i)
-      for (Eigen::Index j = 0; j < n; ++j) K.block(i * n, j * n, n, n) = I(i, j) * AT + AT(i, j) * I;
-    const Eigen::VectorXd rhs = -Eigen::Map<const Eigen::VectorXd>(Qn.data(), nn);
-    Eigen::VectorXd v = K.partialPivLu().solve(rhs);
-    Eigen::MatrixXd Xn = Eigen::Map<Eigen::MatrixXd>(v.data(), n, n);
-    Xn = 0.5 * (Xn + Xn.transpose()).eval();
+    // solve_lyapunov needs Qn > 0; Qn is only semidefinite here, so call the solver directly.
+    Eigen::MatrixXd Xn = lyapunov_schur(Acl, Qn);
     if (!(residual(Xn) < residual(X))) break;
     X = Xn;
     ++sol.newton_steps;

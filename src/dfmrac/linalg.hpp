@@ -2,8 +2,8 @@
 // Small dense linear algebra with residual checks.
 //
 // Lyapunov equation (9):  0 = Am' P + P Am + Q,  Q = Q' > 0,  Am Hurwitz  =>  P = P' > 0.
-// Solved in Kronecker form (I (x) Am' + Am' (x) I) vec(P) = -vec(Q) by a pivoted LU with one
-// step of iterative refinement; sizes here are n <= ~20, so the n^2 x n^2 system is cheap.
+// Solved by Bartels-Stewart on the complex Schur form of Am (O(n^3)) with one step of iterative
+// refinement; the residual is checked.
 #include <Eigen/Dense>
 #include <string>
 

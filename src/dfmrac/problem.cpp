@@ -199,6 +199,13 @@ void Problem::validate() {
     throw InputError("run.tail_start_s = " + num(run.tail_start_s) + ": need 0 <= tail_start_s <= run.duration_s = " +
                      num(run.duration_s));
   if (run.record_every_s > 0.0) whole_steps(run.record_every_s, run.step_s, "run.record_every_s");
+  if (run.settle_band.size() == 1 && n > 1) run.settle_band = Eigen::VectorXd::Constant(n, run.settle_band(0));
+  if (run.settle_band.size() != 0) {
+    need_size(run.settle_band, n, 1, "run.settle_band");
+    for (Eigen::Index i = 0; i < run.settle_band.size(); ++i)
+      if (!(run.settle_band(i) > 0.0) || !std::isfinite(run.settle_band(i)))
+        throw InputError("run.settle_band[" + std::to_string(i) + "] = " + num(run.settle_band(i)) + ": need a finite value > 0");
+  }
 
   // Nominal controller
   if (K1.size() == 0 && K2.size() == 0) set_matching_gains();

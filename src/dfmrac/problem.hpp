@@ -79,6 +79,7 @@ struct RunOptions {
   double divergence_limit = 1e6;  ///< a run ends as diverged when ||x||_inf exceeds this
   double record_every_s = 0.0;    ///< trajectory sampling; 0 records every step
   double tail_start_s = -1.0;     ///< start of the "tail" for max_e_tail, max_w_tilde_tail; < 0: duration / 2
+  Eigen::VectorXd settle_band;    ///< n entries > 0: report settle_time_s (last time |e_i| > band_i); empty: off
 };
 
 struct Problem {

@@ -413,7 +413,7 @@ Problem build(const toml::table& root, const std::string& base) {
   }
 
   if (const toml::table* t = top.table("run")) {
-    TableReader r(*t, "run", {"duration_s", "step_s", "divergence_limit", "record_every_s", "tail_start_s"});
+    TableReader r(*t, "run", {"duration_s", "step_s", "divergence_limit", "record_every_s", "tail_start_s", "settle_band"});
     p.run.duration_s = r.number("duration_s", p.run.duration_s);
     p.run.step_s = r.number("step_s", p.run.step_s);
     p.run.divergence_limit = r.number("divergence_limit", p.run.divergence_limit);
@@ -421,6 +421,7 @@ Problem build(const toml::table& root, const std::string& base) {
     p.run.tail_start_s = r.number("tail_start_s", p.run.tail_start_s);
     if (r.has("tail_start_s") && p.run.tail_start_s < 0.0)
       throw InputError("run.tail_start_s = " + std::to_string(p.run.tail_start_s) + ": need >= 0");
+    p.run.settle_band = r.vector("settle_band");  // a number: the same band for every state
   }
   p.validate();
   return p;

@@ -20,11 +20,17 @@ struct Metrics {
   double max_e_last_half = 0.0;  ///< max |e(t)| for t >= duration / 2
   double max_u = 0.0;            ///< max_t ||u(t)||_inf
   double tv_u = 0.0;             ///< sum_k ||u_{k+1} - u_k||_1 over the grid
+  double udot2 = 0.0;            ///< sum_k ||u_{k+1} - u_k||_2^2 / h, the rectangle rule for int ||du/dt||^2 dt
   double max_e_tail = 0.0;       ///< max |e(t)| for t >= run.tail_start_s
   double max_w_tilde_tail = 0.0; ///< max ||W(t) - W_hat(t)||_F for t >= run.tail_start_s
   double limit_time_s = 0.0;     ///< time with some actuator channel on a position or rate limit
   Eigen::VectorXd max_abs_e;     ///< max_t |e_i(t)| per state (for states in different units)
   Eigen::VectorXd ise;           ///< integral of e_i(t)^2 dt per state (rectangle rule on the grid)
+  Eigen::VectorXd max_abs_x;     ///< max_t |x_i(t)| per state
+  Eigen::VectorXd max_abs_xm;    ///< max_t |x_m,i(t)| per state (the reference model's own peak)
+  /// With run.settle_band: per state, the last grid time at which |e_i| > band_i (0 if never), i.e.
+  /// the time after which the plant stays within the band of the reference model. Else empty.
+  Eigen::VectorXd settle_time_s;
 };
 
 struct SimulationResult {
@@ -41,6 +47,8 @@ struct SimulationResult {
   Eigen::MatrixXd act;           ///< samples x m: the actuator positions (empty without actuators)
   Eigen::MatrixXd w_hat, w_true; ///< samples x (s m), column-major vec of the s x m matrices
   Eigen::MatrixXd d_hat;         ///< samples x q (zero unless the input law is on)
+  std::vector<double> udot2;     ///< per sample: int ||du/dt||^2 dt over the interval that ends there
+                                 ///< (rectangle rule on the grid; 0 at t = 0; they sum to metrics.udot2)
 
   bool completed() const { return status == Status::kCompleted; }
   static const char* status_name(Status s) { return s == Status::kCompleted ? "completed" : "diverged"; }

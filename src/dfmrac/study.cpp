@@ -104,8 +104,10 @@ std::vector<std::string> StudySpec::header() const {
   return h;
 }
 
-StudySpec load_study(const std::string& path) {
-  const toml::table root = detail::parse_toml(read_text_file(path), path);
+StudySpec load_study(const std::string& path) { return parse_study(read_text_file(path), path); }
+
+StudySpec parse_study(const std::string& text, const std::string& path) {
+  const toml::table root = detail::parse_toml(text, path);
   const fs::path base = fs::path(path).parent_path();
   StudySpec spec;
   try {

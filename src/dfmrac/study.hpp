@@ -52,6 +52,8 @@ struct StudySpec {
 };
 
 StudySpec load_study(const std::string& path);
+/// Parses study text; `path` names it in messages and is the folder the scenario is relative to.
+StudySpec parse_study(const std::string& text, const std::string& path);
 
 /// Evaluates one point: the CSV fields after the inputs (outputs, then status). Pure; never
 /// throws for a point outside a theorem's domain (the status field says which condition failed).

@@ -105,38 +105,50 @@ const toml::table* TableReader::table(const std::string& k) const {
   throw InputError(key(k) + ": need a table, got " + type_name(*n));
 }
 
-Eigen::MatrixXd read_matrix_csv(const std::string& path, const std::string& key) {
-  std::ifstream is(path);
-  if (!is) throw InputError(key + ".file = \"" + path + "\": cannot read it");
+Eigen::MatrixXd parse_matrix_csv(const std::string& text, const std::string& source, const std::string& key) {
+  const std::string where = key + ".file = \"" + source + "\": ";
+  std::istringstream is(text);
   std::string line;
   std::getline(is, line);  // header
   std::vector<std::vector<double>> rows;
   int lineno = 1;
   while (std::getline(is, line)) {
     ++lineno;
+    if (!line.empty() && line.back() == '\r') line.pop_back();  // CRLF files
     if (line.empty()) continue;
     std::stringstream ss(line);
     std::string cell;
     std::getline(ss, cell, ',');  // row name
     std::vector<double> row;
     while (std::getline(ss, cell, ',')) {
+      // The whole cell must be one finite number (surrounding blanks allowed): "1.5x" is an error,
+      // not 1.5.
+      const char* begin = cell.c_str();
       char* end = nullptr;
-      const double v = std::strtod(cell.c_str(), &end);
-      if (end == cell.c_str() || !std::isfinite(v))
-        throw InputError(key + ".file = \"" + path + "\": line " + std::to_string(lineno) + " has '" + cell +
-                         "', need a finite number");
+      const double v = std::strtod(begin, &end);
+      while (*end == ' ' || *end == '\t') ++end;
+      if (end == begin || *end != '\0' || !std::isfinite(v))
+        throw InputError(where + "line " + std::to_string(lineno) + " has '" + cell + "', need a finite number");
       row.push_back(v);
     }
     if (!rows.empty() && row.size() != rows[0].size())
-      throw InputError(key + ".file = \"" + path + "\": line " + std::to_string(lineno) + " has " +
-                       std::to_string(row.size()) + " values, need " + std::to_string(rows[0].size()));
+      throw InputError(where + "line " + std::to_string(lineno) + " has " + std::to_string(row.size()) + " values, need " +
+                       std::to_string(rows[0].size()));
     rows.push_back(std::move(row));
   }
-  if (rows.empty() || rows[0].empty()) throw InputError(key + ".file = \"" + path + "\": no matrix rows");
+  if (rows.empty() || rows[0].empty()) throw InputError(where + "no matrix rows");
   Eigen::MatrixXd M(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(rows[0].size()));
   for (std::size_t i = 0; i < rows.size(); ++i)
     for (std::size_t j = 0; j < rows[i].size(); ++j) M(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = rows[i][j];
   return M;
+}
+
+Eigen::MatrixXd read_matrix_csv(const std::string& path, const std::string& key) {
+  std::ifstream is(path, std::ios::binary);
+  if (!is) throw InputError(key + ".file = \"" + path + "\": cannot read it");
+  std::ostringstream text;
+  text << is.rdbuf();
+  return parse_matrix_csv(text.str(), path, key);
 }
 
 Eigen::MatrixXd TableReader::matrix(const std::string& k) const {

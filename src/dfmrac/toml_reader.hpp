@@ -50,6 +50,8 @@ void apply_override(toml::table& root, const std::string& assignment);
 
 /// Reads a named-row CSV matrix (header row; first column the row name). InputError naming `key`.
 Eigen::MatrixXd read_matrix_csv(const std::string& path, const std::string& key);
+/// The same from text; `source` names the file in messages.
+Eigen::MatrixXd parse_matrix_csv(const std::string& text, const std::string& source, const std::string& key);
 
 /// Parses TOML text; throws InputError with the source, line and the parser's message.
 toml::table parse_toml(const std::string& text, const std::string& source);

@@ -2,6 +2,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <atomic>
 #include <charconv>
 #include <chrono>
@@ -13,6 +14,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <nlopt.hpp>
+#include <ceres/ceres.h>
 #include <sstream>
 
 #include "dfmrac/error.hpp"
@@ -68,15 +70,29 @@ std::vector<double> base_value(const TuneScenario& sc, const std::string& key) {
   return out;
 }
 
+// 1-based state indices -> 0-based; empty if absent.
+std::vector<int> state_list(const detail::TableReader& r, const std::string& k) {
+  std::vector<int> out;
+  const Eigen::VectorXd st = r.vector(k);
+  for (Eigen::Index i = 0; i < st.size(); ++i) {
+    if (!(st(i) >= 1 && st(i) <= 1e6) || st(i) != std::floor(st(i)))
+      throw InputError(r.key(k) + " contains " + num(st(i)) + ": need 1-based state indices");
+    out.push_back(static_cast<int>(st(i)) - 1);
+  }
+  return out;
+}
+
 }  // namespace
 
-TuneSpec load_tune(const std::string& path) {
-  const toml::table root = detail::parse_toml(read_text_file(path), path);
+TuneSpec load_tune(const std::string& path) { return parse_tune(read_text_file(path), path); }
+
+TuneSpec parse_tune(const std::string& text, const std::string& path) {
+  const toml::table root = detail::parse_toml(text, path);
   const fs::path base = fs::path(path).parent_path();
   TuneSpec spec;
   spec.path = path;
   try {
-    detail::TableReader top(root, "", {"tune", "variable", "scenario", "cost"});
+    detail::TableReader top(root, "", {"tune", "variable", "scenario", "cost", "constraint", "refine"});
     const toml::table* t = top.table("tune");
     if (!t) throw InputError("missing table [tune]");
     detail::TableReader r(*t, "tune", {"name", "algorithm", "local_algorithm", "evaluations", "time_limit_s", "seed",
@@ -156,18 +172,80 @@ TuneSpec load_tune(const std::string& path) {
       spec.scenarios.push_back(std::move(sc));
     }
     if (const toml::table* c = top.table("cost")) {
-      detail::TableReader cr(*c, "cost", {"track_weight", "tv_weight", "limit_weight", "divergence_penalty", "states"});
-      spec.cost.track_weight = cr.number("track_weight", spec.cost.track_weight);
-      spec.cost.tv_weight = cr.number("tv_weight", spec.cost.tv_weight);
-      spec.cost.limit_weight = cr.number("limit_weight", spec.cost.limit_weight);
-      spec.cost.divergence_penalty = cr.number("divergence_penalty", spec.cost.divergence_penalty);
-      for (double w : {spec.cost.track_weight, spec.cost.tv_weight, spec.cost.limit_weight, spec.cost.divergence_penalty})
-        if (!(w >= 0.0) || !std::isfinite(w)) throw InputError("cost: weights and the divergence penalty need finite values >= 0");
-      const Eigen::VectorXd st = cr.vector("states");
-      for (Eigen::Index i = 0; i < st.size(); ++i) {
-        if (st(i) < 1 || st(i) != std::floor(st(i))) throw InputError("cost.states: need 1-based state indices");
-        spec.cost.states.push_back(static_cast<int>(st(i)) - 1);
+      detail::TableReader cr(*c, "cost", {"track_weight", "tv_weight", "udot_weight", "limit_weight", "divergence_penalty",
+                                          "constraint_penalty", "states"});
+      TuneCost& tc = spec.cost;
+      for (auto [name, w] : {std::pair{"track_weight", &tc.track_weight}, std::pair{"tv_weight", &tc.tv_weight},
+                             std::pair{"udot_weight", &tc.udot_weight}, std::pair{"limit_weight", &tc.limit_weight},
+                             std::pair{"divergence_penalty", &tc.divergence_penalty},
+                             std::pair{"constraint_penalty", &tc.constraint_penalty}}) {
+        *w = cr.number(name, *w);
+        if (!(*w >= 0.0) || !std::isfinite(*w))
+          throw InputError(std::string("cost.") + name + " = " + num(*w) + ": need a finite value >= 0");
       }
+      tc.states = state_list(cr, "states");
+    }
+    if (const toml::node* cs = root.get("constraint")) {
+      if (!cs->is_array_of_tables()) throw InputError("constraint: need [[constraint]] tables");
+      std::map<int, double> settle_band;  // one band per state across the settling constraints
+      for (std::size_t i = 0; i < cs->as_array()->size(); ++i) {
+        const std::string key = "constraint[" + std::to_string(i) + "]";
+        detail::TableReader c(*(*cs->as_array())[i].as_table(), key, {"kind", "states", "max", "band"});
+        c.require("kind", "\"overshoot\" or \"settling_time\"");
+        c.require("max", "the largest value allowed");
+        TuneConstraint tc;
+        const std::string kind = c.string("kind", "");
+        if (kind != "overshoot" && kind != "settling_time")
+          throw InputError(c.key("kind") + " = \"" + kind + "\": unknown constraint (allowed: overshoot, settling_time)");
+        tc.kind = kind == "overshoot" ? TuneConstraint::Kind::kOvershoot : TuneConstraint::Kind::kSettlingTime;
+        tc.max = c.number("max", 0.0);
+        if (!(tc.max > 0.0) || !std::isfinite(tc.max)) throw InputError(c.key("max") + " = " + num(tc.max) + ": need a finite value > 0");
+        tc.states = state_list(c, "states");
+        if (tc.states.empty()) tc.states = spec.cost.states;
+        const Eigen::VectorXd band = c.vector("band");
+        if (tc.kind == TuneConstraint::Kind::kOvershoot) {
+          if (band.size()) throw InputError(c.key("band") + ": only a settling_time constraint takes a band");
+        } else {
+          if (band.size() == 0) throw InputError(c.key("band") + ": a settling_time constraint needs the band |x_i - x_m,i| <= band");
+          if (tc.states.empty() && band.size() != 1)
+            throw InputError(c.key("band") + ": with no states listed (all states) the band must be one number");
+          if (band.size() != 1 && band.size() != static_cast<Eigen::Index>(tc.states.size()))
+            throw InputError(c.key("band") + ": need one number or one per listed state (" + std::to_string(tc.states.size()) + ")");
+          if (tc.states.empty()) {  // all states: state -1 in the map stands for "every state"
+            const double b = band(0);
+            if (!(b > 0.0) || !std::isfinite(b)) throw InputError(c.key("band") + " = " + num(b) + ": need a finite value > 0");
+            if (!settle_band.empty() && (settle_band.size() > 1 || settle_band.begin()->second != b))
+              throw InputError(c.key("band") + ": another settling_time constraint already sets a band");
+            settle_band.emplace(-1, b);
+            tc.band.push_back(b);
+          }
+          for (std::size_t k = 0; k < tc.states.size(); ++k) {
+            const double b = band(band.size() == 1 ? 0 : static_cast<Eigen::Index>(k));
+            if (settle_band.count(-1)) throw InputError(c.key("band") + ": another settling_time constraint already sets a band for every state");
+            if (!(b > 0.0) || !std::isfinite(b)) throw InputError(c.key("band") + " = " + num(b) + ": need finite values > 0");
+            const auto [it, fresh] = settle_band.emplace(tc.states[k], b);
+            if (!fresh && it->second != b)
+              throw InputError(c.key("band") + ": state " + std::to_string(tc.states[k] + 1) + " already has band " + num(it->second) +
+                               " from another settling_time constraint");
+            tc.band.push_back(b);
+          }
+        }
+        spec.constraints.push_back(tc);
+      }
+    }
+    if (const toml::table* rf = top.table("refine")) {
+      detail::TableReader rr(*rf, "refine", {"iterations", "fd_step"});
+      spec.refine.enabled = true;
+      const long it = rr.integer("iterations", spec.refine.iterations);
+      if (it < 1 || it > 1000) throw InputError("refine.iterations = " + std::to_string(it) + ": need 1 to 1000");
+      spec.refine.iterations = static_cast<int>(it);
+      spec.refine.fd_step = rr.number("fd_step", spec.refine.fd_step);
+      if (!(spec.refine.fd_step > 0.0 && spec.refine.fd_step <= 0.1))
+        throw InputError("refine.fd_step = " + num(spec.refine.fd_step) + ": need 0 < fd_step <= 0.1 (a step on the unit cube)");
+      if (spec.combine == "max")
+        throw InputError("refine: Levenberg-Marquardt needs a sum of squares: combine = \"mean\" or \"weighted\", not \"max\"");
+      if (std::all_of(spec.variables.begin(), spec.variables.end(), [](const TuneVariable& v) { return v.round_steps; }))
+        throw InputError("refine: every variable has round = \"steps\"; there is nothing continuous to refine");
     }
   } catch (const InputError& e) {
     throw InputError(path + ": " + e.what());
@@ -182,6 +260,11 @@ TuneSpec load_tune(const std::string& path) {
     const Problem p = parse_scenario(spec.scenarios[s].text, spec.scenarios[s].path, o);
     for (int i : spec.cost.states)
       if (i >= p.n()) throw InputError(path + ": cost.states lists state " + std::to_string(i + 1) + ", beyond " + spec.scenarios[s].path);
+    for (std::size_t c = 0; c < spec.constraints.size(); ++c)
+      for (int i : spec.constraints[c].states)
+        if (i >= p.n())
+          throw InputError(path + ": constraint[" + std::to_string(c) + "].states lists state " + std::to_string(i + 1) + ", beyond " +
+                           spec.scenarios[s].path);
   }
   return spec;
 }
@@ -220,30 +303,95 @@ std::vector<double> to_physical(const TuneSpec& spec, const std::vector<double>&
   return x;
 }
 
-TuneEvaluation evaluate_tune(const TuneSpec& spec, const std::vector<double>& x) {
+namespace {
+
+double scenario_weight(const TuneSpec& spec, std::size_t s) {
+  if (spec.combine != "mean") return spec.scenarios[s].weight;
+  double wsum = 0.0;
+  for (const auto& sc : spec.scenarios) wsum += sc.weight;
+  return spec.scenarios[s].weight / wsum;
+}
+
+// The refinement residuals of one run (see tune.hpp); a diverged run's missing samples are filled
+// with the divergence limit, so that a step into divergence is a large, not a shorter, residual.
+void scenario_residuals(const TuneSpec& spec, std::size_t s, const Problem& p, const SimulationResult& r,
+                        std::vector<double>& out) {
+  const long every = p.run.record_every_s > 0.0 ? std::lround(p.run.record_every_s / p.run.step_s) : 1;
+  const long K = p.steps();
+  const long rows = 1 + K / every + (K % every != 0 ? 1 : 0);
+  const double dt = static_cast<double>(every) * p.run.step_s, w = scenario_weight(spec, s);
+  const double ct = std::sqrt(w * spec.cost.track_weight * dt), cu = std::sqrt(w * spec.cost.udot_weight);
+  std::vector<int> states = spec.cost.states;
+  if (states.empty())
+    for (int i = 0; i < p.n(); ++i) states.push_back(i);
+  const auto have = static_cast<long>(r.t.size());
+  for (long k = 0; k < rows; ++k)
+    for (int i : states) out.push_back(k < have ? ct * (r.x(k, i) - r.xm(k, i)) : ct * p.run.divergence_limit);
+  // The control term: per recorded interval, sqrt(w udot_weight int |du/dt|^2 dt), so that the
+  // squares sum to exactly the cost's udot part.
+  if (spec.cost.udot_weight > 0.0)
+    for (long k = 1; k < rows; ++k) out.push_back(k < have ? cu * std::sqrt(r.udot2[static_cast<std::size_t>(k)]) : 0.0);
+}
+
+}  // namespace
+
+bool native_constraints(const TuneSpec& spec) {
+  return !spec.constraints.empty() && (spec.algorithm == "LN_COBYLA" || spec.algorithm == "GN_ISRES");
+}
+
+TuneEvaluation evaluate_tune(const TuneSpec& spec, const std::vector<double>& x, std::vector<double>* residuals) {
   const int n = static_cast<int>(spec.scenarios.size());
+  const std::size_t nc = spec.constraints.size();
   TuneEvaluation ev;
   ev.scenarios.resize(static_cast<std::size_t>(n));
   std::vector<std::string> errors(static_cast<std::size_t>(n));
-#pragma omp parallel for schedule(dynamic, 1)
+  std::vector<std::vector<double>> res(residuals ? static_cast<std::size_t>(n) : 0);
+  // Inside a parallel region (starts or Jacobian columns run concurrently) the scenarios run in turn.
+#pragma omp parallel for schedule(dynamic, 1) if (!omp_in_parallel())
   for (int s = 0; s < n; ++s) {
     const auto k = static_cast<std::size_t>(s);
     try {
       std::vector<std::string> o = spec.scenarios[k].overrides;
       const auto t = tune_overrides(spec, k, x);
       o.insert(o.end(), t.begin(), t.end());
-      const Problem p = parse_scenario(spec.scenarios[k].text, spec.scenarios[k].path, o);
+      Problem p = parse_scenario(spec.scenarios[k].text, spec.scenarios[k].path, o);
+      // The settling-time constraints need the kernel to watch |e_i| against their bands.
+      for (const auto& c : spec.constraints)
+        if (c.kind == TuneConstraint::Kind::kSettlingTime) {
+          if (p.run.settle_band.size() != p.n()) p.run.settle_band = Eigen::VectorXd::Constant(p.n(), 1e300);
+          if (c.states.empty()) p.run.settle_band.setConstant(c.band[0]);
+          for (std::size_t i = 0; i < c.states.size(); ++i) p.run.settle_band(c.states[i]) = c.band[i];
+        }
       const SimulationResult r = simulate(p);
+      const Metrics& m = r.metrics;
       ScenarioCost& c = ev.scenarios[k];
-      if (spec.cost.states.empty()) c.track = r.metrics.ise.sum();
+      if (spec.cost.states.empty()) c.track = m.ise.sum();
       else
-        for (int i : spec.cost.states) c.track += r.metrics.ise(i);
-      c.tv = r.metrics.tv_u;
-      c.limit = r.metrics.limit_time_s;
+        for (int i : spec.cost.states) c.track += m.ise(i);
+      c.tv = m.tv_u;
+      c.udot = m.udot2;
+      c.limit = m.limit_time_s;
       c.diverged = !r.completed();
-      c.cost = spec.cost.track_weight * c.track + spec.cost.tv_weight * c.tv + spec.cost.limit_weight * c.limit;
+      c.cost = spec.cost.track_weight * c.track + spec.cost.tv_weight * c.tv + spec.cost.udot_weight * c.udot +
+               spec.cost.limit_weight * c.limit;
       if (c.diverged) c.cost += spec.cost.divergence_penalty * (2.0 - r.t_end / p.run.duration_s);
-    } catch (const std::exception& e) {  // never let an exception cross the OpenMP region
+      for (const auto& con : spec.constraints) {
+        std::vector<int> st = con.states;
+        if (st.empty())
+          for (int i = 0; i < p.n(); ++i) st.push_back(i);
+        double v = 0.0;
+        for (int i : st) {
+          if (con.kind == TuneConstraint::Kind::kOvershoot) {
+            const double peak = m.max_abs_xm(i);
+            v = std::max(v, std::max(0.0, m.max_abs_x(i) - peak) / std::max(peak, 1e-12));
+          } else {
+            v = std::max(v, c.diverged ? p.run.duration_s : m.settle_time_s(i));
+          }
+        }
+        c.constraints.push_back(v);
+      }
+      if (residuals) scenario_residuals(spec, k, p, r, res[k]);
+    } catch (const std::exception& e) {
       errors[k] = e.what();
     }
   }
@@ -258,36 +406,99 @@ TuneEvaluation evaluate_tune(const TuneSpec& spec, const std::vector<double>& x)
     worst = std::max(worst, c);
   }
   ev.cost = spec.combine == "max" ? worst : spec.combine == "mean" ? acc / wsum : acc;
+  ev.objective = ev.cost;
+  double penalty = 0.0;
+  for (std::size_t c = 0; c < nc; ++c) {
+    double v = 0.0;
+    for (const auto& sc : ev.scenarios) v = std::max(v, sc.constraints[c]);
+    const double viol = v / spec.constraints[c].max - 1.0;
+    ev.constraints.push_back(viol);
+    if (viol > 0.0) {
+      ev.feasible = false;
+      penalty += viol * viol;
+    }
+  }
+  if (!native_constraints(spec)) ev.objective += spec.cost.constraint_penalty * penalty;
+  if (residuals) {
+    residuals->clear();
+    for (const auto& r : res) residuals->insert(residuals->end(), r.begin(), r.end());
+  }
   return ev;
 }
 
 namespace {
 
+// History rows: evaluation, start, u_1..u_d, the variables, cost, objective, feasible, c_1..c_K, then
+// per scenario cost, track, tv, udot, limit, diverged and its K constraint values. Numbers are
+// written in their shortest exact form, so that --resume reads back the very values.
 std::string history_header(const TuneSpec& spec) {
   std::string h = "evaluation,start";
   for (std::size_t i = 0; i < spec.variables.size(); ++i) h += ",u_" + std::to_string(i + 1);
   for (const auto& v : spec.variables) h += "," + v.key;
-  h += ",cost";
+  h += ",cost,objective,feasible";
+  for (std::size_t c = 0; c < spec.constraints.size(); ++c) h += ",c_" + std::to_string(c + 1) + "_" + spec.constraints[c].name();
   for (std::size_t s = 0; s < spec.scenarios.size(); ++s) {
     const std::string k = std::to_string(s + 1);
-    h += ",cost_" + k + ",track_" + k + ",tv_" + k + ",limit_" + k + ",diverged_" + k;
+    h += ",cost_" + k + ",track_" + k + ",tv_" + k + ",udot_" + k + ",limit_" + k + ",diverged_" + k;
+    for (std::size_t c = 0; c < spec.constraints.size(); ++c) h += "," + spec.constraints[c].name() + "_" + k;
   }
   return h + "\n";
 }
 
 std::string history_row(int eval, int start, const std::vector<double>& u, const std::vector<double>& x,
                         const TuneEvaluation& ev) {
-  char buf[40];
   std::string row = std::to_string(eval) + "," + std::to_string(start);
-  for (double v : u) {
-    std::snprintf(buf, sizeof buf, ",%.17g", v);
-    row += buf;
-  }
+  for (double v : u) row += "," + num(v);
   for (double v : x) row += "," + num(v);
-  row += "," + num(ev.cost);
-  for (const auto& c : ev.scenarios)
-    row += "," + num(c.cost) + "," + num(c.track) + "," + num(c.tv) + "," + num(c.limit) + "," + (c.diverged ? "1" : "0");
+  row += "," + num(ev.cost) + "," + num(ev.objective) + "," + (ev.feasible ? "1" : "0");
+  for (double c : ev.constraints) row += "," + num(c);
+  for (const auto& c : ev.scenarios) {
+    row += "," + num(c.cost) + "," + num(c.track) + "," + num(c.tv) + "," + num(c.udot) + "," + num(c.limit) + "," +
+           (c.diverged ? "1" : "0");
+    for (double v : c.constraints) row += "," + num(v);
+  }
   return row + "\n";
+}
+
+// Reads a history row back (false if it was cut short).
+bool parse_history_row(const TuneSpec& spec, const std::string& line, std::vector<double>& u, TuneEvaluation& ev) {
+  std::vector<std::string> f;
+  std::stringstream ss(line);
+  for (std::string c; std::getline(ss, c, ',');) f.push_back(c);
+  const std::size_t d = spec.variables.size(), K = spec.constraints.size();
+  if (f.size() != 2 + 2 * d + 3 + K + spec.scenarios.size() * (6 + K)) return false;
+  try {
+    std::size_t i = 2;
+    u.assign(d, 0.0);
+    for (auto& v : u) v = std::stod(f[i++]);
+    i += d;
+    ev = TuneEvaluation{};
+    ev.cost = std::stod(f[i++]);
+    ev.objective = std::stod(f[i++]);
+    ev.feasible = f[i++] == "1";
+    for (std::size_t c = 0; c < K; ++c) ev.constraints.push_back(std::stod(f[i++]));
+    for (std::size_t s = 0; s < spec.scenarios.size(); ++s) {
+      ScenarioCost c;
+      c.cost = std::stod(f[i++]);
+      c.track = std::stod(f[i++]);
+      c.tv = std::stod(f[i++]);
+      c.udot = std::stod(f[i++]);
+      c.limit = std::stod(f[i++]);
+      c.diverged = f[i++] == "1";
+      for (std::size_t k = 0; k < K; ++k) c.constraints.push_back(std::stod(f[i++]));
+      ev.scenarios.push_back(c);
+    }
+  } catch (const std::exception&) {
+    return false;  // a half-written number
+  }
+  return true;
+}
+
+// a is better than b: feasible before infeasible, then the lower objective (for feasible points the
+// objective is the cost).
+bool better(const TuneEvaluation& a, const TuneEvaluation& b) {
+  if (a.feasible != b.feasible) return a.feasible;
+  return a.objective < b.objective;
 }
 
 // File references {file = "..."} are relative to the scenario's folder: rewrite them relative to
@@ -316,171 +527,139 @@ std::string report(const TuneSpec& spec, const TuneResult& r) {
     os << "| " << spec.variables[i].key << (spec.variables[i].scale_mode ? " (scale)" : "") << " | " << num(r.start_x[i])
        << " | " << num(r.best_x[i]) << " | [" << num(spec.variables[i].lower) << ", " << num(spec.variables[i].upper)
        << "]" << (spec.variables[i].log ? " log" : "") << (spec.variables[i].round_steps ? ", whole steps" : "") << " |\n";
-  os << "\nCombined cost (" << spec.combine << "): start " << num(r.start.cost) << ", best " << num(r.best.cost)
-     << ".\n\n| scenario | weight | cost start | cost best | track start | track best | TV(u) start | TV(u) best | limit s start | limit s best | diverged start / best |\n"
-     << "|---|---|---|---|---|---|---|---|---|---|---|\n";
+  os << "\nCombined cost (" << spec.combine << "): start " << num(r.start.cost) << ", best " << num(r.best.cost) << ".\n";
+  if (!spec.constraints.empty()) {
+    os << "\nConstraints (worst scenario; " << (native_constraints(spec) ? "NLopt inequality constraints" :
+                                                 "penalty " + num(spec.cost.constraint_penalty) + " x sum max(0, c)^2")
+       << "):\n\n| constraint | states | max | start | best | satisfied at best |\n|---|---|---|---|---|---|\n";
+    for (std::size_t c = 0; c < spec.constraints.size(); ++c) {
+      const TuneConstraint& k = spec.constraints[c];
+      std::string st;
+      for (int i : k.states) st += (st.empty() ? "" : ", ") + std::to_string(i + 1);
+      os << "| " << k.name() << " | " << (st.empty() ? "all" : st) << " | " << num(k.max) << " | "
+         << num((r.start.constraints[c] + 1.0) * k.max) << " | " << num((r.best.constraints[c] + 1.0) * k.max) << " | "
+         << (r.best.constraints[c] <= 0.0 ? "yes" : "no") << " |\n";
+    }
+  }
+  if (spec.refine.enabled) os << "\nRefinement (Ceres Levenberg-Marquardt): " << r.refine_report << "\n";
+  os << "\n| scenario | weight | cost start | cost best | track start | track best | TV(u) start | TV(u) best | int udot^2 start | int udot^2 best | limit s start | limit s best | diverged start / best |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (std::size_t s = 0; s < spec.scenarios.size(); ++s) {
     const ScenarioCost &a = r.start.scenarios[s], &b = r.best.scenarios[s];
     std::string sets;
     for (const auto& o : spec.scenarios[s].overrides) sets += (sets.empty() ? " " : ", ") + o;
     os << "| " << fs::path(spec.scenarios[s].path).filename().string() << sets << " | " << num(spec.scenarios[s].weight)
        << " | " << num(a.cost) << " | " << num(b.cost) << " | " << num(a.track) << " | " << num(b.track) << " | "
-       << num(a.tv) << " | " << num(b.tv) << " | " << num(a.limit) << " | " << num(b.limit) << " | "
-       << (a.diverged ? "yes" : "no") << " / " << (b.diverged ? "yes" : "no") << " |\n";
+       << num(a.tv) << " | " << num(b.tv) << " | " << num(a.udot) << " | " << num(b.udot) << " | " << num(a.limit) << " | "
+       << num(b.limit) << " | " << (a.diverged ? "yes" : "no") << " / " << (b.diverged ? "yes" : "no") << " |\n";
   }
   os << "\nCost per scenario: " << num(spec.cost.track_weight) << " x sum int e_i^2 dt"
      << (spec.cost.states.empty() ? " (all states)" : " (listed states)") << " + " << num(spec.cost.tv_weight) << " x TV(u) + "
-     << num(spec.cost.limit_weight) << " x time on a limit + " << num(spec.cost.divergence_penalty)
-     << " x (2 - t_end/T) if diverged.\n";
+     << num(spec.cost.udot_weight) << " x int |du/dt|^2 dt + " << num(spec.cost.limit_weight) << " x time on a limit + "
+     << num(spec.cost.divergence_penalty) << " x (2 - t_end/T) if diverged.\n";
   return os.str();
 }
 
-}  // namespace
+// One evaluated point, in the order it is written to history.csv.
+struct Record {
+  int start = 0;  ///< the start it belongs to (the declared start point is start 0's); -1: the refinement
+  std::vector<double> u, x;
+  TuneEvaluation ev;
+};
 
-TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const TuneRunOptions& options) {
-  ensure_writable_dir(out_dir);
-  const std::size_t d = spec.variables.size();
-  const fs::path out(out_dir);
-  const std::string hist_final = (out / "history.csv").string(), hist_partial = hist_final + ".partial";
-  const std::string header = history_header(spec);
+// What the searches share: the spec, the replay cache (read-only once the starts run), the
+// .partial stream (rows in the order they are made; history.csv is rewritten in start order).
+struct Shared {
+  const TuneSpec* spec = nullptr;
+  const std::map<std::vector<double>, TuneEvaluation>* cache = nullptr;
+  std::FILE* hist = nullptr;
+  std::chrono::steady_clock::time_point t0;
+  bool progress = true;
+  std::atomic<int> made{0};
+  double best_cost = INFINITY, last_report = -1e9;
 
-  // Resume: every evaluation already in the history is answered from it, so the deterministic
-  // search retraces its path without simulating and then continues.
-  std::map<std::vector<double>, TuneEvaluation> cache;
-  if (options.resume) {
-    const std::string src = fs::exists(hist_partial) ? hist_partial : fs::exists(hist_final) ? hist_final : "";
-    if (!src.empty()) {
-      std::ifstream is(src);
-      std::string line;
-      std::getline(is, line);
-      if (line + "\n" != header) throw InputError("cannot resume from '" + src + "': its header is not this tuning file's");
-      while (std::getline(is, line)) {
-        if (is.eof() && !line.empty() && line.back() != '\n') {
-          // std::getline strips the newline; a last line without one was cut: skip it.
-        }
-        std::vector<std::string> f;
-        std::stringstream ss(line);
-        for (std::string c; std::getline(ss, c, ',');) f.push_back(c);
-        const std::size_t want = 2 + 2 * d + 1 + 5 * spec.scenarios.size();
-        if (f.size() != want) continue;  // a half-written last row
-        std::vector<double> u(d);
-        for (std::size_t i = 0; i < d; ++i) u[i] = std::stod(f[2 + i]);
-        TuneEvaluation ev;
-        ev.cost = std::stod(f[2 + 2 * d]);
-        for (std::size_t s = 0; s < spec.scenarios.size(); ++s) {
-          const std::size_t b = 3 + 2 * d + 5 * s;
-          ScenarioCost c;
-          c.cost = std::stod(f[b]);
-          c.track = std::stod(f[b + 1]);
-          c.tv = std::stod(f[b + 2]);
-          c.limit = std::stod(f[b + 3]);
-          c.diverged = f[b + 4] == "1";
-          ev.scenarios.push_back(c);
-        }
-        cache[u] = ev;
+  double elapsed() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); }
+  void log(const Record& r) {
+#pragma omp critical(dfmrac_tune_history)
+    {
+      const int k = ++made;
+      std::fputs(history_row(k, r.start, r.u, r.x, r.ev).c_str(), hist);
+      std::fflush(hist);
+      best_cost = std::min(best_cost, r.ev.objective);
+      const double el = elapsed();
+      if (progress && el - last_report >= 2.0) {
+        std::fprintf(stderr, "tune %s: %d evaluations, best objective %.6g, %.1f s\n", spec->name.c_str(), k, best_cost, el);
+        last_report = el;
       }
     }
   }
-  std::FILE* hist = std::fopen(hist_partial.c_str(), "wb");
-  if (!hist) throw IoError("cannot write '" + hist_partial + "'");
-  std::fputs(header.c_str(), hist);
+};
 
-  if (options.threads > 0) omp_set_num_threads(options.threads);
-  g_interrupted = false;
-  auto previous = std::signal(SIGINT, on_sigint);
-  const auto t0 = std::chrono::steady_clock::now();
-  TuneResult res;
-  res.best.cost = INFINITY;
-  int start_index = 0;
-  double last_report = -1e9;
-  std::string error;
+// One NLopt start: its own optimiser, seed and budget; its records in the order it made them.
+struct StartRun {
+  Shared* shared = nullptr;
+  int index = 0, budget = 0, cached = 0;
+  std::vector<Record> records;
+  std::string stop = "evaluation budget", error;
 
-  struct Ctx {
-    const TuneSpec* spec;
-    TuneResult* res;
-    std::map<std::vector<double>, TuneEvaluation>* cache;
-    std::FILE* hist;
-    int* start;
-    std::chrono::steady_clock::time_point t0;
-    double* last_report;
-    bool progress;
-    std::string* error;
-  } ctx{&spec, &res, &cache, hist, &start_index, t0, &last_report, options.progress, &error};
-
-  auto objective = [](unsigned n, const double* up, double*, void* data) -> double {
-    auto* c = static_cast<Ctx*>(data);
-    if (g_interrupted) throw nlopt::forced_stop();
-    const std::vector<double> u(up, up + n);
-    const std::vector<double> x = to_physical(*c->spec, u);
-    TuneEvaluation ev;
-    auto hit = c->cache->find(u);
-    if (hit != c->cache->end()) {
-      ev = hit->second;
-      ++c->res->cached;
+  Record evaluate(const std::vector<double>& u) {
+    const TuneSpec& spec = *shared->spec;
+    Record r{index, u, to_physical(spec, u), {}};
+    const auto hit = shared->cache->find(u);
+    if (hit != shared->cache->end()) {
+      r.ev = hit->second;
+      ++cached;
     } else {
-      try {
-        ev = evaluate_tune(*c->spec, x);
-      } catch (const std::exception& e) {
-        *c->error = e.what();
-        throw nlopt::forced_stop();
-      }
+      r.ev = evaluate_tune(spec, r.x);
     }
-    ++c->res->evaluations;
-    std::fputs(history_row(c->res->evaluations, *c->start, u, x, ev).c_str(), c->hist);
-    std::fflush(c->hist);
-    if (c->res->evaluations == 1) {
-      c->res->start = ev;
-      c->res->start_x = x;
-    }
-    if (ev.cost < c->res->best.cost) {
-      c->res->best = ev;
-      c->res->best_x = x;
-    }
-    const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - c->t0).count();
-    if (c->progress && el - *c->last_report >= 2.0) {
-      std::fprintf(stderr, "tune %s: %d evaluations, best cost %.6g, %.1f s\n", c->spec->name.c_str(), c->res->evaluations,
-                   c->res->best.cost, el);
-      *c->last_report = el;
-    }
-    return ev.cost;
-  };
+    shared->log(r);
+    records.push_back(r);
+    return r;
+  }
 
-  // The declared start (e.g. the paper's gains) is evaluated first: the report compares with it.
-  std::vector<double> u_start(d);
-  for (std::size_t i = 0; i < d; ++i) {
-    const TuneVariable& v = spec.variables[i];
-    u_start[i] = v.log ? (std::log(v.start) - std::log(v.lower)) / (std::log(v.upper) - std::log(v.lower))
-                       : (v.start - v.lower) / (v.upper - v.lower);
+  static double objective(unsigned n, const double* up, double*, void* data) {
+    auto* self = static_cast<StartRun*>(data);
+    if (g_interrupted) throw nlopt::forced_stop();
+    try {
+      return self->evaluate(std::vector<double>(up, up + n)).ev.objective;
+    } catch (const std::exception& e) {
+      self->error = e.what();
+      throw nlopt::forced_stop();
+    }
   }
-  try {
-    const double f0 = objective(static_cast<unsigned>(d), u_start.data(), nullptr, &ctx);
-    (void)f0;
-    cache[u_start] = res.start;  // a search that starts there does not simulate it again
-  } catch (const nlopt::forced_stop&) {
-    std::signal(SIGINT, previous);
-    std::fclose(hist);
-    throw InputError(error.empty() ? "interrupted before the first evaluation" : error);
+
+  // NLopt calls the constraints right after the objective at the same point: the last record.
+  struct ConstraintRef {
+    StartRun* run;
+    std::size_t k;
+  };
+  static double constraint(unsigned n, const double* up, double*, void* data) {
+    auto* c = static_cast<ConstraintRef*>(data);
+    std::vector<double> u(up, up + n);
+    if (c->run->records.empty() || c->run->records.back().u != u) objective(n, up, nullptr, c->run);
+    return c->run->records.back().ev.constraints[c->k];
   }
-  const int per_start = std::max(1, (spec.evaluations - 1) / spec.starts);
-  res.stop_reason = "evaluation budget";
-  for (start_index = 0; start_index < spec.starts; ++start_index) {
-    std::vector<double> u(d);
-    // Start 0 at the declared start; further starts at seeded points of the cube.
-    for (std::size_t i = 0; i < d; ++i)
-      u[i] = start_index == 0 ? u_start[i]
-                              : hash_uniform(spec.seed, static_cast<std::uint64_t>(start_index * 1000 + static_cast<int>(i)));
-    nlopt::srand(spec.seed + static_cast<unsigned long>(start_index));
+
+  void run(const std::vector<double>& u_first) {
+    const TuneSpec& spec = *shared->spec;
+    const std::size_t d = spec.variables.size();
+    std::vector<double> u = u_first;
+    nlopt::srand(spec.seed + static_cast<unsigned long>(index));  // thread-local in NLopt
     nlopt::opt opt(kAlgorithms.at(spec.algorithm), static_cast<unsigned>(d));
     opt.set_lower_bounds(std::vector<double>(d, 0.0));
     opt.set_upper_bounds(std::vector<double>(d, 1.0));
-    opt.set_min_objective(objective, &ctx);
-    const int budget = start_index + 1 == spec.starts ? spec.evaluations - res.evaluations : per_start;
-    if (budget < 1) break;
+    opt.set_min_objective(&StartRun::objective, this);
+    std::vector<ConstraintRef> refs;
+    if (native_constraints(spec)) {
+      refs.reserve(spec.constraints.size());
+      for (std::size_t k = 0; k < spec.constraints.size(); ++k) refs.push_back({this, k});
+      for (auto& ref : refs) opt.add_inequality_constraint(&StartRun::constraint, &ref, 1e-9);
+    }
     opt.set_maxeval(budget);
-    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double elapsed = shared->elapsed();
     if (elapsed >= spec.time_limit_s) {
-      res.stop_reason = "time limit";
-      break;
+      stop = "time limit";
+      return;
     }
     opt.set_maxtime(spec.time_limit_s - elapsed);
     opt.set_xtol_rel(1e-10);
@@ -492,19 +671,287 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
     double f = 0.0;
     try {
       const nlopt::result rc = opt.optimize(u, f);
-      if (rc == nlopt::MAXTIME_REACHED) res.stop_reason = "time limit";
-      else if (rc != nlopt::MAXEVAL_REACHED) res.stop_reason = "converged";
+      if (rc == nlopt::MAXTIME_REACHED) stop = "time limit";
+      else if (rc != nlopt::MAXEVAL_REACHED) stop = "converged";
     } catch (const nlopt::forced_stop&) {
-      res.stop_reason = error.empty() ? "interrupted" : "error";
+      stop = error.empty() ? "interrupted" : "error";
     } catch (const nlopt::roundoff_limited&) {
-      res.stop_reason = "round-off limited";
+      stop = "round-off limited";
+    } catch (const std::exception& e) {
+      error = e.what();
+      stop = "error";
     }
-    if (g_interrupted || !error.empty() || res.stop_reason == "time limit") break;
   }
-  std::signal(SIGINT, previous);
-  std::fclose(hist);
-  if (!error.empty()) throw InputError(error);
-  if (res.evaluations == 0) throw InputError(spec.path + ": no evaluation was made");
+};
+
+// Ceres Levenberg-Marquardt on the residuals (tune.hpp), the free variables on [0, 1]; the
+// Jacobian by central differences, its columns evaluated in parallel.
+class RefineCost : public ceres::CostFunction {
+ public:
+  RefineCost(const TuneSpec& spec, Shared& shared, std::vector<double> u0, std::vector<std::size_t> free, int residuals)
+      : spec_(spec), shared_(shared), u0_(std::move(u0)), free_(std::move(free)) {
+    set_num_residuals(residuals);
+    mutable_parameter_block_sizes()->push_back(static_cast<int>(free_.size()));
+  }
+
+  mutable std::vector<Record> records;  ///< every point evaluated, in order
+  mutable std::string error;
+
+  std::vector<double> full(const double* p) const {
+    std::vector<double> u = u0_;
+    for (std::size_t j = 0; j < free_.size(); ++j) u[free_[j]] = p[j];
+    return u;
+  }
+
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    if (g_interrupted || !error.empty() || shared_.elapsed() >= spec_.time_limit_s) return false;
+    const std::vector<double> u = full(parameters[0]);
+    std::vector<double> r;
+    if (!point(u, r)) return false;
+    std::copy(r.begin(), r.end(), residuals);
+    if (!jacobians || !jacobians[0]) return true;
+    // Central differences where both sides are inside [0, 1], one-sided at a bound.
+    const std::size_t nf = free_.size();
+    std::vector<std::vector<double>> pts(2 * nf, u);
+    std::vector<double> width(nf);
+    for (std::size_t j = 0; j < nf; ++j) {
+      const std::size_t i = free_[j];
+      const double h = spec_.refine.fd_step;
+      pts[2 * j][i] = std::min(1.0, u[i] + h);
+      pts[2 * j + 1][i] = std::max(0.0, u[i] - h);
+      width[j] = pts[2 * j][i] - pts[2 * j + 1][i];
+    }
+    std::vector<std::vector<double>> rs(2 * nf);
+    std::vector<Record> recs(2 * nf);
+    std::vector<std::string> errs(2 * nf);
+    const int npts = static_cast<int>(2 * nf);
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int k = 0; k < npts; ++k) {
+      const auto kk = static_cast<std::size_t>(k);
+      try {
+        recs[kk] = Record{-1, pts[kk], to_physical(spec_, pts[kk]), {}};
+        recs[kk].ev = evaluate_tune(spec_, recs[kk].x, &rs[kk]);
+      } catch (const std::exception& e) {
+        errs[kk] = e.what();
+      }
+    }
+    for (std::size_t k = 0; k < 2 * nf; ++k) {
+      if (!errs[k].empty()) {
+        error = errs[k];
+        return false;
+      }
+      shared_.log(recs[k]);
+      records.push_back(recs[k]);
+    }
+    const auto R = static_cast<std::size_t>(num_residuals());
+    for (std::size_t j = 0; j < nf; ++j)
+      for (std::size_t q = 0; q < R; ++q) jacobians[0][q * nf + j] = (rs[2 * j][q] - rs[2 * j + 1][q]) / width[j];
+    return true;
+  }
+
+  // The residuals at u, simulated once: Ceres asks for the same point again with the Jacobian.
+  bool point(const std::vector<double>& u, std::vector<double>& r) const {
+    if (u == last_u_) {
+      r = last_r_;
+      return true;
+    }
+    try {
+      Record rec{-1, u, to_physical(spec_, u), {}};
+      rec.ev = evaluate_tune(spec_, rec.x, &r);
+      shared_.log(rec);
+      records.push_back(rec);
+    } catch (const std::exception& e) {
+      error = e.what();
+      return false;
+    }
+    last_u_ = u;
+    last_r_ = r;
+    return true;
+  }
+
+ private:
+  const TuneSpec& spec_;
+  Shared& shared_;
+  std::vector<double> u0_;
+  std::vector<std::size_t> free_;
+  mutable std::vector<double> last_u_, last_r_;
+};
+
+}  // namespace
+
+TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const TuneRunOptions& options) {
+  ensure_writable_dir(out_dir);
+  const std::size_t d = spec.variables.size();
+  const fs::path out(out_dir);
+  const std::string hist_final = (out / "history.csv").string(), hist_partial = hist_final + ".partial";
+  const std::string header = history_header(spec);
+
+  // Resume: every evaluation already in the history is answered from it, so the deterministic
+  // searches retrace their paths without simulating and then continue.
+  std::map<std::vector<double>, TuneEvaluation> cache;
+  if (options.resume) {
+    const std::string src = fs::exists(hist_partial) ? hist_partial : fs::exists(hist_final) ? hist_final : "";
+    if (!src.empty()) {
+      std::ifstream is(src);
+      std::string line;
+      std::getline(is, line);
+      if (line + "\n" != header) throw InputError("cannot resume from '" + src + "': its header is not this tuning file's");
+      std::vector<double> u;
+      TuneEvaluation ev;
+      while (std::getline(is, line))
+        if (parse_history_row(spec, line, u, ev)) cache[u] = ev;  // a cut last row is skipped
+    }
+  }
+  std::FILE* hist = std::fopen(hist_partial.c_str(), "wb");
+  if (!hist) throw IoError("cannot write '" + hist_partial + "'");
+  std::fputs(header.c_str(), hist);
+
+  if (options.threads > 0) omp_set_num_threads(options.threads);
+  g_interrupted = false;
+  auto previous = std::signal(SIGINT, on_sigint);
+  auto restore = [&] {
+    std::signal(SIGINT, previous);
+    if (hist) std::fclose(hist);
+    hist = nullptr;
+  };
+  Shared shared;
+  shared.spec = &spec;
+  shared.cache = &cache;
+  shared.hist = hist;
+  shared.t0 = std::chrono::steady_clock::now();
+  shared.progress = options.progress;
+  TuneResult res;
+
+  // The declared start (e.g. the paper's gains) is evaluated first: the report compares with it.
+  std::vector<double> u_start(d);
+  for (std::size_t i = 0; i < d; ++i) {
+    const TuneVariable& v = spec.variables[i];
+    u_start[i] = v.log ? (std::log(v.start) - std::log(v.lower)) / (std::log(v.upper) - std::log(v.lower))
+                       : (v.start - v.lower) / (v.upper - v.lower);
+  }
+  std::vector<Record> first;
+  int cached = 0;
+  {
+    StartRun s0;
+    s0.shared = &shared;
+    s0.index = 0;
+    try {
+      s0.evaluate(u_start);
+    } catch (const std::exception& e) {
+      restore();
+      throw InputError(e.what());
+    }
+    first = s0.records;
+    cached += s0.cached;
+    cache[u_start] = first[0].ev;  // a search that starts there does not simulate it again
+  }
+
+  // The starts: fixed budgets (the remainder to the last), so that what each does does not depend
+  // on the others; in parallel when there are several.
+  const int budget_all = spec.evaluations - 1;
+  std::vector<StartRun> runs(static_cast<std::size_t>(spec.starts));
+  for (int k = 0; k < spec.starts; ++k) {
+    StartRun& r = runs[static_cast<std::size_t>(k)];
+    r.shared = &shared;
+    r.index = k;
+    r.budget = budget_all / spec.starts + (k + 1 == spec.starts ? budget_all % spec.starts : 0);
+  }
+  const int nstarts = spec.starts;
+#pragma omp parallel for schedule(dynamic, 1) if (nstarts > 1)
+  for (int k = 0; k < nstarts; ++k) {
+    StartRun& r = runs[static_cast<std::size_t>(k)];
+    if (r.budget < 1 || g_interrupted) continue;
+    std::vector<double> u(d);
+    // Start 0 at the declared start; further starts at seeded points of the cube.
+    for (std::size_t i = 0; i < d; ++i)
+      u[i] = k == 0 ? u_start[i] : hash_uniform(spec.seed, static_cast<std::uint64_t>(k * 1000 + static_cast<int>(i)));
+    r.run(u);
+  }
+  std::vector<Record> all = first;
+  std::string error;
+  res.stop_reason = "evaluation budget";
+  bool all_converged = true;
+  for (const StartRun& r : runs) {
+    all.insert(all.end(), r.records.begin(), r.records.end());
+    cached += r.cached;
+    if (error.empty() && !r.error.empty()) error = r.error;
+    if (r.stop == "interrupted" || r.stop == "error") res.stop_reason = r.stop;
+    else if (r.stop == "time limit" && res.stop_reason != "interrupted") res.stop_reason = "time limit";
+    all_converged = all_converged && (r.stop == "converged" || r.stop == "round-off limited");
+  }
+  if (all_converged && res.stop_reason == "evaluation budget") res.stop_reason = "converged";
+  if (!error.empty()) {
+    restore();
+    throw InputError(error);
+  }
+  auto pick_best = [&] {
+    std::size_t b = 0;
+    for (std::size_t i = 1; i < all.size(); ++i)
+      if (better(all[i].ev, all[b].ev)) b = i;
+    return b;
+  };
+
+  // Levenberg-Marquardt from the best point.
+  if (spec.refine.enabled && !g_interrupted && res.stop_reason != "time limit") {
+    const std::size_t b = pick_best();
+    std::vector<std::size_t> free;
+    for (std::size_t i = 0; i < d; ++i)
+      if (!spec.variables[i].round_steps) free.push_back(i);
+    std::vector<double> r0;
+    try {
+      (void)evaluate_tune(spec, all[b].x, &r0);  // the residual count (a diverged run is padded to it)
+    } catch (const std::exception& e) {
+      restore();
+      throw InputError(e.what());
+    }
+    auto* cost = new RefineCost(spec, shared, all[b].u, free, static_cast<int>(r0.size()));
+    std::vector<double> p(free.size());
+    for (std::size_t j = 0; j < free.size(); ++j) p[j] = all[b].u[free[j]];
+    ceres::Problem problem;
+    problem.AddResidualBlock(cost, nullptr, p.data());
+    for (std::size_t j = 0; j < free.size(); ++j) {
+      problem.SetParameterLowerBound(p.data(), static_cast<int>(j), 0.0);
+      problem.SetParameterUpperBound(p.data(), static_cast<int>(j), 1.0);
+    }
+    ceres::Solver::Options so;
+    so.minimizer_type = ceres::TRUST_REGION;
+    so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+    so.linear_solver_type = ceres::DENSE_QR;
+    so.max_num_iterations = spec.refine.iterations;
+    so.function_tolerance = 1e-10;
+    so.parameter_tolerance = 1e-10;
+    so.num_threads = 1;  // the Jacobian's columns run in parallel in RefineCost
+    so.logging_type = ceres::SILENT;
+    so.minimizer_progress_to_stdout = false;
+    ceres::Solver::Summary summary;
+    ceres::Solve(so, &problem, &summary);
+    if (!cost->error.empty()) {
+      restore();
+      throw InputError(cost->error);
+    }
+    res.refine_from = all[b].ev.objective;
+    res.refine_evaluations = static_cast<int>(cost->records.size());
+    all.insert(all.end(), cost->records.begin(), cost->records.end());
+    std::ostringstream os;
+    os << (summary.iterations.empty() ? 0 : summary.iterations.size() - 1) << " iterations, " << res.refine_evaluations << " evaluations; least-squares part "
+       << num(2.0 * summary.initial_cost) << " -> " << num(2.0 * summary.final_cost) << " ("
+       << ceres::TerminationTypeToString(summary.termination_type) << "); objective at the search's best " << num(res.refine_from)
+       << ", best after refinement " << num(all[pick_best()].ev.objective) << ".";
+    res.refine_report = os.str();
+    if (g_interrupted) res.stop_reason = "interrupted";
+  }
+  restore();
+
+  res.evaluations = static_cast<int>(all.size());
+  res.cached = cached;
+  const std::size_t b = pick_best();
+  res.best = all[b].ev;
+  res.best_x = all[b].x;
+  res.start = all[0].ev;
+  res.start_x = all[0].x;
+  std::string history = header;
+  for (std::size_t i = 0; i < all.size(); ++i)
+    history += history_row(static_cast<int>(i + 1), all[i].start, all[i].u, all[i].x, all[i].ev);
 
   // The best gains as a scenario file of the first scenario.
   const TuneScenario& s0 = spec.scenarios[0];
@@ -520,9 +967,11 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
   AtomicFiles files;
   files.stage((out / "best.toml").string(), bt.str());
   files.stage((out / "report.md").string(), report(spec, res));
+  files.stage(hist_final, history);
   nlohmann::ordered_json meta = {{"program", "dfmrac"}, {"version", kVersion}, {"git_commit", kGitCommit},
                                  {"tuning_file", spec.path}, {"algorithm", spec.algorithm}, {"seed", spec.seed},
-                                 {"evaluations", res.evaluations}, {"stop", res.stop_reason}};
+                                 {"starts", spec.starts}, {"evaluations", res.evaluations},
+                                 {"refine_evaluations", res.refine_evaluations}, {"stop", res.stop_reason}};
   files.stage((out / "metadata.json").string(), meta.dump(2) + "\n");
   if (!spec.plot_script.empty()) {
     for (const auto& [name, x] : {std::pair{"start", res.start_x}, std::pair{"best", res.best_x}}) {
@@ -536,8 +985,7 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
   }
   files.commit();
   std::error_code ec;
-  fs::rename(hist_partial, hist_final, ec);
-  if (ec) throw IoError("cannot write '" + hist_final + "': " + ec.message());
+  fs::remove(hist_partial, ec);
   if (!spec.plot_script.empty()) {
     const std::string cmd = "gnuplot -e \"dir='" + out_dir + "'\" '" + spec.plot_script + "'";
     if (std::system(cmd.c_str()) != 0) throw IoError("plot script failed: " + cmd);

@@ -12,14 +12,39 @@
 //                whole number of run.step_s, as tau must be; stated in the file, never silent)
 //   [[scenario]] file (relative to the tuning file), set = [...], weight
 //   [cost]       track_weight, states (1-based; default all), tv_weight (total variation of u),
-//                limit_weight (time on an actuator limit), divergence_penalty
+//                udot_weight (integral of |du/dt|^2), limit_weight (time on an actuator limit),
+//                divergence_penalty, constraint_penalty
+//   [[constraint]] kind = "overshoot" | "settling_time", states (1-based; default the cost's),
+//                max, band (settling_time: |x_i - x_m,i| band, a number or one per listed state)
+//   [refine]     iterations, fd_step: after the search, Ceres Levenberg-Marquardt from the best
+//                point on the residual vector (below); needs combine = "mean" or "weighted"
 //
 // Per scenario: J = track_weight sum_{i in states} int e_i^2 dt + tv_weight TV(u)
-//                   + limit_weight t_limit + [diverged] divergence_penalty (2 - t_end/T).
+//                   + udot_weight int |du/dt|^2 dt + limit_weight t_limit
+//                   + [diverged] divergence_penalty (2 - t_end/T).
 // The scenario costs are combined by their weights (mean: normalised weighted mean; max: the worst;
-// weighted: the weighted sum). NLopt sees the variables on the unit cube (log or linear maps), one
-// point at a time; the two cores work inside each evaluation (the scenarios, with OpenMP, combined
-// in a fixed order), so 1 and 2 threads give identical histories. Starts run one after another.
+// weighted: the weighted sum).
+//
+// Constraints hold in every scenario: overshoot = max_i max(0, max_t|x_i| / max_t|x_m,i| - 1) (how
+// far the plant goes beyond the reference model's own peak; for a step command and a reference model
+// that does not overshoot, the classic percent overshoot / 100), settling_time = max_i of the last
+// time |x_i - x_m,i| > band_i (the run's duration if it diverged). With c = value / max - 1 <= 0,
+// COBYLA and ISRES take them as NLopt inequality constraints; every other algorithm minimises
+// J + constraint_penalty sum max(0, c)^2. The best point is the feasible one with the lowest J, or,
+// if none is feasible, the one with the lowest penalised J.
+//
+// NLopt sees the variables on the unit cube (log or linear maps), one point at a time. The two cores
+// work inside each evaluation (the scenarios, with OpenMP) or, with starts > 1, on different starts
+// at once (each start with a fixed budget and its own seed); the history is written in start order,
+// so 1 and 2 threads give identical files.
+//
+// Refinement: residuals r = [sqrt(w_s track_weight dt) e_i(t_k); sqrt(w_s udot_weight U_k)] over the
+// recorded samples t_k (run.record_every_s, interval dt) of every scenario, U_k the integral of
+// |du/dt|^2 over the interval ending at t_k, so that |r|^2 is the tracking part of the cost sampled
+// at t_k plus exactly its udot part; TV(u), limit time, divergence and constraints are not in it.
+// The Jacobian by central differences of step fd_step on the unit cube, its columns computed in
+// parallel. Variables with round = "steps" are held fixed. Every point it evaluates is a history row
+// (start = -1); the best-point rule above picks from all rows, so the refinement can only improve.
 #include <string>
 #include <vector>
 
@@ -38,8 +63,24 @@ struct TuneScenario {
 };
 
 struct TuneCost {
-  double track_weight = 1.0, tv_weight = 0.0, limit_weight = 0.0, divergence_penalty = 1e3;
+  double track_weight = 1.0, tv_weight = 0.0, udot_weight = 0.0, limit_weight = 0.0, divergence_penalty = 1e3,
+         constraint_penalty = 1e3;
   std::vector<int> states;  ///< 0-based; empty: all
+};
+
+struct TuneConstraint {
+  enum class Kind { kOvershoot, kSettlingTime };
+  Kind kind = Kind::kOvershoot;
+  std::vector<int> states;  ///< 0-based; empty: the cost's states (or all)
+  std::vector<double> band; ///< settling time: one per listed state (or one for all)
+  double max = 0.0;
+  std::string name() const { return kind == Kind::kOvershoot ? "overshoot" : "settling_time"; }
+};
+
+struct TuneRefine {
+  bool enabled = false;
+  int iterations = 20;
+  double fd_step = 1e-4;  ///< central-difference step on the unit cube
 };
 
 struct TuneSpec {
@@ -50,18 +91,26 @@ struct TuneSpec {
   std::vector<TuneVariable> variables;
   std::vector<TuneScenario> scenarios;
   TuneCost cost;
+  std::vector<TuneConstraint> constraints;
+  TuneRefine refine;
 };
 
 TuneSpec load_tune(const std::string& path);
+/// Parses tuning text; `path` names it in messages and is the folder scenario files are relative to.
+TuneSpec parse_tune(const std::string& text, const std::string& path);
 
 /// The cost of one scenario and its terms.
 struct ScenarioCost {
-  double cost = 0.0, track = 0.0, tv = 0.0, limit = 0.0;
+  double cost = 0.0, track = 0.0, tv = 0.0, udot = 0.0, limit = 0.0;
   bool diverged = false;
+  std::vector<double> constraints;  ///< the value of each constraint in this scenario
 };
 
 struct TuneEvaluation {
-  double cost = 0.0;
+  double cost = 0.0;                ///< the combined cost J
+  double objective = 0.0;           ///< what the search minimises: J, plus the constraint penalty where it applies
+  std::vector<double> constraints;  ///< c_k = worst value / max - 1 (<= 0: satisfied)
+  bool feasible = true;
   std::vector<ScenarioCost> scenarios;
 };
 
@@ -71,14 +120,20 @@ std::vector<std::string> tune_overrides(const TuneSpec& spec, std::size_t s, con
 /// Physical values from the unit cube (with the stated rounding).
 std::vector<double> to_physical(const TuneSpec& spec, const std::vector<double>& u);
 
-/// Cost of the physical point x over the scenario set (OpenMP over scenarios). Pure.
-TuneEvaluation evaluate_tune(const TuneSpec& spec, const std::vector<double>& x);
+/// Cost of the physical point x over the scenario set (OpenMP over scenarios unless called inside a
+/// parallel region). Pure. With `residuals`, also the refinement's residual vector (see above).
+TuneEvaluation evaluate_tune(const TuneSpec& spec, const std::vector<double>& x, std::vector<double>* residuals = nullptr);
+
+/// True when the algorithm takes the constraints natively (COBYLA, ISRES).
+bool native_constraints(const TuneSpec& spec);
 
 struct TuneResult {
   std::vector<double> best_x, start_x;
   TuneEvaluation best, start;
   int evaluations = 0, cached = 0;
-  std::string stop_reason;
+  int refine_evaluations = 0;      ///< of `evaluations`, made by the refinement
+  double refine_from = 0.0;        ///< the objective the refinement started from (if it ran)
+  std::string stop_reason, refine_report;
 };
 
 struct TuneRunOptions {

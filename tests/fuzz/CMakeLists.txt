@@ -1,0 +1,21 @@
+# Fuzz targets for the input readers. With DFMRAC_FUZZ=ON (clang), each is a libFuzzer binary
+# fuzz_<name> (scripts/fuzz.sh runs them); otherwise each is built with a small replay driver and
+# the seed corpus plus the regressions run as ordinary tests under every build.
+set(DFMRAC_FUZZ_TARGETS scenario set study tune matrix_csv)
+foreach(t ${DFMRAC_FUZZ_TARGETS})
+  if(DFMRAC_FUZZ)
+    set(exe fuzz_${t})
+    add_executable(${exe} fuzz_${t}.cpp)
+    target_link_options(${exe} PRIVATE -fsanitize=fuzzer)
+  else()
+    set(exe fuzz_${t}_replay)
+    add_executable(${exe} fuzz_${t}.cpp fuzz_replay.cpp)
+    set(inputs ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${t})
+    if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${t})
+      list(APPEND inputs ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${t})
+    endif()
+    add_test(NAME fuzz_inputs_${t} COMMAND ${exe} ${inputs})
+  endif()
+  target_link_libraries(${exe} PRIVATE dfmrac_lib tomlplusplus::tomlplusplus)
+  target_compile_definitions(${exe} PRIVATE DFMRAC_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+endforeach()
