@@ -40,8 +40,8 @@ for ((i = 0; i < ${#targets[@]}; i += 2)); do
   done
 done
 for t in "${targets[@]}"; do
-  runs=$(grep -o "stat::number_of_executed_units: [0-9]*" build-fuzz/logs/"$t".log | grep -o "[0-9]*$" || echo "?")
-  cov=$(grep -o "stat::peak_rss_mb: [0-9]*" build-fuzz/logs/"$t".log | grep -o "[0-9]*$" || echo "?")
-  echo "fuzz: $t: $runs executions in ${seconds} s (peak RSS ${cov} MB)"
+  stat() { grep -o "stat::$1: *[0-9]*" build-fuzz/logs/"$t".log | grep -o "[0-9]*$" || echo "?"; }
+  echo "fuzz: $t: $(stat number_of_executed_units) executions in ${seconds} s, $(stat new_units_added) new inputs," \
+       "peak RSS $(stat peak_rss_mb) MB"
 done
 exit $status

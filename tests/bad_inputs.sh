@@ -48,6 +48,12 @@ expect 2 "uncertainty.states" "$(o)" -- simulate "$sc" --set 'uncertainty.states
 expect 2 "law.mrac.gamma" "$(o)" -- simulate "$sc" --set law.kind=mrac --set law.mrac.gamma=0.0 --out "$(o)"
 expect 2 "actuators.channels[0].delay_s" "$(o)" -- simulate "$sc" --set 'actuators={channels=[{delay_s=0.0005}]}' --out "$(o)"
 expect 2 "min < max" "$(o)" -- simulate "$sc" --set 'actuators={channels=[{min=1.0, max=-1.0}]}' --out "$(o)"
+expect 2 "need 0 < tau_s <= run.duration_s" "$(o)" -- simulate "$sc" --set law.dfmrac.tau_s=1e7 --out "$(o)"
+expect 2 "need at most 1e9" "$(o)" -- simulate "$sc" --set run.duration_s=1e12 --out "$(o)"
+expect 2 "1 GB" "$(o)" -- simulate "$sc" --set run.duration_s=1e5 --set run.record_every_s=0.0 --out "$(o)"
+expect 2 "run.settle_band[0] = -1" "$(o)" -- simulate "$sc" --set run.settle_band=-1.0 --out "$(o)"
+# Found by fuzzing: an allocation G with too few rows reached the LQR design (B G) unchecked.
+expect 2 "allocation.G is 2 x 3" "$(o)" -- simulate "$src/studies/gtm/gtm_left_wingtip.toml" --set 'allocation.G=[[1.0,0.0,0.0],[0.0,1.0,0.0]]' --out "$(o)"
 printf '[plant]\nA = [[1.0]\n' >"$work/syntax.toml"
 expect 2 "syntax.toml:2" "$(o)" -- simulate "$work/syntax.toml" --out "$(o)"
 printf 'x' >"$work/plainfile"
@@ -98,6 +104,17 @@ expect 2 "tune.evalutions" "$(o)" -- tune "$(tune "evalutions = 5
 $var
 lower = 1.0
 upper = 2.0")" --out "$(o)"
+expect 2 "sum of squares" "$(o)" -- tune "$(tune "combine = \"max\"
+$var
+lower = 1.0
+upper = 2.0
+[refine]")" --out "$(o)"
+expect 2 "constraint[0].kind = \"overshot\"" "$(o)" -- tune "$(tune "$var
+lower = 1.0
+upper = 2.0
+[[constraint]]
+kind = \"overshot\"
+max = 0.1")" --out "$(o)"
 
 # --- batch and margin files, command-line arguments ---------------------------------------------------
 printf '[[run]]\nname = "a/b"\nscenario = "%s"\n' "$sc" >"$work/batch.toml"

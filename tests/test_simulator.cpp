@@ -95,6 +95,41 @@ TEST(InputLaw, ImprovesTrackingUnderInputUncertainty) {
   EXPECT_LT(with.metrics.max_e_last_half, 0.5 * without.metrics.max_e_last_half);
 }
 
+// The control-activity and response metrics agree with what the every-step recording shows, and
+// with closed forms: with law none, no uncertainty and K2 = 3 (K1 = -1 matched), x = 1.5 xm exactly,
+// so the overshoot beyond the reference model's peak is 0.5 and |e| = 0.5 |xm|.
+TEST(Metrics, UdotOvershootAndSettlingMatchTheRecordingAndClosedForms) {
+  const Problem p = load("vi_a_square.toml", {"law.kind=none", "uncertainty.weights=[[0.0]]", "nominal.K1=-1.0",
+                                              "nominal.K2=3.0", "run.duration_s=12.0", "run.settle_band=0.25"});
+  const SimulationResult r = simulate_every_step(p);
+  ASSERT_TRUE(r.completed());
+  const Metrics& m = r.metrics;
+  double udot2 = 0.0, sum_intervals = 0.0, last_exceed = 0.0, max_x = 0.0, max_xm = 0.0;
+  for (std::size_t k = 0; k < r.t.size(); ++k) {
+    if (k > 0) udot2 += std::pow(r.u(static_cast<Eigen::Index>(k), 0) - r.u(static_cast<Eigen::Index>(k) - 1, 0), 2) / p.run.step_s;
+    sum_intervals += r.udot2[k];
+    const auto i = static_cast<Eigen::Index>(k);
+    if (std::abs(r.x(i, 0) - r.xm(i, 0)) > 0.25) last_exceed = r.t[k];
+    max_x = std::max(max_x, std::abs(r.x(i, 0)));
+    max_xm = std::max(max_xm, std::abs(r.xm(i, 0)));
+  }
+  EXPECT_NEAR(m.udot2, udot2, 1e-9 * udot2);
+  EXPECT_NEAR(m.udot2, sum_intervals, 1e-9 * udot2);
+  // u = x + 3 r jumps by 3 x 2 at each switch of r (t = 5, 10 s): two jumps of (6)^2 / h dominate.
+  EXPECT_GT(m.udot2, 0.99 * 2.0 * 36.0 / p.run.step_s);
+  EXPECT_EQ(m.max_abs_x(0), max_x);
+  EXPECT_EQ(m.max_abs_xm(0), max_xm);
+  EXPECT_NEAR(m.max_abs_x(0) / m.max_abs_xm(0) - 1.0, 0.5, 1e-9);
+  EXPECT_EQ(m.settle_time_s(0), last_exceed);
+  // |e| = 0.5 |xm| > 0.25 exactly while |xm| > 0.5; xm = 1 - 2 exp(-2 (t - 10)) after the switch at
+  // t = 10 s, and |xm| stays above 0.5 from t = 10 + ln(4)/2 on: the last exceedance is the end.
+  EXPECT_NEAR(m.settle_time_s(0), 12.0, 1e-12);
+  const SimulationResult tight = simulate(load("vi_a_square.toml", {"law.kind=none", "uncertainty.weights=[[0.0]]",
+                                                                    "run.settle_band=1e-9"}));
+  EXPECT_EQ(tight.metrics.settle_time_s(0), 0.0);  // matched gains: x = xm, never outside any band
+  EXPECT_EQ(tight.metrics.max_abs_x(0), tight.metrics.max_abs_xm(0));
+}
+
 TEST(Reproducibility, SameScenarioAndSeedGiveIdenticalResults) {
   const Problem p = load("vi_a_noise.toml");
   const SimulationResult a = simulate(p), b = simulate(p);

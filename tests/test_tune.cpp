@@ -126,6 +126,112 @@ TEST(Tune, AnInterruptedRunResumesToTheSameResult) {
   fs::remove_all(d);
 }
 
+// K2 alone, K1 = -1 matched, law none, no uncertainty: x = (K2 / 2) xm exactly, so |e| = |K2/2 - 1|
+// |xm|. The cost int |du/dt|^2 (u = x + K2 r) grows with K2; the settling constraint |e| <= 0.5
+// (from 2 s on) needs |K2/2 - 1| max|xm| <= 0.5, i.e. K2 >= K2* = 2 (1 - 0.5 / max|xm|): the
+// constrained optimum is K2*, on the constraint.
+std::string settling_problem(const std::string& algorithm, int evaluations) {
+  return "[tune]\nalgorithm = \"" + algorithm + "\"\nevaluations = " + std::to_string(evaluations) +
+         "\n[[variable]]\nkey = \"nominal.K2\"\nlower = 0.2\nupper = 4.0\nstart = 3.5\n"
+         "[[scenario]]\nfile = \"" + kScenario + "\"\n"
+         "set = [\"law.kind=none\", \"uncertainty.weights=[[0.0]]\", \"nominal.K1=-1.0\", \"run.duration_s=12.0\"]\n"
+         "[cost]\ntrack_weight = 0.0\nudot_weight = 1.0\n"
+         "[[constraint]]\nkind = \"settling_time\"\nband = 0.5\nmax = 2.0\n";
+}
+
+TEST(Tune, ConstraintsHoldAtTheBestPointForNativeAndPenaltyAlgorithms) {
+  const Problem p = load_scenario(kScenario, {"law.kind=none", "uncertainty.weights=[[0.0]]", "run.duration_s=12.0"});
+  const double k2_star = 2.0 * (1.0 - 0.5 / simulate(p).metrics.max_abs_xm(0));
+  for (const std::string algo : {"LN_COBYLA", "LN_BOBYQA", "GN_DIRECT_L"}) {
+    const fs::path d = workdir("settle_" + algo);
+    const TuneSpec spec = load_tune(write_file(d, settling_problem(algo, 60)).string());
+    EXPECT_EQ(native_constraints(spec), algo == "LN_COBYLA");
+    const TuneResult r = run_tune(spec, (d / "out").string(), quiet());
+    EXPECT_TRUE(r.best.feasible) << algo;
+    EXPECT_LE(r.best.constraints[0], 0.0) << algo;
+    EXPECT_GE(r.best_x[0], k2_star - 1e-9) << algo;  // never on the infeasible side
+    EXPECT_LT(r.best_x[0], k2_star + 0.1) << algo;   // and close to the constrained optimum
+    // Without the constraint the search runs to the lower bound, which violates it.
+    std::string free_body = settling_problem(algo, 60);
+    free_body = free_body.substr(0, free_body.find("[[constraint]]"));
+    const TuneSpec free_spec = load_tune(write_file(d, free_body).string());
+    const TuneResult f = run_tune(free_spec, (d / "free").string(), quiet());
+    EXPECT_LT(f.best_x[0], k2_star - 0.5) << algo;
+    fs::remove_all(d);
+  }
+}
+
+TEST(Tune, ConstraintValuesAreTheClosedForms) {
+  // K2 = 3: x = 1.5 xm, so the overshoot beyond the reference model's peak is 0.5.
+  const fs::path d = workdir("overshoot");
+  std::string body = settling_problem("LN_BOBYQA", 10);
+  body += "[[constraint]]\nkind = \"overshoot\"\nmax = 0.25\n";
+  const TuneSpec spec = load_tune(write_file(d, body).string());
+  const TuneEvaluation ev = evaluate_tune(spec, {3.0});
+  ASSERT_EQ(ev.constraints.size(), 2u);
+  EXPECT_NEAR(ev.constraints[1], 0.5 / 0.25 - 1.0, 1e-9);
+  EXPECT_FALSE(ev.feasible);
+  // Penalised objective: J + 1e3 sum max(0, c)^2 over the violated constraints.
+  double pen = 0.0;
+  for (double c : ev.constraints) pen += c > 0.0 ? c * c : 0.0;
+  EXPECT_DOUBLE_EQ(ev.objective, ev.cost + 1e3 * pen);
+  fs::remove_all(d);
+}
+
+// Levenberg-Marquardt from a search that stopped early: on the known-minimum problem (a zero
+// residual at K1 = -1, K2 = 2) it converges to the minimum that 8 BOBYQA evaluations do not reach.
+TEST(Tune, LevenbergMarquardtRefinementReachesTheMinimum) {
+  const fs::path d = workdir("refine");
+  const std::string body = known_minimum("LN_BOBYQA", 8);
+  const TuneResult coarse = run_tune(load_tune(write_file(d, body).string()), (d / "coarse").string(), quiet());
+  EXPECT_GT(coarse.best.cost, 1e-4);
+  const TuneSpec spec = load_tune(write_file(d, body + "[refine]\niterations = 30\n").string());
+  const TuneResult r = run_tune(spec, (d / "refined").string(), quiet());
+  EXPECT_GT(r.refine_evaluations, 0);
+  EXPECT_EQ(r.evaluations, coarse.evaluations + r.refine_evaluations);
+  EXPECT_LT(r.best.cost, 1e-10);
+  EXPECT_NEAR(r.best_x[0], -1.0, 1e-4);
+  EXPECT_NEAR(r.best_x[1], 2.0, 1e-4);
+  // The least-squares part it minimises is the tracking cost: the residuals' squares sum to it.
+  std::vector<double> res;
+  const TuneEvaluation ev = evaluate_tune(spec, {-0.5, 2.5}, &res);
+  double ss = 0.0;
+  for (double v : res) ss += v * v;
+  EXPECT_NEAR(ss, ev.cost, 1e-9 * ev.cost);
+  fs::remove_all(d);
+}
+
+// Several starts run at once on two threads; the history is the same as on one, also for the
+// stochastic CRS2 (NLopt's generator is per thread, seeded per start) and with the refinement.
+TEST(Tune, ParallelStartsAndRefinementGiveIdenticalHistoriesOnOneAndTwoThreads) {
+  const fs::path d = workdir("starts");
+  std::string body = via_tuning(31, false);
+  body.replace(body.find("LN_BOBYQA"), 9, "GN_CRS2_LM");
+  body.replace(body.find("evaluations = 31"), 16, "evaluations = 31\nstarts = 3");
+  body += "[refine]\niterations = 2\n";
+  const TuneSpec spec = load_tune(write_file(d, body).string());
+  const TuneResult r1 = run_tune(spec, (d / "t1").string(), quiet(1));
+  run_tune(spec, (d / "t2").string(), quiet(2));
+  EXPECT_EQ(slurp(d / "t1" / "history.csv"), slurp(d / "t2" / "history.csv"));
+  EXPECT_EQ(slurp(d / "t1" / "best.toml"), slurp(d / "t2" / "best.toml"));
+  EXPECT_GT(r1.refine_evaluations, 0);
+  // Resuming from the history with its rows in any order (the .partial is written as they come)
+  // gives the same files.
+  const std::string h = slurp(d / "t1" / "history.csv");
+  std::vector<std::string> rows;
+  std::size_t pos = h.find('\n') + 1;
+  for (std::size_t next; (next = h.find('\n', pos)) != std::string::npos; pos = next + 1) rows.push_back(h.substr(pos, next - pos + 1));
+  std::string shuffled = h.substr(0, h.find('\n') + 1);
+  for (std::size_t i = rows.size() / 2; i-- > 0;) shuffled += rows[i];  // the first half, reversed
+  fs::create_directories(d / "cut");
+  std::ofstream(d / "cut" / "history.csv.partial", std::ios::binary) << shuffled;
+  TuneRunOptions o = quiet(2);
+  o.resume = true;
+  run_tune(spec, (d / "cut").string(), o);
+  EXPECT_EQ(slurp(d / "cut" / "history.csv"), h);
+  fs::remove_all(d);
+}
+
 std::string tune_error(const std::string& body) {
   const fs::path d = workdir("bad");
   try {
@@ -148,6 +254,17 @@ TEST(Tune, BadTuningFilesNameTheProblem) {
   EXPECT_NE(tune_error("[tune]\nalgorithm = \"LN_NEWUOA2\"\n" + var + "lower = 1.0\nupper = 2.0\n" + sc).find("LN_NEWUOA2"),
             std::string::npos);
   EXPECT_NE(tune_error("[tune]\n" + var + "lower = 1.0\nupper = 2.0\n").find("[[scenario]]"), std::string::npos);
+  EXPECT_NE(tune_error("[tune]\ncombine = \"max\"\n" + var + "lower = 1.0\nupper = 2.0\n" + sc + "[refine]\n").find("sum of squares"),
+            std::string::npos);
+  EXPECT_NE(tune_error("[tune]\n" + var + "lower = 1.0\nupper = 2.0\n" + sc + "[[constraint]]\nkind = \"overshot\"\nmax = 1.0\n")
+                .find("overshot"),
+            std::string::npos);
+  EXPECT_NE(tune_error("[tune]\n" + var + "lower = 1.0\nupper = 2.0\n" + sc + "[[constraint]]\nkind = \"overshoot\"\nmax = -1.0\n")
+                .find("constraint[0].max = -1"),
+            std::string::npos);
+  EXPECT_NE(tune_error("[tune]\n" + var + "lower = 1.0\nupper = 2.0\n" + sc + "[[constraint]]\nkind = \"settling_time\"\nmax = 1.0\n")
+                .find("needs the band"),
+            std::string::npos);
   // A variable whose start the scenario rejects (omega1 = 1.5 violates eq. 20).
   EXPECT_NE(tune_error("[tune]\n[[variable]]\nkey = \"law.dfmrac.omega1\"\nlower = 1.2\nupper = 2.0\n" + sc).find("omega1"),
             std::string::npos);

@@ -40,6 +40,13 @@ long whole_steps(double seconds, double step_s, const std::string& key) {
        << " (ratio is " << ratio << ")";
     throw InputError(os.str());
   }
+  // A run, a delay line or a window of more than 1e9 steps would not fit in memory or time.
+  if (std::fabs(k) > 1e9) {
+    std::ostringstream os;
+    os.precision(12);
+    os << key << " = " << seconds << ": " << k << " steps of run.step_s = " << step_s << ", need at most 1e9";
+    throw InputError(os.str());
+  }
   return static_cast<long>(k);
 }
 
@@ -109,7 +116,7 @@ void Problem::set_matching_gains() {
                      ": not matchable, Bm - Br is not in the range of B (eq. 13 residual " + num(e2) + ")");
 }
 
-void Problem::validate() {
+void Problem::validate_plant_shapes() {
   const Eigen::Index n = A.rows();
   if (n < 1) throw InputError("plant.A: need a non-empty square matrix");
   need_size(A, n, n, "plant.A");
@@ -120,6 +127,14 @@ void Problem::validate() {
   const Eigen::Index rd = static_cast<Eigen::Index>(r.size());
   if (Br.size() == 0) Br = Eigen::MatrixXd::Zero(n, rd);
   need_size(Br, n, rd, "plant.Br");
+  if (G.size() == 0) G = Eigen::MatrixXd::Identity(m, m);
+  if (G.rows() != m || G.cols() < 1) need_size(G, m, std::max<Eigen::Index>(G.cols(), 1), "allocation.G");
+  need_size(G, m, G.cols(), "allocation.G");
+}
+
+void Problem::validate() {
+  validate_plant_shapes();
+  const Eigen::Index n = A.rows(), m = B.cols(), rd = static_cast<Eigen::Index>(r.size());
   if (lambda.size() == 0) lambda = Eigen::VectorXd::Ones(m);
   need_size(lambda, m, 1, "plant.lambda");
   need_positive_entries(lambda, "plant.lambda");
@@ -149,9 +164,6 @@ void Problem::validate() {
   need_size(x0, n, 1, "plant.x0");
   if (d0.size() == 0) d0 = Eigen::VectorXd::Zero(n);
   need_size(d0, n, 1, "plant.d0");
-  if (G.size() == 0) G = Eigen::MatrixXd::Identity(m, m);
-  if (G.rows() != m || G.cols() < 1) need_size(G, m, std::max<Eigen::Index>(G.cols(), 1), "allocation.G");
-  need_size(G, m, G.cols(), "allocation.G");
   const Eigen::Index q = G.cols();
   if (damage.on) {
     need_size(damage.A, n, n, "damage.A");
@@ -199,6 +211,23 @@ void Problem::validate() {
     throw InputError("run.tail_start_s = " + num(run.tail_start_s) + ": need 0 <= tail_start_s <= run.duration_s = " +
                      num(run.duration_s));
   if (run.record_every_s > 0.0) whole_steps(run.record_every_s, run.step_s, "run.record_every_s");
+  {
+    // The recorded trajectory must fit in memory: at most 1.25e8 numbers (1 GB).
+    const long K = steps(), every = run.record_every_s > 0.0 ? std::max(1L, whole_steps(run.record_every_s, run.step_s, "run.record_every_s")) : 1;
+    const double rows = static_cast<double>(K / every + 2);
+    const double cols = static_cast<double>(rd + 2 * n + 2 * m + 2 * basis.size() * m + G.cols() + 2);
+    if (rows * cols > 1.25e8) {
+      std::ostringstream os;
+      os << "run.record_every_s = " << run.record_every_s << ": " << rows << " samples x " << cols
+         << " columns exceed the 1.25e8 numbers (1 GB) a recording may hold; need run.record_every_s >= "
+         << std::ceil(rows * cols / 1.25e8) * static_cast<double>(every) * run.step_s;
+      throw InputError(os.str());
+    }
+  }
+  for (std::size_t i = 0; i < actuators.size(); ++i)
+    if (actuators[i].delay_s > run.duration_s)
+      throw InputError("actuators.channels[" + std::to_string(i) + "].delay_s = " + num(actuators[i].delay_s) +
+                       ": need <= run.duration_s = " + num(run.duration_s));
   if (run.settle_band.size() == 1 && n > 1) run.settle_band = Eigen::VectorXd::Constant(n, run.settle_band(0));
   if (run.settle_band.size() != 0) {
     need_size(run.settle_band, n, 1, "run.settle_band");
@@ -252,13 +281,16 @@ void Problem::validate() {
     if (law.gamma2.size() == 1 && m > 1) law.gamma2 = Eigen::VectorXd::Constant(m, law.gamma2(0));
     need_size(law.gamma2, m, 1, "law.dfmrac.gamma2");
     need_positive_entries(law.gamma2, "law.dfmrac.gamma2");
-    if (!(law.tau_s > 0.0)) throw InputError("law.dfmrac.tau_s = " + num(law.tau_s) + ": need > 0 (eq. 19)");
+    if (!(law.tau_s > 0.0 && law.tau_s <= run.duration_s))
+      throw InputError("law.dfmrac.tau_s = " + num(law.tau_s) + ": need 0 < tau_s <= run.duration_s = " + num(run.duration_s) +
+                       " (eq. 19)");
     tau_steps();
     if (law.w_hat_history.size() == 0) law.w_hat_history = Eigen::MatrixXd::Zero(s, m);
     need_size(law.w_hat_history, s, m, "law.dfmrac.w_hat_history");
     if (law.modification == Mod::kQ || law.modification == Mod::kK) {
-      if (!(law.window_s > 0.0))
-        throw InputError("law.dfmrac.window_s = " + num(law.window_s) + ": need > 0 for the q and k modifications");
+      if (!(law.window_s > 0.0 && law.window_s <= run.duration_s))
+        throw InputError("law.dfmrac.window_s = " + num(law.window_s) + ": need 0 < window_s <= run.duration_s = " +
+                         num(run.duration_s) + " for the q and k modifications");
       window_steps();
     }
     if (law.modification == Mod::kQ && (B.transpose() * B).fullPivLu().rank() < m)
@@ -273,7 +305,9 @@ void Problem::validate() {
           throw InputError("law.input.phi[" + std::to_string(i) + "] = " + num(law.phi_d(i)) +
                            ": need |phi| < 1 (eq. 58), or exactly 1 (Remark 11)");
       need_positive_entries(law.gamma_d, "law.input.gamma");
-      if (!(law.tau_d_s > 0.0)) throw InputError("law.input.tau_s = " + num(law.tau_d_s) + ": need > 0 (eq. 58)");
+      if (!(law.tau_d_s > 0.0 && law.tau_d_s <= run.duration_s))
+        throw InputError("law.input.tau_s = " + num(law.tau_d_s) + ": need 0 < tau_s <= run.duration_s = " + num(run.duration_s) +
+                         " (eq. 58)");
       tau_d_steps();
       need_nonnegative(law.kappa_d, "law.input.kappa");
     }

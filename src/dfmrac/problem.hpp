@@ -125,6 +125,9 @@ struct Problem {
   /// Checks sizes, ranges and the theory's conditions; derives P. Throws InputError with a
   /// one-line message naming the scenario key, the value and what is allowed.
   void validate();
+  /// The part of validate() that the nominal design needs first: A n x n, B n x m, Br n x rdim,
+  /// G m x q (defaults filled in).
+  void validate_plant_shapes();
   /// K1 = (B G)^+ (Am - A), K2 = (B G)^+ (Bm - Br); throws if (12)-(13) cannot hold.
   void set_matching_gains();
 };

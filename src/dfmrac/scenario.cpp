@@ -239,9 +239,13 @@ Problem build(const toml::table& root, const std::string& base) {
 
   // plant.keep_states: the model restricted to those states (rows and columns of A, rows of B, d0).
   if (!keep.empty()) {
-    const Eigen::Index nk = static_cast<Eigen::Index>(keep.size());
+    const Eigen::Index nk = static_cast<Eigen::Index>(keep.size()), n0 = p.A.rows();
     auto restrict_model = [&](Eigen::MatrixXd& A, Eigen::MatrixXd& B, Eigen::VectorXd& d0, const std::string& what) {
-      if (A.rows() != A.cols() || B.rows() != A.rows()) throw InputError(what + ".A, " + what + ".B: sizes do not agree");
+      if (A.rows() != n0 || A.cols() != n0 || B.rows() != n0)
+        throw InputError(what + ".A, " + what + ".B: need " + std::to_string(n0) + " x " + std::to_string(n0) + " and " +
+                         std::to_string(n0) + " rows (the full model, before plant.keep_states)");
+      if (d0.size() != 0 && d0.size() != n0)
+        throw InputError(what + ".d0: need " + std::to_string(n0) + " entries (the full model, before plant.keep_states)");
       Eigen::MatrixXd Ak(nk, nk), Bk(nk, B.cols());
       Eigen::VectorXd dk(d0.size() ? nk : 0);
       for (Eigen::Index i = 0; i < nk; ++i) {
@@ -282,6 +286,9 @@ Problem build(const toml::table& root, const std::string& base) {
     if (p.x0.size() == n) p.x0 = pad(p.x0, n + k);
     if (p.d0.size() == n) p.d0 = pad(p.d0, n + k);
   }
+
+  // The plant's sizes must agree before the nominal design (LQR, closed-loop reference) uses them.
+  p.validate_plant_shapes();
 
   if (const toml::table* t = top.table("nominal")) {
     TableReader r(*t, "nominal", {"K1", "K2", "lqr"});
