@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
-# The whole test suite built with AddressSanitizer and UndefinedBehaviorSanitizer (any report
-# fails the run: -fno-sanitize-recover=all, halt_on_error). Slower: the build takes ~10 min on 2
-# cores, the suite ~2 min.
+# The whole test suite in a Debug build (-O1 -g, no NDEBUG: Eigen's assertions and our own are on)
+# with AddressSanitizer and UndefinedBehaviorSanitizer (any report fails the run:
+# -fno-sanitize-recover=all, halt_on_error). One build serves both gates (issue 6).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/deps.sh
-cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDFMRAC_SANITIZE=ON -DDFMRAC_BUILD_BENCH=OFF >/dev/null
+cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-O1 -g" -DDFMRAC_SANITIZE=ON \
+      -DDFMRAC_BUILD_BENCH=OFF >/dev/null
 cmake --build build-asan -j"$(nproc)"
 cd build-asan
 export ASAN_OPTIONS=halt_on_error=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1

@@ -18,8 +18,10 @@ for w in 0 1e-6 1e-5 1e-4 1e-3 1e-2 1e-1; do
   sed -e "s/^tv_weight = .*/tv_weight = $w/" -e 's/^plot = .*//' -e "s|\"../scenarios/|\"$(pwd)/studies/scenarios/|" \
       studies/tuning/via_dfmrac.toml >"$tmp/w.toml"
   build/dfmrac tune "$tmp/w.toml" --out "$tmp/w$w" --no-progress >/dev/null
-  # history columns: evaluation,start,u_1..u_3,gamma2,omega1,tau_s,cost,cost_1,track_1,tv_1,limit_1,diverged_1
-  awk -F, -v w="$w" 'NR > 1 && (best == "" || $9 < best) { best = $9; row = w "," $11 "," $12 "," $6 "," $7 "," $8 }
+  # The best row of the history (columns found by name in its header).
+  awk -F, -v w="$w" 'NR == 1 { for (i = 1; i <= NF; ++i) c[$i] = i; next }
+                     best == "" || $c["objective"] < best { best = $c["objective"];
+                       row = w "," $c["track_1"] "," $c["tv_1"] "," $c["law.dfmrac.gamma2"] "," $c["law.dfmrac.omega1"] "," $c["law.dfmrac.tau_s"] }
                      END { print row }' "$tmp/w$w/history.csv" >>"$front"
 done
 mv "$front" "$out/pareto.csv"
