@@ -50,7 +50,7 @@ variant bobyqa LN_BOBYQA 300
 variant direct_lm GN_DIRECT_L 40 refine
 best=$(for r in direct crs bobyqa direct_lm; do
   awk -F, 'NR == 1 { for (i = 1; i <= NF; ++i) c[$i] = i; next } { print $c["cost"] }' "$tmp/$r/history.csv"
-done | sort -g | head -1)
+done | sort -g | awk 'NR == 1')
 for r in direct crs bobyqa direct_lm; do
   awk -F, -v best="$best" -v r="$r" 'NR == 1 { for (i = 1; i <= NF; ++i) c[$i] = i; next }
     !hit && $c["cost"] <= 1.01 * best { hit = $c["evaluation"] }

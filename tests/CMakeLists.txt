@@ -6,7 +6,7 @@ set(DFMRAC_TESTS
   test_lyapunov_identity test_scenario test_bounds test_bounds_properties test_study test_io test_gtm test_tune)
 foreach(t ${DFMRAC_TESTS})
   add_executable(${t} ${t}.cpp)
-  target_link_libraries(${t} PRIVATE dfmrac_lib GTest::gtest_main)
+  target_link_libraries(${t} PRIVATE dfmrac_lib tomlplusplus::tomlplusplus GTest::gtest_main)
   target_compile_definitions(${t} PRIVATE DFMRAC_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60)
 endforeach()

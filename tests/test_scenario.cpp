@@ -4,6 +4,7 @@
 
 #include "dfmrac/error.hpp"
 #include "dfmrac/scenario.hpp"
+#include "dfmrac/toml_reader.hpp"
 #include "test_util.hpp"
 
 namespace dfmrac {
@@ -120,6 +121,38 @@ TEST(Scenario, OverrideSyntax) {
   expect_rejected({"reference.signals[0].period_s=3.0"}, "not an array");
   const Problem p = test::load("vi_a_square.toml", {"law.dfmrac.gamma2=300", "law.kind=mrac"});
   EXPECT_EQ(p.law.kind, LawOptions::Kind::kMrac);
+}
+
+// Found by fuzzing and review (issue 6): sizes the nominal design and keep_states rely on, limits
+// on run length and delays, CSV cells read whole, messages kept on one line.
+TEST(Scenario, SizesAndLimitsCheckedBeforeUse) {
+  const std::string gtm = std::string(DFMRAC_SOURCE_DIR) + "/studies/gtm/gtm_left_wingtip.toml";
+  auto gtm_error = [&](const std::vector<std::string>& sets) {
+    try {
+      load_scenario(gtm, sets);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(gtm_error({"allocation.G=[[1.0,0.0,0.0],[0.0,1.0,0.0]]"}).find("allocation.G is 2 x 3"), std::string::npos);
+  EXPECT_NE(gtm_error({"damage.A=[[1.0]]"}).find("damage.A, damage.B: need 8 x 8"), std::string::npos);
+  EXPECT_NE(gtm_error({"damage.d0=[1.0, 2.0]"}).find("damage.d0: need 8 entries"), std::string::npos);
+  expect_rejected({"law.dfmrac.tau_s=30.0"}, "need 0 < tau_s <= run.duration_s = 20");
+  expect_rejected({"run.duration_s=1e13"}, "need at most 1e9");
+  expect_rejected({"run.duration_s=2e4", "run.record_every_s=0.0"}, "1 GB");
+  // A newline inside a TOML string reaches the message escaped, not as a line break.
+  const std::string m = error_for({"uncertainty.signal.kind=\"saw\\ntooth\""});
+  EXPECT_NE(m.find("saw\\ntooth"), std::string::npos) << m;
+  try {
+    detail::parse_matrix_csv("name,a\nr1,1.5x\n", "m.csv", "plant.A");
+    ADD_FAILURE() << "1.5x accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("'1.5x', need a finite number"), std::string::npos) << e.what();
+  }
+  const Eigen::MatrixXd M = detail::parse_matrix_csv("name,a,b\r\nr1, 1.5 ,-2\r\n", "m.csv", "plant.A");
+  EXPECT_EQ(M(0, 0), 1.5);  // blanks around a number and CRLF line ends are fine
+  EXPECT_EQ(M(0, 1), -2.0);
 }
 
 TEST(Scenario, SyntaxErrorsGiveTheLine) {

@@ -433,12 +433,16 @@ class Kernel {
     res.w_true.resize(rows, md.s * md.m);
     res.d_hat.resize(rows, md.q);
     long row = 0;
-    double udot2_since_record = 0.0;
+    double udot2_since = 0.0, tv_since = 0.0, limit_since = 0.0;  // over the interval being recorded
     res.udot2.reserve(static_cast<std::size_t>(rows));
+    res.tv_u.reserve(static_cast<std::size_t>(rows));
+    res.limit_s.reserve(static_cast<std::size_t>(rows));
     auto record = [&](double t) {
       res.t.push_back(t);
-      res.udot2.push_back(udot2_since_record);
-      udot2_since_record = 0.0;
+      res.udot2.push_back(udot2_since);
+      res.tv_u.push_back(tv_since);
+      res.limit_s.push_back(limit_since);
+      udot2_since = tv_since = limit_since = 0.0;
       res.r.row(row) = st.r.transpose();
       res.x.row(row) = st.z.x.transpose();
       res.xm.row(row) = st.z.xm.transpose();
@@ -502,16 +506,20 @@ class Kernel {
       if (k + 1 >= half) mt.max_e_last_half = std::max(mt.max_e_last_half, en);
       if (k + 1 >= tail) tail_metrics(t1);
       mt.max_u = std::max(mt.max_u, st.u.cwiseAbs().maxCoeff());
-      mt.tv_u += (st.u - u_prev).cwiseAbs().sum();
-      const double du2 = (st.u - u_prev).squaredNorm() * inv_h;
+      const double tv = (st.u - u_prev).cwiseAbs().sum(), du2 = (st.u - u_prev).squaredNorm() * inv_h;
+      mt.tv_u += tv;
+      tv_since += tv;
       mt.udot2 += du2;
-      udot2_since_record += du2;
+      udot2_since += du2;
       mt.max_abs_x = mt.max_abs_x.cwiseMax(st.z.x.cwiseAbs());
       mt.max_abs_xm = mt.max_abs_xm.cwiseMax(st.z.xm.cwiseAbs());
       if (settle)
         for (Eigen::Index i = 0; i < md.n; ++i)
           if (std::abs(st.e(i)) > band(i)) mt.settle_time_s(i) = t1;
-      if (md.has_act && st.saturated.maxCoeff() > 0.0) mt.limit_time_s += md.h;
+      if (md.has_act && st.saturated.maxCoeff() > 0.0) {
+        mt.limit_time_s += md.h;
+        limit_since += md.h;
+      }
       u_prev = st.u;
       if ((k + 1) % every == 0 || k + 1 == K) record(t1);
       res.steps = k + 1;

@@ -47,8 +47,9 @@ struct SimulationResult {
   Eigen::MatrixXd act;           ///< samples x m: the actuator positions (empty without actuators)
   Eigen::MatrixXd w_hat, w_true; ///< samples x (s m), column-major vec of the s x m matrices
   Eigen::MatrixXd d_hat;         ///< samples x q (zero unless the input law is on)
-  std::vector<double> udot2;     ///< per sample: int ||du/dt||^2 dt over the interval that ends there
-                                 ///< (rectangle rule on the grid; 0 at t = 0; they sum to metrics.udot2)
+  // Per sample, the control-activity metrics over the recorded interval that ends there (0 at
+  // t = 0): they sum to metrics.udot2, metrics.tv_u and metrics.limit_time_s.
+  std::vector<double> udot2, tv_u, limit_s;
 
   bool completed() const { return status == Status::kCompleted; }
   static const char* status_name(Status s) { return s == Status::kCompleted ? "completed" : "diverged"; }

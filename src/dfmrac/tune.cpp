@@ -320,17 +320,21 @@ void scenario_residuals(const TuneSpec& spec, std::size_t s, const Problem& p, c
   const long K = p.steps();
   const long rows = 1 + K / every + (K % every != 0 ? 1 : 0);
   const double dt = static_cast<double>(every) * p.run.step_s, w = scenario_weight(spec, s);
-  const double ct = std::sqrt(w * spec.cost.track_weight * dt), cu = std::sqrt(w * spec.cost.udot_weight);
+  const double ct = std::sqrt(w * spec.cost.track_weight * dt);
   std::vector<int> states = spec.cost.states;
   if (states.empty())
     for (int i = 0; i < p.n(); ++i) states.push_back(i);
   const auto have = static_cast<long>(r.t.size());
   for (long k = 0; k < rows; ++k)
     for (int i : states) out.push_back(k < have ? ct * (r.x(k, i) - r.xm(k, i)) : ct * p.run.divergence_limit);
-  // The control term: per recorded interval, sqrt(w udot_weight int |du/dt|^2 dt), so that the
-  // squares sum to exactly the cost's udot part.
-  if (spec.cost.udot_weight > 0.0)
-    for (long k = 1; k < rows; ++k) out.push_back(k < have ? cu * std::sqrt(r.udot2[static_cast<std::size_t>(k)]) : 0.0);
+  // The control terms: per recorded interval, sqrt(w weight x the interval's TV(u), int |du/dt|^2 dt
+  // or time on a limit), so that their squares sum to exactly the cost's terms.
+  for (const auto& [weight, per_sample] : {std::pair{spec.cost.tv_weight, &r.tv_u}, std::pair{spec.cost.udot_weight, &r.udot2},
+                                           std::pair{spec.cost.limit_weight, &r.limit_s}}) {
+    if (!(weight > 0.0)) continue;
+    const double c = std::sqrt(w * weight);
+    for (long k = 1; k < rows; ++k) out.push_back(k < have ? c * std::sqrt((*per_sample)[static_cast<std::size_t>(k)]) : 0.0);
+  }
 }
 
 }  // namespace
@@ -346,9 +350,7 @@ TuneEvaluation evaluate_tune(const TuneSpec& spec, const std::vector<double>& x,
   ev.scenarios.resize(static_cast<std::size_t>(n));
   std::vector<std::string> errors(static_cast<std::size_t>(n));
   std::vector<std::vector<double>> res(residuals ? static_cast<std::size_t>(n) : 0);
-  // Inside a parallel region (starts or Jacobian columns run concurrently) the scenarios run in turn.
-#pragma omp parallel for schedule(dynamic, 1) if (!omp_in_parallel())
-  for (int s = 0; s < n; ++s) {
+  auto one = [&](int s) {
     const auto k = static_cast<std::size_t>(s);
     try {
       std::vector<std::string> o = spec.scenarios[k].overrides;
@@ -394,6 +396,15 @@ TuneEvaluation evaluate_tune(const TuneSpec& spec, const std::vector<double>& x,
     } catch (const std::exception& e) {
       errors[k] = e.what();
     }
+  };
+  if (omp_in_parallel()) {
+    // Inside a start's task (several starts at once) or a Jacobian column: the scenarios become
+    // tasks, which a thread whose own work is done takes over.
+#pragma omp taskloop grainsize(1)
+    for (int s = 0; s < n; ++s) one(s);
+  } else {
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int s = 0; s < n; ++s) one(s);
   }
   for (const auto& e : errors)
     if (!e.empty()) throw InputError(e);
@@ -697,10 +708,20 @@ class RefineCost : public ceres::CostFunction {
   mutable std::vector<Record> records;  ///< every point evaluated, in order
   mutable std::string error;
 
+  /// The unit-cube point of parameters p: u = (1 + sin p) / 2 keeps every step inside the bounds
+  /// without Ceres' bound handling (whose projected line search costs a Jacobian per trial).
   std::vector<double> full(const double* p) const {
     std::vector<double> u = u0_;
-    for (std::size_t j = 0; j < free_.size(); ++j) u[free_[j]] = p[j];
+    for (std::size_t j = 0; j < free_.size(); ++j) u[free_[j]] = 0.5 * (1.0 + std::sin(p[j]));
     return u;
+  }
+  /// Parameters of a unit-cube point; a variable on a bound starts fd_step inside it, where
+  /// du/dp is not zero.
+  std::vector<double> parameters(const std::vector<double>& u) const {
+    std::vector<double> p(free_.size());
+    const double lo = spec_.refine.fd_step, hi = 1.0 - spec_.refine.fd_step;
+    for (std::size_t j = 0; j < free_.size(); ++j) p[j] = std::asin(2.0 * std::clamp(u[free_[j]], lo, hi) - 1.0);
+    return p;
   }
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
@@ -710,17 +731,21 @@ class RefineCost : public ceres::CostFunction {
     if (!point(u, r)) return false;
     std::copy(r.begin(), r.end(), residuals);
     if (!jacobians || !jacobians[0]) return true;
-    // Central differences where both sides are inside [0, 1], one-sided at a bound.
     const std::size_t nf = free_.size();
-    std::vector<std::vector<double>> pts(2 * nf, u);
-    std::vector<double> width(nf);
-    for (std::size_t j = 0; j < nf; ++j) {
-      const std::size_t i = free_[j];
-      const double h = spec_.refine.fd_step;
-      pts[2 * j][i] = std::min(1.0, u[i] + h);
-      pts[2 * j + 1][i] = std::max(0.0, u[i] - h);
-      width[j] = pts[2 * j][i] - pts[2 * j + 1][i];
+    const auto R = static_cast<std::size_t>(num_residuals());
+    if (u == jac_u_) {  // Ceres asks again after a step that bounds projected back to the same point
+      std::copy(jac_.begin(), jac_.end(), jacobians[0]);
+      return true;
     }
+    // Central differences in p (always inside the cube).
+    std::vector<std::vector<double>> pts(2 * nf);
+    const double h = spec_.refine.fd_step;
+    for (std::size_t j = 0; j < nf; ++j)
+      for (int side = 0; side < 2; ++side) {
+        std::vector<double> pj(parameters[0], parameters[0] + nf);
+        pj[j] += side == 0 ? h : -h;
+        pts[2 * j + static_cast<std::size_t>(side)] = full(pj.data());
+      }
     std::vector<std::vector<double>> rs(2 * nf);
     std::vector<Record> recs(2 * nf);
     std::vector<std::string> errs(2 * nf);
@@ -728,6 +753,10 @@ class RefineCost : public ceres::CostFunction {
 #pragma omp parallel for schedule(dynamic, 1)
     for (int k = 0; k < npts; ++k) {
       const auto kk = static_cast<std::size_t>(k);
+      if (pts[kk] == u) {
+        rs[kk] = r;
+        continue;
+      }
       try {
         recs[kk] = Record{-1, pts[kk], to_physical(spec_, pts[kk]), {}};
         recs[kk].ev = evaluate_tune(spec_, recs[kk].x, &rs[kk]);
@@ -740,12 +769,14 @@ class RefineCost : public ceres::CostFunction {
         error = errs[k];
         return false;
       }
+      if (pts[k] == u) continue;
       shared_.log(recs[k]);
       records.push_back(recs[k]);
     }
-    const auto R = static_cast<std::size_t>(num_residuals());
     for (std::size_t j = 0; j < nf; ++j)
-      for (std::size_t q = 0; q < R; ++q) jacobians[0][q * nf + j] = (rs[2 * j][q] - rs[2 * j + 1][q]) / width[j];
+      for (std::size_t q = 0; q < R; ++q) jacobians[0][q * nf + j] = (rs[2 * j][q] - rs[2 * j + 1][q]) / (2.0 * h);
+    jac_u_ = u;
+    jac_.assign(jacobians[0], jacobians[0] + R * nf);
     return true;
   }
 
@@ -774,7 +805,7 @@ class RefineCost : public ceres::CostFunction {
   Shared& shared_;
   std::vector<double> u0_;
   std::vector<std::size_t> free_;
-  mutable std::vector<double> last_u_, last_r_;
+  mutable std::vector<double> last_u_, last_r_, jac_u_, jac_;
 };
 
 }  // namespace
@@ -856,16 +887,27 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
     r.index = k;
     r.budget = budget_all / spec.starts + (k + 1 == spec.starts ? budget_all % spec.starts : 0);
   }
-  const int nstarts = spec.starts;
-#pragma omp parallel for schedule(dynamic, 1) if (nstarts > 1)
-  for (int k = 0; k < nstarts; ++k) {
+  auto run_start = [&](int k) {
     StartRun& r = runs[static_cast<std::size_t>(k)];
-    if (r.budget < 1 || g_interrupted) continue;
+    if (r.budget < 1 || g_interrupted) return;
     std::vector<double> u(d);
     // Start 0 at the declared start; further starts at seeded points of the cube.
     for (std::size_t i = 0; i < d; ++i)
       u[i] = k == 0 ? u_start[i] : hash_uniform(spec.seed, static_cast<std::uint64_t>(k * 1000 + static_cast<int>(i)));
     r.run(u);
+  };
+  const int nstarts = spec.starts;
+  if (nstarts == 1) {
+    run_start(0);
+  } else {
+    // One (tied) task per start; each evaluation's scenarios are tasks too, so a thread whose start
+    // has ended helps with the scenarios of another start instead of idling.
+#pragma omp parallel
+#pragma omp single
+    for (int k = 0; k < nstarts; ++k) {
+#pragma omp task firstprivate(k)
+      run_start(k);
+    }
   }
   std::vector<Record> all = first;
   std::string error;
@@ -905,14 +947,9 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
       throw InputError(e.what());
     }
     auto* cost = new RefineCost(spec, shared, all[b].u, free, static_cast<int>(r0.size()));
-    std::vector<double> p(free.size());
-    for (std::size_t j = 0; j < free.size(); ++j) p[j] = all[b].u[free[j]];
+    std::vector<double> p = cost->parameters(all[b].u);
     ceres::Problem problem;
     problem.AddResidualBlock(cost, nullptr, p.data());
-    for (std::size_t j = 0; j < free.size(); ++j) {
-      problem.SetParameterLowerBound(p.data(), static_cast<int>(j), 0.0);
-      problem.SetParameterUpperBound(p.data(), static_cast<int>(j), 1.0);
-    }
     ceres::Solver::Options so;
     so.minimizer_type = ceres::TRUST_REGION;
     so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;

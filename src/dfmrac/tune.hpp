@@ -38,13 +38,16 @@
 // at once (each start with a fixed budget and its own seed); the history is written in start order,
 // so 1 and 2 threads give identical files.
 //
-// Refinement: residuals r = [sqrt(w_s track_weight dt) e_i(t_k); sqrt(w_s udot_weight U_k)] over the
-// recorded samples t_k (run.record_every_s, interval dt) of every scenario, U_k the integral of
-// |du/dt|^2 over the interval ending at t_k, so that |r|^2 is the tracking part of the cost sampled
-// at t_k plus exactly its udot part; TV(u), limit time, divergence and constraints are not in it.
-// The Jacobian by central differences of step fd_step on the unit cube, its columns computed in
-// parallel. Variables with round = "steps" are held fixed. Every point it evaluates is a history row
-// (start = -1); the best-point rule above picks from all rows, so the refinement can only improve.
+// Refinement: residuals r = [sqrt(w_s track_weight dt) e_i(t_k); sqrt(w_s tv_weight TV_k);
+// sqrt(w_s udot_weight U_k); sqrt(w_s limit_weight L_k)] over the recorded samples t_k
+// (run.record_every_s, interval dt) of every scenario, with TV_k, U_k, L_k the total variation of u,
+// the integral of |du/dt|^2 and the time on a limit over the interval ending at t_k: |r|^2 is the
+// cost with its tracking term sampled at the t_k and its control terms exact. Divergence and the
+// constraints are not in it. The cube is mapped by u = (1 + sin p) / 2 (no bound handling needed;
+// a variable on a bound starts fd_step inside); the Jacobian by central differences of step fd_step in p,
+// its columns computed in parallel. Variables with round = "steps" are held fixed. Every point it
+// evaluates is a history row (start = -1); the best-point rule above picks from all rows, so the
+// refinement can only improve the reported best.
 #include <string>
 #include <vector>
 
