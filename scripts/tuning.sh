@@ -7,7 +7,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 out=results/tuning
 mkdir -p "$out"
-for t in via_dfmrac via_mrac gtm_left_wingtip gtm_robust; do
+for t in via_dfmrac via_mrac via_constrained gtm_left_wingtip gtm_robust; do
   build/dfmrac tune "studies/tuning/$t.toml" --out "$out/$t" --no-progress
 done
 # (c) Pareto front: one tuning per TV weight; the best point's (track, TV) from each history.

@@ -30,3 +30,6 @@ add_test(NAME crash_resume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/crash_resume
 
 # The fuzz targets' seed corpus and regressions, replayed (tests/fuzz; scripts/fuzz.sh fuzzes).
 add_subdirectory(fuzz)
+
+# Reproducibility through the command line: repeats and 1 / 2 threads give identical bytes.
+add_test(NAME reproducible_outputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/reproducible.sh $<TARGET_FILE:dfmrac> ${CMAKE_SOURCE_DIR})

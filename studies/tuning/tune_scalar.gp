@@ -10,7 +10,8 @@ set logscale y
 set xlabel "evaluation"
 set ylabel "cost"
 plot dir."/history.csv" using "evaluation":"cost" with points pt 7 ps 0.5 title "evaluated", \
-     '' using "evaluation":(best = (column("cost") < best ? column("cost") : best)) with lines lw 2 title "best so far"
+     '' using "evaluation":(best = (column("feasible") == 1 && column("objective") < best ? column("objective") : best)) \
+        with lines lw 2 title "best feasible so far"
 unset logscale y
 set xlabel "t (s)"
 set ylabel "x, x_m"
