@@ -729,6 +729,11 @@ class RefineCost : public ceres::CostFunction {
     const std::vector<double> u = full(parameters[0]);
     std::vector<double> r;
     if (!point(u, r)) return false;
+    if (r.size() != static_cast<std::size_t>(num_residuals())) {
+      error = "refine: the number of residuals changed from " + std::to_string(num_residuals()) + " to " +
+              std::to_string(r.size()) + " (does a variable change run.step_s, run.duration_s or run.record_every_s?)";
+      return false;
+    }
     std::copy(r.begin(), r.end(), residuals);
     if (!jacobians || !jacobians[0]) return true;
     const std::size_t nf = free_.size();
@@ -765,6 +770,8 @@ class RefineCost : public ceres::CostFunction {
       }
     }
     for (std::size_t k = 0; k < 2 * nf; ++k) {
+      if (errs[k].empty() && rs[k].size() != R)
+        errs[k] = "refine: the number of residuals changed (does a variable change the run's length or sampling?)";
       if (!errs[k].empty()) {
         error = errs[k];
         return false;
@@ -976,6 +983,7 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
        << ", best after refinement " << num(all[pick_best()].ev.objective) << ".";
     res.refine_report = os.str();
     if (g_interrupted) res.stop_reason = "interrupted";
+    else if (shared.elapsed() >= spec.time_limit_s) res.stop_reason = "time limit";
   }
   restore();
 
