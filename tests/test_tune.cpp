@@ -265,6 +265,11 @@ TEST(Tune, BadTuningFilesNameTheProblem) {
   EXPECT_NE(tune_error("[tune]\n" + var + "lower = 1.0\nupper = 2.0\n" + sc + "[[constraint]]\nkind = \"settling_time\"\nmax = 1.0\n")
                 .find("needs the band"),
             std::string::npos);
+  const std::string settle = "[[constraint]]\nkind = \"settling_time\"\nmax = 1.0\n";
+  EXPECT_NE(tune_error("[tune]\n" + var + "lower = 1.0\nupper = 2.0\n" + sc + settle + "band = 0.1\n" + settle +
+                       "states = [1]\nband = 0.2\n")
+                .find("state 1 already has band 0.1 from constraint[0]"),
+            std::string::npos);
   // A variable whose start the scenario rejects (omega1 = 1.5 violates eq. 20).
   EXPECT_NE(tune_error("[tune]\n[[variable]]\nkey = \"law.dfmrac.omega1\"\nlower = 1.2\nupper = 2.0\n" + sc).find("omega1"),
             std::string::npos);

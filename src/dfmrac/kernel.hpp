@@ -142,7 +142,7 @@ class Kernel {
             static_cast<int>(whole_steps(a.delay_s, h, "actuators.channels[" + std::to_string(i) + "].delay_s"));
       }
       steps = p.steps();
-      record_every = p.run.record_every_s > 0.0 ? whole_steps(p.run.record_every_s, h, "run.record_every_s") : 1;
+      record_every = p.record_every_steps();
       tau_steps = tau_d_steps = win_steps = 1;
       scalar_omega1 = false;
       if (kind == Kind::kMrac) gamma = p.law.gamma;
@@ -421,7 +421,7 @@ class Kernel {
     State st(md, p);
     const long K = md.steps;
     const long every = every_step ? 1 : md.record_every;
-    const long rows = K / every + 1 + (K % every ? 1 : 0);
+    const long rows = p.recorded_samples(every);
     SimulationResult res;
     res.t.reserve(static_cast<std::size_t>(rows));
     res.r.resize(rows, md.rd);
@@ -474,7 +474,7 @@ class Kernel {
     const Eigen::VectorXd& band = p.run.settle_band;
     mt.settle_time_s = Eigen::VectorXd::Zero(settle ? md.n : 0);
     const double inv_h = 1.0 / md.h;
-    VecM u_prev = st.u;
+    VecM u_prev = st.u, du = st.u;  // du: the step's change of u (sized once: no allocation per step)
     const long half = (K + 1) / 2;  // grid points k >= K/2 form the last half
     const long tail = static_cast<long>(std::ceil(p.run.tail_start_s / md.h - 1e-9));
     auto tail_metrics = [&](double t) {
@@ -506,7 +506,8 @@ class Kernel {
       if (k + 1 >= half) mt.max_e_last_half = std::max(mt.max_e_last_half, en);
       if (k + 1 >= tail) tail_metrics(t1);
       mt.max_u = std::max(mt.max_u, st.u.cwiseAbs().maxCoeff());
-      const double tv = (st.u - u_prev).cwiseAbs().sum(), du2 = (st.u - u_prev).squaredNorm() * inv_h;
+      du = st.u - u_prev;
+      const double tv = du.cwiseAbs().sum(), du2 = du.squaredNorm() * inv_h;
       mt.tv_u += tv;
       tv_since += tv;
       mt.udot2 += du2;

@@ -65,12 +65,11 @@ Eigen::MatrixXd lyapunov_schur(const Eigen::MatrixXd& A, const Eigen::MatrixXd& 
   auto solve = [&](const Eigen::MatrixXd& rhs) {
     const CMatrix F = -(U.adjoint() * rhs.cast<std::complex<double>>() * U);
     CMatrix Y(n, n);
-    CMatrix M(n, n);
+    CMatrix M = TH;  // T^H + t_jj I: only the diagonal changes from column to column
     for (Eigen::Index j = 0; j < n; ++j) {
       Eigen::VectorXcd f = F.col(j);
       if (j > 0) f.noalias() -= Y.leftCols(j) * T.col(j).head(j);
-      M = TH;
-      M.diagonal().array() += T(j, j);
+      M.diagonal() = TH.diagonal().array() + T(j, j);
       Y.col(j) = M.triangularView<Eigen::Lower>().solve(f);
     }
     Eigen::MatrixXd X = (U * Y * U.adjoint()).real();

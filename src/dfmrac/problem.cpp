@@ -51,6 +51,9 @@ long whole_steps(double seconds, double step_s, const std::string& key) {
 }
 
 long Problem::steps() const { return whole_steps(run.duration_s, run.step_s, "run.duration_s"); }
+long Problem::record_every_steps() const {
+  return run.record_every_s > 0.0 ? whole_steps(run.record_every_s, run.step_s, "run.record_every_s") : 1;
+}
 int Problem::tau_steps() const { return static_cast<int>(whole_steps(law.tau_s, run.step_s, "law.dfmrac.tau_s")); }
 int Problem::tau_d_steps() const {
   return static_cast<int>(whole_steps(law.tau_d_s, run.step_s, "law.input.tau_s"));
@@ -201,8 +204,12 @@ void Problem::validate() {
     throw InputError("run.duration_s = " + num(run.duration_s) + ": need a finite value > 0");
   steps();
   if (damage.on) whole_steps(damage.time_s, run.step_s, "damage.time_s");
-  for (std::size_t i = 0; i < actuators.size(); ++i)
-    whole_steps(actuators[i].delay_s, run.step_s, "actuators.channels[" + std::to_string(i) + "].delay_s");
+  for (std::size_t i = 0; i < actuators.size(); ++i) {
+    const std::string key = "actuators.channels[" + std::to_string(i) + "].delay_s";
+    whole_steps(actuators[i].delay_s, run.step_s, key);
+    if (actuators[i].delay_s > run.duration_s)
+      throw InputError(key + " = " + num(actuators[i].delay_s) + ": need <= run.duration_s = " + num(run.duration_s));
+  }
   if (!(run.divergence_limit > 0.0))
     throw InputError("run.divergence_limit = " + num(run.divergence_limit) + ": need > 0");
   need_nonnegative(run.record_every_s, "run.record_every_s");
@@ -210,11 +217,11 @@ void Problem::validate() {
   if (!(run.tail_start_s <= run.duration_s))
     throw InputError("run.tail_start_s = " + num(run.tail_start_s) + ": need 0 <= tail_start_s <= run.duration_s = " +
                      num(run.duration_s));
-  if (run.record_every_s > 0.0) whole_steps(run.record_every_s, run.step_s, "run.record_every_s");
   {
     // The recorded trajectory must fit in memory: at most 1.25e8 numbers (1 GB).
-    const long K = steps(), every = run.record_every_s > 0.0 ? std::max(1L, whole_steps(run.record_every_s, run.step_s, "run.record_every_s")) : 1;
-    const double rows = static_cast<double>(K / every + 2);
+    const long every = record_every_steps();
+    if (every < 1) throw InputError("run.record_every_s = " + num(run.record_every_s) + ": need 0 or at least run.step_s");
+    const auto rows = static_cast<double>(recorded_samples(every));
     const double cols = static_cast<double>(rd + 2 * n + 2 * m + 2 * basis.size() * m + G.cols() + 2);
     if (rows * cols > 1.25e8) {
       std::ostringstream os;
@@ -224,10 +231,6 @@ void Problem::validate() {
       throw InputError(os.str());
     }
   }
-  for (std::size_t i = 0; i < actuators.size(); ++i)
-    if (actuators[i].delay_s > run.duration_s)
-      throw InputError("actuators.channels[" + std::to_string(i) + "].delay_s = " + num(actuators[i].delay_s) +
-                       ": need <= run.duration_s = " + num(run.duration_s));
   if (run.settle_band.size() == 1 && n > 1) run.settle_band = Eigen::VectorXd::Constant(n, run.settle_band(0));
   if (run.settle_band.size() != 0) {
     need_size(run.settle_band, n, 1, "run.settle_band");

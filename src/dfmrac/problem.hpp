@@ -118,6 +118,10 @@ struct Problem {
   int rdim() const { return static_cast<int>(r.size()); }
   int q() const { return static_cast<int>(G.cols()); }  ///< nominal (virtual) control dimension
   long steps() const;             ///< duration / step, rounded (validated to be whole)
+  long record_every_steps() const;  ///< steps between recorded samples (1: every step)
+  /// Samples a completed run records with `every` steps between them: t = 0, every multiple of
+  /// `every`, and the last grid point.
+  long recorded_samples(long every) const { return steps() / every + 1 + (steps() % every ? 1 : 0); }
   int tau_steps() const;          ///< tau / step
   int tau_d_steps() const;
   int window_steps() const;

@@ -82,6 +82,23 @@ std::vector<int> state_list(const detail::TableReader& r, const std::string& k) 
   return out;
 }
 
+// The band a settling_time constraint sets for a state (its only band if it lists no states, i.e.
+// all of them), or 0 if it does not cover the state.
+double settle_band_of(const TuneConstraint& c, int state) {
+  if (c.states.empty()) return c.band[0];
+  for (std::size_t k = 0; k < c.states.size(); ++k)
+    if (c.states[k] == state) return c.band[c.band.size() == 1 ? 0 : k];
+  return 0.0;
+}
+
+// One past the largest state two constraints list (at least 1, for "all states").
+int max_state(const TuneConstraint& a, const TuneConstraint& b) {
+  int m = 1;
+  for (const auto* c : {&a, &b})
+    for (int i : c->states) m = std::max(m, i + 1);
+  return m;
+}
+
 }  // namespace
 
 TuneSpec load_tune(const std::string& path) { return parse_tune(read_text_file(path), path); }
@@ -187,7 +204,6 @@ TuneSpec parse_tune(const std::string& text, const std::string& path) {
     }
     if (const toml::node* cs = root.get("constraint")) {
       if (!cs->is_array_of_tables()) throw InputError("constraint: need [[constraint]] tables");
-      std::map<int, double> settle_band;  // one band per state across the settling constraints
       for (std::size_t i = 0; i < cs->as_array()->size(); ++i) {
         const std::string key = "constraint[" + std::to_string(i) + "]";
         detail::TableReader c(*(*cs->as_array())[i].as_table(), key, {"kind", "states", "max", "band"});
@@ -211,24 +227,19 @@ TuneSpec parse_tune(const std::string& text, const std::string& path) {
             throw InputError(c.key("band") + ": with no states listed (all states) the band must be one number");
           if (band.size() != 1 && band.size() != static_cast<Eigen::Index>(tc.states.size()))
             throw InputError(c.key("band") + ": need one number or one per listed state (" + std::to_string(tc.states.size()) + ")");
-          if (tc.states.empty()) {  // all states: state -1 in the map stands for "every state"
-            const double b = band(0);
-            if (!(b > 0.0) || !std::isfinite(b)) throw InputError(c.key("band") + " = " + num(b) + ": need a finite value > 0");
-            if (!settle_band.empty() && (settle_band.size() > 1 || settle_band.begin()->second != b))
-              throw InputError(c.key("band") + ": another settling_time constraint already sets a band");
-            settle_band.emplace(-1, b);
-            tc.band.push_back(b);
+          for (Eigen::Index k = 0; k < band.size(); ++k) {
+            if (!(band(k) > 0.0) || !std::isfinite(band(k))) throw InputError(c.key("band") + " = " + num(band(k)) + ": need finite values > 0");
+            tc.band.push_back(band(k));
           }
-          for (std::size_t k = 0; k < tc.states.size(); ++k) {
-            const double b = band(band.size() == 1 ? 0 : static_cast<Eigen::Index>(k));
-            if (settle_band.count(-1)) throw InputError(c.key("band") + ": another settling_time constraint already sets a band for every state");
-            if (!(b > 0.0) || !std::isfinite(b)) throw InputError(c.key("band") + " = " + num(b) + ": need finite values > 0");
-            const auto [it, fresh] = settle_band.emplace(tc.states[k], b);
-            if (!fresh && it->second != b)
-              throw InputError(c.key("band") + ": state " + std::to_string(tc.states[k] + 1) + " already has band " + num(it->second) +
-                               " from another settling_time constraint");
-            tc.band.push_back(b);
-          }
+          // The kernel watches one band per state: another settling constraint on a state must agree.
+          for (std::size_t j = 0; j < spec.constraints.size(); ++j)
+            if (spec.constraints[j].kind == TuneConstraint::Kind::kSettlingTime)
+              for (int state = 0; state < max_state(tc, spec.constraints[j]); ++state) {
+                const double a = settle_band_of(tc, state), b = settle_band_of(spec.constraints[j], state);
+                if (a > 0.0 && b > 0.0 && a != b)
+                  throw InputError(c.key("band") + ": state " + std::to_string(state + 1) + " already has band " + num(b) +
+                                   " from constraint[" + std::to_string(j) + "]");
+              }
         }
         spec.constraints.push_back(tc);
       }
@@ -316,9 +327,7 @@ double scenario_weight(const TuneSpec& spec, std::size_t s) {
 // with the divergence limit, so that a step into divergence is a large, not a shorter, residual.
 void scenario_residuals(const TuneSpec& spec, std::size_t s, const Problem& p, const SimulationResult& r,
                         std::vector<double>& out) {
-  const long every = p.run.record_every_s > 0.0 ? std::lround(p.run.record_every_s / p.run.step_s) : 1;
-  const long K = p.steps();
-  const long rows = 1 + K / every + (K % every != 0 ? 1 : 0);
+  const long every = p.record_every_steps(), rows = p.recorded_samples(every);
   const double dt = static_cast<double>(every) * p.run.step_s, w = scenario_weight(spec, s);
   const double ct = std::sqrt(w * spec.cost.track_weight * dt);
   std::vector<int> states = spec.cost.states;
@@ -362,7 +371,7 @@ TuneEvaluation evaluate_tune(const TuneSpec& spec, const std::vector<double>& x,
         if (c.kind == TuneConstraint::Kind::kSettlingTime) {
           if (p.run.settle_band.size() != p.n()) p.run.settle_band = Eigen::VectorXd::Constant(p.n(), 1e300);
           if (c.states.empty()) p.run.settle_band.setConstant(c.band[0]);
-          for (std::size_t i = 0; i < c.states.size(); ++i) p.run.settle_band(c.states[i]) = c.band[i];
+          for (int i : c.states) p.run.settle_band(i) = settle_band_of(c, i);
         }
       const SimulationResult r = simulate(p);
       const Metrics& m = r.metrics;
@@ -728,29 +737,22 @@ class RefineCost : public ceres::CostFunction {
     if (g_interrupted || !error.empty() || shared_.elapsed() >= spec_.time_limit_s) return false;
     const std::vector<double> u = full(parameters[0]);
     std::vector<double> r;
-    if (!point(u, r)) return false;
-    if (r.size() != static_cast<std::size_t>(num_residuals())) {
-      error = "refine: the number of residuals changed from " + std::to_string(num_residuals()) + " to " +
-              std::to_string(r.size()) + " (does a variable change run.step_s, run.duration_s or run.record_every_s?)";
-      return false;
+    if (u == last_u_) {  // Ceres asks for an accepted point again, with the Jacobian
+      r = last_r_;
+    } else {
+      Record rec;
+      error = simulate_point(u, rec, r);
+      if (!error.empty()) return false;
+      shared_.log(rec);
+      records.push_back(rec);
+      last_u_ = u;
+      last_r_ = r;
     }
     std::copy(r.begin(), r.end(), residuals);
     if (!jacobians || !jacobians[0]) return true;
-    const std::size_t nf = free_.size();
-    const auto R = static_cast<std::size_t>(num_residuals());
-    if (u == jac_u_) {  // Ceres asks again after a step that bounds projected back to the same point
-      std::copy(jac_.begin(), jac_.end(), jacobians[0]);
-      return true;
-    }
-    // Central differences in p (always inside the cube).
-    std::vector<std::vector<double>> pts(2 * nf);
+    // Central differences in p (both sides always inside the cube), the 2 nf points in parallel.
+    const std::size_t nf = free_.size(), R = r.size();
     const double h = spec_.refine.fd_step;
-    for (std::size_t j = 0; j < nf; ++j)
-      for (int side = 0; side < 2; ++side) {
-        std::vector<double> pj(parameters[0], parameters[0] + nf);
-        pj[j] += side == 0 ? h : -h;
-        pts[2 * j + static_cast<std::size_t>(side)] = full(pj.data());
-      }
     std::vector<std::vector<double>> rs(2 * nf);
     std::vector<Record> recs(2 * nf);
     std::vector<std::string> errs(2 * nf);
@@ -758,53 +760,36 @@ class RefineCost : public ceres::CostFunction {
 #pragma omp parallel for schedule(dynamic, 1)
     for (int k = 0; k < npts; ++k) {
       const auto kk = static_cast<std::size_t>(k);
-      if (pts[kk] == u) {
-        rs[kk] = r;
-        continue;
-      }
-      try {
-        recs[kk] = Record{-1, pts[kk], to_physical(spec_, pts[kk]), {}};
-        recs[kk].ev = evaluate_tune(spec_, recs[kk].x, &rs[kk]);
-      } catch (const std::exception& e) {
-        errs[kk] = e.what();
-      }
+      std::vector<double> pk(parameters[0], parameters[0] + nf);
+      pk[kk / 2] += kk % 2 == 0 ? h : -h;
+      errs[kk] = simulate_point(full(pk.data()), recs[kk], rs[kk]);
     }
     for (std::size_t k = 0; k < 2 * nf; ++k) {
-      if (errs[k].empty() && rs[k].size() != R)
-        errs[k] = "refine: the number of residuals changed (does a variable change the run's length or sampling?)";
       if (!errs[k].empty()) {
         error = errs[k];
         return false;
       }
-      if (pts[k] == u) continue;
       shared_.log(recs[k]);
       records.push_back(recs[k]);
     }
     for (std::size_t j = 0; j < nf; ++j)
       for (std::size_t q = 0; q < R; ++q) jacobians[0][q * nf + j] = (rs[2 * j][q] - rs[2 * j + 1][q]) / (2.0 * h);
-    jac_u_ = u;
-    jac_.assign(jacobians[0], jacobians[0] + R * nf);
     return true;
   }
 
-  // The residuals at u, simulated once: Ceres asks for the same point again with the Jacobian.
-  bool point(const std::vector<double>& u, std::vector<double>& r) const {
-    if (u == last_u_) {
-      r = last_r_;
-      return true;
-    }
+  // Simulates the point u into a history record and its residuals; returns an error message, empty
+  // if none (it runs inside the parallel loop, so it must not throw).
+  std::string simulate_point(const std::vector<double>& u, Record& rec, std::vector<double>& r) const {
     try {
-      Record rec{-1, u, to_physical(spec_, u), {}};
+      rec = Record{-1, u, to_physical(spec_, u), {}};
       rec.ev = evaluate_tune(spec_, rec.x, &r);
-      shared_.log(rec);
-      records.push_back(rec);
     } catch (const std::exception& e) {
-      error = e.what();
-      return false;
+      return e.what();
     }
-    last_u_ = u;
-    last_r_ = r;
-    return true;
+    if (r.size() != static_cast<std::size_t>(num_residuals()))
+      return "refine: the number of residuals changed from " + std::to_string(num_residuals()) + " to " + std::to_string(r.size()) +
+             " (does a variable change run.step_s, run.duration_s or run.record_every_s?)";
+    return "";
   }
 
  private:
@@ -812,7 +797,7 @@ class RefineCost : public ceres::CostFunction {
   Shared& shared_;
   std::vector<double> u0_;
   std::vector<std::size_t> free_;
-  mutable std::vector<double> last_u_, last_r_, jac_u_, jac_;
+  mutable std::vector<double> last_u_, last_r_;
 };
 
 }  // namespace
