@@ -51,6 +51,7 @@ expect 2 "min < max" "$(o)" -- simulate "$sc" --set 'actuators={channels=[{min=1
 expect 2 "need 0 < tau_s <= run.duration_s" "$(o)" -- simulate "$sc" --set law.dfmrac.tau_s=1e7 --out "$(o)"
 expect 2 "need at most 1e9" "$(o)" -- simulate "$sc" --set run.duration_s=1e12 --out "$(o)"
 expect 2 "1 GB" "$(o)" -- simulate "$sc" --set run.duration_s=1e5 --set run.record_every_s=0.0 --out "$(o)"
+expect 2 "need 0 or at least run.step_s" "$(o)" -- simulate "$sc" --set run.record_every_s=1e-13 --out "$(o)"
 expect 2 "run.settle_band[0] = -1" "$(o)" -- simulate "$sc" --set run.settle_band=-1.0 --out "$(o)"
 # Found by fuzzing: an allocation G with too few rows reached the LQR design (B G) unchecked.
 expect 2 "allocation.G is 2 x 3" "$(o)" -- simulate "$src/studies/gtm/gtm_left_wingtip.toml" --set 'allocation.G=[[1.0,0.0,0.0],[0.0,1.0,0.0]]' --out "$(o)"
