@@ -60,6 +60,8 @@ add_library(dfmrac_lib
   src/dfmrac/fit.cpp
   src/dfmrac/margin.cpp
   src/dfmrac/tune.cpp
+  src/dfmrac/fingerprint.cpp
+  src/dfmrac/interrupt.cpp
 )
 target_include_directories(dfmrac_lib PUBLIC src ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(dfmrac_lib PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX NLopt::nlopt Ceres::ceres

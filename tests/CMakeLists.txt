@@ -33,3 +33,6 @@ add_subdirectory(fuzz)
 
 # Reproducibility through the command line: repeats and 1 / 2 threads give identical bytes.
 add_test(NAME reproducible_outputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/reproducible.sh $<TARGET_FILE:dfmrac> ${CMAKE_SOURCE_DIR})
+
+# Trustworthy outputs (issue 10): claims, plot step without a shell, CSV, interrupts, resumes.
+add_test(NAME trust_outputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/trust_outputs.sh $<TARGET_FILE:dfmrac> ${CMAKE_SOURCE_DIR})

@@ -126,5 +126,94 @@ expect 2 "simulat" "" -- simulat "$sc"
 expect 2 "--threads" "" -- study "$work/x.toml" --threads abc
 expect 2 "--gamma1 and --alpha" "" -- bounds "$sc" --gamma1 0.5
 
+# --- issue 10: bound arguments, threads, hostile files, narrowing, indices, grids ---------------------
+expect 2 "--gamma1, --alpha: (gamma1, alpha) = (-0.5, -1.2)" "" -- bounds "$sc" --gamma1 -0.5 --alpha -1.2
+expect 2 "--gamma1 = nan" "" -- bounds "$sc" --gamma1 nan --alpha 1.2
+expect 2 "--r-star = inf" "" -- bounds "$sc" --r-star inf
+expect 2 "--r-star = -1" "" -- bounds "$sc" --r-star -1
+expect 2 "--r-star = 0" "" -- bounds "$sc" --r-star 0
+expect 2 "--threads: Value 100000 not in range 1 to 1024" "" -- study "$work/x.toml" --threads 100000
+expect 2 "--threads: Value 0 not in range" "" -- batch "$work/x.toml" --threads 0
+expect 2 "--threads: Value 33000 not in range" "" -- tune "$work/x.toml" --threads 33000
+expect 2 "--threads" "" -- margin "$work/x.toml" --threads -1
+expect 2 "--threads: Value 1025" "" -- study "$work/x.toml" --threads 1025
+expect 2 "not a regular file" "$(o)" -- simulate /dev/zero --out "$(o)"
+mkdir -p "$work/adir"
+expect 2 "is a directory" "$(o)" -- simulate "$work/adir" --out "$(o)"
+mkfifo "$work/fifo.toml"
+expect 2 "not a regular file" "$(o)" -- simulate "$work/fifo.toml" --out "$(o)"
+expect 2 "plant.A.file = \"/dev/urandom\": cannot read it: not a regular file" "$(o)" -- simulate "$sc" --set 'plant.A={file="/dev/urandom"}' --out "$(o)"
+expect 2 "is a directory" "$(o).csv" -- study "$work/adir" --out "$(o).csv"
+expect 2 "not a regular file" "$(o)" -- tune /dev/zero --out "$(o)"
+expect 2 "uncertainty.states[0] = 4294967297" "$(o)" -- simulate "$sc" --set 'uncertainty.states=[4294967297]' --out "$(o)"
+gtm=$src/studies/gtm/gtm_left_wingtip.toml
+expect 2 "plant.integrators[1] = 1: listed twice" "$(o)" -- simulate "$gtm" --set 'plant.integrators=[1, 1]' --out "$(o)"
+expect 2 "listed twice" "$(o)" -- simulate "$gtm" --set 'plant.keep_states=[1, 2, 2]' --out "$(o)"
+expect 2 "nominal.lqr.states[0] = 0" "$(o)" -- simulate "$gtm" --set 'nominal.lqr.states=[0]' --out "$(o)"
+expect 2 "index '-1'" "$(o)" -- simulate "$sc" --set 'plant.A[-1]=[1.0]' --out "$(o)"
+expect 2 "index '+0'" "$(o)" -- simulate "$sc" --set 'reference.signals[+0].period_s=1.0' --out "$(o)"
+expect 2 "hold_s = 1e-300" "$(o)" -- simulate "$sc" --set 'uncertainty.signal={kind="noise", amplitude=1.0, hold_s=1e-300}' --out "$(o)"
+expect 2 "damage.time_s = 100" "$(o)" -- simulate "$gtm" --set damage.time_s=100.0 --out "$(o)"
+expect 2 "law.mrac.w_hat0 is 1 x 8" "$(o)" -- simulate "$src/studies/scenarios/vi_b.toml" --set law.kind=mrac --set 'law.mrac={gamma=1.0, w_hat0=[[1.0,1.0,1.0,1.0,1.0,1.0,1.0,1.0]]}' --out "$(o)"
+expect 2 "more than 1000000000 points" "$(o).csv" -- study "$(study '[[axis]]
+name = "gamma2"
+from = 1.0
+to = 10.0
+count = 3
+[[axis]]
+name = "tau_s"
+from = 0.001
+to = 0.01
+count = 100000000
+[[axis]]
+name = "omega1"
+from = 0.1
+to = 0.2
+count = 100000000')" --out "$(o).csv"
+expect 2 "study.name = \"../../x\"" "$(o).csv" -- study "$(study 'name = "../../x"
+[[axis]]
+name = "gamma2"
+values = [1.0]')" --out "$(o).csv"
+simstudy() { printf '[study]\nkind = "simulation"\nscenario = "%s"\n%s\n' "$sc" "$1" >"$work/simstudy$n.toml"; echo "$work/simstudy$n.toml"; }
+expect 2 "unknown key 'law.dfmrac.gama2'" "$(o).csv" -- study "$(simstudy '[[axis]]
+name = "law.dfmrac.gama2"
+values = [1.0]')" --out "$(o).csv"
+expect 2 "worst_case.evaluations = 4294967306" "$(o).csv" -- study "$(simstudy '[[axis]]
+name = "gamma2"
+values = [100.0]
+[worst_case]
+evaluations = 4294967306')" --out "$(o).csv"
+printf '[tune]\nevaluations = 3\n[[variable]]\nkey = "law.dfmrac.gamma2"\nlower = 100.0\nupper = 300.0\n[[scenario]]\nfile = "%s"\nweight = inf\n' "$sc" >"$work/tune_inf.toml"
+expect 2 "scenario[0].weight = inf" "$(o)" -- tune "$work/tune_inf.toml" --out "$(o)"
+printf '[batch]\nstates = [5]\n[[run]]\nname = "a"\nscenario = "%s"\n' "$sc" >"$work/batch_states.toml"
+expect 2 "batch.states: state 5 is beyond run 'a'" "$(o)" -- batch "$work/batch_states.toml" --out "$(o)"
+printf '[batch]\nplot = "missing.gp"\n[[run]]\nname = "a"\nscenario = "%s"\n' "$sc" >"$work/batch_plot.toml"
+expect 3 "missing.gp': not a readable file" "$(o)" -- batch "$work/batch_plot.toml" --out "$(o)"
+printf '[[run]]\nname = "a"\nscenario = "%s"\n' "$sc" >"$work/batch_ok.toml"
+expect 2 "batch.states[0] = 4294967297" "$(o)" -- batch "$(printf '[batch]\nstates = [4294967297]\n[[run]]\nname = "a"\nscenario = "%s"\n' "$sc" >"$work/b64.toml"; echo "$work/b64.toml")" --out "$(o)"
+
+# --- issue 10: outputs that cannot be turned against the user; resumes tied to their inputs ---------
+okstudy=$(study '[[axis]]
+name = "gamma2"
+values = [1.0, 2.0]')
+ln -s "$work/victim" "$work/sym.csv.partial"
+expect 3 "is a symlink" "" -- study "$okstudy" --out "$work/sym.csv"
+[ -e "$work/victim" ] && { echo "FAIL: the symlink's target was created"; fail=1; }
+mkdir -p "$work/tsym"; ln -s "$work/victim2" "$work/tsym/history.csv.partial"
+sed 's/^weight = inf$//' "$work/tune_inf.toml" >"$work/tune_ok.toml"
+expect 3 "is a symlink" "" -- tune "$work/tune_ok.toml" --out "$work/tsym"
+expect 3 "exists and is not a regular file" "" -- study "$okstudy" --out /dev/null
+mkdir -p "$work/isdir.csv"
+expect 3 "exists and is a folder" "" -- study "$okstudy" --out "$work/isdir.csv"
+printf '#dfmrac-fingerprint {"the study file":"0000000000000000"}\nindex\n' >"$work/stale.csv.partial"
+expect 2 "the study file changed since it was started" "$work/stale.csv" -- study "$okstudy" --out "$work/stale.csv" --resume
+printf 'index,gamma2\n0,1\n' >"$work/old.csv.partial"
+expect 2 "its first line is not a dfmrac fingerprint" "$work/old.csv" -- study "$okstudy" --out "$work/old.csv" --resume
+mkdir -p "$work/locked"
+flock "$work/locked" sleep 20 & lockpid=$!
+sleep 0.3
+expect 3 "in use by another dfmrac run" "" -- simulate "$sc" --out "$work/locked"
+kill $lockpid 2>/dev/null; wait $lockpid 2>/dev/null
+
 if [ $fail = 0 ]; then echo "bad_inputs: $n cases passed"; fi
 exit $fail

@@ -22,9 +22,19 @@ std::string slurp(const std::string& path) {
   return std::string((std::istreambuf_iterator<char>(is)), std::istreambuf_iterator<char>());
 }
 
-std::string tmp(const std::string& tag) {
-  return (fs::temp_directory_path() / ("dfmrac_study_" + tag + "_" + std::to_string(::getpid()) + ".csv")).string();
-}
+// Every output of these tests goes into one folder of their own, removed when the program ends
+// (a study writes X.csv and X.csv.json beside it).
+struct TestFolder {
+  fs::path dir = fs::temp_directory_path() / ("dfmrac_study_tests_" + std::to_string(::getpid()));
+  TestFolder() { fs::create_directories(dir); }
+  ~TestFolder() {
+    std::error_code ec;
+    fs::remove_all(dir, ec);
+  }
+};
+const TestFolder g_folder;
+
+std::string tmp(const std::string& tag) { return (g_folder.dir / (tag + ".csv")).string(); }
 
 StudyRunOptions quiet(int threads) {
   StudyRunOptions o;
@@ -79,7 +89,11 @@ TEST(Study, InterruptedRunResumesToTheSameFile) {
   std::size_t pos = 0;
   for (int i = 0; i < 41; ++i) pos = text.find('\n', pos) + 1;
   const std::size_t half = pos + (text.find('\n', pos) - pos) / 2;
-  std::ofstream(cut + ".partial", std::ios::binary) << text.substr(0, half);
+  // As the stream holds them: the fingerprint line, the header, checked rows, the 41st cut.
+  std::string stream = stream_head(study_fingerprint(spec)) + text.substr(0, text.find('\n') + 1);
+  for (std::size_t p = text.find('\n') + 1; p < pos; p = text.find('\n', p) + 1)
+    stream += checked_row(text.substr(p, text.find('\n', p) - p + 1));
+  std::ofstream(cut + ".partial", std::ios::binary) << stream << text.substr(pos, half - pos);
   StudyRunOptions o = quiet(2);
   o.resume = true;
   EXPECT_EQ(run_study(spec, cut, o), spec.points() - 40);

@@ -115,7 +115,12 @@ TEST(Tune, AnInterruptedRunResumesToTheSameResult) {
   std::size_t pos = 0;
   for (int i = 0; i < 13; ++i) pos = h.find('\n', pos) + 1;
   fs::create_directories(d / "cut");
-  std::ofstream(d / "cut" / "history.csv.partial", std::ios::binary) << h.substr(0, pos + (h.find('\n', pos) - pos) / 2);
+  // As the stream holds them: the fingerprint line, the header, checked rows; the 13th cut.
+  std::string stream = stream_head(tune_fingerprint(spec)) + h.substr(0, h.find('\n') + 1);
+  for (std::size_t p = h.find('\n') + 1; p < pos; p = h.find('\n', p) + 1)
+    stream += checked_row(h.substr(p, h.find('\n', p) - p + 1));
+  const std::string row13 = checked_row(h.substr(pos, h.find('\n', pos) - pos + 1));
+  std::ofstream(d / "cut" / "history.csv.partial", std::ios::binary) << stream << row13.substr(0, row13.size() / 2);
   TuneRunOptions o = quiet();
   o.resume = true;
   const TuneResult resumed = run_tune(spec, (d / "cut").string(), o);
@@ -221,8 +226,8 @@ TEST(Tune, ParallelStartsAndRefinementGiveIdenticalHistoriesOnOneAndTwoThreads) 
   std::vector<std::string> rows;
   std::size_t pos = h.find('\n') + 1;
   for (std::size_t next; (next = h.find('\n', pos)) != std::string::npos; pos = next + 1) rows.push_back(h.substr(pos, next - pos + 1));
-  std::string shuffled = h.substr(0, h.find('\n') + 1);
-  for (std::size_t i = rows.size() / 2; i-- > 0;) shuffled += rows[i];  // the first half, reversed
+  std::string shuffled = stream_head(tune_fingerprint(spec)) + h.substr(0, h.find('\n') + 1);
+  for (std::size_t i = rows.size() / 2; i-- > 0;) shuffled += checked_row(rows[i]);  // the first half, reversed
   fs::create_directories(d / "cut");
   std::ofstream(d / "cut" / "history.csv.partial", std::ios::binary) << shuffled;
   TuneRunOptions o = quiet(2);

@@ -1,7 +1,9 @@
 // dfmrac: the command-line front end. Thin: parse arguments, call the library, map outcomes
 // to exit codes (see README, "Exit codes"):
-//   0 success, 1 internal error, 2 bad input, 3 output could not be written, 4 diverged run.
+//   0 success, 1 internal error, 2 bad input, 3 output could not be written, 4 diverged run,
+//   130 interrupted (Ctrl-C / SIGTERM; a study or tuning run resumes with --resume).
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <string>
@@ -14,6 +16,7 @@
 #include "dfmrac/linalg.hpp"
 #include "dfmrac/margin.hpp"
 #include "dfmrac/error.hpp"
+#include "dfmrac/interrupt.hpp"
 #include "dfmrac/io.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
@@ -23,7 +26,7 @@
 
 namespace {
 
-constexpr int kExitInternal = 1, kExitInput = 2, kExitIo = 3, kExitDiverged = 4;
+constexpr int kExitInternal = 1, kExitInput = 2, kExitIo = 3, kExitDiverged = 4, kExitInterrupted = 130;
 
 std::string joined_command_line(int argc, char** argv) {
   std::string s;
@@ -33,12 +36,17 @@ std::string joined_command_line(int argc, char** argv) {
 
 int cmd_simulate(const std::string& scenario, const std::vector<std::string>& sets, const std::string& out) {
   const dfmrac::Problem p = dfmrac::load_scenario(scenario, sets);
+  dfmrac::ensure_writable_dir(out);
+  const dfmrac::OutputLock lock(out);  // a second run on the same folder fails now, not after its work
+  for (const char* f : {"trajectory.csv", "summary.json"}) dfmrac::check_output_file(out + "/" + f);
   const dfmrac::SimulationResult res = dfmrac::simulate(p);
   dfmrac::write_simulation(out, p, res, scenario, sets);
   const auto& m = res.metrics;
-  std::printf("%s: %s, %ld steps to t = %.6g s; max|e| = %.4g, RMS e = %.4g, max|e| last half = %.4g, max|u| = %.4g\n",
+  char last_half[32] = "not reached";
+  if (!std::isnan(m.max_e_last_half)) std::snprintf(last_half, sizeof last_half, "%.4g", m.max_e_last_half);
+  std::printf("%s: %s, %ld steps to t = %.6g s; max|e| = %.4g, RMS e = %.4g, max|e| last half = %s, max|u| = %.4g\n",
               p.name.empty() ? scenario.c_str() : p.name.c_str(), dfmrac::SimulationResult::status_name(res.status),
-              res.steps, res.t_end, m.max_e, m.rms_e, m.max_e_last_half, m.max_u);
+              res.steps, res.t_end, m.max_e, m.rms_e, last_half, m.max_u);
   std::printf("wrote %s/trajectory.csv and %s/summary.json\n", out.c_str(), out.c_str());
   if (!res.completed()) {
     std::fprintf(stderr, "dfmrac: %s\n", res.message.c_str());
@@ -59,8 +67,20 @@ int cmd_batch(const std::string& file, const std::vector<std::string>& sets, con
 
 struct BoundsArgs {
   double gamma1 = 0.0, alpha = 0.0, r_star = 0.0;
+  bool given_point = false, given_r_star = false;  // set from the options' counts
   bool json = false;
 };
+
+std::string g(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+
+// A number given on the command line must be finite; `rule` says what is allowed.
+void need_finite(const char* option, double v, const char* rule) {
+  if (!std::isfinite(v)) throw dfmrac::InputError(std::string(option) + " = " + g(v) + ": need a finite number " + rule);
+}
 
 int cmd_bounds(const std::string& scenario, const std::vector<std::string>& sets, const BoundsArgs& a) {
   using dfmrac::InputError;
@@ -73,7 +93,14 @@ int cmd_bounds(const std::string& scenario, const std::vector<std::string>& sets
   dfmrac::BoundsDesign d;
   std::string why;
   if (!dfmrac::theorem1_design(p, d, why)) throw InputError(scenario + ": the bounds do not apply: " + why);
-  if ((a.gamma1 > 0.0) != (a.alpha > 0.0)) throw InputError("--gamma1 and --alpha: give both or neither");
+  if (a.given_point) {
+    need_finite("--gamma1", a.gamma1, "in (lambda_max(omega1' omega1), 1)");
+    need_finite("--alpha", a.alpha, "in (1, 1/gamma1)");
+  }
+  if (a.given_r_star) {
+    need_finite("--r-star", a.r_star, "> 0");
+    if (!(a.r_star > 0.0)) throw InputError("--r-star = " + g(a.r_star) + ": need a radius > 0");
+  }
 
   dfmrac::BoundObjective by_r;
   by_r.w_psi1 = 0.0;
@@ -84,13 +111,22 @@ int cmd_bounds(const std::string& scenario, const std::vector<std::string>& sets
   const dfmrac::TightestBound t1 = dfmrac::tightest_bound(d, dfmrac::BoundObjective{});
   const dfmrac::TightestBound t2 = dfmrac::tightest_bound(d, by_psi2);
   const dfmrac::TightestBound tr = dfmrac::tightest_bound(d, by_r);
-  const dfmrac::Theorem1Bounds b = a.gamma1 > 0.0 ? dfmrac::theorem1_bounds(d, a.gamma1, a.alpha) : tr.at;
+  dfmrac::Theorem1Bounds b = tr.at;
+  if (a.given_point) {
+    try {
+      b = dfmrac::theorem1_bounds(d, a.gamma1, a.alpha);
+    } catch (const InputError& e) {
+      throw InputError(std::string("--gamma1, --alpha: ") + e.what());
+    }
+  }
   const dfmrac::RigorousBound rb = dfmrac::rigorous_bound(d);
   const double w_star = dfmrac::weight_bound(p);
 
   nlohmann::ordered_json j;
   j["scenario"] = scenario;
-  j["analysis_point"] = a.gamma1 > 0.0 ? "given" : "argmin r";
+  j["theorem"] = "Theorem 1 and Corollaries 1-2 (docs/theory.md, sections 2-4)";
+  j["law_row"] = dfmrac::BoundReport::kLawRow;
+  j["analysis_point"] = a.given_point ? "given" : "argmin r";
   j["gamma1"] = b.gamma1;
   j["alpha"] = b.alpha;
   j["mu"] = b.mu;
@@ -124,7 +160,7 @@ int cmd_bounds(const std::string& scenario, const std::vector<std::string>& sets
     return nlohmann::ordered_json{{"value", t.value}, {"gamma1", t.at.gamma1}, {"alpha", t.at.alpha}, {"evaluations", t.evaluations}};
   };
   j["tightest"] = {{"psi1", tight(t1)}, {"psi2", tight(t2)}, {"r", tight(tr)}};
-  if (a.r_star > 0.0) {
+  if (a.given_r_star) {
     const dfmrac::Remark5 r5 = dfmrac::remark5(d, b, a.r_star);
     j["remark5"] = {{"r_star", a.r_star},
                     {"r_star_min_printed", r5.r_star_min_printed},
@@ -132,7 +168,9 @@ int cmd_bounds(const std::string& scenario, const std::vector<std::string>& sets
                     {"beta_lower_printed", r5.beta_lower_printed},
                     {"gamma2_upper_printed", r5.gamma2_upper_printed},
                     {"beta_at_most_lambda_min_p", r5.beta_at_most_lambda_min_p},
-                    {"satisfied", a.r_star > r5.r_star_min_sufficient}};
+                    {"r", r5.r},
+                    {"satisfied", r5.satisfied},
+                    {"condition", "r_star > r"}};
   }
   if (theorem3) {
     const double s_star = mod == dfmrac::LawOptions::Modification::kSigma ? 1.0 : p.basis.jacobian_bound();
@@ -148,7 +186,7 @@ int cmd_bounds(const std::string& scenario, const std::vector<std::string>& sets
     return 0;
   }
   std::printf("bounds for %s at (gamma1, alpha) = (%.6g, %.6g) [%s]\n", scenario.c_str(), b.gamma1, b.alpha,
-              a.gamma1 > 0.0 ? "given" : "argmin r");
+              a.given_point ? "given" : "argmin r");
   std::printf("  delta* = %.6g (w* = %.6g), gamma2 = %.6g, tau = %.6g s\n", d.delta_star, w_star, d.gamma2, d.tau_s);
   std::printf("  Psi1 = %.6g   Psi2 = %.6g   Psi3 = %.6g   r = %.6g (without tau: %.6g)\n", b.psi1, b.psi2, b.psi3, b.r,
               b.r_printed);
@@ -166,8 +204,9 @@ int cmd_bounds(const std::string& scenario, const std::vector<std::string>& sets
 
 int main(int argc, char** argv) {
   CLI::App app{"dfmrac: derivative-free model reference adaptive control toolkit (Yucelen & Calise 2011)"};
-  app.set_version_flag("--version", std::string(dfmrac::kVersion) + " (" + dfmrac::kGitCommit + ")");
+  app.set_version_flag("-V,--version", std::string(dfmrac::kVersion) + " (" + dfmrac::kGitCommit + ")");
   app.require_subcommand(1);
+  const CLI::Range kThreads(1, 1024);
 
   std::string scenario, out = "out", batch_file;
   std::vector<std::string> sets;
@@ -182,14 +221,14 @@ int main(int argc, char** argv) {
   bat->add_option("file", batch_file, "Batch file (TOML)")->required();
   bat->add_option("--set", sets, "Override a key in every run's scenario (repeatable)");
   bat->add_option("--out", out, "Output folder (created if missing)")->capture_default_str();
-  bat->add_option("--threads", threads, "OpenMP threads (default: OMP_NUM_THREADS or all cores)");
+  bat->add_option("--threads", threads, "OpenMP threads, 1..1024 (default: OMP_NUM_THREADS or all cores)")->check(kThreads);
 
   std::string study_file, study_out;
   dfmrac::StudyRunOptions sopt;
   CLI::App* stu = app.add_subcommand("study", "Evaluate a sweep study over a grid, in parallel, streamed to CSV");
   stu->add_option("file", study_file, "Study file (TOML)")->required();
   stu->add_option("--out", study_out, "CSV to write (default: out/<study name>.csv)");
-  stu->add_option("--threads", sopt.threads, "OpenMP threads (default: OMP_NUM_THREADS or all cores)");
+  stu->add_option("--threads", sopt.threads, "OpenMP threads, 1..1024 (default: OMP_NUM_THREADS or all cores)")->check(kThreads);
   stu->add_flag("--resume", sopt.resume, "Continue an interrupted run from its .partial file");
   bool no_progress = false;
   stu->add_flag("--no-progress", no_progress, "Do not print progress on stderr");
@@ -198,14 +237,14 @@ int main(int argc, char** argv) {
   CLI::App* mar = app.add_subcommand("margin", "Delay margins by simulation (bisection per channel), in parallel");
   mar->add_option("file", margin_file, "Margin study file (TOML)")->required();
   mar->add_option("--out", out, "Output folder (margins.csv, margins.md)")->capture_default_str();
-  mar->add_option("--threads", threads, "OpenMP threads");
+  mar->add_option("--threads", threads, "OpenMP threads, 1..1024")->check(kThreads);
 
   std::string tune_file;
   dfmrac::TuneRunOptions topt;
   CLI::App* tun = app.add_subcommand("tune", "Search gains with NLopt against the simulated tracking cost");
   tun->add_option("file", tune_file, "Tuning file (TOML)")->required();
   tun->add_option("--out", out, "Output folder (best.toml, history.csv, report.md, plots)")->capture_default_str();
-  tun->add_option("--threads", topt.threads, "OpenMP threads (inside each cost evaluation)");
+  tun->add_option("--threads", topt.threads, "OpenMP threads (inside each cost evaluation), 1..1024")->check(kThreads);
   tun->add_flag("--resume", topt.resume, "Replay OUT/history.csv(.partial) and continue");
   tun->add_flag("--no-progress", no_progress, "Do not print progress on stderr");
 
@@ -213,11 +252,18 @@ int main(int argc, char** argv) {
   CLI::App* bnd = app.add_subcommand("bounds", "Theorem 1 / Corollary 1-2 bounds of a DF-MRAC scenario, and the tightest ones");
   bnd->add_option("scenario", scenario, "Scenario file (TOML)")->required();
   bnd->add_option("--set", sets, "Override a scenario key (repeatable)");
-  bnd->add_option("--gamma1", bargs.gamma1, "Analysis parameter gamma1 in (lambda_max(omega1'omega1), 1); default: argmin r");
-  bnd->add_option("--alpha", bargs.alpha, "Analysis parameter alpha in (1, 1/gamma1)");
-  bnd->add_option("--r-star", bargs.r_star, "Radius of the largest ball in D_q, for the Remark 5 conditions");
+  CLI::Option* opt_gamma1 =
+      bnd->add_option("--gamma1", bargs.gamma1, "Analysis parameter gamma1 in (lambda_max(omega1'omega1), 1); default: argmin r");
+  CLI::Option* opt_alpha = bnd->add_option("--alpha", bargs.alpha, "Analysis parameter alpha in (1, 1/gamma1)");
+  CLI::Option* opt_r_star =
+      bnd->add_option("--r-star", bargs.r_star, "Radius of the largest ball in D_q, for the Remark 5 conditions");
   bnd->add_flag("--json", bargs.json, "Print JSON instead of the table");
 
+  dfmrac::install_interrupt_handlers();
+  if (argc == 2 && (std::string(argv[1]) == "-V" || std::string(argv[1]) == "--version")) {
+    std::printf("dfmrac %s (%s)\n", dfmrac::kVersion, dfmrac::kGitCommit);
+    return 0;
+  }
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;
     std::string names;
@@ -243,6 +289,12 @@ int main(int argc, char** argv) {
   }
 
   sopt.progress = topt.progress = !no_progress;
+  if (opt_gamma1->count() != opt_alpha->count()) {
+    std::fprintf(stderr, "dfmrac: --gamma1 and --alpha: give both or neither\n");
+    return kExitInput;
+  }
+  bargs.given_point = opt_gamma1->count() > 0;
+  bargs.given_r_star = opt_r_star->count() > 0;
   try {
     if (*sim) return cmd_simulate(scenario, sets, out);
     if (*bnd) return cmd_bounds(scenario, sets, bargs);
@@ -251,6 +303,11 @@ int main(int argc, char** argv) {
       const dfmrac::TuneResult r = dfmrac::run_tune(ts, out, topt);
       std::printf("%s: %d evaluations (%d replayed), stopped on %s; cost %.6g -> %.6g; wrote %s/best.toml, history.csv, report.md\n",
                   ts.name.c_str(), r.evaluations, r.cached, r.stop_reason.c_str(), r.start.cost, r.best.cost, out.c_str());
+      if (r.stop_reason == "interrupted") {
+        std::fprintf(stderr, "dfmrac: interrupted after %d evaluations; the best so far is written, and --resume continues\n",
+                     r.evaluations);
+        return kExitInterrupted;
+      }
       return 0;
     }
     if (*mar) {
@@ -268,6 +325,9 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*bat) return cmd_batch(batch_file, sets, out, threads, joined_command_line(argc, argv));
+  } catch (const dfmrac::Interrupted& e) {
+    std::fprintf(stderr, "dfmrac: %s\n", e.what());
+    return kExitInterrupted;
   } catch (const dfmrac::InputError& e) {
     std::fprintf(stderr, "dfmrac: %s\n", e.what());
     return kExitInput;

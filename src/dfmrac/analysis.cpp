@@ -1,5 +1,7 @@
 #include "dfmrac/analysis.hpp"
 
+#include <cmath>
+
 #include "dfmrac/linalg.hpp"
 
 namespace dfmrac {
@@ -7,7 +9,7 @@ namespace dfmrac {
 double weight_bound(const Problem& p) { return p.W0.norm() * p.w_signal.bound(); }
 
 bool theorem1_design(const Problem& p, BoundsDesign& d, std::string& why_not) {
-  auto no = [&](const char* why) {
+  auto no = [&](const std::string& why) {
     why_not = why;
     return false;
   };
@@ -18,6 +20,18 @@ bool theorem1_design(const Problem& p, BoundsDesign& d, std::string& why_not) {
   if ((p.lambda.array() != 1.0).any()) return no("plant.lambda is not 1 (Theorem 1 assumes no input uncertainty)");
   if (p.unmatched.cwiseAbs().maxCoeff() > 0.0 || p.bias.cwiseAbs().maxCoeff() > 0.0)
     return no("the plant has a bias or an unmatched term outside W(t)' sigma(x)");
+  if (p.d0.size() > 0 && p.d0.cwiseAbs().maxCoeff() > 0.0)
+    return no("plant.d0 is not 0: a constant offset outside W(t)' sigma(x) (Assumption 3)");
+  if (p.damage.on) return no("a damage switch changes (A, B) during the run (Theorem 1 assumes a fixed plant)");
+  if (p.G.rows() != p.G.cols() || !p.G.isIdentity(0.0))
+    return no("allocation.G is not I (Theorem 1 assumes u = u_n - u_ad reaches the plant through B)");
+  for (std::size_t i = 0; i < p.actuators.size(); ++i) {
+    const Actuator& a = p.actuators[i];
+    if (a.bandwidth_rad_s > 0.0 || a.delay_s > 0.0 || std::isfinite(a.min) || std::isfinite(a.max) ||
+        std::isfinite(a.rate_limit))
+      return no("actuators.channels[" + std::to_string(i) +
+                "] has dynamics, a delay or a limit (Theorem 1 assumes the plant receives u unchanged)");
+  }
   if ((p.law.gamma2.array() != p.law.gamma2(0)).any()) return no("law.dfmrac.gamma2 is not a scalar");
   const Eigen::MatrixXd& O = p.law.omega1;
   if (!(norm2(O) < 1.0)) return no("omega1 = I (Theorem 2 mode): the Theorem 1 bounds need ||omega1|| < 1");

@@ -11,14 +11,18 @@ namespace dfmrac {
 /// w* = ||W0||_F sup|w(t)|, the bound of Assumption 3 for W(t) = W0 w(t).
 double weight_bound(const Problem& p);
 
-/// The Theorem 1 design of a DF-MRAC problem. Returns false, with the reason, when Theorem 1 does
-/// not apply: another law, a modification row, the input law, Lambda != I, a bias or unmatched
-/// term, a non-scalar gamma2, or Omega1 = I. For a constant W, delta* is the exact
+/// The Theorem 1 design of a DF-MRAC problem. Returns false, with the reason, when one of the
+/// theorem's assumptions is not met (docs/theory.md, "When a bound is reported"): another law, a
+/// modification row, the input law, Lambda != I, a bias, a d0 offset or an unmatched term, a
+/// damage switch, an allocation G != I, actuator dynamics, delays or limits, a non-scalar gamma2,
+/// or Omega1 = I. For a constant W, delta* is the exact
 /// ||(I - Omega1) W||; otherwise the spectral bound (22).
 bool theorem1_design(const Problem& p, BoundsDesign& design, std::string& why_not);
 
 /// What summary.json reports.
 struct BoundReport {
+  static constexpr const char* kTheorem = "Theorem 1, rigorous form (docs/theory.md, section 3)";
+  static constexpr const char* kLawRow = "DF-MRAC original law (19)-(21), Table 1 row Original";
   bool applicable = false;
   std::string reason;  ///< why not, when not applicable
   double w_star = 0.0, delta_star = 0.0, psi1_inf = 0.0;

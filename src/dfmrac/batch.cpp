@@ -30,11 +30,7 @@ BatchFile load_batch(const std::string& path) {
       detail::TableReader r(*t, "batch", {"name", "description", "plot", "states", "limits"});
       b.name = r.string("name", "");
       b.limits = r.boolean("limits", false);
-      const Eigen::VectorXd st = r.vector("states");
-      for (Eigen::Index i = 0; i < st.size(); ++i) {
-        if (st(i) < 1 || st(i) != std::floor(st(i))) throw InputError("batch.states: need 1-based state indices");
-        b.states.push_back(static_cast<int>(st(i)) - 1);
-      }
+      b.states = r.indices("states", 1L << 20, "state index");  // each run's size is checked at load
       b.description = r.string("description", "");
       const std::string plot = r.string("plot", "");
       if (!plot.empty()) b.plot_script = (base / plot).string();
@@ -50,10 +46,7 @@ BatchFile load_batch(const std::string& path) {
       r.require("name", "a folder name of letters, digits, '_' or '-'");
       r.require("scenario", "a scenario file path, relative to the batch file");
       BatchRun run;
-      run.name = r.string("name", "");
-      if (run.name.empty() || run.name.find_first_not_of(
-                                  "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-") != std::string::npos)
-        throw InputError(r.key("name") + " = \"" + run.name + "\": need letters, digits, '_' or '-' only");
+      run.name = r.name("name", "");
       for (const auto& other : b.runs)
         if (other.name == run.name) throw InputError(r.key("name") + " = \"" + run.name + "\": used twice");
       run.scenario = (base / r.string("scenario", "")).string();
@@ -68,7 +61,9 @@ BatchFile load_batch(const std::string& path) {
 }
 
 namespace {
+// NaN is a window the run never reached (simulator.hpp): an empty cell.
 std::string fmt(double v) {
+  if (std::isnan(v)) return "";
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.6g", v);
   return buf;
@@ -86,7 +81,15 @@ BatchOutcome run_batch(const BatchFile& batch, const std::string& out_dir, int t
     problems.push_back(load_scenario(run.scenario, o));
     overrides.push_back(std::move(o));
   }
+  for (std::size_t k = 0; k < problems.size(); ++k)
+    for (int s : batch.states)
+      if (s >= problems[k].n())
+        throw InputError("batch.states: state " + std::to_string(s + 1) + " is beyond run '" + batch.runs[k].name + "' (" +
+                         std::to_string(problems[k].n()) + " states)");
+  if (!batch.plot_script.empty()) check_plot_step(batch.plot_script);
   ensure_writable_dir(out_dir);
+  const OutputLock lock(out_dir);
+  for (const char* f : {"metrics.csv", "metrics.md", "metadata.json"}) check_output_file((fs::path(out_dir) / f).string());
 
   const int count = static_cast<int>(problems.size());
   std::vector<SimulationResult> results(static_cast<std::size_t>(count));
@@ -136,13 +139,12 @@ BatchOutcome run_batch(const BatchFile& batch, const std::string& out_dir, int t
       law += std::string("+") + LawOptions::modification_name(p.law.modification);
     if (p.law.input_law) law += "+input";
     const std::string bound = br.applicable ? fmt(br.rigorous_e_bound) : "";
-    csv << batch.runs[k].name << ",\"" << batch.runs[k].caption << "\"," << LawOptions::kind_name(p.law.kind) << ','
+    csv << csv_field(batch.runs[k].name) << ',' << csv_field(batch.runs[k].caption) << ','   << LawOptions::kind_name(p.law.kind) << ','
         << LawOptions::modification_name(p.law.modification) << ',' << SimulationResult::status_name(r.status) << ','
         << fmt(r.t_end) << ',' << fmt(r.metrics.max_e) << ',' << fmt(r.metrics.rms_e) << ','
         << fmt(r.metrics.max_e_last_half) << ',' << fmt(r.metrics.max_u) << ',' << fmt(r.metrics.tv_u) << ',' << bound;
     std::string extra;
     for (int s : batch.states) {
-      if (s >= r.metrics.max_abs_e.size()) throw InputError("batch.states: state " + std::to_string(s + 1) + " is beyond run '" + batch.runs[k].name + "'");
       csv << ',' << fmt(r.metrics.max_abs_e(s));
       extra += " " + fmt(r.metrics.max_abs_e(s)) + " |";
     }
@@ -151,7 +153,7 @@ BatchOutcome run_batch(const BatchFile& batch, const std::string& out_dir, int t
       extra += " " + fmt(r.metrics.limit_time_s) + " |";
     }
     csv << '\n';
-    md << "| " << batch.runs[k].name << " | " << batch.runs[k].caption << " | " << law << " | "
+    md << "| " << md_cell(batch.runs[k].name) << " | " << md_cell(batch.runs[k].caption) << " | " << law << " | "
        << SimulationResult::status_name(r.status) << " | " << fmt(r.metrics.max_e) << " | " << fmt(r.metrics.rms_e)
        << " | " << fmt(r.metrics.max_e_last_half) << " | " << fmt(r.metrics.max_u) << " | " << fmt(r.metrics.tv_u)
        << " | " << bound << " |" << extra << "\n";
@@ -174,10 +176,7 @@ BatchOutcome run_batch(const BatchFile& batch, const std::string& out_dir, int t
   files.stage((fs::path(out_dir) / "metadata.json").string(), meta.dump(2) + "\n");
   files.commit();
 
-  if (!batch.plot_script.empty()) {
-    const std::string cmd = "gnuplot -e \"dir='" + out_dir + "'\" '" + batch.plot_script + "'";
-    if (std::system(cmd.c_str()) != 0) throw IoError("plot script failed: " + cmd);
-  }
+  if (!batch.plot_script.empty()) run_plot_step(batch.plot_script, out_dir);
   return out;
 }
 

@@ -141,6 +141,8 @@ Remark5 remark5(const BoundsDesign& d, const Theorem1Bounds& b, double r_star) {
   r.beta_lower_printed = room > 0.0 ? p1 / room : INFINITY;
   r.gamma2_upper_printed = room > 0.0 ? room / p1 : 0.0;
   r.beta_at_most_lambda_min_p = b.beta <= lpmin;
+  r.r = b.r;
+  r.satisfied = r_star > b.r;
   return r;
 }
 

@@ -73,6 +73,9 @@ struct Remark5 {
   double beta_lower_printed = 0.0;     ///< (42) at r* = r_star: lmax(P) Psi1^2 / (r*^2 - tau Psi2^2)
   double gamma2_upper_printed = 0.0;   ///< (43) at r* = r_star: (r*^2 - tau Psi2^2) / (lmax(P) Psi1^2)
   bool beta_at_most_lambda_min_p = false;  ///< "lambda_min(P~) = beta" requires beta <= lambda_min(P)
+  double r = 0.0;           ///< the radius (39) at (gamma1, alpha)
+  bool satisfied = false;   ///< r* > r: the condition Remark 5 reduces to ([E] (i)); r_star_min_sufficient
+                            ///< equals r only when beta <= lambda_min(P)
 };
 /// Remark 5 for a design at (gamma1, alpha) and a given r* (the largest ball in D_q; > 0).
 Remark5 remark5(const BoundsDesign& d, const Theorem1Bounds& b, double r_star);

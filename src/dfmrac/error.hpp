@@ -40,4 +40,10 @@ class IoError : public std::runtime_error {
   explicit IoError(const std::string& what) : std::runtime_error(one_line(what)) {}
 };
 
+/// A long command stopped by Ctrl-C / SIGTERM; what it wrote resumes (--resume). Exit code 130.
+class Interrupted : public std::runtime_error {
+ public:
+  explicit Interrupted(const std::string& what) : std::runtime_error(one_line(what)) {}
+};
+
 }  // namespace dfmrac

@@ -1,6 +1,15 @@
 #include "dfmrac/io.hpp"
 
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
 
 #include <cmath>
 #include <cstdio>
@@ -11,10 +20,13 @@
 
 #include "dfmrac/bounds.hpp"
 #include "dfmrac/error.hpp"
+#include "dfmrac/interrupt.hpp"
 #include "dfmrac/linalg.hpp"
 #include "dfmrac/version.hpp"
 
 namespace fs = std::filesystem;
+
+extern char** environ;
 
 namespace dfmrac {
 
@@ -25,30 +37,188 @@ void ensure_writable_dir(const std::string& dir) {
   if (::access(dir.c_str(), W_OK) != 0) throw IoError("output folder '" + dir + "': not writable");
 }
 
+void check_output_file(const std::string& path) {
+  struct stat st {};
+  if (::lstat(path.c_str(), &st) != 0) return;  // absent
+  if (S_ISREG(st.st_mode)) return;
+  const char* what = S_ISLNK(st.st_mode) ? "a symlink" : S_ISDIR(st.st_mode) ? "a folder" : "not a regular file";
+  throw IoError("output '" + path + "' exists and is " + what + ": refusing to replace it (give a new path)");
+}
+
+OutputLock::OutputLock(const std::string& dir) {
+  fd_ = ::open(dir.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd_ < 0) throw IoError("output '" + dir + "': cannot open it to lock it (" + std::strerror(errno) + ")");
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    ::close(fd_);
+    fd_ = -1;
+    throw IoError("output '" + dir + "' is in use by another dfmrac run (locked); wait for it or choose another --out");
+  }
+}
+
+OutputLock::~OutputLock() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+PartialStream::PartialStream(const std::string& path, bool keep) : path_(path) {
+  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_NOFOLLOW | O_CLOEXEC | O_NONBLOCK, 0644);
+  if (fd_ < 0) {
+    if (errno == ELOOP) throw IoError("output '" + path + "' is a symlink: refusing to write through it");
+    throw IoError("cannot write '" + path + "' (" + std::strerror(errno) + ")");
+  }
+  struct stat st {};
+  if (::fstat(fd_, &st) != 0 || !S_ISREG(st.st_mode)) {
+    ::close(fd_);
+    fd_ = -1;
+    throw IoError("output '" + path + "' exists and is not a regular file: refusing to write to it");
+  }
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    ::close(fd_);
+    fd_ = -1;
+    throw IoError("output '" + path + "' is in use by another dfmrac run (locked); wait for it or choose another --out");
+  }
+  if (keep) {
+    char buf[65536];
+    ssize_t got;
+    while ((got = ::read(fd_, buf, sizeof buf)) > 0) previous_.append(buf, static_cast<std::size_t>(got));
+    if (got < 0) throw IoError("cannot read '" + path + "' (" + std::strerror(errno) + ")");
+  } else {
+    truncate(0);
+  }
+}
+
+PartialStream::~PartialStream() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+void PartialStream::truncate(std::size_t bytes) {
+  if (::ftruncate(fd_, static_cast<off_t>(bytes)) != 0 || ::lseek(fd_, static_cast<off_t>(bytes), SEEK_SET) < 0)
+    throw IoError("cannot write '" + path_ + "' (" + std::strerror(errno) + ")");
+}
+
+void PartialStream::write(const std::string& text) {
+  std::size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = ::write(fd_, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) throw IoError("cannot write '" + path_ + "' (" + std::strerror(n < 0 ? errno : ENOSPC) + ")");
+    done += static_cast<std::size_t>(n);
+  }
+}
+
+void PartialStream::remove() { ::unlink(path_.c_str()); }
+
+namespace {
+// The program on PATH, or "" (what execvp would run).
+std::string find_on_path(const std::string& name) {
+  const char* path = std::getenv("PATH");
+  std::string dirs = path ? path : "/usr/bin:/bin";
+  std::size_t start = 0;
+  while (start <= dirs.size()) {
+    const std::size_t colon = dirs.find(':', start);
+    const std::string d = dirs.substr(start, colon == std::string::npos ? std::string::npos : colon - start);
+    const std::string candidate = (d.empty() ? std::string(".") : d) + "/" + name;
+    if (::access(candidate.c_str(), X_OK) == 0) return candidate;
+    if (colon == std::string::npos) break;
+    start = colon + 1;
+  }
+  return "";
+}
+}  // namespace
+
+void check_plot_step(const std::string& script) {
+  struct stat st {};
+  if (::stat(script.c_str(), &st) != 0 || !S_ISREG(st.st_mode) || ::access(script.c_str(), R_OK) != 0)
+    throw IoError("plot script '" + script + "': not a readable file");
+  if (find_on_path("gnuplot").empty()) throw IoError("plot script '" + script + "': gnuplot is not on PATH (install gnuplot-nox)");
+}
+
+void run_plot_step(const std::string& script, const std::string& dir) {
+  const std::string abs_script = fs::absolute(script).string();
+  // gnuplot's messages go to a temporary file; on failure its first error line is reported.
+  char log[] = "/tmp/dfmrac_plot_XXXXXX";
+  const int log_fd = ::mkstemp(log);
+  if (log_fd < 0) throw IoError("plot step: cannot create a temporary log (" + std::string(std::strerror(errno)) + ")");
+  ::close(log_fd);
+  register_temporary(log);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addchdir_np(&fa, dir.c_str());
+  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&fa, 2, log, O_WRONLY | O_TRUNC, 0);
+  std::string a0 = "gnuplot", a1 = "-e", a2 = "dir='.'";
+  std::string a3 = abs_script;
+  char* argv[] = {a0.data(), a1.data(), a2.data(), a3.data(), nullptr};
+  pid_t pid = 0;
+  const int rc = posix_spawnp(&pid, "gnuplot", &fa, nullptr, argv, environ);
+  posix_spawn_file_actions_destroy(&fa);
+  int status = 0;
+  if (rc == 0)
+    while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+    }
+  std::string first_error;
+  {
+    std::ifstream is(log);
+    for (std::string line; std::getline(is, line);)
+      if (!line.empty() && line.find_first_not_of(" \t^") != std::string::npos) {
+        first_error = line;
+        if (line.find("rror") != std::string::npos) break;
+      }
+  }
+  ::unlink(log);
+  unregister_temporary(log);
+  if (rc != 0) throw IoError("plot step: cannot start gnuplot (" + std::string(std::strerror(rc)) + "); the data outputs in '" + dir + "' are complete");
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    throw IoError("plot step: gnuplot " + abs_script + " failed (" + first_error + "); the data outputs in '" + dir +
+                  "' are complete");
+}
+
+std::string csv_field(const std::string& text) {
+  if (text.find_first_of(",\"\r\n") == std::string::npos) return text;
+  std::string q = "\"";
+  for (char c : text) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
+std::string md_cell(const std::string& text) {
+  std::string out;
+  for (char c : text) out += c == '|' ? std::string("\\|") : c == '\n' || c == '\r' ? std::string(" ") : std::string(1, c);
+  return out;
+}
+
 AtomicFiles::~AtomicFiles() {
   for (auto& [tmp, fin] : staged_) {
-    std::error_code ec;
-    fs::remove(tmp, ec);
+    ::unlink(tmp.c_str());
+    unregister_temporary(tmp);
   }
 }
 
 void AtomicFiles::stage(const std::string& path, const std::string& contents) {
+  check_output_file(path);
   const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream os(tmp, std::ios::binary | std::ios::trunc);
-    if (!os) throw IoError("cannot write '" + path + "': cannot open a temporary file there");
-    staged_.emplace_back(tmp, path);
-    os.write(contents.data(), static_cast<std::streamsize>(contents.size()));
-    os.flush();
-    if (!os) throw IoError("cannot write '" + path + "': write failed (disk full?)");
+  ::unlink(tmp.c_str());  // a stale one of a process with our pid (never a symlink's target: unlink removes the link)
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+  if (fd < 0) throw IoError("cannot write '" + path + "': cannot create a temporary file there (" + std::strerror(errno) + ")");
+  register_temporary(tmp);
+  staged_.emplace_back(tmp, path);
+  std::size_t done = 0;
+  while (done < contents.size()) {
+    const ssize_t n = ::write(fd, contents.data() + done, contents.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      ::close(fd);
+      throw IoError("cannot write '" + path + "': write failed (" + std::strerror(n < 0 ? errno : ENOSPC) + ")");
+    }
+    done += static_cast<std::size_t>(n);
   }
+  if (::close(fd) != 0) throw IoError("cannot write '" + path + "': close failed (" + std::strerror(errno) + ")");
 }
 
 void AtomicFiles::commit() {
   for (auto& [tmp, fin] : staged_) {
-    std::error_code ec;
-    fs::rename(tmp, fin, ec);
-    if (ec) throw IoError("cannot write '" + fin + "': rename failed (" + ec.message() + ")");
+    check_output_file(fin);
+    if (::rename(tmp.c_str(), fin.c_str()) != 0)
+      throw IoError("cannot write '" + fin + "': rename failed (" + std::strerror(errno) + ")");
+    unregister_temporary(tmp);
   }
   staged_.clear();
 }
@@ -138,15 +308,22 @@ std::string summary_json(const Problem& p, const SimulationResult& res, const st
     j["metrics"]["settle_time_s_by_state"] = vec(res.metrics.settle_time_s);
   }
   const BoundReport br = bound_report(p);
+  j["bounds"] = {{"theorem", BoundReport::kTheorem}, {"law_row", BoundReport::kLawRow}, {"applicable", br.applicable}};
   if (br.applicable) {
-    j["bounds"] = {{"w_star", br.w_star},
-                   {"delta_star", br.delta_star},
-                   {"psi1_inf", br.psi1_inf},
-                   {"rigorous_lambda", br.rigorous_lambda},
-                   {"rigorous_e_bound", br.rigorous_e_bound},
-                   {"max_e_last_half_within_rigorous", res.metrics.max_e_last_half <= br.rigorous_e_bound}};
+    j["bounds"]["w_star"] = br.w_star;
+    j["bounds"]["delta_star"] = br.delta_star;
+    j["bounds"]["psi1_inf"] = br.psi1_inf;
+    j["bounds"]["rigorous_lambda"] = br.rigorous_lambda;
+    j["bounds"]["rigorous_e_bound"] = br.rigorous_e_bound;
+    // A limsup bound says nothing about a run that ended early: no comparison is made then.
+    if (res.completed()) {
+      j["bounds"]["max_e_last_half_within_rigorous"] = res.metrics.max_e_last_half <= br.rigorous_e_bound;
+    } else {
+      j["bounds"]["max_e_last_half_within_rigorous"] = nullptr;
+      j["bounds"]["comparison"] = "not made: the run did not complete (" + res.message + ")";
+    }
   } else {
-    j["bounds"] = {{"applicable", false}, {"reason", br.reason}};
+    j["bounds"]["reason"] = br.reason;
   }
   j["lyapunov_residual"] = p.lyapunov_residual;
   ordered_json seeds = ordered_json::array();

@@ -14,8 +14,58 @@ namespace dfmrac {
 /// written.
 void ensure_writable_dir(const std::string& dir);
 
-/// A set of files that appear together: `stage` writes each to a temporary name, `commit`
-/// renames them all into place; the destructor removes whatever was not committed.
+/// Throws IoError when `path` exists and is not a regular file (a symlink, a device, a FIFO, a
+/// folder): an output is only ever created or replaced as a regular file.
+void check_output_file(const std::string& path);
+
+/// An exclusive lock (flock) on an output folder or stream, held while the object lives; a second
+/// dfmrac run on the same output fails at once with IoError.
+class OutputLock {
+ public:
+  explicit OutputLock(const std::string& dir);
+  ~OutputLock();
+  OutputLock(const OutputLock&) = delete;
+  OutputLock& operator=(const OutputLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
+/// The stream of a resumable output (OUT.partial, history.csv.partial): opened without following
+/// a symlink, refused unless a regular file, locked against a second run, emptied unless
+/// `keep` (a resume). Every write is checked: a short write (a full disk) is an IoError.
+class PartialStream {
+ public:
+  PartialStream(const std::string& path, bool keep);
+  ~PartialStream();
+  PartialStream(const PartialStream&) = delete;
+  PartialStream& operator=(const PartialStream&) = delete;
+
+  const std::string& path() const { return path_; }
+  /// What the file held when it was opened (empty unless `keep`).
+  const std::string& previous() const { return previous_; }
+  /// Cuts the file to its first `bytes` bytes and appends from there.
+  void truncate(std::size_t bytes);
+  void write(const std::string& text);
+  /// Deletes the file (once its contents are safely elsewhere); the lock is held until destroyed.
+  void remove();
+
+ private:
+  std::string path_, previous_;
+  int fd_ = -1;
+};
+
+/// Checks, before any work, that a plot step can run: the script is a readable regular file and
+/// gnuplot is on PATH. IoError otherwise.
+void check_plot_step(const std::string& script);
+/// Runs gnuplot on `script` inside `dir` (as its working folder, with dir = '.'), without a shell:
+/// the paths are passed as data. IoError in one line if it fails; the data outputs stay.
+void run_plot_step(const std::string& script, const std::string& dir);
+
+/// A set of files that appear together: `stage` writes each to a temporary name (created
+/// exclusively, never through a symlink; removed if a signal ends the program), `commit` renames
+/// them all into place; the destructor removes whatever was not committed. A target that exists
+/// and is not a regular file is refused (check_output_file).
 class AtomicFiles {
  public:
   AtomicFiles() = default;
@@ -28,6 +78,12 @@ class AtomicFiles {
  private:
   std::vector<std::pair<std::string, std::string>> staged_;  // (temporary, final)
 };
+
+/// One CSV field as RFC 4180 writes it: quoted when it holds a comma, a quote, CR or LF, with
+/// quotes doubled (line breaks kept inside the quotes).
+std::string csv_field(const std::string& text);
+/// Text for a Markdown table cell: '|' escaped, line breaks as spaces.
+std::string md_cell(const std::string& text);
 
 /// trajectory.csv: t, r_i, x_i, xm_i, e_i, u_i, what_<i>_<j>, w_<i>_<j>, dhat_i (when the input
 /// law is on). 1-based indices; W entries by (row, column) of the s x m matrix.

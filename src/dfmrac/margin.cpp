@@ -80,15 +80,8 @@ MarginStudy load_margin_study(const std::string& path) {
     s.tolerance = r.number("tolerance", 0.0);
     if (!(s.max_delay_s > 0.0)) throw InputError("margin.max_delay_s: need > 0");
     if (!(s.tolerance > 0.0)) throw InputError("margin.tolerance: need > 0");
-    auto indices = [&](const char* key, std::vector<int>& out) {
-      const Eigen::VectorXd v = r.vector(key);
-      for (Eigen::Index i = 0; i < v.size(); ++i) {
-        if (v(i) < 1 || v(i) != std::floor(v(i))) throw InputError(r.key(key) + ": need 1-based indices");
-        out.push_back(static_cast<int>(v(i)) - 1);
-      }
-    };
-    indices("states", s.states);
-    indices("channels", s.channels);
+    s.states = r.indices("states", 1L << 20, "state index");
+    s.channels = r.indices("channels", 1L << 20, "channel index");
     const toml::node* runs = root.get("run");
     if (!runs || !runs->is_array() || runs->as_array()->empty()) throw InputError("missing [[run]] entries");
     const toml::array& arr = *runs->as_array();
@@ -115,6 +108,8 @@ void run_margin_study(const MarginStudy& study, const std::string& out_dir, int 
   std::vector<Problem> problems;
   for (const auto& run : study.runs) problems.push_back(load_scenario(run.scenario, run.overrides));
   ensure_writable_dir(out_dir);
+  const OutputLock lock(out_dir);
+  for (const char* f : {"margins.csv", "margins.md"}) check_output_file((fs::path(out_dir) / f).string());
   const int nc = static_cast<int>(study.channels.size()), total = static_cast<int>(problems.size()) * nc;
   std::vector<DelayMarginResult> results(static_cast<std::size_t>(total));
   std::vector<std::string> errors(static_cast<std::size_t>(total));
@@ -142,9 +137,9 @@ void run_margin_study(const MarginStudy& study, const std::string& out_dir, int 
     const int ch = study.channels[static_cast<std::size_t>(k % nc)] + 1;
     char m[32];
     std::snprintf(m, sizeof m, "%.4g", r.margin_s);
-    csv << run.name << ",\"" << run.caption << "\"," << ch << ',' << m << ',' << (r.bracketed ? "true" : "false") << ','
-        << r.note << ',' << r.simulations << '\n';
-    md << "| " << run.name << " | " << run.caption << " | " << ch << " | " << (r.note == "no failure up to max_delay_s" ? ">= " : "")
+    csv << csv_field(run.name) << ',' << csv_field(run.caption) << ',' << ch << ',' << m << ',' << (r.bracketed ? "true" : "false") << ','
+        << csv_field(r.note) << ',' << r.simulations << '\n';
+    md << "| " << md_cell(run.name) << " | " << md_cell(run.caption) << " | " << ch << " | " << (r.note == "no failure up to max_delay_s" ? ">= " : "")
        << m << " | " << r.note << " |\n";
   }
   AtomicFiles files;

@@ -203,7 +203,20 @@ void Problem::validate() {
   if (!(run.duration_s > 0.0) || !std::isfinite(run.duration_s))
     throw InputError("run.duration_s = " + num(run.duration_s) + ": need a finite value > 0");
   steps();
-  if (damage.on) whole_steps(damage.time_s, run.step_s, "damage.time_s");
+  if (damage.on) {
+    whole_steps(damage.time_s, run.step_s, "damage.time_s");
+    if (damage.time_s > run.duration_s)
+      throw InputError("damage.time_s = " + num(damage.time_s) + ": need <= run.duration_s = " + num(run.duration_s) +
+                       " (the damage must happen within the run)");
+  }
+  // A sample-and-hold signal indexes its samples by t / hold_s: at most 1e15 samples in a run.
+  auto check_hold = [&](const Signal& sg, const std::string& key) {
+    if ((sg.kind == Signal::Kind::kNoise || sg.kind == Signal::Kind::kPiecewise) && run.duration_s / sg.hold_s > 1e15)
+      throw InputError(key + ".hold_s = " + num(sg.hold_s) + ": need >= run.duration_s / 1e15 = " + num(run.duration_s / 1e15));
+  };
+  check_hold(w_signal, "uncertainty.signal");
+  check_hold(unmatched_signal, "uncertainty.unmatched_signal");
+  for (std::size_t i = 0; i < r.size(); ++i) check_hold(r[i], "reference.signals[" + std::to_string(i) + "]");
   for (std::size_t i = 0; i < actuators.size(); ++i) {
     const std::string key = "actuators.channels[" + std::to_string(i) + "].delay_s";
     whole_steps(actuators[i].delay_s, run.step_s, key);
@@ -269,6 +282,8 @@ void Problem::validate() {
     if (law.gamma.size() == 1 && s > 1) law.gamma = Eigen::VectorXd::Constant(s, law.gamma(0));
     need_size(law.gamma, s, 1, "law.mrac.gamma");
     need_positive_entries(law.gamma, "law.mrac.gamma");
+    if (law.w_hat_history.size() == 0) law.w_hat_history = Eigen::MatrixXd::Zero(s, m);
+    need_size(law.w_hat_history, s, m, "law.mrac.w_hat0");
     if (law.modification != Mod::kNone && law.modification != Mod::kSigma && law.modification != Mod::kE)
       throw InputError(std::string("law.mrac.modification = \"") + LawOptions::modification_name(law.modification) +
                        "\": MRAC (7) allows none, sigma (10) or e (11)");

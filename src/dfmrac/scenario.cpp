@@ -12,13 +12,7 @@ namespace dfmrac {
 
 using detail::TableReader;
 
-std::string read_text_file(const std::string& path) {
-  std::ifstream is(path, std::ios::binary);
-  if (!is) throw InputError("cannot read '" + path + "': no such file or not readable");
-  std::ostringstream os;
-  os << is.rdbuf();
-  return os.str();
-}
+std::string read_text_file(const std::string& path) { return detail::read_input_file(path, "'" + path + "'"); }
 
 namespace {
 
@@ -129,29 +123,9 @@ Problem build(const toml::table& root, const std::string& base) {
     p.lambda = r.vector("lambda");
     p.x0 = r.vector("x0");
     p.d0 = r.vector("d0");
-    if (const toml::node* n = r.node("keep_states")) {
-      const toml::array* a = n->as_array();
-      if (!a || a->empty()) throw InputError("plant.keep_states: need an array of 1-based state indices");
-      for (std::size_t i = 0; i < a->size(); ++i) {
-        auto v = (*a)[i].as_integer();
-        if (!v || v->get() < 1 || v->get() > p.A.rows())
-          throw InputError("plant.keep_states[" + std::to_string(i) + "]: need a state index in [1, " +
-                           std::to_string(p.A.rows()) + "]");
-        keep.push_back(static_cast<int>(v->get()) - 1);
-      }
-    }
-    if (const toml::node* n = r.node("integrators")) {
-      const toml::array* a = n->as_array();
-      if (!a || a->empty()) throw InputError("plant.integrators: need an array of 1-based state indices");
-      for (std::size_t i = 0; i < a->size(); ++i) {
-        auto v = (*a)[i].as_integer();
-        const long nk = keep.empty() ? p.A.rows() : static_cast<long>(keep.size());
-        if (!v || v->get() < 1 || v->get() > nk)
-          throw InputError("plant.integrators[" + std::to_string(i) + "]: need a state index in [1, " +
-                           std::to_string(nk) + "] (after plant.keep_states)");
-        integrators.push_back(static_cast<int>(v->get()) - 1);
-      }
-    }
+    keep = r.indices("keep_states", static_cast<long>(p.A.rows()), "state index");
+    integrators = r.indices("integrators", keep.empty() ? static_cast<long>(p.A.rows()) : static_cast<long>(keep.size()),
+                            "state index (after plant.keep_states)");
   }
   if (const toml::table* t = top.table("damage")) {
     TableReader r(*t, "damage", {"time_s", "A", "B", "d0"});
@@ -196,15 +170,8 @@ Problem build(const toml::table& root, const std::string& base) {
     TableReader r(t ? *t : kEmpty, "uncertainty",
                   {"basis", "states", "weights", "signal", "bias", "unmatched", "unmatched_signal"});
     p.basis.kind = Basis::kind_from_string(r.string("basis", "linear"), "uncertainty.basis");
-    if (const toml::node* n = r.node("states")) {
-      const toml::array* a = n->as_array();
-      if (!a || a->empty()) throw InputError("uncertainty.states: need a non-empty array of 1-based state indices");
-      for (std::size_t i = 0; i < a->size(); ++i) {
-        auto v = (*a)[i].as_integer();
-        if (!v) throw InputError("uncertainty.states[" + std::to_string(i) + "]: need an integer (1-based state index)");
-        p.basis.states.push_back(static_cast<int>(v->get()) - 1);
-      }
-    }
+    // The plant's size is checked in validate(); here only what fits an int.
+    p.basis.states = r.indices("states", 1L << 30, "state index");
     p.W0 = r.matrix("weights");
     if (const toml::node* n = r.node("signal")) p.w_signal = read_signal(*n, "uncertainty.signal");
     p.bias = r.vector("bias");
@@ -302,19 +269,9 @@ Problem build(const toml::table& root, const std::string& base) {
       lq.require("Q", "the state weight (a matrix, or the diagonal as a flat array)");
       lq.require("R", "the control weight (a matrix, or the diagonal as a flat array)");
       const Eigen::Index n = p.A.rows();
-      std::vector<int> states;
-      if (const toml::node* sn = lq.node("states")) {
-        const toml::array* a = sn->as_array();
-        if (!a || a->empty()) throw InputError("nominal.lqr.states: need an array of 1-based state indices");
-        for (std::size_t i = 0; i < a->size(); ++i) {
-          auto v = (*a)[i].as_integer();
-          if (!v || v->get() < 1 || v->get() > n)
-            throw InputError("nominal.lqr.states[" + std::to_string(i) + "]: need a state index in [1, " + std::to_string(n) + "]");
-          states.push_back(static_cast<int>(v->get()) - 1);
-        }
-      } else {
+      std::vector<int> states = lq.indices("states", static_cast<long>(n), "state index");
+      if (states.empty())
         for (int i = 0; i < n; ++i) states.push_back(i);
-      }
       const Eigen::Index nd = static_cast<Eigen::Index>(states.size());
       auto weight = [&](const char* key, Eigen::Index size) {
         Eigen::MatrixXd W = lq.matrix(key);

@@ -67,7 +67,8 @@ inline double Signal::operator()(double t) const {
       return amplitude * std::sin(phase_T + f1_rad_s * (t - sweep_s));
     }
     case Kind::kNoise: {
-      const double k = std::floor(t / hold_s);
+      // Clamped into int64's range before the cast (validate() keeps t / hold_s far below it).
+      const double k = std::fmin(std::fmax(std::floor(t / hold_s), -9.0e18), 9.0e18);
       const auto index = static_cast<std::uint64_t>(static_cast<std::int64_t>(k));
       return amplitude * (2.0 * hash_uniform(seed, index) - 1.0);
     }

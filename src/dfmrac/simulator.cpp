@@ -1,5 +1,7 @@
 #include "dfmrac/simulator.hpp"
 
+#include <cmath>
+
 #include "dfmrac/kernel.hpp"
 
 namespace dfmrac {
@@ -16,9 +18,23 @@ SimulationResult dispatch(const Problem& p, bool every_step) {
   constexpr int D = Eigen::Dynamic;
   return detail::Kernel<D, D, D, D, D>::run(p, every_step);
 }
+
+// A window the run never reached has no maximum: NaN (null in JSON, empty in CSV), never 0. A
+// diverged run observed grid points 0 .. steps - 1 (the failing step is not measured).
+SimulationResult finish(const Problem& p, SimulationResult res) {
+  const long last = res.completed() ? res.steps : res.steps - 1;
+  const double h = p.run.step_s;
+  const long half = (p.steps() + 1) / 2;
+  const long tail = static_cast<long>(std::ceil(p.run.tail_start_s / h - 1e-9));
+  Metrics& m = res.metrics;
+  if (last < half) m.max_e_last_half = NAN;
+  if (last < tail) m.max_e_tail = m.max_w_tilde_tail = NAN;
+  if (!res.completed()) m.settle_time_s.setConstant(NAN);  // it never settled for good
+  return res;
+}
 }  // namespace
 
-SimulationResult simulate(const Problem& problem) { return dispatch(problem, false); }
-SimulationResult simulate_every_step(const Problem& problem) { return dispatch(problem, true); }
+SimulationResult simulate(const Problem& problem) { return finish(problem, dispatch(problem, false)); }
+SimulationResult simulate_every_step(const Problem& problem) { return finish(problem, dispatch(problem, true)); }
 
 }  // namespace dfmrac

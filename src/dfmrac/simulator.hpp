@@ -14,6 +14,9 @@
 
 namespace dfmrac {
 
+/// Metrics over a window (the last half, the tail) are NaN when the run never reached that window
+/// (a run that diverged earlier); writers print them as null (JSON) or an empty cell (CSV). A
+/// diverged run's settling times are NaN too.
 struct Metrics {
   double max_e = 0.0;            ///< max_t |e(t)| (Euclidean)
   double rms_e = 0.0;            ///< sqrt(mean_k |e_k|^2) over the grid

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -16,7 +17,9 @@
 
 #include "dfmrac/analysis.hpp"
 #include "dfmrac/error.hpp"
+#include "dfmrac/fingerprint.hpp"
 #include "dfmrac/fit.hpp"
+#include "dfmrac/interrupt.hpp"
 #include "dfmrac/io.hpp"
 #include "dfmrac/linalg.hpp"
 #include "dfmrac/scenario.hpp"
@@ -110,6 +113,8 @@ StudySpec parse_study(const std::string& text, const std::string& path) {
   const toml::table root = detail::parse_toml(text, path);
   const fs::path base = fs::path(path).parent_path();
   StudySpec spec;
+  spec.path = path;
+  spec.text = text;
   try {
     detail::TableReader top(root, "", {"study", "axis", "worst_case", "fit"});
     const toml::table* st = top.table("study");
@@ -117,7 +122,7 @@ StudySpec parse_study(const std::string& text, const std::string& path) {
     detail::TableReader r(*st, "study", {"name", "description", "kind", "scenario", "set", "outputs", "weights"});
     r.require("kind", "\"bounds\" or \"simulation\"");
     r.require("scenario", "the base scenario file, relative to the study file");
-    spec.name = r.string("name", fs::path(path).stem().string());
+    spec.name = r.has("name") ? r.name("name", "") : fs::path(path).stem().string();
     spec.description = r.string("description", "");
     spec.kind = r.string("kind", "");
     if (spec.kind != "bounds" && spec.kind != "simulation")
@@ -146,6 +151,7 @@ StudySpec parse_study(const std::string& text, const std::string& path) {
     const toml::node* axes = root.get("axis");
     if (!axes || !axes->is_array() || axes->as_array()->empty()) throw InputError("missing [[axis]]: need at least one axis");
     const toml::array& arr = *axes->as_array();
+    long total = 1;  // the grid's size so far, checked (overflow-safe) before each axis is made
     for (std::size_t i = 0; i < arr.size(); ++i) {
       const std::string key = "axis[" + std::to_string(i) + "]";
       if (!arr[i].is_table()) throw InputError(key + ": need a table");
@@ -177,6 +183,9 @@ StudySpec parse_study(const std::string& text, const std::string& path) {
         const std::string scale = a.string("scale", "linear");
         if (count < 1 || count > 100000000)
           throw InputError(a.key("count") + " = " + std::to_string(count) + ": need 1 <= count <= 1e8");
+        if (total > StudySpec::kMaxPoints / count)
+          throw InputError(a.key("count") + " = " + std::to_string(count) + ": the grid would have more than " +
+                           std::to_string(StudySpec::kMaxPoints) + " points (the product of the axes' counts)");
         if (!std::isfinite(from) || !std::isfinite(to)) throw InputError(key + ": need finite from and to");
         if (scale != "linear" && scale != "log")
           throw InputError(a.key("scale") + " = \"" + scale + "\": need \"linear\" or \"log\"");
@@ -189,6 +198,10 @@ StudySpec parse_study(const std::string& text, const std::string& path) {
         }
       }
       if (ax.values.empty()) throw InputError(key + ": need at least one value");
+      if (total > StudySpec::kMaxPoints / static_cast<long>(ax.values.size()))
+        throw InputError(key + ": the grid would have more than " + std::to_string(StudySpec::kMaxPoints) +
+                         " points (the product of the axes' counts)");
+      total *= static_cast<long>(ax.values.size());
       for (double v : ax.values)
         if (!std::isfinite(v)) throw InputError(key + ": value " + num(v) + " is not finite");
       spec.axes.push_back(std::move(ax));
@@ -207,12 +220,8 @@ StudySpec parse_study(const std::string& text, const std::string& path) {
     if (const toml::table* w = top.table("worst_case")) {
       if (!sim) throw InputError("worst_case: only a simulation study searches worst-case weights");
       detail::TableReader wr(*w, "worst_case", {"segments", "evaluations"});
-      spec.worst_segments = static_cast<int>(wr.integer("segments", 8));
-      spec.worst_evaluations = static_cast<int>(wr.integer("evaluations", 200));
-      if (spec.worst_segments < 1 || spec.worst_segments > 200)
-        throw InputError("worst_case.segments = " + std::to_string(spec.worst_segments) + ": need 1..200");
-      if (spec.worst_evaluations < 10)
-        throw InputError("worst_case.evaluations = " + std::to_string(spec.worst_evaluations) + ": need >= 10");
+      spec.worst_segments = static_cast<int>(wr.integer_in("segments", 8, 1, 200));
+      spec.worst_evaluations = static_cast<int>(wr.integer_in("evaluations", 200, 10, 10000000));
     }
     if (const toml::table* f = top.table("fit")) {
       if (!sim) throw InputError("fit: only a simulation study fits envelopes");
@@ -228,6 +237,19 @@ StudySpec parse_study(const std::string& text, const std::string& path) {
     for (const auto& o : spec.outputs)
       spec.output_index.push_back(static_cast<int>(std::find(kBoundsOutputs.begin(), kBoundsOutputs.end(), o) -
                                                    kBoundsOutputs.begin()));
+  // A simulation axis must name a scenario key: try the first point (an unknown key is an error of
+  // the study file; a value the scenario rejects stays a finding in that point's status).
+  if (spec.kind == "simulation") {
+    std::vector<std::string> sets = spec.overrides;
+    for (const auto& ax : spec.axes) sets.push_back(sim_key(ax.name) + "=" + num(ax.values[0]));
+    try {
+      (void)parse_scenario(spec.scenario_text, spec.scenario_path, sets);
+    } catch (const InputError& e) {
+      const std::string what = e.what();
+      if (what.find("unknown key") != std::string::npos || what.find("--set") != std::string::npos)
+        throw InputError(path + ": an axis or study.set does not fit the scenario: " + what);
+    }
+  }
   // The base design of a bounds study.
   if (spec.kind == "bounds") {
     const Problem p = parse_scenario(spec.scenario_text, spec.scenario_path, spec.overrides);
@@ -364,7 +386,7 @@ std::vector<std::string> simulation_row(const StudySpec& spec, const std::vector
       const DesignScalars ds = DesignScalars::of(d);
       v["psi1_inf"] = psi1_infimum(ds);
       v["rigorous_e_bound"] = rigorous_bound(ds).e_bound;
-      v["ratio_rigorous"] = res.metrics.max_e_tail / v["rigorous_e_bound"];
+      if (res.completed()) v["ratio_rigorous"] = res.metrics.max_e_tail / v["rigorous_e_bound"];
       BoundObjective by_r;
       by_r.w_psi1 = 0.0;
       by_r.w_r = 1.0;
@@ -428,18 +450,12 @@ std::vector<std::string> simulation_row(const StudySpec& spec, const std::vector
     status = e.what();
   }
   std::vector<std::string> out;
-  for (const auto& o : spec.outputs) out.push_back(v.count(o) ? num(v.at(o)) : "");
+  // NaN: a window the run never reached (simulator.hpp): an empty cell, never a number.
+  for (const auto& o : spec.outputs) out.push_back(v.count(o) && !std::isnan(v.at(o)) ? num(v.at(o)) : "");
   out.push_back(status);
   return out;
 }
 
-
-std::string csv_field(const std::string& s) {
-  if (s.find_first_of(",\"\n") == std::string::npos) return s;
-  std::string q = "\"";
-  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c == '\n' ? ' ' : c);
-  return q + "\"";
-}
 
 std::string csv_line(const std::vector<std::string>& fields) {
   std::string line;
@@ -453,39 +469,106 @@ std::vector<std::string> evaluate_point(const StudySpec& spec, const std::vector
   return spec.kind == "bounds" ? bounds_row(spec, point) : simulation_row(spec, point);
 }
 
+namespace {
+
+constexpr const char* kFingerprintTag = kStreamTag;
+
+}  // namespace
+
+Fingerprint study_fingerprint(const StudySpec& spec) {
+  Fingerprint f;
+  f.add_toml("the study file", spec.text, spec.path);
+  f.add_toml("the scenario (study.scenario)", spec.scenario_text, spec.scenario_path, spec.overrides, true);
+  f.add_program();
+  return f;
+}
+
+namespace {
+
+// The rows of a .partial stream that can be kept: refuses (InputError) a stream of other inputs or
+// a damaged row; returns how many rows are good and the byte length they end at. A last line
+// without its newline (cut by a kill or a full disk) is dropped.
+long check_stream(const std::string& text, const std::string& stream_path, const Fingerprint& now,
+                  const std::string& header, std::size_t& keep_bytes) {
+  const std::string cannot = "cannot resume '" + stream_path + "': ";
+  const std::size_t eol = text.find('\n');
+  Fingerprint before;
+  if (text.rfind(kFingerprintTag, 0) != 0 || eol == std::string::npos ||
+      !Fingerprint::parse(text.substr(std::strlen(kFingerprintTag), eol - std::strlen(kFingerprintTag)), before))
+    throw InputError(cannot + "its first line is not a dfmrac fingerprint (not a study stream, or damaged)");
+  const std::string changed = now.difference(before);
+  if (!changed.empty()) throw InputError(cannot + changed + " since it was started; rerun without --resume");
+  std::size_t pos = eol + 1;
+  if (text.compare(pos, header.size(), header) != 0) throw InputError(cannot + "its header differs from this study's");
+  pos += header.size();
+  long rows = 0;
+  while (true) {
+    const std::size_t end = text.find('\n', pos);
+    if (end == std::string::npos) break;  // a cut last line: evaluated again
+    std::string row;
+    const std::string index = std::to_string(rows);
+    if (!unchecked_row(text.substr(pos, end - pos), row) || row.compare(0, index.size() + 1, index + ",") != 0)
+      throw InputError(cannot + "row " + std::to_string(rows + 1) + " is damaged or out of order; rerun without --resume");
+    ++rows;
+    pos = end + 1;
+  }
+  keep_bytes = pos;
+  return rows;
+}
+
+// The final CSV from the stream: the header and the rows without their checksums.
+std::string final_csv(const std::string& text) {
+  std::string out;
+  out.reserve(text.size());
+  std::size_t pos = text.find('\n') + 1;  // after the fingerprint line
+  const std::size_t header_end = text.find('\n', pos) + 1;
+  out.append(text, pos, header_end - pos);
+  pos = header_end;
+  while (pos < text.size()) {
+    const std::size_t end = text.find('\n', pos);
+    const std::size_t mark = text.rfind(",#", end);
+    out.append(text, pos, mark - pos);
+    out += '\n';
+    pos = end + 1;
+  }
+  return out;
+}
+
+}  // namespace
+
 long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRunOptions& options) {
   const std::string header = csv_line(spec.header());
   const std::string partial = csv_path + ".partial";
   const fs::path parent = fs::path(csv_path).parent_path();
+  // Everything that can be checked is checked before the first point.
+  check_output_file(csv_path);
+  check_output_file(csv_path + ".json");
+  const Fingerprint fp = study_fingerprint(spec);
   if (!parent.empty()) ensure_writable_dir(parent.string());
+  PartialStream stream(partial, options.resume);
   long start = 0;
-  if (options.resume && fs::exists(partial)) {
-    std::ifstream is(partial, std::ios::binary);
-    std::string text((std::istreambuf_iterator<char>(is)), std::istreambuf_iterator<char>());
-    if (text.compare(0, header.size(), header) != 0)
-      throw InputError("cannot resume '" + partial + "': its header differs from this study's (" + spec.name + ")");
-    const std::size_t end = text.rfind('\n');  // drop a half-written last line
-    const std::string body = text.substr(header.size(), end + 1 - header.size());
-    start = static_cast<long>(std::count(body.begin(), body.end(), '\n'));
-    fs::resize_file(partial, header.size() + body.size());
+  if (options.resume && !stream.previous().empty()) {
+    std::size_t keep = 0;
+    start = check_stream(stream.previous(), partial, fp, header, keep);
+    stream.truncate(keep);
   } else {
-    std::ofstream os(partial, std::ios::binary | std::ios::trunc);
-    if (!os) throw IoError("cannot write '" + partial + "'");
-    os << header;
+    stream.truncate(0);
+    stream.write(stream_head(fp) + header);
   }
   const long total = spec.points();
-  std::FILE* out = std::fopen(partial.c_str(), "ab");
-  if (!out) throw IoError("cannot append to '" + partial + "'");
   if (options.threads > 0) omp_set_num_threads(options.threads);
   const long block = spec.kind == "bounds" ? 16384 : 16L * omp_get_max_threads();
   std::vector<std::string> rows(static_cast<std::size_t>(block));
   const auto t0 = std::chrono::steady_clock::now();
   double last_report = -1e9;
   const bool tty = ::isatty(2);
+  const CooperativeStop cooperative;
   for (long b = start; b < total; b += block) {
     const long n = std::min(block, total - b);
 #pragma omp parallel for schedule(dynamic, 1)
     for (long i = 0; i < n; ++i) {
+      rows[static_cast<std::size_t>(i)].clear();
+      if (interrupted()) continue;  // the rows before it are still written
       const std::vector<double> pt = spec.point(b + i);
       std::vector<std::string> fields = {std::to_string(b + i)};
       for (double v : pt) fields.push_back(num(v));
@@ -496,12 +579,15 @@ long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRu
         fields.resize(1 + pt.size() + spec.outputs.size(), "");
         fields.push_back(std::string("error: ") + e.what());
       }
-      rows[static_cast<std::size_t>(i)] = csv_line(fields);
+      rows[static_cast<std::size_t>(i)] = checked_row(csv_line(fields));
     }
-    for (long i = 0; i < n; ++i) std::fputs(rows[static_cast<std::size_t>(i)].c_str(), out);
-    if (std::fflush(out) != 0) {
-      std::fclose(out);
-      throw IoError("cannot write '" + partial + "' (disk full?)");
+    std::string chunk;
+    long done = 0;
+    while (done < n && !rows[static_cast<std::size_t>(done)].empty()) chunk += rows[static_cast<std::size_t>(done++)];
+    stream.write(chunk);
+    if (done < n) {
+      throw Interrupted("interrupted after " + std::to_string(b + done) + " of " + std::to_string(total) + " points; '" +
+                        partial + "' resumes with --resume");
     }
     const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const bool due = b + n == total || el - last_report >= (tty ? 1.0 : 10.0);
@@ -511,17 +597,21 @@ long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRu
       last_report = el;
     }
   }
-  std::fclose(out);
-  // Provenance beside the CSV (nothing thread- or time-dependent, so reruns are byte-identical).
+  // The CSV and its provenance (nothing thread- or time-dependent, so reruns are byte-identical).
+  std::string text;
+  {
+    std::ifstream is(partial, std::ios::binary);
+    text.assign(std::istreambuf_iterator<char>(is), std::istreambuf_iterator<char>());
+  }
   nlohmann::ordered_json meta = {{"program", "dfmrac"}, {"version", kVersion}, {"git_commit", kGitCommit},
                                  {"study", spec.name}, {"kind", spec.kind}, {"scenario", spec.scenario_path},
-                                 {"overrides", spec.overrides}, {"points", total}};
+                                 {"overrides", spec.overrides}, {"points", total},
+                                 {"fingerprint", nlohmann::ordered_json::parse(fp.json())}};
   AtomicFiles files;
+  files.stage(csv_path, final_csv(text));
   files.stage(csv_path + ".json", meta.dump(2) + "\n");
   files.commit();
-  std::error_code ec;
-  fs::rename(partial, csv_path, ec);
-  if (ec) throw IoError("cannot write '" + csv_path + "': " + ec.message());
+  stream.remove();
   return total - start;
 }
 

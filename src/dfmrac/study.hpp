@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "dfmrac/bounds.hpp"
+#include "dfmrac/fingerprint.hpp"
 
 namespace dfmrac {
 
@@ -33,7 +34,9 @@ struct StudyAxis {
 };
 
 struct StudySpec {
+  static constexpr long kMaxPoints = 1000000000;  ///< at most 1e9 grid points
   std::string name, description, kind, scenario_path, scenario_text;
+  std::string path, text;            ///< the study file and its text (for the resume fingerprint)
   std::vector<std::string> overrides;
   std::vector<StudyAxis> axes;
   std::vector<std::string> outputs;
@@ -65,8 +68,16 @@ struct StudyRunOptions {
   bool progress = true; ///< progress lines on stderr
 };
 
-/// Writes the grid to `csv_path` (streamed to csv_path + ".partial", renamed when complete).
-/// Returns the number of points evaluated in this call.
+/// Writes the grid to `csv_path`, streamed to csv_path + ".partial" (a fingerprint line of the
+/// inputs, the header, then each row with its checksum), written whole when complete, with
+/// csv_path + ".json" (provenance and the fingerprint). A resume whose inputs differ, or whose
+/// stream is damaged, is refused (InputError naming what); a last row cut short is dropped and
+/// evaluated again. Ctrl-C stops after the rows in hand (Interrupted). Returns the number of
+/// points evaluated in this call.
 long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRunOptions& options);
+
+/// What a study's stream is tied to: the study file as parsed, its scenario with the overrides and
+/// data files, the program (fingerprint.hpp).
+Fingerprint study_fingerprint(const StudySpec& spec);
 
 }  // namespace dfmrac

@@ -1,6 +1,13 @@
 #include "dfmrac/toml_reader.hpp"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cmath>
+#include <cstring>
+#include <cstdint>
 #include <fstream>
 #include <sstream>
 
@@ -70,6 +77,34 @@ long TableReader::integer(const std::string& k, long fallback) const {
   throw InputError(key(k) + ": need an integer, got " + type_name(*n));
 }
 
+long TableReader::integer_in(const std::string& k, long fallback, long lo, long hi) const {
+  const long v = integer(k, fallback);
+  if (v < lo || v > hi)
+    throw InputError(key(k) + " = " + std::to_string(v) + ": need an integer in [" + std::to_string(lo) + ", " +
+                     std::to_string(hi) + "]");
+  return v;
+}
+
+std::vector<int> TableReader::indices(const std::string& k, long max, const std::string& what) const {
+  std::vector<int> out;
+  const toml::node* n = table_.get(k);
+  if (!n) return out;
+  const toml::array* a = n->as_array();
+  if (!a || a->empty()) throw InputError(key(k) + ": need a non-empty array of 1-based " + what + "es");
+  for (std::size_t i = 0; i < a->size(); ++i) {
+    const std::string ki = key(k) + "[" + std::to_string(i) + "]";
+    auto v = (*a)[i].as_integer();
+    if (!v) throw InputError(ki + ": need an integer (a 1-based " + what + "), got " + type_name((*a)[i]));
+    const std::int64_t x = v->get();
+    if (x < 1 || x > max)
+      throw InputError(ki + " = " + std::to_string(x) + ": need a " + what + " in [1, " + std::to_string(max) + "]");
+    for (std::size_t j = 0; j < i; ++j)
+      if (out[j] == x - 1) throw InputError(ki + " = " + std::to_string(x) + ": listed twice (also at [" + std::to_string(j) + "])");
+    out.push_back(static_cast<int>(x - 1));
+  }
+  return out;
+}
+
 bool TableReader::boolean(const std::string& k, bool fallback) const {
   const toml::node* n = table_.get(k);
   if (!n) return fallback;
@@ -82,6 +117,14 @@ std::string TableReader::string(const std::string& k, const std::string& fallbac
   if (!n) return fallback;
   if (auto v = n->as_string()) return v->get();
   throw InputError(key(k) + ": need a string, got " + type_name(*n));
+}
+
+std::string TableReader::name(const std::string& k, const std::string& fallback) const {
+  const std::string v = string(k, fallback);
+  if (v.empty() || v.size() > 200 ||
+      v.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-") != std::string::npos)
+    throw InputError(key(k) + " = \"" + v + "\": need 1 to 200 letters, digits, '_' or '-' (it names an output)");
+  return v;
 }
 
 std::vector<std::string> TableReader::strings(const std::string& k) const {
@@ -143,12 +186,37 @@ Eigen::MatrixXd parse_matrix_csv(const std::string& text, const std::string& sou
   return M;
 }
 
+std::string read_input_file(const std::string& path, const std::string& prefix) {
+  // O_NONBLOCK: opening a FIFO must not wait for a writer; it is refused below as not regular.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) throw InputError(prefix + ": cannot read it (" + std::strerror(errno) + ")");
+  struct FdCloser {
+    int fd;
+    ~FdCloser() { ::close(fd); }
+  } closer{fd};
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) throw InputError(prefix + ": cannot read it (" + std::strerror(errno) + ")");
+  if (S_ISDIR(st.st_mode)) throw InputError(prefix + ": cannot read it: is a directory");
+  if (!S_ISREG(st.st_mode)) throw InputError(prefix + ": cannot read it: not a regular file (a device, FIFO or socket)");
+  if (st.st_size > kMaxInputBytes)
+    throw InputError(prefix + ": cannot read it: " + std::to_string(st.st_size) + " bytes, need at most " +
+                     std::to_string(kMaxInputBytes) + " (64 MiB)");
+  std::string text;
+  char buf[65536];
+  while (true) {
+    const ssize_t got = ::read(fd, buf, sizeof buf);
+    if (got < 0 && errno == EINTR) continue;
+    if (got < 0) throw InputError(prefix + ": cannot read it (" + std::strerror(errno) + ")");
+    if (got == 0) break;
+    text.append(buf, static_cast<std::size_t>(got));
+    if (static_cast<long long>(text.size()) > kMaxInputBytes)
+      throw InputError(prefix + ": cannot read it: more than " + std::to_string(kMaxInputBytes) + " bytes (64 MiB)");
+  }
+  return text;
+}
+
 Eigen::MatrixXd read_matrix_csv(const std::string& path, const std::string& key) {
-  std::ifstream is(path, std::ios::binary);
-  if (!is) throw InputError(key + ".file = \"" + path + "\": cannot read it");
-  std::ostringstream text;
-  text << is.rdbuf();
-  return parse_matrix_csv(text.str(), path, key);
+  return parse_matrix_csv(read_input_file(path, key + ".file = \"" + path + "\""), path, key);
 }
 
 Eigen::MatrixXd TableReader::matrix(const std::string& k) const {
@@ -236,11 +304,12 @@ void apply_override(toml::table& root, const std::string& assignment) {
       const auto rb = seg.find(']', lb);
       if (rb == std::string::npos || rb != seg.size() - 1)
         throw InputError("--set '" + assignment + "': bad index in '" + seg + "'");
-      try {
-        index = std::stol(seg.substr(lb + 1, rb - lb - 1));
-      } catch (const std::exception&) {
-        throw InputError("--set '" + assignment + "': bad index in '" + seg + "'");
-      }
+      // Digits only: a sign, blanks or a number beyond 9 digits is not an index.
+      const std::string digits = seg.substr(lb + 1, rb - lb - 1);
+      if (digits.empty() || digits.size() > 9 || digits.find_first_not_of("0123456789") != std::string::npos)
+        throw InputError("--set '" + assignment + "': index '" + digits + "' in '" + seg +
+                         "': need a whole number >= 0 (0-based)");
+      index = std::stol(digits);
       seg = seg.substr(0, lb);
     }
     if (seg.empty()) throw InputError("--set '" + assignment + "': empty key segment");

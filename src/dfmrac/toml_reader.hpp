@@ -19,8 +19,17 @@ class TableReader {
 
   double number(const std::string& k, double fallback) const;
   long integer(const std::string& k, long fallback) const;
+  /// An integer in [lo, hi] (checked as a 64-bit value before any narrowing), or InputError
+  /// "key = value: need lo..hi".
+  long integer_in(const std::string& k, long fallback, long lo, long hi) const;
+  /// An array of 1-based indices, each an integer in [1, max], none twice; returned 0-based.
+  /// Empty if absent. `what` names the indices in messages ("state index").
+  std::vector<int> indices(const std::string& k, long max, const std::string& what) const;
   bool boolean(const std::string& k, bool fallback) const;
   std::string string(const std::string& k, const std::string& fallback) const;
+  /// A name that becomes part of an output path: letters, digits, '_' or '-' only (so never
+  /// "..", a "/" or a hidden file), 1 to 200 characters.
+  std::string name(const std::string& k, const std::string& fallback) const;
   /// A matrix (array of arrays), or a number as 1 x 1, or a flat array as a column, or
   /// {file = "name.csv"} (a header row, then one row per line with its name first; the path is
   /// relative to the base folder); empty if the key is absent.
@@ -47,6 +56,12 @@ class TableReader {
 /// Applies one `key.path=value` override; the value is read as TOML, or as a string if it
 /// does not parse. Path segments may index arrays: reference.signals[0].period_s.
 void apply_override(toml::table& root, const std::string& assignment);
+
+/// The largest input file read (a scenario, a study, a tuning file, a CSV matrix): 64 MiB.
+constexpr long long kMaxInputBytes = 64LL << 20;
+/// The bytes of a regular file of at most kMaxInputBytes. Anything else (missing, unreadable, a
+/// directory, a device, a FIFO, too large) is an InputError "PREFIX: why"; nothing blocks.
+std::string read_input_file(const std::string& path, const std::string& prefix);
 
 /// Reads a named-row CSV matrix (header row; first column the row name). InputError naming `key`.
 Eigen::MatrixXd read_matrix_csv(const std::string& path, const std::string& key);

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -18,6 +19,8 @@
 #include <sstream>
 
 #include "dfmrac/error.hpp"
+#include "dfmrac/fingerprint.hpp"
+#include "dfmrac/interrupt.hpp"
 #include "dfmrac/io.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/signals.hpp"
@@ -48,8 +51,9 @@ std::string algorithm_names() {
   return s;
 }
 
-std::atomic<bool> g_interrupted{false};
-extern "C" void on_sigint(int) { g_interrupted = true; }
+// Set when the history cannot be written (a full disk): every search stops as on Ctrl-C.
+std::atomic<bool> g_write_failed{false};
+bool stop_now() { return interrupted() || g_write_failed; }
 
 // The value at a dotted key of a scenario (after its overrides), as numbers.
 std::vector<double> base_value(const TuneScenario& sc, const std::string& key) {
@@ -72,14 +76,7 @@ std::vector<double> base_value(const TuneScenario& sc, const std::string& key) {
 
 // 1-based state indices -> 0-based; empty if absent.
 std::vector<int> state_list(const detail::TableReader& r, const std::string& k) {
-  std::vector<int> out;
-  const Eigen::VectorXd st = r.vector(k);
-  for (Eigen::Index i = 0; i < st.size(); ++i) {
-    if (!(st(i) >= 1 && st(i) <= 1e6) || st(i) != std::floor(st(i)))
-      throw InputError(r.key(k) + " contains " + num(st(i)) + ": need 1-based state indices");
-    out.push_back(static_cast<int>(st(i)) - 1);
-  }
-  return out;
+  return r.indices(k, 1L << 20, "state index");
 }
 
 // The band a settling_time constraint sets for a state (its only band if it lists no states, i.e.
@@ -108,6 +105,7 @@ TuneSpec parse_tune(const std::string& text, const std::string& path) {
   const fs::path base = fs::path(path).parent_path();
   TuneSpec spec;
   spec.path = path;
+  spec.text = text;
   try {
     detail::TableReader top(root, "", {"tune", "variable", "scenario", "cost", "constraint", "refine"});
     const toml::table* t = top.table("tune");
@@ -184,7 +182,8 @@ TuneSpec parse_tune(const std::string& text, const std::string& path) {
       sc.path = (base / s.string("file", "")).string();
       sc.text = read_text_file(sc.path);
       sc.weight = s.number("weight", 1.0);
-      if (!(sc.weight > 0.0)) throw InputError(s.key("weight") + " = " + num(sc.weight) + ": need > 0");
+      if (!(sc.weight > 0.0) || !std::isfinite(sc.weight))
+        throw InputError(s.key("weight") + " = " + num(sc.weight) + ": need a finite weight > 0");
       sc.overrides = s.strings("set");
       spec.scenarios.push_back(std::move(sc));
     }
@@ -480,38 +479,141 @@ std::string history_row(int eval, int start, const std::vector<double>& u, const
   return row + "\n";
 }
 
-// Reads a history row back (false if it was cut short).
+// One number that fills its whole field ("1.5x", "" and "1.5 " are not numbers).
+bool parse_number(const std::string& field, double& v) {
+  if (field.empty()) return false;
+  char* end = nullptr;
+  v = std::strtod(field.c_str(), &end);
+  return end == field.c_str() + field.size();
+}
+
+// Reads a history row back: every field must be complete, or the row is refused (false).
 bool parse_history_row(const TuneSpec& spec, const std::string& line, std::vector<double>& u, TuneEvaluation& ev) {
   std::vector<std::string> f;
-  std::stringstream ss(line);
-  for (std::string c; std::getline(ss, c, ',');) f.push_back(c);
+  std::size_t pos = 0;
+  while (true) {
+    const std::size_t comma = line.find(',', pos);
+    f.push_back(line.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos));
+    if (comma == std::string::npos) break;
+    pos = comma + 1;
+  }
   const std::size_t d = spec.variables.size(), K = spec.constraints.size();
   if (f.size() != 2 + 2 * d + 3 + K + spec.scenarios.size() * (6 + K)) return false;
-  try {
-    std::size_t i = 2;
-    u.assign(d, 0.0);
-    for (auto& v : u) v = std::stod(f[i++]);
-    i += d;
-    ev = TuneEvaluation{};
-    ev.cost = std::stod(f[i++]);
-    ev.objective = std::stod(f[i++]);
-    ev.feasible = f[i++] == "1";
-    for (std::size_t c = 0; c < K; ++c) ev.constraints.push_back(std::stod(f[i++]));
-    for (std::size_t s = 0; s < spec.scenarios.size(); ++s) {
-      ScenarioCost c;
-      c.cost = std::stod(f[i++]);
-      c.track = std::stod(f[i++]);
-      c.tv = std::stod(f[i++]);
-      c.udot = std::stod(f[i++]);
-      c.limit = std::stod(f[i++]);
-      c.diverged = f[i++] == "1";
-      for (std::size_t k = 0; k < K; ++k) c.constraints.push_back(std::stod(f[i++]));
-      ev.scenarios.push_back(c);
-    }
-  } catch (const std::exception&) {
-    return false;  // a half-written number
+  double v = 0.0;
+  bool ok = true;
+  auto take = [&](std::size_t i) {
+    ok = ok && parse_number(f[i], v);
+    return v;
+  };
+  auto flag = [&](std::size_t i) {
+    ok = ok && (f[i] == "0" || f[i] == "1");
+    return f[i] == "1";
+  };
+  for (std::size_t i = 0; i < 2 + d; ++i) take(i);  // evaluation, start, u, then the variables
+  for (std::size_t i = 2 + d; i < 2 + 2 * d; ++i) take(i);
+  std::size_t i = 2;
+  u.assign(d, 0.0);
+  for (auto& x : u) x = take(i++);
+  i += d;
+  ev = TuneEvaluation{};
+  ev.cost = take(i++);
+  ev.objective = take(i++);
+  ev.feasible = flag(i++);
+  for (std::size_t c = 0; c < K; ++c) ev.constraints.push_back(take(i++));
+  for (std::size_t s = 0; s < spec.scenarios.size(); ++s) {
+    ScenarioCost c;
+    c.cost = take(i++);
+    c.track = take(i++);
+    c.tv = take(i++);
+    c.udot = take(i++);
+    c.limit = take(i++);
+    c.diverged = flag(i++);
+    for (std::size_t k = 0; k < K; ++k) c.constraints.push_back(take(i++));
+    ev.scenarios.push_back(c);
   }
-  return true;
+  return ok;
+}
+
+constexpr const char* kFingerprintTag = kStreamTag;
+
+}  // namespace
+
+// The inputs a tuning history belongs to. tune.evaluations and tune.time_limit_s only say how far
+// to go, so a resume may raise them; everything else must be as it was.
+Fingerprint tune_fingerprint(const TuneSpec& spec) {
+  Fingerprint f;
+  toml::table t = detail::parse_toml(spec.text, spec.path);
+  if (toml::table* tt = t["tune"].as_table()) {
+    tt->erase("evaluations");
+    tt->erase("time_limit_s");
+  }
+  std::ostringstream os;
+  os << toml::toml_formatter{t};
+  f.add("the tuning file (besides tune.evaluations and tune.time_limit_s)", os.str());
+  for (std::size_t i = 0; i < spec.scenarios.size(); ++i) {
+    const TuneScenario& sc = spec.scenarios[i];
+    f.add_toml("the scenario of scenario[" + std::to_string(i) + "]", sc.text, sc.path, sc.overrides, true);
+  }
+  f.add_program();
+  return f;
+}
+
+namespace {
+
+// The evaluations of an earlier run of the same inputs, from OUT/history.csv.partial (checked row
+// by row) or from a finished OUT/history.csv (checked whole against metadata.json). Refuses
+// (InputError) a history of other inputs or a damaged one; a last row cut short is dropped.
+std::map<std::vector<double>, TuneEvaluation> replay_cache(const TuneSpec& spec, const std::string& partial_text,
+                                                           const std::string& partial, const fs::path& out,
+                                                           const Fingerprint& now, const std::string& header) {
+  std::map<std::vector<double>, TuneEvaluation> cache;
+  std::vector<double> u;
+  TuneEvaluation ev;
+  std::string text = partial_text, src = partial;
+  bool streamed = !text.empty();
+  if (!streamed) {
+    const std::string fin = (out / "history.csv").string();
+    if (!fs::exists(fin)) return cache;
+    src = fin;
+    text = detail::read_input_file(fin, "'" + fin + "'");
+    const std::string meta_path = (out / "metadata.json").string();
+    nlohmann::json meta = nlohmann::json::parse(fs::exists(meta_path) ? detail::read_input_file(meta_path, meta_path) : "",
+                                                nullptr, false);
+    Fingerprint before;
+    if (!meta.is_object() || !meta.contains("fingerprint") || !meta.contains("history_fnv1a") ||
+        !Fingerprint::parse(meta["fingerprint"].dump(), before))
+      throw InputError("cannot resume from '" + src + "': " + meta_path + " has no fingerprint of its inputs");
+    const std::string changed = now.difference(before);
+    if (!changed.empty()) throw InputError("cannot resume from '" + src + "': " + changed + " since it was made; rerun without --resume");
+    if (meta["history_fnv1a"] != hex64(fnv1a64(text)))
+      throw InputError("cannot resume from '" + src + "': it differs from the history " + meta_path + " describes (edited or damaged)");
+  }
+  const std::string cannot = "cannot resume from '" + src + "': ";
+  std::size_t pos = 0;
+  if (streamed) {
+    const std::size_t eol = text.find('\n');
+    Fingerprint before;
+    if (text.rfind(kFingerprintTag, 0) != 0 || eol == std::string::npos ||
+        !Fingerprint::parse(text.substr(std::strlen(kFingerprintTag), eol - std::strlen(kFingerprintTag)), before))
+      throw InputError(cannot + "its first line is not a dfmrac fingerprint (not a tuning stream, or damaged)");
+    const std::string changed = now.difference(before);
+    if (!changed.empty()) throw InputError(cannot + changed + " since it was started; rerun without --resume");
+    pos = eol + 1;
+  }
+  if (text.compare(pos, header.size(), header) != 0) throw InputError(cannot + "its header is not this tuning file's");
+  pos += header.size();
+  for (long row = 1;; ++row) {
+    const std::size_t end = text.find('\n', pos);
+    if (end == std::string::npos) break;  // a cut last row: evaluated again
+    std::string line = text.substr(pos, end - pos);
+    pos = end + 1;
+    if (streamed && !unchecked_row(std::string(line), line))
+      throw InputError(cannot + "row " + std::to_string(row) + " is damaged; rerun without --resume");
+    if (!parse_history_row(spec, line, u, ev))
+      throw InputError(cannot + "row " + std::to_string(row) + " does not parse; rerun without --resume");
+    cache[u] = ev;
+  }
+  return cache;
 }
 
 // a is better than b: feasible before infeasible, then the lower objective (for feasible points the
@@ -592,7 +694,8 @@ struct Record {
 struct Shared {
   const TuneSpec* spec = nullptr;
   const std::map<std::vector<double>, TuneEvaluation>* cache = nullptr;
-  std::FILE* hist = nullptr;
+  PartialStream* hist = nullptr;
+  std::string write_error;
   std::chrono::steady_clock::time_point t0;
   bool progress = true;
   std::atomic<int> made{0};
@@ -603,8 +706,14 @@ struct Shared {
 #pragma omp critical(dfmrac_tune_history)
     {
       const int k = ++made;
-      std::fputs(history_row(k, r.start, r.u, r.x, r.ev).c_str(), hist);
-      std::fflush(hist);
+      if (write_error.empty()) {
+        try {
+          hist->write(checked_row(history_row(k, r.start, r.u, r.x, r.ev)));
+        } catch (const IoError& e) {  // never across the OpenMP region: every search stops instead
+          write_error = e.what();
+          g_write_failed = true;
+        }
+      }
       best_cost = std::min(best_cost, r.ev.objective);
       const double el = elapsed();
       if (progress && el - last_report >= 2.0) {
@@ -639,7 +748,7 @@ struct StartRun {
 
   static double objective(unsigned n, const double* up, double*, void* data) {
     auto* self = static_cast<StartRun*>(data);
-    if (g_interrupted) throw nlopt::forced_stop();
+    if (stop_now()) throw nlopt::forced_stop();
     try {
       return self->evaluate(std::vector<double>(up, up + n)).ev.objective;
     } catch (const std::exception& e) {
@@ -734,7 +843,7 @@ class RefineCost : public ceres::CostFunction {
   }
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
-    if (g_interrupted || !error.empty() || shared_.elapsed() >= spec_.time_limit_s) return false;
+    if (stop_now() || !error.empty() || shared_.elapsed() >= spec_.time_limit_s) return false;
     const std::vector<double> u = full(parameters[0]);
     std::vector<double> r;
     if (u == last_u_) {  // Ceres asks for an accepted point again, with the Jacobian
@@ -803,44 +912,37 @@ class RefineCost : public ceres::CostFunction {
 }  // namespace
 
 TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const TuneRunOptions& options) {
-  ensure_writable_dir(out_dir);
   const std::size_t d = spec.variables.size();
   const fs::path out(out_dir);
   const std::string hist_final = (out / "history.csv").string(), hist_partial = hist_final + ".partial";
   const std::string header = history_header(spec);
+  if (!spec.plot_script.empty()) check_plot_step(spec.plot_script);
+  const Fingerprint fp = tune_fingerprint(spec);
+  ensure_writable_dir(out_dir);
+  const OutputLock lock(out_dir);
+  for (const char* f : {"best.toml", "report.md", "history.csv", "metadata.json"}) check_output_file((out / f).string());
 
   // Resume: every evaluation already in the history is answered from it, so the deterministic
   // searches retrace their paths without simulating and then continue.
+  const bool existed = fs::exists(fs::symlink_status(hist_partial));
+  PartialStream hist(hist_partial, options.resume);
   std::map<std::vector<double>, TuneEvaluation> cache;
-  if (options.resume) {
-    const std::string src = fs::exists(hist_partial) ? hist_partial : fs::exists(hist_final) ? hist_final : "";
-    if (!src.empty()) {
-      std::ifstream is(src);
-      std::string line;
-      std::getline(is, line);
-      if (line + "\n" != header) throw InputError("cannot resume from '" + src + "': its header is not this tuning file's");
-      std::vector<double> u;
-      TuneEvaluation ev;
-      while (std::getline(is, line))
-        if (parse_history_row(spec, line, u, ev)) cache[u] = ev;  // a cut last row is skipped
-    }
+  try {
+    if (options.resume) cache = replay_cache(spec, hist.previous(), hist_partial, out, fp, header);
+  } catch (...) {
+    if (!existed) hist.remove();  // a refused resume leaves nothing new behind
+    throw;
   }
-  std::FILE* hist = std::fopen(hist_partial.c_str(), "wb");
-  if (!hist) throw IoError("cannot write '" + hist_partial + "'");
-  std::fputs(header.c_str(), hist);
+  hist.truncate(0);
+  hist.write(stream_head(fp) + header);
 
   if (options.threads > 0) omp_set_num_threads(options.threads);
-  g_interrupted = false;
-  auto previous = std::signal(SIGINT, on_sigint);
-  auto restore = [&] {
-    std::signal(SIGINT, previous);
-    if (hist) std::fclose(hist);
-    hist = nullptr;
-  };
+  g_write_failed = false;
+  const CooperativeStop cooperative;
   Shared shared;
   shared.spec = &spec;
   shared.cache = &cache;
-  shared.hist = hist;
+  shared.hist = &hist;
   shared.t0 = std::chrono::steady_clock::now();
   shared.progress = options.progress;
   TuneResult res;
@@ -861,7 +963,6 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
     try {
       s0.evaluate(u_start);
     } catch (const std::exception& e) {
-      restore();
       throw InputError(e.what());
     }
     first = s0.records;
@@ -881,7 +982,7 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
   }
   auto run_start = [&](int k) {
     StartRun& r = runs[static_cast<std::size_t>(k)];
-    if (r.budget < 1 || g_interrupted) return;
+    if (r.budget < 1 || stop_now()) return;
     std::vector<double> u(d);
     // Start 0 at the declared start; further starts at seeded points of the cube.
     for (std::size_t i = 0; i < d; ++i)
@@ -915,7 +1016,6 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
   }
   if (all_converged && res.stop_reason == "evaluation budget") res.stop_reason = "converged";
   if (!error.empty()) {
-    restore();
     throw InputError(error);
   }
   auto pick_best = [&] {
@@ -926,7 +1026,7 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
   };
 
   // Levenberg-Marquardt from the best point.
-  if (spec.refine.enabled && !g_interrupted && res.stop_reason != "time limit") {
+  if (spec.refine.enabled && !stop_now() && res.stop_reason != "time limit") {
     const std::size_t b = pick_best();
     std::vector<std::size_t> free;
     for (std::size_t i = 0; i < d; ++i)
@@ -935,7 +1035,6 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
     try {
       (void)evaluate_tune(spec, all[b].x, &r0);  // the residual count (a diverged run is padded to it)
     } catch (const std::exception& e) {
-      restore();
       throw InputError(e.what());
     }
     auto* cost = new RefineCost(spec, shared, all[b].u, free, static_cast<int>(r0.size()));
@@ -955,7 +1054,6 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
     ceres::Solver::Summary summary;
     ceres::Solve(so, &problem, &summary);
     if (!cost->error.empty()) {
-      restore();
       throw InputError(cost->error);
     }
     res.refine_from = all[b].ev.objective;
@@ -967,10 +1065,10 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
        << ceres::TerminationTypeToString(summary.termination_type) << "); objective at the search's best " << num(res.refine_from)
        << ", best after refinement " << num(all[pick_best()].ev.objective) << ".";
     res.refine_report = os.str();
-    if (g_interrupted) res.stop_reason = "interrupted";
+    if (stop_now()) res.stop_reason = "interrupted";
     else if (shared.elapsed() >= spec.time_limit_s) res.stop_reason = "time limit";
   }
-  restore();
+  if (!shared.write_error.empty()) throw IoError(shared.write_error);
 
   res.evaluations = static_cast<int>(all.size());
   res.cached = cached;
@@ -1001,7 +1099,9 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
   nlohmann::ordered_json meta = {{"program", "dfmrac"}, {"version", kVersion}, {"git_commit", kGitCommit},
                                  {"tuning_file", spec.path}, {"algorithm", spec.algorithm}, {"seed", spec.seed},
                                  {"starts", spec.starts}, {"evaluations", res.evaluations},
-                                 {"refine_evaluations", res.refine_evaluations}, {"stop", res.stop_reason}};
+                                 {"refine_evaluations", res.refine_evaluations}, {"stop", res.stop_reason},
+                                 {"history_fnv1a", hex64(fnv1a64(history))},
+                                 {"fingerprint", nlohmann::ordered_json::parse(fp.json())}};
   files.stage((out / "metadata.json").string(), meta.dump(2) + "\n");
   if (!spec.plot_script.empty()) {
     for (const auto& [name, x] : {std::pair{"start", res.start_x}, std::pair{"best", res.best_x}}) {
@@ -1014,12 +1114,8 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
     }
   }
   files.commit();
-  std::error_code ec;
-  fs::remove(hist_partial, ec);
-  if (!spec.plot_script.empty()) {
-    const std::string cmd = "gnuplot -e \"dir='" + out_dir + "'\" '" + spec.plot_script + "'";
-    if (std::system(cmd.c_str()) != 0) throw IoError("plot script failed: " + cmd);
-  }
+  hist.remove();
+  if (!spec.plot_script.empty()) run_plot_step(spec.plot_script, out_dir);
   return res;
 }
 

@@ -51,6 +51,8 @@
 #include <string>
 #include <vector>
 
+#include "dfmrac/fingerprint.hpp"
+
 namespace dfmrac {
 
 struct TuneVariable {
@@ -87,6 +89,7 @@ struct TuneRefine {
 };
 
 struct TuneSpec {
+  std::string text;  ///< the tuning file's text (for the resume fingerprint)
   std::string name, path, algorithm = "LN_BOBYQA", local_algorithm = "LN_BOBYQA", combine = "mean", plot_script;
   int evaluations = 100, starts = 1;
   double time_limit_s = 3600.0;
@@ -149,6 +152,11 @@ struct TuneRunOptions {
 /// (the cost breakdown at the start and best points), and, when a plot script is given, the
 /// start/best trajectories of the first scenario and the plots. Ctrl-C or the time limit stop the
 /// search and still write the best point so far. --resume replays OUT/history.csv(.partial).
+/// What a tuning history is tied to: the tuning file as parsed (less tune.evaluations and
+/// tune.time_limit_s, which a resume may raise), every scenario with its overrides and data files,
+/// the program (fingerprint.hpp).
+Fingerprint tune_fingerprint(const TuneSpec& spec);
+
 TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const TuneRunOptions& options);
 
 }  // namespace dfmrac

@@ -1,0 +1,32 @@
+#pragma once
+// Ctrl-C and SIGTERM. A long command (study, tune) stops at the next point it can, keeps what is
+// resumable and exits 130 (README, "Exit codes"); at any other time the program removes the
+// temporary files it was writing and exits 130 at once. Nothing here is active until the program
+// calls install_interrupt_handlers(), so a library user's own signal handling is left alone.
+#include <string>
+
+namespace dfmrac {
+
+/// Installs the SIGINT / SIGTERM handlers (once, from main).
+void install_interrupt_handlers();
+
+/// True once a SIGINT or SIGTERM has arrived (since the handlers were installed).
+bool interrupted();
+
+/// While one of these lives, the first signal only sets interrupted(): the code polls it and stops
+/// cleanly. A second signal, or one outside such a scope, removes the registered temporaries and
+/// exits 130.
+class CooperativeStop {
+ public:
+  CooperativeStop();
+  ~CooperativeStop();
+  CooperativeStop(const CooperativeStop&) = delete;
+  CooperativeStop& operator=(const CooperativeStop&) = delete;
+};
+
+/// Temporary files to remove if the program is ended by a signal (async-signal-safe removal).
+/// Paths longer than 4095 bytes or beyond 256 at once are not tracked.
+void register_temporary(const std::string& path);
+void unregister_temporary(const std::string& path);
+
+}  // namespace dfmrac

@@ -1,0 +1,106 @@
+#!/usr/bin/env bash
+# Trustworthy outputs (issue 10), through the command line: no claim for a run that did not
+# complete, no shell in the plot step, RFC 4180 CSV, exit 130 on an interrupt with a resumable
+# stream, resumes tied to their inputs. Usage: trust_outputs.sh DFMRAC SOURCE_DIR
+set -u
+bin=$1; src=$(cd "$2" && pwd)
+work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
+cd "$work"
+sc=$src/studies/scenarios/vi_a_square.toml
+py=/usr/bin/python3
+pass=0; fail=0
+check() {  # check NAME CONDITION-EXIT-CODE
+  if [ "$2" = 0 ]; then pass=$((pass + 1)); else echo "FAIL: $1"; fail=$((fail + 1)); fi
+}
+
+# 1. A diverged run: window metrics null, no "within" flag, and the bound named with its reason.
+"$bin" simulate "$sc" --set 'actuators.channels=[{name="u", delay_s=0.05}]' --out d1 >/dev/null 2>&1
+check "diverged run exits 4" $([ $? = 4 ]; echo $?)
+$py - d1/summary.json <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+m, b = j["metrics"], j["bounds"]
+assert j["status"] == "diverged", j["status"]
+assert m["max_e_last_half"] is None and m["max_e_tail"] is None and m["max_w_tilde_tail"] is None, m
+assert b["applicable"] is False and "actuators.channels[0]" in b["reason"], b
+assert b["theorem"].startswith("Theorem 1") and "Original" in b["law_row"], b
+PY
+check "delayed run: null tail metrics, bound not applicable" $?
+# A run Theorem 1 covers that ends early (the divergence limit): the bound stays, no comparison.
+"$bin" simulate "$sc" --set run.divergence_limit=0.5 --out d2 >/dev/null 2>&1
+$py - d2/summary.json <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+b = j["bounds"]
+assert j["status"] == "diverged" and b["applicable"] is True, (j["status"], b)
+assert b["max_e_last_half_within_rigorous"] is None and "did not complete" in b["comparison"], b
+assert j["metrics"]["max_e_last_half"] is None
+PY
+check "early end under Theorem 1: within flag null" $?
+"$bin" simulate "$sc" --out d3 >/dev/null 2>&1
+$py - d3/summary.json <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+b = j["bounds"]
+assert j["status"] == "completed" and b["applicable"] and b["max_e_last_half_within_rigorous"] is True, b
+assert j["metrics"]["max_e_last_half"] <= b["rigorous_e_bound"]
+PY
+check "completed VI.A run: within flag true and true" $?
+
+# 2. The plot step runs no shell: an output folder and a script name with $(...), quotes and spaces.
+plotdir="$work/sub dir"; mkdir -p "$plotdir"
+script="$plotdir/p \$(touch PWNED_SCRIPT) 'q'.gp"
+printf "set terminal dumb\nset output 'plot.txt'\nset datafile separator ','\nplot dir.'/a/trajectory.csv' using 1:2 with lines\n" >"$script"
+printf '[batch]\nplot = "%s"\n[[run]]\nname = "a"\nscenario = "%s"\n' "$(basename "$script")" "$sc" >"$plotdir/b.toml"
+out="$work/o \$(touch PWNED_OUT) 'q' \"d\""
+"$bin" batch "$plotdir/b.toml" --out "$out" >/dev/null 2>"$work/plot.err"
+check "batch with a hostile plot path exits 0 ($(cat "$work/plot.err"))" $?
+check "the plot was made in the right folder" $([ -s "$out/plot.txt" ]; echo $?)
+check "nothing was executed" $([ -z "$(find "$work" / -maxdepth 1 -name 'PWNED*' 2>/dev/null)" ]; echo $?)
+# A failing plot is one line, and the data outputs stay.
+printf 'plot "nonexistent.csv"\n' >"$plotdir/bad.gp"
+printf '[batch]\nplot = "bad.gp"\n[[run]]\nname = "a"\nscenario = "%s"\n' "$sc" >"$plotdir/bad.toml"
+"$bin" batch "$plotdir/bad.toml" --out badplot >/dev/null 2>"$work/bad.err"; code=$?
+check "failed plot: exit 3, one line, data kept" $([ $code = 3 ] && [ "$(wc -l <"$work/bad.err")" = 1 ] && [ -s badplot/metrics.csv ]; echo $?)
+
+# 3. RFC 4180: a caption with a quote, a comma and a newline keeps every row's field count.
+printf '[[run]]\nname = "a"\ncaption = "x, \\"y\\"\\nz"\nscenario = "%s"\n' "$sc" >cap.toml
+"$bin" batch cap.toml --out cap >/dev/null 2>&1
+$py - cap/metrics.csv <<'PY'
+import csv, sys
+rows = list(csv.reader(open(sys.argv[1], newline="")))
+assert len(rows) == 2 and len(rows[1]) == len(rows[0]) and rows[1][1] == 'x, "y"\nz', rows
+PY
+check "metrics.csv is RFC 4180 with a hostile caption" $?
+
+# 4. Ctrl-C: exit 130, the stream stays and resumes to the bytes of an uninterrupted run.
+cp "$src/studies/tradeoff/sim_vs_bounds.toml" s.toml
+sed -i "s|^scenario = \"|scenario = \"$src/studies/tradeoff/|" s.toml
+"$bin" study s.toml --out full.csv --no-progress >/dev/null 2>&1
+"$bin" study s.toml --out part.csv --no-progress >/dev/null 2>"$work/int.err" & pid=$!
+sleep 1.5; kill -INT $pid; wait $pid; code=$?
+check "interrupted study exits 130 with one line" $([ $code = 130 ] && [ "$(wc -l <"$work/int.err")" = 1 ] && [ -f part.csv.partial ]; echo $?)
+"$bin" study s.toml --out part.csv --resume --no-progress >/dev/null 2>&1
+check "resumed study equals the uninterrupted one" $(cmp -s full.csv part.csv; echo $?)
+check "no temporaries left" $([ -z "$(ls -a | grep -E '\.tmp\.|\.partial$')" ]; echo $?)
+
+# 5. A tuning resume: a larger budget continues; a changed cost weight is refused.
+printf '[tune]\nevaluations = 6\n[[variable]]\nkey = "law.dfmrac.gamma2"\nlower = 100.0\nupper = 300.0\n[cost]\ntv_weight = 1e-4\n[[scenario]]\nfile = "%s"\nset = ["run.duration_s=2.0"]\n' "$sc" >t.toml
+"$bin" tune t.toml --out tu --no-progress >/dev/null 2>&1
+sed -i 's/^evaluations = 6/evaluations = 9/' t.toml
+"$bin" tune t.toml --out tu --no-progress --resume >tu.out 2>&1
+check "a larger budget resumes (6 replayed)" $(grep -q "(6 replayed)" tu.out; echo $?)
+sed -i 's/^tv_weight = 1e-4/tv_weight = 0.5/' t.toml
+"$bin" tune t.toml --out tu --no-progress --resume >/dev/null 2>tu.err; code=$?
+check "a changed weight is refused" $([ $code = 2 ] && grep -q "the tuning file (besides" tu.err; echo $?)
+"$bin" tune t.toml --out tu2 --no-progress >/dev/null 2>&1
+sed -i '$ s/,[^,]*$/,0.5x/' tu2/history.csv 2>/dev/null
+sed -i 's/^tv_weight = 0.5/tv_weight = 0.5/' t.toml
+"$bin" tune t.toml --out tu2 --no-progress --resume >/dev/null 2>tu2.err; code=$?
+check "an edited history is refused" $([ $code = 2 ] && grep -q "differs from the history" tu2.err; echo $?)
+
+# 6. --version and -V at the top level.
+check "-V prints the version" $("$bin" -V | grep -q "^dfmrac [0-9]"; echo $?)
+
+echo "$pass passed, $fail failed"
+[ $fail = 0 ]
