@@ -78,3 +78,38 @@ TEST(Bounds, DomainViolationsNameTheCondition) {
 
 }  // namespace
 }  // namespace dfmrac
+
+namespace dfmrac {
+namespace {
+
+// Remark 5 reduces to r* > r. VI.A with gamma2 = 1 at (gamma1, alpha) = (0.5, 1.4): beta = 1/1.4 =
+// 0.714 > lambda_min(P) = 0.5, so the printed sufficient radius is not r. By hand: delta* = 1.5,
+// mu = 0.6, d = 2.25 / (0.5 * 0.6) = 7.5, Psi1^2 = 3.75, Psi2^2 = 7.5 / (0.4 / 1.4) = 26.25,
+// r = sqrt((0.5 * 3.75 + 0.714286 * 0.01 * 26.25) / 0.5) = sqrt(4.125) = 2.0310,
+// sqrt(alpha gamma2 lmax(P) Psi1^2 + tau Psi2^2) = sqrt(2.625 + 0.2625) = 1.6993.
+TEST(Remark5, TheConditionIsRStarAboveRForBetaAboveLambdaMinP) {
+  BoundsDesign d = via();
+  d.gamma2 = 1.0;
+  const Theorem1Bounds b = theorem1_bounds(d, 0.5, 1.4);
+  EXPECT_NEAR(b.r, std::sqrt(4.125), 1e-12);
+  const Remark5 at18 = remark5(d, b, 1.8);
+  EXPECT_NEAR(at18.r_star_min_sufficient, std::sqrt(2.8875), 1e-12);
+  EXPECT_FALSE(at18.beta_at_most_lambda_min_p);
+  EXPECT_FALSE(at18.satisfied);  // 1.8 > 1.6993 but < r = 2.031
+  EXPECT_TRUE(remark5(d, b, 2.04).satisfied);
+  EXPECT_FALSE(remark5(d, b, 2.03).satisfied);
+}
+
+// gamma2 = 200: beta = 1/280 < lambda_min(P), where the sufficient radius is exactly r.
+TEST(Remark5, TheSufficientRadiusIsRWhenBetaIsBelowLambdaMinP) {
+  const BoundsDesign d = via();
+  const Theorem1Bounds b = theorem1_bounds(d, 0.5, 1.4);
+  const Remark5 r5 = remark5(d, b, 1.0);
+  EXPECT_TRUE(r5.beta_at_most_lambda_min_p);
+  EXPECT_NEAR(r5.r_star_min_sufficient, b.r, 1e-12 * b.r);
+  EXPECT_EQ(remark5(d, b, b.r * (1 + 1e-9)).satisfied, true);
+  EXPECT_EQ(remark5(d, b, b.r * (1 - 1e-9)).satisfied, false);
+}
+
+}  // namespace
+}  // namespace dfmrac

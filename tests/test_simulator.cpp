@@ -4,7 +4,9 @@
 
 #include <cmath>
 
+#include "dfmrac/analysis.hpp"
 #include "dfmrac/io.hpp"
+#include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
 #include "test_util.hpp"
 
@@ -137,6 +139,45 @@ TEST(Reproducibility, SameScenarioAndSeedGiveIdenticalResults) {
   EXPECT_EQ(summary_json(p, a, "x", {}), summary_json(p, b, "x", {}));
   const Problem q = load("vi_a_noise.toml", {"uncertainty.signal.seed=2"});
   EXPECT_NE(trajectory_csv(q, simulate(q)), trajectory_csv(p, a));
+}
+
+}  // namespace
+}  // namespace dfmrac
+
+namespace dfmrac {
+namespace {
+
+// Issue 10: each setting Theorem 1 does not cover makes the bound not applicable, with its reason.
+TEST(BoundApplicability, EachUncoveredSettingIsNamed) {
+  const std::string sc = std::string(DFMRAC_SOURCE_DIR) + "/studies/scenarios/vi_a_square.toml";
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"actuators.channels=[{delay_s=0.01}]"}, "actuators.channels[0]"},
+      {{"actuators.channels=[{min=-5.0, max=5.0}]"}, "actuators.channels[0]"},
+      {{"actuators.channels=[{bandwidth_rad_s=50.0}]"}, "actuators.channels[0]"},
+      {{"damage={time_s=1.0, A=[[-1.5]], B=[[1.0]]}"}, "damage switch"},
+      {{"plant.d0=[0.1]"}, "plant.d0"},
+      {{"uncertainty.bias=[0.1]"}, "bias"},
+      {{"plant.lambda=[0.5]"}, "plant.lambda"},
+      {{"law.dfmrac.modification=\"sigma\"", "law.dfmrac.kappa=0.1"}, "original law"},
+      {{"law.kind=\"mrac\""}, "law.kind"},
+  };
+  ASSERT_TRUE(bound_report(load_scenario(sc, {})).applicable);
+  for (const auto& [sets, why] : cases) {
+    const BoundReport br = bound_report(load_scenario(sc, sets));
+    EXPECT_FALSE(br.applicable) << sets[0];
+    EXPECT_NE(br.reason.find(why), std::string::npos) << sets[0] << ": " << br.reason;
+  }
+}
+
+// A run that ends before its last half has no last-half metric (NaN, null in JSON), not 0.
+TEST(BoundApplicability, AWindowTheRunNeverReachedIsNaN) {
+  const std::string sc = std::string(DFMRAC_SOURCE_DIR) + "/studies/scenarios/vi_a_square.toml";
+  const SimulationResult r = simulate(load_scenario(sc, {"run.divergence_limit=0.5"}));
+  ASSERT_FALSE(r.completed());
+  EXPECT_LT(r.t_end, 10.0);
+  EXPECT_TRUE(std::isnan(r.metrics.max_e_last_half));
+  EXPECT_TRUE(std::isnan(r.metrics.max_e_tail));
+  EXPECT_GT(r.metrics.max_e, 0.0);
 }
 
 }  // namespace
