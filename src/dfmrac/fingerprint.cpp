@@ -1,5 +1,6 @@
 #include "dfmrac/fingerprint.hpp"
 
+#include <algorithm>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -81,16 +82,23 @@ bool Fingerprint::parse(const std::string& line, Fingerprint& out) {
 }
 
 std::string Fingerprint::difference(const Fingerprint& before) const {
-  for (const auto& [k, v] : parts_) {
-    const auto it = std::find_if(before.parts_.begin(), before.parts_.end(), [&](const auto& p) { return p.first == k; });
-    if (it == before.parts_.end()) return k + " is new";
-    if (it->second != v) return k == "program" ? "the program changed (" + it->second + " -> " + v + ")" : k + " changed";
+  auto find = [](const std::vector<std::pair<std::string, std::string>>& parts, const std::string& what) {
+    return std::find_if(parts.begin(), parts.end(), [&what](const auto& p) { return p.first == what; });
+  };
+  for (const auto& part : parts_) {
+    const auto it = find(before.parts_, part.first);
+    if (it == before.parts_.end()) return part.first + " is new";
+    if (it->second != part.second)
+      return part.first == "program" ? "the program changed (" + it->second + " -> " + part.second + ")" : part.first + " changed";
   }
-  for (const auto& [k, v] : before.parts_)
-    if (std::find_if(parts_.begin(), parts_.end(), [&](const auto& p) { return p.first == k; }) == parts_.end())
-      return k + " is no longer used";
+  for (const auto& part : before.parts_)
+    if (find(parts_, part.first) == parts_.end()) return part.first + " is no longer used";
   return "";
 }
+
+}  // namespace dfmrac
+
+namespace dfmrac {
 
 std::string stream_head(const Fingerprint& f) { return kStreamTag + f.json() + "\n"; }
 
