@@ -62,7 +62,9 @@ expect 3 "plainfile/sub" "" -- simulate "$sc" --out "$work/plainfile/sub"
 expect 4 "diverged at t =" "" -- simulate "$sc" --set law.kind=none --set 'uncertainty.weights=[[30.0]]' --set run.divergence_limit=100.0 --out "$work/div"
 
 # --- study files -----------------------------------------------------------------------------------
-study() { printf '[study]\nkind = "bounds"\nscenario = "%s"\n%s\n' "$sc" "$1" >"$work/study$n.toml"; echo "$work/study$n.toml"; }
+# study_of KIND BODY: a study file of that kind on the VI.A scenario, with BODY after [study]'s keys.
+study_of() { printf '[study]\nkind = "%s"\nscenario = "%s"\n%s\n' "$1" "$sc" "$2" >"$work/study$n.toml"; echo "$work/study$n.toml"; }
+study() { study_of bounds "$1"; }
 expect 2 "gama2" "$(o).csv" -- study "$(study '[[axis]]
 name = "gama2"
 values = [1.0]')" --out "$(o).csv"
@@ -174,7 +176,7 @@ expect 2 "study.name = \"../../x\"" "$(o).csv" -- study "$(study 'name = "../../
 [[axis]]
 name = "gamma2"
 values = [1.0]')" --out "$(o).csv"
-simstudy() { printf '[study]\nkind = "simulation"\nscenario = "%s"\n%s\n' "$sc" "$1" >"$work/simstudy$n.toml"; echo "$work/simstudy$n.toml"; }
+simstudy() { study_of simulation "$1"; }
 expect 2 "unknown key 'law.dfmrac.gama2'" "$(o).csv" -- study "$(simstudy '[[axis]]
 name = "law.dfmrac.gama2"
 values = [1.0]')" --out "$(o).csv"

@@ -1,4 +1,4 @@
-// Theorem 1 / Corollaries 1-2 closed forms against the table of spec section 9.A.
+// Theorem 1 / Corollaries 1-2 closed forms against the VI.A table of docs/theory.md section 6.
 #include <gtest/gtest.h>
 
 #include <cmath>

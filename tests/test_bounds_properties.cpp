@@ -1,4 +1,4 @@
-// Identities, monotonicity and limits of the bounds (spec section 12, checks 3-5), the
+// Identities, monotonicity and limits of the bounds (docs/theory.md sections 2 and 4), the
 // tightest-bound search against the analytic infima, and the bounds against simulation on seeded
 // random admissible designs and weights (check 7).
 #include <gtest/gtest.h>

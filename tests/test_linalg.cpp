@@ -1,4 +1,4 @@
-// Lyapunov solve (9) against the hand-computed P of spec section 9.
+// Lyapunov solve (9) against the hand-computed P of docs/theory.md section 6.
 #include <gtest/gtest.h>
 
 #include "dfmrac/error.hpp"

@@ -1,7 +1,7 @@
-// The strongest check of the implementation (spec section 12, check 6): along simulated VI.A
+// The strongest check of the implementation (the Lyapunov identity of docs/theory.md section 2): along simulated VI.A
 // trajectories, at every grid point with t >= tau,
 //   Vdot = -e'Qe - beta rho |W~|^2 + beta alpha |Omega1 W~_d + Omega2|^2 - gamma2 |B'Pe|^2 |sigma|^2 - beta |W~_d|^2
-// holds to rounding (spec section 2), where Vdot = 2 e'P edot + beta (|W~|^2 - |W~_d|^2) and
+// holds to rounding (docs/theory.md section 2), where Vdot = 2 e'P edot + beta (|W~|^2 - |W~_d|^2) and
 // edot = Am e + B W~' sigma (16), and inequality (30) holds with no violation.
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// Signals of spec section 9: phases, sweep law, seeded noise.
+// Signals of the Section VI examples (docs/theory.md section 6): phases, sweep law, seeded noise.
 #include <gtest/gtest.h>
 
 #include <cmath>

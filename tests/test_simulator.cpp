@@ -25,8 +25,8 @@ double final_abs_e(const SimulationResult& r) {
 TEST(Theorem2, UnitOmegaAndConstantWeightDriveTheErrorToZero) {
   const SimulationResult r = simulate(load("vi_a_square.toml", {kConstantW, "law.dfmrac.omega1=1.0"}));
   ASSERT_TRUE(r.completed());
-  EXPECT_LT(final_abs_e(r), 1e-8);  // spec section 6: about 2e-12 at 20 s
-  // With Omega1 = 0.5, Omega2 = 0.5 W != 0 leaves a residual error (spec check 8: about 0.005).
+  EXPECT_LT(final_abs_e(r), 1e-8);  // Theorem 2 (docs/theory.md section 1): about 2e-12 at 20 s
+  // With Omega1 = 0.5, Omega2 = 0.5 W != 0 leaves a residual error (about 0.005).
   const SimulationResult half = simulate(load("vi_a_square.toml", {kConstantW}));
   EXPECT_GT(final_abs_e(half), 1e-3);
   EXPECT_LT(final_abs_e(half), 1e-2);

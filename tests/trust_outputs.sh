@@ -95,7 +95,6 @@ sed -i 's/^tv_weight = 1e-4/tv_weight = 0.5/' t.toml
 check "a changed weight is refused" $([ $code = 2 ] && grep -q "the tuning file (besides" tu.err; echo $?)
 "$bin" tune t.toml --out tu2 --no-progress >/dev/null 2>&1
 sed -i '$ s/,[^,]*$/,0.5x/' tu2/history.csv 2>/dev/null
-sed -i 's/^tv_weight = 0.5/tv_weight = 0.5/' t.toml
 "$bin" tune t.toml --out tu2 --no-progress --resume >/dev/null 2>tu2.err; code=$?
 check "an edited history is refused" $([ $code = 2 ] && grep -q "differs from the history" tu2.err; echo $?)
 

@@ -204,7 +204,7 @@ int cmd_bounds(const std::string& scenario, const std::vector<std::string>& sets
 
 int main(int argc, char** argv) {
   CLI::App app{"dfmrac: derivative-free model reference adaptive control toolkit (Yucelen & Calise 2011)"};
-  app.set_version_flag("-V,--version", std::string(dfmrac::kVersion) + " (" + dfmrac::kGitCommit + ")");
+  app.set_version_flag("-V,--version", std::string("dfmrac ") + dfmrac::kVersion + " (" + dfmrac::kGitCommit + ")");
   app.require_subcommand(1);
   const CLI::Range kThreads(1, 1024);
 
@@ -260,10 +260,6 @@ int main(int argc, char** argv) {
   bnd->add_flag("--json", bargs.json, "Print JSON instead of the table");
 
   dfmrac::install_interrupt_handlers();
-  if (argc == 2 && (std::string(argv[1]) == "-V" || std::string(argv[1]) == "--version")) {
-    std::printf("dfmrac %s (%s)\n", dfmrac::kVersion, dfmrac::kGitCommit);
-    return 0;
-  }
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;
     std::string names;

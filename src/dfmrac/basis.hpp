@@ -4,7 +4,7 @@
 //   linear       sigma = x_S                      (S: the chosen state indices, default all)
 //   bias_linear  sigma = [1; x_S]                 (VI.B: [1, x, x_i])
 //   sigmoid      sigma = [1; g(x_S)],  g(v) = (1 - e^{-v}) / (1 + e^{-v}) = tanh(v/2)
-//                g'(v) = (1 - g^2) / 2, so sup ||sigma_x||_2^2 = 1/4   (spec section 10)
+//                g'(v) = (1 - g^2) / 2, so sup ||sigma_x||_2^2 = 1/4   (docs/theory.md section 7)
 //
 // s* = sup ||sigma_x||_2^2 enters Theorem 3 (Remark 10): 1 for the linear bases, 1/4 for sigmoid.
 #include <Eigen/Dense>

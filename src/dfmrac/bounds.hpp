@@ -1,5 +1,5 @@
 #pragma once
-// Ultimate bounds of Theorem 1 and Corollaries 1-2 (spec sections 2-4), closed form.
+// Ultimate bounds of Theorem 1 and Corollaries 1-2 (docs/theory.md, sections 2-4), closed form.
 //
 // Design (Omega1, gamma2, tau, Q, Am, B, w*); free analysis parameters gamma1 in
 // (lambda_max(Omega1'Omega1), 1) and alpha in (1, 1/gamma1), with mu = 1/gamma1 - alpha,
@@ -66,7 +66,7 @@ RigorousBound rigorous_bound(const DesignScalars& d);
 RigorousBound rigorous_bound_at(const BoundsDesign& d, double lambda);
 RigorousBound rigorous_bound_at(const DesignScalars& d, double lambda);
 
-/// Remark 5 (spec section 3): how large the ball B_{r*} inside D_q must be.
+/// Remark 5 (docs/theory.md, section 2): how large the ball B_{r*} inside D_q must be.
 struct Remark5 {
   double r_star_min_printed = 0.0;     ///< "D_q sufficiently large": sqrt(gamma2 lmax(P) Psi1^2 + tau Psi2^2)
   double r_star_min_sufficient = 0.0;  ///< corrected [E]: sqrt(alpha gamma2 lmax(P) Psi1^2 + tau Psi2^2)
@@ -80,12 +80,12 @@ struct Remark5 {
 /// Remark 5 for a design at (gamma1, alpha) and a given r* (the largest ball in D_q; > 0).
 Remark5 remark5(const BoundsDesign& d, const Theorem1Bounds& b, double r_star);
 
-/// Theorem 3 (spec section 7, re-derived): for S symmetric, 0 <= S, ||S||_2 <= s*, (30) holds with
+/// Theorem 3 (re-derived: docs/theory.md, section 5): for S symmetric, 0 <= S, ||S||_2 <= s*, (30) holds with
 /// c1, c2, c3 unchanged and d_S = d + kappa s* w*^2. s* = 1 for sigma-mod, sup ||sigma_x||^2 for
 /// ALR, and the projection bound on |e| for e-mod (Remark 9: e-mod needs a projection).
 double theorem3_d(double d, double kappa, double s_star, double w_star);
 
-/// Theorem 4 (spec section 8) for input uncertainty Lambda = diag(lambda_i), with the same
+/// Theorem 4 (docs/theory.md, section 5) for input uncertainty Lambda = diag(lambda_i), with the same
 /// (gamma1, alpha) for W and per-channel (gamma1_i, alpha_i) for d_hat_i. Psi1 = sqrt((d_W +
 /// sum d_i)/lambda_min(Q)). delta_d[i] bounds |d_i(t) - phi_i d_i(t - tau_d)|.
 struct Theorem4Bounds {

@@ -1,6 +1,7 @@
 #include "dfmrac/fingerprint.hpp"
 
 #include <algorithm>
+#include <cstring>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -105,6 +106,20 @@ std::string stream_head(const Fingerprint& f) { return kStreamTag + f.json() + "
 std::string checked_row(const std::string& line) {
   const std::string body = line.substr(0, line.size() - 1);
   return body + ",#" + hex64(fnv1a64(body)) + "\n";
+}
+
+void require_same_inputs(const Fingerprint& now, const Fingerprint& before, const std::string& prefix) {
+  const std::string changed = now.difference(before);
+  if (!changed.empty()) throw InputError(prefix + ": " + changed + " since it was started; rerun without --resume");
+}
+
+std::size_t check_stream_head(const std::string& text, const Fingerprint& now, const std::string& prefix) {
+  const std::size_t tag = std::strlen(kStreamTag), eol = text.find('\n');
+  Fingerprint before;
+  if (text.rfind(kStreamTag, 0) != 0 || eol == std::string::npos || !Fingerprint::parse(text.substr(tag, eol - tag), before))
+    throw InputError(prefix + ": its first line is not a dfmrac fingerprint (not a resumable stream, or damaged)");
+  require_same_inputs(now, before, prefix);
+  return eol + 1;
 }
 
 bool unchecked_row(const std::string& stream_line, std::string& row) {

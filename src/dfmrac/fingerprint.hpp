@@ -46,6 +46,12 @@ constexpr const char* kStreamTag = "#dfmrac-fingerprint ";
 std::string stream_head(const Fingerprint& f);
 /// `line` (a CSV row ending in a newline) with ",#<FNV-1a of the row>" before the newline.
 std::string checked_row(const std::string& line);
+/// InputError "PREFIX: <what changed> since it was started; rerun without --resume" unless
+/// `before` equals `now`.
+void require_same_inputs(const Fingerprint& now, const Fingerprint& before, const std::string& prefix);
+/// Checks a stream's first line: InputError "PREFIX: ..." if it is not a fingerprint line or if its
+/// inputs differ from `now`. Returns the offset just after the line.
+std::size_t check_stream_head(const std::string& text, const Fingerprint& now, const std::string& prefix);
 /// The row of a checked stream line (without its newline), or false if its checksum is wrong.
 bool unchecked_row(const std::string& stream_line, std::string& row);
 

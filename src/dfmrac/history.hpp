@@ -3,7 +3,7 @@
 //
 // Values are stored at the grid points t_j = j h. With tau = N h (N >= 1 whole), an RK stage at
 // t_k + c h (0 <= c <= 1) reads
-//     v(t_k + c h - tau) = (1 - c) v_{k-N} + c v_{k-N+1}       (spec section 9)
+//     v(t_k + c h - tau) = (1 - c) v_{k-N} + c v_{k-N+1}       (docs/theory.md, section 1)
 // which is exact at grid points (c = 0 or 1). Indices before the first stored value return the
 // initial history v(theta), theta in [-tau, 0). The ring holds N + 1 slots, so a read costs the
 // same for any N and nothing is allocated after construction.

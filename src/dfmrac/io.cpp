@@ -45,14 +45,31 @@ void check_output_file(const std::string& path) {
   throw IoError("output '" + path + "' exists and is " + what + ": refusing to replace it (give a new path)");
 }
 
-OutputLock::OutputLock(const std::string& dir) {
-  fd_ = ::open(dir.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd_ < 0) throw IoError("output '" + dir + "': cannot open it to lock it (" + std::strerror(errno) + ")");
-  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
-    ::close(fd_);
-    fd_ = -1;
-    throw IoError("output '" + dir + "' is in use by another dfmrac run (locked); wait for it or choose another --out");
+namespace {
+// An exclusive lock on the open `fd`, or IoError (the descriptor is closed then).
+void lock_or_throw(int fd, const std::string& path) {
+  if (::flock(fd, LOCK_EX | LOCK_NB) == 0) return;
+  ::close(fd);
+  throw IoError("output '" + path + "' is in use by another dfmrac run (locked); wait for it or choose another --out");
+}
+
+// Writes all of `text` to `fd`, or IoError naming `path` (a short write is a full disk).
+void write_all(int fd, const std::string& text, const std::string& path) {
+  std::size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) throw IoError("cannot write '" + path + "' (" + std::strerror(n < 0 ? errno : ENOSPC) + ")");
+    done += static_cast<std::size_t>(n);
   }
+}
+}  // namespace
+
+OutputLock::OutputLock(const std::string& dir) {
+  const int fd = ::open(dir.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw IoError("output '" + dir + "': cannot open it to lock it (" + std::strerror(errno) + ")");
+  lock_or_throw(fd, dir);
+  fd_ = fd;
 }
 
 OutputLock::~OutputLock() {
@@ -60,30 +77,27 @@ OutputLock::~OutputLock() {
 }
 
 PartialStream::PartialStream(const std::string& path, bool keep) : path_(path) {
-  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_NOFOLLOW | O_CLOEXEC | O_NONBLOCK, 0644);
-  if (fd_ < 0) {
+  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_NOFOLLOW | O_CLOEXEC | O_NONBLOCK, 0644);
+  if (fd < 0) {
     if (errno == ELOOP) throw IoError("output '" + path + "' is a symlink: refusing to write through it");
     throw IoError("cannot write '" + path + "' (" + std::strerror(errno) + ")");
   }
   struct stat st {};
-  if (::fstat(fd_, &st) != 0 || !S_ISREG(st.st_mode)) {
-    ::close(fd_);
-    fd_ = -1;
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    ::close(fd);
     throw IoError("output '" + path + "' exists and is not a regular file: refusing to write to it");
   }
-  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
-    ::close(fd_);
-    fd_ = -1;
-    throw IoError("output '" + path + "' is in use by another dfmrac run (locked); wait for it or choose another --out");
+  lock_or_throw(fd, path);
+  // A throwing constructor runs no destructor: close the descriptor before each throw below.
+  ssize_t got = 0;
+  char buf[65536];
+  while (keep && (got = ::read(fd, buf, sizeof buf)) > 0) previous_.append(buf, static_cast<std::size_t>(got));
+  if (got < 0 || (!keep && ::ftruncate(fd, 0) != 0)) {
+    const int err = errno;
+    ::close(fd);
+    throw IoError("cannot " + std::string(keep ? "read" : "write") + " '" + path + "' (" + std::strerror(err) + ")");
   }
-  if (keep) {
-    char buf[65536];
-    ssize_t got;
-    while ((got = ::read(fd_, buf, sizeof buf)) > 0) previous_.append(buf, static_cast<std::size_t>(got));
-    if (got < 0) throw IoError("cannot read '" + path + "' (" + std::strerror(errno) + ")");
-  } else {
-    truncate(0);
-  }
+  fd_ = fd;
 }
 
 PartialStream::~PartialStream() {
@@ -95,15 +109,7 @@ void PartialStream::truncate(std::size_t bytes) {
     throw IoError("cannot write '" + path_ + "' (" + std::strerror(errno) + ")");
 }
 
-void PartialStream::write(const std::string& text) {
-  std::size_t done = 0;
-  while (done < text.size()) {
-    const ssize_t n = ::write(fd_, text.data() + done, text.size() - done);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) throw IoError("cannot write '" + path_ + "' (" + std::strerror(n < 0 ? errno : ENOSPC) + ")");
-    done += static_cast<std::size_t>(n);
-  }
-}
+void PartialStream::write(const std::string& text) { write_all(fd_, text, path_); }
 
 void PartialStream::remove() { ::unlink(path_.c_str()); }
 
@@ -200,15 +206,11 @@ void AtomicFiles::stage(const std::string& path, const std::string& contents) {
   if (fd < 0) throw IoError("cannot write '" + path + "': cannot create a temporary file there (" + std::strerror(errno) + ")");
   register_temporary(tmp);
   staged_.emplace_back(tmp, path);
-  std::size_t done = 0;
-  while (done < contents.size()) {
-    const ssize_t n = ::write(fd, contents.data() + done, contents.size() - done);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) {
-      ::close(fd);
-      throw IoError("cannot write '" + path + "': write failed (" + std::strerror(n < 0 ? errno : ENOSPC) + ")");
-    }
-    done += static_cast<std::size_t>(n);
+  try {
+    write_all(fd, contents, path);
+  } catch (const IoError&) {
+    ::close(fd);
+    throw;
   }
   if (::close(fd) != 0) throw IoError("cannot write '" + path + "': close failed (" + std::strerror(errno) + ")");
 }

@@ -71,7 +71,7 @@ class Kernel {
     int n, m, s, rd, q;
     MatNN A, Am, Ad;
     MatNM B, PB, Bd;
-    MatNQ PBG;  // P B G: the input law's B_i are the columns of B G (spec section 10)
+    MatNQ PBG;  // P B G: the input law's B_i are the columns of B G (docs/theory.md section 7)
     MatMQ G;
     MatNR Br, Bm;
     MatQN K1;

@@ -54,7 +54,7 @@ void solve_scalar_leak(Eigen::MatrixBase<W>& w, double k, const Eigen::MatrixBas
 
 /// ALR row (I + k g_j S) W_:j = R_:j with S = sigma_x sigma_x' diagonal, which it is for every
 /// basis here (each sigma_i depends on one state, and the states are distinct): then the solve
-/// is elementwise, W_ij = R_ij / (1 + k g_j S_ii) (spec section 10). `w` holds R on entry.
+/// is elementwise, W_ij = R_ij / (1 + k g_j S_ii) (docs/theory.md section 7). `w` holds R on entry.
 template <class W, class Sd, class G>
 void solve_alr(Eigen::MatrixBase<W>& w, const Eigen::MatrixBase<Sd>& s_diag, double k,
                const Eigen::MatrixBase<G>& gamma2) {

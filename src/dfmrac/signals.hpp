@@ -1,5 +1,5 @@
 #pragma once
-// Scalar time signals for reference inputs r(t) and ideal weights W(t) (spec section 9).
+// Scalar time signals for reference inputs r(t) and ideal weights W(t) (docs/theory.md, section 6).
 //
 //   constant  a
 //   step      a * [t >= t0]

@@ -3,7 +3,7 @@
 //
 // DF-MRAC weights are algebraic in (x, e) and the stored history (19): they are evaluated at
 // every RK stage from W_hat(t_k + c h - tau), read from a DelayLine by linear interpolation
-// (spec section 9), and stored at the grid points. MRAC weights (7) are ODE states.
+// (docs/theory.md, section 1), and stored at the grid points. MRAC weights (7) are ODE states.
 // A run that produces a non-finite value or ||x||_inf > run.divergence_limit ends with status
 // kDiverged and the time it happened; it is an outcome, not an exception.
 #include <Eigen/Dense>

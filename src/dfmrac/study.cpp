@@ -369,8 +369,9 @@ std::vector<std::string> simulation_row(const StudySpec& spec, const std::vector
         res = std::move(rw);
         v["worst_family_member"] = w;
       }
-      if (w > 0) v["max_w_tilde_tail"] = std::max(v["max_w_tilde_tail"], rw.metrics.max_w_tilde_tail);
-      else v["max_w_tilde_tail"] = rw.metrics.max_w_tilde_tail;
+      // The family's worst; unknown (NaN) as soon as one member never reached the tail.
+      const double wt = rw.metrics.max_w_tilde_tail, prev = w > 0 ? v["max_w_tilde_tail"] : wt;
+      v["max_w_tilde_tail"] = std::isnan(wt) || std::isnan(prev) ? NAN : std::max(prev, wt);
     }
     const bool fit = spec.fit_window_s > 0.0;
     status = SimulationResult::status_name(res.status);
@@ -471,8 +472,6 @@ std::vector<std::string> evaluate_point(const StudySpec& spec, const std::vector
 
 namespace {
 
-constexpr const char* kFingerprintTag = kStreamTag;
-
 }  // namespace
 
 Fingerprint study_fingerprint(const StudySpec& spec) {
@@ -491,14 +490,7 @@ namespace {
 long check_stream(const std::string& text, const std::string& stream_path, const Fingerprint& now,
                   const std::string& header, std::size_t& keep_bytes) {
   const std::string cannot = "cannot resume '" + stream_path + "': ";
-  const std::size_t eol = text.find('\n');
-  Fingerprint before;
-  if (text.rfind(kFingerprintTag, 0) != 0 || eol == std::string::npos ||
-      !Fingerprint::parse(text.substr(std::strlen(kFingerprintTag), eol - std::strlen(kFingerprintTag)), before))
-    throw InputError(cannot + "its first line is not a dfmrac fingerprint (not a study stream, or damaged)");
-  const std::string changed = now.difference(before);
-  if (!changed.empty()) throw InputError(cannot + changed + " since it was started; rerun without --resume");
-  std::size_t pos = eol + 1;
+  std::size_t pos = check_stream_head(text, now, "cannot resume '" + stream_path + "'");
   if (text.compare(pos, header.size(), header) != 0) throw InputError(cannot + "its header differs from this study's");
   pos += header.size();
   long rows = 0;

@@ -7,7 +7,6 @@
 #include <charconv>
 #include <chrono>
 #include <cmath>
-#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -509,8 +508,9 @@ bool parse_history_row(const TuneSpec& spec, const std::string& line, std::vecto
     ok = ok && (f[i] == "0" || f[i] == "1");
     return f[i] == "1";
   };
-  for (std::size_t i = 0; i < 2 + d; ++i) take(i);  // evaluation, start, u, then the variables
-  for (std::size_t i = 2 + d; i < 2 + 2 * d; ++i) take(i);
+  take(0);  // evaluation and start: checked, not kept
+  take(1);
+  for (std::size_t k = 2 + d; k < 2 + 2 * d; ++k) take(k);  // the variables (recomputed from u on replay)
   std::size_t i = 2;
   u.assign(d, 0.0);
   for (auto& x : u) x = take(i++);
@@ -533,8 +533,6 @@ bool parse_history_row(const TuneSpec& spec, const std::string& line, std::vecto
   }
   return ok;
 }
-
-constexpr const char* kFingerprintTag = kStreamTag;
 
 }  // namespace
 
@@ -583,23 +581,13 @@ std::map<std::vector<double>, TuneEvaluation> replay_cache(const TuneSpec& spec,
     if (!meta.is_object() || !meta.contains("fingerprint") || !meta.contains("history_fnv1a") ||
         !Fingerprint::parse(meta["fingerprint"].dump(), before))
       throw InputError("cannot resume from '" + src + "': " + meta_path + " has no fingerprint of its inputs");
-    const std::string changed = now.difference(before);
-    if (!changed.empty()) throw InputError("cannot resume from '" + src + "': " + changed + " since it was made; rerun without --resume");
+    require_same_inputs(now, before, "cannot resume from '" + src + "'");
     if (meta["history_fnv1a"] != hex64(fnv1a64(text)))
       throw InputError("cannot resume from '" + src + "': it differs from the history " + meta_path + " describes (edited or damaged)");
   }
   const std::string cannot = "cannot resume from '" + src + "': ";
   std::size_t pos = 0;
-  if (streamed) {
-    const std::size_t eol = text.find('\n');
-    Fingerprint before;
-    if (text.rfind(kFingerprintTag, 0) != 0 || eol == std::string::npos ||
-        !Fingerprint::parse(text.substr(std::strlen(kFingerprintTag), eol - std::strlen(kFingerprintTag)), before))
-      throw InputError(cannot + "its first line is not a dfmrac fingerprint (not a tuning stream, or damaged)");
-    const std::string changed = now.difference(before);
-    if (!changed.empty()) throw InputError(cannot + changed + " since it was started; rerun without --resume");
-    pos = eol + 1;
-  }
+  if (streamed) pos = check_stream_head(text, now, "cannot resume from '" + src + "'");
   if (text.compare(pos, header.size(), header) != 0) throw InputError(cannot + "its header is not this tuning file's");
   pos += header.size();
   for (long row = 1;; ++row) {
@@ -1089,7 +1077,7 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
   rebase_files(best, fs::path(s0.path).parent_path(), out);
   std::ostringstream bt;
   bt << "# Best gains from dfmrac tune " << spec.path << " (" << spec.algorithm << ", " << res.evaluations
-     << " evaluations, seed " << spec.seed << "), dfmrac " << kVersion << " (" << kGitCommit << ").\n"
+     << " evaluations, seed " << spec.seed << "), dfmrac " << kVersion << ".\n"
      << "# Combined cost " << num(res.best.cost) << "; this scenario's cost " << num(res.best.scenarios[0].cost) << ".\n\n"
      << toml::toml_formatter{best} << "\n";
   AtomicFiles files;

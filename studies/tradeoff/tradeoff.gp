@@ -22,7 +22,7 @@ unset multiplot
 unset logscale y
 
 # 2. Ultimate bound against convergence rate as alpha runs (Remark 8), three c_r variants; the
-#    printed variant's optimum alpha* (spec 4.3) marked with a cross (VI.A: delta* = 1.5,
+#    printed variant's optimum alpha* (docs/theory.md section 4) marked with a cross (VI.A: delta* = 1.5,
 #    lambda_min(Q) = 2, lambda_max(P) = 0.5).
 lq = 2.0; dlt = 1.5; lp = 0.5
 astar(g1, g2) = (bb = 1 + g2*lq, (g1 + sqrt(g1*(bb-1)*(bb-g1)))/(bb*g1))
