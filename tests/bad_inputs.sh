@@ -194,6 +194,10 @@ expect 3 "missing.gp': not a readable file" "$(o)" -- batch "$work/batch_plot.to
 printf '[[run]]\nname = "a"\nscenario = "%s"\n' "$sc" >"$work/batch_ok.toml"
 expect 2 "batch.states[0] = 4294967297" "$(o)" -- batch "$(printf '[batch]\nstates = [4294967297]\n[[run]]\nname = "a"\nscenario = "%s"\n' "$sc" >"$work/b64.toml"; echo "$work/b64.toml")" --out "$(o)"
 
+expect 2 "(checked with law.kind = \"mrac\", although law.kind = \"dfmrac\")" "$(o)" -- simulate "$src/studies/scenarios/vi_b.toml" --set 'law.mrac={gamma=1.0, w_hat0=[[1.0,1.0,1.0,1.0,1.0,1.0,1.0,1.0]]}' --out "$(o)"
+printf '[tune]\nevaluations = 3\n[[variable]]\nkey = "law.dfmrac.tau_s"\nlower = 0.5\nupper = 2.0\nmode = "scale"\nround = "steps"\n[[scenario]]\nfile = "%s"\n' "$sc" >"$work/tune_round_scale.toml"
+expect 2 "variable[0].round = \"steps\": needs mode = \"set\"" "$(o)" -- tune "$work/tune_round_scale.toml" --out "$(o)"
+
 # --- issue 10: outputs that cannot be turned against the user; resumes tied to their inputs ---------
 okstudy=$(study '[[axis]]
 name = "gamma2"

@@ -282,3 +282,25 @@ TEST(Tune, BadTuningFilesNameTheProblem) {
 
 }  // namespace
 }  // namespace dfmrac
+
+namespace dfmrac {
+namespace {
+
+// Issue 10: round = "steps" applies to a variable's default start too. tau in [0.0101, 0.0202] has
+// the midpoint 0.01515 (15.15 steps of 1 ms): loading used to fail on it; the first evaluated point
+// is the start rounded to 15 steps.
+TEST(Tune, ADefaultStartIsRoundedToWholeSteps) {
+  const fs::path d = workdir("round_start");
+  const std::string body = "[tune]\nevaluations = 2\n[[variable]]\nkey = \"law.dfmrac.tau_s\"\nlower = 0.0101\n"
+                           "upper = 0.0202\nround = \"steps\"\n[[scenario]]\nfile = \"" + kScenario +
+                           "\"\nset = [\"run.duration_s=1.0\"]\n";
+  const TuneSpec spec = load_tune(write_file(d, body).string());
+  EXPECT_DOUBLE_EQ(spec.variables[0].start, 0.01515);
+  EXPECT_NEAR(to_physical(spec, start_on_cube(spec))[0], 0.015, 1e-15);
+  const TuneResult r = run_tune(spec, (d / "out").string(), quiet());
+  EXPECT_NEAR(r.start_x[0], 0.015, 1e-15);
+  fs::remove_all(d);
+}
+
+}  // namespace
+}  // namespace dfmrac

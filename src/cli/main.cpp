@@ -125,7 +125,11 @@ int cmd_bounds(const std::string& scenario, const std::vector<std::string>& sets
   nlohmann::ordered_json j;
   j["scenario"] = scenario;
   j["theorem"] = "Theorem 1 and Corollaries 1-2 (docs/theory.md, sections 2-4)";
-  j["law_row"] = dfmrac::BoundReport::kLawRow;
+  // For the sigma and ALR rows the Theorem 1 constants are those of the original row; only the
+  // theorem3 block below (d_S) speaks for the scenario's own row.
+  j["law_row"] = theorem3 ? std::string(dfmrac::BoundReport::kLawRow) + "; the scenario's " +
+                                dfmrac::LawOptions::modification_name(mod) + " row: see theorem3"
+                          : std::string(dfmrac::BoundReport::kLawRow);
   j["analysis_point"] = a.given_point ? "given" : "argmin r";
   j["gamma1"] = b.gamma1;
   j["alpha"] = b.alpha;
@@ -175,7 +179,8 @@ int cmd_bounds(const std::string& scenario, const std::vector<std::string>& sets
   if (theorem3) {
     const double s_star = mod == dfmrac::LawOptions::Modification::kSigma ? 1.0 : p.basis.jacobian_bound();
     const double dS = dfmrac::theorem3_d(b.d, p.law.kappa, s_star, w_star);
-    j["theorem3"] = {{"modification", dfmrac::LawOptions::modification_name(mod)},
+    j["theorem3"] = {{"theorem", "Theorem 3, re-derived (docs/theory.md, section 5)"},
+                     {"modification", dfmrac::LawOptions::modification_name(mod)},
                      {"s_star", s_star},
                      {"kappa", p.law.kappa},
                      {"d_s", dS},

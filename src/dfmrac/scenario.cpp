@@ -396,12 +396,33 @@ Problem build(const toml::table& root, const std::string& base) {
 Problem parse_scenario(const std::string& text, const std::string& source, const std::vector<std::string>& overrides) {
   toml::table root = detail::parse_toml(text, source);
   for (const auto& o : overrides) detail::apply_override(root, o);
+  const std::string base = std::filesystem::path(source).parent_path().string();
+  Problem p;
   try {
-    const std::string base = std::filesystem::path(source).parent_path().string();
-    return build(root, base);
+    p = build(root, base);
   } catch (const InputError& e) {
     throw InputError(source + ": " + e.what());
   }
+  // With an adaptive law, the other adaptive law's table is checked too (built once more with it),
+  // so that a value the chosen law ignores is never wrong unseen. With law.kind = "none" the
+  // nominal gains need not meet the matching conditions, so the tables are checked only once a
+  // law is chosen.
+  const toml::table* law = root["law"].as_table();
+  for (const char* other : {"mrac", "dfmrac"}) {
+    if (!law || !law->contains(other) || p.law.kind == LawOptions::Kind::kNone ||
+        LawOptions::kind_name(p.law.kind) == std::string(other))
+      continue;
+    toml::table alt = root;
+    alt["law"].as_table()->insert_or_assign("kind", other);
+    if (std::string(other) == "mrac") alt["law"].as_table()->erase("input");  // the input law is DF-MRAC's (58)
+    try {
+      (void)build(alt, base);
+    } catch (const InputError& e) {
+      throw InputError(source + ": " + e.what() + " (checked with law.kind = \"" + other + "\", although law.kind = \"" +
+                       LawOptions::kind_name(p.law.kind) + "\")");
+    }
+  }
+  return p;
 }
 
 Problem load_scenario(const std::string& path, const std::vector<std::string>& overrides) {

@@ -162,6 +162,8 @@ TuneSpec parse_tune(const std::string& text, const std::string& path) {
       tv.scale_mode = mode == "scale";
       if (round != "none" && round != "steps") throw InputError(v.key("round") + " = \"" + round + "\": need none or steps");
       tv.round_steps = round == "steps";
+      if (tv.round_steps && tv.scale_mode)
+        throw InputError(v.key("round") + " = \"steps\": needs mode = \"set\" (a scale factor is not a time)");
       tv.start = v.number("start", tv.log ? std::sqrt(tv.lower * tv.upper) : 0.5 * (tv.lower + tv.upper));
       if (!(tv.start >= tv.lower && tv.start <= tv.upper))
         throw InputError(v.key("start") + " = " + num(tv.start) + ": need lower <= start <= upper");
@@ -259,9 +261,8 @@ TuneSpec parse_tune(const std::string& text, const std::string& path) {
   } catch (const InputError& e) {
     throw InputError(path + ": " + e.what());
   }
-  // Every scenario must accept the start point.
-  std::vector<double> x0;
-  for (const auto& v : spec.variables) x0.push_back(v.start);
+  // Every scenario must accept the start point, as it is evaluated (rounded where round = "steps").
+  const std::vector<double> x0 = to_physical(spec, start_on_cube(spec));
   for (std::size_t s = 0; s < spec.scenarios.size(); ++s) {
     std::vector<std::string> o = spec.scenarios[s].overrides;
     const auto t = tune_overrides(spec, s, x0);
@@ -293,6 +294,14 @@ std::vector<std::string> tune_overrides(const TuneSpec& spec, std::size_t s, con
     out.push_back(v.key + "=" + val);
   }
   return out;
+}
+
+std::vector<double> start_on_cube(const TuneSpec& spec) {
+  std::vector<double> u;
+  for (const TuneVariable& v : spec.variables)
+    u.push_back(v.log ? (std::log(v.start) - std::log(v.lower)) / (std::log(v.upper) - std::log(v.lower))
+                      : (v.start - v.lower) / (v.upper - v.lower));
+  return u;
 }
 
 std::vector<double> to_physical(const TuneSpec& spec, const std::vector<double>& u) {
@@ -936,12 +945,7 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
   TuneResult res;
 
   // The declared start (e.g. the paper's gains) is evaluated first: the report compares with it.
-  std::vector<double> u_start(d);
-  for (std::size_t i = 0; i < d; ++i) {
-    const TuneVariable& v = spec.variables[i];
-    u_start[i] = v.log ? (std::log(v.start) - std::log(v.lower)) / (std::log(v.upper) - std::log(v.lower))
-                       : (v.start - v.lower) / (v.upper - v.lower);
-  }
+  const std::vector<double> u_start = start_on_cube(spec);
   std::vector<Record> first;
   int cached = 0;
   {

@@ -124,6 +124,8 @@ struct TuneEvaluation {
 std::vector<std::string> tune_overrides(const TuneSpec& spec, std::size_t s, const std::vector<double>& x);
 
 /// Physical values from the unit cube (with the stated rounding).
+/// The declared start points of the variables on the unit cube (log or linear per variable).
+std::vector<double> start_on_cube(const TuneSpec& spec);
 std::vector<double> to_physical(const TuneSpec& spec, const std::vector<double>& u);
 
 /// Cost of the physical point x over the scenario set (OpenMP over scenarios unless called inside a
