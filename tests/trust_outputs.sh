@@ -3,7 +3,7 @@
 # complete, no shell in the plot step, RFC 4180 CSV, exit 130 on an interrupt with a resumable
 # stream, resumes tied to their inputs. Usage: trust_outputs.sh DFMRAC SOURCE_DIR
 set -u
-bin=$1; src=$(cd "$2" && pwd)
+bin=$(realpath "$1"); src=$(cd "$2" && pwd)
 work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
 cd "$work"
 sc=$src/studies/scenarios/vi_a_square.toml
