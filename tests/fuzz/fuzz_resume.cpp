@@ -1,8 +1,9 @@
-// Fuzz target: resuming a study from a damaged .partial stream. The input is a list of edits
-// (4 bytes each: truncate, flip a bit, swap a row with the next) applied to the real stream of a
-// small bounds study; the resume must either refuse (InputError) or end with the very bytes of an
-// uninterrupted run. Edits rather than raw streams, so the seeds stay valid when the program (and
-// with it the fingerprint) changes.
+// Fuzz target: resuming from a damaged stream. The first byte picks a small bounds study's
+// OUT.partial (even) or a small tuning run's history.csv.partial (odd); the rest is a list of edits
+// (4 bytes each: truncate, flip a bit, swap a row with the next) applied to the real stream. The
+// resume must either refuse (InputError) or end with the very bytes of an uninterrupted run.
+// Edits rather than raw streams, so the seeds stay valid when the program (and with it the
+// fingerprint) changes.
 #include <unistd.h>
 
 #include <cstddef>
@@ -16,6 +17,7 @@
 
 #include "dfmrac/fingerprint.hpp"
 #include "dfmrac/study.hpp"
+#include "dfmrac/tune.hpp"
 #include "fuzz_check.hpp"
 
 namespace {
@@ -26,12 +28,34 @@ std::string slurp(const fs::path& p) {
   return std::string((std::istreambuf_iterator<char>(is)), std::istreambuf_iterator<char>());
 }
 
+// The stream an uninterrupted run writes from its final CSV: fingerprint line, header, checked rows.
+std::string stream_of(const dfmrac::Fingerprint& fp, const std::string& csv) {
+  const std::size_t header_end = csv.find('\n') + 1;
+  std::string s = dfmrac::stream_head(fp) + csv.substr(0, header_end);
+  for (std::size_t p = header_end; p < csv.size(); p = csv.find('\n', p) + 1)
+    s += dfmrac::checked_row(csv.substr(p, csv.find('\n', p) - p + 1));
+  return s;
+}
+
 struct Fixture {
   fs::path dir = fs::temp_directory_path() / ("dfmrac_fuzz_resume_" + std::to_string(::getpid()));
   dfmrac::StudySpec spec;
   std::string full_csv, stream;
+  dfmrac::TuneSpec tune;
+  std::string full_history, full_best, tune_stream;
   Fixture() {
     fs::create_directories(dir);
+    const std::string scenario = std::string(DFMRAC_SOURCE_DIR) + "/studies/scenarios/vi_a_square.toml";
+    tune = dfmrac::parse_tune("[tune]\nevaluations = 6\n[[variable]]\nkey = \"law.dfmrac.gamma2\"\nlower = 50.0\n"
+                              "upper = 400.0\n[[scenario]]\nfile = \"" + scenario + "\"\nset = [\"run.duration_s=0.2\"]\n",
+                              (dir / "t.toml").string());
+    dfmrac::TuneRunOptions to;
+    to.threads = 1;
+    to.progress = false;
+    dfmrac::run_tune(tune, (dir / "tfull").string(), to);
+    full_history = slurp(dir / "tfull" / "history.csv");
+    full_best = slurp(dir / "tfull" / "best.toml");
+    tune_stream = stream_of(dfmrac::tune_fingerprint(tune), full_history);  // one start: stream order
     const std::string text = "[study]\nkind = \"bounds\"\nscenario = \"" + std::string(DFMRAC_SOURCE_DIR) +
                              "/studies/scenarios/vi_a_square.toml\"\n[[axis]]\nname = \"gamma1\"\nvalues = [0.3, 0.5, 0.7]\n"
                              "[[axis]]\nname = \"alpha_frac\"\nvalues = [0.2, 0.5, 0.8]\n";
@@ -41,11 +65,7 @@ struct Fixture {
     o.progress = false;
     dfmrac::run_study(spec, (dir / "full.csv").string(), o);
     full_csv = slurp(dir / "full.csv");
-    // The stream an uninterrupted run writes: fingerprint line, header, checked rows.
-    const std::size_t header_end = full_csv.find('\n') + 1;
-    stream = dfmrac::stream_head(dfmrac::study_fingerprint(spec)) + full_csv.substr(0, header_end);
-    for (std::size_t p = header_end; p < full_csv.size(); p = full_csv.find('\n', p) + 1)
-      stream += dfmrac::checked_row(full_csv.substr(p, full_csv.find('\n', p) - p + 1));
+    stream = stream_of(dfmrac::study_fingerprint(spec), full_csv);
   }
   ~Fixture() {
     std::error_code ec;
@@ -71,10 +91,13 @@ std::string edited(std::string s, const std::uint8_t* data, std::size_t size) {
   }
   return s;
 }
-}  // namespace
 
-extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  static Fixture fx;
+void fail(const char* what) {
+  std::fprintf(stderr, "fuzz_resume: the resumed %s differs from the uninterrupted one\n", what);
+  std::abort();
+}
+
+void resume_study(Fixture& fx, const std::uint8_t* data, std::size_t size) {
   const fs::path out = fx.dir / "out.csv";
   std::error_code ec;
   fs::remove(out, ec);
@@ -89,10 +112,38 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     dfmrac::run_study(fx.spec, out.string(), o);
     refused = false;
   });
-  if (!refused && slurp(out) != fx.full_csv) {
-    std::fprintf(stderr, "fuzz_resume: the resumed study differs from the uninterrupted one\n");
-    std::abort();
-  }
+  if (!refused && slurp(out) != fx.full_csv) fail("study");
   fs::remove(out.string() + ".partial", ec);
+}
+
+void resume_tune(Fixture& fx, const std::uint8_t* data, std::size_t size) {
+  const fs::path out = fx.dir / "tout";
+  std::error_code ec;
+  fs::remove_all(out, ec);
+  fs::create_directories(out);
+  std::ofstream(out / "history.csv.partial", std::ios::binary) << edited(fx.tune_stream, data, size);
+  dfmrac::TuneRunOptions o;
+  o.threads = 1;
+  o.progress = false;
+  o.resume = true;
+  bool refused = true;
+  dfmrac::fuzz::expect_clean([&] {
+    dfmrac::run_tune(fx.tune, out.string(), o);
+    refused = false;
+  });
+  if (!refused && (slurp(out / "history.csv") != fx.full_history || slurp(out / "best.toml") != fx.full_best)) fail("tuning run");
+}
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  static Fixture fx;
+  if (size == 0) {
+    resume_study(fx, data, 0);
+    resume_tune(fx, data, 0);
+  } else if (data[0] % 2 == 0) {
+    resume_study(fx, data + 1, size - 1);
+  } else {
+    resume_tune(fx, data + 1, size - 1);
+  }
   return 0;
 }
