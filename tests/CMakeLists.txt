@@ -3,7 +3,8 @@ include(GoogleTest)
 
 set(DFMRAC_TESTS
   test_integrator test_linalg test_history test_signals test_laws test_simulator
-  test_lyapunov_identity test_scenario test_bounds test_bounds_properties test_study test_io test_gtm test_tune)
+  test_lyapunov_identity test_scenario test_bounds test_bounds_properties test_study test_io test_gtm test_tune
+  test_reference)
 foreach(t ${DFMRAC_TESTS})
   add_executable(${t} ${t}.cpp)
   target_link_libraries(${t} PRIVATE dfmrac_lib tomlplusplus::tomlplusplus GTest::gtest_main)
@@ -36,3 +37,10 @@ add_test(NAME reproducible_outputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/repr
 
 # Trustworthy outputs (issue 10): claims, plot step without a shell, CSV, interrupts, resumes.
 add_test(NAME trust_outputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/trust_outputs.sh $<TARGET_FILE:dfmrac> ${CMAKE_SOURCE_DIR})
+
+# The committed reference trajectories are what tests/reference/reference.py computes (never
+# edited by hand). Needs Debian's Python 3 (standard library only).
+find_program(DFMRAC_REFERENCE_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(DFMRAC_REFERENCE_PYTHON)
+  add_test(NAME reference_files_regenerate COMMAND ${DFMRAC_REFERENCE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/reference/reference.py --check)
+endif()
