@@ -219,8 +219,9 @@ class Kernel {
   using Scratch = std::conditional_t<T::SizeAtCompileTime == Eigen::Dynamic, T&, T>;
   static constexpr bool kFixed = N != D && M != D && S != D && Qd != D;
 
-  /// f(t, z) with the delayed values read at stage fraction c of the current step.
-  static void eval(const Model& md, State& st, double t, double c, const Z& z, Z& dz) {
+  /// f(t, z) with the delayed values read at stage fraction c of the current step, for the step
+  /// that starts at t0 (the grid evaluation at t_k + h is the first stage of the next step: t0 = t).
+  static void eval(const Model& md, State& st, double t, double c, double t0, const Z& z, Z& dz) {
     Scratch<VecN> e = st.e;
     Scratch<VecS> sigma = st.sigma;
     Scratch<VecR> r = st.r;
@@ -271,8 +272,9 @@ class Kernel {
     if (!md.has_act) dz.act.setZero();
 
     // Plant: xdot = A x + B Lambda (u_act + W(t)' sigma + b) + Br r + d0 + d_u g(t), with the
-    // damaged (A, B, d0) from damage.time_s on (switched at a grid point: by the step's start).
-    const bool damaged = md.damage && t - c * md.h >= md.damage_time - 1e-9 * md.h;
+    // damaged (A, B, d0) from damage.time_s on, switched at a grid point: every stage of a step
+    // uses the plant of the step's start t0.
+    const bool damaged = md.damage && t0 >= md.damage_time - 1e-9 * md.h;
     const double w_t = md.w_signal(t);
     zm1.noalias() = md.W0.transpose() * sigma;
     zm1 = u_plant + w_t * zm1;
@@ -397,7 +399,7 @@ class Kernel {
 
   /// Grid point 0: W_hat(0) from the initial history; st.rk.k1 becomes the first stage.
   static void start(const Model& md, State& st) {
-    eval(md, st, 0.0, 1.0, st.z, st.rk.k1);
+    eval(md, st, 0.0, 1.0, 0.0, st.z, st.rk.k1);
     push_grid(md, st);
   }
 
@@ -405,11 +407,12 @@ class Kernel {
   /// first stage) and the history push. Returns false, leaving the history as it was, if the
   /// new point is non-finite or beyond the divergence limit. Allocates nothing.
   static bool step(const Model& md, State& st) {
-    auto f = [&](double t, double c, const Z& z, Z& dz) { eval(md, st, t, c, z, dz); };
     const double t = static_cast<double>(st.k) * md.h;
+    auto f = [&](double ts, double c, const Z& z, Z& dz) { eval(md, st, ts, c, t, z, dz); };
     rk4_step_from_k1(f, t, md.h, st.z, st.rk);
     ++st.k;
-    eval(md, st, static_cast<double>(st.k) * md.h, 1.0, st.z, st.rk.k1);
+    const double t1 = static_cast<double>(st.k) * md.h;
+    eval(md, st, t1, 1.0, t1, st.z, st.rk.k1);
     const double xinf = st.z.x.cwiseAbs().maxCoeff();
     if (!std::isfinite(xinf) || !st.what.allFinite() || !st.u.allFinite() || xinf > md.div_limit) return false;
     push_grid(md, st);
