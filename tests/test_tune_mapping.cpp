@@ -1,0 +1,115 @@
+// Tuning's mapping from the file to the scenarios, against hand values: for each mode (set, scale)
+// and scale (linear, log, rounded to steps), the first evaluated point is the declared start in the
+// scenario's units; each scenario's cost is its terms from the simulation; `combine` against hand
+// sums.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "dfmrac/scenario.hpp"
+#include "dfmrac/simulator.hpp"
+#include "dfmrac/tune.hpp"
+
+namespace fs = std::filesystem;
+
+namespace dfmrac {
+namespace {
+
+const std::string kScenario = std::string(DFMRAC_SOURCE_DIR) + "/studies/scenarios/vi_a_square.toml";
+
+// gamma2 by scale (log), omega1 set (linear), tau_s set (log, whole steps), kappa set (linear).
+const std::string kVariables =
+    "[[variable]]\nkey = \"law.dfmrac.gamma2\"\nmode = \"scale\"\nscale = \"log\"\nlower = 0.1\nupper = 100.0\nstart = 3.0\n"
+    "[[variable]]\nkey = \"law.dfmrac.omega1\"\nlower = 0.0\nupper = 0.9\nstart = 0.3\n"
+    "[[variable]]\nkey = \"law.dfmrac.tau_s\"\nscale = \"log\"\nround = \"steps\"\nlower = 0.002\nupper = 0.05\nstart = 0.012\n"
+    "[[variable]]\nkey = \"law.dfmrac.kappa\"\nlower = 0.0\nupper = 0.01\nstart = 0.004\n";
+const std::string kSets = "\"run.duration_s=3.0\", \"law.dfmrac.modification=sigma\"";
+
+std::vector<std::string> row_of(const fs::path& csv, int row) {
+  std::ifstream in(csv);
+  std::string line;
+  for (int i = 0; i <= row; ++i) std::getline(in, line);
+  std::vector<std::string> cells;
+  std::istringstream is(line);
+  for (std::string c; std::getline(is, c, ',');) cells.push_back(c);
+  return cells;
+}
+
+// The cost of one scenario, recomputed from the simulation's metrics: 2 int e^2 + 1e-3 TV(u) +
+// 1e-6 int |du/dt|^2 (law sigma on VI.A, with the gains written out as plain --set values).
+double hand_cost(const std::vector<std::string>& sets) {
+  const SimulationResult r = simulate(load_scenario(kScenario, sets));
+  EXPECT_TRUE(r.completed());
+  return 2.0 * r.metrics.ise(0) + 1e-3 * r.metrics.tv_u + 1e-6 * r.metrics.udot2;
+}
+const std::string kCost = "[cost]\ntrack_weight = 2.0\ntv_weight = 1e-3\nudot_weight = 1e-6\n";
+
+TEST(TuneMapping, TheFirstEvaluatedPointIsTheDeclaredStartInTheScenariosUnits) {
+  const fs::path d = fs::temp_directory_path() / ("dfmrac_tune_mapping_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  const std::string body = "[tune]\nalgorithm = \"LN_BOBYQA\"\nevaluations = 2\n" + kVariables + kCost +
+                           "[[scenario]]\nfile = \"" + kScenario + "\"\nset = [" + kSets + "]\n";
+  std::ofstream(d / "tune.toml") << body;
+  const TuneSpec spec = load_tune((d / "tune.toml").string());
+  TuneRunOptions o;
+  o.progress = false;
+  const TuneResult r = run_tune(spec, (d / "out").string(), o);
+  // Physical values: gamma2 factor 3 (the scenario's 200 becomes 600), omega1 0.3, tau 0.012 s
+  // (12 steps), kappa 0.004.
+  const std::vector<double> want = {3.0, 0.3, 0.012, 0.004};
+  for (std::size_t i = 0; i < want.size(); ++i) EXPECT_NEAR(r.start_x[i], want[i], 1e-12 * want[i]) << i;
+  const std::vector<std::string> head = row_of(d / "out" / "history.csv", 0), first = row_of(d / "out" / "history.csv", 1);
+  ASSERT_EQ(head[2], "u_1");
+  // On the cube: the log variables at ln(start/lower)/ln(upper/lower), the linear ones proportionally.
+  EXPECT_NEAR(std::stod(first[2]), std::log(30.0) / std::log(1000.0), 1e-12);
+  EXPECT_NEAR(std::stod(first[3]), 0.3 / 0.9, 1e-12);
+  EXPECT_NEAR(std::stod(first[4]), std::log(6.0) / std::log(25.0), 1e-12);
+  EXPECT_NEAR(std::stod(first[5]), 0.4, 1e-12);
+  EXPECT_EQ(head[6], "law.dfmrac.gamma2");
+  for (std::size_t i = 0; i < want.size(); ++i) EXPECT_NEAR(std::stod(first[6 + i]), want[i], 1e-12 * want[i]) << i;
+  // What reached the scenario: gamma2 = 200 x 3, the others as given.
+  const std::vector<std::string> ov = tune_overrides(spec, 0, r.start_x);
+  ASSERT_EQ(ov.size(), 4u);
+  EXPECT_EQ(ov[0].substr(0, ov[0].find('=')), "law.dfmrac.gamma2");
+  EXPECT_NEAR(std::stod(ov[0].substr(ov[0].find('=') + 1)), 600.0, 1e-9);
+  const double cost = hand_cost({"run.duration_s=3.0", "law.dfmrac.modification=sigma", "law.dfmrac.gamma2=600",
+                                 "law.dfmrac.omega1=0.3", "law.dfmrac.tau_s=0.012", "law.dfmrac.kappa=0.004"});
+  EXPECT_NEAR(r.start.cost, cost, 1e-12 * cost);
+  ASSERT_EQ(head[10], "cost");
+  EXPECT_NEAR(std::stod(first[10]), cost, 1e-12 * cost);
+  fs::remove_all(d);
+}
+
+TEST(TuneMapping, CombineRulesAgainstHandSums) {
+  // Two scenarios, weights 1 and 3, differing in the reference's period.
+  const std::string scen = "[[scenario]]\nfile = \"" + kScenario + "\"\nset = [" + kSets + "]\nweight = 1.0\n"
+                           "[[scenario]]\nfile = \"" + kScenario + "\"\nset = [" + kSets +
+                           ", \"reference.signals.period_s=4.0\"]\nweight = 3.0\n";
+  const std::vector<double> x = {3.0, 0.3, 0.012, 0.004};
+  const std::vector<std::string> gains = {"law.dfmrac.gamma2=600", "law.dfmrac.omega1=0.3", "law.dfmrac.tau_s=0.012",
+                                          "law.dfmrac.kappa=0.004"};
+  std::vector<std::string> s1 = {"run.duration_s=3.0", "law.dfmrac.modification=sigma"}, s2 = s1;
+  s2.push_back("reference.signals.period_s=4.0");
+  s1.insert(s1.end(), gains.begin(), gains.end());
+  s2.insert(s2.end(), gains.begin(), gains.end());
+  const double c1 = hand_cost(s1), c2 = hand_cost(s2);
+  ASSERT_GT(std::abs(c1 - c2), 0.1 * c1);  // the rules give different answers
+  const std::pair<const char*, double> rules[] = {
+      {"mean", (1.0 * c1 + 3.0 * c2) / 4.0}, {"max", std::max(c1, c2)}, {"weighted", 1.0 * c1 + 3.0 * c2}};
+  for (const auto& [rule, want] : rules) {
+    const TuneSpec spec = parse_tune("[tune]\ncombine = \"" + std::string(rule) + "\"\n" + kVariables + kCost + scen, "t.toml");
+    const TuneEvaluation ev = evaluate_tune(spec, x);
+    ASSERT_EQ(ev.scenarios.size(), 2u);
+    EXPECT_NEAR(ev.scenarios[0].cost, c1, 1e-12 * c1) << rule;
+    EXPECT_NEAR(ev.scenarios[1].cost, c2, 1e-12 * c2) << rule;
+    EXPECT_NEAR(ev.cost, want, 1e-12 * want) << rule;
+  }
+}
+
+}  // namespace
+}  // namespace dfmrac
