@@ -109,8 +109,15 @@ TEST(BoundsProperties, PrintedRateOptimumIsTheClosedFormAlphaStar) {
     prev2 = t.cr_ecr2;
   }
   EXPECT_NEAR(arg, astar, 1e-4);
-  EXPECT_NEAR(prev2 + 0 * best, theorem1_bounds(via(), g1, 1.999).cr_ecr2, 1e-3);
-  EXPECT_NEAR(theorem1_bounds(via(), g1, 1 + 1e-6).cr_ecr2, 2.0, 1e-3);  // lambda_min(Q)/(2 lambda_max(P))
+  // The scan's maximum is the value at alpha*, which beats its neighbours.
+  const double at_star = theorem1_bounds(via(), g1, astar).cr_printed;
+  EXPECT_NEAR(best, at_star, 1e-9 * at_star);
+  EXPECT_GT(at_star, theorem1_bounds(via(), g1, astar - 1e-3).cr_printed);
+  EXPECT_GT(at_star, theorem1_bounds(via(), g1, astar + 1e-3).cr_printed);
+  // E-CR2 = lambda_min(Q) / (2 (1 + eta) lambda_max(P)) with eta = beta (alpha - 1) / lambda_min(Q),
+  // beta = 1/(gamma2 alpha): at alpha = 1.999, eta = 0.999 / (2 200 1.999); as alpha -> 1, 2.
+  EXPECT_NEAR(theorem1_bounds(via(), g1, 1.999).cr_ecr2, 2.0 / (1.0 + 0.999 / (2.0 * 200.0 * 1.999)), 1e-12);
+  EXPECT_NEAR(theorem1_bounds(via(), g1, 1 + 1e-6).cr_ecr2, 2.0, 1e-6);
 }
 
 TEST(BoundsProperties, DimensionTestCorrectedRatesDoNotDependOnWStar) {

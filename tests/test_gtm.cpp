@@ -130,9 +130,20 @@ TEST(DelayMargin, BracketsTheClosedFormMarginOfADelayedFirstOrderLoop) {
   ASSERT_NEAR(p.K1(0, 0), -2.0, 1e-12);
   const DelayMarginResult m = delay_margin(p, 0, 1.5, 2.0, {});
   EXPECT_TRUE(m.bracketed) << m.note;
-  EXPECT_GT(m.margin_s, 0.75);
-  EXPECT_LT(m.margin_s, 0.83);
-  EXPECT_NEAR(std::acos(0.0) / 2.0, 0.7854, 1e-4);
+  EXPECT_NEAR(m.margin_s, std::acos(0.0) / 2.0, 0.04);  // pi/4, up to the tolerance's effect
+  // The reported margin is the last passing delay, to the step: checked by simulating it and the
+  // next step's delay directly (complete and max|e| <= 2, then not).
+  auto ok_with_delay = [&](double d) {
+    Problem q = p;
+    Actuator a;
+    a.delay_s = d;
+    q.actuators = {a};
+    q.validate();
+    const SimulationResult r = simulate(q);
+    return r.completed() && r.metrics.max_abs_e(0) <= 2.0;
+  };
+  EXPECT_TRUE(ok_with_delay(m.margin_s));
+  EXPECT_FALSE(ok_with_delay(m.margin_s + p.run.step_s));
 }
 
 TEST(GtmClaims, DamageDegradesTheNominalLoopAndDfmracRecovers) {

@@ -61,18 +61,16 @@ TEST(Io, UncommittedFilesAreRemoved) {
 }
 
 TEST(Io, UnwritableFolderIsAnIoErrorNamingIt) {
-  if (::geteuid() == 0) {
-    // root can write anywhere; a path under a regular file cannot be created by anyone.
-    const fs::path f = fresh_dir("file");
-    std::ofstream(f.string()) << "x";
-    try {
-      ensure_writable_dir((f / "sub").string());
-      FAIL();
-    } catch (const IoError& e) {
-      EXPECT_NE(std::string(e.what()).find((f / "sub").string()), std::string::npos);
-    }
-    fs::remove(f);
+  // A folder under a regular file cannot be created by anyone, root included.
+  const fs::path f = fresh_dir("file");
+  std::ofstream(f.string()) << "x";
+  try {
+    ensure_writable_dir((f / "sub").string());
+    ADD_FAILURE() << "no IoError";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find((f / "sub").string()), std::string::npos);
   }
+  fs::remove(f);
 }
 
 }  // namespace
