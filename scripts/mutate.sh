@@ -1,0 +1,5 @@
+#!/bin/bash
+# Mutation testing (tests/mutants/mutants.toml): see scripts/mutate.py. Works on a copy of the tree
+# in a work folder (default $TMPDIR/dfmrac-mutate); about an hour on 2 cores for the full list.
+set -euo pipefail
+exec /usr/bin/python3 "$(dirname "$0")/mutate.py" "$@"
