@@ -147,6 +147,21 @@ TEST(MetricsBruteForce, EveryMetricEqualsItsRecomputationFromTheTrajectory) {
   EXPECT_NEAR(lim, m.limit_time_s, 1e-9);
 }
 
+TEST(MetricsBruteForce, TheLargestInputOnTheSecondChannel) {
+  // The first channel's reference three times smaller: max_u comes from channel 1.
+  std::string text = kTwoChannels;
+  const std::string from = "amplitude = 0.6, period_s = 3.0";
+  text.replace(text.find(from), from.size(), "amplitude = 0.2, period_s = 3.0");
+  const Problem p = parse_scenario(text, "two_channels.toml");
+  const SimulationResult r = simulate_every_step(p);
+  ASSERT_TRUE(r.completed()) << r.message;
+  const Brute b = brute_force(p, r);
+  EXPECT_GT(r.u.col(1).cwiseAbs().maxCoeff(), 1.2 * r.u.col(0).cwiseAbs().maxCoeff());
+  EXPECT_EQ(r.metrics.max_u, b.max_u);
+  EXPECT_NEAR(r.metrics.limit_time_s, b.limit, 1e-9);
+  EXPECT_NEAR(r.metrics.tv_u, b.tv, 1e-12 * b.tv);
+}
+
 TEST(MetricsBruteForce, SampledRecordingGivesTheSameMetrics) {
   // Metrics are over every grid point whatever the recording rate.
   const Problem p = parse_scenario(std::string(kTwoChannels) + "record_every_s = 0.05\n", "two_channels.toml");

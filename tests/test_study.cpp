@@ -146,3 +146,26 @@ TEST(Study, BadStudyFilesNameTheProblem) {
 
 }  // namespace
 }  // namespace dfmrac
+
+namespace dfmrac {
+namespace {
+TEST(Study, AxisValuesAndPointOrderAgainstHandValues) {
+  // log: 1, 10, 100 (from 1 to 100, 3 points); linear: 0, 0.25, 0.5; the first axis is slowest.
+  const std::string text = "[study]\nkind = \"bounds\"\nscenario = \"" + std::string(DFMRAC_SOURCE_DIR) +
+                           "/studies/scenarios/vi_a_square.toml\"\n"
+                           "[[axis]]\nname = \"gamma2\"\nfrom = 1.0\nto = 100.0\ncount = 3\nscale = \"log\"\n"
+                           "[[axis]]\nname = \"omega1\"\nfrom = 0.0\nto = 0.5\ncount = 3\n";
+  const StudySpec s = parse_study(text, "s.toml");
+  ASSERT_EQ(s.axes.size(), 2u);
+  const std::vector<double> g = {1.0, 10.0, 100.0}, o = {0.0, 0.25, 0.5};
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(s.axes[0].values[static_cast<std::size_t>(i)], g[static_cast<std::size_t>(i)], 1e-12 * g[static_cast<std::size_t>(i)]);
+    EXPECT_NEAR(s.axes[1].values[static_cast<std::size_t>(i)], o[static_cast<std::size_t>(i)], 1e-15);
+  }
+  EXPECT_EQ(s.points(), 9);
+  const std::vector<double> p5 = s.point(5);  // (gamma2 index 1, omega1 index 2)
+  EXPECT_NEAR(p5[0], 10.0, 1e-12);
+  EXPECT_NEAR(p5[1], 0.5, 1e-15);
+}
+}  // namespace
+}  // namespace dfmrac

@@ -111,5 +111,34 @@ TEST(TuneMapping, CombineRulesAgainstHandSums) {
   }
 }
 
+
+TEST(TuneMapping, DivergencePenaltyGrowsWithHowEarlyTheRunEnds) {
+  // K1 = +2 makes x' = x + ...: the run diverges at t_end < T, and the cost adds
+  // divergence_penalty (2 - t_end / T) to its terms.
+  const std::string body = "[tune]\n[[variable]]\nkey = \"nominal.K1\"\nlower = -3.0\nupper = 3.0\nstart = 2.0\n" + kCost +
+                           "divergence_penalty = 50.0\n[[scenario]]\nfile = \"" + kScenario +
+                           "\"\nset = [\"law.kind=none\", \"run.duration_s=30.0\", \"nominal.K2=2.0\"]\n";
+  const TuneSpec spec = parse_tune(body, "t.toml");
+  const SimulationResult r = simulate(load_scenario(kScenario, {"law.kind=none", "run.duration_s=30.0", "nominal.K2=2.0", "nominal.K1=2.0"}));
+  ASSERT_FALSE(r.completed());
+  ASSERT_LT(r.t_end, 25.0);
+  const double want = 2.0 * r.metrics.ise(0) + 1e-3 * r.metrics.tv_u + 1e-6 * r.metrics.udot2 + 50.0 * (2.0 - r.t_end / 30.0);
+  const TuneEvaluation ev = evaluate_tune(spec, {2.0});
+  EXPECT_TRUE(ev.scenarios[0].diverged);
+  EXPECT_NEAR(ev.cost, want, 1e-12 * want);
+}
+
+TEST(TuneMapping, OvershootIsRelativeToTheReferenceModelsPeak) {
+  // K2 = 3 with a reference of amplitude 2: x = 1.5 xm, the peak of xm is about 2, and the overshoot
+  // (max|x| - max|xm|) / max|xm| is 0.5, not the absolute 1.
+  const std::string body = "[tune]\n[[variable]]\nkey = \"nominal.K2\"\nlower = 0.0\nupper = 4.0\nstart = 3.0\n"
+                           "[[constraint]]\nkind = \"overshoot\"\nmax = 0.25\n[[scenario]]\nfile = \"" + kScenario +
+                           "\"\nset = [\"law.kind=none\", \"uncertainty.weights=[[0.0]]\", \"nominal.K1=-1.0\", "
+                           "\"reference.signals.amplitude=2.0\", \"run.duration_s=12.0\"]\n";
+  const TuneEvaluation ev = evaluate_tune(parse_tune(body, "t.toml"), {3.0});
+  ASSERT_EQ(ev.constraints.size(), 1u);
+  EXPECT_NEAR(ev.constraints[0], 0.5 / 0.25 - 1.0, 1e-9);
+}
+
 }  // namespace
 }  // namespace dfmrac
