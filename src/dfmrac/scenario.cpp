@@ -1,6 +1,7 @@
 #include "dfmrac/scenario.hpp"
 
 #include <filesystem>
+#include <memory>
 #include <fstream>
 #include <sstream>
 
@@ -100,308 +101,370 @@ Eigen::VectorXd pad(const Eigen::VectorXd& v, Eigen::Index n) {
   return out;
 }
 
-Problem build(const toml::table& root, const std::string& base) {
-  TableReader top(root, "", {"meta", "plant", "uncertainty", "reference", "nominal", "law", "run", "allocation",
-                             "actuators", "damage"});
-  Problem p;
+// --- One builder per scenario table; each reads its table into the Problem -------------------
 
+void read_meta(const TableReader& top, Problem& p) {
   if (const toml::table* t = top.table("meta")) {
     TableReader r(*t, "meta", {"name", "description"});
     p.name = r.string("name", "");
     r.string("description", "");
   }
+}
 
-  std::vector<int> integrators, keep;
-  {
-    TableReader r(need_table(root, "plant"), "plant", {"A", "B", "Br", "lambda", "x0", "d0", "keep_states", "integrators"});
-    r.with_base(base);
-    r.require("A", "an n x n matrix");
-    r.require("B", "an n x m matrix");
-    p.A = r.matrix("A");
-    p.B = r.matrix("B");
-    p.Br = r.matrix("Br");
-    p.lambda = r.vector("lambda");
-    p.x0 = r.vector("x0");
-    p.d0 = r.vector("d0");
-    keep = r.indices("keep_states", static_cast<long>(p.A.rows()), "state index");
-    integrators = r.indices("integrators", keep.empty() ? static_cast<long>(p.A.rows()) : static_cast<long>(keep.size()),
+/// [plant]; returns plant.keep_states and plant.integrators (0-based), applied once the
+/// reference is known.
+struct PlantEdits {
+  std::vector<int> keep, integrators;
+};
+PlantEdits read_plant(const toml::table& root, const std::string& base, Problem& p) {
+  TableReader r(need_table(root, "plant"), "plant", {"A", "B", "Br", "lambda", "x0", "d0", "keep_states", "integrators"});
+  r.with_base(base);
+  r.require("A", "an n x n matrix");
+  r.require("B", "an n x m matrix");
+  p.A = r.matrix("A");
+  p.B = r.matrix("B");
+  p.Br = r.matrix("Br");
+  p.lambda = r.vector("lambda");
+  p.x0 = r.vector("x0");
+  p.d0 = r.vector("d0");
+  PlantEdits e;
+  e.keep = r.indices("keep_states", static_cast<long>(p.A.rows()), "state index");
+  e.integrators = r.indices("integrators", e.keep.empty() ? static_cast<long>(p.A.rows()) : static_cast<long>(e.keep.size()),
                             "state index (after plant.keep_states)");
-  }
-  if (const toml::table* t = top.table("damage")) {
-    TableReader r(*t, "damage", {"time_s", "A", "B", "d0"});
-    r.with_base(base);
-    r.require("time_s", "the time the damaged model takes over");
-    r.require("A", "the damaged n x n matrix");
-    r.require("B", "the damaged n x m matrix");
-    p.damage.on = true;
-    p.damage.time_s = r.number("time_s", 0.0);
-    p.damage.A = r.matrix("A");
-    p.damage.B = r.matrix("B");
-    p.damage.d0 = r.vector("d0");
-  }
-  if (const toml::table* t = top.table("allocation")) {
-    TableReader r(*t, "allocation", {"G"});
-    r.with_base(base);
-    r.require("G", "the m x q control allocation matrix");
-    p.G = r.matrix("G");
-  }
-  if (const toml::table* t = top.table("actuators")) {
-    TableReader r(*t, "actuators", {"channels"});
-    r.require("channels", "an array of channel tables, one per input");
-    const toml::array* a = r.node("channels")->as_array();
-    if (!a) throw InputError("actuators.channels: need an array of tables");
-    for (std::size_t i = 0; i < a->size(); ++i) {
-      const std::string key = "actuators.channels[" + std::to_string(i) + "]";
-      if (!(*a)[i].is_table()) throw InputError(key + ": need a table");
-      TableReader c(*(*a)[i].as_table(), key, {"name", "bandwidth_rad_s", "rate_limit", "min", "max", "delay_s"});
-      Actuator act;
-      c.string("name", "");
-      act.bandwidth_rad_s = c.number("bandwidth_rad_s", act.bandwidth_rad_s);
-      act.rate_limit = c.number("rate_limit", act.rate_limit);
-      act.min = c.number("min", act.min);
-      act.max = c.number("max", act.max);
-      act.delay_s = c.number("delay_s", act.delay_s);
-      p.actuators.push_back(act);
-    }
-  }
+  return e;
+}
 
-  {
-    const toml::table* t = top.table("uncertainty");
-    TableReader r(t ? *t : kEmpty, "uncertainty",
-                  {"basis", "states", "weights", "signal", "bias", "unmatched", "unmatched_signal"});
-    p.basis.kind = Basis::kind_from_string(r.string("basis", "linear"), "uncertainty.basis");
-    // The plant's size is checked in validate(); here only what fits an int.
-    p.basis.states = r.indices("states", 1L << 30, "state index");
-    p.W0 = r.matrix("weights");
-    if (const toml::node* n = r.node("signal")) p.w_signal = read_signal(*n, "uncertainty.signal");
-    p.bias = r.vector("bias");
-    p.unmatched = r.vector("unmatched");
-    if (const toml::node* n = r.node("unmatched_signal"))
-      p.unmatched_signal = read_signal(*n, "uncertainty.unmatched_signal");
-  }
+void read_damage(const TableReader& top, const std::string& base, Problem& p) {
+  const toml::table* t = top.table("damage");
+  if (!t) return;
+  TableReader r(*t, "damage", {"time_s", "A", "B", "d0"});
+  r.with_base(base);
+  r.require("time_s", "the time the damaged model takes over");
+  r.require("A", "the damaged n x n matrix");
+  r.require("B", "the damaged n x m matrix");
+  p.damage.on = true;
+  p.damage.time_s = r.number("time_s", 0.0);
+  p.damage.A = r.matrix("A");
+  p.damage.B = r.matrix("B");
+  p.damage.d0 = r.vector("d0");
+}
 
-  bool closed_loop = false;
-  {
-    TableReader r(need_table(root, "reference"), "reference", {"Am", "Bm", "signals", "xm0", "closed_loop"});
-    r.with_base(base);
-    closed_loop = r.boolean("closed_loop", false);
-    if (!closed_loop) {
-      r.require("Am", "an n x n Hurwitz matrix (or closed_loop = true)");
-      r.require("Bm", "an n x rdim matrix (or closed_loop = true)");
-    } else if (r.has("Am") || r.has("Bm")) {
-      throw InputError("reference: closed_loop = true computes Am and Bm; give neither");
-    }
-    r.require("signals", "a signal table, or an array of them (one per reference input)");
-    p.Am = r.matrix("Am");
-    p.Bm = r.matrix("Bm");
-    const toml::node* sig = r.node("signals");
-    if (const toml::array* a = sig->as_array()) {
-      for (std::size_t i = 0; i < a->size(); ++i)
-        p.r.push_back(read_signal((*a)[i], "reference.signals[" + std::to_string(i) + "]"));
-    } else {
-      p.r.push_back(read_signal(*sig, "reference.signals"));
-    }
-    p.xm0 = r.vector("xm0");
-  }
+void read_allocation(const TableReader& top, const std::string& base, Problem& p) {
+  const toml::table* t = top.table("allocation");
+  if (!t) return;
+  TableReader r(*t, "allocation", {"G"});
+  r.with_base(base);
+  r.require("G", "the m x q control allocation matrix");
+  p.G = r.matrix("G");
+}
 
-  // plant.keep_states: the model restricted to those states (rows and columns of A, rows of B, d0).
-  if (!keep.empty()) {
-    const Eigen::Index nk = static_cast<Eigen::Index>(keep.size()), n0 = p.A.rows();
-    auto restrict_model = [&](Eigen::MatrixXd& A, Eigen::MatrixXd& B, Eigen::VectorXd& d0, const std::string& what) {
-      if (A.rows() != n0 || A.cols() != n0 || B.rows() != n0)
-        throw InputError(what + ".A, " + what + ".B: need " + std::to_string(n0) + " x " + std::to_string(n0) + " and " +
-                         std::to_string(n0) + " rows (the full model, before plant.keep_states)");
-      if (d0.size() != 0 && d0.size() != n0)
-        throw InputError(what + ".d0: need " + std::to_string(n0) + " entries (the full model, before plant.keep_states)");
-      Eigen::MatrixXd Ak(nk, nk), Bk(nk, B.cols());
-      Eigen::VectorXd dk(d0.size() ? nk : 0);
-      for (Eigen::Index i = 0; i < nk; ++i) {
-        const int ki = keep[static_cast<std::size_t>(i)];
-        Bk.row(i) = B.row(ki);
-        if (d0.size()) dk(i) = d0(ki);
-        for (Eigen::Index j = 0; j < nk; ++j) Ak(i, j) = A(ki, keep[static_cast<std::size_t>(j)]);
-      }
-      A = Ak;
-      B = Bk;
-      d0 = dk;
-    };
-    restrict_model(p.A, p.B, p.d0, "plant");
-    if (p.damage.on) restrict_model(p.damage.A, p.damage.B, p.damage.d0, "damage");
-    if (p.x0.size() > nk) throw InputError("plant.x0: give it for the kept states");
+void read_actuators(const TableReader& top, Problem& p) {
+  const toml::table* t = top.table("actuators");
+  if (!t) return;
+  TableReader r(*t, "actuators", {"channels"});
+  r.require("channels", "an array of channel tables, one per input");
+  const toml::array* a = r.node("channels")->as_array();
+  if (!a) throw InputError("actuators.channels: need an array of tables");
+  for (std::size_t i = 0; i < a->size(); ++i) {
+    const std::string key = "actuators.channels[" + std::to_string(i) + "]";
+    if (!(*a)[i].is_table()) throw InputError(key + ": need a table");
+    TableReader c(*(*a)[i].as_table(), key, {"name", "bandwidth_rad_s", "rate_limit", "min", "max", "delay_s"});
+    Actuator act;
+    c.string("name", "");
+    act.bandwidth_rad_s = c.number("bandwidth_rad_s", act.bandwidth_rad_s);
+    act.rate_limit = c.number("rate_limit", act.rate_limit);
+    act.min = c.number("min", act.min);
+    act.max = c.number("max", act.max);
+    act.delay_s = c.number("delay_s", act.delay_s);
+    p.actuators.push_back(act);
   }
-  // Integrators (plant.integrators) need the reference dimension: augment now.
-  if (!integrators.empty()) {
-    const Eigen::Index n = p.A.rows(), k = static_cast<Eigen::Index>(integrators.size()), rd = p.rdim();
-    if (rd < k)
-      throw InputError("plant.integrators: " + std::to_string(k) + " integrators need at least as many reference signals (have " +
-                       std::to_string(rd) + ")");
-    if (p.B.rows() != n) throw InputError("plant.B: need as many rows as plant.A");
-    Eigen::MatrixXd Br = Eigen::MatrixXd::Zero(n + k, rd);
-    if (p.Br.size()) {
-      if (p.Br.rows() != n || p.Br.cols() != rd) throw InputError("plant.Br: need n x rdim before the integrators");
-      Br.topRows(n) = p.Br;
-    }
-    for (Eigen::Index i = 0; i < k; ++i) Br(n + i, i) = -1.0;
-    p.Br = Br;
-    augment_integrators(p.A, p.B, integrators);
-    if (p.damage.on) {
-      if (p.damage.A.rows() != n || p.damage.A.cols() != n || p.damage.B.rows() != n || p.damage.B.cols() != p.B.cols())
-        throw InputError("damage.A, damage.B: need the plant's sizes before the integrators");
-      augment_integrators(p.damage.A, p.damage.B, integrators);
-      if (p.damage.d0.size()) p.damage.d0 = pad(p.damage.d0, n + k);
-    }
-    if (p.x0.size() == n) p.x0 = pad(p.x0, n + k);
-    if (p.d0.size() == n) p.d0 = pad(p.d0, n + k);
-  }
+}
 
-  // The plant's sizes must agree before the nominal design (LQR, closed-loop reference) uses them.
+void read_uncertainty(const TableReader& top, Problem& p) {
+  const toml::table* t = top.table("uncertainty");
+  TableReader r(t ? *t : kEmpty, "uncertainty",
+                {"basis", "states", "weights", "signal", "bias", "unmatched", "unmatched_signal"});
+  p.basis.kind = Basis::kind_from_string(r.string("basis", "linear"), "uncertainty.basis");
+  // The plant's size is checked in validate(); here only what fits an int.
+  p.basis.states = r.indices("states", 1L << 30, "state index");
+  p.W0 = r.matrix("weights");
+  if (const toml::node* n = r.node("signal")) p.w_signal = read_signal(*n, "uncertainty.signal");
+  p.bias = r.vector("bias");
+  p.unmatched = r.vector("unmatched");
+  if (const toml::node* n = r.node("unmatched_signal")) p.unmatched_signal = read_signal(*n, "uncertainty.unmatched_signal");
+}
+
+/// [reference]; returns reference.closed_loop (Am, Bm computed after the nominal design).
+bool read_reference(const toml::table& root, const std::string& base, Problem& p) {
+  TableReader r(need_table(root, "reference"), "reference", {"Am", "Bm", "signals", "xm0", "closed_loop"});
+  r.with_base(base);
+  const bool closed_loop = r.boolean("closed_loop", false);
+  if (!closed_loop) {
+    r.require("Am", "an n x n Hurwitz matrix (or closed_loop = true)");
+    r.require("Bm", "an n x rdim matrix (or closed_loop = true)");
+  } else if (r.has("Am") || r.has("Bm")) {
+    throw InputError("reference: closed_loop = true computes Am and Bm; give neither");
+  }
+  r.require("signals", "a signal table, or an array of them (one per reference input)");
+  p.Am = r.matrix("Am");
+  p.Bm = r.matrix("Bm");
+  const toml::node* sig = r.node("signals");
+  if (const toml::array* a = sig->as_array()) {
+    for (std::size_t i = 0; i < a->size(); ++i) p.r.push_back(read_signal((*a)[i], "reference.signals[" + std::to_string(i) + "]"));
+  } else {
+    p.r.push_back(read_signal(*sig, "reference.signals"));
+  }
+  p.xm0 = r.vector("xm0");
+  return closed_loop;
+}
+
+/// plant.keep_states: the model restricted to those states (rows and columns of A, rows of B, d0).
+void keep_states(const std::vector<int>& keep, Problem& p) {
+  if (keep.empty()) return;
+  const Eigen::Index nk = static_cast<Eigen::Index>(keep.size()), n0 = p.A.rows();
+  auto restrict_model = [&](Eigen::MatrixXd& A, Eigen::MatrixXd& B, Eigen::VectorXd& d0, const std::string& what) {
+    if (A.rows() != n0 || A.cols() != n0 || B.rows() != n0)
+      throw InputError(what + ".A, " + what + ".B: need " + std::to_string(n0) + " x " + std::to_string(n0) + " and " +
+                       std::to_string(n0) + " rows (the full model, before plant.keep_states)");
+    if (d0.size() != 0 && d0.size() != n0)
+      throw InputError(what + ".d0: need " + std::to_string(n0) + " entries (the full model, before plant.keep_states)");
+    Eigen::MatrixXd Ak(nk, nk), Bk(nk, B.cols());
+    Eigen::VectorXd dk(d0.size() ? nk : 0);
+    for (Eigen::Index i = 0; i < nk; ++i) {
+      const int ki = keep[static_cast<std::size_t>(i)];
+      Bk.row(i) = B.row(ki);
+      if (d0.size()) dk(i) = d0(ki);
+      for (Eigen::Index j = 0; j < nk; ++j) Ak(i, j) = A(ki, keep[static_cast<std::size_t>(j)]);
+    }
+    A = Ak;
+    B = Bk;
+    d0 = dk;
+  };
+  restrict_model(p.A, p.B, p.d0, "plant");
+  if (p.damage.on) restrict_model(p.damage.A, p.damage.B, p.damage.d0, "damage");
+  if (p.x0.size() > nk) throw InputError("plant.x0: give it for the kept states");
+}
+
+/// plant.integrators (they need the reference dimension, so after [reference]).
+void add_integrators(const std::vector<int>& integrators, Problem& p) {
+  if (integrators.empty()) return;
+  const Eigen::Index n = p.A.rows(), k = static_cast<Eigen::Index>(integrators.size()), rd = p.rdim();
+  if (rd < k)
+    throw InputError("plant.integrators: " + std::to_string(k) + " integrators need at least as many reference signals (have " +
+                     std::to_string(rd) + ")");
+  if (p.B.rows() != n) throw InputError("plant.B: need as many rows as plant.A");
+  Eigen::MatrixXd Br = Eigen::MatrixXd::Zero(n + k, rd);
+  if (p.Br.size()) {
+    if (p.Br.rows() != n || p.Br.cols() != rd) throw InputError("plant.Br: need n x rdim before the integrators");
+    Br.topRows(n) = p.Br;
+  }
+  for (Eigen::Index i = 0; i < k; ++i) Br(n + i, i) = -1.0;
+  p.Br = Br;
+  augment_integrators(p.A, p.B, integrators);
+  if (p.damage.on) {
+    if (p.damage.A.rows() != n || p.damage.A.cols() != n || p.damage.B.rows() != n || p.damage.B.cols() != p.B.cols())
+      throw InputError("damage.A, damage.B: need the plant's sizes before the integrators");
+    augment_integrators(p.damage.A, p.damage.B, integrators);
+    if (p.damage.d0.size()) p.damage.d0 = pad(p.damage.d0, n + k);
+  }
+  if (p.x0.size() == n) p.x0 = pad(p.x0, n + k);
+  if (p.d0.size() == n) p.d0 = pad(p.d0, n + k);
+}
+
+/// nominal.lqr: K1 from the CARE on the listed states of (A, B G), K2 = 0.
+void lqr_gains(const toml::table& l, Problem& p) {
+  TableReader lq(l, "nominal.lqr", {"Q", "R", "states"});
+  lq.require("Q", "the state weight (a matrix, or the diagonal as a flat array)");
+  lq.require("R", "the control weight (a matrix, or the diagonal as a flat array)");
+  const Eigen::Index n = p.A.rows();
+  std::vector<int> states = lq.indices("states", static_cast<long>(n), "state index");
+  if (states.empty())
+    for (int i = 0; i < n; ++i) states.push_back(i);
+  const Eigen::Index nd = static_cast<Eigen::Index>(states.size());
+  auto weight = [&](const char* key, Eigen::Index size) {
+    Eigen::MatrixXd W = lq.matrix(key);
+    if (W.cols() == 1 && W.rows() == size && size > 1) W = Eigen::MatrixXd(W.col(0).asDiagonal());
+    if (W.rows() != size || W.cols() != size)
+      throw InputError(lq.key(key) + ": need " + std::to_string(size) + " x " + std::to_string(size) + " (or its diagonal)");
+    return W;
+  };
+  if (p.G.size() == 0) p.G = Eigen::MatrixXd::Identity(p.B.cols(), p.B.cols());
+  const Eigen::MatrixXd BG = p.B * p.G;
+  Eigen::MatrixXd Ad(nd, nd), Bd(nd, BG.cols());
+  for (Eigen::Index i = 0; i < nd; ++i) {
+    Bd.row(i) = BG.row(states[static_cast<std::size_t>(i)]);
+    for (Eigen::Index j = 0; j < nd; ++j) Ad(i, j) = p.A(states[static_cast<std::size_t>(i)], states[static_cast<std::size_t>(j)]);
+  }
+  const RiccatiSolution care = solve_care(Ad, Bd, weight("Q", nd), weight("R", BG.cols()), "nominal.lqr");
+  p.K1 = Eigen::MatrixXd::Zero(BG.cols(), n);
+  for (Eigen::Index j = 0; j < nd; ++j) p.K1.col(states[static_cast<std::size_t>(j)]) = -care.K.col(j);
+  p.K2 = Eigen::MatrixXd::Zero(BG.cols(), p.rdim());
+}
+
+void read_nominal(const TableReader& top, Problem& p) {
+  const toml::table* t = top.table("nominal");
+  if (!t) return;
+  TableReader r(*t, "nominal", {"K1", "K2", "lqr"});
+  if (r.has("K1") != r.has("K2"))
+    throw InputError("nominal: give both K1 and K2, or neither (then they come from the matching conditions 12-13)");
+  p.K1 = r.matrix("K1");
+  p.K2 = r.matrix("K2");
+  if (const toml::table* l = r.table("lqr")) {
+    if (r.has("K1")) throw InputError("nominal: give K1/K2 or lqr, not both");
+    lqr_gains(*l, p);
+  }
+}
+
+/// reference.closed_loop = true: Am = A + B G K1, Bm = Br + B G K2.
+void close_reference_loop(Problem& p) {
+  if (p.K1.size() == 0) throw InputError("reference.closed_loop = true: needs nominal gains (nominal.K1/K2 or nominal.lqr)");
+  if (p.G.size() == 0) p.G = Eigen::MatrixXd::Identity(p.B.cols(), p.B.cols());
+  if (p.K1.rows() != p.G.cols() || p.K1.cols() != p.A.rows()) throw InputError("nominal.K1: need q x n for reference.closed_loop");
+  p.Am = p.A + p.B * p.G * p.K1;
+  p.Bm = (p.Br.size() ? p.Br : Eigen::MatrixXd::Zero(p.A.rows(), p.rdim())) + p.B * p.G * p.K2;
+}
+
+// Every law sub-table present is read and checked; the kind picks which one is used, so one file
+// can carry both laws and be switched with --set law.kind=...
+void read_mrac(const TableReader& r, Problem& p) {
+  const bool used = p.law.kind == LawOptions::Kind::kMrac;
+  const toml::table* t = r.table("mrac");
+  if (!t) {
+    if (used) throw InputError("missing table [law.mrac]: law.kind = \"mrac\" needs at least law.mrac.gamma");
+    return;
+  }
+  TableReader m(*t, "law.mrac", {"gamma", "modification", "kappa", "w_hat0"});
+  const Eigen::VectorXd gamma = m.vector("gamma");
+  const auto mod = read_modification(m, false);
+  const double kappa = m.number("kappa", 0.0);
+  const Eigen::MatrixXd w0 = m.matrix("w_hat0");
+  if (!used) return;
+  p.law.gamma = gamma;
+  p.law.modification = mod;
+  p.law.kappa = kappa;
+  p.law.w_hat_history = w0;
+}
+
+void read_dfmrac(const TableReader& r, Problem& p) {
+  const bool used = p.law.kind == LawOptions::Kind::kDfmrac;
+  const toml::table* t = r.table("dfmrac");
+  if (!t) {
+    if (used) throw InputError("missing table [law.dfmrac]: law.kind = \"dfmrac\" needs omega1, gamma2 and tau_s");
+    return;
+  }
+  TableReader d(*t, "law.dfmrac", {"omega1", "gamma2", "tau_s", "modification", "kappa", "window_s", "w_hat_history"});
+  if (used) {
+    d.require("omega1", "a scalar or s x s matrix with ||omega1|| < 1 (eq. 20)");
+    d.require("gamma2", "a scalar or m entries > 0 (eq. 21)");
+    d.require("tau_s", "a delay > 0 that is a whole number of steps (eq. 19)");
+  }
+  const Eigen::MatrixXd omega1 = d.matrix("omega1");
+  const Eigen::VectorXd gamma2 = d.vector("gamma2");
+  const double tau = d.number("tau_s", 0.0);
+  const auto mod = read_modification(d, true);
+  const double kappa = d.number("kappa", 0.0), window = d.number("window_s", 0.0);
+  const Eigen::MatrixXd hist = d.matrix("w_hat_history");
+  if (!used) return;
+  p.law.omega1 = omega1;
+  p.law.gamma2 = gamma2;
+  p.law.tau_s = tau;
+  p.law.modification = mod;
+  p.law.kappa = kappa;
+  p.law.window_s = window;
+  p.law.w_hat_history = hist;
+}
+
+void read_input_law(const TableReader& r, Problem& p) {
+  const toml::table* t = r.table("input");
+  if (!t) return;
+  TableReader in(*t, "law.input", {"enabled", "phi", "gamma", "tau_s", "kappa"});
+  const bool enabled = in.boolean("enabled", true);
+  if (enabled) {
+    in.require("phi", "a scalar or m entries with |phi| < 1 (eq. 58)");
+    in.require("gamma", "a scalar or m entries > 0 (eq. 59)");
+    in.require("tau_s", "a delay > 0 that is a whole number of steps (eq. 58)");
+  }
+  p.law.input_law = enabled && p.law.kind == LawOptions::Kind::kDfmrac;
+  if (enabled && p.law.kind == LawOptions::Kind::kMrac)
+    throw InputError("law.input: the input-uncertainty law (58) needs law.kind = \"dfmrac\" (or law.input.enabled = false)");
+  p.law.phi_d = in.vector("phi");
+  p.law.gamma_d = in.vector("gamma");
+  p.law.tau_d_s = in.number("tau_s", 0.0);
+  p.law.kappa_d = in.number("kappa", 0.0);
+}
+
+void read_law(const toml::table& root, Problem& p) {
+  TableReader r(need_table(root, "law"), "law", {"kind", "Q", "mrac", "dfmrac", "input"});
+  r.require("kind", "\"none\", \"mrac\" or \"dfmrac\"");
+  const std::string kind = r.string("kind", "none");
+  if (kind == "none") p.law.kind = LawOptions::Kind::kNone;
+  else if (kind == "mrac") p.law.kind = LawOptions::Kind::kMrac;
+  else if (kind == "dfmrac") p.law.kind = LawOptions::Kind::kDfmrac;
+  else throw InputError("law.kind = \"" + kind + "\": unknown law (allowed: none, mrac, dfmrac)");
+  if (p.law.kind != LawOptions::Kind::kNone) r.require("Q", "a symmetric positive definite n x n matrix (eq. 9)");
+  p.law.Q = r.matrix("Q");
+  if (p.law.Q.cols() == 1 && p.law.Q.rows() > 1) p.law.Q = Eigen::MatrixXd(p.law.Q.col(0).asDiagonal());  // a diagonal
+  read_mrac(r, p);
+  read_dfmrac(r, p);
+  read_input_law(r, p);
+}
+
+void read_run(const TableReader& top, Problem& p) {
+  const toml::table* t = top.table("run");
+  if (!t) return;
+  TableReader r(*t, "run", {"duration_s", "step_s", "divergence_limit", "record_every_s", "tail_start_s", "settle_band"});
+  p.run.duration_s = r.number("duration_s", p.run.duration_s);
+  p.run.step_s = r.number("step_s", p.run.step_s);
+  p.run.divergence_limit = r.number("divergence_limit", p.run.divergence_limit);
+  p.run.record_every_s = r.number("record_every_s", p.run.record_every_s);
+  p.run.tail_start_s = r.number("tail_start_s", p.run.tail_start_s);
+  if (r.has("tail_start_s") && p.run.tail_start_s < 0.0)
+    throw InputError("run.tail_start_s = " + std::to_string(p.run.tail_start_s) + ": need >= 0");
+  p.run.settle_band = r.vector("settle_band");  // a number: the same band for every state
+}
+
+/// The tables in the order their dependencies need: the plant and reference before the state edits,
+/// the plant's shapes before the nominal design, the nominal gains before a closed-loop reference.
+Problem build_problem(const toml::table& root, const std::string& base) {
+  TableReader top(root, "", {"meta", "plant", "uncertainty", "reference", "nominal", "law", "run", "allocation",
+                             "actuators", "damage"});
+  Problem p;
+  read_meta(top, p);
+  const PlantEdits edits = read_plant(root, base, p);
+  read_damage(top, base, p);
+  read_allocation(top, base, p);
+  read_actuators(top, p);
+  read_uncertainty(top, p);
+  const bool closed_loop = read_reference(root, base, p);
+  keep_states(edits.keep, p);
+  add_integrators(edits.integrators, p);
   p.validate_plant_shapes();
-
-  if (const toml::table* t = top.table("nominal")) {
-    TableReader r(*t, "nominal", {"K1", "K2", "lqr"});
-    if (r.has("K1") != r.has("K2"))
-      throw InputError("nominal: give both K1 and K2, or neither (then they come from the matching conditions 12-13)");
-    p.K1 = r.matrix("K1");
-    p.K2 = r.matrix("K2");
-    if (const toml::table* l = r.table("lqr")) {
-      if (r.has("K1")) throw InputError("nominal: give K1/K2 or lqr, not both");
-      TableReader lq(*l, "nominal.lqr", {"Q", "R", "states"});
-      lq.require("Q", "the state weight (a matrix, or the diagonal as a flat array)");
-      lq.require("R", "the control weight (a matrix, or the diagonal as a flat array)");
-      const Eigen::Index n = p.A.rows();
-      std::vector<int> states = lq.indices("states", static_cast<long>(n), "state index");
-      if (states.empty())
-        for (int i = 0; i < n; ++i) states.push_back(i);
-      const Eigen::Index nd = static_cast<Eigen::Index>(states.size());
-      auto weight = [&](const char* key, Eigen::Index size) {
-        Eigen::MatrixXd W = lq.matrix(key);
-        if (W.cols() == 1 && W.rows() == size && size > 1) W = Eigen::MatrixXd(W.col(0).asDiagonal());
-        if (W.rows() != size || W.cols() != size)
-          throw InputError(lq.key(key) + ": need " + std::to_string(size) + " x " + std::to_string(size) +
-                           " (or its diagonal)");
-        return W;
-      };
-      if (p.G.size() == 0) p.G = Eigen::MatrixXd::Identity(p.B.cols(), p.B.cols());
-      const Eigen::MatrixXd BG = p.B * p.G;
-      Eigen::MatrixXd Ad(nd, nd), Bd(nd, BG.cols());
-      for (Eigen::Index i = 0; i < nd; ++i) {
-        Bd.row(i) = BG.row(states[static_cast<std::size_t>(i)]);
-        for (Eigen::Index j = 0; j < nd; ++j) Ad(i, j) = p.A(states[static_cast<std::size_t>(i)], states[static_cast<std::size_t>(j)]);
-      }
-      const RiccatiSolution care = solve_care(Ad, Bd, weight("Q", nd), weight("R", BG.cols()), "nominal.lqr");
-      p.K1 = Eigen::MatrixXd::Zero(BG.cols(), n);
-      for (Eigen::Index j = 0; j < nd; ++j) p.K1.col(states[static_cast<std::size_t>(j)]) = -care.K.col(j);
-      p.K2 = Eigen::MatrixXd::Zero(BG.cols(), p.rdim());
-    }
-  }
-  if (closed_loop) {
-    if (p.K1.size() == 0) throw InputError("reference.closed_loop = true: needs nominal gains (nominal.K1/K2 or nominal.lqr)");
-    if (p.G.size() == 0) p.G = Eigen::MatrixXd::Identity(p.B.cols(), p.B.cols());
-    if (p.K1.rows() != p.G.cols() || p.K1.cols() != p.A.rows())
-      throw InputError("nominal.K1: need q x n for reference.closed_loop");
-    p.Am = p.A + p.B * p.G * p.K1;
-    p.Bm = (p.Br.size() ? p.Br : Eigen::MatrixXd::Zero(p.A.rows(), p.rdim())) + p.B * p.G * p.K2;
-  }
-
-  {
-    TableReader r(need_table(root, "law"), "law", {"kind", "Q", "mrac", "dfmrac", "input"});
-    r.require("kind", "\"none\", \"mrac\" or \"dfmrac\"");
-    const std::string kind = r.string("kind", "none");
-    if (kind == "none") p.law.kind = LawOptions::Kind::kNone;
-    else if (kind == "mrac") p.law.kind = LawOptions::Kind::kMrac;
-    else if (kind == "dfmrac") p.law.kind = LawOptions::Kind::kDfmrac;
-    else throw InputError("law.kind = \"" + kind + "\": unknown law (allowed: none, mrac, dfmrac)");
-    if (p.law.kind != LawOptions::Kind::kNone) r.require("Q", "a symmetric positive definite n x n matrix (eq. 9)");
-    p.law.Q = r.matrix("Q");
-    if (p.law.Q.cols() == 1 && p.law.Q.rows() > 1) p.law.Q = Eigen::MatrixXd(p.law.Q.col(0).asDiagonal());  // a diagonal
-
-    // Every sub-table present is read and checked; the kind picks which one is used, so one
-    // file can carry both laws and be switched with --set law.kind=...
-    if (const toml::table* t = r.table("mrac")) {
-      TableReader m(*t, "law.mrac", {"gamma", "modification", "kappa", "w_hat0"});
-      const Eigen::VectorXd gamma = m.vector("gamma");
-      const auto mod = read_modification(m, false);
-      const double kappa = m.number("kappa", 0.0);
-      const Eigen::MatrixXd w0 = m.matrix("w_hat0");
-      if (p.law.kind == LawOptions::Kind::kMrac) {
-        p.law.gamma = gamma;
-        p.law.modification = mod;
-        p.law.kappa = kappa;
-        p.law.w_hat_history = w0;
-      }
-    } else if (p.law.kind == LawOptions::Kind::kMrac) {
-      throw InputError("missing table [law.mrac]: law.kind = \"mrac\" needs at least law.mrac.gamma");
-    }
-    if (const toml::table* t = r.table("dfmrac")) {
-      TableReader d(*t, "law.dfmrac",
-                    {"omega1", "gamma2", "tau_s", "modification", "kappa", "window_s", "w_hat_history"});
-      if (p.law.kind == LawOptions::Kind::kDfmrac) {
-        d.require("omega1", "a scalar or s x s matrix with ||omega1|| < 1 (eq. 20)");
-        d.require("gamma2", "a scalar or m entries > 0 (eq. 21)");
-        d.require("tau_s", "a delay > 0 that is a whole number of steps (eq. 19)");
-      }
-      const Eigen::MatrixXd omega1 = d.matrix("omega1");
-      const Eigen::VectorXd gamma2 = d.vector("gamma2");
-      const double tau = d.number("tau_s", 0.0);
-      const auto mod = read_modification(d, true);
-      const double kappa = d.number("kappa", 0.0), window = d.number("window_s", 0.0);
-      const Eigen::MatrixXd hist = d.matrix("w_hat_history");
-      if (p.law.kind == LawOptions::Kind::kDfmrac) {
-        p.law.omega1 = omega1;
-        p.law.gamma2 = gamma2;
-        p.law.tau_s = tau;
-        p.law.modification = mod;
-        p.law.kappa = kappa;
-        p.law.window_s = window;
-        p.law.w_hat_history = hist;
-      }
-    } else if (p.law.kind == LawOptions::Kind::kDfmrac) {
-      throw InputError("missing table [law.dfmrac]: law.kind = \"dfmrac\" needs omega1, gamma2 and tau_s");
-    }
-    if (const toml::table* t = r.table("input")) {
-      TableReader in(*t, "law.input", {"enabled", "phi", "gamma", "tau_s", "kappa"});
-      const bool enabled = in.boolean("enabled", true);
-      if (enabled) {
-        in.require("phi", "a scalar or m entries with |phi| < 1 (eq. 58)");
-        in.require("gamma", "a scalar or m entries > 0 (eq. 59)");
-        in.require("tau_s", "a delay > 0 that is a whole number of steps (eq. 58)");
-      }
-      p.law.input_law = enabled && p.law.kind == LawOptions::Kind::kDfmrac;
-      if (enabled && p.law.kind == LawOptions::Kind::kMrac)
-        throw InputError("law.input: the input-uncertainty law (58) needs law.kind = \"dfmrac\" (or law.input.enabled = false)");
-      p.law.phi_d = in.vector("phi");
-      p.law.gamma_d = in.vector("gamma");
-      p.law.tau_d_s = in.number("tau_s", 0.0);
-      p.law.kappa_d = in.number("kappa", 0.0);
-    }
-  }
-
-  if (const toml::table* t = top.table("run")) {
-    TableReader r(*t, "run", {"duration_s", "step_s", "divergence_limit", "record_every_s", "tail_start_s", "settle_band"});
-    p.run.duration_s = r.number("duration_s", p.run.duration_s);
-    p.run.step_s = r.number("step_s", p.run.step_s);
-    p.run.divergence_limit = r.number("divergence_limit", p.run.divergence_limit);
-    p.run.record_every_s = r.number("record_every_s", p.run.record_every_s);
-    p.run.tail_start_s = r.number("tail_start_s", p.run.tail_start_s);
-    if (r.has("tail_start_s") && p.run.tail_start_s < 0.0)
-      throw InputError("run.tail_start_s = " + std::to_string(p.run.tail_start_s) + ": need >= 0");
-    p.run.settle_band = r.vector("settle_band");  // a number: the same band for every state
-  }
+  read_nominal(top, p);
+  if (closed_loop) close_reference_loop(p);
+  read_law(root, p);
+  read_run(top, p);
   p.validate();
   return p;
 }
 
 }  // namespace
 
-Problem parse_scenario(const std::string& text, const std::string& source, const std::vector<std::string>& overrides) {
-  toml::table root = detail::parse_toml(text, source);
+struct ParsedScenario::Table {
+  toml::table root;
+};
+
+ParsedScenario::ParsedScenario(const std::string& text, const std::string& source)
+    : table_(std::make_shared<const Table>(Table{detail::parse_toml(text, source)})), source_(source) {}
+
+Problem ParsedScenario::build(const std::vector<std::string>& overrides) const {
+  toml::table root = table_->root;  // the candidate's overrides go to a copy
   for (const auto& o : overrides) detail::apply_override(root, o);
-  const std::string base = std::filesystem::path(source).parent_path().string();
+  const std::string base = std::filesystem::path(source_).parent_path().string();
   Problem p;
   try {
-    p = build(root, base);
+    p = build_problem(root, base);
   } catch (const InputError& e) {
-    throw InputError(source + ": " + e.what());
+    throw InputError(source_ + ": " + e.what());
   }
   // With an adaptive law, the other adaptive law's table is checked too (built once more with it),
   // so that a value the chosen law ignores is never wrong unseen. With law.kind = "none" the
@@ -416,13 +479,17 @@ Problem parse_scenario(const std::string& text, const std::string& source, const
     alt["law"].as_table()->insert_or_assign("kind", other);
     if (std::string(other) == "mrac") alt["law"].as_table()->erase("input");  // the input law is DF-MRAC's (58)
     try {
-      (void)build(alt, base);
+      (void)build_problem(alt, base);
     } catch (const InputError& e) {
-      throw InputError(source + ": " + e.what() + " (checked with law.kind = \"" + other + "\", although law.kind = \"" +
+      throw InputError(source_ + ": " + e.what() + " (checked with law.kind = \"" + other + "\", although law.kind = \"" +
                        LawOptions::kind_name(p.law.kind) + "\")");
     }
   }
   return p;
+}
+
+Problem parse_scenario(const std::string& text, const std::string& source, const std::vector<std::string>& overrides) {
+  return ParsedScenario(text, source).build(overrides);
 }
 
 Problem load_scenario(const std::string& path, const std::vector<std::string>& overrides) {

@@ -22,6 +22,7 @@
 // A matrix is an array of rows; a number stands for a 1 x 1 matrix; a vector is a flat array.
 // Unknown keys, wrong types and out-of-range values throw InputError with one line naming the
 // key, the value and what is allowed.
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -29,8 +30,25 @@
 
 namespace dfmrac {
 
+/// A scenario parsed once: its TOML table and where it came from (which names it in messages and
+/// is the folder its {file = ...} matrices are relative to). Each build applies `--set key=value`
+/// overrides to a copy of the table and returns the validated Problem, so tuning and studies build
+/// many Problems without reading the text again. Copies share the table.
+class ParsedScenario {
+ public:
+  /// Throws InputError (naming `source`) when the text is not TOML.
+  ParsedScenario(const std::string& text, const std::string& source);
+  Problem build(const std::vector<std::string>& overrides = {}) const;
+  const std::string& source() const { return source_; }
+
+ private:
+  struct Table;
+  std::shared_ptr<const Table> table_;
+  std::string source_;
+};
+
 /// Parses scenario text (source names it in messages), applies `--set key=value` overrides,
-/// and returns the validated Problem.
+/// and returns the validated Problem: ParsedScenario(text, source).build(overrides).
 Problem parse_scenario(const std::string& text, const std::string& source,
                        const std::vector<std::string>& overrides = {});
 

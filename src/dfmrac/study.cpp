@@ -130,6 +130,7 @@ StudySpec parse_study(const std::string& text, const std::string& path) {
     const bool sim = spec.kind == "simulation";
     spec.scenario_path = (base / r.string("scenario", "")).string();
     spec.scenario_text = read_text_file(spec.scenario_path);
+    spec.scenario = std::make_shared<const ParsedScenario>(spec.scenario_text, spec.scenario_path);
     spec.overrides = r.strings("set");
     spec.outputs = r.strings("outputs");
     const std::vector<std::string>& allowed_out = sim ? kSimulationOutputs : kBoundsOutputs;
@@ -243,7 +244,7 @@ StudySpec parse_study(const std::string& text, const std::string& path) {
     std::vector<std::string> sets = spec.overrides;
     for (const auto& ax : spec.axes) sets.push_back(sim_key(ax.name) + "=" + num(ax.values[0]));
     try {
-      (void)parse_scenario(spec.scenario_text, spec.scenario_path, sets);
+      (void)spec.scenario->build(sets);
     } catch (const InputError& e) {
       const std::string what = e.what();
       if (what.find("unknown key") != std::string::npos || what.find("--set") != std::string::npos)
@@ -252,7 +253,7 @@ StudySpec parse_study(const std::string& text, const std::string& path) {
   }
   // The base design of a bounds study.
   if (spec.kind == "bounds") {
-    const Problem p = parse_scenario(spec.scenario_text, spec.scenario_path, spec.overrides);
+    const Problem p = spec.scenario->build(spec.overrides);
     std::string why;
     if (!theorem1_design(p, spec.base, why)) throw InputError(path + ": the bounds do not apply to the scenario: " + why);
     spec.base_w_star = weight_bound(p);
@@ -345,7 +346,7 @@ std::vector<std::string> bounds_row(const StudySpec& spec, const std::vector<dou
 SimulationResult simulate_member(const StudySpec& spec, const std::vector<std::string>& sets, int weight, Problem& p) {
   std::vector<std::string> all = sets;
   if (weight >= 0) all.push_back("uncertainty.signal=" + spec.weights[static_cast<std::size_t>(weight)]);
-  p = parse_scenario(spec.scenario_text, spec.scenario_path, all);
+  p = spec.scenario ? spec.scenario->build(all) : parse_scenario(spec.scenario_text, spec.scenario_path, all);
   return spec.fit_window_s > 0.0 ? simulate_every_step(p) : simulate(p);
 }
 

@@ -20,11 +20,13 @@
 // mu (alpha = 1/gamma1 - mu), gamma2, tau_s, omega1 (Omega1 = omega1 I), lambda_min_q (Q scaled
 // so that lambda_min(Q) = value; P scales with it), w_star. Axes of a simulation study: any
 // scenario key (law.dfmrac.gamma2, ...), with the shorthands gamma2, tau_s, omega1.
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "dfmrac/bounds.hpp"
 #include "dfmrac/fingerprint.hpp"
+#include "dfmrac/scenario.hpp"
 
 namespace dfmrac {
 
@@ -36,6 +38,7 @@ struct StudyAxis {
 struct StudySpec {
   static constexpr long kMaxPoints = 1000000000;  ///< at most 1e9 grid points
   std::string name, description, kind, scenario_path, scenario_text;
+  std::shared_ptr<const ParsedScenario> scenario;  ///< scenario_text parsed once (load_study)
   std::string path, text;            ///< the study file and its text (for the resume fingerprint)
   std::vector<std::string> overrides;
   std::vector<StudyAxis> axes;

@@ -73,6 +73,12 @@ std::vector<double> base_value(const TuneScenario& sc, const std::string& key) {
   return out;
 }
 
+// The scenario's Problem with these overrides, from its table parsed once (or from its text, for a
+// TuneScenario made by hand).
+Problem build_scenario(const TuneScenario& sc, const std::vector<std::string>& overrides) {
+  return sc.parsed ? sc.parsed->build(overrides) : parse_scenario(sc.text, sc.path, overrides);
+}
+
 // 1-based state indices -> 0-based; empty if absent.
 std::vector<int> state_list(const detail::TableReader& r, const std::string& k) {
   return r.indices(k, 1L << 20, "state index");
@@ -186,6 +192,7 @@ TuneSpec parse_tune(const std::string& text, const std::string& path) {
       if (!(sc.weight > 0.0) || !std::isfinite(sc.weight))
         throw InputError(s.key("weight") + " = " + num(sc.weight) + ": need a finite weight > 0");
       sc.overrides = s.strings("set");
+      sc.parsed = std::make_shared<const ParsedScenario>(sc.text, sc.path);
       spec.scenarios.push_back(std::move(sc));
     }
     if (const toml::table* c = top.table("cost")) {
@@ -261,13 +268,18 @@ TuneSpec parse_tune(const std::string& text, const std::string& path) {
   } catch (const InputError& e) {
     throw InputError(path + ": " + e.what());
   }
+  // What every evaluation needs from the scenarios, read once: the scale-mode bases and the step.
+  for (TuneScenario& sc : spec.scenarios)
+    for (const TuneVariable& v : spec.variables) sc.scale_base.push_back(v.scale_mode ? base_value(sc, v.key) : std::vector<double>{});
+  for (const TuneVariable& v : spec.variables)
+    if (v.round_steps) spec.round_step_s = build_scenario(spec.scenarios[0], spec.scenarios[0].overrides).run.step_s;
   // Every scenario must accept the start point, as it is evaluated (rounded where round = "steps").
   const std::vector<double> x0 = to_physical(spec, start_on_cube(spec));
   for (std::size_t s = 0; s < spec.scenarios.size(); ++s) {
     std::vector<std::string> o = spec.scenarios[s].overrides;
     const auto t = tune_overrides(spec, s, x0);
     o.insert(o.end(), t.begin(), t.end());
-    const Problem p = parse_scenario(spec.scenarios[s].text, spec.scenarios[s].path, o);
+    const Problem p = build_scenario(spec.scenarios[s], o);
     for (int i : spec.cost.states)
       if (i >= p.n()) throw InputError(path + ": cost.states lists state " + std::to_string(i + 1) + ", beyond " + spec.scenarios[s].path);
     for (std::size_t c = 0; c < spec.constraints.size(); ++c)
@@ -287,7 +299,8 @@ std::vector<std::string> tune_overrides(const TuneSpec& spec, std::size_t s, con
       out.push_back(v.key + "=" + num(x[i]));
       continue;
     }
-    const std::vector<double> b = base_value(spec.scenarios[s], v.key);
+    const TuneScenario& sc = spec.scenarios[s];
+    const std::vector<double> b = i < sc.scale_base.size() ? sc.scale_base[i] : base_value(sc, v.key);
     std::string val = b.size() == 1 ? "" : "[";
     for (std::size_t k = 0; k < b.size(); ++k) val += (k ? ", " : "") + num(b[k] * x[i]);
     if (b.size() != 1) val += "]";
@@ -314,8 +327,8 @@ std::vector<double> to_physical(const TuneSpec& spec, const std::vector<double>&
   // round = "steps": to a whole number of run.step_s (read from the first scenario), at least one.
   for (std::size_t i = 0; i < u.size(); ++i)
     if (spec.variables[i].round_steps) {
-      const Problem p = parse_scenario(spec.scenarios[0].text, spec.scenarios[0].path, spec.scenarios[0].overrides);
-      const double h = p.run.step_s;
+      const double h = spec.round_step_s > 0.0 ? spec.round_step_s
+                                                : build_scenario(spec.scenarios[0], spec.scenarios[0].overrides).run.step_s;
       x[i] = std::max(1.0, std::round(x[i] / h)) * h;
     }
   return x;
@@ -372,7 +385,7 @@ TuneEvaluation evaluate_tune(const TuneSpec& spec, const std::vector<double>& x,
       std::vector<std::string> o = spec.scenarios[k].overrides;
       const auto t = tune_overrides(spec, k, x);
       o.insert(o.end(), t.begin(), t.end());
-      Problem p = parse_scenario(spec.scenarios[k].text, spec.scenarios[k].path, o);
+      Problem p = build_scenario(spec.scenarios[k], o);
       // The settling-time constraints need the kernel to watch |e_i| against their bands.
       for (const auto& c : spec.constraints)
         if (c.kind == TuneConstraint::Kind::kSettlingTime) {
@@ -1100,7 +1113,7 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
       std::vector<std::string> o = s0.overrides;
       const auto t = tune_overrides(spec, 0, x);
       o.insert(o.end(), t.begin(), t.end());
-      const Problem p = parse_scenario(s0.text, s0.path, o);
+      const Problem p = build_scenario(s0, o);
       ensure_writable_dir((out / name).string());
       files.stage((out / name / "trajectory.csv").string(), trajectory_csv(p, simulate(p)));
     }

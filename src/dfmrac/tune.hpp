@@ -48,10 +48,12 @@
 // its columns computed in parallel. Variables with round = "steps" are held fixed. Every point it
 // evaluates is a history row (start = -1); the best-point rule above picks from all rows, so the
 // refinement can only improve the reported best.
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "dfmrac/fingerprint.hpp"
+#include "dfmrac/scenario.hpp"
 
 namespace dfmrac {
 
@@ -65,6 +67,10 @@ struct TuneScenario {
   std::string path, text;
   std::vector<std::string> overrides;
   double weight = 1.0;
+  /// Filled by parse_tune: the scenario parsed once (each evaluation builds from a copy of its
+  /// table), and for each mode = "scale" variable the scenario's own value at its key.
+  std::shared_ptr<const ParsedScenario> parsed;
+  std::vector<std::vector<double>> scale_base;
 };
 
 struct TuneCost {
@@ -95,6 +101,7 @@ struct TuneSpec {
   double time_limit_s = 3600.0;
   unsigned long seed = 1;
   std::vector<TuneVariable> variables;
+  double round_step_s = 0.0;  ///< run.step_s of the first scenario, for round = "steps" (parse_tune)
   std::vector<TuneScenario> scenarios;
   TuneCost cost;
   std::vector<TuneConstraint> constraints;
