@@ -59,7 +59,8 @@ add_library(dfmrac_lib
   src/dfmrac/study.cpp
   src/dfmrac/fit.cpp
   src/dfmrac/margin.cpp
-  src/dfmrac/tune.cpp
+  src/dfmrac/tune.cpp src/dfmrac/tune_spec.cpp src/dfmrac/tune_evaluate.cpp src/dfmrac/tune_history.cpp
+  src/dfmrac/tune_search.cpp src/dfmrac/tune_refine.cpp src/dfmrac/tune_report.cpp
   src/dfmrac/fingerprint.cpp
   src/dfmrac/interrupt.cpp
 )

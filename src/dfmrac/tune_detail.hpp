@@ -1,0 +1,100 @@
+#pragma once
+// Internals shared by the tuning rooms, not part of the API: reading the file (tune_spec.cpp),
+// evaluating a point (tune_evaluate.cpp), the history and its replay (tune_history.cpp), the NLopt
+// starts (tune_search.cpp), the Ceres refinement (tune_refine.cpp) and the outputs
+// (tune_report.cpp). run_tune (tune.cpp) joins them.
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "dfmrac/io.hpp"
+#include "dfmrac/problem.hpp"
+#include "dfmrac/tune.hpp"
+
+namespace dfmrac::tune_detail {
+
+/// Shortest exact decimal form (history rows, overrides, reports).
+std::string num(double v);
+/// The scenario's Problem with these overrides, from its table parsed once (or from its text, for a
+/// TuneScenario made by hand).
+Problem build_scenario(const TuneScenario& sc, const std::vector<std::string>& overrides);
+/// The band a settling_time constraint sets for a state (its only band if it lists no states, i.e.
+/// all of them), or 0 if it does not cover the state.
+double settle_band_of(const TuneConstraint& c, int state);
+
+/// NLopt's algorithms by the names a tuning file uses.
+bool is_nlopt_algorithm(const std::string& name);
+std::string nlopt_algorithm_names();
+
+/// Set when the history cannot be written (a full disk): every search stops as on Ctrl-C.
+extern std::atomic<bool> g_write_failed;
+bool stop_now();
+
+/// One evaluated point, in the order it is written to history.csv.
+struct Record {
+  int start = 0;  ///< the start it belongs to (the declared start point is start 0's); -1: the refinement
+  std::vector<double> u, x;
+  TuneEvaluation ev;
+};
+
+// --- History (tune_history.cpp) ---
+std::string history_header(const TuneSpec& spec);
+std::string history_row(int eval, int start, const std::vector<double>& u, const std::vector<double>& x,
+                        const TuneEvaluation& ev);
+using ReplayCache = std::map<std::vector<double>, TuneEvaluation>;
+/// The evaluations of an earlier run of the same inputs, from OUT/history.csv.partial (checked row
+/// by row) or from a finished OUT/history.csv (checked whole against metadata.json). Refuses
+/// (InputError) a history of other inputs or a damaged one; a last row cut short is dropped.
+ReplayCache replay_cache(const TuneSpec& spec, const std::string& partial_text, const std::string& partial,
+                         const std::filesystem::path& out, const Fingerprint& now, const std::string& header);
+
+// --- Search (tune_search.cpp) ---
+/// What the searches share: the spec, the replay cache (read-only once the starts run), the
+/// .partial stream (rows in the order they are made; history.csv is rewritten in start order).
+struct Shared {
+  const TuneSpec* spec = nullptr;
+  const ReplayCache* cache = nullptr;
+  PartialStream* hist = nullptr;
+  std::string write_error;
+  std::chrono::steady_clock::time_point t0;
+  bool progress = true;
+  std::atomic<int> made{0};
+  double best_cost = INFINITY, last_report = -1e9;
+
+  double elapsed() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); }
+  /// Streams the record to the .partial history and reports progress (thread-safe).
+  void log(const Record& r);
+};
+
+struct SearchOutcome {
+  std::vector<Record> records;  ///< the declared start first, then each start's records in start order
+  int cached = 0;               ///< answered from the replay cache
+  std::string stop_reason;
+};
+/// Evaluates the declared start, then runs the NLopt starts (in parallel when there are several).
+SearchOutcome run_search(const TuneSpec& spec, Shared& shared, ReplayCache& cache);
+
+/// a is better than b: feasible before infeasible, then the lower objective (for feasible points the
+/// objective is the cost).
+bool better(const TuneEvaluation& a, const TuneEvaluation& b);
+/// Index of the best record.
+std::size_t best_record(const std::vector<Record>& records);
+
+// --- Refinement (tune_refine.cpp) ---
+struct RefineOutcome {
+  std::vector<Record> records;  ///< every point the refinement evaluated, in order
+  double from = 0.0;            ///< the objective it started from
+  std::string report;
+};
+/// Ceres Levenberg-Marquardt from `best` on the residuals of tune.hpp; `records` are the search's.
+RefineOutcome refine(const TuneSpec& spec, Shared& shared, const Record& best, const std::vector<Record>& records);
+
+// --- Outputs (tune_report.cpp) ---
+std::string report(const TuneSpec& spec, const TuneResult& r);
+/// The best gains as a scenario file of the first scenario (file references rebased to `out`).
+std::string best_toml(const TuneSpec& spec, const TuneResult& r, const std::filesystem::path& out);
+
+}  // namespace dfmrac::tune_detail

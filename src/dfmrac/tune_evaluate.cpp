@@ -1,0 +1,149 @@
+// Evaluating one point of a tuning run (tune.hpp): each scenario simulated with the candidate's
+// overrides, its cost terms and constraint values, the combined cost, and the refinement residuals.
+#include <omp.h>
+
+#include <cmath>
+
+#include "dfmrac/error.hpp"
+#include "dfmrac/simulator.hpp"
+#include "dfmrac/tune.hpp"
+#include "dfmrac/tune_detail.hpp"
+
+namespace dfmrac {
+
+using tune_detail::build_scenario;
+using tune_detail::settle_band_of;
+
+namespace {
+
+double scenario_weight(const TuneSpec& spec, std::size_t s) {
+  if (spec.combine != "mean") return spec.scenarios[s].weight;
+  double wsum = 0.0;
+  for (const auto& sc : spec.scenarios) wsum += sc.weight;
+  return spec.scenarios[s].weight / wsum;
+}
+
+// The refinement residuals of one run (see tune.hpp); a diverged run's missing samples are filled
+// with the divergence limit, so that a step into divergence is a large, not a shorter, residual.
+void scenario_residuals(const TuneSpec& spec, std::size_t s, const Problem& p, const SimulationResult& r,
+                        std::vector<double>& out) {
+  const long every = p.record_every_steps(), rows = p.recorded_samples(every);
+  const double dt = static_cast<double>(every) * p.run.step_s, w = scenario_weight(spec, s);
+  const double ct = std::sqrt(w * spec.cost.track_weight * dt);
+  std::vector<int> states = spec.cost.states;
+  if (states.empty())
+    for (int i = 0; i < p.n(); ++i) states.push_back(i);
+  const auto have = static_cast<long>(r.t.size());
+  for (long k = 0; k < rows; ++k)
+    for (int i : states) out.push_back(k < have ? ct * (r.x(k, i) - r.xm(k, i)) : ct * p.run.divergence_limit);
+  // The control terms: per recorded interval, sqrt(w weight x the interval's TV(u), int |du/dt|^2 dt
+  // or time on a limit), so that their squares sum to exactly the cost's terms.
+  for (const auto& [weight, per_sample] : {std::pair{spec.cost.tv_weight, &r.tv_u}, std::pair{spec.cost.udot_weight, &r.udot2},
+                                           std::pair{spec.cost.limit_weight, &r.limit_s}}) {
+    if (!(weight > 0.0)) continue;
+    const double c = std::sqrt(w * weight);
+    for (long k = 1; k < rows; ++k) out.push_back(k < have ? c * std::sqrt((*per_sample)[static_cast<std::size_t>(k)]) : 0.0);
+  }
+}
+
+}  // namespace
+
+bool native_constraints(const TuneSpec& spec) {
+  return !spec.constraints.empty() && (spec.algorithm == "LN_COBYLA" || spec.algorithm == "GN_ISRES");
+}
+
+TuneEvaluation evaluate_tune(const TuneSpec& spec, const std::vector<double>& x, std::vector<double>* residuals) {
+  const int n = static_cast<int>(spec.scenarios.size());
+  const std::size_t nc = spec.constraints.size();
+  TuneEvaluation ev;
+  ev.scenarios.resize(static_cast<std::size_t>(n));
+  std::vector<std::string> errors(static_cast<std::size_t>(n));
+  std::vector<std::vector<double>> res(residuals ? static_cast<std::size_t>(n) : 0);
+  auto one = [&](int s) {
+    const auto k = static_cast<std::size_t>(s);
+    try {
+      std::vector<std::string> o = spec.scenarios[k].overrides;
+      const auto t = tune_overrides(spec, k, x);
+      o.insert(o.end(), t.begin(), t.end());
+      Problem p = build_scenario(spec.scenarios[k], o);
+      // The settling-time constraints need the kernel to watch |e_i| against their bands.
+      for (const auto& c : spec.constraints)
+        if (c.kind == TuneConstraint::Kind::kSettlingTime) {
+          if (p.run.settle_band.size() != p.n()) p.run.settle_band = Eigen::VectorXd::Constant(p.n(), 1e300);
+          if (c.states.empty()) p.run.settle_band.setConstant(c.band[0]);
+          for (int i : c.states) p.run.settle_band(i) = settle_band_of(c, i);
+        }
+      const SimulationResult r = simulate(p);
+      const Metrics& m = r.metrics;
+      ScenarioCost& c = ev.scenarios[k];
+      if (spec.cost.states.empty()) c.track = m.ise.sum();
+      else
+        for (int i : spec.cost.states) c.track += m.ise(i);
+      c.tv = m.tv_u;
+      c.udot = m.udot2;
+      c.limit = m.limit_time_s;
+      c.diverged = !r.completed();
+      c.cost = spec.cost.track_weight * c.track + spec.cost.tv_weight * c.tv + spec.cost.udot_weight * c.udot +
+               spec.cost.limit_weight * c.limit;
+      if (c.diverged) c.cost += spec.cost.divergence_penalty * (2.0 - r.t_end / p.run.duration_s);
+      for (const auto& con : spec.constraints) {
+        std::vector<int> st = con.states;
+        if (st.empty())
+          for (int i = 0; i < p.n(); ++i) st.push_back(i);
+        double v = 0.0;
+        for (int i : st) {
+          if (con.kind == TuneConstraint::Kind::kOvershoot) {
+            const double peak = m.max_abs_xm(i);
+            v = std::max(v, std::max(0.0, m.max_abs_x(i) - peak) / std::max(peak, 1e-12));
+          } else {
+            v = std::max(v, c.diverged ? p.run.duration_s : m.settle_time_s(i));
+          }
+        }
+        c.constraints.push_back(v);
+      }
+      if (residuals) scenario_residuals(spec, k, p, r, res[k]);
+    } catch (const std::exception& e) {
+      errors[k] = e.what();
+    }
+  };
+  if (omp_in_parallel()) {
+    // Inside a start's task (several starts at once) or a Jacobian column: the scenarios become
+    // tasks, which a thread whose own work is done takes over.
+#pragma omp taskloop grainsize(1)
+    for (int s = 0; s < n; ++s) one(s);
+  } else {
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int s = 0; s < n; ++s) one(s);
+  }
+  for (const auto& e : errors)
+    if (!e.empty()) throw InputError(e);
+  // Combined in scenario order, whatever the thread count.
+  double wsum = 0.0, acc = 0.0, worst = 0.0;
+  for (int s = 0; s < n; ++s) {
+    const double w = spec.scenarios[static_cast<std::size_t>(s)].weight, c = ev.scenarios[static_cast<std::size_t>(s)].cost;
+    wsum += w;
+    acc += w * c;
+    worst = std::max(worst, c);
+  }
+  ev.cost = spec.combine == "max" ? worst : spec.combine == "mean" ? acc / wsum : acc;
+  ev.objective = ev.cost;
+  double penalty = 0.0;
+  for (std::size_t c = 0; c < nc; ++c) {
+    double v = 0.0;
+    for (const auto& sc : ev.scenarios) v = std::max(v, sc.constraints[c]);
+    const double viol = v / spec.constraints[c].max - 1.0;
+    ev.constraints.push_back(viol);
+    if (viol > 0.0) {
+      ev.feasible = false;
+      penalty += viol * viol;
+    }
+  }
+  if (!native_constraints(spec)) ev.objective += spec.cost.constraint_penalty * penalty;
+  if (residuals) {
+    residuals->clear();
+    for (const auto& r : res) residuals->insert(residuals->end(), r.begin(), r.end());
+  }
+  return ev;
+}
+
+}  // namespace dfmrac

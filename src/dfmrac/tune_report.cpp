@@ -1,0 +1,90 @@
+// The outputs of a tuning run (tune.hpp): report.md and best.toml.
+#include <filesystem>
+#include <sstream>
+
+#include "dfmrac/toml_reader.hpp"
+#include "dfmrac/tune_detail.hpp"
+#include "dfmrac/version.hpp"
+
+namespace fs = std::filesystem;
+
+namespace dfmrac::tune_detail {
+
+namespace {
+
+// File references {file = "..."} are relative to the scenario's folder: rewrite them relative to
+// the folder best.toml is written to.
+void rebase_files(toml::node& n, const fs::path& from, const fs::path& to) {
+  if (toml::table* t = n.as_table()) {
+    if (t->size() == 1 && t->contains("file") && t->get("file")->is_string()) {
+      const fs::path abs = fs::absolute(from / t->get("file")->as_string()->get()).lexically_normal();
+      t->insert_or_assign("file", fs::relative(abs, fs::absolute(to)).string());
+      return;
+    }
+    for (auto&& [k, v] : *t) rebase_files(v, from, to);
+  } else if (toml::array* a = n.as_array()) {
+    for (auto& v : *a) rebase_files(v, from, to);
+  }
+}
+
+}  // namespace
+
+std::string report(const TuneSpec& spec, const TuneResult& r) {
+  std::ostringstream os;
+  os << "# Tuning report: " << spec.name << "\n\n"
+     << "Algorithm " << spec.algorithm << (spec.algorithm == "GN_MLSL_LDS" ? " with " + spec.local_algorithm : "")
+     << ", " << r.evaluations << " evaluations (" << r.cached << " answered from the history or repeated), " << spec.starts
+     << " start(s), seed " << spec.seed << "; stopped: " << r.stop_reason
+     << ". \"start\" is the point the file declares (evaluated first).\n\n| variable | start | best | bounds |\n|---|---|---|---|\n";
+  for (std::size_t i = 0; i < spec.variables.size(); ++i)
+    os << "| " << spec.variables[i].key << (spec.variables[i].scale_mode ? " (scale)" : "") << " | " << num(r.start_x[i])
+       << " | " << num(r.best_x[i]) << " | [" << num(spec.variables[i].lower) << ", " << num(spec.variables[i].upper)
+       << "]" << (spec.variables[i].log ? " log" : "") << (spec.variables[i].round_steps ? ", whole steps" : "") << " |\n";
+  os << "\nCombined cost (" << spec.combine << "): start " << num(r.start.cost) << ", best " << num(r.best.cost) << ".\n";
+  if (!spec.constraints.empty()) {
+    os << "\nConstraints (worst scenario; " << (native_constraints(spec) ? "NLopt inequality constraints" :
+                                                 "penalty " + num(spec.cost.constraint_penalty) + " x sum max(0, c)^2")
+       << "):\n\n| constraint | states | max | start | best | satisfied at best |\n|---|---|---|---|---|---|\n";
+    for (std::size_t c = 0; c < spec.constraints.size(); ++c) {
+      const TuneConstraint& k = spec.constraints[c];
+      std::string st;
+      for (int i : k.states) st += (st.empty() ? "" : ", ") + std::to_string(i + 1);
+      os << "| " << k.name() << " | " << (st.empty() ? "all" : st) << " | " << num(k.max) << " | "
+         << num((r.start.constraints[c] + 1.0) * k.max) << " | " << num((r.best.constraints[c] + 1.0) * k.max) << " | "
+         << (r.best.constraints[c] <= 0.0 ? "yes" : "no") << " |\n";
+    }
+  }
+  if (spec.refine.enabled) os << "\nRefinement (Ceres Levenberg-Marquardt): " << r.refine_report << "\n";
+  os << "\n| scenario | weight | cost start | cost best | track start | track best | TV(u) start | TV(u) best | int udot^2 start | int udot^2 best | limit s start | limit s best | diverged start / best |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (std::size_t s = 0; s < spec.scenarios.size(); ++s) {
+    const ScenarioCost &a = r.start.scenarios[s], &b = r.best.scenarios[s];
+    std::string sets;
+    for (const auto& o : spec.scenarios[s].overrides) sets += (sets.empty() ? " " : ", ") + o;
+    os << "| " << fs::path(spec.scenarios[s].path).filename().string() << sets << " | " << num(spec.scenarios[s].weight)
+       << " | " << num(a.cost) << " | " << num(b.cost) << " | " << num(a.track) << " | " << num(b.track) << " | "
+       << num(a.tv) << " | " << num(b.tv) << " | " << num(a.udot) << " | " << num(b.udot) << " | " << num(a.limit) << " | "
+       << num(b.limit) << " | " << (a.diverged ? "yes" : "no") << " / " << (b.diverged ? "yes" : "no") << " |\n";
+  }
+  os << "\nCost per scenario: " << num(spec.cost.track_weight) << " x sum int e_i^2 dt"
+     << (spec.cost.states.empty() ? " (all states)" : " (listed states)") << " + " << num(spec.cost.tv_weight) << " x TV(u) + "
+     << num(spec.cost.udot_weight) << " x int |du/dt|^2 dt + " << num(spec.cost.limit_weight) << " x time on a limit + "
+     << num(spec.cost.divergence_penalty) << " x (2 - t_end/T) if diverged.\n";
+  return os.str();
+}
+
+std::string best_toml(const TuneSpec& spec, const TuneResult& r, const fs::path& out) {
+  const TuneScenario& s0 = spec.scenarios[0];
+  toml::table best = detail::parse_toml(s0.text, s0.path);
+  for (const auto& o : s0.overrides) detail::apply_override(best, o);
+  for (const auto& o : tune_overrides(spec, 0, r.best_x)) detail::apply_override(best, o);
+  rebase_files(best, fs::path(s0.path).parent_path(), out);
+  std::ostringstream bt;
+  bt << "# Best gains from dfmrac tune " << spec.path << " (" << spec.algorithm << ", " << r.evaluations
+     << " evaluations, seed " << spec.seed << "), dfmrac " << kVersion << ".\n"
+     << "# Combined cost " << num(r.best.cost) << "; this scenario's cost " << num(r.best.scenarios[0].cost) << ".\n\n"
+     << toml::toml_formatter{best} << "\n";
+  return bt.str();
+}
+
+}  // namespace dfmrac::tune_detail
