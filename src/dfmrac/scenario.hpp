@@ -1,23 +1,30 @@
 #pragma once
-// Scenario files (TOML) <-> Problem. The schema, with every key optional unless marked:
+// Scenario files (TOML) <-> Problem. docs/scenarios.md is the complete schema (types, defaults,
+// meanings, signal fields); in short, with every key optional unless marked:
 //
 //   [meta]         name, description
-//   [plant]        A (required, n x n), B (required, n x m), Br (n x rdim), lambda (m), x0 (n)
+//   [plant]        A (required, n x n), B (required, n x m), Br (n x rdim), lambda (m), x0 (n),
+//                  d0 (n), keep_states, integrators (1-based)
+//   [damage]       time_s, A, B (required), d0: the model from time_s on
+//   [allocation]   G (m x q)
+//   [actuators]    channels = [{name, bandwidth_rad_s, rate_limit, min, max, delay_s}, ...]
 //   [uncertainty]  basis = "linear" | "bias_linear" | "sigmoid", states (1-based indices),
 //                  weights (s x m), signal = {kind = ..., ...}, bias (m), unmatched (n),
 //                  unmatched_signal = {...}
 //   [reference]    Am (required), Bm (required), signals (required: a table or an array of
-//                  tables, one per reference input), xm0 (n)
-//   [nominal]      K1 (m x n), K2 (m x rdim); both absent: from the matching conditions (12)-(13)
+//                  tables, one per reference input), xm0 (n), closed_loop
+//   [nominal]      K1 (q x n), K2 (q x rdim), or lqr = {Q, R, states}; absent: from the matching
+//                  conditions (12)-(13)
 //   [law]          kind = "none" | "mrac" | "dfmrac" (required), Q (n x n; required unless none)
-//   [law.mrac]     gamma (scalar or s), modification = "none" | "sigma" | "e", kappa
+//   [law.mrac]     gamma (scalar or s), modification = "none" | "sigma" | "e", kappa, w_hat0
 //   [law.dfmrac]   omega1 (scalar or s x s), gamma2 (scalar or m), tau_s,
 //                  modification = "none" | "sigma" | "e" | "alr" | "optimal" | "q" | "k",
 //                  kappa, window_s, w_hat_history (s x m)
 //   [law.input]    enabled (default true), phi, gamma (scalar or m), tau_s, kappa
-//   [run]          duration_s, step_s, divergence_limit, record_every_s
-// Signals: kind = constant | step | square | sine | chirp | noise | doublet with the fields of
-// signals.hpp; a field that the kind does not use is rejected.
+//   [run]          duration_s, step_s, divergence_limit, record_every_s, tail_start_s, settle_band
+// Signals: kind = constant | step | square | sine | chirp | noise | doublet | piecewise with the
+// fields of signals.hpp; a field that the kind does not use is rejected. A matrix or vector may be
+// {file = "name.csv"}, relative to the scenario file.
 //
 // A matrix is an array of rows; a number stands for a 1 x 1 matrix; a vector is a flat array.
 // Unknown keys, wrong types and out-of-range values throw InputError with one line naming the
