@@ -9,6 +9,7 @@
 #include "dfmrac/kernel.hpp"
 #include "dfmrac/linalg.hpp"
 #include "dfmrac/scenario.hpp"
+#include "dfmrac/simulator.hpp"
 
 namespace {
 

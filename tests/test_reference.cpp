@@ -17,7 +17,7 @@
 #include <string>
 #include <vector>
 
-#include "dfmrac/kernel.hpp"
+#include "dfmrac/recorder.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
 #include "test_util.hpp"
@@ -97,7 +97,7 @@ TEST(Reference, FixedAndDynamicKernelsMatchTheIndependentSimulatorSampleBySample
     ASSERT_TRUE(fixed.completed()) << fixed.message;
     EXPECT_LT(worst_difference(fixed, ref, &where), 1e-9) << "fixed-size kernel, " << where;
     constexpr int D = Eigen::Dynamic;
-    const SimulationResult dyn = detail::Kernel<D, D, D, D, D>::run(p, false);
+    const SimulationResult dyn = detail::record_run<detail::Kernel<D, D, D, D, D>>(p, false);
     EXPECT_LT(worst_difference(dyn, ref, &where), 1e-9) << "dynamic-size kernel, " << where;
   }
 }

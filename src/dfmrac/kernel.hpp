@@ -1,14 +1,23 @@
 #pragma once
 // The simulation kernel, templated on the dimensions (n, m, s, rdim, q) so that small problems
 // such as the scalar VI.A example run on fixed-size Eigen types; Eigen::Dynamic covers the rest.
-// Internal to simulator.cpp (and the benchmark); the public API is simulator.hpp.
+// Internal to the simulator (recorder.hpp turns its steps into a SimulationResult) and the
+// benchmark; the public API is simulator.hpp. The kernel knows the Problem, not the result types.
 //
 // Model (immutable, one per problem) and State (everything that changes, one per run) are kept
 // apart, so parallel runs share a Model and need no locks. After construction nothing allocates.
+//
+// One evaluation of the right-hand side, eval(), runs in named stages:
+//   inputs        e, sigma(x), r(t), B'Pe, u_n = K1 x + K2 r
+//   weights       W_hat: MRAC's state, or DF-MRAC's eq. (19) with the Table 1 row
+//   control       the input law (58) and u = G (I - D_hat) u_n - W_hat' sigma
+//   plant_rates   the actuators, xdot (with W(t), damage, feed-throughs), xm_dot
+//   law_rates     MRAC's dW/dt and the window integrals of the q and k rows
+// and step() is one RK4 step, the grid evaluation (reused as the next first stage), the finite
+// check and the push of the delayed quantities.
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -17,7 +26,6 @@
 #include "dfmrac/integrator.hpp"
 #include "dfmrac/laws.hpp"
 #include "dfmrac/problem.hpp"
-#include "dfmrac/simulator.hpp"
 
 namespace dfmrac::detail {
 
@@ -225,16 +233,42 @@ class Kernel {
     Scratch<VecN> e = st.e;
     Scratch<VecS> sigma = st.sigma;
     Scratch<VecR> r = st.r;
-    Scratch<VecM> pbe = st.pbe, uad = st.uad, u = st.u, zm1 = st.zm1;
+    Scratch<VecM> pbe = st.pbe, uad = st.uad, u = st.u;
     Scratch<VecQ> un = st.un;
     Scratch<MatSM> what = st.what;
+    inputs(md, t, z, e, sigma, r, pbe, un);
+    weights(md, st, c, z, e, sigma, pbe, what);
+    control(md, st, c, e, sigma, un, what, u);
+    if (md.has_window) {
+      uad.noalias() = md.G * un;
+      uad -= u;
+    }
+    plant_rates(md, st, t, c, t0, z, sigma, r, u, dz);
+    law_rates(md, z, e, sigma, pbe, uad, what, dz);
+    if constexpr (kFixed) {  // what record() and push_grid() read
+      st.e = e;
+      st.r = r;
+      st.u = u;
+      st.un = un;
+      st.what = what;
+    }
+  }
+
+  /// e = x - xm, sigma(x), r(t), B'Pe and the nominal control u_n = K1 x + K2 r.
+  template <class E, class Sg, class Rv, class Pb, class Un>
+  static void inputs(const Model& md, double t, const Z& z, E& e, Sg& sigma, Rv& r, Pb& pbe, Un& un) {
     e = z.x - z.xm;
     md.basis.eval(z.x, sigma);
     for (int i = 0; i < md.rd; ++i) r(i) = md.r[static_cast<std::size_t>(i)](t);
     pbe.noalias() = md.PB.transpose() * e;
     un.noalias() = md.K1 * z.x;
     un.noalias() += md.K2 * r;
+  }
 
+  /// W_hat at this stage: zero without a law, MRAC's ODE state, or DF-MRAC's algebraic law.
+  template <class E, class Sg, class Pb, class W>
+  static void weights(const Model& md, State& st, double c, const Z& z, const E& e, const Sg& sigma, const Pb& pbe,
+                      W& what) {
     switch (md.kind) {
       case Kind::kNone:
         what.setZero();
@@ -246,7 +280,12 @@ class Kernel {
         dfmrac_weights(md, st, c, z, e, sigma, pbe, what);
         break;
     }
-    // u = G (I - D_hat) u_n - W_hat' sigma   (56), (67)
+  }
+
+  /// u = G (I - D_hat) u_n - W_hat' sigma   (56), (67), with D_hat from the input law (58).
+  template <class E, class Sg, class Un, class W, class U>
+  static void control(const Model& md, State& st, double c, const E& e, const Sg& sigma, const Un& un, const W& what,
+                      U& u) {
     if (md.input_law) {
       st.d_line.read(c, st.dd.data());
       st.pbg.noalias() = md.PBG.transpose() * e;
@@ -262,18 +301,17 @@ class Kernel {
       u.noalias() = md.G * v;
     }
     u.noalias() -= what.transpose() * sigma;
-    if (md.has_window) {
-      uad.noalias() = md.G * un;
-      uad -= u;
-    }
+  }
 
-    // Actuators: delayed, position-limited command into a rate-limited first-order servo.
+  /// The actuators, then xdot = A x + B Lambda (u_act + W(t)' sigma + b) + Br r + d0 + d_u g(t), with
+  /// the damaged (A, B, d0) from damage.time_s on, switched at a grid point: every stage of a step
+  /// uses the plant of the step's start t0. And xm_dot = Am xm + Bm r.
+  template <class Sg, class Rv, class U>
+  static void plant_rates(const Model& md, State& st, double t, double c, double t0, const Z& z, const Sg& sigma,
+                          const Rv& r, const U& u, Z& dz) {
+    Scratch<VecM> zm1 = st.zm1;
     const VecM& u_plant = md.has_act ? actuate(md, st, c, z, dz, u) : u;
     if (!md.has_act) dz.act.setZero();
-
-    // Plant: xdot = A x + B Lambda (u_act + W(t)' sigma + b) + Br r + d0 + d_u g(t), with the
-    // damaged (A, B, d0) from damage.time_s on, switched at a grid point: every stage of a step
-    // uses the plant of the step's start t0.
     const bool damaged = md.damage && t0 >= md.damage_time - 1e-9 * md.h;
     const double w_t = md.w_signal(t);
     zm1.noalias() = md.W0.transpose() * sigma;
@@ -287,9 +325,14 @@ class Kernel {
     if (md.has_unmatched) dz.x += md.unmatched_signal(t) * md.unmatched;
     dz.xm.noalias() = md.Am * z.xm;
     dz.xm.noalias() += md.Bm * r;
+  }
 
+  /// MRAC (7) with (10)/(11), Gamma [sigma e'PB - sigma_0 (|e|) W_hat]; the q and k rows' window
+  /// integrands [sigma; e; u_ad; vec W_hat].
+  template <class E, class Sg, class Pb, class Ua, class W>
+  static void law_rates(const Model& md, const Z& z, const E& e, const Sg& sigma, const Pb& pbe, const Ua& uad,
+                        const W& what, Z& dz) {
     if (md.kind == Kind::kMrac) {
-      // (7) with (10)/(11): Gamma [sigma e'PB - sigma_0 (|e|) W_hat]
       const double leak = md.mod == Mod::kSigma ? md.kappa : md.mod == Mod::kE ? md.kappa * e.norm() : 0.0;
       laws::mrac_rate(md.gamma, sigma, pbe, leak, z.w, dz.w);
     } else {
@@ -301,13 +344,6 @@ class Kernel {
       dz.win.segment(s, n) = e;
       dz.win.segment(s + n, m) = uad;
       dz.win.segment(s + n + m, s * m) = Eigen::Map<const VecSM>(what.data(), s * m);
-    }
-    if constexpr (kFixed) {  // what record() and push_grid() read
-      st.e = e;
-      st.r = r;
-      st.u = u;
-      st.un = un;
-      st.what = what;
     }
   }
 
@@ -413,139 +449,15 @@ class Kernel {
     ++st.k;
     const double t1 = static_cast<double>(st.k) * md.h;
     eval(md, st, t1, 1.0, t1, st.z, st.rk.k1);
-    const double xinf = st.z.x.cwiseAbs().maxCoeff();
-    if (!std::isfinite(xinf) || !st.what.allFinite() || !st.u.allFinite() || xinf > md.div_limit) return false;
+    if (!finite_and_bounded(md, st)) return false;
     push_grid(md, st);
     return true;
   }
 
-  static SimulationResult run(const Problem& p, bool every_step) {
-    const Model md(p);
-    State st(md, p);
-    const long K = md.steps;
-    const long every = every_step ? 1 : md.record_every;
-    const long rows = p.recorded_samples(every);
-    SimulationResult res;
-    res.t.reserve(static_cast<std::size_t>(rows));
-    res.r.resize(rows, md.rd);
-    res.x.resize(rows, md.n);
-    res.xm.resize(rows, md.n);
-    res.u.resize(rows, md.m);
-    res.act.resize(md.has_act ? rows : 0, md.m);
-    res.w_hat.resize(rows, md.s * md.m);
-    res.w_true.resize(rows, md.s * md.m);
-    res.d_hat.resize(rows, md.q);
-    long row = 0;
-    double udot2_since = 0.0, tv_since = 0.0, limit_since = 0.0;  // over the interval being recorded
-    res.udot2.reserve(static_cast<std::size_t>(rows));
-    res.tv_u.reserve(static_cast<std::size_t>(rows));
-    res.limit_s.reserve(static_cast<std::size_t>(rows));
-    auto record = [&](double t) {
-      res.t.push_back(t);
-      res.udot2.push_back(udot2_since);
-      res.tv_u.push_back(tv_since);
-      res.limit_s.push_back(limit_since);
-      udot2_since = tv_since = limit_since = 0.0;
-      res.r.row(row) = st.r.transpose();
-      res.x.row(row) = st.z.x.transpose();
-      res.xm.row(row) = st.z.xm.transpose();
-      res.u.row(row) = st.u.transpose();
-      if (md.has_act) res.act.row(row) = st.uact.transpose();
-      res.w_hat.row(row) = Eigen::Map<const Eigen::RowVectorXd>(st.what.data(), md.s * md.m);
-      st.wtrue = md.W0 * md.w_signal(t);
-      res.w_true.row(row) = Eigen::Map<const Eigen::RowVectorXd>(st.wtrue.data(), md.s * md.m);
-      if (md.input_law)
-        res.d_hat.row(row) = st.dhat.transpose();
-      else
-        res.d_hat.row(row).setZero();
-      ++row;
-    };
-
-    start(md, st);
-    record(0.0);
-
-    Metrics& mt = res.metrics;
-    double sum_e2 = st.e.squaredNorm();
-    long points = 1;
-    mt.max_e = std::sqrt(sum_e2);
-    mt.max_u = st.u.cwiseAbs().maxCoeff();
-    mt.max_abs_e = st.e.cwiseAbs();
-    mt.ise = Eigen::VectorXd::Zero(md.n);
-    mt.max_abs_x = st.z.x.cwiseAbs();
-    mt.max_abs_xm = st.z.xm.cwiseAbs();
-    const bool settle = p.run.settle_band.size() == md.n;
-    const Eigen::VectorXd& band = p.run.settle_band;
-    mt.settle_time_s = Eigen::VectorXd::Zero(settle ? md.n : 0);
-    const double inv_h = 1.0 / md.h;
-    VecM u_prev = st.u, du = st.u;  // du: the step's change of u (sized once: no allocation per step)
-    const long half = (K + 1) / 2;  // grid points k >= K/2 form the last half
-    const long tail = static_cast<long>(std::ceil(p.run.tail_start_s / md.h - 1e-9));
-    auto tail_metrics = [&](double t) {
-      mt.max_e_tail = std::max(mt.max_e_tail, st.e.norm());
-      st.wtrue = md.W0 * md.w_signal(t) - st.what;
-      mt.max_w_tilde_tail = std::max(mt.max_w_tilde_tail, st.wtrue.norm());
-    };
-    if (tail <= 0) tail_metrics(0.0);
-
-    for (long k = 0; k < K; ++k) {
-      const double t1 = static_cast<double>(k + 1) * md.h;
-      if (!step(md, st)) {
-        const double xinf = st.z.x.cwiseAbs().maxCoeff();
-        res.status = SimulationResult::Status::kDiverged;
-        res.message = std::isfinite(xinf) && xinf > md.div_limit
-                          ? "diverged at t = " + fmt(t1) + " s: ||x||_inf = " + fmt(xinf) +
-                                " exceeds run.divergence_limit = " + fmt(md.div_limit)
-                          : "diverged at t = " + fmt(t1) + " s: a state, weight or input became non-finite";
-        res.t_end = t1;
-        res.steps = k + 1;
-        break;
-      }
-      const double e2 = st.e.squaredNorm(), en = std::sqrt(e2);
-      sum_e2 += e2;
-      ++points;
-      mt.max_e = std::max(mt.max_e, en);
-      mt.max_abs_e = mt.max_abs_e.cwiseMax(st.e.cwiseAbs());
-      mt.ise += md.h * st.e.cwiseAbs2();
-      if (k + 1 >= half) mt.max_e_last_half = std::max(mt.max_e_last_half, en);
-      if (k + 1 >= tail) tail_metrics(t1);
-      mt.max_u = std::max(mt.max_u, st.u.cwiseAbs().maxCoeff());
-      du = st.u - u_prev;
-      const double tv = du.cwiseAbs().sum(), du2 = du.squaredNorm() * inv_h;
-      mt.tv_u += tv;
-      tv_since += tv;
-      mt.udot2 += du2;
-      udot2_since += du2;
-      mt.max_abs_x = mt.max_abs_x.cwiseMax(st.z.x.cwiseAbs());
-      mt.max_abs_xm = mt.max_abs_xm.cwiseMax(st.z.xm.cwiseAbs());
-      if (settle)
-        for (Eigen::Index i = 0; i < md.n; ++i)
-          if (std::abs(st.e(i)) > band(i)) mt.settle_time_s(i) = t1;
-      if (md.has_act && st.saturated.maxCoeff() > 0.0) {
-        mt.limit_time_s += md.h;
-        limit_since += md.h;
-      }
-      u_prev = st.u;
-      if ((k + 1) % every == 0 || k + 1 == K) record(t1);
-      res.steps = k + 1;
-      res.t_end = t1;
-    }
-    mt.rms_e = std::sqrt(sum_e2 / static_cast<double>(points));
-    res.r.conservativeResize(row, Eigen::NoChange);
-    res.x.conservativeResize(row, Eigen::NoChange);
-    res.xm.conservativeResize(row, Eigen::NoChange);
-    res.u.conservativeResize(row, Eigen::NoChange);
-    if (md.has_act) res.act.conservativeResize(row, Eigen::NoChange);
-    res.w_hat.conservativeResize(row, Eigen::NoChange);
-    res.w_true.conservativeResize(row, Eigen::NoChange);
-    res.d_hat.conservativeResize(row, Eigen::NoChange);
-    return res;
-  }
-
- private:
-  static std::string fmt(double v) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.6g", v);
-    return buf;
+  /// The grid point's state, weights and input are finite and ||x||_inf is within the limit.
+  static bool finite_and_bounded(const Model& md, const State& st) {
+    const double xinf = st.z.x.cwiseAbs().maxCoeff();
+    return std::isfinite(xinf) && st.what.allFinite() && st.u.allFinite() && xinf <= md.div_limit;
   }
 };
 

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "dfmrac/kernel.hpp"
+#include "dfmrac/recorder.hpp"
 
 namespace dfmrac {
 
@@ -12,11 +12,11 @@ SimulationResult dispatch(const Problem& p, bool every_step) {
   // The scalar examples of Section VI and the GTM damage cases (9 states, 6 surfaces, 7 basis
   // functions, 3 rate commands) run on fixed-size types; everything else is dynamic.
   if (p.n() == 1 && p.m() == 1 && p.s() == 1 && p.rdim() == 1 && p.q() == 1)
-    return detail::Kernel<1, 1, 1, 1, 1>::run(p, every_step);
+    return detail::record_run<detail::Kernel<1, 1, 1, 1, 1>>(p, every_step);
   if (p.n() == 9 && p.m() == 6 && p.s() == 7 && p.rdim() == 3 && p.q() == 3)
-    return detail::Kernel<9, 6, 7, 3, 3>::run(p, every_step);
+    return detail::record_run<detail::Kernel<9, 6, 7, 3, 3>>(p, every_step);
   constexpr int D = Eigen::Dynamic;
-  return detail::Kernel<D, D, D, D, D>::run(p, every_step);
+  return detail::record_run<detail::Kernel<D, D, D, D, D>>(p, every_step);
 }
 
 // A window the run never reached has no maximum: NaN (null in JSON, empty in CSV), never 0. A
