@@ -162,6 +162,25 @@ TEST(MetricsBruteForce, TheLargestInputOnTheSecondChannel) {
   EXPECT_NEAR(r.metrics.tv_u, b.tv, 1e-12 * b.tv);
 }
 
+TEST(MetricsBruteForce, TheTailWindowStartsAtItsFirstGridPoint) {
+  // With run.tail_start_s at the grid time where |e| peaks, the tail maximum is the run's maximum:
+  // a window that started a few steps late would miss it.
+  const Problem p = parse_scenario(kTwoChannels, "two_channels.toml");
+  const SimulationResult r = simulate_every_step(p);
+  Eigen::Index peak = 0;
+  for (Eigen::Index k = 0; k < static_cast<Eigen::Index>(r.t.size()); ++k)
+    if ((r.x.row(k) - r.xm.row(k)).norm() > (r.x.row(peak) - r.xm.row(peak)).norm()) peak = k;
+  ASSERT_GT(peak, 100);
+  const Problem q = parse_scenario(kTwoChannels, "two_channels.toml",
+                                   {"run.tail_start_s=" + std::to_string(static_cast<double>(peak) * p.run.step_s)});
+  const SimulationResult rq = simulate(q);
+  EXPECT_EQ(rq.metrics.max_e_tail, r.metrics.max_e);
+  // One step later the peak is outside the window.
+  const Problem q1 = parse_scenario(kTwoChannels, "two_channels.toml",
+                                    {"run.tail_start_s=" + std::to_string(static_cast<double>(peak + 1) * p.run.step_s)});
+  EXPECT_LT(simulate(q1).metrics.max_e_tail, r.metrics.max_e);
+}
+
 TEST(MetricsBruteForce, SampledRecordingGivesTheSameMetrics) {
   // Metrics are over every grid point whatever the recording rate.
   const Problem p = parse_scenario(std::string(kTwoChannels) + "record_every_s = 0.05\n", "two_channels.toml");
