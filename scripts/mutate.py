@@ -29,6 +29,8 @@ def load(path):
         mutants = tomllib.load(fh)["mutant"]
     seen = set()
     for m in mutants:
+        if m.get("origin", "new") not in ("new", "issue"):
+            sys.exit("mutate: mutant %r: origin must be \"new\" or \"issue\"" % m.get("id", "?"))
         for key in ("id", "area", "file", "find", "replace"):
             if key not in m:
                 sys.exit("mutate: mutant %r: missing %s" % (m.get("id", "?"), key))
@@ -158,14 +160,19 @@ def main():
     counted = [r for r in rows if r[1] in ("killed", "survived")]
     killed = sum(1 for r in counted if r[1] == "killed")
     rate = 100.0 * killed / len(counted) if counted else 0.0
+    new = [r for r in counted if r[0].get("origin", "new") == "new"]
+    new_killed = sum(1 for r in new if r[1] == "killed")
     lines = ["# Mutation run", "", "%d mutants: %d killed, %d survived, %d equivalent, %d not built; kill rate %.1f %% "
              "(%d of %d), %.0f min on %d jobs." % (len(rows), killed, len(counted) - killed,
                                                    sum(1 for r in rows if r[1] == "equivalent"),
                                                    sum(1 for r in rows if r[1] == "not built"), rate, killed,
                                                    len(counted), (time.time() - t0) / 60.0, a.jobs),
-             "", "| mutant | area | verdict | first failing tests |", "|---|---|---|---|"]
+             "New bug classes (not listed in issue 16): %d of %d killed (%.1f %%)." %
+             (new_killed, len(new), 100.0 * new_killed / len(new) if new else 0.0),
+             "", "| mutant | area | origin | verdict | first failing tests |", "|---|---|---|---|---|"]
     for m, verdict, why in rows:
-        lines.append("| %s | %s | %s | %s |" % (m["id"], m["area"], verdict, why.replace("|", "/")))
+        lines.append("| %s | %s | %s | %s | %s |" % (m["id"], m["area"], m.get("origin", "new"), verdict,
+                                                    why.replace("|", "/")))
     text = "\n".join(lines) + "\n"
     print(text)
     if a.report:
