@@ -166,3 +166,16 @@ TEST(Scenario, SyntaxErrorsGiveTheLine) {
 
 }  // namespace
 }  // namespace dfmrac
+
+namespace dfmrac {
+namespace {
+// A known feed-through in the range of B changes the matching gain: K2 = B^+ (Bm - Br), so that
+// Bm = B K2 + Br (eq. 13 with VI.B's Br). In the paper's examples B^+ Br = 0, where K2 = B^+ Bm too.
+TEST(Scenario, MatchingGainWithAFeedThroughInTheRangeOfB) {
+  const Problem p = test::load("vi_a_square.toml", {"plant.Br=[[0.5]]"});
+  EXPECT_NEAR(p.K2(0, 0), 1.5, 1e-14);  // (2 - 0.5) / 1
+  EXPECT_NEAR((p.B * p.K2 + p.Br - p.Bm).norm(), 0.0, 1e-14);
+  EXPECT_NEAR(p.K1(0, 0), -1.0, 1e-14);
+}
+}  // namespace
+}  // namespace dfmrac
