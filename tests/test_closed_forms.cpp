@@ -86,6 +86,13 @@ BoundsDesign design_b() {
   return d;
 }
 
+TEST(DeltaStar, SpectralNormOfAFullRankOmega1) {
+  // Omega1 = diag(0.6, 0.3): ||Omega1||_2 = 0.6 (the Frobenius norm would be sqrt(0.45) = 0.671),
+  // so delta* = w* (1 + 0.6) = 3.2 for w* = 2.
+  const MatrixXd O = (MatrixXd(2, 2) << 0.6, 0.0, 0.0, 0.3).finished();
+  expect_rel(BoundsDesign::delta_star_spectral(O, 2.0), 3.2);
+}
+
 TEST(Theorem1Pinned, BetaBelowLambdaMinP) {
   const BoundsDesign d = design_a();
   expect_rel(d.delta_star, 1.5);

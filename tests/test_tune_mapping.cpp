@@ -140,5 +140,17 @@ TEST(TuneMapping, OvershootIsRelativeToTheReferenceModelsPeak) {
   EXPECT_NEAR(ev.constraints[0], 0.5 / 0.25 - 1.0, 1e-9);
 }
 
+
+TEST(TuneMapping, TheTrackingTermSumsOnlyTheListedStates) {
+  // VI.B has two states; cost.states = [2] tracks the second only: track = int e_2^2 dt.
+  const std::string vib = std::string(DFMRAC_SOURCE_DIR) + "/studies/scenarios/vi_b.toml";
+  const std::string body = "[tune]\n[[variable]]\nkey = \"law.dfmrac.gamma2\"\nlower = 1.0\nupper = 400.0\nstart = 50.0\n"
+                           "[cost]\nstates = [2]\n[[scenario]]\nfile = \"" + vib + "\"\nset = [\"run.duration_s=4.0\"]\n";
+  const TuneEvaluation ev = evaluate_tune(parse_tune(body, "t.toml"), {50.0});
+  const SimulationResult r = simulate(load_scenario(vib, {"run.duration_s=4.0", "law.dfmrac.gamma2=50"}));
+  ASSERT_GT(r.metrics.ise(0), 0.1 * r.metrics.ise(1));  // the first state's term is not negligible
+  EXPECT_NEAR(ev.scenarios[0].track, r.metrics.ise(1), 1e-12 * r.metrics.ise(1));
+}
+
 }  // namespace
 }  // namespace dfmrac
