@@ -9,8 +9,10 @@
 
 #include <cmath>
 
+#include "dfmrac/analysis.hpp"
 #include "dfmrac/bounds.hpp"
 #include "dfmrac/linalg.hpp"
+#include "test_util.hpp"
 
 namespace dfmrac {
 namespace {
@@ -91,6 +93,13 @@ TEST(DeltaStar, SpectralNormOfAFullRankOmega1) {
   // so delta* = w* (1 + 0.6) = 3.2 for w* = 2.
   const MatrixXd O = (MatrixXd(2, 2) << 0.6, 0.0, 0.0, 0.3).finished();
   expect_rel(BoundsDesign::delta_star_spectral(O, 2.0), 3.2);
+}
+
+TEST(DeltaStar, AConstantWeightGivesTheExactDifference) {
+  // VI.B: W constant = W0 = [1; 5; 0], Omega1 = 0.5 I, so ||W - Omega1 W|| = 0.5 sqrt(26).
+  const BoundReport br = bound_report(test::load("vi_b.toml"));
+  ASSERT_TRUE(br.applicable) << br.reason;
+  expect_rel(br.delta_star, 0.5 * std::sqrt(26.0));
 }
 
 TEST(Theorem1Pinned, BetaBelowLambdaMinP) {
