@@ -6,28 +6,19 @@
 #include <cmath>
 #include <vector>
 
-#include "dfmrac/kernel.hpp"
-#include "dfmrac/linalg.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
+#include "run_steps.hpp"
 
 namespace {
 
 using namespace dfmrac;
+using bench::run_steps;
 
 Problem via(const std::vector<std::string>& sets = {}) {
   return load_scenario(std::string(DFMRAC_SOURCE_DIR) + "/studies/scenarios/vi_a_square.toml", sets);
 }
 
-template <int N, int M, int S, int R, int Q = R>
-double run_steps(const Problem& p, long steps) {
-  using K = detail::Kernel<N, M, S, R, Q>;
-  const typename K::Model md(p);
-  typename K::State st(md, p);
-  K::start(md, st);
-  for (long k = 0; k < steps; ++k) K::step(md, st);
-  return st.z.x(0);
-}
 
 void BM_ViaKernelFixed(benchmark::State& state) {
   const Problem p = via();
@@ -94,27 +85,7 @@ BENCHMARK(BM_ViaHandLoop)->Unit(benchmark::kMillisecond);
 // 11 states, 6 inputs, sigmoid basis on 6 states (s = 7), W 7 x 6, 3 reference inputs, with
 // the ALR row (the GTM case's law) and without.
 Problem gtm_sized(const char* mod) {
-  const int n = 11, m = 6, rd = 3;
-  std::srand(3);
-  Problem p;
-  p.A = Eigen::MatrixXd::Random(n, n);
-  p.A -= (spectral_abscissa(p.A) + 1.0) * Eigen::MatrixXd::Identity(n, n);
-  p.B = Eigen::MatrixXd::Random(n, m);
-  p.Am = p.A;  // K1 = 0 matches exactly
-  p.Bm = p.B * Eigen::MatrixXd::Random(m, rd);
-  p.basis.kind = Basis::Kind::kSigmoid;
-  p.basis.states = {0, 1, 2, 3, 4, 5};
-  p.W0 = 0.1 * Eigen::MatrixXd::Random(7, m);
-  p.w_signal.kind = Signal::Kind::kSquare;
-  p.w_signal.period_s = 5.0;
-  for (int i = 0; i < rd; ++i) {
-    Signal s;
-    s.kind = Signal::Kind::kSine;
-    s.freq_rad_s = 1.0 + i;
-    p.r.push_back(s);
-  }
-  p.law.kind = LawOptions::Kind::kDfmrac;
-  p.law.Q = Eigen::MatrixXd::Identity(n, n);
+  Problem p = bench::random_problem(11, 6, 3, 6, 3);
   p.law.omega1 = Eigen::MatrixXd::Constant(1, 1, 0.1);
   p.law.gamma2 = Eigen::VectorXd::Constant(1, 10.0);
   p.law.tau_s = 0.5;

@@ -30,10 +30,13 @@ TEST(NoAlloc, FixedSizeScalarKernel) {
   steps_without_allocation<1, 1, 1, 1>(test::load("vi_a_square.toml", {"law.kind=mrac"}));
 }
 
-TEST(NoAlloc, DynamicKernelEveryRow) {
-  for (const char* mod : {"none", "sigma", "e", "alr", "optimal", "q", "k"})
-    steps_without_allocation<D, D, D, D>(test::load("vi_b.toml", {std::string("law.dfmrac.modification=") + mod,
-                                                                  "law.dfmrac.kappa=0.05", "law.dfmrac.window_s=0.1"}));
+TEST(NoAlloc, DynamicAndFixedVIBKernelsEveryRow) {
+  for (const char* mod : {"none", "sigma", "e", "alr", "optimal", "q", "k"}) {
+    const Problem p = test::load("vi_b.toml", {std::string("law.dfmrac.modification=") + mod,
+                                               "law.dfmrac.kappa=0.05", "law.dfmrac.window_s=0.1"});
+    steps_without_allocation<D, D, D, D>(p);
+    steps_without_allocation<2, 1, 3, 1>(p);  // VI.B's row of the fixed-size table
+  }
   steps_without_allocation<D, D, D, D>(test::load("vi_c.toml"));
 }
 

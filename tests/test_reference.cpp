@@ -10,13 +10,16 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <vector>
 
+#include "dfmrac/kernel_sizes.hpp"
 #include "dfmrac/recorder.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
@@ -100,6 +103,51 @@ TEST(Reference, FixedAndDynamicKernelsMatchTheIndependentSimulatorSampleBySample
     const SimulationResult dyn = detail::record_run<detail::Kernel<D, D, D, D, D>>(p, false);
     EXPECT_LT(worst_difference(dyn, ref, &where), 1e-9) << "dynamic-size kernel, " << where;
   }
+}
+
+// The dispatch table (kernel_sizes.hpp): each listed size runs on its fixed-size kernel, which must
+// give the dynamic kernel's trajectory to rounding (the two sum products in a different order).
+TEST(Reference, EveryFixedSizeOfTheTableMatchesTheDynamicKernel) {
+  const std::vector<std::string> paths = {test::scenario_path("vi_a_square.toml"),
+                                          test::scenario_path("vi_b.toml"),
+                                          std::string(DFMRAC_SOURCE_DIR) + "/studies/gtm/gtm_left_wingtip.toml"};
+  ASSERT_EQ(paths.size(), std::tuple_size_v<detail::FixedSizes>);
+  for (const std::string& path : paths) {
+    SCOPED_TRACE(path);
+    const Problem p = load_scenario(path, {"run.duration_s=5"});
+    int rows_matched = 0;
+    EXPECT_TRUE(detail::with_fixed_size(p.n(), p.m(), p.s(), p.rdim(), p.q(), [&](auto) { ++rows_matched; }));
+    EXPECT_EQ(rows_matched, 1);
+    const SimulationResult fixed = simulate(p);
+    constexpr int D = Eigen::Dynamic;
+    const SimulationResult dyn = detail::record_run<detail::Kernel<D, D, D, D, D>>(p, false);
+    ASSERT_TRUE(fixed.completed() && dyn.completed());
+    ASSERT_EQ(fixed.x.rows(), dyn.x.rows());
+    auto rel = [](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+      return (a - b).cwiseAbs().maxCoeff() / std::max(1.0, b.cwiseAbs().maxCoeff());
+    };
+    EXPECT_LT(rel(fixed.x, dyn.x), 1e-10);
+    EXPECT_LT(rel(fixed.u, dyn.u), 1e-10);
+    EXPECT_LT(rel(fixed.w_hat, dyn.w_hat), 1e-10);
+    EXPECT_LT(rel(fixed.d_hat, dyn.d_hat), 1e-10);
+    EXPECT_GT(fixed.w_hat.cwiseAbs().maxCoeff(), 1e-3);  // the law acts
+  }
+  // A size not in the table runs on the dynamic kernel, even when it differs from a row in one
+  // dimension only (VI.B with the linear basis has s = 2).
+  EXPECT_FALSE(detail::with_fixed_size(11, 6, 7, 3, 3, [](auto) {}));
+  std::apply(
+      [](auto... d) {
+        for (const auto& [n, m, s, r, q] : {std::array<int, 5>{decltype(d)::n, decltype(d)::m, decltype(d)::s,
+                                                               decltype(d)::rdim, decltype(d)::q}...}) {
+          EXPECT_TRUE(detail::with_fixed_size(n, m, s, r, q, [](auto) {}));
+          EXPECT_FALSE(detail::with_fixed_size(n + 1, m, s, r, q, [](auto) {}));
+          EXPECT_FALSE(detail::with_fixed_size(n, m + 1, s, r, q, [](auto) {}));
+          EXPECT_FALSE(detail::with_fixed_size(n, m, s + 1, r, q, [](auto) {}));
+          EXPECT_FALSE(detail::with_fixed_size(n, m, s, r + 1, q, [](auto) {}));
+          EXPECT_FALSE(detail::with_fixed_size(n, m, s, r, q + 1, [](auto) {}));
+        }
+      },
+      detail::FixedSizes{});
 }
 
 TEST(Reference, TheCasesAreNotTrivial) {

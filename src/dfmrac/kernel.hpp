@@ -8,13 +8,18 @@
 // apart, so parallel runs share a Model and need no locks. After construction nothing allocates.
 //
 // One evaluation of the right-hand side, eval(), runs in named stages:
-//   inputs        e, sigma(x), r(t), B'Pe, u_n = K1 x + K2 r
+//   signals_at    r(t), W(t)'s signal and g(t), once per distinct stage time
+//   inputs        e, sigma(x), B'Pe, u_n = K1 x + K2 r
 //   weights       W_hat: MRAC's state, or DF-MRAC's eq. (19) with the Table 1 row
 //   control       the input law (58) and u = G (I - D_hat) u_n - W_hat' sigma
 //   plant_rates   the actuators, xdot (with W(t), damage, feed-throughs), xm_dot
 //   law_rates     MRAC's dW/dt and the window integrals of the q and k rows
 // and step() is one RK4 step, the grid evaluation (reused as the next first stage), the finite
 // check and the push of the delayed quantities.
+//
+// Speed (bench_kernel, README "Speed"): products are Eigen's coefficient-based lazyProduct, which for
+// the small matrices of a plant avoids the blocked GEMV that a dynamic-size `*` dispatches to; and
+// for small fixed sizes (n <= 4) the whole step is inlined into one function ([[gnu::flatten]]).
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
@@ -184,7 +189,8 @@ class Kernel {
     VecN e, vn1, vn2;
     VecM pbe, u, uad, c, zm1, zm2, uact, saturated;
     VecQ un, pbg, dhat, dd, v;
-    VecR r;
+    VecR r;                        // r(t) at sig_t
+    double sig_t = NAN, w_t = 0.0, g_t = 0.0;  // the time of r, W(t)'s signal and g(t)
     MatSM what, wd, wtrue, wwin;
     MatMM mm;
     Eigen::PartialPivLU<MatMM> lu;
@@ -232,37 +238,46 @@ class Kernel {
   static void eval(const Model& md, State& st, double t, double c, double t0, const Z& z, Z& dz) {
     Scratch<VecN> e = st.e;
     Scratch<VecS> sigma = st.sigma;
-    Scratch<VecR> r = st.r;
     Scratch<VecM> pbe = st.pbe, uad = st.uad, u = st.u;
     Scratch<VecQ> un = st.un;
     Scratch<MatSM> what = st.what;
-    inputs(md, t, z, e, sigma, r, pbe, un);
+    signals_at(md, st, t);
+    const VecR& r = st.r;
+    inputs(md, z, r, e, sigma, pbe, un);
     weights(md, st, c, z, e, sigma, pbe, what);
     control(md, st, c, e, sigma, un, what, u);
     if (md.has_window) {
-      uad.noalias() = md.G * un;
+      uad.noalias() = md.G.lazyProduct(un);
       uad -= u;
     }
-    plant_rates(md, st, t, c, t0, z, sigma, r, u, dz);
+    plant_rates(md, st, c, t0, z, sigma, r, u, dz);
     law_rates(md, z, e, sigma, pbe, uad, what, dz);
     if constexpr (kFixed) {  // what record() and push_grid() read
       st.e = e;
-      st.r = r;
       st.u = u;
       st.un = un;
       st.what = what;
     }
   }
 
-  /// e = x - xm, sigma(x), r(t), B'Pe and the nominal control u_n = K1 x + K2 r.
-  template <class E, class Sg, class Rv, class Pb, class Un>
-  static void inputs(const Model& md, double t, const Z& z, E& e, Sg& sigma, Rv& r, Pb& pbe, Un& un) {
+  /// r(t), W(t)'s signal and g(t) at t, computed once per distinct time (RK4's second and third
+  /// stages share t_k + h/2).
+  static void signals_at(const Model& md, State& st, double t) {
+    if (t == st.sig_t) return;
+    st.sig_t = t;
+    for (int i = 0; i < md.rd; ++i) st.r(i) = md.r[static_cast<std::size_t>(i)](t);
+    st.w_t = md.w_signal(t);
+    st.g_t = md.has_unmatched ? md.unmatched_signal(t) : 0.0;
+  }
+
+  /// e = x - xm, sigma(x), B'Pe and the nominal control u_n = K1 x + K2 r.
+  template <class Rv, class E, class Sg, class Pb, class Un>
+  static void inputs(const Model& md, const Z& z, const Rv& r, E& e, Sg& sigma, Pb& pbe, Un& un) {
     e = z.x - z.xm;
     md.basis.eval(z.x, sigma);
-    for (int i = 0; i < md.rd; ++i) r(i) = md.r[static_cast<std::size_t>(i)](t);
-    pbe.noalias() = md.PB.transpose() * e;
-    un.noalias() = md.K1 * z.x;
-    un.noalias() += md.K2 * r;
+    pbe.noalias() = md.PB.transpose().lazyProduct(e);
+    un.noalias() = md.K1.lazyProduct(z.x);
+    un.noalias() += md.K2.lazyProduct(r);
   }
 
   /// W_hat at this stage: zero without a law, MRAC's ODE state, or DF-MRAC's algebraic law.
@@ -288,7 +303,7 @@ class Kernel {
                       U& u) {
     if (md.input_law) {
       st.d_line.read(c, st.dd.data());
-      st.pbg.noalias() = md.PBG.transpose() * e;
+      st.pbg.noalias() = md.PBG.transpose().lazyProduct(e);
       for (int i = 0; i < md.q; ++i)
         st.dhat(i) = (md.phi_d(i) * st.dd(i) + md.gamma_d(i) * un(i) * st.pbg(i)) / (1.0 + md.gamma_d(i) * md.kappa_d);
       st.v = un - st.dhat.cwiseProduct(un);
@@ -296,35 +311,34 @@ class Kernel {
     const VecQ& v = md.input_law ? st.v : un;
     if constexpr (M == Qd) {
       if (md.unit_g) u = v;
-      else u.noalias() = md.G * v;
+      else u.noalias() = md.G.lazyProduct(v);
     } else {
-      u.noalias() = md.G * v;
+      u.noalias() = md.G.lazyProduct(v);
     }
-    u.noalias() -= what.transpose() * sigma;
+    u.noalias() -= what.transpose().lazyProduct(sigma);
   }
 
   /// The actuators, then xdot = A x + B Lambda (u_act + W(t)' sigma + b) + Br r + d0 + d_u g(t), with
   /// the damaged (A, B, d0) from damage.time_s on, switched at a grid point: every stage of a step
   /// uses the plant of the step's start t0. And xm_dot = Am xm + Bm r.
   template <class Sg, class Rv, class U>
-  static void plant_rates(const Model& md, State& st, double t, double c, double t0, const Z& z, const Sg& sigma,
+  static void plant_rates(const Model& md, State& st, double c, double t0, const Z& z, const Sg& sigma,
                           const Rv& r, const U& u, Z& dz) {
     Scratch<VecM> zm1 = st.zm1;
     const VecM& u_plant = md.has_act ? actuate(md, st, c, z, dz, u) : u;
     if (!md.has_act) dz.act.setZero();
     const bool damaged = md.damage && t0 >= md.damage_time - 1e-9 * md.h;
-    const double w_t = md.w_signal(t);
-    zm1.noalias() = md.W0.transpose() * sigma;
-    zm1 = u_plant + w_t * zm1;
+    zm1.noalias() = md.W0.transpose().lazyProduct(sigma);
+    zm1 = u_plant + st.w_t * zm1;
     if (md.has_bias) zm1 += md.bias;
     if (!md.unit_lambda) zm1 = md.lambda.cwiseProduct(zm1);
-    dz.x.noalias() = (damaged ? md.Ad : md.A) * z.x;
-    dz.x.noalias() += (damaged ? md.Bd : md.B) * zm1;
-    if (md.has_br) dz.x.noalias() += md.Br * r;
+    dz.x.noalias() = (damaged ? md.Ad : md.A).lazyProduct(z.x);
+    dz.x.noalias() += (damaged ? md.Bd : md.B).lazyProduct(zm1);
+    if (md.has_br) dz.x.noalias() += md.Br.lazyProduct(r);
     if (md.has_d0) dz.x += damaged ? md.d0d : md.d0;
-    if (md.has_unmatched) dz.x += md.unmatched_signal(t) * md.unmatched;
-    dz.xm.noalias() = md.Am * z.xm;
-    dz.xm.noalias() += md.Bm * r;
+    if (md.has_unmatched) dz.x += st.g_t * md.unmatched;
+    dz.xm.noalias() = md.Am.lazyProduct(z.xm);
+    dz.xm.noalias() += md.Bm.lazyProduct(r);
   }
 
   /// MRAC (7) with (10)/(11), Gamma [sigma e'PB - sigma_0 (|e|) W_hat]; the q and k rows' window
@@ -375,7 +389,7 @@ class Kernel {
     st.w_line.read(c, st.wd.data());
     if (md.scalar_omega1) {
       what = md.omega1(0, 0) * st.wd;
-      what.noalias() += sigma * pbe.cwiseProduct(md.gamma2).transpose();
+      what.noalias() += sigma.lazyProduct(pbe.cwiseProduct(md.gamma2).transpose());
     } else {
       laws::dfmrac_original(md.omega1, st.wd, sigma, pbe, md.gamma2, what);
     }
@@ -401,9 +415,9 @@ class Kernel {
         st.win_line.read(c, st.win_read.data());
         st.q = z.win.segment(0, s) - st.win_read.segment(0, s);
         st.vn1 = z.win.segment(s, n) - st.win_read.segment(s, n);  // int e over the window
-        st.vn2.noalias() = md.Am * st.vn1;
+        st.vn2.noalias() = md.Am.lazyProduct(st.vn1);
         st.vn1 = e - st.win_read.segment(md.win_size(), n) - st.vn2;
-        st.c.noalias() = md.Bplus * st.vn1;
+        st.c.noalias() = md.Bplus.lazyProduct(st.vn1);
         st.c += z.win.segment(s + n, m) - st.win_read.segment(s + n, m);
         laws::solve_q(what, st.q, st.c, md.kappa, md.gamma2);
         break;
@@ -443,6 +457,17 @@ class Kernel {
   /// first stage) and the history push. Returns false, leaving the history as it was, if the
   /// new point is non-finite or beyond the divergence limit. Allocates nothing.
   static bool step(const Model& md, State& st) {
+    if constexpr (kFixed && N <= 4) return step_inlined(md, st);
+    else return step_impl(md, st);
+  }
+
+ private:
+  // For small fixed sizes every call of a step (stages, signals, delay lines, RK4) is inlined into
+  // one function: 25 % faster on VI.A. Larger and dynamic sizes keep their calls (inlined, the
+  // GTM's 9-state step is 10 % slower and the dynamic one 70 %; bench_kernel).
+  [[gnu::flatten]] static bool step_inlined(const Model& md, State& st) { return step_impl(md, st); }
+
+  static bool step_impl(const Model& md, State& st) {
     const double t = static_cast<double>(st.k) * md.h;
     auto f = [&](double ts, double c, const Z& z, Z& dz) { eval(md, st, ts, c, t, z, dz); };
     rk4_step_from_k1(f, t, md.h, st.z, st.rk);
@@ -454,6 +479,7 @@ class Kernel {
     return true;
   }
 
+ public:
   /// The grid point's state, weights and input are finite and ||x||_inf is within the limit.
   static bool finite_and_bounded(const Model& md, const State& st) {
     const double xinf = st.z.x.cwiseAbs().maxCoeff();

@@ -32,8 +32,8 @@ template <class O, class Wd, class Sg, class Pb, class G, class W>
 void dfmrac_original(const Eigen::MatrixBase<O>& omega1, const Eigen::MatrixBase<Wd>& w_delayed,
                      const Eigen::MatrixBase<Sg>& sigma, const Eigen::MatrixBase<Pb>& pbe,
                      const Eigen::MatrixBase<G>& gamma2, Eigen::MatrixBase<W>& w) {
-  w.noalias() = omega1 * w_delayed;
-  w.noalias() += sigma * pbe.cwiseProduct(gamma2).transpose();
+  w.noalias() = omega1.lazyProduct(w_delayed);
+  w.noalias() += sigma.lazyProduct(pbe.cwiseProduct(gamma2).transpose());
 }
 
 /// MRAC (7) weight rate Gamma [sigma (B'Pe)' - leak W], leak = sigma_0 (10) or sigma_0 |e| (11).
@@ -41,7 +41,7 @@ template <class Gm, class Sg, class Pb, class Wc, class D>
 void mrac_rate(const Eigen::MatrixBase<Gm>& gamma, const Eigen::MatrixBase<Sg>& sigma,
                const Eigen::MatrixBase<Pb>& pbe, double leak, const Eigen::MatrixBase<Wc>& w,
                Eigen::MatrixBase<D>& dw) {
-  dw.noalias() = sigma * pbe.transpose();
+  dw.noalias() = sigma.lazyProduct(pbe.transpose());
   if (leak != 0.0) dw -= leak * w;
   dw = gamma.asDiagonal() * dw;
 }
@@ -72,11 +72,11 @@ void solve_optimal(Eigen::MatrixBase<W>& w, const Eigen::MatrixBase<Sg>& sigma,
   mm = -(k * s2) * (M0 * gamma2.asDiagonal());
   mm.diagonal().array() += 1.0;
   lu.compute(mm.transpose());
-  z.noalias() = w.transpose() * sigma;  // (sigma' R)'
+  z.noalias() = w.transpose().lazyProduct(sigma);  // (sigma' R)'
   zt = lu.solve(z);                     // z' = sigma' R (I - k |s|^2 M0 G)^{-1}
   mm.noalias() = M0 * gamma2.asDiagonal();
-  z.noalias() = mm.transpose() * zt;    // (z M0 G)'
-  w.noalias() += k * sigma * z.transpose();
+  z.noalias() = mm.transpose().lazyProduct(zt);    // (z M0 G)'
+  w.noalias() += (k * sigma).lazyProduct(z.transpose());
 }
 
 /// Q row, per column by Sherman-Morrison. `w` holds R on entry; q in R^s, c in R^m.

@@ -2,19 +2,19 @@
 
 #include <cmath>
 
+#include "dfmrac/kernel_sizes.hpp"
 #include "dfmrac/recorder.hpp"
 
 namespace dfmrac {
 
 namespace {
 SimulationResult dispatch(const Problem& p, bool every_step) {
-  // The scalar examples of Section VI run on fixed 1 x 1 types; everything else is dynamic.
-  // The scalar examples of Section VI and the GTM damage cases (9 states, 6 surfaces, 7 basis
-  // functions, 3 rate commands) run on fixed-size types; everything else is dynamic.
-  if (p.n() == 1 && p.m() == 1 && p.s() == 1 && p.rdim() == 1 && p.q() == 1)
-    return detail::record_run<detail::Kernel<1, 1, 1, 1, 1>>(p, every_step);
-  if (p.n() == 9 && p.m() == 6 && p.s() == 7 && p.rdim() == 3 && p.q() == 3)
-    return detail::record_run<detail::Kernel<9, 6, 7, 3, 3>>(p, every_step);
+  SimulationResult res;
+  auto fixed = [&](auto d) {
+    using Dm = decltype(d);
+    res = detail::record_run<detail::Kernel<Dm::n, Dm::m, Dm::s, Dm::rdim, Dm::q>>(p, every_step);
+  };
+  if (detail::with_fixed_size(p.n(), p.m(), p.s(), p.rdim(), p.q(), fixed)) return res;
   constexpr int D = Eigen::Dynamic;
   return detail::record_run<detail::Kernel<D, D, D, D, D>>(p, every_step);
 }

@@ -1,0 +1,32 @@
+#pragma once
+// The table of problem sizes that run on fixed-size kernels (internal). A problem whose
+// (n, m, s, rdim, q) is listed runs on Kernel<n, m, s, rdim, q>; every other size runs on the
+// dynamic kernel, which bench_kernel's step-cost table measures within 2x of the fixed one for
+// n = 2 to 12. Adding a row costs compile time of simulator.cpp (about 30 s each), nothing at run
+// time.
+#include <tuple>
+
+namespace dfmrac::detail {
+
+template <int N, int M, int S, int R, int Q>
+struct Dims {
+  static constexpr int n = N, m = M, s = S, rdim = R, q = Q;
+};
+
+using FixedSizes = std::tuple<Dims<1, 1, 1, 1, 1>,   // the scalar examples of Section VI (A, C)
+                              Dims<2, 1, 3, 1, 1>,   // VI.B: two states, basis [1, x1, x2]
+                              Dims<9, 6, 7, 3, 3>>;  // the GTM damage cases
+
+/// Calls f(Dims<...>{}) for the row matching the sizes and returns true, or returns false.
+template <class F>
+bool with_fixed_size(int n, int m, int s, int rdim, int q, F&& f) {
+  auto match = [&](auto d) {
+    using Dm = decltype(d);
+    if (n != Dm::n || m != Dm::m || s != Dm::s || rdim != Dm::rdim || q != Dm::q) return false;
+    f(d);
+    return true;
+  };
+  return std::apply([&](auto... d) { return (match(d) || ...); }, FixedSizes{});
+}
+
+}  // namespace dfmrac::detail
