@@ -10,7 +10,7 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(DFMRAC_BUILD_TESTS "Build the test suite" ON)
-option(DFMRAC_BUILD_BENCH "Build the benchmarks" ON)
+option(DFMRAC_BUILD_BENCH "Build the benchmarks (when Google Benchmark is found)" ON)
 option(DFMRAC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(DFMRAC_FUZZ "Build the libFuzzer targets (clang; ASan + UBSan); nothing else" OFF)
 
@@ -37,12 +37,12 @@ if(DFMRAC_FUZZ)
 endif()
 
 # Version and commit recorded in every result folder.
-execute_process(COMMAND git rev-parse --short HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+execute_process(COMMAND git rev-parse --short HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
                 OUTPUT_VARIABLE DFMRAC_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
 if(NOT DFMRAC_GIT_COMMIT)
   set(DFMRAC_GIT_COMMIT "unknown")
 endif()
-configure_file(src/dfmrac/version.hpp.in ${CMAKE_BINARY_DIR}/generated/dfmrac/version.hpp @ONLY)
+configure_file(src/dfmrac/version.hpp.in ${PROJECT_BINARY_DIR}/generated/dfmrac/version.hpp @ONLY)
 
 add_library(dfmrac_lib
   src/dfmrac/linalg.cpp
@@ -64,7 +64,7 @@ add_library(dfmrac_lib
   src/dfmrac/fingerprint.cpp
   src/dfmrac/interrupt.cpp
 )
-target_include_directories(dfmrac_lib PUBLIC src ${CMAKE_BINARY_DIR}/generated)
+target_include_directories(dfmrac_lib PUBLIC src ${PROJECT_BINARY_DIR}/generated)
 target_link_libraries(dfmrac_lib PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX NLopt::nlopt Ceres::ceres
                       PRIVATE tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
 set_target_properties(dfmrac_lib PROPERTIES OUTPUT_NAME dfmrac)
@@ -79,6 +79,10 @@ elseif(DFMRAC_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 if(DFMRAC_BUILD_BENCH)
-  find_package(benchmark REQUIRED)
-  add_subdirectory(bench)
+  find_package(benchmark QUIET)
+  if(benchmark_FOUND)
+    add_subdirectory(bench)
+  else()
+    message(STATUS "dfmrac: Google Benchmark not found; the benchmarks are not built")
+  endif()
 endif()

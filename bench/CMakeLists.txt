@@ -1,10 +1,10 @@
 add_executable(bench_kernel bench_kernel.cpp)
 target_link_libraries(bench_kernel PRIVATE dfmrac_lib benchmark::benchmark)
-target_compile_definitions(bench_kernel PRIVATE DFMRAC_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_compile_definitions(bench_kernel PRIVATE DFMRAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(bench_study bench_study.cpp)
 target_link_libraries(bench_study PRIVATE dfmrac_lib benchmark::benchmark)
-target_compile_definitions(bench_study PRIVATE DFMRAC_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_compile_definitions(bench_study PRIVATE DFMRAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(bench_step_cost bench_step_cost.cpp)
 target_link_libraries(bench_step_cost PRIVATE dfmrac_lib benchmark::benchmark)

@@ -8,35 +8,35 @@ set(DFMRAC_TESTS
 foreach(t ${DFMRAC_TESTS})
   add_executable(${t} ${t}.cpp)
   target_link_libraries(${t} PRIVATE dfmrac_lib tomlplusplus::tomlplusplus GTest::gtest_main)
-  target_compile_definitions(${t} PRIVATE DFMRAC_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  target_compile_definitions(${t} PRIVATE DFMRAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60)
 endforeach()
 
 # No heap allocation per step: the kernel is compiled here with Eigen's runtime allocation
 # guard on (a separate build of the sources, so no ODR clash with the library's instantiation).
 add_executable(test_no_alloc test_no_alloc.cpp
-  ${CMAKE_SOURCE_DIR}/src/dfmrac/linalg.cpp ${CMAKE_SOURCE_DIR}/src/dfmrac/signals.cpp
-  ${CMAKE_SOURCE_DIR}/src/dfmrac/basis.cpp ${CMAKE_SOURCE_DIR}/src/dfmrac/problem.cpp
-  ${CMAKE_SOURCE_DIR}/src/dfmrac/scenario.cpp ${CMAKE_SOURCE_DIR}/src/dfmrac/toml_reader.cpp)
-target_include_directories(test_no_alloc PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_BINARY_DIR}/generated)
-target_compile_definitions(test_no_alloc PRIVATE EIGEN_RUNTIME_NO_MALLOC DFMRAC_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  ${PROJECT_SOURCE_DIR}/src/dfmrac/linalg.cpp ${PROJECT_SOURCE_DIR}/src/dfmrac/signals.cpp
+  ${PROJECT_SOURCE_DIR}/src/dfmrac/basis.cpp ${PROJECT_SOURCE_DIR}/src/dfmrac/problem.cpp
+  ${PROJECT_SOURCE_DIR}/src/dfmrac/scenario.cpp ${PROJECT_SOURCE_DIR}/src/dfmrac/toml_reader.cpp)
+target_include_directories(test_no_alloc PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_BINARY_DIR}/generated)
+target_compile_definitions(test_no_alloc PRIVATE EIGEN_RUNTIME_NO_MALLOC DFMRAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(test_no_alloc PRIVATE Eigen3::Eigen tomlplusplus::tomlplusplus GTest::gtest_main)
 gtest_discover_tests(test_no_alloc DISCOVERY_TIMEOUT 60)
 
 # The bad-input catalogue: exit codes, one-line messages, no files left behind.
-add_test(NAME bad_input_catalogue COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs.sh $<TARGET_FILE:dfmrac> ${CMAKE_SOURCE_DIR})
+add_test(NAME bad_input_catalogue COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs.sh $<TARGET_FILE:dfmrac> ${PROJECT_SOURCE_DIR})
 
 # Crash safety: SIGKILL part-way, no final files, resume to byte-identical results.
-add_test(NAME crash_resume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/crash_resume.sh $<TARGET_FILE:dfmrac> ${CMAKE_SOURCE_DIR})
+add_test(NAME crash_resume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/crash_resume.sh $<TARGET_FILE:dfmrac> ${PROJECT_SOURCE_DIR})
 
 # The fuzz targets' seed corpus and regressions, replayed (tests/fuzz; scripts/fuzz.sh fuzzes).
 add_subdirectory(fuzz)
 
 # Reproducibility through the command line: repeats and 1 / 2 threads give identical bytes.
-add_test(NAME reproducible_outputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/reproducible.sh $<TARGET_FILE:dfmrac> ${CMAKE_SOURCE_DIR})
+add_test(NAME reproducible_outputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/reproducible.sh $<TARGET_FILE:dfmrac> ${PROJECT_SOURCE_DIR})
 
 # Trustworthy outputs (issue 10): claims, plot step without a shell, CSV, interrupts, resumes.
-add_test(NAME trust_outputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/trust_outputs.sh $<TARGET_FILE:dfmrac> ${CMAKE_SOURCE_DIR})
+add_test(NAME trust_outputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/trust_outputs.sh $<TARGET_FILE:dfmrac> ${PROJECT_SOURCE_DIR})
 
 # The committed reference trajectories are what tests/reference/reference.py computes (never
 # edited by hand). Needs Debian's Python 3 (standard library only).
@@ -44,3 +44,6 @@ find_program(DFMRAC_REFERENCE_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PAT
 if(DFMRAC_REFERENCE_PYTHON)
   add_test(NAME reference_files_regenerate COMMAND ${DFMRAC_REFERENCE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/reference/reference.py --check)
 endif()
+
+# The project under add_subdirectory records its own commit (PROJECT_SOURCE_DIR, not CMAKE_SOURCE_DIR).
+add_test(NAME cmake_subproject COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cmake_subproject.sh ${PROJECT_SOURCE_DIR})
