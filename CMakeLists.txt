@@ -21,6 +21,8 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(DFMRAC_SANITIZE)
@@ -64,13 +66,33 @@ add_library(dfmrac_lib
   src/dfmrac/fingerprint.cpp
   src/dfmrac/interrupt.cpp
 )
-target_include_directories(dfmrac_lib PUBLIC src ${PROJECT_BINARY_DIR}/generated)
+target_include_directories(dfmrac_lib PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
+                           $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/generated> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(dfmrac_lib PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX NLopt::nlopt Ceres::ceres
                       PRIVATE tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
-set_target_properties(dfmrac_lib PROPERTIES OUTPUT_NAME dfmrac)
+set_target_properties(dfmrac_lib PROPERTIES OUTPUT_NAME dfmrac EXPORT_NAME dfmrac)
+add_library(dfmrac::dfmrac ALIAS dfmrac_lib)
 
 add_executable(dfmrac src/cli/main.cpp)
 target_link_libraries(dfmrac PRIVATE dfmrac_lib CLI11::CLI11 nlohmann_json::nlohmann_json)
+
+# The installed package: the library, its public headers under include/dfmrac/, the program, and
+# dfmracConfig.cmake with the exported target dfmrac::dfmrac. The internal headers (the kernel,
+# recorder, delay line, integrator, law rows, TOML reader, tuning internals) are not installed.
+set(DFMRAC_PUBLIC_HEADERS analysis basis batch bounds error fingerprint fit interrupt io linalg margin
+    problem scenario signals simulator study tune)
+list(TRANSFORM DFMRAC_PUBLIC_HEADERS PREPEND src/dfmrac/)
+list(TRANSFORM DFMRAC_PUBLIC_HEADERS APPEND .hpp)
+install(FILES ${DFMRAC_PUBLIC_HEADERS} ${PROJECT_BINARY_DIR}/generated/dfmrac/version.hpp
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/dfmrac)
+install(TARGETS dfmrac_lib EXPORT dfmracTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS dfmrac RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(EXPORT dfmracTargets NAMESPACE dfmrac:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/dfmrac)
+configure_package_config_file(cmake/dfmracConfig.cmake.in ${PROJECT_BINARY_DIR}/dfmracConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/dfmrac)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/dfmracConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/dfmracConfig.cmake ${PROJECT_BINARY_DIR}/dfmracConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/dfmrac)
 
 if(DFMRAC_FUZZ)
   add_subdirectory(tests/fuzz)

@@ -47,3 +47,6 @@ endif()
 
 # The project under add_subdirectory records its own commit (PROJECT_SOURCE_DIR, not CMAKE_SOURCE_DIR).
 add_test(NAME cmake_subproject COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cmake_subproject.sh ${PROJECT_SOURCE_DIR})
+
+# The installed package: an outside project builds with find_package(dfmrac) and runs a scenario.
+add_test(NAME install_consumer COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
