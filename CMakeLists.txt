@@ -11,6 +11,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(DFMRAC_BUILD_TESTS "Build the test suite" ON)
 option(DFMRAC_BUILD_BENCH "Build the benchmarks (when Google Benchmark is found)" ON)
+option(DFMRAC_PYTHON "Build the Python module (when pybind11 is found)" ON)
 option(DFMRAC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(DFMRAC_FUZZ "Build the libFuzzer targets (clang; ASan + UBSan); nothing else" OFF)
 
@@ -93,6 +94,26 @@ configure_package_config_file(cmake/dfmracConfig.cmake.in ${PROJECT_BINARY_DIR}/
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/dfmracConfigVersion.cmake COMPATIBILITY SameMinorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/dfmracConfig.cmake ${PROJECT_BINARY_DIR}/dfmracConfigVersion.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/dfmrac)
+
+# The Python module (pybind11 and numpy from Debian's packages, for Debian's /usr/bin/python3 unless
+# Python_EXECUTABLE says otherwise); skipped with a message when pybind11 is missing.
+if(DFMRAC_PYTHON AND NOT DFMRAC_FUZZ)
+  if(NOT Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3)
+  endif()
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(Python 3 COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 CONFIG QUIET)
+  if(pybind11_FOUND AND Python_FOUND)
+    set_target_properties(dfmrac_lib PROPERTIES POSITION_INDEPENDENT_CODE ON)
+    pybind11_add_module(dfmrac_python python/dfmrac_module.cpp)
+    set_target_properties(dfmrac_python PROPERTIES OUTPUT_NAME dfmrac LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)
+    target_link_libraries(dfmrac_python PRIVATE dfmrac_lib tomlplusplus::tomlplusplus)
+  else()
+    message(STATUS "dfmrac: pybind11 or Python not found; the Python module is not built")
+    set(DFMRAC_PYTHON OFF)
+  endif()
+endif()
 
 if(DFMRAC_FUZZ)
   add_subdirectory(tests/fuzz)

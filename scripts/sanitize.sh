@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # The whole test suite in a Debug build (-O1 -g, no NDEBUG: Eigen's assertions and our own are on)
 # with AddressSanitizer and UndefinedBehaviorSanitizer (any report fails the run:
-# -fno-sanitize-recover=all, halt_on_error). One build serves both gates (issue 6).
+# -fno-sanitize-recover=all, halt_on_error). One build serves both gates (issue 6). The Python module
+# is off here: an ASan library cannot be loaded into a python3 that was not started with ASan.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/deps.sh
 cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-O1 -g" -DDFMRAC_SANITIZE=ON \
-      -DDFMRAC_BUILD_BENCH=OFF >/dev/null
+      -DDFMRAC_BUILD_BENCH=OFF -DDFMRAC_PYTHON=OFF >/dev/null
 cmake --build build-asan -j"$(nproc)"
 cd build-asan
 export ASAN_OPTIONS=halt_on_error=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1

@@ -50,3 +50,10 @@ add_test(NAME cmake_subproject COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cmake_su
 
 # The installed package: an outside project builds with find_package(dfmrac) and runs a scenario.
 add_test(NAME install_consumer COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+
+# The Python module against the program's outputs (pytest, Debian's python3; no cache files written).
+if(DFMRAC_PYTHON)
+  add_test(NAME python_module COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests)
+  set_tests_properties(python_module PROPERTIES ENVIRONMENT
+    "PYTHONPATH=${PROJECT_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1;DFMRAC_PROGRAM=$<TARGET_FILE:dfmrac>")
+endif()

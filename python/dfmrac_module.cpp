@@ -1,0 +1,207 @@
+// The Python module `dfmrac` (pybind11): the library's scenario -> simulate path for notebooks.
+//
+//   dfmrac.simulate(scenario, set=None) -> Result
+//   dfmrac.bounds(scenario, set=None)   -> dict (the Theorem 1 bound of summary.json's "bounds")
+//
+// `scenario` is a path to a TOML file, TOML text (a string with a newline or an "="), or a dict
+// with the same tables; `set` is a dict {key: value} (or a list of "key=value" strings) applied
+// like the program's --set. Bad input (an unreadable scenario file among it, as for the program)
+// raises ValueError with the program's one-line message; an output error would raise OSError. The
+// numbers are those of `dfmrac simulate`: the metrics and the
+// bounds are its summary.json, parsed, so a window the run never reached is None, never 0.
+#include <pybind11/eigen.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <Eigen/Eigenvalues>
+#include <cstdint>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <toml++/toml.h>
+
+#include "dfmrac/analysis.hpp"
+#include "dfmrac/error.hpp"
+#include "dfmrac/io.hpp"
+#include "dfmrac/scenario.hpp"
+#include "dfmrac/simulator.hpp"
+#include "dfmrac/version.hpp"
+
+namespace py = pybind11;
+
+namespace {
+
+using dfmrac::InputError;
+
+std::string key_path(const std::string& prefix, const std::string& key) {
+  return prefix.empty() ? key : prefix + "." + key;
+}
+
+toml::table to_toml_table(const py::dict& d, const std::string& key);
+toml::array to_toml_array(const py::handle& seq, const std::string& key);
+
+// A Python value as a TOML node, handed to `sink`: bool, int, float, str, list/tuple, dict.
+// Anything else is named in the error. (Nested values recurse through the two functions above.)
+template <class Sink>
+void emit(const py::handle& v, const std::string& key, Sink&& sink) {
+  if (py::isinstance<py::bool_>(v)) sink(v.cast<bool>());
+  else if (py::isinstance<py::int_>(v)) sink(v.cast<std::int64_t>());
+  else if (py::isinstance<py::float_>(v)) sink(v.cast<double>());
+  else if (py::isinstance<py::str>(v)) sink(v.cast<std::string>());
+  else if (py::isinstance<py::dict>(v)) sink(to_toml_table(v.cast<py::dict>(), key));
+  else if (py::isinstance<py::list>(v) || py::isinstance<py::tuple>(v)) sink(to_toml_array(v, key));
+  else
+    throw InputError((key.empty() ? std::string("scenario") : key) + " = " + std::string(py::str(py::repr(v))) +
+                     ": allowed values are bool, int, float, str, list and dict");
+}
+
+toml::table to_toml_table(const py::dict& d, const std::string& key) {
+  toml::table t;
+  for (const auto& [k, x] : d) {
+    const std::string name = py::str(k);
+    emit(x, key_path(key, name), [&](auto&& node) { t.insert_or_assign(name, std::move(node)); });
+  }
+  return t;
+}
+
+toml::array to_toml_array(const py::handle& seq, const std::string& key) {
+  toml::array a;
+  int i = 0;
+  for (const auto& x : seq)
+    emit(x, key + "[" + std::to_string(i++) + "]", [&](auto&& node) { a.push_back(std::move(node)); });
+  return a;
+}
+
+// The scenario argument as a parsed scenario and the source name its messages use.
+dfmrac::Problem build(const py::object& scenario, const std::vector<std::string>& sets) {
+  if (py::isinstance<py::dict>(scenario)) {
+    std::ostringstream text;
+    text << to_toml_table(scenario.cast<py::dict>(), "");
+    return dfmrac::parse_scenario(text.str(), "<dict>", sets);
+  }
+  if (!py::isinstance<py::str>(scenario))
+    throw InputError("scenario = " + std::string(py::str(py::repr(scenario))) +
+                     ": allowed are a path, TOML text or a dict");
+  const std::string s = scenario.cast<std::string>();
+  if (s.find('\n') != std::string::npos || s.find('=') != std::string::npos)
+    return dfmrac::parse_scenario(s, "<string>", sets);
+  return dfmrac::load_scenario(s, sets);
+}
+
+std::string toml_literal(const py::handle& v, const std::string& key) {
+  std::ostringstream out;
+  toml::table t;
+  emit(v, key, [&](auto&& node) { t.insert_or_assign("v", std::move(node)); });
+  out << t;  // "v = <literal>"
+  const std::string line = out.str();
+  return line.substr(line.find('=') + 2);
+}
+
+std::vector<std::string> overrides(const py::object& set) {
+  std::vector<std::string> out;
+  if (set.is_none()) return out;
+  if (py::isinstance<py::dict>(set)) {
+    for (const auto& [k, v] : set.cast<py::dict>()) {
+      const std::string key = py::str(k);
+      if (py::isinstance<py::dict>(v))
+        throw InputError("set[" + key + "]: a table is not allowed as a value; set its keys one by one");
+      std::string lit = toml_literal(v, "set[" + key + "]");
+      while (!lit.empty() && (lit.back() == '\n' || lit.back() == ' ')) lit.pop_back();
+      out.push_back(key + "=" + lit);
+    }
+    return out;
+  }
+  if (py::isinstance<py::list>(set) || py::isinstance<py::tuple>(set)) {
+    for (const auto& x : set) {
+      if (!py::isinstance<py::str>(x))
+        throw InputError("set: " + std::string(py::str(py::repr(x))) + ": allowed are \"key=value\" strings");
+      out.push_back(x.cast<std::string>());
+    }
+    return out;
+  }
+  throw InputError("set = " + std::string(py::str(py::repr(set))) + ": allowed are a dict or a list of \"key=value\"");
+}
+
+std::string source_name(const py::object& scenario) {
+  if (py::isinstance<py::dict>(scenario)) return "<dict>";
+  const std::string s = py::str(scenario);
+  return s.find('\n') != std::string::npos || s.find('=') != std::string::npos ? "<string>" : s;
+}
+
+py::dict run(const py::object& scenario, const py::object& set) {
+  const std::vector<std::string> sets = overrides(set);
+  const dfmrac::Problem p = build(scenario, sets);
+  dfmrac::SimulationResult res;
+  {
+    py::gil_scoped_release release;
+    res = dfmrac::simulate(p);
+  }
+  const py::object summary =
+      py::module_::import("json").attr("loads")(dfmrac::summary_json(p, res, source_name(scenario), sets));
+  py::dict out;
+  out["status"] = dfmrac::SimulationResult::status_name(res.status);
+  out["message"] = res.message;
+  out["t"] = Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(res.t.data(), static_cast<Eigen::Index>(res.t.size())));
+  out["r"] = res.r;
+  out["x"] = res.x;
+  out["xm"] = res.xm;
+  out["e"] = Eigen::MatrixXd(res.x - res.xm);
+  out["u"] = res.u;
+  out["w_hat"] = res.w_hat;
+  out["w_true"] = res.w_true;
+  if (p.law.input_law) out["d_hat"] = res.d_hat;
+  if (res.act.size()) out["act"] = res.act;
+  out["metrics"] = summary["metrics"];
+  out["bounds"] = summary["bounds"];
+  py::dict design;
+  design["A"] = p.A;
+  design["B"] = p.B;
+  design["Am"] = p.Am;
+  design["Bm"] = p.Bm;
+  design["K1"] = p.K1;
+  design["K2"] = p.K2;
+  design["P"] = p.P;
+  design["closed_loop_poles"] = Eigen::VectorXcd(Eigen::EigenSolver<Eigen::MatrixXd>(p.Am, false).eigenvalues());
+  out["design"] = design;
+  out["summary"] = summary;
+  return out;
+}
+
+}  // namespace
+
+PYBIND11_MODULE(dfmrac, m) {
+  m.doc() = "Derivative-free model reference adaptive control (Yucelen & Calise 2011): scenarios, simulation, bounds";
+  py::register_exception<InputError>(m, "InputError", PyExc_ValueError);
+  py::register_exception<dfmrac::IoError>(m, "IoError", PyExc_OSError);
+  m.attr("__version__") = dfmrac::kVersion;
+  m.def("simulate", &run, py::arg("scenario"), py::arg("set") = py::none(),
+        "Runs a scenario (path, TOML text or dict) with optional overrides; returns a dict with the\n"
+        "numpy arrays t, r, x, xm, e, u, w_hat, w_true (d_hat with the input law, act with actuators),\n"
+        "status, message, metrics and bounds (as summary.json), and the design (A, B, Am, Bm, K1, K2,\n"
+        "P, closed_loop_poles = eig(Am)).");
+  m.def(
+      "bounds",
+      [](const py::object& scenario, const py::object& set) {
+        const std::vector<std::string> sets = overrides(set);
+        const dfmrac::Problem p = build(scenario, sets);
+        const dfmrac::BoundReport b = dfmrac::bound_report(p);
+        py::dict out;
+        out["theorem"] = dfmrac::BoundReport::kTheorem;
+        out["law_row"] = dfmrac::BoundReport::kLawRow;
+        out["applicable"] = b.applicable;
+        if (!b.applicable) {
+          out["reason"] = b.reason;
+          return out;
+        }
+        out["w_star"] = b.w_star;
+        out["delta_star"] = b.delta_star;
+        out["psi1_inf"] = b.psi1_inf;
+        out["rigorous_lambda"] = b.rigorous_lambda;
+        out["rigorous_e_bound"] = b.rigorous_e_bound;
+        return out;
+      },
+      py::arg("scenario"), py::arg("set") = py::none(),
+      "The Theorem 1 bound of a scenario where the theorem covers it (else applicable = False and the\n"
+      "reason); the same numbers as summary.json's \"bounds\".");
+}
