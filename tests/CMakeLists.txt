@@ -20,6 +20,8 @@ add_executable(test_no_alloc test_no_alloc.cpp
   ${PROJECT_SOURCE_DIR}/src/dfmrac/scenario.cpp ${PROJECT_SOURCE_DIR}/src/dfmrac/toml_reader.cpp)
 target_include_directories(test_no_alloc PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_BINARY_DIR}/generated)
 target_compile_definitions(test_no_alloc PRIVATE EIGEN_RUNTIME_NO_MALLOC DFMRAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# The guard is an eigen_assert: keep it armed in Release too (-UNDEBUG), else this test cannot fail there.
+target_compile_options(test_no_alloc PRIVATE -UNDEBUG)
 target_link_libraries(test_no_alloc PRIVATE Eigen3::Eigen tomlplusplus::tomlplusplus GTest::gtest_main)
 gtest_discover_tests(test_no_alloc DISCOVERY_TIMEOUT 60)
 

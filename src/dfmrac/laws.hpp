@@ -33,7 +33,7 @@ void dfmrac_original(const Eigen::MatrixBase<O>& omega1, const Eigen::MatrixBase
                      const Eigen::MatrixBase<Sg>& sigma, const Eigen::MatrixBase<Pb>& pbe,
                      const Eigen::MatrixBase<G>& gamma2, Eigen::MatrixBase<W>& w) {
   w.noalias() = omega1.lazyProduct(w_delayed);
-  w.noalias() += sigma.lazyProduct(pbe.cwiseProduct(gamma2).transpose());
+  w.noalias() += sigma * pbe.cwiseProduct(gamma2).transpose();
 }
 
 /// MRAC (7) weight rate Gamma [sigma (B'Pe)' - leak W], leak = sigma_0 (10) or sigma_0 |e| (11).
@@ -41,7 +41,7 @@ template <class Gm, class Sg, class Pb, class Wc, class D>
 void mrac_rate(const Eigen::MatrixBase<Gm>& gamma, const Eigen::MatrixBase<Sg>& sigma,
                const Eigen::MatrixBase<Pb>& pbe, double leak, const Eigen::MatrixBase<Wc>& w,
                Eigen::MatrixBase<D>& dw) {
-  dw.noalias() = sigma.lazyProduct(pbe.transpose());
+  dw.noalias() = sigma * pbe.transpose();
   if (leak != 0.0) dw -= leak * w;
   dw = gamma.asDiagonal() * dw;
 }
@@ -76,7 +76,7 @@ void solve_optimal(Eigen::MatrixBase<W>& w, const Eigen::MatrixBase<Sg>& sigma,
   zt = lu.solve(z);                     // z' = sigma' R (I - k |s|^2 M0 G)^{-1}
   mm.noalias() = M0 * gamma2.asDiagonal();
   z.noalias() = mm.transpose().lazyProduct(zt);    // (z M0 G)'
-  w.noalias() += (k * sigma).lazyProduct(z.transpose());
+  w.noalias() += k * sigma * z.transpose();
 }
 
 /// Q row, per column by Sherman-Morrison. `w` holds R on entry; q in R^s, c in R^m.
