@@ -73,6 +73,9 @@ toml::array to_toml_array(const py::handle& seq, const std::string& key) {
   return a;
 }
 
+// A scenario string is TOML text when it has a newline or an "=", else a path.
+bool is_toml_text(const std::string& s) { return s.find('\n') != std::string::npos || s.find('=') != std::string::npos; }
+
 // The scenario argument as a parsed scenario and the source name its messages use.
 dfmrac::Problem build(const py::object& scenario, const std::vector<std::string>& sets) {
   if (py::isinstance<py::dict>(scenario)) {
@@ -84,8 +87,7 @@ dfmrac::Problem build(const py::object& scenario, const std::vector<std::string>
     throw InputError("scenario = " + std::string(py::str(py::repr(scenario))) +
                      ": allowed are a path, TOML text or a dict");
   const std::string s = scenario.cast<std::string>();
-  if (s.find('\n') != std::string::npos || s.find('=') != std::string::npos)
-    return dfmrac::parse_scenario(s, "<string>", sets);
+  if (is_toml_text(s)) return dfmrac::parse_scenario(s, "<string>", sets);
   return dfmrac::load_scenario(s, sets);
 }
 
@@ -126,7 +128,7 @@ std::vector<std::string> overrides(const py::object& set) {
 std::string source_name(const py::object& scenario) {
   if (py::isinstance<py::dict>(scenario)) return "<dict>";
   const std::string s = py::str(scenario);
-  return s.find('\n') != std::string::npos || s.find('=') != std::string::npos ? "<string>" : s;
+  return is_toml_text(s) ? "<string>" : s;
 }
 
 py::dict run(const py::object& scenario, const py::object& set) {

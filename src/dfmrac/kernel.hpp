@@ -391,7 +391,7 @@ class Kernel {
     st.w_line.read(c, st.wd.data());
     if (md.scalar_omega1) {
       what = md.omega1(0, 0) * st.wd;
-      what.noalias() += sigma * pbe.cwiseProduct(md.gamma2).transpose();  // outer: no lazyProduct (it would evaluate the row into a heap temporary)
+      what.noalias() += sigma * pbe.cwiseProduct(md.gamma2).transpose();  // outer product: `*` (see top)
     } else {
       laws::dfmrac_original(md.omega1, st.wd, sigma, pbe, md.gamma2, what);
     }
