@@ -22,6 +22,7 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+find_package(GSL REQUIRED)
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
@@ -59,7 +60,7 @@ add_library(dfmrac_lib
   src/dfmrac/toml_reader.cpp
   src/dfmrac/io.cpp
   src/dfmrac/batch.cpp
-  src/dfmrac/study.cpp
+  src/dfmrac/study.cpp src/dfmrac/study_sampling.cpp src/dfmrac/sampling.cpp src/dfmrac/statistics.cpp
   src/dfmrac/fit.cpp
   src/dfmrac/margin.cpp
   src/dfmrac/tune.cpp src/dfmrac/tune_spec.cpp src/dfmrac/tune_evaluate.cpp src/dfmrac/tune_history.cpp
@@ -70,7 +71,7 @@ add_library(dfmrac_lib
 target_include_directories(dfmrac_lib PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
                            $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/generated> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(dfmrac_lib PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX NLopt::nlopt Ceres::ceres
-                      PRIVATE tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
+                      PRIVATE tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json GSL::gsl)
 set_target_properties(dfmrac_lib PROPERTIES OUTPUT_NAME dfmrac EXPORT_NAME dfmrac)
 add_library(dfmrac::dfmrac ALIAS dfmrac_lib)
 
@@ -81,7 +82,7 @@ target_link_libraries(dfmrac PRIVATE dfmrac_lib CLI11::CLI11 nlohmann_json::nloh
 # dfmracConfig.cmake with the exported target dfmrac::dfmrac. The internal headers (the kernel,
 # recorder, delay line, integrator, law rows, TOML reader, tuning internals) are not installed.
 set(DFMRAC_PUBLIC_HEADERS analysis basis batch bounds error fingerprint fit interrupt io linalg margin
-    problem scenario signals simulator study tune)
+    problem sampling scenario signals simulator statistics study tune)
 list(TRANSFORM DFMRAC_PUBLIC_HEADERS PREPEND src/dfmrac/)
 list(TRANSFORM DFMRAC_PUBLIC_HEADERS APPEND .hpp)
 install(FILES ${DFMRAC_PUBLIC_HEADERS} ${PROJECT_BINARY_DIR}/generated/dfmrac/version.hpp

@@ -3,7 +3,7 @@
 # does nothing when every package is already installed.
 set -euo pipefail
 pkgs=(g++ cmake make git libeigen3-dev libnlopt-cxx-dev libceres-dev libtomlplusplus-dev
-      libcli11-dev nlohmann-json3-dev libgtest-dev libbenchmark-dev gnuplot-nox
+      libcli11-dev nlohmann-json3-dev libgsl-dev libgtest-dev libbenchmark-dev gnuplot-nox
       clang-14 libclang-rt-14-dev libomp-14-dev
       python3-dev pybind11-dev python3-numpy python3-pytest)
 missing=()

@@ -4,13 +4,14 @@ include(GoogleTest)
 set(DFMRAC_TESTS
   test_integrator test_linalg test_history test_signals test_laws test_simulator
   test_lyapunov_identity test_scenario test_bounds test_bounds_properties test_study test_io test_gtm test_tune
-  test_reference test_law_rows test_metrics test_closed_forms test_tune_mapping)
+  test_reference test_law_rows test_metrics test_closed_forms test_tune_mapping test_sampling)
 foreach(t ${DFMRAC_TESTS})
   add_executable(${t} ${t}.cpp)
   target_link_libraries(${t} PRIVATE dfmrac_lib tomlplusplus::tomlplusplus GTest::gtest_main)
   target_compile_definitions(${t} PRIVATE DFMRAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60)
 endforeach()
+target_link_libraries(test_sampling PRIVATE GSL::gsl)  # the tests check quantiles against GSL's CDFs
 
 # No heap allocation per step: the kernel is compiled here with Eigen's runtime allocation
 # guard on (a separate build of the sources, so no ODR clash with the library's instantiation).

@@ -24,6 +24,7 @@
 #include "dfmrac/linalg.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
+#include "dfmrac/study_detail.hpp"
 #include "dfmrac/toml_reader.hpp"
 #include "dfmrac/version.hpp"
 
@@ -54,13 +55,7 @@ bool contains(const std::vector<std::string>& v, const std::string& s) {
   return std::find(v.begin(), v.end(), s) != v.end();
 }
 
-std::string num(double v) {
-  if (std::isnan(v)) return "nan";
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  char buf[32];
-  const auto res = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, res.ptr);
-}
+std::string num(double v) { return detail::study_number(v); }
 
 // A signal table as a one-line TOML inline table, for a --set override.
 std::string inline_toml(const toml::table& t) {
@@ -83,7 +78,26 @@ std::string sim_key(const std::string& axis) {
 
 }  // namespace
 
+std::string detail::study_number(double v) {
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char buf[32];
+  const auto res = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, res.ptr);
+}
+
+void detail::check_axis_name(const std::string& kind, const std::string& key, const std::string& name) {
+  if (kind == "simulation") {
+    if (name.find('.') == std::string::npos && sim_key(name) == name)
+      throw InputError(key + " = \"" + name +
+                       "\": a simulation axis is a scenario key (e.g. law.dfmrac.gamma2), gamma2, tau_s or omega1");
+  } else if (!contains(kBoundsAxes, name)) {
+    throw InputError(key + " = \"" + name + "\": unknown axis for a bounds study (allowed: " + join(kBoundsAxes) + ")");
+  }
+}
+
 long StudySpec::points() const {
+  if (sampling) return sampling->count;
   long n = 1;
   for (const auto& a : axes) n *= static_cast<long>(a.values.size());
   return n;
@@ -91,6 +105,10 @@ long StudySpec::points() const {
 
 std::vector<double> StudySpec::point(long index) const {
   std::vector<double> p(axes.size());
+  if (sampling) {
+    for (std::size_t i = 0; i < axes.size(); ++i) p[i] = axes[i].values[static_cast<std::size_t>(index)];
+    return p;
+  }
   for (std::size_t i = axes.size(); i-- > 0;) {
     const long n = static_cast<long>(axes[i].values.size());
     p[i] = axes[i].values[static_cast<std::size_t>(index % n)];
@@ -116,7 +134,7 @@ StudySpec parse_study(const std::string& text, const std::string& path) {
   spec.path = path;
   spec.text = text;
   try {
-    detail::TableReader top(root, "", {"study", "axis", "worst_case", "fit"});
+    detail::TableReader top(root, "", {"study", "axis", "sampling", "variable", "worst_case", "fit"});
     const toml::table* st = top.table("study");
     if (!st) throw InputError("missing table [study]");
     detail::TableReader r(*st, "study", {"name", "description", "kind", "scenario", "set", "outputs", "weights"});
@@ -149,9 +167,12 @@ StudySpec parse_study(const std::string& text, const std::string& path) {
       }
     }
 
+    detail::parse_sampling(root, spec);
     const toml::node* axes = root.get("axis");
-    if (!axes || !axes->is_array() || axes->as_array()->empty()) throw InputError("missing [[axis]]: need at least one axis");
-    const toml::array& arr = *axes->as_array();
+    if (!spec.sampling && (!axes || !axes->is_array() || axes->as_array()->empty()))
+      throw InputError("missing [[axis]]: need at least one axis (or [sampling] with [[variable]])");
+    const toml::array empty;
+    const toml::array& arr = spec.sampling ? empty : *axes->as_array();
     long total = 1;  // the grid's size so far, checked (overflow-safe) before each axis is made
     for (std::size_t i = 0; i < arr.size(); ++i) {
       const std::string key = "axis[" + std::to_string(i) + "]";
@@ -160,14 +181,7 @@ StudySpec parse_study(const std::string& text, const std::string& path) {
       a.require("name", "an axis name");
       StudyAxis ax;
       ax.name = a.string("name", "");
-      if (sim) {
-        if (ax.name.find('.') == std::string::npos && sim_key(ax.name) == ax.name)
-          throw InputError(a.key("name") + " = \"" + ax.name +
-                           "\": a simulation axis is a scenario key (e.g. law.dfmrac.gamma2), gamma2, tau_s or omega1");
-      } else if (!contains(kBoundsAxes, ax.name)) {
-        throw InputError(a.key("name") + " = \"" + ax.name + "\": unknown axis for a bounds study (allowed: " +
-                         join(kBoundsAxes) + ")");
-      }
+      detail::check_axis_name(spec.kind, a.key("name"), ax.name);
       for (const auto& other : spec.axes)
         if (other.name == ax.name) throw InputError(a.key("name") + " = \"" + ax.name + "\": axis given twice");
       if (a.has("values")) {
@@ -536,6 +550,10 @@ long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRu
   // Everything that can be checked is checked before the first point.
   check_output_file(csv_path);
   check_output_file(csv_path + ".json");
+  if (spec.sampling) {
+    check_output_file(detail::stats_path(csv_path));
+    check_output_file(detail::probabilities_path(csv_path));
+  }
   const Fingerprint fp = study_fingerprint(spec);
   if (!parent.empty()) ensure_writable_dir(parent.string());
   PartialStream stream(partial, options.resume);
@@ -600,9 +618,19 @@ long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRu
                                  {"study", spec.name}, {"kind", spec.kind}, {"scenario", spec.scenario_path},
                                  {"overrides", spec.overrides}, {"points", total},
                                  {"fingerprint", nlohmann::ordered_json::parse(fp.json())}};
+  if (spec.sampling)
+    meta["sampling"] = {{"method", SamplingDesign::method_name(spec.sampling->method)},
+                        {"count", spec.sampling->count},
+                        {"seed", spec.sampling->method == SamplingDesign::Method::kSobol
+                                     ? nlohmann::ordered_json()
+                                     : nlohmann::ordered_json(spec.sampling->seed)},
+                        {"statistics", fs::path(detail::stats_path(csv_path)).filename().string()},
+                        {"probabilities", fs::path(detail::probabilities_path(csv_path)).filename().string()}};
   AtomicFiles files;
-  files.stage(csv_path, final_csv(text));
+  const std::string csv = final_csv(text);
+  files.stage(csv_path, csv);
   files.stage(csv_path + ".json", meta.dump(2) + "\n");
+  if (spec.sampling) detail::stage_sample_statistics(spec, csv, csv_path, files);
   files.commit();
   stream.remove();
   return total - start;

@@ -15,17 +15,22 @@
 //             BOBYQA), the piecewise-constant W(t) with |w| <= w* that maximises max_e_tail
 //   [fit]     (simulation only) window_s: fit |e(t)| ~ k e^{-c t} + e_inf to the windowed peaks of
 //             |e| with Ceres and report c as fit_rate
+//   [sampling] method, count, seed, tail_threshold, with [[variable]] name, distribution, ...:
+//             instead of [[axis]], `count` samples of the variables (sampling.hpp); the rows carry
+//             the sample index and values, and OUT.stats.csv, OUT.probabilities.csv summarise them
 //
 // Axes of a bounds study: gamma1, alpha, alpha_frac (alpha = 1 + f (1/gamma1 - 1), f in (0, 1)),
 // mu (alpha = 1/gamma1 - mu), gamma2, tau_s, omega1 (Omega1 = omega1 I), lambda_min_q (Q scaled
 // so that lambda_min(Q) = value; P scales with it), w_star. Axes of a simulation study: any
 // scenario key (law.dfmrac.gamma2, ...), with the shorthands gamma2, tau_s, omega1.
+#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "dfmrac/bounds.hpp"
 #include "dfmrac/fingerprint.hpp"
+#include "dfmrac/sampling.hpp"
 #include "dfmrac/scenario.hpp"
 
 namespace dfmrac {
@@ -41,7 +46,9 @@ struct StudySpec {
   std::shared_ptr<const ParsedScenario> scenario;  ///< scenario_text parsed once (load_study)
   std::string path, text;            ///< the study file and its text (for the resume fingerprint)
   std::vector<std::string> overrides;
-  std::vector<StudyAxis> axes;
+  std::vector<StudyAxis> axes;       ///< a grid's axes, or a sampled study's variables (one value per sample)
+  std::shared_ptr<const SamplingDesign> sampling;  ///< null for a grid
+  double tail_threshold = NAN;       ///< sampling.tail_threshold (NaN: not given)
   std::vector<std::string> outputs;
   std::vector<int> output_index;     ///< bounds: position of each output in the evaluator's list
   std::vector<std::string> weights;  ///< simulation: TOML inline tables for uncertainty.signal
@@ -52,7 +59,7 @@ struct StudySpec {
   double base_w_star = 0.0, constant_weight_norm = -1.0;  ///< ||W0 w|| for a constant W, else < 0
 
   long points() const;
-  /// Axis values of point `index` (first axis slowest).
+  /// Axis values of point `index` (a grid's first axis slowest; a sampled study's sample `index`).
   std::vector<double> point(long index) const;
   std::vector<std::string> header() const;
 };
