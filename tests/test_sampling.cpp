@@ -234,7 +234,7 @@ const std::string kScenario = std::string(DFMRAC_SOURCE_DIR) + "/studies/scenari
 std::string sim_study(const std::string& method, long count, const std::string& extra = "") {
   return "[study]\nkind = \"simulation\"\nscenario = \"" + kScenario +
          "\"\nset = [\"run.duration_s=3.0\", \"run.tail_start_s=1.5\"]\n"
-         "outputs = [\"max_e_tail\", \"rigorous_e_bound\"]\n"
+         "outputs = [\"max_e_tail\", \"rigorous_e_bound\", \"max_e\", \"max_abs_e_1\"]\n"
          "[sampling]\nmethod = \"" + method + "\"\ncount = " + std::to_string(count) + "\n" + extra +
          "[[variable]]\nname = \"gamma2\"\ndistribution = \"lognormal\"\nlog_mean = 5.3\nlog_sd = 0.5\n"
          "[[variable]]\nname = \"tau_s\"\ndistribution = \"discrete\"\nvalues = [0.002, 0.005, 0.01]\n"
@@ -257,7 +257,7 @@ std::vector<std::vector<std::string>> rows_of(const std::string& csv) {
 }
 
 TEST(SampledStudy, RowsAreTheSamplesAndTheRigorousBoundHoldsWhereTheoremOneCovers) {
-  const std::string path = write("lhs.toml", sim_study("latin_hypercube", 24, "seed = 5\ntail_threshold = 0.05\n"));
+  const std::string path = write("lhs.toml", sim_study("latin_hypercube", 24, "seed = 5\nat_most = { max_e_tail = 0.05, max_e = 2.0 }\n"));
   const StudySpec spec = load_study(path);
   ASSERT_EQ(spec.points(), 24);
   const std::vector<std::vector<double>> values = spec.sampling->values();
@@ -281,7 +281,8 @@ TEST(SampledStudy, RowsAreTheSamplesAndTheRigorousBoundHoldsWhereTheoremOneCover
     const auto& r = rows[static_cast<std::size_t>(i) + 1];
     EXPECT_EQ(r[0], std::to_string(i));
     for (std::size_t j = 0; j < 3; ++j) EXPECT_EQ(std::stod(r[j + 1]), values[j][static_cast<std::size_t>(i)]);
-    ASSERT_EQ(r[6], "completed");
+    ASSERT_EQ(r[8], "completed");
+    EXPECT_EQ(r[6], r[7]);  // one state: max |e_1| is max |e|
     sum_tail += std::stod(r[4]);
     within += std::stod(r[4]) <= std::stod(r[5]);
   }
@@ -296,6 +297,8 @@ TEST(SampledStudy, RowsAreTheSamplesAndTheRigorousBoundHoldsWhereTheoremOneCover
   EXPECT_NE(prob.find("\ncompleted,24,24,1,"), std::string::npos) << prob;
   EXPECT_NE(prob.find("\nwithin_rigorous_bound,24,24,1,"), std::string::npos) << prob;
   EXPECT_NE(prob.find("\nmax_e_tail<=0.05,24,"), std::string::npos) << prob;
+  EXPECT_NE(prob.find("\nmax_e<=2,24,24,"), std::string::npos) << prob;
+  EXPECT_NE(prob.find("\nall_at_most,24,"), std::string::npos) << prob;
 }
 
 TEST(SampledStudy, ADifferentSeedRefusesToResumeAndBadTablesAreRefusedByName) {
@@ -331,6 +334,11 @@ TEST(SampledStudy, ADifferentSeedRefusesToResumeAndBadTablesAreRefusedByName) {
   };
   EXPECT_TRUE(refused(sim_study("sobol", 4, "seed = 3\n"), "sampling.seed: the Sobol sequence"));
   EXPECT_TRUE(refused(sim_study("grid", 4), "sampling.method = \"grid\": unknown method"));
+  EXPECT_TRUE(refused(sim_study("sobol", 4, "at_most = { rms_e = 1.0 }\n"), "sampling.at_most.rms_e: 'rms_e' is not an output"));
+  EXPECT_TRUE(refused(sim_study("sobol", 4, "at_most = { max_e = \"low\" }\n"), "sampling.at_most.max_e: need a finite number"));
+  std::string two_states = sim_study("sobol", 4);
+  two_states.replace(two_states.find("max_abs_e_1"), 11, "max_abs_e_2");
+  EXPECT_TRUE(refused(two_states, "'max_abs_e_2': the scenario has 1 states"));
   EXPECT_TRUE(refused(sim_study("sobol", 0), "sampling.count = 0"));
   EXPECT_TRUE(refused(sim_study("sobol", 4) + "[[axis]]\nname = \"gamma2\"\nvalues = [1.0]\n", "not both"));
   EXPECT_TRUE(refused(sim_study("sobol", 4) + "[[variable]]\nname = \"gamma2\"\ndistribution = \"normal\"\nmean = 1.0\nsd = 1.0\n",

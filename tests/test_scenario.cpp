@@ -4,6 +4,7 @@
 
 #include "dfmrac/error.hpp"
 #include "dfmrac/scenario.hpp"
+#include "dfmrac/simulator.hpp"
 #include "dfmrac/toml_reader.hpp"
 #include "test_util.hpp"
 
@@ -177,5 +178,38 @@ TEST(Scenario, MatchingGainWithAFeedThroughInTheRangeOfB) {
   EXPECT_NEAR((p.B * p.K2 + p.Br - p.Bm).norm(), 0.0, 1e-14);
   EXPECT_NEAR(p.K1(0, 0), -1.0, 1e-14);
 }
+}  // namespace
+}  // namespace dfmrac
+
+namespace dfmrac {
+namespace {
+
+// damage.severity scales the damage's increments: 0 is the nominal plant (the run is the run
+// without damage, bit for bit), 0.5 the midpoint of (A, B, d0), above 10 refused.
+TEST(Scenario, DamageSeverityScalesTheIncrements) {
+  const std::string sc = std::string(DFMRAC_SOURCE_DIR) + "/studies/scenarios/vi_a_square.toml";
+  const std::string damage = "damage={time_s=1.0, A=[[-3.0]], B=[[2.0]], d0=[0.4]}";
+  const Problem half = load_scenario(sc, {damage, "damage.severity=0.5"});
+  EXPECT_EQ(half.damage.A(0, 0), -2.0);
+  EXPECT_EQ(half.damage.B(0, 0), 1.5);
+  EXPECT_EQ(half.damage.d0(0), 0.2);
+  const Problem full = load_scenario(sc, {damage});
+  EXPECT_EQ(full.damage.A(0, 0), -3.0);
+  const std::vector<std::string> short_run = {"run.duration_s=3.0"};
+  std::vector<std::string> none = short_run, zero = short_run;
+  zero.push_back(damage);
+  zero.push_back("damage.severity=0.0");
+  const SimulationResult a = simulate(load_scenario(sc, none)), b = simulate(load_scenario(sc, zero));
+  ASSERT_EQ(a.x.rows(), b.x.rows());
+  EXPECT_EQ(a.x, b.x);
+  EXPECT_NE(simulate(load_scenario(sc, {damage, "run.duration_s=3.0"})).x, a.x);
+  try {
+    load_scenario(sc, {damage, "damage.severity=11"});
+    ADD_FAILURE() << "severity 11 accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("damage.severity = 11: need 0 <= severity <= 10"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace dfmrac

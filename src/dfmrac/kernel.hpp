@@ -21,7 +21,8 @@
 // coefficient-based lazyProduct, which for the small matrices of a plant avoids the blocked GEMV
 // that a dynamic-size `*` dispatches to (outer products keep `*`: a lazy one allocates a
 // temporary); and for small fixed sizes (n <= 4) the whole step is inlined into one function
-// ([[gnu::flatten]]).
+// ([[gnu::flatten]], in optimised builds only: in a Debug or sanitizer build it makes one
+// function of tens of thousands of instrumented statements, and minutes of compile time).
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
@@ -467,7 +468,10 @@ class Kernel {
   // For small fixed sizes every call of a step (stages, signals, delay lines, RK4) is inlined into
   // one function: 25 % faster on VI.A. Larger and dynamic sizes keep their calls (inlined, the
   // GTM's 9-state step is 10 % slower and the dynamic one 70 %; bench_kernel).
-  [[gnu::flatten]] static bool step_inlined(const Model& md, State& st) { return step_impl(md, st); }
+#if defined(NDEBUG) && !defined(__SANITIZE_ADDRESS__)
+  [[gnu::flatten]]
+#endif
+  static bool step_inlined(const Model& md, State& st) { return step_impl(md, st); }
 
   static bool step_impl(const Model& md, State& st) {
     const double t = static_cast<double>(st.k) * md.h;

@@ -1,6 +1,7 @@
 #include "dfmrac/linalg.hpp"
 
 #include <Eigen/Eigenvalues>
+#include <charconv>
 #include <cmath>
 #include <complex>
 #include <sstream>
@@ -32,6 +33,13 @@ double norm2(const Eigen::MatrixXd& A) {
 }
 
 bool all_finite(const Eigen::MatrixXd& A) { return A.allFinite(); }
+
+std::string format_number(double v) {
+  if (std::isnan(v)) return "nan";
+  char buf[32];
+  const auto res = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, res.ptr);
+}
 
 std::string format_matrix(const Eigen::MatrixXd& M) {
   std::ostringstream os;

@@ -46,5 +46,7 @@ RiccatiSolution solve_care(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, c
 
 /// Formats a matrix on one line, rows separated by ';' (for error messages).
 std::string format_matrix(const Eigen::MatrixXd& M);
+/// The shortest decimal text that reads back as v ("nan", "inf", "-inf" for the others).
+std::string format_number(double v);
 
 }  // namespace dfmrac

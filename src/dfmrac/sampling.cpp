@@ -4,22 +4,18 @@
 #include <gsl/gsl_qrng.h>
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <memory>
 #include <numeric>
 
 #include "dfmrac/error.hpp"
+#include "dfmrac/linalg.hpp"
 
 namespace dfmrac {
 
 namespace {
 
-std::string num(double v) {
-  char buf[32];
-  const auto res = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, res.ptr);
-}
+std::string num(double v) { return format_number(v); }
 
 // splitmix64's finaliser on (seed, stream, index): a counter-based generator, so every draw is a
 // pure function of its position (no state shared between threads).

@@ -137,7 +137,7 @@ PlantEdits read_plant(const toml::table& root, const std::string& base, Problem&
 void read_damage(const TableReader& top, const std::string& base, Problem& p) {
   const toml::table* t = top.table("damage");
   if (!t) return;
-  TableReader r(*t, "damage", {"time_s", "A", "B", "d0"});
+  TableReader r(*t, "damage", {"time_s", "A", "B", "d0", "severity"});
   r.with_base(base);
   r.require("time_s", "the time the damaged model takes over");
   r.require("A", "the damaged n x n matrix");
@@ -147,6 +147,23 @@ void read_damage(const TableReader& top, const std::string& base, Problem& p) {
   p.damage.A = r.matrix("A");
   p.damage.B = r.matrix("B");
   p.damage.d0 = r.vector("d0");
+  // severity s scales the damage's increments: (A, B, d0) + s (damaged - nominal).
+  const double s = r.number("severity", 1.0);
+  if (!(s >= 0.0 && s <= 10.0)) throw InputError("damage.severity = " + format_number(s) + ": need 0 <= severity <= 10 (1: the data's damage)");
+  if (s != 1.0) {
+    if (p.damage.A.rows() != p.A.rows() || p.damage.A.cols() != p.A.cols() || p.damage.B.rows() != p.B.rows() ||
+        p.damage.B.cols() != p.B.cols())
+      throw InputError("damage.A, damage.B: need the plant's sizes (damage.severity scales their difference)");
+    p.damage.A = p.A + s * (p.damage.A - p.A);
+    p.damage.B = p.B + s * (p.damage.B - p.B);
+    const Eigen::Index n = p.A.rows();
+    const Eigen::VectorXd d0 = p.d0.size() ? p.d0 : Eigen::VectorXd::Zero(n);
+    if (p.damage.d0.size() || p.d0.size()) {
+      const Eigen::VectorXd dd = p.damage.d0.size() ? p.damage.d0 : Eigen::VectorXd::Zero(n);
+      if (dd.size() != n || d0.size() != n) throw InputError("damage.d0, plant.d0: need n entries");
+      p.damage.d0 = d0 + s * (dd - d0);
+    }
+  }
 }
 
 void read_allocation(const TableReader& top, const std::string& base, Problem& p) {

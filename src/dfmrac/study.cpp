@@ -55,6 +55,20 @@ bool contains(const std::vector<std::string>& v, const std::string& s) {
   return std::find(v.begin(), v.end(), s) != v.end();
 }
 
+// "max_abs_e_<i>": max_t |e_i(t)| of state i (1-based, after keep_states and the integrators);
+// returns i, or 0 for another name.
+long state_output(const std::string& name) {
+  const std::string prefix = "max_abs_e_";
+  if (name.compare(0, prefix.size(), prefix) != 0 || name.size() == prefix.size() || name.size() > prefix.size() + 4)
+    return 0;
+  long i = 0;
+  for (std::size_t k = prefix.size(); k < name.size(); ++k) {
+    if (name[k] < '0' || name[k] > '9') return 0;
+    i = 10 * i + (name[k] - '0');
+  }
+  return name[prefix.size()] == '0' ? 0 : i;
+}
+
 std::string num(double v) { return detail::study_number(v); }
 
 // A signal table as a one-line TOML inline table, for a --set override.
@@ -78,13 +92,7 @@ std::string sim_key(const std::string& axis) {
 
 }  // namespace
 
-std::string detail::study_number(double v) {
-  if (std::isnan(v)) return "nan";
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  char buf[32];
-  const auto res = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, res.ptr);
-}
+std::string detail::study_number(double v) { return format_number(v); }
 
 void detail::check_axis_name(const std::string& kind, const std::string& key, const std::string& name) {
   if (kind == "simulation") {
@@ -154,9 +162,9 @@ StudySpec parse_study(const std::string& text, const std::string& path) {
     const std::vector<std::string>& allowed_out = sim ? kSimulationOutputs : kBoundsOutputs;
     if (spec.outputs.empty()) spec.outputs = allowed_out;
     for (const auto& o : spec.outputs)
-      if (!contains(allowed_out, o))
+      if (!contains(allowed_out, o) && !(sim && state_output(o) > 0))
         throw InputError("study.outputs contains '" + o + "': unknown output for a " + spec.kind + " study (allowed: " +
-                         join(allowed_out) + ")");
+                         join(allowed_out) + (sim ? ", max_abs_e_<i> for state i" : "") + ")");
     if (const toml::node* n = r.node("weights")) {
       if (!sim) throw InputError("study.weights: only a simulation study takes weight families");
       const toml::array* a = n->as_array();
@@ -257,13 +265,18 @@ StudySpec parse_study(const std::string& text, const std::string& path) {
   if (spec.kind == "simulation") {
     std::vector<std::string> sets = spec.overrides;
     for (const auto& ax : spec.axes) sets.push_back(sim_key(ax.name) + "=" + num(ax.values[0]));
+    long states = -1;
     try {
-      (void)spec.scenario->build(sets);
+      states = spec.scenario->build(sets).A.rows();
     } catch (const InputError& e) {
       const std::string what = e.what();
       if (what.find("unknown key") != std::string::npos || what.find("--set") != std::string::npos)
         throw InputError(path + ": an axis or study.set does not fit the scenario: " + what);
     }
+    for (const auto& o : spec.outputs)
+      if (states >= 0 && state_output(o) > states)
+        throw InputError(path + ": study.outputs contains '" + o + "': the scenario has " + std::to_string(states) +
+                         " states (after keep_states and the integrators)");
   }
   // The base design of a bounds study.
   if (spec.kind == "bounds") {
@@ -396,6 +409,8 @@ std::vector<std::string> simulation_row(const StudySpec& spec, const std::vector
     v["max_e_tail"] = res.metrics.max_e_tail;
     v["max_u"] = res.metrics.max_u;
     v["tv_u"] = res.metrics.tv_u;
+    for (const auto& o : spec.outputs)
+      if (const long i = state_output(o); i > 0 && i <= res.metrics.max_abs_e.size()) v[o] = res.metrics.max_abs_e(i - 1);
     BoundsDesign d;
     std::string why;
     if (theorem1_design(p, d, why)) {

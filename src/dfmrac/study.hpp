@@ -15,7 +15,8 @@
 //             BOBYQA), the piecewise-constant W(t) with |w| <= w* that maximises max_e_tail
 //   [fit]     (simulation only) window_s: fit |e(t)| ~ k e^{-c t} + e_inf to the windowed peaks of
 //             |e| with Ceres and report c as fit_rate
-//   [sampling] method, count, seed, tail_threshold, with [[variable]] name, distribution, ...:
+//   [sampling] method, count, seed, at_most = {output = threshold, ...}, with [[variable]] name,
+//             distribution, ...:
 //             instead of [[axis]], `count` samples of the variables (sampling.hpp); the rows carry
 //             the sample index and values, and OUT.stats.csv, OUT.probabilities.csv summarise them
 //
@@ -26,6 +27,7 @@
 #include <cmath>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "dfmrac/bounds.hpp"
@@ -48,7 +50,7 @@ struct StudySpec {
   std::vector<std::string> overrides;
   std::vector<StudyAxis> axes;       ///< a grid's axes, or a sampled study's variables (one value per sample)
   std::shared_ptr<const SamplingDesign> sampling;  ///< null for a grid
-  double tail_threshold = NAN;       ///< sampling.tail_threshold (NaN: not given)
+  std::vector<std::pair<std::string, double>> at_most;  ///< sampling.at_most: pass/fail thresholds on outputs
   std::vector<std::string> outputs;
   std::vector<int> output_index;     ///< bounds: position of each output in the evaluator's list
   std::vector<std::string> weights;  ///< simulation: TOML inline tables for uncertainty.signal

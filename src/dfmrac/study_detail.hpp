@@ -15,8 +15,8 @@ void check_axis_name(const std::string& kind, const std::string& key, const std:
 /// The shortest decimal that reads back as v; "nan", "inf", "-inf".
 std::string study_number(double v);
 
-/// Reads [sampling] and [[variable]] into spec.sampling and spec.axes (one axis per variable,
-/// holding its sampled values).
+/// Reads [sampling] and [[variable]] into spec.sampling, spec.at_most and spec.axes (one axis per
+/// variable, holding its sampled values). Needs spec.kind and spec.outputs.
 void parse_sampling(const toml::table& root, StudySpec& spec);
 /// The statistics files of a sampled study, `OUT.stats.csv` and `OUT.probabilities.csv`.
 std::string stats_path(const std::string& csv_path);

@@ -4,6 +4,8 @@
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <optional>
+#include <algorithm>
 
 #include "dfmrac/error.hpp"
 #include "dfmrac/sampling.hpp"
@@ -123,7 +125,17 @@ std::vector<Event> events(const StudySpec& spec, const std::vector<std::string>&
       ++ok.trials;
       ok.successes += r[status] == "ok";
     }
-    return {ok};
+    std::vector<Event> out = {ok};
+    for (const auto& [name, threshold] : spec.at_most) {
+      Event below{name + "<=" + study_number(threshold),
+                  "status ok with " + name + " at most " + study_number(threshold) + " (sampling.at_most); trials: every sample"};
+      for (const auto& r : rows) {
+        ++below.trials;
+        below.successes += r[status] == "ok" && cell_value(r[col[name]]) <= threshold;
+      }
+      out.push_back(below);
+    }
+    return out;
   }
   auto is_run = [&](const std::vector<std::string>& r) { return r[status] == "completed" || r[status] == "diverged"; };
   Event evaluated{"evaluated", "the sample gave a valid scenario and was simulated (else its status names the problem)"};
@@ -137,15 +149,26 @@ std::vector<Event> events(const StudySpec& spec, const std::vector<std::string>&
   }
   std::vector<Event> out = {evaluated, completed};
   const bool tail = col.count("max_e_tail") > 0;
-  if (tail && !std::isnan(spec.tail_threshold)) {
-    Event below{"max_e_tail<=" + study_number(spec.tail_threshold),
-                "completed with max|e| over the tail at most sampling.tail_threshold; trials: the simulated samples"};
+  for (const auto& [name, threshold] : spec.at_most) {
+    Event below{name + "<=" + study_number(threshold),
+                "completed with " + name + " at most " + study_number(threshold) + " (sampling.at_most); trials: the simulated samples"};
     for (const auto& r : rows) {
       if (!is_run(r)) continue;
       ++below.trials;
-      below.successes += r[status] == "completed" && cell_value(r[col["max_e_tail"]]) <= spec.tail_threshold;
+      below.successes += r[status] == "completed" && cell_value(r[col[name]]) <= threshold;
     }
     out.push_back(below);
+  }
+  if (spec.at_most.size() > 1) {
+    Event all{"all_at_most", "completed with every output of sampling.at_most at most its threshold; trials: the simulated samples"};
+    for (const auto& r : rows) {
+      if (!is_run(r)) continue;
+      ++all.trials;
+      bool pass = r[status] == "completed";
+      for (const auto& [name, threshold] : spec.at_most) pass = pass && cell_value(r[col[name]]) <= threshold;
+      all.successes += pass;
+    }
+    out.push_back(all);
   }
   if (tail && col.count("rigorous_e_bound")) {
     Event within{"within_rigorous_bound",
@@ -174,7 +197,7 @@ void parse_sampling(const toml::table& root, StudySpec& spec) {
   }
   if (root.get("axis")) throw InputError("give either [[axis]] (a grid) or [sampling] with [[variable]], not both");
   if (!s->is_table()) throw InputError("sampling: need a table");
-  TableReader r(*s->as_table(), "sampling", {"method", "count", "seed", "tail_threshold"});
+  TableReader r(*s->as_table(), "sampling", {"method", "count", "seed", "at_most"});
   r.require("method", "monte_carlo, latin_hypercube or sobol");
   r.require("count", "the number of samples");
   auto design = std::make_shared<SamplingDesign>();
@@ -183,11 +206,15 @@ void parse_sampling(const toml::table& root, StudySpec& spec) {
   if (design->method == SamplingDesign::Method::kSobol && r.has("seed"))
     throw InputError("sampling.seed: the Sobol sequence here is unscrambled and takes no seed; remove the key");
   design->seed = static_cast<std::uint64_t>(r.integer_in("seed", 1, 0, std::numeric_limits<long>::max()));
-  if (r.has("tail_threshold")) {
-    if (!sim) throw InputError("sampling.tail_threshold: only a simulation study has a tail error");
-    spec.tail_threshold = r.number("tail_threshold", 0.0);
-    if (!(spec.tail_threshold >= 0.0) || !std::isfinite(spec.tail_threshold))
-      throw InputError("sampling.tail_threshold = " + study_number(spec.tail_threshold) + ": need a finite number >= 0");
+  if (const toml::table* t = r.table("at_most")) {
+    for (const auto& [k, node] : *t) {
+      const std::string name(k.str()), key = "sampling.at_most." + name;
+      if (std::find(spec.outputs.begin(), spec.outputs.end(), name) == spec.outputs.end())
+        throw InputError(key + ": '" + name + "' is not an output of this study (study.outputs)");
+      const std::optional<double> v = node.value<double>();
+      if (!v || !std::isfinite(*v)) throw InputError(key + ": need a finite number (the largest passing value)");
+      spec.at_most.emplace_back(name, *v);
+    }
   }
   if (!vars || !vars->is_array() || vars->as_array()->empty())
     throw InputError("missing [[variable]]: a sampling study needs at least one variable");
