@@ -185,6 +185,59 @@ name = "gamma2"
 values = [100.0]
 [worst_case]
 evaluations = 4294967306')" --out "$(o).csv"
+# Sampled studies: the method, the count, a distribution's parameters, a variable key the scenario
+# does not have, a threshold on an output the study does not write.
+expect 2 "sampling.method = \"lhs\": unknown method" "$(o).csv" -- study "$(simstudy '[sampling]
+method = "lhs"
+count = 10
+[[variable]]
+name = "gamma2"
+distribution = "uniform"
+low = 1.0
+high = 2.0')" --out "$(o).csv"
+expect 2 "sampling.count = 10000001" "$(o).csv" -- study "$(simstudy '[sampling]
+method = "monte_carlo"
+count = 10000001
+[[variable]]
+name = "gamma2"
+distribution = "uniform"
+low = 1.0
+high = 2.0')" --out "$(o).csv"
+expect 2 "variable[0].sd = -1: need sd > 0" "$(o).csv" -- study "$(simstudy '[sampling]
+method = "sobol"
+count = 4
+[[variable]]
+name = "gamma2"
+distribution = "normal"
+mean = 100.0
+sd = -1.0')" --out "$(o).csv"
+expect 2 "unknown key 'variable[0].low' (allowed here: name, distribution, mean, sd)" "$(o).csv" -- study "$(simstudy '[sampling]
+method = "sobol"
+count = 4
+[[variable]]
+name = "gamma2"
+distribution = "normal"
+mean = 100.0
+sd = 1.0
+low = 0.0')" --out "$(o).csv"
+expect 2 "unknown key 'plant.Lp'" "$(o).csv" -- study "$(simstudy '[sampling]
+method = "latin_hypercube"
+count = 4
+[[variable]]
+name = "plant.Lp"
+distribution = "uniform"
+low = -2.0
+high = -1.0')" --out "$(o).csv"
+expect 2 "sampling.at_most.rms_e: 'rms_e' is not an output" "$(o).csv" -- study "$(simstudy 'outputs = ["max_e_tail"]
+[sampling]
+method = "latin_hypercube"
+count = 4
+at_most = { rms_e = 0.1 }
+[[variable]]
+name = "gamma2"
+distribution = "uniform"
+low = 100.0
+high = 200.0')" --out "$(o).csv"
 printf '[tune]\nevaluations = 3\n[[variable]]\nkey = "law.dfmrac.gamma2"\nlower = 100.0\nupper = 300.0\n[[scenario]]\nfile = "%s"\nweight = inf\n' "$sc" >"$work/tune_inf.toml"
 expect 2 "scenario[0].weight = inf" "$(o)" -- tune "$work/tune_inf.toml" --out "$(o)"
 printf '[batch]\nstates = [5]\n[[run]]\nname = "a"\nscenario = "%s"\n' "$sc" >"$work/batch_states.toml"

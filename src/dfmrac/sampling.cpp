@@ -2,6 +2,7 @@
 
 #include <gsl/gsl_cdf.h>
 #include <gsl/gsl_qrng.h>
+#include <gsl/gsl_version.h>
 
 #include <algorithm>
 #include <cmath>
@@ -84,6 +85,8 @@ double standard_normal_mass(double a, double b) {
 }
 
 }  // namespace
+
+std::string sampling_library_version() { return std::string("GSL ") + gsl_version; }
 
 double Distribution::quantile(double u) const {
   switch (kind) {

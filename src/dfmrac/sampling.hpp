@@ -35,6 +35,9 @@ struct Distribution {
   static const char* kind_name(Kind k);
 };
 
+/// The GSL release the designs and quantiles come from (part of a sampled study's fingerprint).
+std::string sampling_library_version();
+
 struct SampledVariable {
   std::string name;  ///< a scenario key or a bounds axis, as an axis of a grid study
   Distribution distribution;

@@ -509,6 +509,7 @@ Fingerprint study_fingerprint(const StudySpec& spec) {
   f.add_toml("the study file", spec.text, spec.path);
   f.add_toml("the scenario (study.scenario)", spec.scenario_text, spec.scenario_path, spec.overrides, true);
   f.add_program();
+  if (spec.sampling) f.add("the sampling library", sampling_library_version());
   return f;
 }
 
