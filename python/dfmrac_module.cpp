@@ -2,6 +2,13 @@
 //
 //   dfmrac.simulate(scenario, set=None) -> Result
 //   dfmrac.bounds(scenario, set=None)   -> dict (the Theorem 1 bound of summary.json's "bounds")
+//   dfmrac.study(file, out, threads=0, resume=False) -> dict of pandas DataFrames (rows, stats, ...)
+//   dfmrac.tune(file, out, threads=0, resume=False)  -> dict (best and start points, history)
+//   dfmrac.margin(file, out, threads=0)              -> pandas DataFrame (margins.csv)
+//
+// study, tune and margin are the program's commands: they write the same files, byte for byte, and
+// run without the GIL; Ctrl-C stops a study or a tuning run as the program's does (the stream is
+// kept and resume=True continues it) and raises KeyboardInterrupt.
 //
 // `scenario` is a path to a TOML file, TOML text (a string with a newline or an "="), or a dict
 // with the same tables; `set` is a dict {key: value} (or a list of "key=value" strings) applied
@@ -14,7 +21,11 @@
 #include <pybind11/stl.h>
 
 #include <Eigen/Eigenvalues>
+#include <atomic>
+#include <chrono>
 #include <cstdint>
+#include <exception>
+#include <thread>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -23,9 +34,13 @@
 
 #include "dfmrac/analysis.hpp"
 #include "dfmrac/error.hpp"
+#include "dfmrac/interrupt.hpp"
 #include "dfmrac/io.hpp"
+#include "dfmrac/margin.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
+#include "dfmrac/study.hpp"
+#include "dfmrac/tune.hpp"
 #include "dfmrac/version.hpp"
 
 namespace py = pybind11;
@@ -170,12 +185,113 @@ py::dict run(const py::object& scenario, const py::object& set) {
   return out;
 }
 
+// Runs `work` on a worker thread without the GIL while this thread polls Python's signals every
+// 50 ms: a Ctrl-C asks the work to stop (dfmrac::request_interrupt), waits for it, and raises
+// KeyboardInterrupt; an exception of the work is rethrown here (InputError -> ValueError, ...).
+template <class F>
+void run_interruptible(F&& work) {
+  dfmrac::clear_interrupt();
+  std::exception_ptr error;
+  std::atomic<bool> done{false};
+  bool keyboard = false;
+  {
+    py::gil_scoped_release release;
+    std::thread worker([&] {
+      try {
+        work();
+      } catch (...) {
+        error = std::current_exception();
+      }
+      done = true;
+    });
+    while (!done) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      if (keyboard) continue;
+      py::gil_scoped_acquire acquire;
+      if (PyErr_CheckSignals() != 0) {  // KeyboardInterrupt is now pending on this thread
+        keyboard = true;
+        dfmrac::request_interrupt();
+      }
+    }
+    worker.join();
+  }
+  dfmrac::clear_interrupt();
+  if (keyboard) throw py::error_already_set();
+  if (error) std::rethrow_exception(error);
+}
+
+py::object read_csv(const std::string& path) { return py::module_::import("pandas").attr("read_csv")(path); }
+
+void need_pandas() {
+  try {
+    py::module_::import("pandas");
+  } catch (const py::error_already_set&) {
+    throw py::import_error("dfmrac.study, tune and margin return pandas DataFrames: install pandas (Debian: python3-pandas)");
+  }
+}
+
+py::dict study(const std::string& file, const std::string& out, int threads, bool resume) {
+  need_pandas();
+  const dfmrac::StudySpec spec = dfmrac::load_study(file);
+  dfmrac::StudyRunOptions o;
+  o.threads = threads;
+  o.resume = resume;
+  o.progress = false;
+  long evaluated = 0;
+  run_interruptible([&] { evaluated = dfmrac::run_study(spec, out, o); });
+  py::dict r;
+  r["rows"] = read_csv(out);
+  if (spec.sampling) {
+    const std::string stem = out.size() > 4 && out.compare(out.size() - 4, 4, ".csv") == 0 ? out.substr(0, out.size() - 4) : out;
+    r["stats"] = read_csv(stem + ".stats.csv");
+    r["probabilities"] = read_csv(stem + ".probabilities.csv");
+  }
+  r["points"] = spec.points();
+  r["evaluated"] = evaluated;
+  return r;
+}
+
+py::dict tune(const std::string& file, const std::string& out, int threads, bool resume) {
+  need_pandas();
+  const dfmrac::TuneSpec spec = dfmrac::load_tune(file);
+  dfmrac::TuneRunOptions o;
+  o.threads = threads;
+  o.resume = resume;
+  o.progress = false;
+  dfmrac::TuneResult res;
+  run_interruptible([&] { res = dfmrac::run_tune(spec, out, o); });
+  py::dict best, start;
+  for (std::size_t i = 0; i < spec.variables.size(); ++i) {
+    best[py::str(spec.variables[i].key)] = res.best_x[i];
+    start[py::str(spec.variables[i].key)] = res.start_x[i];
+  }
+  py::dict r;
+  r["best"] = best;
+  r["start"] = start;
+  r["best_cost"] = res.best.cost;
+  r["start_cost"] = res.start.cost;
+  r["evaluations"] = res.evaluations;
+  r["stop_reason"] = res.stop_reason;
+  r["history"] = read_csv(out + "/history.csv");
+  r["best_toml"] = out + "/best.toml";
+  r["report"] = out + "/report.md";
+  return r;
+}
+
+py::object margin(const std::string& file, const std::string& out, int threads) {
+  need_pandas();
+  const dfmrac::MarginStudy ms = dfmrac::load_margin_study(file);
+  run_interruptible([&] { dfmrac::run_margin_study(ms, out, threads); });
+  return read_csv(out + "/margins.csv");
+}
+
 }  // namespace
 
 PYBIND11_MODULE(dfmrac, m) {
   m.doc() = "Derivative-free model reference adaptive control (Yucelen & Calise 2011): scenarios, simulation, bounds";
   py::register_exception<InputError>(m, "InputError", PyExc_ValueError);
   py::register_exception<dfmrac::IoError>(m, "IoError", PyExc_OSError);
+  py::register_exception<dfmrac::Interrupted>(m, "Interrupted", PyExc_KeyboardInterrupt);
   m.attr("__version__") = dfmrac::kVersion;
   m.def("simulate", &run, py::arg("scenario"), py::arg("set") = py::none(),
         "Runs a scenario (path, TOML text or dict) with optional overrides; returns a dict with the\n"
@@ -206,4 +322,14 @@ PYBIND11_MODULE(dfmrac, m) {
       py::arg("scenario"), py::arg("set") = py::none(),
       "The Theorem 1 bound of a scenario where the theorem covers it (else applicable = False and the\n"
       "reason); the same numbers as summary.json's \"bounds\".");
+  m.def("study", &study, py::arg("file"), py::arg("out"), py::arg("threads") = 0, py::arg("resume") = false,
+        "Runs a study file (grid or sampled) as `dfmrac study FILE --out OUT` does, writing the same files;\n"
+        "returns {rows, points, evaluated} and, for a sampled study, stats and probabilities (pandas\n"
+        "DataFrames of OUT, OUT.stats.csv, OUT.probabilities.csv). Empty cells are NaN.");
+  m.def("tune", &tune, py::arg("file"), py::arg("out"), py::arg("threads") = 0, py::arg("resume") = false,
+        "Runs a tuning file as `dfmrac tune FILE --out OUT` does; returns the best and start points\n"
+        "({key: value}), their costs, the evaluation count, the stop reason, the history (DataFrame)\n"
+        "and the paths of best.toml and report.md.");
+  m.def("margin", &margin, py::arg("file"), py::arg("out"), py::arg("threads") = 0,
+        "Runs a margin study as `dfmrac margin FILE --out OUT` does; returns margins.csv as a DataFrame.");
 }

@@ -112,3 +112,104 @@ def test_bad_input_is_a_value_error_naming_the_key(scenario, sets, words):
     assert "\n" not in text
     for w in words:
         assert w in text, (w, text)
+
+
+# ---- study, tune, margin: the program's commands, the same bytes ----
+
+STUDY_SIM = os.path.join(ROOT, "tests", "data", "study_sim.toml")
+STUDY_LONG = os.path.join(ROOT, "tests", "data", "study_long.toml")
+
+
+def program(*args):
+    subprocess.run([PROGRAM, *args], check=True, capture_output=True)
+
+
+def read(path):
+    with open(path, "rb") as fh:
+        return fh.read()
+
+
+def test_study_writes_the_programs_bytes_and_returns_its_rows(tmp_path):
+    program("study", STUDY_SIM, "--out", str(tmp_path / "cli.csv"))
+    got = dfmrac.study(STUDY_SIM, str(tmp_path / "py.csv"), threads=2)
+    assert read(tmp_path / "py.csv") == read(tmp_path / "cli.csv")
+    rows = got["rows"]
+    assert got["points"] == got["evaluated"] == 6 == len(rows)
+    assert list(rows["gamma2"]) == [50.0, 50.0, 200.0, 200.0, 800.0, 800.0]
+    assert (rows["max_e_tail"] < rows["rigorous_e_bound"]).all()  # Theorem 1 covers these runs
+    assert "stats" not in got  # a grid has no sample statistics
+
+
+def test_a_sampled_study_returns_its_statistics(tmp_path):
+    study = tmp_path / "s.toml"
+    study.write_text(
+        '[study]\nkind = "simulation"\nscenario = "%s"\nset = ["run.duration_s=4.0"]\n'
+        'outputs = ["max_e_tail", "rigorous_e_bound"]\n'
+        '[sampling]\nmethod = "latin_hypercube"\ncount = 12\nseed = 4\nat_most = { max_e_tail = 0.05 }\n'
+        '[[variable]]\nname = "gamma2"\ndistribution = "uniform"\nlow = 50.0\nhigh = 500.0\n' % VIA)
+    got = dfmrac.study(str(study), str(tmp_path / "s.csv"))
+    rows, stats, prob = got["rows"], got["stats"], got["probabilities"]
+    assert len(rows) == 12
+    # Latin hypercube: one sample in each twelfth of [50, 500].
+    assert sorted(int((g - 50.0) / 450.0 * 12) for g in rows["gamma2"]) == list(range(12))
+    tail = stats.set_index("quantity").loc["max_e_tail"]
+    assert tail["mean"] == pytest.approx(rows["max_e_tail"].mean(), rel=1e-12)
+    assert tail["q50"] == pytest.approx(float(np.quantile(rows["max_e_tail"], 0.5)), rel=1e-12)
+    within = prob.set_index("event").loc["within_rigorous_bound"]
+    assert within["trials"] == within["successes"] == 12
+
+
+def test_a_ctrl_c_keeps_the_stream_and_resume_gives_the_uninterrupted_bytes(tmp_path):
+    import signal
+    import threading
+    import time
+
+    program("study", STUDY_LONG, "--out", str(tmp_path / "cli.csv"))
+    out = str(tmp_path / "py.csv")
+    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    start = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        dfmrac.study(STUDY_LONG, out, threads=1)
+    timer.join()
+    assert time.monotonic() - start < 30
+    assert os.path.exists(out + ".partial") and not os.path.exists(out)
+    got = dfmrac.study(STUDY_LONG, out, resume=True)
+    assert 0 < got["evaluated"] < got["points"]  # it continued, not restarted
+    assert read(out) == read(tmp_path / "cli.csv")
+
+
+def test_tune_writes_the_programs_history_and_returns_the_best_point(tmp_path):
+    spec = tmp_path / "t.toml"
+    spec.write_text(
+        '[tune]\nalgorithm = "LN_BOBYQA"\nevaluations = 12\n'
+        '[[variable]]\nkey = "law.dfmrac.gamma2"\nlower = 20.0\nupper = 2000.0\nscale = "log"\nstart = 200.0\n'
+        '[[scenario]]\nfile = "%s"\n' % VIA)
+    program("tune", str(spec), "--out", str(tmp_path / "cli"))
+    got = dfmrac.tune(str(spec), str(tmp_path / "py"))
+    assert read(tmp_path / "py" / "history.csv") == read(tmp_path / "cli" / "history.csv")
+    assert read(tmp_path / "py" / "best.toml") == read(tmp_path / "cli" / "best.toml")
+    assert got["start"] == {"law.dfmrac.gamma2": pytest.approx(200.0, rel=1e-12)}
+    assert got["best_cost"] <= got["start_cost"]
+    assert got["best_cost"] == pytest.approx(got["history"]["cost"].min(), rel=1e-12)
+    assert got["evaluations"] == len(got["history"])
+
+
+def test_margin_writes_the_programs_table(tmp_path):
+    spec = tmp_path / "m.toml"
+    spec.write_text(
+        '[margin]\nmax_delay_s = 0.2\ntolerance = 0.2\nchannels = [1]\n'
+        '[[run]]\nname = "a"\nscenario = "%s"\n'
+        '[[run]]\nname = "b"\nscenario = "%s"\nset = ["law.dfmrac.gamma2=800"]\n' % (VIA, VIA))
+    program("margin", str(spec), "--out", str(tmp_path / "cli"))
+    table = dfmrac.margin(str(spec), str(tmp_path / "py"))
+    assert read(tmp_path / "py" / "margins.csv") == read(tmp_path / "cli" / "margins.csv")
+    assert len(table) == 2 and (table.iloc[:, -1].notna()).all()
+
+
+def test_bad_files_raise_value_error_with_the_programs_message(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[study]\nkind = "simulation"\nscenario = "%s"\n[sampling]\nmethod = "lhs"\ncount = 3\n' % VIA)
+    with pytest.raises(ValueError, match='sampling.method = "lhs": unknown method'):
+        dfmrac.study(str(bad), str(tmp_path / "x.csv"))
+    assert not os.path.exists(tmp_path / "x.csv")

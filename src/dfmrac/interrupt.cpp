@@ -46,6 +46,8 @@ void install_interrupt_handlers() {
 }
 
 bool interrupted() { return g_interrupted.load(); }
+void request_interrupt() { g_interrupted.store(true); }
+void clear_interrupt() { g_interrupted.store(false); }
 
 CooperativeStop::CooperativeStop() { ++g_cooperative; }
 CooperativeStop::~CooperativeStop() { --g_cooperative; }

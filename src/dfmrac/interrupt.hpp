@@ -10,8 +10,15 @@ namespace dfmrac {
 /// Installs the SIGINT / SIGTERM handlers (once, from main).
 void install_interrupt_handlers();
 
-/// True once a SIGINT or SIGTERM has arrived (since the handlers were installed).
+/// True once a SIGINT or SIGTERM has arrived (since the handlers were installed), or once
+/// request_interrupt() was called.
 bool interrupted();
+
+/// For an embedding program with signal handling of its own (the Python module): ask the running
+/// study, tuning or margin study to stop as if Ctrl-C had arrived inside a CooperativeStop, and
+/// clear that request before the next run.
+void request_interrupt();
+void clear_interrupt();
 
 /// While one of these lives, the first signal only sets interrupted(): the code polls it and stops
 /// cleanly. A second signal, or one outside such a scope, removes the registered temporaries and
