@@ -11,5 +11,7 @@ cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-O1 -
 cmake --build build-asan -j"$(nproc)"
 cd build-asan
 export ASAN_OPTIONS=halt_on_error=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
+# The command-line scripts shrink their workloads in this 20 to 60 times slower build (same checks).
+export DFMRAC_SLOW_BUILD=1
 # 1800 s per test: trust_outputs took over 900 s here once, with the machine shared with a build.
 ctest --output-on-failure -j"$(nproc)" --timeout 1800

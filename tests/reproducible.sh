@@ -13,11 +13,18 @@ same() {  # DIR_A DIR_B FILE...: each file identical in both
   done
 }
 noise=$src/studies/scenarios/vi_a_noise.toml
+# Under the sanitizers (DFMRAC_SLOW_BUILD=1) the GTM tuning runs 10 evaluations of 10 s, not 40 of 30 s.
+tune_file=$src/tests/data/tune_long.toml
+if [ "${DFMRAC_SLOW_BUILD:-0}" = 1 ]; then
+  sed -e "s|^file = \"../../|file = \"$src/|" -e 's/^evaluations = 40$/evaluations = 10/' \
+      -e '/^file = /a set = ["run.duration_s=10.0"]' "$tune_file" >"$work/tune_quick.toml"
+  tune_file=$work/tune_quick.toml
+fi
 for k in 1 2; do
   "$bin" simulate "$noise" --set run.duration_s=5.0 --out "$work/sim$k" >/dev/null || fail=1
   "$bin" batch "$src/tests/data/batch_small.toml" --threads "$k" --out "$work/batch$k" >/dev/null || fail=1
   "$bin" study "$src/tests/data/study_sim.toml" --threads "$k" --out "$work/study$k/s.csv" --no-progress >/dev/null || fail=1
-  "$bin" tune "$src/tests/data/tune_long.toml" --threads "$k" --out "$work/tune$k" --no-progress >/dev/null || fail=1
+  "$bin" tune "$tune_file" --threads "$k" --out "$work/tune$k" --no-progress >/dev/null || fail=1
 done
 same "$work/sim1" "$work/sim2" trajectory.csv summary.json
 same "$work/batch1" "$work/batch2" metrics.csv metrics.md noise_dfmrac/trajectory.csv noise_mrac/summary.json chirp_dfmrac/summary.json

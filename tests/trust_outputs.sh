@@ -76,9 +76,16 @@ check "metrics.csv is RFC 4180 with a hostile caption" $?
 # 4. Ctrl-C: exit 130, the stream stays and resumes to the bytes of an uninterrupted run.
 cp "$src/studies/tradeoff/sim_vs_bounds.toml" s.toml
 sed -i "s|^scenario = \"|scenario = \"$src/studies/tradeoff/|" s.toml
+# Under the sanitizers (DFMRAC_SLOW_BUILD=1, 20 to 60 times slower) a smaller worst-case search and
+# half the designs. The interrupt lands at half the time the uninterrupted run took.
+if [ "${DFMRAC_SLOW_BUILD:-0}" = 1 ]; then
+  sed -i -e 's/^evaluations = 150$/evaluations = 12/' -e 's/^values = \[20.0, 50.0, 100.0, 200.0, 500.0, 1000.0\]$/values = [20.0, 200.0, 1000.0]/' s.toml
+fi
+t0=$(date +%s.%N)
 "$bin" study s.toml --out full.csv --no-progress >/dev/null 2>&1
+half=$(awk -v a="$t0" -v b="$(date +%s.%N)" 'BEGIN { d = (b - a) / 2; if (d < 0.2) d = 0.2; printf "%.3f", d }')
 "$bin" study s.toml --out part.csv --no-progress >/dev/null 2>"$work/int.err" & pid=$!
-sleep 1.5; kill -INT $pid; wait $pid; code=$?
+sleep "$half"; kill -INT $pid; wait $pid; code=$?
 check "interrupted study exits 130 with one line" $([ $code = 130 ] && [ "$(wc -l <"$work/int.err")" = 1 ] && [ -f part.csv.partial ]; echo $?)
 "$bin" study s.toml --out part.csv --resume --no-progress >/dev/null 2>&1
 check "resumed study equals the uninterrupted one" $(cmp -s full.csv part.csv; echo $?)
