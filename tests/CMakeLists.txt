@@ -59,4 +59,13 @@ if(DFMRAC_PYTHON)
   add_test(NAME python_module COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests)
   set_tests_properties(python_module PROPERTIES ENVIRONMENT
     "PYTHONPATH=${PROJECT_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1;DFMRAC_PROGRAM=$<TARGET_FILE:dfmrac>")
+  # The examples and the user guide notebook (matplotlib, pandas, jupyter-nbconvert with ipykernel).
+  find_program(DFMRAC_NBCONVERT jupyter-nbconvert)
+  if(DFMRAC_NBCONVERT)
+    add_test(NAME python_examples COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/examples.sh ${Python_EXECUTABLE}
+             ${PROJECT_SOURCE_DIR} ${DFMRAC_NBCONVERT})
+    set_tests_properties(python_examples PROPERTIES ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python")
+  else()
+    message(STATUS "jupyter-nbconvert not found: the python_examples test is not built (scripts/deps.sh installs it)")
+  endif()
 endif()
