@@ -66,6 +66,7 @@ add_library(dfmrac_lib
   src/dfmrac/tune.cpp src/dfmrac/tune_spec.cpp src/dfmrac/tune_evaluate.cpp src/dfmrac/tune_history.cpp
   src/dfmrac/tune_search.cpp src/dfmrac/tune_refine.cpp src/dfmrac/tune_report.cpp
   src/dfmrac/fingerprint.cpp
+  src/dfmrac/check.cpp
   src/dfmrac/interrupt.cpp
 )
 target_include_directories(dfmrac_lib PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
@@ -81,7 +82,7 @@ target_link_libraries(dfmrac PRIVATE dfmrac_lib CLI11::CLI11 nlohmann_json::nloh
 # The installed package: the library, its public headers under include/dfmrac/, the program, and
 # dfmracConfig.cmake with the exported target dfmrac::dfmrac. The internal headers (the kernel,
 # recorder, delay line, integrator, law rows, TOML reader, tuning internals) are not installed.
-set(DFMRAC_PUBLIC_HEADERS analysis basis batch bounds error fingerprint fit interrupt io linalg margin
+set(DFMRAC_PUBLIC_HEADERS analysis basis batch bounds check error fingerprint fit interrupt io linalg margin
     problem sampling scenario signals simulator statistics study tune)
 list(TRANSFORM DFMRAC_PUBLIC_HEADERS PREPEND src/dfmrac/)
 list(TRANSFORM DFMRAC_PUBLIC_HEADERS APPEND .hpp)

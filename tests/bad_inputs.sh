@@ -185,6 +185,9 @@ name = "gamma2"
 values = [100.0]
 [worst_case]
 evaluations = 4294967306')" --out "$(o).csv"
+# check: the command's own errors, before anything runs.
+expect 2 "law.dfmrac.tau_s = 0.0105" "" -- check "$sc" --set law.dfmrac.tau_s=0.0105
+expect 2 "a study file takes no overrides" "" -- check "$src/studies/tradeoff/psi_vs_alpha.toml" --set law.dfmrac.gamma2=1
 # Sampled studies: the method, the count, a distribution's parameters, a variable key the scenario
 # does not have, a threshold on an output the study does not write.
 expect 2 "sampling.method = \"lhs\": unknown method" "$(o).csv" -- study "$(simstudy '[sampling]

@@ -20,6 +20,7 @@
 #include "dfmrac/io.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
+#include "dfmrac/check.hpp"
 #include "dfmrac/study.hpp"
 #include "dfmrac/tune.hpp"
 #include "dfmrac/version.hpp"
@@ -253,6 +254,11 @@ int main(int argc, char** argv) {
   tun->add_flag("--resume", topt.resume, "Replay OUT/history.csv(.partial) and continue");
   tun->add_flag("--no-progress", no_progress, "Do not print progress on stderr");
 
+  std::string check_path;
+  CLI::App* chk = app.add_subcommand("check", "Validate a scenario, study, tuning, batch or margin file without running it");
+  chk->add_option("file", check_path, "Any input file (TOML); its kind is found from its tables")->required();
+  chk->add_option("--set", sets, "Override a scenario key (a scenario, or every run of a batch; repeatable)");
+
   BoundsArgs bargs;
   CLI::App* bnd = app.add_subcommand("bounds", "Theorem 1 / Corollary 1-2 bounds of a DF-MRAC scenario, and the tightest ones");
   bnd->add_option("scenario", scenario, "Scenario file (TOML)")->required();
@@ -298,6 +304,11 @@ int main(int argc, char** argv) {
   bargs.given_r_star = opt_r_star->count() > 0;
   try {
     if (*sim) return cmd_simulate(scenario, sets, out);
+    if (*chk) {
+      const dfmrac::CheckReport r = dfmrac::check_file(check_path, sets);
+      std::printf("%s: a valid %s file: %s\n", check_path.c_str(), r.kind.c_str(), r.summary.c_str());
+      return 0;
+    }
     if (*bnd) return cmd_bounds(scenario, sets, bargs);
     if (*tun) {
       const dfmrac::TuneSpec ts = dfmrac::load_tune(tune_file);
