@@ -3,7 +3,7 @@
 //   dfmrac.simulate(scenario, set=None) -> Result
 //   dfmrac.bounds(scenario, set=None)   -> dict (the Theorem 1 bound of summary.json's "bounds")
 //   dfmrac.study(file, out, threads=0, resume=False) -> dict of pandas DataFrames (rows, stats, ...)
-//   dfmrac.tune(file, out, threads=0, resume=False)  -> dict (best and start points, history)
+//   dfmrac.tune(file, out, set=None, threads=0, resume=False) -> dict (best and start points, history)
 //   dfmrac.margin(file, out, threads=0)              -> pandas DataFrame (margins.csv)
 //
 // study, tune and margin are the program's commands: they write the same files, byte for byte, and
@@ -251,9 +251,9 @@ py::dict study(const std::string& file, const std::string& out, int threads, boo
   return r;
 }
 
-py::dict tune(const std::string& file, const std::string& out, int threads, bool resume) {
+py::dict tune(const std::string& file, const std::string& out, const py::object& set, int threads, bool resume) {
   need_pandas();
-  const dfmrac::TuneSpec spec = dfmrac::load_tune(file);
+  const dfmrac::TuneSpec spec = dfmrac::load_tune(file, overrides(set));
   dfmrac::TuneRunOptions o;
   o.threads = threads;
   o.resume = resume;
@@ -326,8 +326,10 @@ PYBIND11_MODULE(dfmrac, m) {
         "Runs a study file (grid or sampled) as `dfmrac study FILE --out OUT` does, writing the same files;\n"
         "returns {rows, points, evaluated} and, for a sampled study, stats and probabilities (pandas\n"
         "DataFrames of OUT, OUT.stats.csv, OUT.probabilities.csv). Empty cells are NaN.");
-  m.def("tune", &tune, py::arg("file"), py::arg("out"), py::arg("threads") = 0, py::arg("resume") = false,
-        "Runs a tuning file as `dfmrac tune FILE --out OUT` does; returns the best and start points\n"
+  m.def("tune", &tune, py::arg("file"), py::arg("out"), py::arg("set") = py::none(), py::arg("threads") = 0,
+        py::arg("resume") = false,
+        "Runs a tuning file as `dfmrac tune FILE --out OUT [--set ...]` does (set: overrides of the\n"
+        "tuning file's own keys, e.g. {\"tune.evaluations\": 300}); returns the best and start points\n"
         "({key: value}), their costs, the evaluation count, the stop reason, the history (DataFrame)\n"
         "and the paths of best.toml and report.md.");
   m.def("margin", &margin, py::arg("file"), py::arg("out"), py::arg("threads") = 0,

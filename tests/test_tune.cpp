@@ -304,3 +304,47 @@ TEST(Tune, ADefaultStartIsRoundedToWholeSteps) {
 
 }  // namespace
 }  // namespace dfmrac
+
+namespace dfmrac {
+namespace {
+
+// --set on a tuning file changes its own keys before it is read (the command's --set); a scenario
+// path stays relative to the file.
+TEST(Tune, OverridesChangeTheTuningFilesOwnKeys) {
+  const fs::path d = workdir("set");
+  const fs::path f = d / "t.toml";
+  fs::copy_file(kScenario, d / "sc.toml");
+  std::ofstream(f) << "[tune]\nalgorithm = \"LN_BOBYQA\"\nevaluations = 5\n"
+                      "[[variable]]\nkey = \"law.dfmrac.gamma2\"\nlower = 10.0\nupper = 1000.0\n"
+                      "[[scenario]]\nfile = \"sc.toml\"\n";
+  const TuneSpec t = load_tune(f.string(), {"tune.algorithm=\"LN_SBPLX\"", "tune.evaluations=17", "variable[0].upper=500.0"});
+  EXPECT_EQ(t.algorithm, "LN_SBPLX");
+  EXPECT_EQ(t.evaluations, 17);
+  EXPECT_EQ(t.variables[0].upper, 500.0);
+  EXPECT_EQ(fs::path(t.scenarios[0].path), d / "sc.toml");
+  try {
+    load_tune(f.string(), {"tune.evaluatons=3"});
+    ADD_FAILURE() << "a misspelt key was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("evaluatons"), std::string::npos) << e.what();
+  }
+  fs::remove_all(d);
+}
+
+// A best value on a variable's bound is flagged in the report and in best.toml: the known minimum
+// K1 = -1 (known_minimum) lies outside K1 in [-3, -1.5], so the search ends on the upper bound.
+TEST(Tune, ABestValueOnABoundIsFlagged) {
+  const fs::path d = workdir("bound");
+  const fs::path f = write_file(d, known_minimum("LN_BOBYQA", 60));
+  const TuneResult r = run_tune(load_tune(f.string(), {"variable[0].upper=-1.5", "variable[0].start=-2.5"}), (d / "out").string(), quiet());
+  ASSERT_EQ(r.best_x[0], -1.5);
+  const std::string note = "At a bound: nominal.K1 = -1.5 (upper)";
+  EXPECT_NE(slurp(d / "out" / "report.md").find(note), std::string::npos);
+  EXPECT_NE(slurp(d / "out" / "report.md").find("| upper |"), std::string::npos);
+  EXPECT_EQ(slurp(d / "out" / "report.md").find("nominal.K2 = "), std::string::npos);  // K2 is inside its range
+  EXPECT_NE(slurp(d / "out" / "best.toml").find("# " + note), std::string::npos);
+  fs::remove_all(d);
+}
+
+}  // namespace
+}  // namespace dfmrac

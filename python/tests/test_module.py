@@ -188,6 +188,8 @@ def test_tune_writes_the_programs_history_and_returns_the_best_point(tmp_path):
     program("tune", str(spec), "--out", str(tmp_path / "cli"))
     got = dfmrac.tune(str(spec), str(tmp_path / "py"))
     assert read(tmp_path / "py" / "history.csv") == read(tmp_path / "cli" / "history.csv")
+    short = dfmrac.tune(str(spec), str(tmp_path / "short"), set={"tune.evaluations": 5})
+    assert short["evaluations"] == 5
     assert read(tmp_path / "py" / "best.toml") == read(tmp_path / "cli" / "best.toml")
     assert got["start"] == {"law.dfmrac.gamma2": pytest.approx(200.0, rel=1e-12)}
     assert got["best_cost"] <= got["start_cost"]

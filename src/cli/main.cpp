@@ -251,6 +251,7 @@ int main(int argc, char** argv) {
   tun->add_option("file", tune_file, "Tuning file (TOML)")->required();
   tun->add_option("--out", out, "Output folder (best.toml, history.csv, report.md, plots)")->capture_default_str();
   tun->add_option("--threads", topt.threads, "OpenMP threads (inside each cost evaluation), 1..1024")->check(kThreads);
+  tun->add_option("--set", sets, "Override a key of the tuning file, e.g. --set tune.evaluations=300 (repeatable)");
   tun->add_flag("--resume", topt.resume, "Replay OUT/history.csv(.partial) and continue");
   tun->add_flag("--no-progress", no_progress, "Do not print progress on stderr");
 
@@ -311,7 +312,7 @@ int main(int argc, char** argv) {
     }
     if (*bnd) return cmd_bounds(scenario, sets, bargs);
     if (*tun) {
-      const dfmrac::TuneSpec ts = dfmrac::load_tune(tune_file);
+      const dfmrac::TuneSpec ts = dfmrac::load_tune(tune_file, sets);
       const dfmrac::TuneResult r = dfmrac::run_tune(ts, out, topt);
       std::printf("%s: %d evaluations (%d replayed), stopped on %s; cost %.6g -> %.6g; wrote %s/best.toml, history.csv, report.md\n",
                   ts.name.c_str(), r.evaluations, r.cached, r.stop_reason.c_str(), r.start.cost, r.best.cost, out.c_str());

@@ -108,7 +108,10 @@ struct TuneSpec {
   TuneRefine refine;
 };
 
-TuneSpec load_tune(const std::string& path);
+/// `overrides` ("key=value", as the command's --set) change the tuning file's own keys before it is
+/// read: tune.algorithm, tune.evaluations, cost.tv_weight, variable[0].upper, ... Relative paths in
+/// the file stay relative to the file.
+TuneSpec load_tune(const std::string& path, const std::vector<std::string>& overrides = {});
 /// Parses tuning text; `path` names it in messages and is the folder scenario files are relative to.
 TuneSpec parse_tune(const std::string& text, const std::string& path);
 

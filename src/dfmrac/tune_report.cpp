@@ -1,4 +1,5 @@
 // The outputs of a tuning run (tune.hpp): report.md and best.toml.
+#include <cmath>
 #include <filesystem>
 #include <sstream>
 
@@ -27,6 +28,26 @@ void rebase_files(toml::node& n, const fs::path& from, const fs::path& to) {
   }
 }
 
+// "lower" or "upper" when variable i's best value lies on that bound (to 1e-9 of its range, in
+// log space for a log variable), else "".
+std::string on_bound(const TuneSpec& spec, const TuneResult& r, std::size_t i) {
+  const TuneVariable& v = spec.variables[i];
+  auto map = [&](double x) { return v.log ? std::log(x) : x; };
+  const double lo = map(v.lower), hi = map(v.upper), x = map(r.best_x[i]), tol = 1e-9 * std::fabs(hi - lo);
+  if (std::fabs(x - lo) <= tol) return "lower";
+  if (std::fabs(x - hi) <= tol) return "upper";
+  return "";
+}
+
+// One sentence naming the variables whose best value is on a bound ("" if none).
+std::string bound_note(const TuneSpec& spec, const TuneResult& r) {
+  std::string list;
+  for (std::size_t i = 0; i < spec.variables.size(); ++i)
+    if (const std::string b = on_bound(spec, r, i); !b.empty())
+      list += (list.empty() ? "" : ", ") + spec.variables[i].key + " = " + num(r.best_x[i]) + " (" + b + ")";
+  return list.empty() ? "" : "At a bound: " + list + "; the optimum may lie beyond it (widen the bound to know).";
+}
+
 }  // namespace
 
 std::string report(const TuneSpec& spec, const TuneResult& r) {
@@ -35,11 +56,13 @@ std::string report(const TuneSpec& spec, const TuneResult& r) {
      << "Algorithm " << spec.algorithm << (spec.algorithm == "GN_MLSL_LDS" ? " with " + spec.local_algorithm : "")
      << ", " << r.evaluations << " evaluations (" << r.cached << " answered from the history or repeated), " << spec.starts
      << " start(s), seed " << spec.seed << "; stopped: " << r.stop_reason
-     << ". \"start\" is the point the file declares (evaluated first).\n\n| variable | start | best | bounds |\n|---|---|---|---|\n";
+     << ". \"start\" is the point the file declares (evaluated first).\n\n| variable | start | best | bounds | best on a bound |\n|---|---|---|---|---|\n";
   for (std::size_t i = 0; i < spec.variables.size(); ++i)
     os << "| " << spec.variables[i].key << (spec.variables[i].scale_mode ? " (scale)" : "") << " | " << num(r.start_x[i])
        << " | " << num(r.best_x[i]) << " | [" << num(spec.variables[i].lower) << ", " << num(spec.variables[i].upper)
-       << "]" << (spec.variables[i].log ? " log" : "") << (spec.variables[i].round_steps ? ", whole steps" : "") << " |\n";
+       << "]" << (spec.variables[i].log ? " log" : "") << (spec.variables[i].round_steps ? ", whole steps" : "") << " | "
+       << on_bound(spec, r, i) << " |\n";
+  if (const std::string note = bound_note(spec, r); !note.empty()) os << "\n" << note << "\n";
   os << "\nCombined cost (" << spec.combine << "): start " << num(r.start.cost) << ", best " << num(r.best.cost) << ".\n";
   if (!spec.constraints.empty()) {
     os << "\nConstraints (worst scenario; " << (native_constraints(spec) ? "NLopt inequality constraints" :
@@ -82,7 +105,9 @@ std::string best_toml(const TuneSpec& spec, const TuneResult& r, const fs::path&
   std::ostringstream bt;
   bt << "# Best gains from dfmrac tune " << spec.path << " (" << spec.algorithm << ", " << r.evaluations
      << " evaluations, seed " << spec.seed << "), dfmrac " << kVersion << ".\n"
-     << "# Combined cost " << num(r.best.cost) << "; this scenario's cost " << num(r.best.scenarios[0].cost) << ".\n\n"
+     << "# Combined cost " << num(r.best.cost) << "; this scenario's cost " << num(r.best.scenarios[0].cost) << ".\n";
+  if (const std::string note = bound_note(spec, r); !note.empty()) bt << "# " << note << "\n";
+  bt << "\n"
      << toml::toml_formatter{best} << "\n";
   return bt.str();
 }

@@ -77,7 +77,15 @@ int max_state(const TuneConstraint& a, const TuneConstraint& b) {
 
 }  // namespace
 
-TuneSpec load_tune(const std::string& path) { return parse_tune(read_text_file(path), path); }
+TuneSpec load_tune(const std::string& path, const std::vector<std::string>& overrides) {
+  const std::string text = read_text_file(path);
+  if (overrides.empty()) return parse_tune(text, path);
+  toml::table root = detail::parse_toml(text, path);
+  for (const auto& o : overrides) detail::apply_override(root, o);
+  std::ostringstream os;
+  os << toml::toml_formatter{root};
+  return parse_tune(os.str(), path);
+}
 
 TuneSpec parse_tune(const std::string& text, const std::string& path) {
   const toml::table root = detail::parse_toml(text, path);
