@@ -190,57 +190,35 @@ expect 2 "law.dfmrac.tau_s = 0.0105" "" -- check "$sc" --set law.dfmrac.tau_s=0.
 expect 2 "a study file takes no overrides" "" -- check "$src/studies/tradeoff/psi_vs_alpha.toml" --set law.dfmrac.gamma2=1
 # Sampled studies: the method, the count, a distribution's parameters, a variable key the scenario
 # does not have, a threshold on an output the study does not write.
-expect 2 "sampling.method = \"lhs\": unknown method" "$(o).csv" -- study "$(simstudy '[sampling]
-method = "lhs"
-count = 10
-[[variable]]
-name = "gamma2"
+# sampled SAMPLING VARIABLE: a simulation study with those [sampling] and [[variable]] bodies.
+sampled() { simstudy "$(printf 'outputs = ["max_e_tail"]\n[sampling]\n%s\n[[variable]]\n%s' "$1" "$2")"; }
+uniform_gamma2='name = "gamma2"
 distribution = "uniform"
-low = 1.0
-high = 2.0')" --out "$(o).csv"
-expect 2 "sampling.count = 10000001" "$(o).csv" -- study "$(simstudy '[sampling]
-method = "monte_carlo"
-count = 10000001
-[[variable]]
-name = "gamma2"
-distribution = "uniform"
-low = 1.0
-high = 2.0')" --out "$(o).csv"
-expect 2 "variable[0].sd = -1: need sd > 0" "$(o).csv" -- study "$(simstudy '[sampling]
-method = "sobol"
-count = 4
-[[variable]]
-name = "gamma2"
+low = 100.0
+high = 200.0'
+expect 2 "sampling.method = \"lhs\": unknown method" "$(o).csv" -- study "$(sampled 'method = "lhs"
+count = 10' "$uniform_gamma2")" --out "$(o).csv"
+expect 2 "sampling.count = 10000001" "$(o).csv" -- study "$(sampled 'method = "monte_carlo"
+count = 10000001' "$uniform_gamma2")" --out "$(o).csv"
+expect 2 "variable[0].sd = -1: need sd > 0" "$(o).csv" -- study "$(sampled 'method = "sobol"
+count = 4' 'name = "gamma2"
 distribution = "normal"
 mean = 100.0
 sd = -1.0')" --out "$(o).csv"
-expect 2 "unknown key 'variable[0].low' (allowed here: name, distribution, mean, sd)" "$(o).csv" -- study "$(simstudy '[sampling]
-method = "sobol"
-count = 4
-[[variable]]
-name = "gamma2"
+expect 2 "unknown key 'variable[0].low' (allowed here: name, distribution, mean, sd)" "$(o).csv" -- study "$(sampled 'method = "sobol"
+count = 4' 'name = "gamma2"
 distribution = "normal"
 mean = 100.0
 sd = 1.0
 low = 0.0')" --out "$(o).csv"
-expect 2 "unknown key 'plant.Lp'" "$(o).csv" -- study "$(simstudy '[sampling]
-method = "latin_hypercube"
-count = 4
-[[variable]]
-name = "plant.Lp"
+expect 2 "unknown key 'plant.Lp'" "$(o).csv" -- study "$(sampled 'method = "latin_hypercube"
+count = 4' 'name = "plant.Lp"
 distribution = "uniform"
 low = -2.0
 high = -1.0')" --out "$(o).csv"
-expect 2 "sampling.at_most.rms_e: 'rms_e' is not an output" "$(o).csv" -- study "$(simstudy 'outputs = ["max_e_tail"]
-[sampling]
-method = "latin_hypercube"
+expect 2 "sampling.at_most.rms_e: 'rms_e' is not an output" "$(o).csv" -- study "$(sampled 'method = "latin_hypercube"
 count = 4
-at_most = { rms_e = 0.1 }
-[[variable]]
-name = "gamma2"
-distribution = "uniform"
-low = 100.0
-high = 200.0')" --out "$(o).csv"
+at_most = { rms_e = 0.1 }' "$uniform_gamma2")" --out "$(o).csv"
 printf '[tune]\nevaluations = 3\n[[variable]]\nkey = "law.dfmrac.gamma2"\nlower = 100.0\nupper = 300.0\n[[scenario]]\nfile = "%s"\nweight = inf\n' "$sc" >"$work/tune_inf.toml"
 expect 2 "scenario[0].weight = inf" "$(o)" -- tune "$work/tune_inf.toml" --out "$(o)"
 printf '[batch]\nstates = [5]\n[[run]]\nname = "a"\nscenario = "%s"\n' "$sc" >"$work/batch_states.toml"
