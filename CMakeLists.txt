@@ -111,6 +111,10 @@ if(DFMRAC_PYTHON AND NOT DFMRAC_FUZZ)
     pybind11_add_module(dfmrac_python python/dfmrac_module.cpp)
     set_target_properties(dfmrac_python PROPERTIES OUTPUT_NAME dfmrac LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)
     target_link_libraries(dfmrac_python PRIVATE dfmrac_lib tomlplusplus::tomlplusplus)
+    # Installed where Debian's python3 looks under the prefix (/usr/local/lib/python3.X/dist-packages).
+    set(DFMRAC_PYTHON_INSTALL_DIR "lib/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/dist-packages"
+        CACHE STRING "Where cmake --install puts the Python module, relative to the prefix")
+    install(TARGETS dfmrac_python LIBRARY DESTINATION ${DFMRAC_PYTHON_INSTALL_DIR})
   else()
     message(STATUS "dfmrac: pybind11 or Python not found; the Python module is not built")
     set(DFMRAC_PYTHON OFF)

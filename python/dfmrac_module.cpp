@@ -2,7 +2,8 @@
 //
 //   dfmrac.simulate(scenario, set=None) -> Result
 //   dfmrac.bounds(scenario, set=None)   -> dict (the Theorem 1 bound of summary.json's "bounds")
-//   dfmrac.study(file, out, threads=0, resume=False) -> dict of pandas DataFrames (rows, stats, ...)
+//   dfmrac.study(file, out, threads=0, resume=False) -> dict of pandas DataFrames (rows, stats, ...;
+//                                                       without pandas, dicts of numpy arrays)
 //   dfmrac.tune(file, out, set=None, threads=0, resume=False) -> dict (best and start points, history)
 //   dfmrac.margin(file, out, threads=0)              -> pandas DataFrame (margins.csv)
 //
@@ -23,7 +24,9 @@
 #include <Eigen/Eigenvalues>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <exception>
 #include <thread>
 #include <sstream>
@@ -220,18 +223,38 @@ void run_interruptible(F&& work) {
   if (error) std::rethrow_exception(error);
 }
 
-py::object read_csv(const std::string& path) { return py::module_::import("pandas").attr("read_csv")(path); }
-
-void need_pandas() {
+// A CSV the commands wrote, as a pandas DataFrame; without pandas, a dict {column: numpy array of
+// floats (NaN for an empty cell)} or, for a column that is not numeric, {column: list of str}.
+py::object read_csv(const std::string& path) {
   try {
-    py::module_::import("pandas");
-  } catch (const py::error_already_set&) {
-    throw py::import_error("dfmrac.study, tune and margin return pandas DataFrames: install pandas (Debian: python3-pandas)");
+    return py::module_::import("pandas").attr("read_csv")(path);
+  } catch (py::error_already_set& e) {
+    if (!e.matches(PyExc_ImportError)) throw;
   }
+  py::object fh = py::module_::import("builtins").attr("open")(path, "r", py::arg("newline") = "");
+  const py::list rows(py::module_::import("csv").attr("reader")(fh));
+  fh.attr("close")();
+  py::dict out;
+  if (rows.empty()) return std::move(out);
+  const py::list header = rows[0];
+  for (std::size_t j = 0; j < header.size(); ++j) {
+    Eigen::VectorXd numbers(static_cast<Eigen::Index>(rows.size() - 1));
+    py::list text;
+    bool numeric = true;
+    for (std::size_t i = 1; i < rows.size(); ++i) {
+      const std::string cell = py::str(py::list(rows[i])[j]);
+      text.append(cell);
+      char* end = nullptr;
+      const double v = cell.empty() ? NAN : std::strtod(cell.c_str(), &end);
+      if (!cell.empty() && end != cell.c_str() + cell.size()) numeric = false;
+      numbers(static_cast<Eigen::Index>(i - 1)) = v;
+    }
+    out[header[j]] = numeric ? py::cast(numbers) : py::object(text);
+  }
+  return std::move(out);
 }
 
 py::dict study(const std::string& file, const std::string& out, int threads, bool resume) {
-  need_pandas();
   const dfmrac::StudySpec spec = dfmrac::load_study(file);
   dfmrac::StudyRunOptions o;
   o.threads = threads;
@@ -252,7 +275,6 @@ py::dict study(const std::string& file, const std::string& out, int threads, boo
 }
 
 py::dict tune(const std::string& file, const std::string& out, const py::object& set, int threads, bool resume) {
-  need_pandas();
   const dfmrac::TuneSpec spec = dfmrac::load_tune(file, overrides(set));
   dfmrac::TuneRunOptions o;
   o.threads = threads;
@@ -279,7 +301,6 @@ py::dict tune(const std::string& file, const std::string& out, const py::object&
 }
 
 py::object margin(const std::string& file, const std::string& out, int threads) {
-  need_pandas();
   const dfmrac::MarginStudy ms = dfmrac::load_margin_study(file);
   run_interruptible([&] { dfmrac::run_margin_study(ms, out, threads); });
   return read_csv(out + "/margins.csv");
@@ -325,7 +346,8 @@ PYBIND11_MODULE(dfmrac, m) {
   m.def("study", &study, py::arg("file"), py::arg("out"), py::arg("threads") = 0, py::arg("resume") = false,
         "Runs a study file (grid or sampled) as `dfmrac study FILE --out OUT` does, writing the same files;\n"
         "returns {rows, points, evaluated} and, for a sampled study, stats and probabilities (pandas\n"
-        "DataFrames of OUT, OUT.stats.csv, OUT.probabilities.csv). Empty cells are NaN.");
+        "DataFrames of OUT, OUT.stats.csv, OUT.probabilities.csv; without pandas, dicts of numpy arrays).\n"
+        "Empty cells are NaN.");
   m.def("tune", &tune, py::arg("file"), py::arg("out"), py::arg("set") = py::none(), py::arg("threads") = 0,
         py::arg("resume") = false,
         "Runs a tuning file as `dfmrac tune FILE --out OUT [--set ...]` does (set: overrides of the\n"

@@ -37,4 +37,21 @@ want = summary["metrics"]["max_e"]
 if "completed" not in line or got != want or not (0.0 < got < 0.1):
     sys.exit("install_consumer: the consumer printed %r; the program's max_e is %r" % (line, want))
 PY
-echo "install_consumer: $line (equal to the installed program's)"
+# The Python module, when this build has one: imported from the prefix, the program's numbers.
+pyline=""
+if ls "$build"/python/dfmrac*.so > /dev/null 2>&1; then
+  pydir=$(ls -d "$p"/lib/python3*/dist-packages 2>/dev/null | head -1)
+  [ -n "$pydir" ] && ls "$pydir"/dfmrac*.so > /dev/null 2>&1 || fail "the Python module is not installed under lib/python3.X/dist-packages"
+  (cd "$tmp" && PYTHONPATH=$pydir PYTHONDONTWRITEBYTECODE=1 /usr/bin/python3 - "$scenario" "$tmp/run/summary.json" "$pydir" <<'PY'
+import json, os, sys
+import dfmrac
+assert os.path.dirname(os.path.abspath(dfmrac.__file__)) == os.path.abspath(sys.argv[3]), dfmrac.__file__
+got = dfmrac.simulate(sys.argv[1])["metrics"]["max_e"]
+want = json.load(open(sys.argv[2]))["metrics"]["max_e"]
+if got != want:
+    sys.exit("install_consumer: the installed Python module gives max_e %r, the program %r" % (got, want))
+PY
+  ) || fail "the installed Python module failed"
+  pyline="; the installed Python module gives the same"
+fi
+echo "install_consumer: $line (equal to the installed program's$pyline)"

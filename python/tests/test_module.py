@@ -215,3 +215,19 @@ def test_bad_files_raise_value_error_with_the_programs_message(tmp_path):
     with pytest.raises(ValueError, match='sampling.method = "lhs": unknown method'):
         dfmrac.study(str(bad), str(tmp_path / "x.csv"))
     assert not os.path.exists(tmp_path / "x.csv")
+
+
+def test_without_pandas_a_study_returns_dicts_of_numpy_arrays(tmp_path):
+    # pandas hidden from the import system: the tables come back as {column: array or list of str}.
+    code = (
+        "import sys; sys.modules['pandas'] = None\n"
+        "import numpy as np, dfmrac\n"
+        "r = dfmrac.study(sys.argv[1], sys.argv[2])['rows']\n"
+        "assert isinstance(r, dict) and isinstance(r['gamma2'], np.ndarray), type(r)\n"
+        "assert list(r['gamma2']) == [50.0, 50.0, 200.0, 200.0, 800.0, 800.0]\n"
+        "assert r['status'] == ['completed'] * 6, r['status']\n"
+        "print('ok')\n")
+    env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
+    out = subprocess.run(["/usr/bin/python3", "-c", code, STUDY_SIM, str(tmp_path / "s.csv")],
+                         capture_output=True, text=True, env=env)
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr
