@@ -40,6 +40,16 @@ TEST(Check, EveryKindIsRecognisedAndSummarised) {
   EXPECT_EQ(check_file(src("studies/gtm/margins.toml")).summary, "15 runs x 2 channels, delays up to 0.5 s");
 }
 
+// The tutorial's files (docs/tutorial.md) stay valid, and its plant stays inside Theorem 1.
+TEST(Check, TheTutorialsFilesAreValid) {
+  EXPECT_EQ(check_file(src("examples/pitch.toml")).summary,
+            "2 states, 1 input, law dfmrac (none), 24000 steps; Theorem 1 covers it");
+  EXPECT_EQ(check_file(src("examples/pitch_lqr.toml")).summary,
+            "3 states, 1 input, law dfmrac (none), 24000 steps; Theorem 1 covers it");
+  EXPECT_EQ(check_file(src("examples/pitch_sweep.toml")).summary, "a simulation study, a grid of 15 points over 2 axes, 4 outputs");
+  EXPECT_EQ(check_file(src("examples/pitch_tune.toml")).kind, "tune");
+}
+
 TEST(Check, ABadRunOfABatchOrAnOverrideIsFoundWithoutRunning) {
   const fs::path dir = fs::temp_directory_path() / ("dfmrac_check_" + std::to_string(::getpid()));
   fs::create_directories(dir);
