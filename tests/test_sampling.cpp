@@ -17,6 +17,8 @@
 #include "dfmrac/fingerprint.hpp"
 #include "dfmrac/sampling.hpp"
 #include "dfmrac/statistics.hpp"
+#include "dfmrac/scenario.hpp"
+#include "dfmrac/simulator.hpp"
 #include "dfmrac/study.hpp"
 
 namespace fs = std::filesystem;
@@ -299,6 +301,41 @@ TEST(SampledStudy, RowsAreTheSamplesAndTheRigorousBoundHoldsWhereTheoremOneCover
   EXPECT_NE(prob.find("\nmax_e_tail<=0.05,24,"), std::string::npos) << prob;
   EXPECT_NE(prob.find("\nmax_e<=2,24,24,"), std::string::npos) << prob;
   EXPECT_NE(prob.find("\nall_at_most,24,"), std::string::npos) << prob;
+}
+
+// A run Theorem 1 covers that diverges (here: stopped by a divergence limit below its own
+// transient) fails within_rigorous_bound: it is a violation, not a sample to drop.
+TEST(SampledStudy, ADivergedRunTheTheoremCoversFailsTheBoundEvent) {
+  const std::string path = write("div.toml", sim_study("monte_carlo", 6, "seed = 2\n"));
+  std::string text = slurp(path);
+  text.replace(text.find("run.duration_s=3.0"), 18, "run.divergence_limit=0.05");
+  const StudySpec spec = load_study(write("div.toml", text));
+  const std::string out = (g_folder.dir / "div.csv").string();
+  StudyRunOptions o;
+  o.progress = false;
+  run_study(spec, out, o);
+  const std::string csv = slurp(out), prob = slurp((g_folder.dir / "div.probabilities.csv").string());
+  EXPECT_EQ(rows_of(csv)[1].back(), "diverged");
+  EXPECT_NE(prob.find("\ncompleted,6,0,0,"), std::string::npos) << prob;
+  EXPECT_NE(prob.find("\nwithin_rigorous_bound,6,0,0,"), std::string::npos) << prob;
+}
+
+// max_abs_e_<i> is state i's own peak error: on the two states of VI.B, each equals the
+// simulator's per-state metric, and they differ.
+TEST(SampledStudy, PerStateErrorsAreEachStatesOwn) {
+  const std::string vib = std::string(DFMRAC_SOURCE_DIR) + "/studies/scenarios/vi_b.toml";
+  const std::string path = write("vib.toml", "[study]\nkind = \"simulation\"\nscenario = \"" + vib +
+                                                 "\"\nset = [\"run.duration_s=4.0\"]\noutputs = [\"max_abs_e_1\", \"max_abs_e_2\"]\n"
+                                                 "[sampling]\nmethod = \"sobol\"\ncount = 2\n"
+                                                 "[[variable]]\nname = \"gamma2\"\ndistribution = \"uniform\"\nlow = 50.0\nhigh = 150.0\n");
+  const StudySpec spec = load_study(path);
+  const std::vector<std::string> row = evaluate_point(spec, spec.point(0));
+  const SimulationResult r = simulate(load_scenario(vib, {"run.duration_s=4.0", "law.dfmrac.gamma2=100"}));
+  ASSERT_EQ(spec.point(0)[0], 100.0);  // the first Sobol point is the middle of the range
+  ASSERT_EQ(r.metrics.max_abs_e.size(), 2);
+  EXPECT_EQ(std::stod(row[0]), r.metrics.max_abs_e(0));
+  EXPECT_EQ(std::stod(row[1]), r.metrics.max_abs_e(1));
+  EXPECT_NE(row[0], row[1]);
 }
 
 TEST(SampledStudy, ADifferentSeedRefusesToResumeAndBadTablesAreRefusedByName) {
