@@ -231,3 +231,52 @@ def test_without_pandas_a_study_returns_dicts_of_numpy_arrays(tmp_path):
     out = subprocess.run(["/usr/bin/python3", "-c", code, STUDY_SIM, str(tmp_path / "s.csv")],
                          capture_output=True, text=True, env=env)
     assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr
+
+
+GTM_LW = os.path.join(ROOT, "studies", "gtm", "gtm_left_wingtip.toml")
+
+
+def program_run(tmp_path, scenario, *sets):
+    """The program's summary.json and trajectory.csv columns (the CSV keeps 10 significant digits)."""
+    out = tmp_path / "prog"
+    cmd = [PROGRAM, "simulate", scenario, "--out", str(out)]
+    for s in sets:
+        cmd += ["--set", s]
+    subprocess.run(cmd, check=True, capture_output=True)
+    with open(out / "summary.json") as fh:
+        summary = json.load(fh)
+    with open(out / "trajectory.csv") as fh:
+        header = fh.readline().strip().split(",")
+        cols = np.array([[float(v) for v in line.split(",")] for line in fh])
+    return summary, {name: cols[:, i] for i, name in enumerate(header)}
+
+
+@pytest.mark.parametrize("scenario,sets", [(VIC, ()), (GTM_LW, ("run.duration_s=6",))])
+def test_trajectories_and_metrics_equal_the_programs_for_vic_and_the_gtm(tmp_path, scenario, sets):
+    summary, traj = program_run(tmp_path, scenario, *sets)
+    got = dfmrac.simulate(scenario, set=list(sets))
+    assert got["metrics"] == summary["metrics"]  # exact: both are the same doubles in JSON
+
+    def same(a, b):  # equal to the CSV's 10 significant digits (a relative 5e-10)
+        np.testing.assert_allclose(a, b, rtol=6e-10, atol=0)
+
+    same(got["t"], traj["t"])
+    for i in range(got["x"].shape[1]):
+        same(got["x"][:, i], traj["x_%d" % (i + 1)])
+        same(got["e"][:, i], traj["e_%d" % (i + 1)])
+    for i in range(got["u"].shape[1]):
+        same(got["u"][:, i], traj["u_%d" % (i + 1)])
+    if "d_hat" in got:
+        for i in range(got["d_hat"].shape[1]):
+            same(got["d_hat"][:, i], traj["dhat_%d" % (i + 1)])
+    assert np.abs(got["e"]).max() > 1e-4  # not a trivial run
+
+
+def test_summary_json_carries_the_design(tmp_path):
+    summary, _ = program_run(tmp_path, VIA)
+    d = summary["design"]
+    got = dfmrac.simulate(VIA)["design"]
+    for key in ("K1", "K2", "Am", "Bm", "P"):
+        assert np.array_equal(np.array(d[key]), got[key]), key
+    assert d["K1"] == [[-1.0]] and d["K2"] == [[2.0]] and d["P"] == [[0.5]]  # VI.A's closed forms
+    assert d["closed_loop_poles"] == [[-2.0, 0.0]]

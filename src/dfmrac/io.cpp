@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <Eigen/Eigenvalues>
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
@@ -328,6 +329,21 @@ std::string summary_json(const Problem& p, const SimulationResult& res, const st
     j["bounds"]["reason"] = br.reason;
   }
   j["lyapunov_residual"] = p.lyapunov_residual;
+  // The derived design: the nominal gains, the reference model, P of (9), the poles of Am.
+  auto rows = [](const Eigen::MatrixXd& M) {
+    ordered_json a = ordered_json::array();
+    for (Eigen::Index i = 0; i < M.rows(); ++i) {
+      ordered_json row = ordered_json::array();
+      for (Eigen::Index k = 0; k < M.cols(); ++k) row.push_back(M(i, k));
+      a.push_back(row);
+    }
+    return a;
+  };
+  ordered_json poles = ordered_json::array();
+  const Eigen::VectorXcd eig = Eigen::EigenSolver<Eigen::MatrixXd>(p.Am, false).eigenvalues();
+  for (Eigen::Index i = 0; i < eig.size(); ++i) poles.push_back({eig(i).real(), eig(i).imag()});
+  j["design"] = {{"K1", rows(p.K1)}, {"K2", rows(p.K2)}, {"Am", rows(p.Am)}, {"Bm", rows(p.Bm)}, {"P", rows(p.P)},
+                 {"closed_loop_poles", poles}};
   ordered_json seeds = ordered_json::array();
   auto seed_of = [&](const Signal& sg) {
     if (sg.kind == Signal::Kind::kNoise) seeds.push_back(sg.seed);
