@@ -21,13 +21,7 @@ VIC = os.path.join(ROOT, "studies", "scenarios", "vi_c.toml")
 
 
 def program_summary(tmp_path, scenario, *sets):
-    out = tmp_path / "run"
-    cmd = [PROGRAM, "simulate", scenario, "--out", str(out)]
-    for s in sets:
-        cmd += ["--set", s]
-    subprocess.run(cmd, check=True, capture_output=True)
-    with open(out / "summary.json") as fh:
-        return json.load(fh)
+    return program_run(tmp_path, scenario, *sets)[0]
 
 
 def test_metrics_and_bounds_equal_the_programs_summary(tmp_path):
