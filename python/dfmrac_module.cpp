@@ -265,9 +265,8 @@ py::dict study(const std::string& file, const std::string& out, int threads, boo
   py::dict r;
   r["rows"] = read_csv(out);
   if (spec.sampling) {
-    const std::string stem = out.size() > 4 && out.compare(out.size() - 4, 4, ".csv") == 0 ? out.substr(0, out.size() - 4) : out;
-    r["stats"] = read_csv(stem + ".stats.csv");
-    r["probabilities"] = read_csv(stem + ".probabilities.csv");
+    r["stats"] = read_csv(dfmrac::sample_stats_path(out));
+    r["probabilities"] = read_csv(dfmrac::sample_probabilities_path(out));
   }
   r["points"] = spec.points();
   r["evaluated"] = evaluated;

@@ -16,8 +16,6 @@ namespace dfmrac {
 
 namespace {
 
-std::string num(double v) { return format_number(v); }
-
 // splitmix64's finaliser on (seed, stream, index): a counter-based generator, so every draw is a
 // pure function of its position (no state shared between threads).
 std::uint64_t mix(std::uint64_t seed, std::uint64_t stream, std::uint64_t index) {
@@ -114,35 +112,35 @@ double Distribution::quantile(double u) const {
 
 void Distribution::validate(const std::string& key) const {
   auto finite = [&](double v, const char* name) {
-    if (!std::isfinite(v)) throw InputError(key + "." + name + " = " + num(v) + ": need a finite number");
+    if (!std::isfinite(v)) throw InputError(key + "." + name + " = " + format_number(v) + ": need a finite number");
   };
   switch (kind) {
     case Kind::kUniform:
       finite(low, "low");
       finite(high, "high");
-      if (!(low < high)) throw InputError(key + ": uniform needs low < high (low = " + num(low) + ", high = " + num(high) + ")");
+      if (!(low < high)) throw InputError(key + ": uniform needs low < high (low = " + format_number(low) + ", high = " + format_number(high) + ")");
       break;
     case Kind::kNormal:
       finite(mean, "mean");
       finite(sd, "sd");
-      if (!(sd > 0.0)) throw InputError(key + ".sd = " + num(sd) + ": need sd > 0");
+      if (!(sd > 0.0)) throw InputError(key + ".sd = " + format_number(sd) + ": need sd > 0");
       break;
     case Kind::kLognormal:
       finite(log_mean, "log_mean");
       finite(log_sd, "log_sd");
-      if (!(log_sd > 0.0)) throw InputError(key + ".log_sd = " + num(log_sd) + ": need log_sd > 0");
+      if (!(log_sd > 0.0)) throw InputError(key + ".log_sd = " + format_number(log_sd) + ": need log_sd > 0");
       break;
     case Kind::kTruncatedNormal: {
       finite(mean, "mean");
       finite(sd, "sd");
       finite(low, "low");
       finite(high, "high");
-      if (!(sd > 0.0)) throw InputError(key + ".sd = " + num(sd) + ": need sd > 0");
+      if (!(sd > 0.0)) throw InputError(key + ".sd = " + format_number(sd) + ": need sd > 0");
       if (!(low < high))
-        throw InputError(key + ": truncated_normal needs low < high (low = " + num(low) + ", high = " + num(high) + ")");
+        throw InputError(key + ": truncated_normal needs low < high (low = " + format_number(low) + ", high = " + format_number(high) + ")");
       const double mass = standard_normal_mass((low - mean) / sd, (high - mean) / sd);
       if (!(mass > 1e-12))
-        throw InputError(key + ": [low, high] = [" + num(low) + ", " + num(high) + "] holds probability " + num(mass) +
+        throw InputError(key + ": [low, high] = [" + format_number(low) + ", " + format_number(high) + "] holds probability " + format_number(mass) +
                          " of N(mean, sd^2); need > 1e-12 (move the bounds towards the mean)");
       break;
     }
@@ -154,7 +152,7 @@ void Distribution::validate(const std::string& key) const {
                          std::to_string(values.size()) + " values; need one per value");
       double total = 0.0;
       for (double w : weights) {
-        if (!(w >= 0.0) || !std::isfinite(w)) throw InputError(key + ".weights contains " + num(w) + ": need finite weights >= 0");
+        if (!(w >= 0.0) || !std::isfinite(w)) throw InputError(key + ".weights contains " + format_number(w) + ": need finite weights >= 0");
         total += w;
       }
       if (!(total > 0.0) || !std::isfinite(total)) throw InputError(key + ".weights: need a finite, positive sum");

@@ -69,7 +69,7 @@ long state_output(const std::string& name) {
   return name[prefix.size()] == '0' ? 0 : i;
 }
 
-std::string num(double v) { return detail::study_number(v); }
+std::string num(double v) { return format_number(v); }
 
 // A signal table as a one-line TOML inline table, for a --set override.
 std::string inline_toml(const toml::table& t) {
@@ -91,8 +91,6 @@ std::string sim_key(const std::string& axis) {
 }
 
 }  // namespace
-
-std::string detail::study_number(double v) { return format_number(v); }
 
 void detail::check_axis_name(const std::string& kind, const std::string& key, const std::string& name) {
   if (kind == "simulation") {
@@ -567,8 +565,8 @@ long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRu
   check_output_file(csv_path);
   check_output_file(csv_path + ".json");
   if (spec.sampling) {
-    check_output_file(detail::stats_path(csv_path));
-    check_output_file(detail::probabilities_path(csv_path));
+    check_output_file(sample_stats_path(csv_path));
+    check_output_file(sample_probabilities_path(csv_path));
   }
   const Fingerprint fp = study_fingerprint(spec);
   if (!parent.empty()) ensure_writable_dir(parent.string());
@@ -640,8 +638,8 @@ long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRu
                         {"seed", spec.sampling->method == SamplingDesign::Method::kSobol
                                      ? nlohmann::ordered_json()
                                      : nlohmann::ordered_json(spec.sampling->seed)},
-                        {"statistics", fs::path(detail::stats_path(csv_path)).filename().string()},
-                        {"probabilities", fs::path(detail::probabilities_path(csv_path)).filename().string()}};
+                        {"statistics", fs::path(sample_stats_path(csv_path)).filename().string()},
+                        {"probabilities", fs::path(sample_probabilities_path(csv_path)).filename().string()}};
   AtomicFiles files;
   const std::string csv = final_csv(text);
   files.stage(csv_path, csv);

@@ -88,6 +88,10 @@ struct StudyRunOptions {
 /// points evaluated in this call.
 long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRunOptions& options);
 
+/// The statistics files a sampled study writes beside OUT.csv: OUT.stats.csv, OUT.probabilities.csv.
+std::string sample_stats_path(const std::string& csv_path);
+std::string sample_probabilities_path(const std::string& csv_path);
+
 /// What a study's stream is tied to: the study file as parsed, its scenario with the overrides and
 /// data files, the program (fingerprint.hpp).
 Fingerprint study_fingerprint(const StudySpec& spec);

@@ -12,15 +12,10 @@ namespace dfmrac::detail {
 /// Throws InputError if `name` (at `key`) is not an axis of a study of `kind`: a scenario key or a
 /// shorthand for a simulation study, one of the bounds axes for a bounds study.
 void check_axis_name(const std::string& kind, const std::string& key, const std::string& name);
-/// The shortest decimal that reads back as v; "nan", "inf", "-inf".
-std::string study_number(double v);
 
 /// Reads [sampling] and [[variable]] into spec.sampling, spec.at_most and spec.axes (one axis per
 /// variable, holding its sampled values). Needs spec.kind and spec.outputs.
 void parse_sampling(const toml::table& root, StudySpec& spec);
-/// The statistics files of a sampled study, `OUT.stats.csv` and `OUT.probabilities.csv`.
-std::string stats_path(const std::string& csv_path);
-std::string probabilities_path(const std::string& csv_path);
 /// Stages both files, computed from the final CSV text (header and rows).
 void stage_sample_statistics(const StudySpec& spec, const std::string& csv_text, const std::string& csv_path,
                              AtomicFiles& files);

@@ -8,6 +8,7 @@
 #include <algorithm>
 
 #include "dfmrac/error.hpp"
+#include "dfmrac/linalg.hpp"
 #include "dfmrac/sampling.hpp"
 #include "dfmrac/statistics.hpp"
 #include "dfmrac/study_detail.hpp"
@@ -100,7 +101,7 @@ double cell_value(const std::string& s) {
   return res.ec == std::errc() && res.ptr == s.data() + s.size() && std::isfinite(v) ? v : NAN;
 }
 
-std::string cell(double v) { return std::isnan(v) ? "" : study_number(v); }
+std::string cell(double v) { return std::isnan(v) ? "" : format_number(v); }
 
 std::string with_suffix(const std::string& csv_path, const char* suffix) {
   std::filesystem::path p(csv_path);
@@ -127,8 +128,8 @@ std::vector<Event> events(const StudySpec& spec, const std::vector<std::string>&
     }
     std::vector<Event> out = {ok};
     for (const auto& [name, threshold] : spec.at_most) {
-      Event below{name + "<=" + study_number(threshold),
-                  "status ok with " + name + " at most " + study_number(threshold) + " (sampling.at_most); trials: every sample"};
+      Event below{name + "<=" + format_number(threshold),
+                  "status ok with " + name + " at most " + format_number(threshold) + " (sampling.at_most); trials: every sample"};
       for (const auto& r : rows) {
         ++below.trials;
         below.successes += r[status] == "ok" && cell_value(r[col[name]]) <= threshold;
@@ -150,8 +151,8 @@ std::vector<Event> events(const StudySpec& spec, const std::vector<std::string>&
   std::vector<Event> out = {evaluated, completed};
   const bool tail = col.count("max_e_tail") > 0;
   for (const auto& [name, threshold] : spec.at_most) {
-    Event below{name + "<=" + study_number(threshold),
-                "completed with " + name + " at most " + study_number(threshold) + " (sampling.at_most); trials: the simulated samples"};
+    Event below{name + "<=" + format_number(threshold),
+                "completed with " + name + " at most " + format_number(threshold) + " (sampling.at_most); trials: the simulated samples"};
     for (const auto& r : rows) {
       if (!is_run(r)) continue;
       ++below.trials;
@@ -232,8 +233,6 @@ void parse_sampling(const toml::table& root, StudySpec& spec) {
   spec.sampling = std::move(design);
 }
 
-std::string stats_path(const std::string& csv_path) { return with_suffix(csv_path, ".stats.csv"); }
-std::string probabilities_path(const std::string& csv_path) { return with_suffix(csv_path, ".probabilities.csv"); }
 
 void stage_sample_statistics(const StudySpec& spec, const std::string& csv_text, const std::string& csv_path,
                              AtomicFiles& files) {
@@ -262,8 +261,17 @@ void stage_sample_statistics(const StudySpec& spec, const std::string& csv_text,
     prob += csv_field(e.name) + "," + std::to_string(e.trials) + "," + std::to_string(e.successes) + "," + cell(p.p) +
             "," + cell(p.lo) + "," + cell(p.hi) + "," + csv_field(e.definition) + "\n";
   }
-  files.stage(stats_path(csv_path), stats);
-  files.stage(probabilities_path(csv_path), prob);
+  files.stage(sample_stats_path(csv_path), stats);
+  files.stage(sample_probabilities_path(csv_path), prob);
 }
 
 }  // namespace dfmrac::detail
+
+namespace dfmrac {
+
+std::string sample_stats_path(const std::string& csv_path) { return detail::with_suffix(csv_path, ".stats.csv"); }
+std::string sample_probabilities_path(const std::string& csv_path) {
+  return detail::with_suffix(csv_path, ".probabilities.csv");
+}
+
+}  // namespace dfmrac
