@@ -14,6 +14,7 @@ option(DFMRAC_BUILD_BENCH "Build the benchmarks (when Google Benchmark is found)
 option(DFMRAC_PYTHON "Build the Python module (when pybind11 is found)" ON)
 option(DFMRAC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(DFMRAC_FUZZ "Build the libFuzzer targets (clang; ASan + UBSan); nothing else" OFF)
+option(DFMRAC_MPI "Build the program with MPI for study, batch and margin (when MPI is found)" ON)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(NLopt REQUIRED)
@@ -67,6 +68,7 @@ add_library(dfmrac_lib
   src/dfmrac/tune_search.cpp src/dfmrac/tune_refine.cpp src/dfmrac/tune_report.cpp
   src/dfmrac/fingerprint.cpp
   src/dfmrac/check.cpp
+  src/dfmrac/executor.cpp
   src/dfmrac/interrupt.cpp
 )
 target_include_directories(dfmrac_lib PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
@@ -78,11 +80,25 @@ add_library(dfmrac::dfmrac ALIAS dfmrac_lib)
 
 add_executable(dfmrac src/cli/main.cpp)
 target_link_libraries(dfmrac PRIVATE dfmrac_lib CLI11::CLI11 nlohmann_json::nlohmann_json)
+# MPI is the program's, not the library's: the library and its users never need it (docs/cluster.md).
+if(DFMRAC_MPI AND NOT DFMRAC_FUZZ)
+  set(MPI_CXX_SKIP_MPICXX ON)  # the C API, called from C++: not the deprecated C++ bindings
+  find_package(MPI COMPONENTS CXX)
+  if(MPI_CXX_FOUND)
+    target_sources(dfmrac PRIVATE src/cli/mpi_executor.cpp)
+    target_include_directories(dfmrac PRIVATE ${PROJECT_SOURCE_DIR}/src)
+    target_link_libraries(dfmrac PRIVATE MPI::MPI_CXX)
+    target_compile_definitions(dfmrac PRIVATE DFMRAC_HAVE_MPI)
+  else()
+    message(STATUS "dfmrac: MPI not found; the program is built without it")
+    set(DFMRAC_MPI OFF)
+  endif()
+endif()
 
 # The installed package: the library, its public headers under include/dfmrac/, the program, and
 # dfmracConfig.cmake with the exported target dfmrac::dfmrac. The internal headers (the kernel,
 # recorder, delay line, integrator, law rows, TOML reader, tuning internals) are not installed.
-set(DFMRAC_PUBLIC_HEADERS analysis basis batch bounds check error fingerprint fit interrupt io linalg margin
+set(DFMRAC_PUBLIC_HEADERS analysis basis batch bounds check error executor fingerprint fit interrupt io linalg margin
     problem sampling scenario signals simulator statistics study tune)
 list(TRANSFORM DFMRAC_PUBLIC_HEADERS PREPEND src/dfmrac/)
 list(TRANSFORM DFMRAC_PUBLIC_HEADERS APPEND .hpp)

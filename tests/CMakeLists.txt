@@ -4,7 +4,7 @@ include(GoogleTest)
 set(DFMRAC_TESTS
   test_integrator test_linalg test_history test_signals test_laws test_simulator
   test_lyapunov_identity test_scenario test_bounds test_bounds_properties test_study test_io test_gtm test_tune
-  test_reference test_law_rows test_metrics test_closed_forms test_tune_mapping test_sampling test_check)
+  test_reference test_law_rows test_metrics test_closed_forms test_tune_mapping test_sampling test_check test_executor)
 foreach(t ${DFMRAC_TESTS})
   add_executable(${t} ${t}.cpp)
   target_link_libraries(${t} PRIVATE dfmrac_lib tomlplusplus::tomlplusplus GTest::gtest_main)
@@ -40,6 +40,13 @@ add_test(NAME reproducible_outputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/repr
 
 # Trustworthy outputs (issue 10): claims, plot step without a shell, CSV, interrupts, resumes.
 add_test(NAME trust_outputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/trust_outputs.sh $<TARGET_FILE:dfmrac> ${PROJECT_SOURCE_DIR})
+
+# The program under MPI, 2 ranks (issue 12): the one-process bytes, a killed rank, SIGTERM, errors.
+if(DFMRAC_MPI AND MPIEXEC_EXECUTABLE)
+  add_test(NAME mpi_two_ranks COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi.sh $<TARGET_FILE:dfmrac> ${PROJECT_SOURCE_DIR}
+           ${MPIEXEC_EXECUTABLE})
+  set_tests_properties(mpi_two_ranks PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+endif()
 
 # The committed reference trajectories are what tests/reference/reference.py computes (never
 # edited by hand). Needs Debian's Python 3 (standard library only).

@@ -24,6 +24,9 @@
 #include "dfmrac/study.hpp"
 #include "dfmrac/tune.hpp"
 #include "dfmrac/version.hpp"
+#ifdef DFMRAC_HAVE_MPI
+#include "cli/mpi_executor.hpp"
+#endif
 
 namespace {
 
@@ -57,9 +60,9 @@ int cmd_simulate(const std::string& scenario, const std::vector<std::string>& se
 }
 
 int cmd_batch(const std::string& file, const std::vector<std::string>& sets, const std::string& out, int threads,
-              const std::string& command_line) {
+              const std::string& command_line, const dfmrac::Executor* executor) {
   const dfmrac::BatchFile b = dfmrac::load_batch(file);
-  const dfmrac::BatchOutcome o = dfmrac::run_batch(b, out, threads, sets, command_line);
+  const dfmrac::BatchOutcome o = dfmrac::run_batch(b, out, threads, sets, command_line, executor);
   std::printf("%s: %d runs completed, %d diverged; wrote %s/ (metrics.csv, metrics.md, one folder per run%s)\n",
               b.name.c_str(), o.completed, o.diverged, out.c_str(), b.plot_script.empty() ? "" : ", plots");
   for (const auto& d : o.diverged_names) std::printf("  diverged: %s\n", d.c_str());
@@ -209,6 +212,16 @@ int cmd_bounds(const std::string& scenario, const std::vector<std::string>& sets
 }  // namespace
 
 int main(int argc, char** argv) {
+#ifdef DFMRAC_HAVE_MPI
+  // Under mpirun or srun (docs/cluster.md): every rank runs the command; only rank 0 prints.
+  dfmrac::cli::MpiExecutor mpi(argc, argv);
+  const bool rank0 = mpi.rank() == 0;
+  if (!rank0 && (!std::freopen("/dev/null", "w", stdout) || !std::freopen("/dev/null", "w", stderr))) return kExitIo;
+  const dfmrac::Executor* executor = &mpi;
+#else
+  const bool rank0 = true;
+  const dfmrac::Executor* executor = nullptr;
+#endif
   CLI::App app{"dfmrac: derivative-free model reference adaptive control toolkit (Yucelen & Calise 2011)"};
   app.set_version_flag("-V,--version", std::string("dfmrac ") + dfmrac::kVersion + " (" + dfmrac::kGitCommit + ")");
   app.require_subcommand(1);
@@ -303,6 +316,23 @@ int main(int argc, char** argv) {
   }
   bargs.given_point = opt_gamma1->count() > 0;
   bargs.given_r_star = opt_r_star->count() > 0;
+  sopt.executor = executor;
+  // Only study, batch and margin are spread over MPI ranks; any other command runs on rank 0 alone.
+  if (!rank0 && !*stu && !*bat && !*mar) return 0;
+#ifdef DFMRAC_HAVE_MPI
+  if (*stu || *bat || *mar) mpi.distribute();
+#endif
+  // An error is printed by rank 0; a worker rank hands its error to rank 0, which reports it.
+  auto report = [&](int code, const std::string& message) {
+#ifdef DFMRAC_HAVE_MPI
+    if (!rank0) {
+      mpi.fail(code, message);
+      return 0;
+    }
+#endif
+    std::fprintf(stderr, "dfmrac: %s\n", message.c_str());
+    return code;
+  };
   try {
     if (*sim) return cmd_simulate(scenario, sets, out);
     if (*chk) {
@@ -325,7 +355,7 @@ int main(int argc, char** argv) {
     }
     if (*mar) {
       const dfmrac::MarginStudy ms = dfmrac::load_margin_study(margin_file);
-      dfmrac::run_margin_study(ms, out, threads);
+      dfmrac::run_margin_study(ms, out, threads, executor);
       std::printf("%s: %zu runs x %zu channels; wrote %s/margins.csv and margins.md\n", ms.name.c_str(), ms.runs.size(),
                   ms.channels.size(), out.c_str());
       return 0;
@@ -337,19 +367,15 @@ int main(int argc, char** argv) {
       std::printf("%s: %ld of %ld points evaluated; wrote %s\n", spec.name.c_str(), n, spec.points(), out_csv.c_str());
       return 0;
     }
-    if (*bat) return cmd_batch(batch_file, sets, out, threads, joined_command_line(argc, argv));
+    if (*bat) return cmd_batch(batch_file, sets, out, threads, joined_command_line(argc, argv), executor);
   } catch (const dfmrac::Interrupted& e) {
-    std::fprintf(stderr, "dfmrac: %s\n", e.what());
-    return kExitInterrupted;
+    return report(kExitInterrupted, e.what());
   } catch (const dfmrac::InputError& e) {
-    std::fprintf(stderr, "dfmrac: %s\n", e.what());
-    return kExitInput;
+    return report(kExitInput, e.what());
   } catch (const dfmrac::IoError& e) {
-    std::fprintf(stderr, "dfmrac: %s\n", e.what());
-    return kExitIo;
+    return report(kExitIo, e.what());
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "dfmrac: internal error: %s\n", dfmrac::one_line(e.what()).c_str());
-    return kExitInternal;
+    return report(kExitInternal, std::string("internal error: ") + dfmrac::one_line(e.what()));
   }
   return kExitInternal;
 }

@@ -10,6 +10,8 @@
 #include <sstream>
 
 #include "dfmrac/error.hpp"
+#include "dfmrac/fingerprint.hpp"
+#include "dfmrac/interrupt.hpp"
 #include "dfmrac/io.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
@@ -70,48 +72,53 @@ std::string fmt(double v) {
 }
 }  // namespace
 
-BatchOutcome run_batch(const BatchFile& batch, const std::string& out_dir, int threads,
-                       const std::vector<std::string>& extra_overrides, const std::string& command_line) {
-  // Load and validate everything first: a typo anywhere stops the batch before it writes.
-  std::vector<Problem> problems;
-  std::vector<std::vector<std::string>> overrides;
-  for (const auto& run : batch.runs) {
-    std::vector<std::string> o = run.overrides;
-    o.insert(o.end(), extra_overrides.begin(), extra_overrides.end());
-    problems.push_back(load_scenario(run.scenario, o));
-    overrides.push_back(std::move(o));
-  }
-  for (std::size_t k = 0; k < problems.size(); ++k)
-    for (int s : batch.states)
-      if (s >= problems[k].n())
-        throw InputError("batch.states: state " + std::to_string(s + 1) + " is beyond run '" + batch.runs[k].name + "' (" +
-                         std::to_string(problems[k].n()) + " states)");
-  if (!batch.plot_script.empty()) check_plot_step(batch.plot_script);
-  ensure_writable_dir(out_dir);
-  const OutputLock lock(out_dir);
-  for (const char* f : {"metrics.csv", "metrics.md", "metadata.json"}) check_output_file((fs::path(out_dir) / f).string());
+namespace {
 
-  const int count = static_cast<int>(problems.size());
-  std::vector<SimulationResult> results(static_cast<std::size_t>(count));
-  std::vector<std::string> errors(static_cast<std::size_t>(count));
-  if (threads > 0) omp_set_num_threads(threads);
-#pragma omp parallel for schedule(dynamic, 1)
-  for (int i = 0; i < count; ++i) {
-    const auto k = static_cast<std::size_t>(i);
-    try {
-      results[k] = simulate(problems[k]);
-      write_simulation((fs::path(out_dir) / batch.runs[k].name).string(), problems[k], results[k],
-                       batch.runs[k].scenario, overrides[k]);
-    } catch (const std::exception& e) {  // never let an exception cross the OpenMP region
-      errors[k] = e.what();
-    }
+// One run's outputs as the writer needs them: its two files and its table rows, or the error that
+// stopped it. Computed wherever the executor puts the run, written by the writer.
+struct RunOutputs {
+  std::string error, trajectory, summary, csv_row, md_row, diverged;  // diverged: "" if completed
+  std::string pack() const { return pack_strings({error, trajectory, summary, csv_row, md_row, diverged}); }
+  static RunOutputs unpack(const std::string& bytes) {
+    const std::vector<std::string> f = unpack_strings(bytes);
+    return {f.at(0), f.at(1), f.at(2), f.at(3), f.at(4), f.at(5)};
   }
-  for (int i = 0; i < count; ++i)
-    if (!errors[static_cast<std::size_t>(i)].empty())
-      throw IoError("run '" + batch.runs[static_cast<std::size_t>(i)].name + "': " + errors[static_cast<std::size_t>(i)]);
+};
 
-  BatchOutcome out;
+// Run k's rows of metrics.csv and metrics.md.
+void table_rows(const BatchFile& batch, std::size_t k, const Problem& p, const SimulationResult& r, RunOutputs& o) {
+  const BoundReport br = bound_report(p);
+  std::string law = LawOptions::kind_name(p.law.kind);
+  if (p.law.modification != LawOptions::Modification::kNone)
+    law += std::string("+") + LawOptions::modification_name(p.law.modification);
+  if (p.law.input_law) law += "+input";
+  const std::string bound = br.applicable ? fmt(br.rigorous_e_bound) : "";
   std::ostringstream csv, md;
+  csv << csv_field(batch.runs[k].name) << ',' << csv_field(batch.runs[k].caption) << ',' << LawOptions::kind_name(p.law.kind)
+      << ',' << LawOptions::modification_name(p.law.modification) << ',' << SimulationResult::status_name(r.status) << ','
+      << fmt(r.t_end) << ',' << fmt(r.metrics.max_e) << ',' << fmt(r.metrics.rms_e) << ','
+      << fmt(r.metrics.max_e_last_half) << ',' << fmt(r.metrics.max_u) << ',' << fmt(r.metrics.tv_u) << ',' << bound;
+  std::string extra;
+  for (int s : batch.states) {
+    csv << ',' << fmt(r.metrics.max_abs_e(s));
+    extra += " " + fmt(r.metrics.max_abs_e(s)) + " |";
+  }
+  if (batch.limits) {
+    csv << ',' << fmt(r.metrics.limit_time_s);
+    extra += " " + fmt(r.metrics.limit_time_s) + " |";
+  }
+  csv << '\n';
+  md << "| " << md_cell(batch.runs[k].name) << " | " << md_cell(batch.runs[k].caption) << " | " << law << " | "
+     << SimulationResult::status_name(r.status) << " | " << fmt(r.metrics.max_e) << " | " << fmt(r.metrics.rms_e) << " | "
+     << fmt(r.metrics.max_e_last_half) << " | " << fmt(r.metrics.max_u) << " | " << fmt(r.metrics.tv_u) << " | " << bound
+     << " |" << extra << "\n";
+  o.csv_row = csv.str();
+  o.md_row = md.str();
+  o.diverged = r.completed() ? "" : batch.runs[k].name + " (" + r.message + ")";
+}
+
+// The table headers of metrics.csv and metrics.md.
+void table_heads(const BatchFile& batch, std::ostringstream& csv, std::ostringstream& md) {
   std::string extra_csv, extra_md, extra_sep;
   for (int i : batch.states) {
     extra_csv += ",max_abs_e_" + std::to_string(i + 1);
@@ -129,41 +136,103 @@ BatchOutcome run_batch(const BatchFile& batch, const std::string& out_dir, int t
   if (!batch.description.empty()) md << batch.description << "\n\n";
   md << "| run | figure | law | status | max abs e | RMS e | max abs e, last half | max abs u | TV(u) | rigorous bound on e |"
      << extra_md << "\n|---|---|---|---|---|---|---|---|---|---|" << extra_sep << "\n";
-  for (int i = 0; i < count; ++i) {
-    const auto k = static_cast<std::size_t>(i);
-    const Problem& p = problems[k];
-    const SimulationResult& r = results[k];
-    const BoundReport br = bound_report(p);
-    std::string law = LawOptions::kind_name(p.law.kind);
-    if (p.law.modification != LawOptions::Modification::kNone)
-      law += std::string("+") + LawOptions::modification_name(p.law.modification);
-    if (p.law.input_law) law += "+input";
-    const std::string bound = br.applicable ? fmt(br.rigorous_e_bound) : "";
-    csv << csv_field(batch.runs[k].name) << ',' << csv_field(batch.runs[k].caption) << ','   << LawOptions::kind_name(p.law.kind) << ','
-        << LawOptions::modification_name(p.law.modification) << ',' << SimulationResult::status_name(r.status) << ','
-        << fmt(r.t_end) << ',' << fmt(r.metrics.max_e) << ',' << fmt(r.metrics.rms_e) << ','
-        << fmt(r.metrics.max_e_last_half) << ',' << fmt(r.metrics.max_u) << ',' << fmt(r.metrics.tv_u) << ',' << bound;
-    std::string extra;
-    for (int s : batch.states) {
-      csv << ',' << fmt(r.metrics.max_abs_e(s));
-      extra += " " + fmt(r.metrics.max_abs_e(s)) + " |";
-    }
-    if (batch.limits) {
-      csv << ',' << fmt(r.metrics.limit_time_s);
-      extra += " " + fmt(r.metrics.limit_time_s) + " |";
-    }
-    csv << '\n';
-    md << "| " << md_cell(batch.runs[k].name) << " | " << md_cell(batch.runs[k].caption) << " | " << law << " | "
-       << SimulationResult::status_name(r.status) << " | " << fmt(r.metrics.max_e) << " | " << fmt(r.metrics.rms_e)
-       << " | " << fmt(r.metrics.max_e_last_half) << " | " << fmt(r.metrics.max_u) << " | " << fmt(r.metrics.tv_u)
-       << " | " << bound << " |" << extra << "\n";
-    if (r.completed()) {
-      ++out.completed;
-    } else {
-      ++out.diverged;
-      out.diverged_names.push_back(batch.runs[k].name + " (" + r.message + ")");
-    }
+}
+
+// What every rank must have read alike: each run's scenario with its overrides and data files.
+Fingerprint batch_fingerprint(const BatchFile& batch, const std::vector<std::vector<std::string>>& overrides) {
+  Fingerprint f;
+  for (std::size_t k = 0; k < batch.runs.size(); ++k)
+    f.add_toml("run '" + batch.runs[k].name + "'", read_text_file(batch.runs[k].scenario), batch.runs[k].scenario,
+               overrides[k], true);
+  f.add_program();
+  return f;
+}
+
+}  // namespace
+
+BatchOutcome run_batch(const BatchFile& batch, const std::string& out_dir, int threads,
+                       const std::vector<std::string>& extra_overrides, const std::string& command_line,
+                       const Executor* executor) {
+  const Executor& ex = executor ? *executor : local_executor();
+  // Load and validate everything first: a typo anywhere stops the batch before it writes.
+  std::vector<Problem> problems;
+  std::vector<std::vector<std::string>> overrides;
+  for (const auto& run : batch.runs) {
+    std::vector<std::string> o = run.overrides;
+    o.insert(o.end(), extra_overrides.begin(), extra_overrides.end());
+    problems.push_back(load_scenario(run.scenario, o));
+    overrides.push_back(std::move(o));
   }
+  for (std::size_t k = 0; k < problems.size(); ++k)
+    for (int s : batch.states)
+      if (s >= problems[k].n())
+        throw InputError("batch.states: state " + std::to_string(s + 1) + " is beyond run '" + batch.runs[k].name + "' (" +
+                         std::to_string(problems[k].n()) + " states)");
+  const Executor::Item item = [&](long k) {
+    if (interrupted()) return std::string();
+    const auto i = static_cast<std::size_t>(k);
+    RunOutputs o;
+    try {
+      const SimulationResult r = simulate(problems[i]);
+      o.trajectory = trajectory_csv(problems[i], r);
+      o.summary = summary_json(problems[i], r, batch.runs[i].scenario, overrides[i]);
+      table_rows(batch, i, problems[i], r, o);
+    } catch (const std::exception& e) {  // never let an exception cross the OpenMP region
+      o.error = e.what();
+    }
+    return o.pack();
+  };
+  if (threads > 0) omp_set_num_threads(threads);
+  const long chunk = 2L * omp_get_max_threads();
+  const Fingerprint fp = batch_fingerprint(batch, overrides);
+  const CooperativeStop cooperative;
+  if (!ex.writer()) {
+    ex.run(fp.json(), 0, 0, chunk, item, {});
+    return {};
+  }
+  if (!batch.plot_script.empty()) check_plot_step(batch.plot_script);
+  ensure_writable_dir(out_dir);
+  const OutputLock lock(out_dir);
+  for (const char* f : {"metrics.csv", "metrics.md", "metadata.json"}) check_output_file((fs::path(out_dir) / f).string());
+
+  BatchOutcome out;
+  std::ostringstream csv, md;
+  table_heads(batch, csv, md);
+  std::string first_error;
+  // Each run's folder is written as its outputs arrive, in run order.
+  const Executor::Emit emit = [&](long first, std::vector<std::string>& items) {
+    for (std::size_t j = 0; j < items.size(); ++j) {
+      const std::size_t k = static_cast<std::size_t>(first) + j;
+      const RunOutputs o = RunOutputs::unpack(items[j]);
+      std::string error = o.error;
+      if (error.empty()) {
+        try {
+          const std::string dir = (fs::path(out_dir) / batch.runs[k].name).string();
+          ensure_writable_dir(dir);
+          AtomicFiles files;
+          files.stage((fs::path(dir) / "trajectory.csv").string(), o.trajectory);
+          files.stage((fs::path(dir) / "summary.json").string(), o.summary);
+          files.commit();
+        } catch (const std::exception& e) {
+          error = e.what();
+        }
+      }
+      if (!error.empty() && first_error.empty()) first_error = "run '" + batch.runs[k].name + "': " + error;
+      csv << o.csv_row;
+      md << o.md_row;
+      if (o.diverged.empty()) ++out.completed;
+      else {
+        ++out.diverged;
+        out.diverged_names.push_back(o.diverged);
+      }
+    }
+  };
+  const long count = static_cast<long>(problems.size());
+  const long done = ex.run(fp.json(), 0, count, chunk, item, emit);
+  if (!first_error.empty()) throw IoError(first_error);
+  if (done < count)
+    throw Interrupted("interrupted after " + std::to_string(done) + " of " + std::to_string(count) +
+                      " runs; their folders are written, metrics.csv is not");
   nlohmann::ordered_json meta = {{"program", "dfmrac"},
                                  {"version", kVersion},
                                  {"git_commit", kGitCommit},

@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include "dfmrac/executor.hpp"
+
 namespace dfmrac {
 
 struct BatchRun {
@@ -35,8 +37,10 @@ struct BatchOutcome {
 };
 
 /// Runs every run (OpenMP over runs; `threads` <= 0 keeps the default) and writes the results.
-/// Extra overrides are applied to every run after its own.
+/// Extra overrides are applied to every run after its own. `executor` (executor.hpp) says where
+/// the runs are computed; null: this process.
 BatchOutcome run_batch(const BatchFile& batch, const std::string& out_dir, int threads,
-                       const std::vector<std::string>& extra_overrides, const std::string& command_line);
+                       const std::vector<std::string>& extra_overrides, const std::string& command_line,
+                       const Executor* executor = nullptr);
 
 }  // namespace dfmrac

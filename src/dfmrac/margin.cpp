@@ -8,6 +8,9 @@
 #include <sstream>
 
 #include "dfmrac/error.hpp"
+#include "dfmrac/fingerprint.hpp"
+#include "dfmrac/interrupt.hpp"
+#include "dfmrac/linalg.hpp"
 #include "dfmrac/io.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
@@ -104,44 +107,81 @@ MarginStudy load_margin_study(const std::string& path) {
   return s;
 }
 
-void run_margin_study(const MarginStudy& study, const std::string& out_dir, int threads) {
+namespace {
+
+// What every rank must have read alike: each run's scenario with its overrides and data files,
+// and the bisection's settings.
+Fingerprint margin_fingerprint(const MarginStudy& study) {
+  Fingerprint f;
+  for (const auto& run : study.runs)
+    f.add_toml("run '" + run.name + "'", read_text_file(run.scenario), run.scenario, run.overrides, true);
+  std::string settings = format_number(study.max_delay_s) + " " + format_number(study.tolerance);
+  for (int c : study.channels) settings += " c" + std::to_string(c);
+  for (int s : study.states) settings += " s" + std::to_string(s);
+  f.add("the margin settings", settings);
+  f.add_program();
+  return f;
+}
+
+}  // namespace
+
+void run_margin_study(const MarginStudy& study, const std::string& out_dir, int threads, const Executor* executor) {
+  const Executor& ex = executor ? *executor : local_executor();
   std::vector<Problem> problems;
   for (const auto& run : study.runs) problems.push_back(load_scenario(run.scenario, run.overrides));
+  const int nc = static_cast<int>(study.channels.size());
+  const long total = static_cast<long>(problems.size()) * nc;
+  // Item k: the bisection of run k / nc on channel k % nc, as its rows of margins.csv and
+  // margins.md, or the error that stopped it.
+  const Executor::Item item = [&](long k) {
+    if (interrupted()) return std::string();
+    const auto& run = study.runs[static_cast<std::size_t>(k / nc)];
+    const int channel = study.channels[static_cast<std::size_t>(k % nc)];
+    try {
+      const DelayMarginResult r = delay_margin(problems[static_cast<std::size_t>(k / nc)], channel, study.max_delay_s,
+                                               study.tolerance, study.states);
+      char m[32];
+      std::snprintf(m, sizeof m, "%.4g", r.margin_s);
+      std::ostringstream csv, md;
+      csv << csv_field(run.name) << ',' << csv_field(run.caption) << ',' << channel + 1 << ',' << m << ','
+          << (r.bracketed ? "true" : "false") << ',' << csv_field(r.note) << ',' << r.simulations << '\n';
+      md << "| " << md_cell(run.name) << " | " << md_cell(run.caption) << " | " << channel + 1 << " | "
+         << (r.note == "no failure up to max_delay_s" ? ">= " : "") << m << " | " << r.note << " |\n";
+      return pack_strings({"", csv.str(), md.str()});
+    } catch (const std::exception& e) {  // never let an exception cross the OpenMP region
+      return pack_strings({e.what(), "", ""});
+    }
+  };
+  if (threads > 0) omp_set_num_threads(threads);
+  const long chunk = 2L * omp_get_max_threads();
+  const Fingerprint fp = margin_fingerprint(study);
+  const CooperativeStop cooperative;
+  if (!ex.writer()) {
+    ex.run(fp.json(), 0, 0, chunk, item, {});
+    return;
+  }
   ensure_writable_dir(out_dir);
   const OutputLock lock(out_dir);
   for (const char* f : {"margins.csv", "margins.md"}) check_output_file((fs::path(out_dir) / f).string());
-  const int nc = static_cast<int>(study.channels.size()), total = static_cast<int>(problems.size()) * nc;
-  std::vector<DelayMarginResult> results(static_cast<std::size_t>(total));
-  std::vector<std::string> errors(static_cast<std::size_t>(total));
-  if (threads > 0) omp_set_num_threads(threads);
-#pragma omp parallel for schedule(dynamic, 1)
-  for (int k = 0; k < total; ++k) {
-    try {
-      results[static_cast<std::size_t>(k)] =
-          delay_margin(problems[static_cast<std::size_t>(k / nc)], study.channels[static_cast<std::size_t>(k % nc)],
-                       study.max_delay_s, study.tolerance, study.states);
-    } catch (const std::exception& e) {
-      errors[static_cast<std::size_t>(k)] = e.what();
-    }
-  }
-  for (int k = 0; k < total; ++k)
-    if (!errors[static_cast<std::size_t>(k)].empty()) throw InputError(errors[static_cast<std::size_t>(k)]);
   std::ostringstream csv, md;
   csv << "run,caption,channel,margin_s,bracketed,note,simulations\n";
   md << "# " << study.name << " delay margins\n\nLargest pure delay (s) on each channel for which the run completes with max|e_i| <= "
      << study.tolerance << " on the listed states (bisection over whole steps, up to " << study.max_delay_s << " s).\n\n";
   md << "| run | figure | channel | margin (s) | note |\n|---|---|---|---|---|\n";
-  for (int k = 0; k < total; ++k) {
-    const auto& run = study.runs[static_cast<std::size_t>(k / nc)];
-    const auto& r = results[static_cast<std::size_t>(k)];
-    const int ch = study.channels[static_cast<std::size_t>(k % nc)] + 1;
-    char m[32];
-    std::snprintf(m, sizeof m, "%.4g", r.margin_s);
-    csv << csv_field(run.name) << ',' << csv_field(run.caption) << ',' << ch << ',' << m << ',' << (r.bracketed ? "true" : "false") << ','
-        << csv_field(r.note) << ',' << r.simulations << '\n';
-    md << "| " << md_cell(run.name) << " | " << md_cell(run.caption) << " | " << ch << " | " << (r.note == "no failure up to max_delay_s" ? ">= " : "")
-       << m << " | " << r.note << " |\n";
-  }
+  std::string first_error;
+  const Executor::Emit emit = [&](long, std::vector<std::string>& items) {
+    for (const std::string& bytes : items) {
+      const std::vector<std::string> f = unpack_strings(bytes);
+      if (!f.at(0).empty() && first_error.empty()) first_error = f[0];
+      csv << f.at(1);
+      md << f.at(2);
+    }
+  };
+  const long done = ex.run(fp.json(), 0, total, chunk, item, emit);
+  if (!first_error.empty()) throw InputError(first_error);
+  if (done < total)
+    throw Interrupted("interrupted after " + std::to_string(done) + " of " + std::to_string(total) +
+                      " margins; nothing is written");
   AtomicFiles files;
   files.stage((fs::path(out_dir) / "margins.csv").string(), csv.str());
   files.stage((fs::path(out_dir) / "margins.md").string(), md.str());

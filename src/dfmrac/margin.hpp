@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "dfmrac/executor.hpp"
 #include "dfmrac/problem.hpp"
 
 namespace dfmrac {
@@ -42,7 +43,8 @@ struct MarginStudy {
 MarginStudy load_margin_study(const std::string& path);
 
 /// Evaluates every (run, channel) pair in parallel (OpenMP) and writes OUT/margins.csv and
-/// OUT/margins.md whole.
-void run_margin_study(const MarginStudy& study, const std::string& out_dir, int threads);
+/// OUT/margins.md whole. `executor` (executor.hpp) says where the bisections run; null: this process.
+void run_margin_study(const MarginStudy& study, const std::string& out_dir, int threads,
+                      const Executor* executor = nullptr);
 
 }  // namespace dfmrac

@@ -557,7 +557,36 @@ std::string final_csv(const std::string& text) {
 
 }  // namespace
 
+namespace {
+
+// Row `index` of the study: the index, the inputs, the outputs and the status, with its checksum;
+// "" if interrupted before it was computed.
+std::string study_row(const StudySpec& spec, long index) {
+  if (interrupted()) return "";  // the rows before it are still written
+  const std::vector<double> pt = spec.point(index);
+  std::vector<std::string> fields = {std::to_string(index)};
+  for (double v : pt) fields.push_back(num(v));
+  try {
+    const std::vector<std::string> rest = evaluate_point(spec, pt);
+    fields.insert(fields.end(), rest.begin(), rest.end());
+  } catch (const std::exception& e) {  // never let an exception cross the OpenMP region
+    fields.resize(1 + pt.size() + spec.outputs.size(), "");
+    fields.push_back(std::string("error: ") + e.what());
+  }
+  return checked_row(csv_line(fields));
+}
+
+}  // namespace
+
 long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRunOptions& options) {
+  const Executor& executor = options.executor ? *options.executor : local_executor();
+  const Executor::Item item = [&spec](long i) { return study_row(spec, i); };
+  if (options.threads > 0) omp_set_num_threads(options.threads);
+  const long chunk = spec.kind == "bounds" ? 16384 : 16L * omp_get_max_threads();
+  const Fingerprint fp = study_fingerprint(spec);
+  const CooperativeStop cooperative;
+  if (!executor.writer()) return executor.run(fp.json(), 0, 0, chunk, item, {});
+
   const std::string header = csv_line(spec.header());
   const std::string partial = csv_path + ".partial";
   const fs::path parent = fs::path(csv_path).parent_path();
@@ -568,7 +597,6 @@ long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRu
     check_output_file(sample_stats_path(csv_path));
     check_output_file(sample_probabilities_path(csv_path));
   }
-  const Fingerprint fp = study_fingerprint(spec);
   if (!parent.empty()) ensure_writable_dir(parent.string());
   PartialStream stream(partial, options.resume);
   long start = 0;
@@ -581,47 +609,25 @@ long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRu
     stream.write(stream_head(fp) + header);
   }
   const long total = spec.points();
-  if (options.threads > 0) omp_set_num_threads(options.threads);
-  const long block = spec.kind == "bounds" ? 16384 : 16L * omp_get_max_threads();
-  std::vector<std::string> rows(static_cast<std::size_t>(block));
   const auto t0 = std::chrono::steady_clock::now();
   double last_report = -1e9;
   const bool tty = ::isatty(2);
-  const CooperativeStop cooperative;
-  for (long b = start; b < total; b += block) {
-    const long n = std::min(block, total - b);
-#pragma omp parallel for schedule(dynamic, 1)
-    for (long i = 0; i < n; ++i) {
-      rows[static_cast<std::size_t>(i)].clear();
-      if (interrupted()) continue;  // the rows before it are still written
-      const std::vector<double> pt = spec.point(b + i);
-      std::vector<std::string> fields = {std::to_string(b + i)};
-      for (double v : pt) fields.push_back(num(v));
-      try {
-        const std::vector<std::string> rest = evaluate_point(spec, pt);
-        fields.insert(fields.end(), rest.begin(), rest.end());
-      } catch (const std::exception& e) {  // never let an exception cross the OpenMP region
-        fields.resize(1 + pt.size() + spec.outputs.size(), "");
-        fields.push_back(std::string("error: ") + e.what());
-      }
-      rows[static_cast<std::size_t>(i)] = checked_row(csv_line(fields));
-    }
-    std::string chunk;
-    long done = 0;
-    while (done < n && !rows[static_cast<std::size_t>(done)].empty()) chunk += rows[static_cast<std::size_t>(done++)];
-    stream.write(chunk);
-    if (done < n) {
-      throw Interrupted("interrupted after " + std::to_string(b + done) + " of " + std::to_string(total) + " points; '" +
-                        partial + "' resumes with --resume");
-    }
+  const Executor::Emit emit = [&](long first, std::vector<std::string>& rows) {
+    std::string text;
+    for (const std::string& r : rows) text += r;
+    stream.write(text);
+    const long done = first + static_cast<long>(rows.size());
     const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const bool due = b + n == total || el - last_report >= (tty ? 1.0 : 10.0);
-    if (options.progress && due) {
-      std::fprintf(stderr, "study %s: %ld/%ld points (%.0f%%), %.1f s\n", spec.name.c_str(), b + n, total,
-                   100.0 * static_cast<double>(b + n) / static_cast<double>(total), el);
+    if (options.progress && (done == total || el - last_report >= (tty ? 1.0 : 10.0))) {
+      std::fprintf(stderr, "study %s: %ld/%ld points (%.0f%%), %.1f s\n", spec.name.c_str(), done, total,
+                   100.0 * static_cast<double>(done) / static_cast<double>(total), el);
       last_report = el;
     }
-  }
+  };
+  const long done = start + executor.run(fp.json(), start, total, chunk, item, emit);
+  if (done < total)
+    throw Interrupted("interrupted after " + std::to_string(done) + " of " + std::to_string(total) + " points; '" +
+                      partial + "' resumes with --resume");
   // The CSV and its provenance (nothing thread- or time-dependent, so reruns are byte-identical).
   std::string text;
   {

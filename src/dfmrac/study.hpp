@@ -31,6 +31,7 @@
 #include <vector>
 
 #include "dfmrac/bounds.hpp"
+#include "dfmrac/executor.hpp"
 #include "dfmrac/fingerprint.hpp"
 #include "dfmrac/sampling.hpp"
 #include "dfmrac/scenario.hpp"
@@ -78,6 +79,8 @@ struct StudyRunOptions {
   int threads = 0;      ///< <= 0: OpenMP default
   bool resume = false;  ///< continue OUT.partial if it exists
   bool progress = true; ///< progress lines on stderr
+  /// Where the points are computed (executor.hpp); null: this process's threads.
+  const Executor* executor = nullptr;
 };
 
 /// Writes the grid to `csv_path`, streamed to csv_path + ".partial" (a fingerprint line of the

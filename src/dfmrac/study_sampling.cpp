@@ -189,7 +189,6 @@ std::vector<Event> events(const StudySpec& spec, const std::vector<std::string>&
 }  // namespace
 
 void parse_sampling(const toml::table& root, StudySpec& spec) {
-  const bool sim = spec.kind == "simulation";
   const toml::node* s = root.get("sampling");
   const toml::node* vars = root.get("variable");
   if (!s) {

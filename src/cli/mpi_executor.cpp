@@ -1,0 +1,238 @@
+#include "cli/mpi_executor.hpp"
+
+#include <mpi.h>
+#include <omp.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <stdexcept>
+
+#include "dfmrac/error.hpp"
+#include "dfmrac/fingerprint.hpp"
+#include "dfmrac/interrupt.hpp"
+
+namespace dfmrac::cli {
+namespace {
+
+enum Tag : int { kHello = 1, kFail, kWork, kResult, kStop };
+constexpr int kDepth = 2;  // chunks outstanding per worker: one computing, one queued
+
+bool launched_by_mpi() {
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_RANK"})
+    if (std::getenv(v)) return true;
+  return false;
+}
+
+void send(int dest, int tag, const std::string& bytes) {
+  MPI_Send(bytes.data(), static_cast<int>(bytes.size()), MPI_BYTE, dest, tag, MPI_COMM_WORLD);
+}
+
+// The message `st` announced (by MPI_Probe or MPI_Iprobe), received whole.
+std::string receive(const MPI_Status& st) {
+  int count = 0;
+  MPI_Get_count(&st, MPI_BYTE, &count);
+  std::string bytes(static_cast<std::size_t>(count), '\0');
+  MPI_Recv(bytes.data(), count, MPI_BYTE, st.MPI_SOURCE, st.MPI_TAG, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+  return bytes;
+}
+
+// RESULT: the first item's index, then the items; WORK: the first index and the count.
+std::string pack(long first, std::vector<std::string> items) {
+  items.insert(items.begin(), std::to_string(first));
+  return pack_strings(items);
+}
+long unpack(const std::string& bytes, std::vector<std::string>& items) {
+  items = unpack_strings(bytes);
+  const long first = std::stol(items.at(0));
+  items.erase(items.begin());
+  return first;
+}
+
+std::string fail_message(int code, const std::string& message) { return std::to_string(code) + " " + message; }
+
+}  // namespace
+
+MpiExecutor::MpiExecutor(int& argc, char**& argv) {
+  if (!launched_by_mpi()) return;
+  int provided = 0;
+  MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);  // only the main thread calls MPI
+  initialised_ = true;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
+  MPI_Comm_size(MPI_COMM_WORLD, &size_);
+  peers_.resize(static_cast<std::size_t>(size_));
+}
+
+MpiExecutor::~MpiExecutor() {
+  if (!initialised_) return;
+  finish();
+  MPI_Finalize();
+}
+
+void MpiExecutor::fail(int code, const std::string& message) {
+  if (rank_ == 0 || size_ == 1 || !distributed_) return;
+  send(0, kFail, fail_message(code, "rank " + std::to_string(rank_) + ": " + one_line(message)));
+  wait_for_stop();
+}
+
+void MpiExecutor::wait_for_stop() const {
+  MPI_Status st;
+  while (true) {
+    MPI_Probe(0, MPI_ANY_TAG, MPI_COMM_WORLD, &st);
+    receive(st);  // WORK handed out before rank 0 heard of a failure is dropped
+    if (st.MPI_TAG == kStop) return;
+  }
+}
+
+void MpiExecutor::finish() {
+  if (rank_ != 0 || size_ == 1 || !distributed_ || finished_) return;
+  finished_ = true;
+  MPI_Status st;
+  for (int w = 1; w < size_; ++w) {
+    Peer& p = peers_[static_cast<std::size_t>(w)];
+    while (!p.heard || p.outstanding > 0) {
+      MPI_Probe(w, MPI_ANY_TAG, MPI_COMM_WORLD, &st);
+      receive(st);
+      if (st.MPI_TAG == kHello || st.MPI_TAG == kFail) p.heard = true;
+      if (st.MPI_TAG == kResult) --p.outstanding;
+      if (st.MPI_TAG == kFail) p.outstanding = 0;
+    }
+    send(w, kStop, "");
+  }
+}
+
+long MpiExecutor::run(const std::string& inputs, long begin, long end, long chunk, const Item& item,
+                      const Emit& emit) const {
+  if (size_ == 1) return Executor::run(inputs, begin, end, chunk, item, emit);
+  return rank_ == 0 ? run_writer(inputs, begin, end, chunk, item, emit) : run_worker(inputs, item);
+}
+
+long MpiExecutor::run_worker(const std::string& inputs, const Item& item) const {
+  send(0, kHello, inputs);
+  MPI_Request pending = MPI_REQUEST_NULL;
+  std::string sending;  // the bytes of `pending`, kept alive until it completes
+  MPI_Status st;
+  while (true) {
+    MPI_Probe(0, MPI_ANY_TAG, MPI_COMM_WORLD, &st);
+    const std::string msg = receive(st);
+    if (st.MPI_TAG == kStop) break;
+    std::vector<std::string> work;
+    const long first = unpack(msg, work), n = std::stol(work.at(0));
+    std::string result;
+    try {
+      result = pack(first, compute_chunk(first, n, item));
+    } catch (const std::exception& e) {
+      MPI_Wait(&pending, MPI_STATUS_IGNORE);
+      send(0, kFail, fail_message(1, "rank " + std::to_string(rank_) + " failed at items " + std::to_string(first) +
+                                         ".." + std::to_string(first + n - 1) + ": " + one_line(e.what())));
+      wait_for_stop();
+      return 0;
+    }
+    MPI_Wait(&pending, MPI_STATUS_IGNORE);
+    sending = std::move(result);
+    MPI_Isend(sending.data(), static_cast<int>(sending.size()), MPI_BYTE, 0, kResult, MPI_COMM_WORLD, &pending);
+  }
+  MPI_Wait(&pending, MPI_STATUS_IGNORE);
+  return 0;
+}
+
+long MpiExecutor::run_writer(const std::string& inputs, long begin, long end, long chunk, const Item& item,
+                             const Emit& emit) const {
+  long next = begin, emitted = begin;
+  bool stopping = false, gap = false;
+  int outstanding = 0;
+  std::map<long, std::vector<std::string>> done;  // finished chunks not yet emitted, by first item
+  Fingerprint ours;
+  Fingerprint::parse(inputs, ours);
+
+  auto stop_with = [&](int code, const std::string& why) {
+    if (failure_.empty()) {
+      failure_ = why;
+      failure_code_ = code;
+    }
+    stopping = true;
+  };
+  // Guided chunks: at most `chunk`, shrinking with the work left so that the ranks finish together,
+  // and no fewer items than a rank has threads.
+  const long min_chunk = std::min<long>(chunk, omp_get_max_threads());
+  auto next_size = [&] {
+    const long share = (end - next + 2L * size_ - 1) / (2L * size_);
+    return std::min(end - next, std::clamp(share, min_chunk, chunk));
+  };
+  auto hand_out = [&](int w) {
+    if (stopping || next >= end) return;
+    const long n = next_size();
+    send(w, kWork, pack(next, {std::to_string(n)}));
+    next += n;
+    ++peers_[static_cast<std::size_t>(w)].outstanding;
+    ++outstanding;
+  };
+  auto handle = [&](const MPI_Status& st) {
+    const int w = st.MPI_SOURCE;
+    Peer& p = peers_[static_cast<std::size_t>(w)];
+    const std::string msg = receive(st);
+    if (st.MPI_TAG == kHello) {
+      p.heard = true;
+      Fingerprint theirs;
+      const std::string diff = Fingerprint::parse(msg, theirs) ? ours.difference(theirs) : "its inputs";
+      if (!diff.empty()) {
+        stop_with(2, "rank " + std::to_string(w) + " read other inputs than rank 0 (" + diff +
+                         "); every rank needs the same files");
+        return;
+      }
+      p.ready = true;
+      for (int k = 0; k < kDepth; ++k) hand_out(w);
+    } else if (st.MPI_TAG == kResult) {
+      std::vector<std::string> items;
+      const long first = unpack(msg, items);
+      done[first] = std::move(items);
+      --p.outstanding;
+      --outstanding;
+      hand_out(w);
+    } else if (st.MPI_TAG == kFail) {
+      p.heard = true;
+      outstanding -= p.outstanding;
+      p.outstanding = 0;
+      const std::size_t space = msg.find(' ');
+      stop_with(std::atoi(msg.substr(0, space).c_str()), msg.substr(space + 1));
+    }
+  };
+  // Emits the finished chunks that continue the emitted prefix, up to the first missing item.
+  auto flush = [&] {
+    while (!gap && !done.empty() && done.begin()->first == emitted) {
+      std::vector<std::string> items = std::move(done.begin()->second);
+      done.erase(done.begin());
+      const auto hole = std::find(items.begin(), items.end(), std::string());
+      gap = hole != items.end();
+      items.erase(hole, items.end());
+      emitted += static_cast<long>(items.size());
+      if (!items.empty()) emit(emitted - static_cast<long>(items.size()), items);
+      if (gap) stopping = true;
+    }
+  };
+
+  MPI_Status st;
+  while (true) {
+    int flag = 0;
+    while (MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &st), flag) handle(st);
+    if (interrupted()) stopping = true;
+    if (!stopping && next < end) {
+      const long first = next, n = next_size();
+      next += n;
+      done[first] = compute_chunk(first, n, item);
+    } else if (outstanding > 0) {
+      MPI_Probe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &st);
+      handle(st);
+    } else {
+      break;
+    }
+    flush();
+  }
+  flush();
+  if (!failure_.empty()) {
+    if (failure_code_ == 2) throw InputError(failure_);
+    throw std::runtime_error(failure_);
+  }
+  return emitted - begin;
+}
+
+}  // namespace dfmrac::cli
