@@ -8,3 +8,6 @@ target_compile_definitions(bench_study PRIVATE DFMRAC_SOURCE_DIR="${PROJECT_SOUR
 
 add_executable(bench_step_cost bench_step_cost.cpp)
 target_link_libraries(bench_step_cost PRIVATE dfmrac_lib benchmark::benchmark)
+
+add_executable(point_costs point_costs.cpp)
+target_link_libraries(point_costs PRIVATE dfmrac_lib)

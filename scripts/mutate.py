@@ -21,7 +21,8 @@ import time
 import tomllib
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-SLOW = "trust_outputs|bad_input_catalogue|crash_resume|reproducible_outputs"
+SLOW = ("trust_outputs|bad_input_catalogue|crash_resume|reproducible_outputs|mpi_two_ranks|python_examples|"
+        "cmake_subproject|install_consumer")
 
 
 def load(path):

@@ -91,6 +91,14 @@ check "interrupted study exits 130 with one line" $([ $code = 130 ] && [ "$(wc -
 check "resumed study equals the uninterrupted one" $(cmp -s full.csv part.csv; echo $?)
 check "no temporaries left" $([ -z "$(ls -a | grep -E '\.tmp\.|\.partial$')" ]; echo $?)
 
+# A batch stopped by SIGTERM: exit 130 with one line, the runs it finished written, no tables.
+{ for i in $(seq 20); do printf '[[run]]\nname = "r%d"\nscenario = "%s"\n' "$i" "$src/studies/gtm/gtm_left_wingtip.toml"; done; } >long_batch.toml
+"$bin" batch long_batch.toml --out lb --threads 1 >/dev/null 2>"$work/lb.err" & pid=$!
+sleep 0.3; kill -TERM $pid; wait $pid; code=$?
+check "a batch stopped by SIGTERM exits 130 with one line and no tables" \
+  $([ $code = 130 ] && [ "$(wc -l <"$work/lb.err")" = 1 ] && [ ! -e lb/metrics.csv ]; echo $?)
+rm -rf lb
+
 # 5. A tuning resume: a larger budget continues; a changed cost weight is refused.
 printf '[tune]\nevaluations = 6\n[[variable]]\nkey = "law.dfmrac.gamma2"\nlower = 100.0\nupper = 300.0\n[cost]\ntv_weight = 1e-4\n[[scenario]]\nfile = "%s"\nset = ["run.duration_s=2.0"]\n' "$sc" >t.toml
 "$bin" tune t.toml --out tu --no-progress >/dev/null 2>&1

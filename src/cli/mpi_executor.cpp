@@ -15,7 +15,7 @@ namespace dfmrac::cli {
 namespace {
 
 enum Tag : int { kHello = 1, kFail, kWork, kResult, kStop };
-constexpr int kDepth = 2;  // chunks outstanding per worker: one computing, one queued
+constexpr int kDepth = 3;  // chunks outstanding per worker: one computing, two queued
 
 bool launched_by_mpi() {
   for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_RANK"})
@@ -216,7 +216,9 @@ long MpiExecutor::run_writer(const std::string& inputs, long begin, long end, lo
     while (MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &st), flag) handle(st);
     if (interrupted()) stopping = true;
     if (!stopping && next < end) {
-      const long first = next, n = next_size();
+      // Rank 0's own chunks are the smallest (one item per thread), so that it answers the
+      // workers' messages within about one item's time.
+      const long first = next, n = std::min(end - next, min_chunk);
       next += n;
       done[first] = compute_chunk(first, n, item);
     } else if (outstanding > 0) {

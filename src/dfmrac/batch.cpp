@@ -185,9 +185,13 @@ BatchOutcome run_batch(const BatchFile& batch, const std::string& out_dir, int t
   if (threads > 0) omp_set_num_threads(threads);
   const long chunk = 2L * omp_get_max_threads();
   const Fingerprint fp = batch_fingerprint(batch, overrides);
-  const CooperativeStop cooperative;
+  // Ctrl-C or SIGTERM while the items run stops them cleanly; at any other time it exits at once.
+  const auto run_items = [&](long end, const Executor::Emit& emit) {
+    const CooperativeStop cooperative;
+    return ex.run(fp.json(), 0, end, chunk, item, emit);
+  };
   if (!ex.writer()) {
-    ex.run(fp.json(), 0, 0, chunk, item, {});
+    run_items(0, {});
     return {};
   }
   if (!batch.plot_script.empty()) check_plot_step(batch.plot_script);
@@ -228,7 +232,7 @@ BatchOutcome run_batch(const BatchFile& batch, const std::string& out_dir, int t
     }
   };
   const long count = static_cast<long>(problems.size());
-  const long done = ex.run(fp.json(), 0, count, chunk, item, emit);
+  const long done = run_items(count, emit);
   if (!first_error.empty()) throw IoError(first_error);
   if (done < count)
     throw Interrupted("interrupted after " + std::to_string(done) + " of " + std::to_string(count) +

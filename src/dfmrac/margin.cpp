@@ -155,9 +155,13 @@ void run_margin_study(const MarginStudy& study, const std::string& out_dir, int 
   if (threads > 0) omp_set_num_threads(threads);
   const long chunk = 2L * omp_get_max_threads();
   const Fingerprint fp = margin_fingerprint(study);
-  const CooperativeStop cooperative;
+  // Ctrl-C or SIGTERM while the items run stops them cleanly; at any other time it exits at once.
+  const auto run_items = [&](long end, const Executor::Emit& emit) {
+    const CooperativeStop cooperative;
+    return ex.run(fp.json(), 0, end, chunk, item, emit);
+  };
   if (!ex.writer()) {
-    ex.run(fp.json(), 0, 0, chunk, item, {});
+    run_items(0, {});
     return;
   }
   ensure_writable_dir(out_dir);
@@ -177,7 +181,7 @@ void run_margin_study(const MarginStudy& study, const std::string& out_dir, int 
       md << f.at(2);
     }
   };
-  const long done = ex.run(fp.json(), 0, total, chunk, item, emit);
+  const long done = run_items(total, emit);
   if (!first_error.empty()) throw InputError(first_error);
   if (done < total)
     throw Interrupted("interrupted after " + std::to_string(done) + " of " + std::to_string(total) +

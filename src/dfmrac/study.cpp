@@ -619,7 +619,7 @@ long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRu
     const long done = first + static_cast<long>(rows.size());
     const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (options.progress && (done == total || el - last_report >= (tty ? 1.0 : 10.0))) {
-      std::fprintf(stderr, "study %s: %ld/%ld points (%.0f%%), %.1f s\n", spec.name.c_str(), done, total,
+      std::fprintf(stderr, "study %s: %ld/%ld points (%.0f%%), %.2f s\n", spec.name.c_str(), done, total,
                    100.0 * static_cast<double>(done) / static_cast<double>(total), el);
       last_report = el;
     }
