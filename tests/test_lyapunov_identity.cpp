@@ -57,6 +57,64 @@ TEST(LyapunovIdentity, SquareWaveWeight) {
 TEST(LyapunovIdentity, ChirpWeight) { check_identity("vi_a_chirp.toml", 0.5, std::sqrt(2.0)); }
 TEST(LyapunovIdentity, NoiseWeight) { check_identity("vi_a_noise.toml", 0.3, 1.5); }
 
+// The inequality behind the rigorous bound (docs/theory.md section 3), along VI.A runs: with the
+// weighted functional V_l = e'Pe + beta I, I = int_{t-tau}^t e^{-l (t-s)} |W~(s)|^2 ds, beta = 1/gamma2,
+//   V_l' = 2 e'P e' + beta (|W~|^2 - e^{-l tau} |W~_d|^2) - l beta I <= -kappa V_l + d_l
+// at every grid point, with the library's lambda, kappa and d_l, and d_l as derived there:
+// delta*^2 / (gamma2 (1 - a e^{l tau})), a = omega1^2. Returns the smallest margin d_l - (V_l' + kappa V_l)
+// over the run divided by d_l (>= 0 when the inequality holds); `d_scale` scales d_l for the control.
+double rigorous_margin(const std::string& file, double d_scale) {
+  const Problem p = test::load(file);
+  const SimulationResult r = simulate_every_step(p);
+  EXPECT_TRUE(r.completed());
+  BoundsDesign d;
+  d.omega1 = p.law.omega1;
+  d.gamma2 = p.law.gamma2(0);
+  d.tau_s = p.law.tau_s;
+  d.Q = p.law.Q;
+  d.P = p.P;
+  d.delta_star = BoundsDesign::delta_star_spectral(d.omega1, 1.0);
+  const RigorousBound rb = rigorous_bound(d);
+  const double om = p.law.omega1(0, 0), g2 = p.law.gamma2(0), P = p.P(0, 0), Am = p.Am(0, 0), B = p.B(0, 0);
+  const double lam = rb.lambda, tau = p.law.tau_s, h = p.run.step_s, beta = 1.0 / g2;
+  const double d_l = d.delta_star * d.delta_star / (g2 * (1.0 - om * om * std::exp(lam * tau)));
+  EXPECT_NEAR(rb.d, d_l, 1e-12 * d_l);
+  EXPECT_NEAR(rb.kappa, std::min(p.law.Q(0, 0) / P, lam), 1e-12);
+  EXPECT_NEAR(rb.e_bound, std::sqrt(d_l / (rb.kappa * P)), 1e-12);
+  const int N = p.tau_steps();
+  auto wt2 = [&](std::size_t k) {
+    const double w = r.w_true(static_cast<Eigen::Index>(k), 0) - r.w_hat(static_cast<Eigen::Index>(k), 0);
+    return w * w;
+  };
+  double worst = INFINITY;
+  for (std::size_t k = static_cast<std::size_t>(N); k < r.t.size(); ++k) {
+    const auto i = static_cast<Eigen::Index>(k);
+    const double x = r.x(i, 0), e = x - r.xm(i, 0);
+    const double edot = Am * e + B * (r.w_true(i, 0) - r.w_hat(i, 0)) * x;  // (16), sigma = x
+    double integral = 0.0;  // trapezoid over the window, weight e^{-l (t - s)}
+    for (int j = 0; j <= N; ++j) {
+      const double wgt = std::exp(-lam * j * h) * ((j == 0 || j == N) ? 0.5 : 1.0);
+      integral += wgt * wt2(k - static_cast<std::size_t>(j)) * h;
+    }
+    const double V = e * P * e + beta * integral;
+    const double Vdot = 2.0 * e * P * edot + beta * (wt2(k) - std::exp(-lam * tau) * wt2(k - static_cast<std::size_t>(N))) -
+                        lam * beta * integral;
+    worst = std::min(worst, (d_scale * d_l - (Vdot + rb.kappa * V)) / d_l);
+  }
+  return worst;
+}
+
+TEST(LyapunovIdentity, RigorousBoundInequalityHoldsAlongRuns) {
+  for (const char* f : {"vi_a_square.toml", "vi_a_chirp.toml", "vi_a_noise.toml"})
+    EXPECT_GE(rigorous_margin(f, 1.0), 0.0) << f;
+}
+
+TEST(LyapunovIdentity, RigorousBoundInequalityIsTight) {
+  // On the square-wave run V_l' + kappa V_l reaches 73 % of d_l (margin 0.27 d_l): with 70 % of
+  // d_l the check fails, so the test above would catch a d_l (or kappa) wrong by 30 %.
+  EXPECT_LT(rigorous_margin("vi_a_square.toml", 0.7), 0.0);
+}
+
 TEST(LyapunovIdentity, FailsWhenTheDelayIsOffByOneStep) {
   // The same check with W_hat(t - tau - h) in place of W_hat(t - tau) must break the identity:
   // this is what makes the test able to catch a delay-line indexing error.
