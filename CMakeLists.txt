@@ -69,6 +69,7 @@ add_library(dfmrac_lib
   src/dfmrac/fingerprint.cpp
   src/dfmrac/check.cpp
   src/dfmrac/executor.cpp
+  src/dfmrac/plot.cpp
   src/dfmrac/interrupt.cpp
 )
 target_include_directories(dfmrac_lib PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
@@ -99,7 +100,7 @@ endif()
 # dfmracConfig.cmake with the exported target dfmrac::dfmrac. The internal headers (the kernel,
 # recorder, delay line, integrator, law rows, TOML reader, tuning internals) are not installed.
 set(DFMRAC_PUBLIC_HEADERS analysis basis batch bounds check error executor fingerprint fit interrupt io linalg margin
-    problem sampling scenario signals simulator statistics study tune)
+    plot problem sampling scenario signals simulator statistics study tune)
 list(TRANSFORM DFMRAC_PUBLIC_HEADERS PREPEND src/dfmrac/)
 list(TRANSFORM DFMRAC_PUBLIC_HEADERS APPEND .hpp)
 install(FILES ${DFMRAC_PUBLIC_HEADERS} ${PROJECT_BINARY_DIR}/generated/dfmrac/version.hpp

@@ -41,6 +41,9 @@ add_test(NAME reproducible_outputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/repr
 # Trustworthy outputs (issue 10): claims, plot step without a shell, CSV, interrupts, resumes.
 add_test(NAME trust_outputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/trust_outputs.sh $<TARGET_FILE:dfmrac> ${PROJECT_SOURCE_DIR})
 
+# dfmrac plot: PNG/SVG/PDF figures, legends, divergence marks, refusals (needs gnuplot).
+add_test(NAME plot_command COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/plot.sh $<TARGET_FILE:dfmrac> ${PROJECT_SOURCE_DIR})
+
 # The program under MPI, 2 ranks (issue 12): the one-process bytes, a killed rank, SIGTERM, errors.
 if(DFMRAC_MPI AND MPIEXEC_EXECUTABLE)
   add_test(NAME mpi_two_ranks COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi.sh $<TARGET_FILE:dfmrac> ${PROJECT_SOURCE_DIR}

@@ -15,6 +15,7 @@
 #include "dfmrac/batch.hpp"
 #include "dfmrac/linalg.hpp"
 #include "dfmrac/margin.hpp"
+#include "dfmrac/plot.hpp"
 #include "dfmrac/error.hpp"
 #include "dfmrac/interrupt.hpp"
 #include "dfmrac/io.hpp"
@@ -268,6 +269,12 @@ int main(int argc, char** argv) {
   tun->add_flag("--resume", topt.resume, "Replay OUT/history.csv(.partial) and continue");
   tun->add_flag("--no-progress", no_progress, "Do not print progress on stderr");
 
+  std::vector<std::string> plot_runs;
+  std::string plot_out;
+  CLI::App* plt = app.add_subcommand("plot", "Draw x with x_m, e, u and W_hat of one or several run folders (gnuplot)");
+  plt->add_option("runs", plot_runs, "Run folders written by simulate or batch (at most 8)")->required();
+  plt->add_option("--out", plot_out, "Figure to write: .png, .svg or .pdf (default: RUN/plot.png for one run)");
+
   std::string check_path;
   CLI::App* chk = app.add_subcommand("check", "Validate a scenario, study, tuning, batch or margin file without running it");
   chk->add_option("file", check_path, "Any input file (TOML); its kind is found from its tables")->required();
@@ -335,6 +342,13 @@ int main(int argc, char** argv) {
   };
   try {
     if (*sim) return cmd_simulate(scenario, sets, out);
+    if (*plt) {
+      if (plot_out.empty() && plot_runs.size() > 1) throw dfmrac::InputError("plot: several runs: name the figure with --out");
+      const std::string figure = plot_out.empty() ? plot_runs[0] + "/plot.png" : plot_out;
+      dfmrac::plot_runs(plot_runs, figure);
+      std::printf("wrote %s (%zu run%s)\n", figure.c_str(), plot_runs.size(), plot_runs.size() == 1 ? "" : "s");
+      return 0;
+    }
     if (*chk) {
       const dfmrac::CheckReport r = dfmrac::check_file(check_path, sets);
       std::printf("%s: a valid %s file: %s\n", check_path.c_str(), r.kind.c_str(), r.summary.c_str());
