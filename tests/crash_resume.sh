@@ -2,8 +2,8 @@
 # Crash safety and resume (issue 6): a long sweep and a long tuning run are killed with SIGKILL
 # part-way; no final result file may exist then; the resumed run must end with files byte-identical
 # to those of an uninterrupted run. Usage: crash_resume.sh DFMRAC SOURCE_DIR
-# The kill lands at half the time the uninterrupted run took on this build (Release, sanitizers or
-# Debug alike), so the runs can be short: a couple of seconds each in Release.
+# The kill lands once a quarter of the rows are in the stream (Release, sanitizers or Debug alike,
+# and whatever else the machine runs), so the runs can be short: a couple of seconds each in Release.
 set -u
 bin=$1; src=$(cd "$2" && pwd)
 work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
@@ -18,21 +18,25 @@ if [ "${DFMRAC_SLOW_BUILD:-0}" = 1 ]; then
   study_file=$work/study_quick.toml tune_file=$work/tune_quick.toml
 fi
 check() { if ! eval "$1"; then echo "FAIL: $2"; fail=1; fi; }
-now() { date +%s.%N; }
-half_of() { awk -v a="$1" -v b="$2" 'BEGIN { d = (b - a) / 2; if (d < 0.2) d = 0.2; printf "%.3f", d }'; }
-killed_run() {  # seconds, command...: start it, SIGKILL it after the delay
-  local delay=$1; shift
+# stream, lines, command...: start it, SIGKILL it once its stream holds more than `lines` lines (a
+# quarter of its rows: part-way whatever the machine's load), or after 300 s.
+killed_run() {
+  local stream=$1 lines=$2; shift 2
   "$@" >/dev/null 2>&1 &
   local pid=$!
-  sleep "$delay"
+  for _ in $(seq 15000); do
+    [ "$(cat "$stream" 2>/dev/null | wc -l)" -gt "$lines" ] && break
+    kill -0 "$pid" 2>/dev/null || break
+    sleep 0.02
+  done
   kill -9 "$pid" 2>/dev/null
   wait "$pid" 2>/dev/null
 }
 
 # Sweep
-t0=$(now)
 "$bin" study "$study_file" --out "$work/full.csv" --no-progress >/dev/null
-killed_run "$(half_of "$t0" "$(now)")" "$bin" study "$study_file" --out "$work/cut.csv" --no-progress
+rows=$(($(wc -l <"$work/full.csv") - 1))
+killed_run "$work/cut.csv.partial" $((2 + rows / 4)) "$bin" study "$study_file" --out "$work/cut.csv" --no-progress
 check '[ ! -e "$work/cut.csv" ]' "the killed sweep left its final CSV"
 check '[ -e "$work/cut.csv.partial" ]' "the killed sweep left no .partial to resume from"
 "$bin" study "$study_file" --out "$work/cut.csv" --resume --no-progress >/dev/null
@@ -40,9 +44,9 @@ check 'cmp -s "$work/full.csv" "$work/cut.csv"' "the resumed sweep differs from 
 check '[ ! -e "$work/cut.csv.partial" ]' "the resumed sweep left its .partial"
 
 # Tuning
-t0=$(now)
 "$bin" tune "$tune_file" --out "$work/tfull" --no-progress >/dev/null
-killed_run "$(half_of "$t0" "$(now)")" "$bin" tune "$tune_file" --out "$work/tcut" --no-progress
+evals=$(($(wc -l <"$work/tfull/history.csv") - 1))
+killed_run "$work/tcut/history.csv.partial" $((2 + evals / 4)) "$bin" tune "$tune_file" --out "$work/tcut" --no-progress
 for f in best.toml history.csv report.md metadata.json; do
   check '[ ! -e "$work/tcut/$f" ]' "the killed tuning left $f"
 done
