@@ -26,6 +26,13 @@ check 'grep -q "diverged at t = 11.218 s" vib.svg' "the diverged run is not mark
 check '[ "$(head -c 5 vib.pdf)" = "%PDF-" ]' "vib.pdf is not a PDF"
 "$bin" plot g100 >/dev/null
 check '[ -s g100/plot.png ]' "one run without --out: no RUN/plot.png"
+# Named states and inputs (plant.state_names, state_units, input_names) title the panels.
+"$bin" simulate "$src/examples/pitch.toml" --set run.duration_s=4.0 --out pitch >/dev/null
+"$bin" plot pitch --out pitch.svg >/dev/null
+check 'grep -q "x_1: alpha (rad)" pitch.svg && grep -q "e_2 = x_2 - x_m,2: q (rad/s)" pitch.svg && grep -q "every input: elevator" pitch.svg' \
+  "the panels do not carry the state and input names"
+check 'grep -q "\"name\": \"alpha\"" pitch/summary.json && grep -q "\"unit\": \"rad/s\"" pitch/summary.json' \
+  "summary.json does not carry the state names and units"
 
 expect2() {  # message, args...: exit 2 with one line, no figure
   local what=$1; shift

@@ -64,6 +64,29 @@ TEST(Scenario, PlantFamily) {
   expect_rejected({"plant.A=\"minus one\""}, "plant.A");
 }
 
+TEST(Scenario, StateAndInputNames) {
+  const Problem p = test::load("vi_b.toml", {"plant.state_names=[\"theta\", \"omega\"]", "plant.state_units=[\"rad\", \"\"]",
+                                             "plant.input_names=[\"torque\"]"});
+  EXPECT_EQ(p.state_names, (std::vector<std::string>{"theta", "omega"}));
+  EXPECT_EQ(p.state_units, (std::vector<std::string>{"rad", ""}));
+  EXPECT_EQ(p.input_names, (std::vector<std::string>{"torque"}));
+  EXPECT_TRUE(test::load("vi_b.toml").state_names.empty());
+  expect_rejected({"plant.state_names=[\"theta\"]"}, "plant.state_names: 1 entries: need 2", "vi_b.toml");
+  expect_rejected({"plant.input_names=[\"a\", \"b\"]"}, "plant.input_names: 2 entries: need 1", "vi_b.toml");
+  expect_rejected({"plant.state_names=[\"theta\", \"\"]"}, "plant.state_names: an empty name", "vi_b.toml");
+  expect_rejected({"plant.state_names=[\"theta\", \"a\\nb\"]"}, "control character", "vi_b.toml");
+}
+
+TEST(Scenario, NamesFollowKeptStatesAndIntegrators) {
+  // The GTM: 8 states, keep 1-6, integrators on p, q, r (the 4th to 6th kept states).
+  const Problem p = load_scenario(std::string(DFMRAC_SOURCE_DIR) + "/studies/gtm/gtm_left_wingtip.toml",
+                                  {"plant.state_names=[\"u\", \"v\", \"w\", \"p\", \"q\", \"r\", \"phi\", \"theta\"]",
+                                   "plant.state_units=[\"ft/s\", \"ft/s\", \"ft/s\", \"rad/s\", \"rad/s\", \"rad/s\", \"rad\", \"rad\"]"});
+  ASSERT_EQ(p.n(), 9);
+  EXPECT_EQ(p.state_names, (std::vector<std::string>{"u", "v", "w", "p", "q", "r", "int p", "int q", "int r"}));
+  EXPECT_EQ(p.state_units, (std::vector<std::string>{"ft/s", "ft/s", "ft/s", "rad/s", "rad/s", "rad/s", "rad", "rad", "rad"}));
+}
+
 TEST(Scenario, UncertaintyFamily) {
   expect_rejected({"uncertainty.basis=\"cubic\""}, "uncertainty.basis");
   expect_rejected({"uncertainty.weights=[[1.0, 2.0]]"}, "uncertainty.weights");

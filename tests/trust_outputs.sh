@@ -73,19 +73,20 @@ assert len(rows) == 2 and len(rows[1]) == len(rows[0]) and rows[1][1] == 'x, "y"
 PY
 check "metrics.csv is RFC 4180 with a hostile caption" $?
 
-# 4. Ctrl-C: exit 130, the stream stays and resumes to the bytes of an uninterrupted run.
-cp "$src/studies/tradeoff/sim_vs_bounds.toml" s.toml
-sed -i "s|^scenario = \"|scenario = \"$src/studies/tradeoff/|" s.toml
-# Under the sanitizers (DFMRAC_SLOW_BUILD=1, 20 to 60 times slower) a smaller worst-case search and
-# half the designs. The interrupt lands at half the time the uninterrupted run took.
-if [ "${DFMRAC_SLOW_BUILD:-0}" = 1 ]; then
-  sed -i -e 's/^evaluations = 150$/evaluations = 12/' -e 's/^values = \[20.0, 50.0, 100.0, 200.0, 500.0, 1000.0\]$/values = [20.0, 200.0, 1000.0]/' s.toml
-fi
-t0=$(date +%s.%N)
+# 4. Ctrl-C: exit 130, the stream stays and resumes to the bytes of an uninterrupted run. The
+# interrupt lands once a quarter of the rows are in the stream (part-way whatever the machine's
+# load); under the sanitizers (DFMRAC_SLOW_BUILD=1) the sweep has 200 points instead of 1,200.
+sed -e "s|^scenario = \"../../|scenario = \"$src/|" "$src/tests/data/study_long.toml" >s.toml
+[ "${DFMRAC_SLOW_BUILD:-0}" = 1 ] && sed -i 's/^count = 60$/count = 10/' s.toml
 "$bin" study s.toml --out full.csv --no-progress >/dev/null 2>&1
-half=$(awk -v a="$t0" -v b="$(date +%s.%N)" 'BEGIN { d = (b - a) / 2; if (d < 0.2) d = 0.2; printf "%.3f", d }')
+quarter=$(( 2 + ($(wc -l <full.csv) - 1) / 4 ))
 "$bin" study s.toml --out part.csv --no-progress >/dev/null 2>"$work/int.err" & pid=$!
-sleep "$half"; kill -INT $pid; wait $pid; code=$?
+for _ in $(seq 15000); do
+  [ "$(cat part.csv.partial 2>/dev/null | wc -l)" -gt "$quarter" ] && break
+  kill -0 $pid 2>/dev/null || break
+  sleep 0.02
+done
+kill -INT $pid; wait $pid; code=$?
 check "interrupted study exits 130 with one line" $([ $code = 130 ] && [ "$(wc -l <"$work/int.err")" = 1 ] && [ -f part.csv.partial ]; echo $?)
 "$bin" study s.toml --out part.csv --resume --no-progress >/dev/null 2>&1
 check "resumed study equals the uninterrupted one" $(cmp -s full.csv part.csv; echo $?)

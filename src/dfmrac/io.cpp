@@ -291,6 +291,19 @@ std::string summary_json(const Problem& p, const SimulationResult& res, const st
   j["steps"] = res.steps;
   j["law"] = LawOptions::kind_name(p.law.kind);
   j["modification"] = LawOptions::modification_name(p.law.modification);
+  // Labels only when the scenario gives them (plant.state_names, state_units, input_names).
+  if (!p.state_names.empty() || !p.state_units.empty()) {
+    ordered_json states = ordered_json::array();
+    for (Eigen::Index i = 0; i < p.n(); ++i) {
+      ordered_json s;
+      s["column"] = "x_" + std::to_string(i + 1);
+      if (!p.state_names.empty()) s["name"] = p.state_names[static_cast<std::size_t>(i)];
+      if (!p.state_units.empty()) s["unit"] = p.state_units[static_cast<std::size_t>(i)];
+      states.push_back(s);
+    }
+    j["states"] = states;
+  }
+  if (!p.input_names.empty()) j["inputs"] = p.input_names;
   j["metrics"] = {{"max_e", res.metrics.max_e},
                   {"rms_e", res.metrics.rms_e},
                   {"max_e_last_half", res.metrics.max_e_last_half},

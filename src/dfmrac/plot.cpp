@@ -32,6 +32,7 @@ const char* const kColours[kMaxPlotRuns] = {"#0072B2", "#D55E00", "#009E73", "#C
 
 struct Run {
   std::string folder, trajectory, label, status;
+  std::vector<std::string> state_titles, input_titles;  // "x_1: alpha (rad)"; empty: unnamed
   std::vector<std::string> overrides, columns;
   std::string scenario;
   double t_end = 0.0, duration = 0.0;
@@ -68,6 +69,13 @@ Run read_run(const std::string& folder) {
     r.duration = j.at("duration_s").get<double>();
     r.scenario = j.at("provenance").at("scenario").get<std::string>();
     r.overrides = j.at("provenance").at("overrides").get<std::vector<std::string>>();
+    if (j.contains("states"))
+      for (const auto& st : j.at("states")) {
+        std::string t = st.value("name", "");
+        if (st.contains("unit") && !st.at("unit").get<std::string>().empty()) t += " (" + st.at("unit").get<std::string>() + ")";
+        r.state_titles.push_back(t);
+      }
+    if (j.contains("inputs")) r.input_titles = j.at("inputs").get<std::vector<std::string>>();
   } catch (const nlohmann::json::exception& e) {
     throw InputError("plot: '" + summary + "': not a dfmrac summary (" + e.what() + ")");
   }
@@ -184,12 +192,18 @@ void plot_runs(const std::vector<std::string>& folders, const std::string& out) 
          << quoted(runs[k].label + ": " + runs[k].status + " at t = " + format_number(runs[k].t_end) + " s (dotted line)", "a note")
          << " at screen 0.01, screen " << format_number(1.0 - 0.1 / rows * (0.4 + static_cast<double>(k)))
          << " tc rgb '" << kColours[k] << "'\n";
+  // The first run's labels name the panels (runs of one scenario share them).
+  const Run& first = runs.front();
+  auto named = [&](int i) {
+    const std::size_t k = static_cast<std::size_t>(i - 1);
+    return k < first.state_titles.size() && !first.state_titles[k].empty() ? ": " + first.state_titles[k] : std::string();
+  };
   for (int i = 1; i <= n; ++i) {
     const std::string s = std::to_string(i);
-    panel(gp, runs, "x_" + s + " (solid) and x_m," + s + " (dashed)",
+    panel(gp, runs, "x_" + s + named(i) + " (solid) and x_m," + s + " (dashed)",
           per_run([&](const Run&) { return std::vector<std::string>{"x_" + s, "xm_" + s}; }), i == 1);
     if (i == 1) gp << "unset label\n";
-    panel(gp, runs, "e_" + s + " = x_" + s + " - x_m," + s,
+    panel(gp, runs, "e_" + s + " = x_" + s + " - x_m," + s + named(i),
           per_run([&](const Run&) { return std::vector<std::string>{"e_" + s}; }), false);
   }
   auto columns_from = [](const Run& r, const std::string& prefix) {
@@ -198,7 +212,9 @@ void plot_runs(const std::vector<std::string>& folders, const std::string& out) 
       if (col.rfind(prefix, 0) == 0) c.push_back(col);
     return c;
   };
-  panel(gp, runs, "u (every input)", per_run([&](const Run& r) { return columns_from(r, "u_"); }), false);
+  std::string inputs;
+  for (const auto& name : first.input_titles) inputs += (inputs.empty() ? ": " : ", ") + name;
+  panel(gp, runs, "u (every input" + inputs + ")", per_run([&](const Run& r) { return columns_from(r, "u_"); }), false);
   panel(gp, runs, "W_hat (every entry)", per_run([&](const Run& r) { return columns_from(r, "what_"); }), false);
   gp << "unset multiplot\nset output\n";
 

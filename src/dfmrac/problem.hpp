@@ -84,6 +84,10 @@ struct RunOptions {
 
 struct Problem {
   std::string name;
+  /// plant.state_names / plant.state_units / plant.input_names: labels for summaries and figures
+  /// (n, n and m entries, after plant.keep_states and plant.integrators; the integrators' names are
+  /// "int <name>"); empty: unnamed (x_1, ..., u_1, ...). The CSV columns keep x_i, u_i.
+  std::vector<std::string> state_names, state_units, input_names;
   // Plant
   Eigen::MatrixXd A, B, Br;       ///< n x n, n x m, n x rdim (Br may be all zero)
   Eigen::VectorXd lambda;         ///< diag(Lambda), m entries > 0

@@ -1,5 +1,6 @@
 #include "dfmrac/scenario.hpp"
 
+#include <algorithm>
 #include <filesystem>
 #include <memory>
 #include <fstream>
@@ -116,8 +117,25 @@ void read_meta(const TableReader& top, Problem& p) {
 struct PlantEdits {
   std::vector<int> keep, integrators;
 };
+
+// A label list of `key`: each a non-empty one-line text (units may be empty), `count` of them.
+std::vector<std::string> labels(const TableReader& r, const std::string& key, long count, bool may_be_empty) {
+  std::vector<std::string> v = r.strings(key);
+  if (v.empty()) return v;
+  if (static_cast<long>(v.size()) != count)
+    throw InputError(r.key(key) + ": " + std::to_string(v.size()) + " entries: need " + std::to_string(count) +
+                     " (one per " + (key == "input_names" ? "input" : "state of plant.A") + ")");
+  for (const std::string& s : v) {
+    if (s.empty() && !may_be_empty) throw InputError(r.key(key) + ": an empty name: give every entry a name");
+    if (std::any_of(s.begin(), s.end(), [](char c) { return static_cast<unsigned char>(c) < 0x20 || c == 0x7f; }))
+      throw InputError(r.key(key) + " = \"" + one_line(s) + "\": a name holds a control character");
+    if (s.size() > 64) throw InputError(r.key(key) + ": \"" + one_line(s.substr(0, 64)) + "...\": at most 64 characters");
+  }
+  return v;
+}
 PlantEdits read_plant(const toml::table& root, const std::string& base, Problem& p) {
-  TableReader r(need_table(root, "plant"), "plant", {"A", "B", "Br", "lambda", "x0", "d0", "keep_states", "integrators"});
+  TableReader r(need_table(root, "plant"), "plant", {"A", "B", "Br", "lambda", "x0", "d0", "keep_states", "integrators",
+                                                     "state_names", "state_units", "input_names"});
   r.with_base(base);
   r.require("A", "an n x n matrix");
   r.require("B", "an n x m matrix");
@@ -131,6 +149,9 @@ PlantEdits read_plant(const toml::table& root, const std::string& base, Problem&
   e.keep = r.indices("keep_states", static_cast<long>(p.A.rows()), "state index");
   e.integrators = r.indices("integrators", e.keep.empty() ? static_cast<long>(p.A.rows()) : static_cast<long>(e.keep.size()),
                             "state index (after plant.keep_states)");
+  p.state_names = labels(r, "state_names", static_cast<long>(p.A.rows()), false);
+  p.state_units = labels(r, "state_units", static_cast<long>(p.A.rows()), true);
+  p.input_names = labels(r, "input_names", static_cast<long>(p.B.cols()), false);
   return e;
 }
 
@@ -259,6 +280,12 @@ void keep_states(const std::vector<int>& keep, Problem& p) {
   };
   restrict_model(p.A, p.B, p.d0, "plant");
   if (p.damage.on) restrict_model(p.damage.A, p.damage.B, p.damage.d0, "damage");
+  for (auto* names : {&p.state_names, &p.state_units}) {
+    if (names->empty()) continue;
+    std::vector<std::string> kept;
+    for (int k : keep) kept.push_back((*names)[static_cast<std::size_t>(k)]);
+    *names = kept;
+  }
   if (p.x0.size() > nk) throw InputError("plant.x0: give it for the kept states");
 }
 
@@ -286,6 +313,16 @@ void add_integrators(const std::vector<int>& integrators, Problem& p) {
   }
   if (p.x0.size() == n) p.x0 = pad(p.x0, n + k);
   if (p.d0.size() == n) p.d0 = pad(p.d0, n + k);
+  // An integrator of state i is named after it; its unit is the state's unit times seconds
+  // ("rad/s" -> "rad").
+  for (int i : integrators) {
+    if (!p.state_names.empty()) p.state_names.push_back("int " + p.state_names[static_cast<std::size_t>(i)]);
+    if (!p.state_units.empty()) {
+      const std::string& u = p.state_units[static_cast<std::size_t>(i)];
+      const bool per_second = u.size() > 2 && u.compare(u.size() - 2, 2, "/s") == 0;
+      p.state_units.push_back(per_second ? u.substr(0, u.size() - 2) : u.empty() ? "s" : u + " s");
+    }
+  }
 }
 
 /// nominal.lqr: K1 from the CARE on the listed states of (A, B G), K2 = 0.
