@@ -42,6 +42,14 @@ void BM_ViaSimulateWithRecording(benchmark::State& state) {
 }
 BENCHMARK(BM_ViaSimulateWithRecording)->Unit(benchmark::kMillisecond);
 
+// The file read and built, then simulated with every sample recorded: what dfmrac.simulate(path)
+// does in C++ (bench/bench_python.py compares the two).
+void BM_ViaLoadAndSimulate(benchmark::State& state) {
+  for (auto _ : state) benchmark::DoNotOptimize(simulate(via()).metrics.max_e);
+  state.SetItemsProcessed(state.iterations() * 20000);
+}
+BENCHMARK(BM_ViaLoadAndSimulate)->Unit(benchmark::kMillisecond);
+
 // The same VI.A DF-MRAC closed loop written out by hand: the baseline for the kernel.
 double hand_loop(long steps) {
   const double h = 1e-3, om = 0.5, g2 = 200.0, PB = 0.5;
