@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Runs the kernel benchmarks (issue 15) and prints the tables README's "Speed" section quotes:
+# Runs the kernel benchmarks (issue 15) and prints the tables docs/testing.md quotes:
 #  1. VI.A DF-MRAC (20,000 RK4 steps): the fixed- and dynamic-size kernels against the hand loop;
 #  2. the step cost against tau/h (1 to 1e4) and its spread;
 #  3. the step cost against the number of states (1 to 32), fixed and dynamic, per Table 1 row.

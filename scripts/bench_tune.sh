@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Benchmarks the damage-case tuning (issue 5) and prints the figures README quotes:
+# Benchmarks the damage-case tuning (issue 5) and prints the figures results/README.md quotes:
 #  1. evaluations per second and the speedup of 2 threads over 1, for the robust GTM tuning
 #     (studies/tuning/gtm_robust.toml: one start, the two cores inside each evaluation over its four
 #     scenarios) and for the same problem with two starts run at once (bench/tune_robust_starts.toml);

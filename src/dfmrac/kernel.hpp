@@ -17,7 +17,7 @@
 // and step() is one RK4 step, the grid evaluation (reused as the next first stage), the finite
 // check and the push of the delayed quantities.
 //
-// Speed (bench_kernel, README "Tests and benchmarks"): matrix-vector products are Eigen's
+// Speed (bench_kernel, docs/testing.md "Tests and benchmarks"): matrix-vector products are Eigen's
 // coefficient-based lazyProduct, which for the small matrices of a plant avoids the blocked GEMV
 // that a dynamic-size `*` dispatches to (outer products keep `*`: a lazy one allocates a
 // temporary); and for small fixed sizes (n <= 4) the whole step is inlined into one function
