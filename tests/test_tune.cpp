@@ -4,9 +4,11 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
+#include "dfmrac/analysis.hpp"
 #include "dfmrac/error.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
@@ -343,6 +345,75 @@ TEST(Tune, ABestValueOnABoundIsFlagged) {
   EXPECT_NE(slurp(d / "out" / "report.md").find("| upper |"), std::string::npos);
   EXPECT_EQ(slurp(d / "out" / "report.md").find("nominal.K2 = "), std::string::npos);  // K2 is inside its range
   EXPECT_NE(slurp(d / "out" / "best.toml").find("# " + note), std::string::npos);
+  fs::remove_all(d);
+}
+
+}  // namespace
+}  // namespace dfmrac
+
+namespace dfmrac {
+namespace {
+
+// Issue 13, certified tuning: a gamma2 search on VI.A against int e^2 + 1e-2 TV(u), whose optimum
+// (a low gamma2) has a rigorous bound above 0.05.
+std::string certified_problem(double max_bound, const std::string& scenario_sets = "") {
+  return "[tune]\nalgorithm = \"LN_COBYLA\"\nevaluations = 80\nseed = 1\n"
+         "[[variable]]\nkey = \"law.dfmrac.gamma2\"\nlower = 5.0\nupper = 5000.0\nscale = \"log\"\nstart = 200.0\n"
+         "[[scenario]]\nfile = \"" + kScenario + "\"\nset = [\"run.duration_s=10.0\"" + scenario_sets + "]\n"
+         "[cost]\ntrack_weight = 1.0\ntv_weight = 1e-2\n"
+         "[[constraint]]\nkind = \"rigorous_bound\"\nmax = " + std::to_string(max_bound) + "\n";
+}
+
+TEST(Tune, RigorousBoundConstraintIsTheoremOnesBound) {
+  const fs::path d = workdir("rigorous");
+  const TuneSpec spec = load_tune(write_file(d, certified_problem(0.05)).string());
+  const TuneEvaluation at200 = evaluate_tune(spec, {200.0}), at800 = evaluate_tune(spec, {800.0});
+  const BoundReport br = bound_report(load_scenario(kScenario, {"run.duration_s=10.0", "law.dfmrac.gamma2=200.0"}));
+  ASSERT_TRUE(br.applicable);
+  EXPECT_EQ(at200.scenarios[0].constraints[0], br.rigorous_e_bound);
+  EXPECT_NEAR(br.rigorous_e_bound, 0.0872, 1e-4);  // docs/theory.md section 3
+  EXPECT_DOUBLE_EQ(at200.constraints[0], br.rigorous_e_bound / 0.05 - 1.0);
+  EXPECT_FALSE(at200.feasible);
+  // d_lambda is proportional to 1/gamma2 and lambda does not depend on it: 4 x gamma2 halves the bound.
+  EXPECT_NEAR(at800.scenarios[0].constraints[0], br.rigorous_e_bound / 2.0, 1e-12);
+  EXPECT_TRUE(at800.feasible);
+  fs::remove_all(d);
+}
+
+TEST(Tune, CertifiedTuningMeetsTheBoundThatTheFreeOptimumMisses) {
+  const fs::path d = workdir("certified");
+  const TuneResult c = run_tune(load_tune(write_file(d, certified_problem(0.05)).string()), (d / "c").string(), quiet());
+  const TuneResult f = run_tune(load_tune(write_file(d, certified_problem(1e6)).string()), (d / "f").string(), quiet());
+  const double bound_c = c.best.scenarios[0].constraints[0], bound_f = f.best.scenarios[0].constraints[0];
+  EXPECT_TRUE(c.best.feasible);
+  EXPECT_LE(bound_c, 0.05 * (1.0 + 1e-9));
+  EXPECT_GT(bound_c, 0.049);  // the constraint is active: the cost pulls gamma2 down onto it
+  EXPECT_GT(bound_f, 0.06);   // without it the optimum's bound is well above 0.05
+  EXPECT_LT(f.best.cost, c.best.cost);
+  EXPECT_NE(slurp(d / "c" / "report.md").find("| rigorous_bound | all | 0.05 |"), std::string::npos);
+  fs::remove_all(d);
+}
+
+TEST(Tune, AScenarioTheTheoremDoesNotCoverIsInfeasibleWithItsReason) {
+  const fs::path d = workdir("uncovered");
+  // Under MRAC no DF-MRAC theorem applies: the bound is NaN, the point infeasible, the report says why.
+  std::string body = certified_problem(0.05, ", \"law.kind=mrac\"");
+  body.replace(body.find("law.dfmrac.gamma2"), 17, "law.mrac.gamma");
+  const TuneSpec spec = load_tune(write_file(d, body).string());
+  const TuneEvaluation ev = evaluate_tune(spec, {200.0});
+  EXPECT_TRUE(std::isnan(ev.scenarios[0].constraints[0]));
+  EXPECT_EQ(ev.constraints[0], TuneConstraint::kNotCovered);
+  EXPECT_FALSE(ev.feasible);
+  TuneSpec small = spec;
+  small.evaluations = 3;
+  run_tune(small, (d / "out").string(), quiet());
+  const std::string report = slurp(d / "out" / "report.md");
+  EXPECT_NE(report.find("not covered (scenario 1: "), std::string::npos) << report;
+  EXPECT_NE(slurp(d / "out" / "history.csv").find(",nan"), std::string::npos);
+  // states and bands mean nothing for a bound on |e|.
+  EXPECT_NE(tune_error(certified_problem(0.05) + "states = [1]\n").find("give no states"), std::string::npos);
+  EXPECT_NE(tune_error(certified_problem(0.05) + "band = 0.1\n").find("only a settling_time constraint takes a band"),
+            std::string::npos);
   fs::remove_all(d);
 }
 

@@ -14,8 +14,9 @@
 //   [cost]       track_weight, states (1-based; default all), tv_weight (total variation of u),
 //                udot_weight (integral of |du/dt|^2), limit_weight (time on an actuator limit),
 //                divergence_penalty, constraint_penalty
-//   [[constraint]] kind = "overshoot" | "settling_time", states (1-based; default the cost's),
-//                max, band (settling_time: |x_i - x_m,i| band, a number or one per listed state)
+//   [[constraint]] kind = "overshoot" | "settling_time" | "rigorous_bound", states (1-based; default
+//                the cost's), max, band (settling_time: |x_i - x_m,i| band, a number or one per
+//                listed state; rigorous_bound takes neither states nor band)
 //   [refine]     iterations, fd_step: after the search, Ceres Levenberg-Marquardt from the best
 //                point on the residual vector (below); needs combine = "mean" or "weighted"
 //
@@ -28,7 +29,10 @@
 // Constraints hold in every scenario: overshoot = max_i max(0, max_t|x_i| / max_t|x_m,i| - 1) (how
 // far the plant goes beyond the reference model's own peak; for a step command and a reference model
 // that does not overshoot, the classic percent overshoot / 100), settling_time = max_i of the last
-// time |x_i - x_m,i| > band_i (the run's duration if it diverged). With c = value / max - 1 <= 0,
+// time |x_i - x_m,i| > band_i (the run's duration if it diverged), rigorous_bound = Theorem 1's
+// rigorous bound on limsup |e| (docs/theory.md section 3) at the candidate's gains, where the theorem
+// covers the scenario; where it does not, the value is NaN ("nan" in the history, "not covered" with
+// the reason in the report) and the point is infeasible (c = kNotCovered). With c = value / max - 1 <= 0,
 // COBYLA and ISRES take them as NLopt inequality constraints; every other algorithm minimises
 // J + constraint_penalty sum max(0, c)^2. The best point is the feasible one with the lowest J, or,
 // if none is feasible, the one with the lowest penalised J.
@@ -80,12 +84,17 @@ struct TuneCost {
 };
 
 struct TuneConstraint {
-  enum class Kind { kOvershoot, kSettlingTime };
+  enum class Kind { kOvershoot, kSettlingTime, kRigorousBound };
+  /// The normalised violation c of a point where Theorem 1 does not cover some scenario: finite, so
+  /// that every NLopt algorithm and the penalty can use it, and far beyond any covered point's.
+  static constexpr double kNotCovered = 1e3;
   Kind kind = Kind::kOvershoot;
   std::vector<int> states;  ///< 0-based; empty: the cost's states (or all)
   std::vector<double> band; ///< settling time: one per listed state (or one for all)
   double max = 0.0;
-  std::string name() const { return kind == Kind::kOvershoot ? "overshoot" : "settling_time"; }
+  std::string name() const {
+    return kind == Kind::kOvershoot ? "overshoot" : kind == Kind::kSettlingTime ? "settling_time" : "rigorous_bound";
+  }
 };
 
 struct TuneRefine {

@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "dfmrac/analysis.hpp"
 #include "dfmrac/error.hpp"
 #include "dfmrac/simulator.hpp"
 #include "dfmrac/tune.hpp"
@@ -87,6 +88,11 @@ TuneEvaluation evaluate_tune(const TuneSpec& spec, const std::vector<double>& x,
                spec.cost.limit_weight * c.limit;
       if (c.diverged) c.cost += spec.cost.divergence_penalty * (2.0 - r.t_end / p.run.duration_s);
       for (const auto& con : spec.constraints) {
+        if (con.kind == TuneConstraint::Kind::kRigorousBound) {
+          const BoundReport br = bound_report(p);
+          c.constraints.push_back(br.applicable ? br.rigorous_e_bound : std::nan(""));
+          continue;
+        }
         std::vector<int> st = con.states;
         if (st.empty())
           for (int i = 0; i < p.n(); ++i) st.push_back(i);
@@ -130,8 +136,12 @@ TuneEvaluation evaluate_tune(const TuneSpec& spec, const std::vector<double>& x,
   double penalty = 0.0;
   for (std::size_t c = 0; c < nc; ++c) {
     double v = 0.0;
-    for (const auto& sc : ev.scenarios) v = std::max(v, sc.constraints[c]);
-    const double viol = v / spec.constraints[c].max - 1.0;
+    bool covered = true;  // a rigorous bound that does not apply is NaN
+    for (const auto& sc : ev.scenarios) {
+      covered = covered && !std::isnan(sc.constraints[c]);
+      if (covered) v = std::max(v, sc.constraints[c]);
+    }
+    const double viol = covered ? v / spec.constraints[c].max - 1.0 : TuneConstraint::kNotCovered;
     ev.constraints.push_back(viol);
     if (viol > 0.0) {
       ev.feasible = false;

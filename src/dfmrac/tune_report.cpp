@@ -1,8 +1,10 @@
 // The outputs of a tuning run (tune.hpp): report.md and best.toml.
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <sstream>
 
+#include "dfmrac/analysis.hpp"
 #include "dfmrac/toml_reader.hpp"
 #include "dfmrac/tune_detail.hpp"
 #include "dfmrac/version.hpp"
@@ -12,6 +14,23 @@ namespace fs = std::filesystem;
 namespace dfmrac::tune_detail {
 
 namespace {
+
+// Constraint c at an evaluation of point x, as the report shows it: the worst scenario's value, or,
+// for a rigorous bound Theorem 1 does not give, "not covered" with the first such scenario's reason.
+std::string constraint_cell(const TuneSpec& spec, const TuneEvaluation& ev, const std::vector<double>& x, std::size_t c) {
+  double worst = 0.0;
+  for (std::size_t s = 0; s < ev.scenarios.size(); ++s) {
+    if (!std::isnan(ev.scenarios[s].constraints[c])) {
+      worst = std::max(worst, ev.scenarios[s].constraints[c]);
+      continue;
+    }
+    std::vector<std::string> o = spec.scenarios[s].overrides;
+    const std::vector<std::string> t = tune_overrides(spec, s, x);
+    o.insert(o.end(), t.begin(), t.end());
+    return "not covered (scenario " + std::to_string(s + 1) + ": " + bound_report(build_scenario(spec.scenarios[s], o)).reason + ")";
+  }
+  return num(worst);
+}
 
 // File references {file = "..."} are relative to the scenario's folder: rewrite them relative to
 // the folder best.toml is written to.
@@ -73,7 +92,7 @@ std::string report(const TuneSpec& spec, const TuneResult& r) {
       std::string st;
       for (int i : k.states) st += (st.empty() ? "" : ", ") + std::to_string(i + 1);
       os << "| " << k.name() << " | " << (st.empty() ? "all" : st) << " | " << num(k.max) << " | "
-         << num((r.start.constraints[c] + 1.0) * k.max) << " | " << num((r.best.constraints[c] + 1.0) * k.max) << " | "
+         << constraint_cell(spec, r.start, r.start_x, c) << " | " << constraint_cell(spec, r.best, r.best_x, c) << " | "
          << (r.best.constraints[c] <= 0.0 ? "yes" : "no") << " |\n";
     }
   }

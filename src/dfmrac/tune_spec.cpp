@@ -196,18 +196,27 @@ TuneSpec parse_tune(const std::string& text, const std::string& path) {
       for (std::size_t i = 0; i < cs->as_array()->size(); ++i) {
         const std::string key = "constraint[" + std::to_string(i) + "]";
         detail::TableReader c(*(*cs->as_array())[i].as_table(), key, {"kind", "states", "max", "band"});
-        c.require("kind", "\"overshoot\" or \"settling_time\"");
+        c.require("kind", "\"overshoot\", \"settling_time\" or \"rigorous_bound\"");
         c.require("max", "the largest value allowed");
         TuneConstraint tc;
         const std::string kind = c.string("kind", "");
-        if (kind != "overshoot" && kind != "settling_time")
-          throw InputError(c.key("kind") + " = \"" + kind + "\": unknown constraint (allowed: overshoot, settling_time)");
-        tc.kind = kind == "overshoot" ? TuneConstraint::Kind::kOvershoot : TuneConstraint::Kind::kSettlingTime;
+        if (kind != "overshoot" && kind != "settling_time" && kind != "rigorous_bound")
+          throw InputError(c.key("kind") + " = \"" + kind + "\": unknown constraint (allowed: overshoot, settling_time, rigorous_bound)");
+        tc.kind = kind == "overshoot"       ? TuneConstraint::Kind::kOvershoot
+                  : kind == "settling_time" ? TuneConstraint::Kind::kSettlingTime
+                                            : TuneConstraint::Kind::kRigorousBound;
         tc.max = c.number("max", 0.0);
         if (!(tc.max > 0.0) || !std::isfinite(tc.max)) throw InputError(c.key("max") + " = " + num(tc.max) + ": need a finite value > 0");
         tc.states = state_list(c, "states");
-        if (tc.states.empty()) tc.states = spec.cost.states;
         const Eigen::VectorXd band = c.vector("band");
+        if (tc.kind == TuneConstraint::Kind::kRigorousBound) {
+          // The bound is on |e|, the whole error vector: states and bands have no meaning here.
+          if (!tc.states.empty()) throw InputError(c.key("states") + ": a rigorous_bound constraint bounds |e| over every state; give no states");
+          if (band.size()) throw InputError(c.key("band") + ": only a settling_time constraint takes a band");
+          spec.constraints.push_back(tc);
+          continue;
+        }
+        if (tc.states.empty()) tc.states = spec.cost.states;
         if (tc.kind == TuneConstraint::Kind::kOvershoot) {
           if (band.size()) throw InputError(c.key("band") + ": only a settling_time constraint takes a band");
         } else {

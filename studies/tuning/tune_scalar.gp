@@ -10,8 +10,8 @@ set logscale y
 set xlabel "evaluation"
 set ylabel "cost"
 plot dir."/history.csv" using "evaluation":"cost" with points pt 7 ps 0.5 title "evaluated", \
-     '' using "evaluation":(best = (column("feasible") == 1 && column("objective") < best ? column("objective") : best)) \
-        with lines lw 2 title "best feasible so far"
+     '' using "evaluation":(best = (column("feasible") == 1 && column("objective") < best ? column("objective") : best), \
+                            best < 1e300 ? best : NaN) with lines lw 2 title "best feasible so far (from the first feasible point)"
 unset logscale y
 set xlabel "t (s)"
 set ylabel "x, x_m"
