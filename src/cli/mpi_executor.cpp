@@ -229,6 +229,13 @@ long MpiExecutor::run_writer(const std::string& inputs, long begin, long end, lo
     }
     flush();
   }
+  // Every worker has entered the run (HELLO) or failed (FAIL) before rank 0 reports: a worker that
+  // could not read its inputs is named even when rank 0 and the others did all the work.
+  for (int w = 1; w < size_; ++w)
+    while (!peers_[static_cast<std::size_t>(w)].heard) {
+      MPI_Probe(w, MPI_ANY_TAG, MPI_COMM_WORLD, &st);
+      handle(st);
+    }
   flush();
   if (!failure_.empty()) {
     if (failure_code_ == 2) throw InputError(failure_);
