@@ -98,44 +98,56 @@ void table_rows(const BatchFile& batch, std::size_t k, const Problem& p, const S
       << ',' << LawOptions::modification_name(p.law.modification) << ',' << SimulationResult::status_name(r.status) << ','
       << fmt(r.t_end) << ',' << fmt(r.metrics.max_e) << ',' << fmt(r.metrics.rms_e) << ','
       << fmt(r.metrics.max_e_last_half) << ',' << fmt(r.metrics.max_u) << ',' << fmt(r.metrics.tv_u) << ',' << bound;
-  std::string extra;
+  // metrics.md: the listed states' errors right after the status (each in its own unit), then the
+  // norms over all states; metrics.csv keeps its column order.
+  std::string per_state;
   for (int s : batch.states) {
     csv << ',' << fmt(r.metrics.max_abs_e(s));
-    extra += " " + fmt(r.metrics.max_abs_e(s)) + " |";
+    per_state += " " + fmt(r.metrics.max_abs_e(s)) + " |";
   }
+  std::string limit;
   if (batch.limits) {
     csv << ',' << fmt(r.metrics.limit_time_s);
-    extra += " " + fmt(r.metrics.limit_time_s) + " |";
+    limit = " " + fmt(r.metrics.limit_time_s) + " |";
   }
   csv << '\n';
   md << "| " << md_cell(batch.runs[k].name) << " | " << md_cell(batch.runs[k].caption) << " | " << law << " | "
-     << SimulationResult::status_name(r.status) << " | " << fmt(r.metrics.max_e) << " | " << fmt(r.metrics.rms_e) << " | "
-     << fmt(r.metrics.max_e_last_half) << " | " << fmt(r.metrics.max_u) << " | " << fmt(r.metrics.tv_u) << " | " << bound
-     << " |" << extra << "\n";
+     << SimulationResult::status_name(r.status) << " |" << per_state << " " << fmt(r.metrics.max_e) << " | "
+     << fmt(r.metrics.rms_e) << " | " << fmt(r.metrics.max_e_last_half) << " | " << fmt(r.metrics.max_u) << " | "
+     << fmt(r.metrics.tv_u) << " | " << bound << " |" << limit << "\n";
   o.csv_row = csv.str();
   o.md_row = md.str();
   o.diverged = r.completed() ? "" : batch.runs[k].name + " (" + r.message + ")";
 }
 
 // The table headers of metrics.csv and metrics.md.
-void table_heads(const BatchFile& batch, std::ostringstream& csv, std::ostringstream& md) {
-  std::string extra_csv, extra_md, extra_sep;
+// The table headers of metrics.csv and metrics.md; the per-state columns of metrics.md carry the
+// first run's state names and units (plant.state_names, plant.state_units) when it has them.
+void table_heads(const BatchFile& batch, const Problem& first, std::ostringstream& csv, std::ostringstream& md) {
+  std::string extra_csv, per_state_md, limit_md, extra_sep;
   for (int i : batch.states) {
+    const auto k = static_cast<std::size_t>(i);
+    std::string label;
+    if (k < first.state_names.size()) label = first.state_names[k];
+    if (k < first.state_units.size() && !first.state_units[k].empty())
+      label += (label.empty() ? "" : ", ") + first.state_units[k];
     extra_csv += ",max_abs_e_" + std::to_string(i + 1);
-    extra_md += " max abs e_" + std::to_string(i + 1) + " |";
+    per_state_md += " max abs e_" + std::to_string(i + 1) + (label.empty() ? "" : " (" + md_cell(label) + ")") + " |";
     extra_sep += "---|";
   }
   if (batch.limits) {
     extra_csv += ",limit_time_s";
-    extra_md += " time on a limit (s) |";
+    limit_md = " time on a limit (s) |";
     extra_sep += "---|";
   }
   csv << "name,caption,law,modification,status,t_end_s,max_e,rms_e,max_e_last_half,max_u,tv_u,rigorous_e_bound"
       << extra_csv << "\n";
   md << "# " << (batch.name.empty() ? "batch" : batch.name) << " metrics\n\n";
   if (!batch.description.empty()) md << batch.description << "\n\n";
-  md << "| run | figure | law | status | max abs e | RMS e | max abs e, last half | max abs u | TV(u) | rigorous bound on e |"
-     << extra_md << "\n|---|---|---|---|---|---|---|---|---|---|" << extra_sep << "\n";
+  const std::string norm = batch.states.empty() ? "" : " (all states)";
+  md << "| run | figure | law | status |" << per_state_md << " max abs e" << norm << " | RMS e" << norm
+     << " | max abs e, last half | max abs u | TV(u) | rigorous bound on e |" << limit_md
+     << "\n|---|---|---|---|---|---|---|---|---|---|" << extra_sep << "\n";
 }
 
 // What every rank must have read alike: each run's scenario with its overrides and data files.
@@ -201,7 +213,7 @@ BatchOutcome run_batch(const BatchFile& batch, const std::string& out_dir, int t
 
   BatchOutcome out;
   std::ostringstream csv, md;
-  table_heads(batch, csv, md);
+  table_heads(batch, problems.front(), csv, md);
   std::string first_error;
   // Each run's folder is written as its outputs arrive, in run order.
   const Executor::Emit emit = [&](long first, std::vector<std::string>& items) {
