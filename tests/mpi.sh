@@ -81,8 +81,9 @@ mpi -n 2 "$bin" study study.toml --out cut.csv --threads 1 --no-progress >/dev/n
 job=$!
 wait_rows cut.csv.partial 20
 worker=""
-for p in $(pgrep -f "$bin study study.toml --out cut.csv"); do
-  grep -qz '^OMPI_COMM_WORLD_RANK=1$' "/proc/$p/environ" 2>/dev/null && worker=$p
+for d in /proc/[0-9]*; do  # rank 1: our program on cut.csv with OMPI_COMM_WORLD_RANK=1 (no procps needed)
+  tr '\0' ' ' <"$d/cmdline" 2>/dev/null | grep -q -- "study study.toml --out cut.csv" &&
+    grep -qz '^OMPI_COMM_WORLD_RANK=1$' "$d/environ" 2>/dev/null && worker=${d#/proc/}
 done
 check '[ -n "$worker" ]' "could not find rank 1 to kill"
 [ -n "$worker" ] && kill -9 "$worker"
