@@ -62,7 +62,9 @@ def copy_tree(work):
             continue
         dst = os.path.join(src, f)
         os.makedirs(os.path.dirname(dst), exist_ok=True)
-        shutil.copy2(os.path.join(ROOT, f), dst)
+        # A fresh modification time: a build folder left by an interrupted run (a mutant applied)
+        # must recompile every file that differs, never keep an object built from a mutant.
+        shutil.copy(os.path.join(ROOT, f), dst)
     return src
 
 
