@@ -2,9 +2,15 @@
 // The table of problem sizes that run on fixed-size kernels (internal). A problem whose
 // (n, m, s, rdim, q) is listed runs on Kernel<n, m, s, rdim, q>; every other size runs on the
 // dynamic kernel, which bench_kernel's step-cost table measures within 2x of the fixed one for
-// n = 2 to 12. Adding a row costs compile time of simulator.cpp (about 30 s each), nothing at run
-// time.
+// n = 2 to 12. Each row is compiled in its own file, kernel_size_<row>.cpp (the dynamic kernel in
+// kernel_size_dynamic.cpp), so the rows build in parallel: adding a row costs one such file of
+// three lines (a missing one is a link error naming run_sized<Dims<...>>), nothing at run time.
 #include <tuple>
+
+namespace dfmrac {
+struct Problem;
+struct SimulationResult;
+}  // namespace dfmrac
 
 namespace dfmrac::detail {
 
@@ -16,6 +22,13 @@ struct Dims {
 using FixedSizes = std::tuple<Dims<1, 1, 1, 1, 1>,   // the scalar examples of Section VI (A, C)
                               Dims<2, 1, 3, 1, 1>,   // VI.B: two states, basis [1, x1, x2]
                               Dims<9, 6, 7, 3, 3>>;  // the GTM damage cases
+/// Every size at run time (Eigen::Dynamic is -1).
+using DynamicSize = Dims<-1, -1, -1, -1, -1>;
+
+/// The run of a problem on the kernel of size Dm (record_run<Kernel<Dm...>>); instantiated once
+/// per row of the table, and for DynamicSize, in the kernel_size_*.cpp files.
+template <class Dm>
+SimulationResult run_sized(const Problem& p, bool every_step);
 
 /// Calls f(Dims<...>{}) for the row matching the sizes and returns true, or returns false.
 template <class F>

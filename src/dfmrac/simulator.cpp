@@ -3,20 +3,15 @@
 #include <cmath>
 
 #include "dfmrac/kernel_sizes.hpp"
-#include "dfmrac/recorder.hpp"
 
 namespace dfmrac {
 
 namespace {
 SimulationResult dispatch(const Problem& p, bool every_step) {
   SimulationResult res;
-  auto fixed = [&](auto d) {
-    using Dm = decltype(d);
-    res = detail::record_run<detail::Kernel<Dm::n, Dm::m, Dm::s, Dm::rdim, Dm::q>>(p, every_step);
-  };
+  auto fixed = [&](auto d) { res = detail::run_sized<decltype(d)>(p, every_step); };
   if (detail::with_fixed_size(p.n(), p.m(), p.s(), p.rdim(), p.q(), fixed)) return res;
-  constexpr int D = Eigen::Dynamic;
-  return detail::record_run<detail::Kernel<D, D, D, D, D>>(p, every_step);
+  return detail::run_sized<detail::DynamicSize>(p, every_step);
 }
 
 // A window the run never reached has no maximum: NaN (null in JSON, empty in CSV), never 0. A
