@@ -3,17 +3,29 @@
 
 Works on a copy of the source tree (tracked and untracked files, no build folders) in a work
 folder, so the tree you run it from is never modified. Per mutant: apply the one replacement
-(the text must occur exactly once), rebuild incrementally, run the C++ tests (fast), then the
-command-line tests if those all passed; killed = some test failed or timed out. The file is
-restored before the next mutant. Prints one line per mutant and a summary with the kill rate
-(equivalent mutants, marked in the list with a reason, are left out of the rate).
+(the text must occur exactly once), then
+  1. rebuild the library and the (at most two) test programs that killed the earlier mutants of
+     the same file (of any file for the first one), and run their tests;
+  2. if those all pass, rebuild everything and run the whole suite: the C++ tests, then the
+     command-line tests.
+Killed = some test failed or timed out, so step 1 only saves the time of building and running
+what a killed mutant never needed; a survivor always faces the whole suite. The file is restored
+before the next mutant. Prints one line per mutant and a summary with the kill rate (equivalent
+mutants, marked in the list with a reason, are left out of the rate).
+
+The copy builds with Ninja when it is installed (objects compile while the library links) and
+at -O1 (the kernel's compile time is template instantiation, so -O3 costs 25 % more for the
+same verdicts; the suite passes at -O1, as it does in the sanitizer build).
 
   bash scripts/mutate.sh [--only ID,ID] [--work DIR] [--jobs N] [--report FILE] [--check]
 
 --check only verifies that every mutant's text occurs exactly once (no build).
 """
 import argparse
+import collections
+import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -79,6 +91,25 @@ def run(cmd, cwd, timeout, log):
             return -1
 
 
+def test_programs(build):
+    """{test name: the program that runs it} (bash and python3 scripts map to None)."""
+    out = subprocess.run(["ctest", "--show-only=json-v1"], cwd=build, check=True, capture_output=True).stdout
+    programs = {}
+    for t in json.loads(out)["tests"]:
+        exe = os.path.basename((t.get("command") or [""])[0])
+        programs[t["name"]] = exe if exe.startswith(("test_", "fuzz_")) else None
+    return programs
+
+
+def first_step(build, jobs, log, targets, programs):
+    """True when a test of the given programs fails (after building only them and the library)."""
+    if run(["cmake", "--build", build, "-j%d" % jobs, "--target", "dfmrac_lib"] + targets, build, 1800, log) != 0:
+        return False  # left to the full build, which tells "not built"
+    names = [n for n, exe in programs.items() if exe in targets]
+    regex = "^(" + "|".join(re.escape(n) for n in names) + ")$"
+    return run(["ctest", "-j%d" % jobs, "--stop-on-failure", "--timeout", "120", "-R", regex], build, 900, log) != 0
+
+
 def suite(build, jobs, log):
     """0 when every test passes; otherwise the first phase that failed."""
     fast = ["ctest", "-j%d" % jobs, "--stop-on-failure", "--timeout", "120", "-E", SLOW]
@@ -128,12 +159,16 @@ def main():
     build = os.path.join(a.work, "build")
     t0 = time.time()
     print("mutate: building the unmutated copy in %s (log: %s)" % (build, log), flush=True)
-    if run(["cmake", "-S", src, "-B", build, "-DCMAKE_BUILD_TYPE=Release", "-DDFMRAC_BUILD_BENCH=OFF"], a.work, 600, log) or \
+    generator = ["-G", "Ninja"] if shutil.which("ninja") else []
+    if run(["cmake", "-S", src, "-B", build, "-DCMAKE_BUILD_TYPE=Release", "-DCMAKE_CXX_FLAGS_RELEASE=-O1 -DNDEBUG",
+            "-DDFMRAC_BUILD_BENCH=OFF"] + generator, a.work, 600, log) or \
             run(["cmake", "--build", build, "-j%d" % a.jobs], a.work, 3600, log):
         sys.exit("mutate: the unmutated tree does not build (see %s)" % log)
     if suite(build, a.jobs, log):
         sys.exit("mutate: the unmutated tree fails its tests (see %s)" % log)
     print("mutate: baseline built and passing in %.0f s" % (time.time() - t0), flush=True)
+    programs = test_programs(build)
+    killers = collections.defaultdict(collections.Counter)  # file -> {program: mutants it killed}
 
     rows = []
     for i, m in enumerate(mutants, 1):
@@ -144,7 +179,11 @@ def main():
         try:
             with open(path, "w") as fh:
                 fh.write(original.replace(m["find"], m["replace"], 1))
-            if run(["cmake", "--build", build, "-j%d" % a.jobs], a.work, 1800, log) != 0:
+            seen = killers[m["file"]] or sum(killers.values(), collections.Counter())
+            first = [exe for exe, _ in seen.most_common(2)]
+            if first and first_step(build, a.jobs, log, first, programs):
+                verdict, why = "killed", "first step (%s): %s" % (", ".join(first), ", ".join(failed_tests(log)))
+            elif run(["cmake", "--build", build, "-j%d" % a.jobs], a.work, 1800, log) != 0:
                 verdict, why = "not built", "the mutant does not compile"
             else:
                 phase = suite(build, a.jobs, log)
@@ -153,6 +192,10 @@ def main():
         finally:
             with open(path, "w") as fh:
                 fh.write(original)
+        if verdict == "killed":
+            for name in failed_tests(log):
+                if programs.get(name):
+                    killers[m["file"]][programs[name]] += 1
         if "equivalent" in m and verdict == "survived":
             verdict, why = "equivalent", m["equivalent"]
         rows.append((m, verdict, why))
