@@ -69,7 +69,7 @@ add_library(dfmrac_lib
   src/dfmrac/tune.cpp src/dfmrac/tune_spec.cpp src/dfmrac/tune_evaluate.cpp src/dfmrac/tune_history.cpp
   src/dfmrac/tune_search.cpp src/dfmrac/tune_refine.cpp src/dfmrac/tune_report.cpp
   src/dfmrac/fingerprint.cpp
-  src/dfmrac/check.cpp
+  src/dfmrac/check.cpp src/dfmrac/schema.cpp
   src/dfmrac/executor.cpp
   src/dfmrac/plot.cpp
   src/dfmrac/interrupt.cpp
@@ -101,7 +101,7 @@ endif()
 # The installed package: the library, its public headers under include/dfmrac/, the program, and
 # dfmracConfig.cmake with the exported target dfmrac::dfmrac. The internal headers (the kernel,
 # recorder, delay line, integrator, law rows, TOML reader, tuning internals) are not installed.
-set(DFMRAC_PUBLIC_HEADERS analysis basis batch bounds check error executor fingerprint fit interrupt io linalg margin
+set(DFMRAC_PUBLIC_HEADERS analysis basis batch bounds check error executor fingerprint fit interrupt io linalg margin schema
     plot problem sampling scenario signals simulator statistics study tune)
 list(TRANSFORM DFMRAC_PUBLIC_HEADERS PREPEND src/dfmrac/)
 list(TRANSFORM DFMRAC_PUBLIC_HEADERS APPEND .hpp)

@@ -188,6 +188,7 @@ evaluations = 4294967306')" --out "$(o).csv"
 # check: the command's own errors, before anything runs.
 expect 2 "law.dfmrac.tau_s = 0.0105" "" -- check "$sc" --set law.dfmrac.tau_s=0.0105
 expect 2 "a study file takes no overrides" "" -- check "$src/studies/tradeoff/psi_vs_alpha.toml" --set law.dfmrac.gamma2=1
+expect 2 "schema: unknown file kind 'scenarios' (allowed: scenario, study, tune, batch, margin)" "" -- schema scenarios
 # Sampled studies: the method, the count, a distribution's parameters, a variable key the scenario
 # does not have, a threshold on an output the study does not write.
 # sampled SAMPLING VARIABLE: a simulation study with those [sampling] and [[variable]] bodies.

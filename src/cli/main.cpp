@@ -22,6 +22,7 @@
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
 #include "dfmrac/check.hpp"
+#include "dfmrac/schema.hpp"
 #include "dfmrac/study.hpp"
 #include "dfmrac/tune.hpp"
 #include "dfmrac/version.hpp"
@@ -280,6 +281,10 @@ int main(int argc, char** argv) {
   chk->add_option("file", check_path, "Any input file (TOML); its kind is found from its tables")->required();
   chk->add_option("--set", sets, "Override a scenario key (a scenario, or every run of a batch; repeatable)");
 
+  std::string schema_file;
+  CLI::App* sch = app.add_subcommand("schema", "Print every key of every input file kind (the text of docs/schema.md)");
+  sch->add_option("kind", schema_file, "Only this kind: scenario, study, tune, batch or margin");
+
   BoundsArgs bargs;
   CLI::App* bnd = app.add_subcommand("bounds", "Theorem 1 / Corollary 1-2 bounds of a DF-MRAC scenario, and the tightest ones");
   bnd->add_option("scenario", scenario, "Scenario file (TOML)")->required();
@@ -352,6 +357,10 @@ int main(int argc, char** argv) {
     if (*chk) {
       const dfmrac::CheckReport r = dfmrac::check_file(check_path, sets);
       std::printf("%s: a valid %s file: %s\n", check_path.c_str(), r.kind.c_str(), r.summary.c_str());
+      return 0;
+    }
+    if (*sch) {
+      std::fputs(dfmrac::schema_markdown(schema_file).c_str(), stdout);
       return 0;
     }
     if (*bnd) return cmd_bounds(scenario, sets, bargs);

@@ -17,6 +17,7 @@
 #include "dfmrac/simulator.hpp"
 #include "dfmrac/toml_reader.hpp"
 #include "dfmrac/version.hpp"
+#include "dfmrac/schema.hpp"
 
 namespace fs = std::filesystem;
 
@@ -27,9 +28,9 @@ BatchFile load_batch(const std::string& path) {
   const fs::path base = fs::path(path).parent_path();
   BatchFile b;
   try {
-    detail::TableReader top(root, "", {"batch", "run"});
+    detail::TableReader top(root, "", schema_keys("batch", ""));
     if (const toml::table* t = top.table("batch")) {
-      detail::TableReader r(*t, "batch", {"name", "description", "plot", "states", "limits"});
+      detail::TableReader r(*t, "batch", schema_keys("batch", "batch"));
       b.name = r.string("name", "");
       b.limits = r.boolean("limits", false);
       b.states = r.indices("states", 1L << 20, "state index");  // each run's size is checked at load
@@ -44,7 +45,7 @@ BatchFile load_batch(const std::string& path) {
     for (std::size_t i = 0; i < arr.size(); ++i) {
       const std::string key = "run[" + std::to_string(i) + "]";
       if (!arr[i].is_table()) throw InputError(key + ": need a table");
-      detail::TableReader r(*arr[i].as_table(), key, {"name", "scenario", "set", "caption"});
+      detail::TableReader r(*arr[i].as_table(), key, schema_keys("batch", "run[]"));
       r.require("name", "a folder name of letters, digits, '_' or '-'");
       r.require("scenario", "a scenario file path, relative to the batch file");
       BatchRun run;

@@ -15,6 +15,7 @@
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
 #include "dfmrac/toml_reader.hpp"
+#include "dfmrac/schema.hpp"
 
 namespace fs = std::filesystem;
 
@@ -72,10 +73,10 @@ MarginStudy load_margin_study(const std::string& path) {
   const fs::path base = fs::path(path).parent_path();
   MarginStudy s;
   try {
-    detail::TableReader top(root, "", {"margin", "run"});
+    detail::TableReader top(root, "", schema_keys("margin", ""));
     const toml::table* mt = top.table("margin");
     if (!mt) throw InputError("missing table [margin]");
-    detail::TableReader r(*mt, "margin", {"name", "max_delay_s", "tolerance", "states", "channels"});
+    detail::TableReader r(*mt, "margin", schema_keys("margin", "margin"));
     r.require("tolerance", "the largest allowed max|e_i| (> 0)");
     r.require("channels", "the 1-based actuator channels to test");
     s.name = r.string("name", fs::path(path).stem().string());
@@ -91,7 +92,7 @@ MarginStudy load_margin_study(const std::string& path) {
     for (std::size_t i = 0; i < arr.size(); ++i) {
       const std::string key = "run[" + std::to_string(i) + "]";
       if (!arr[i].is_table()) throw InputError(key + ": need a table");
-      detail::TableReader rr(*arr[i].as_table(), key, {"name", "scenario", "set", "caption"});
+      detail::TableReader rr(*arr[i].as_table(), key, schema_keys("margin", "run[]"));
       rr.require("name", "a run name");
       rr.require("scenario", "a scenario file");
       MarginStudy::Run run;

@@ -9,6 +9,7 @@
 #include "dfmrac/error.hpp"
 #include "dfmrac/linalg.hpp"
 #include "dfmrac/toml_reader.hpp"
+#include "dfmrac/schema.hpp"
 
 namespace dfmrac {
 
@@ -29,18 +30,7 @@ Signal read_signal(const toml::node& node, const std::string& key) {
   }
   Signal s;
   s.kind = Signal::kind_from_string(kind_name, key);
-  std::vector<std::string> allowed = {"kind", "amplitude"};
-  switch (s.kind) {
-    case Signal::Kind::kConstant: break;
-    case Signal::Kind::kStep: allowed.push_back("time_s"); break;
-    case Signal::Kind::kSquare: allowed.push_back("period_s"); break;
-    case Signal::Kind::kSine: allowed.insert(allowed.end(), {"freq_rad_s", "phase_rad"}); break;
-    case Signal::Kind::kChirp: allowed.insert(allowed.end(), {"f0_rad_s", "f1_rad_s", "sweep_s"}); break;
-    case Signal::Kind::kNoise: allowed.insert(allowed.end(), {"hold_s", "seed"}); break;
-    case Signal::Kind::kDoublet: allowed.insert(allowed.end(), {"time_s", "width_s"}); break;
-    case Signal::Kind::kPiecewise: allowed.insert(allowed.end(), {"hold_s", "values"}); break;
-  }
-  TableReader r(*t, key, allowed);
+  TableReader r(*t, key, schema_keys("scenario", "signal: " + kind_name));  // the kind decides the fields
   s.amplitude = r.number("amplitude", s.amplitude);
   s.time_s = r.number("time_s", s.time_s);
   s.period_s = r.number("period_s", s.period_s);
@@ -106,7 +96,7 @@ Eigen::VectorXd pad(const Eigen::VectorXd& v, Eigen::Index n) {
 
 void read_meta(const TableReader& top, Problem& p) {
   if (const toml::table* t = top.table("meta")) {
-    TableReader r(*t, "meta", {"name", "description"});
+    TableReader r(*t, "meta", schema_keys("scenario", "meta"));
     p.name = r.string("name", "");
     r.string("description", "");
   }
@@ -134,8 +124,7 @@ std::vector<std::string> labels(const TableReader& r, const std::string& key, lo
   return v;
 }
 PlantEdits read_plant(const toml::table& root, const std::string& base, Problem& p) {
-  TableReader r(need_table(root, "plant"), "plant", {"A", "B", "Br", "lambda", "x0", "d0", "keep_states", "integrators",
-                                                     "state_names", "state_units", "input_names"});
+  TableReader r(need_table(root, "plant"), "plant", schema_keys("scenario", "plant"));
   r.with_base(base);
   r.require("A", "an n x n matrix");
   r.require("B", "an n x m matrix");
@@ -158,7 +147,7 @@ PlantEdits read_plant(const toml::table& root, const std::string& base, Problem&
 void read_damage(const TableReader& top, const std::string& base, Problem& p) {
   const toml::table* t = top.table("damage");
   if (!t) return;
-  TableReader r(*t, "damage", {"time_s", "A", "B", "d0", "severity"});
+  TableReader r(*t, "damage", schema_keys("scenario", "damage"));
   r.with_base(base);
   r.require("time_s", "the time the damaged model takes over");
   r.require("A", "the damaged n x n matrix");
@@ -190,7 +179,7 @@ void read_damage(const TableReader& top, const std::string& base, Problem& p) {
 void read_allocation(const TableReader& top, const std::string& base, Problem& p) {
   const toml::table* t = top.table("allocation");
   if (!t) return;
-  TableReader r(*t, "allocation", {"G"});
+  TableReader r(*t, "allocation", schema_keys("scenario", "allocation"));
   r.with_base(base);
   r.require("G", "the m x q control allocation matrix");
   p.G = r.matrix("G");
@@ -199,14 +188,14 @@ void read_allocation(const TableReader& top, const std::string& base, Problem& p
 void read_actuators(const TableReader& top, Problem& p) {
   const toml::table* t = top.table("actuators");
   if (!t) return;
-  TableReader r(*t, "actuators", {"channels"});
+  TableReader r(*t, "actuators", schema_keys("scenario", "actuators"));
   r.require("channels", "an array of channel tables, one per input");
   const toml::array* a = r.node("channels")->as_array();
   if (!a) throw InputError("actuators.channels: need an array of tables");
   for (std::size_t i = 0; i < a->size(); ++i) {
     const std::string key = "actuators.channels[" + std::to_string(i) + "]";
     if (!(*a)[i].is_table()) throw InputError(key + ": need a table");
-    TableReader c(*(*a)[i].as_table(), key, {"name", "bandwidth_rad_s", "rate_limit", "min", "max", "delay_s"});
+    TableReader c(*(*a)[i].as_table(), key, schema_keys("scenario", "actuators.channels[]"));
     Actuator act;
     c.string("name", "");
     act.bandwidth_rad_s = c.number("bandwidth_rad_s", act.bandwidth_rad_s);
@@ -220,8 +209,7 @@ void read_actuators(const TableReader& top, Problem& p) {
 
 void read_uncertainty(const TableReader& top, Problem& p) {
   const toml::table* t = top.table("uncertainty");
-  TableReader r(t ? *t : kEmpty, "uncertainty",
-                {"basis", "states", "weights", "signal", "bias", "unmatched", "unmatched_signal"});
+  TableReader r(t ? *t : kEmpty, "uncertainty", schema_keys("scenario", "uncertainty"));
   p.basis.kind = Basis::kind_from_string(r.string("basis", "linear"), "uncertainty.basis");
   // The plant's size is checked in validate(); here only what fits an int.
   p.basis.states = r.indices("states", 1L << 30, "state index");
@@ -234,7 +222,7 @@ void read_uncertainty(const TableReader& top, Problem& p) {
 
 /// [reference]; returns reference.closed_loop (Am, Bm computed after the nominal design).
 bool read_reference(const toml::table& root, const std::string& base, Problem& p) {
-  TableReader r(need_table(root, "reference"), "reference", {"Am", "Bm", "signals", "xm0", "closed_loop"});
+  TableReader r(need_table(root, "reference"), "reference", schema_keys("scenario", "reference"));
   r.with_base(base);
   const bool closed_loop = r.boolean("closed_loop", false);
   if (!closed_loop) {
@@ -327,7 +315,7 @@ void add_integrators(const std::vector<int>& integrators, Problem& p) {
 
 /// nominal.lqr: K1 from the CARE on the listed states of (A, B G), K2 = 0.
 void lqr_gains(const toml::table& l, Problem& p) {
-  TableReader lq(l, "nominal.lqr", {"Q", "R", "states"});
+  TableReader lq(l, "nominal.lqr", schema_keys("scenario", "nominal.lqr"));
   lq.require("Q", "the state weight (a matrix, or the diagonal as a flat array)");
   lq.require("R", "the control weight (a matrix, or the diagonal as a flat array)");
   const Eigen::Index n = p.A.rows();
@@ -358,7 +346,7 @@ void lqr_gains(const toml::table& l, Problem& p) {
 void read_nominal(const TableReader& top, Problem& p) {
   const toml::table* t = top.table("nominal");
   if (!t) return;
-  TableReader r(*t, "nominal", {"K1", "K2", "lqr"});
+  TableReader r(*t, "nominal", schema_keys("scenario", "nominal"));
   if (r.has("K1") != r.has("K2"))
     throw InputError("nominal: give both K1 and K2, or neither (then they come from the matching conditions 12-13)");
   p.K1 = r.matrix("K1");
@@ -387,7 +375,7 @@ void read_mrac(const TableReader& r, Problem& p) {
     if (used) throw InputError("missing table [law.mrac]: law.kind = \"mrac\" needs at least law.mrac.gamma");
     return;
   }
-  TableReader m(*t, "law.mrac", {"gamma", "modification", "kappa", "w_hat0"});
+  TableReader m(*t, "law.mrac", schema_keys("scenario", "law.mrac"));
   const Eigen::VectorXd gamma = m.vector("gamma");
   const auto mod = read_modification(m, false);
   const double kappa = m.number("kappa", 0.0);
@@ -406,7 +394,7 @@ void read_dfmrac(const TableReader& r, Problem& p) {
     if (used) throw InputError("missing table [law.dfmrac]: law.kind = \"dfmrac\" needs omega1, gamma2 and tau_s");
     return;
   }
-  TableReader d(*t, "law.dfmrac", {"omega1", "gamma2", "tau_s", "modification", "kappa", "window_s", "w_hat_history"});
+  TableReader d(*t, "law.dfmrac", schema_keys("scenario", "law.dfmrac"));
   if (used) {
     d.require("omega1", "a scalar or s x s matrix with ||omega1|| < 1 (eq. 20)");
     d.require("gamma2", "a scalar or m entries > 0 (eq. 21)");
@@ -431,7 +419,7 @@ void read_dfmrac(const TableReader& r, Problem& p) {
 void read_input_law(const TableReader& r, Problem& p) {
   const toml::table* t = r.table("input");
   if (!t) return;
-  TableReader in(*t, "law.input", {"enabled", "phi", "gamma", "tau_s", "kappa"});
+  TableReader in(*t, "law.input", schema_keys("scenario", "law.input"));
   const bool enabled = in.boolean("enabled", true);
   if (enabled) {
     in.require("phi", "a scalar or m entries with |phi| < 1 (eq. 58)");
@@ -448,7 +436,7 @@ void read_input_law(const TableReader& r, Problem& p) {
 }
 
 void read_law(const toml::table& root, Problem& p) {
-  TableReader r(need_table(root, "law"), "law", {"kind", "Q", "mrac", "dfmrac", "input"});
+  TableReader r(need_table(root, "law"), "law", schema_keys("scenario", "law"));
   r.require("kind", "\"none\", \"mrac\" or \"dfmrac\"");
   const std::string kind = r.string("kind", "none");
   if (kind == "none") p.law.kind = LawOptions::Kind::kNone;
@@ -466,7 +454,7 @@ void read_law(const toml::table& root, Problem& p) {
 void read_run(const TableReader& top, Problem& p) {
   const toml::table* t = top.table("run");
   if (!t) return;
-  TableReader r(*t, "run", {"duration_s", "step_s", "divergence_limit", "record_every_s", "tail_start_s", "settle_band"});
+  TableReader r(*t, "run", schema_keys("scenario", "run"));
   p.run.duration_s = r.number("duration_s", p.run.duration_s);
   p.run.step_s = r.number("step_s", p.run.step_s);
   p.run.divergence_limit = r.number("divergence_limit", p.run.divergence_limit);
@@ -480,8 +468,7 @@ void read_run(const TableReader& top, Problem& p) {
 /// The tables in the order their dependencies need: the plant and reference before the state edits,
 /// the plant's shapes before the nominal design, the nominal gains before a closed-loop reference.
 Problem build_problem(const toml::table& root, const std::string& base) {
-  TableReader top(root, "", {"meta", "plant", "uncertainty", "reference", "nominal", "law", "run", "allocation",
-                             "actuators", "damage"});
+  TableReader top(root, "", schema_keys("scenario", ""));
   Problem p;
   read_meta(top, p);
   const PlantEdits edits = read_plant(root, base, p);

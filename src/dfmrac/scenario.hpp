@@ -1,5 +1,5 @@
 #pragma once
-// Scenario files (TOML) <-> Problem. docs/scenarios.md is the complete schema (types, defaults,
+// Scenario files (TOML) <-> Problem. docs/schema.md is the complete schema (types, defaults,
 // meanings, signal fields); in short, with every key optional unless marked:
 //
 //   [meta]         name, description

@@ -27,6 +27,7 @@
 #include "dfmrac/study_detail.hpp"
 #include "dfmrac/toml_reader.hpp"
 #include "dfmrac/version.hpp"
+#include "dfmrac/schema.hpp"
 
 namespace fs = std::filesystem;
 
@@ -140,10 +141,10 @@ StudySpec parse_study(const std::string& text, const std::string& path) {
   spec.path = path;
   spec.text = text;
   try {
-    detail::TableReader top(root, "", {"study", "axis", "sampling", "variable", "worst_case", "fit"});
+    detail::TableReader top(root, "", schema_keys("study", ""));
     const toml::table* st = top.table("study");
     if (!st) throw InputError("missing table [study]");
-    detail::TableReader r(*st, "study", {"name", "description", "kind", "scenario", "set", "outputs", "weights"});
+    detail::TableReader r(*st, "study", schema_keys("study", "study"));
     r.require("kind", "\"bounds\" or \"simulation\"");
     r.require("scenario", "the base scenario file, relative to the study file");
     spec.name = r.has("name") ? r.name("name", "") : fs::path(path).stem().string();
@@ -183,7 +184,7 @@ StudySpec parse_study(const std::string& text, const std::string& path) {
     for (std::size_t i = 0; i < arr.size(); ++i) {
       const std::string key = "axis[" + std::to_string(i) + "]";
       if (!arr[i].is_table()) throw InputError(key + ": need a table");
-      detail::TableReader a(*arr[i].as_table(), key, {"name", "values", "from", "to", "count", "scale"});
+      detail::TableReader a(*arr[i].as_table(), key, schema_keys("study", "axis[]"));
       a.require("name", "an axis name");
       StudyAxis ax;
       ax.name = a.string("name", "");
@@ -240,13 +241,13 @@ StudySpec parse_study(const std::string& text, const std::string& path) {
 
     if (const toml::table* w = top.table("worst_case")) {
       if (!sim) throw InputError("worst_case: only a simulation study searches worst-case weights");
-      detail::TableReader wr(*w, "worst_case", {"segments", "evaluations"});
+      detail::TableReader wr(*w, "worst_case", schema_keys("study", "worst_case"));
       spec.worst_segments = static_cast<int>(wr.integer_in("segments", 8, 1, 200));
       spec.worst_evaluations = static_cast<int>(wr.integer_in("evaluations", 200, 10, 10000000));
     }
     if (const toml::table* f = top.table("fit")) {
       if (!sim) throw InputError("fit: only a simulation study fits envelopes");
-      detail::TableReader fr(*f, "fit", {"window_s"});
+      detail::TableReader fr(*f, "fit", schema_keys("study", "fit"));
       spec.fit_window_s = fr.number("window_s", 0.1);
       if (!(spec.fit_window_s > 0.0)) throw InputError("fit.window_s = " + num(spec.fit_window_s) + ": need > 0");
     }

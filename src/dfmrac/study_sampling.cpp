@@ -13,37 +13,25 @@
 #include "dfmrac/statistics.hpp"
 #include "dfmrac/study_detail.hpp"
 #include "dfmrac/toml_reader.hpp"
+#include "dfmrac/schema.hpp"
 
 namespace dfmrac::detail {
 
 namespace {
 
-// The keys each distribution takes besides name and distribution.
-std::vector<std::string> distribution_keys(Distribution::Kind k) {
-  switch (k) {
-    case Distribution::Kind::kUniform: return {"low", "high"};
-    case Distribution::Kind::kNormal: return {"mean", "sd"};
-    case Distribution::Kind::kLognormal: return {"log_mean", "log_sd"};
-    case Distribution::Kind::kTruncatedNormal: return {"mean", "sd", "low", "high"};
-    case Distribution::Kind::kDiscrete: return {"values", "weights"};
-  }
-  return {};
-}
-
 SampledVariable parse_variable(const toml::node& node, const std::string& key, const std::string& kind) {
   if (!node.is_table()) throw InputError(key + ": need a table");
   const toml::table& t = *node.as_table();
   SampledVariable v;
-  {
-    const toml::node* d = t.get("distribution");
-    if (!d) throw InputError(key + ".distribution: required (uniform, normal, lognormal, truncated_normal, discrete)");
-    if (!d->is_string()) throw InputError(key + ".distribution: need a string");
-    v.distribution.kind = Distribution::kind_from_string(d->as_string()->get(), key + ".distribution");
-  }
-  std::vector<std::string> allowed = {"name", "distribution"};
-  const std::vector<std::string> params = distribution_keys(v.distribution.kind);
-  allowed.insert(allowed.end(), params.begin(), params.end());
-  TableReader r(t, key, allowed);  // a key the distribution does not take is refused here
+  const toml::node* dn = t.get("distribution");
+  if (!dn) throw InputError(key + ".distribution: required (uniform, normal, lognormal, truncated_normal, discrete)");
+  if (!dn->is_string()) throw InputError(key + ".distribution: need a string");
+  const std::string distribution = dn->as_string()->get();
+  v.distribution.kind = Distribution::kind_from_string(distribution, key + ".distribution");
+  // The keys besides name and distribution; a key the distribution does not take is refused here.
+  const std::vector<std::string> allowed = schema_keys("study", "variable: " + distribution);
+  const std::vector<std::string> params(allowed.begin() + 2, allowed.end());
+  TableReader r(t, key, allowed);
   r.require("name", "a scenario key or a bounds axis, as for [[axis]]");
   v.name = r.string("name", "");
   check_axis_name(kind, r.key("name"), v.name);
@@ -197,7 +185,7 @@ void parse_sampling(const toml::table& root, StudySpec& spec) {
   }
   if (root.get("axis")) throw InputError("give either [[axis]] (a grid) or [sampling] with [[variable]], not both");
   if (!s->is_table()) throw InputError("sampling: need a table");
-  TableReader r(*s->as_table(), "sampling", {"method", "count", "seed", "at_most"});
+  TableReader r(*s->as_table(), "sampling", schema_keys("study", "sampling"));
   r.require("method", "monte_carlo, latin_hypercube or sobol");
   r.require("count", "the number of samples");
   auto design = std::make_shared<SamplingDesign>();

@@ -90,7 +90,7 @@ std::vector<int> TableReader::indices(const std::string& k, long max, const std:
   const toml::node* n = table_.get(k);
   if (!n) return out;
   const toml::array* a = n->as_array();
-  if (!a || a->empty()) throw InputError(key(k) + ": need a non-empty array of 1-based " + what + "es");
+  if (!a || a->empty()) throw InputError(key(k) + ": need a non-empty array of 1-based indices (each a " + what + ")");
   for (std::size_t i = 0; i < a->size(); ++i) {
     const std::string ki = key(k) + "[" + std::to_string(i) + "]";
     auto v = (*a)[i].as_integer();

@@ -10,6 +10,7 @@
 #include "dfmrac/toml_reader.hpp"
 #include "dfmrac/tune.hpp"
 #include "dfmrac/tune_detail.hpp"
+#include "dfmrac/schema.hpp"
 
 namespace fs = std::filesystem;
 
@@ -94,11 +95,10 @@ TuneSpec parse_tune(const std::string& text, const std::string& path) {
   spec.path = path;
   spec.text = text;
   try {
-    detail::TableReader top(root, "", {"tune", "variable", "scenario", "cost", "constraint", "refine"});
+    detail::TableReader top(root, "", schema_keys("tune", ""));
     const toml::table* t = top.table("tune");
     if (!t) throw InputError("missing table [tune]");
-    detail::TableReader r(*t, "tune", {"name", "algorithm", "local_algorithm", "evaluations", "time_limit_s", "seed",
-                                       "starts", "combine", "plot"});
+    detail::TableReader r(*t, "tune", schema_keys("tune", "tune"));
     spec.name = r.string("name", fs::path(path).stem().string());
     spec.algorithm = r.string("algorithm", spec.algorithm);
     spec.local_algorithm = r.string("local_algorithm", spec.local_algorithm);
@@ -131,7 +131,7 @@ TuneSpec parse_tune(const std::string& text, const std::string& path) {
       const std::string key = "variable[" + std::to_string(i) + "]";
       const toml::node& vn = (*vars->as_array())[i];
       if (!vn.is_table()) throw InputError(key + ": need a table");
-      detail::TableReader v(*vn.as_table(), key, {"key", "lower", "upper", "scale", "start", "mode", "round"});
+      detail::TableReader v(*vn.as_table(), key, schema_keys("tune", "variable[]"));
       v.require("key", "the scenario key to tune, e.g. law.dfmrac.gamma2");
       v.require("lower", "the lower bound");
       v.require("upper", "the upper bound");
@@ -165,7 +165,7 @@ TuneSpec parse_tune(const std::string& text, const std::string& path) {
       const std::string key = "scenario[" + std::to_string(i) + "]";
       const toml::node& sn = (*scs->as_array())[i];
       if (!sn.is_table()) throw InputError(key + ": need a table");
-      detail::TableReader s(*sn.as_table(), key, {"file", "set", "weight"});
+      detail::TableReader s(*sn.as_table(), key, schema_keys("tune", "scenario[]"));
       s.require("file", "a scenario file, relative to the tuning file");
       TuneScenario sc;
       sc.path = (base / s.string("file", "")).string();
@@ -178,8 +178,7 @@ TuneSpec parse_tune(const std::string& text, const std::string& path) {
       spec.scenarios.push_back(std::move(sc));
     }
     if (const toml::table* c = top.table("cost")) {
-      detail::TableReader cr(*c, "cost", {"track_weight", "tv_weight", "udot_weight", "limit_weight", "divergence_penalty",
-                                          "constraint_penalty", "states"});
+      detail::TableReader cr(*c, "cost", schema_keys("tune", "cost"));
       TuneCost& tc = spec.cost;
       for (auto [name, w] : {std::pair{"track_weight", &tc.track_weight}, std::pair{"tv_weight", &tc.tv_weight},
                              std::pair{"udot_weight", &tc.udot_weight}, std::pair{"limit_weight", &tc.limit_weight},
@@ -195,7 +194,7 @@ TuneSpec parse_tune(const std::string& text, const std::string& path) {
       if (!cs->is_array_of_tables()) throw InputError("constraint: need [[constraint]] tables");
       for (std::size_t i = 0; i < cs->as_array()->size(); ++i) {
         const std::string key = "constraint[" + std::to_string(i) + "]";
-        detail::TableReader c(*(*cs->as_array())[i].as_table(), key, {"kind", "states", "max", "band"});
+        detail::TableReader c(*(*cs->as_array())[i].as_table(), key, schema_keys("tune", "constraint[]"));
         c.require("kind", "\"overshoot\", \"settling_time\" or \"rigorous_bound\"");
         c.require("max", "the largest value allowed");
         TuneConstraint tc;
@@ -243,7 +242,7 @@ TuneSpec parse_tune(const std::string& text, const std::string& path) {
       }
     }
     if (const toml::table* rf = top.table("refine")) {
-      detail::TableReader rr(*rf, "refine", {"iterations", "fd_step"});
+      detail::TableReader rr(*rf, "refine", schema_keys("tune", "refine"));
       spec.refine.enabled = true;
       const long it = rr.integer("iterations", spec.refine.iterations);
       if (it < 1 || it > 1000) throw InputError("refine.iterations = " + std::to_string(it) + ": need 1 to 1000");
