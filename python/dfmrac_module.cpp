@@ -325,8 +325,8 @@ PYBIND11_MODULE(dfmrac, m) {
         const dfmrac::Problem p = build(scenario, sets);
         const dfmrac::BoundReport b = dfmrac::bound_report(p);
         py::dict out;
-        out["theorem"] = dfmrac::BoundReport::kTheorem;
-        out["law_row"] = dfmrac::BoundReport::kLawRow;
+        out["theorem"] = b.theorem;
+        out["law_row"] = b.law_row;
         out["applicable"] = b.applicable;
         if (!b.applicable) {
           out["reason"] = b.reason;
@@ -334,6 +334,8 @@ PYBIND11_MODULE(dfmrac, m) {
         }
         out["w_star"] = b.w_star;
         out["delta_star"] = b.delta_star;
+        if (b.delta_d_star.size() > 0)
+          out["delta_d_star"] = std::vector<double>(b.delta_d_star.data(), b.delta_d_star.data() + b.delta_d_star.size());
         out["psi1_inf"] = b.psi1_inf;
         out["rigorous_lambda"] = b.rigorous_lambda;
         out["rigorous_e_bound"] = b.rigorous_e_bound;

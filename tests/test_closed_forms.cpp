@@ -11,6 +11,7 @@
 
 #include "dfmrac/analysis.hpp"
 #include "dfmrac/bounds.hpp"
+#include "dfmrac/error.hpp"
 #include "dfmrac/linalg.hpp"
 #include "test_util.hpp"
 
@@ -211,31 +212,83 @@ TEST(Theorem3Pinned, DSAddsKappaSStarWStarSquared) {
 TEST(Theorem4Pinned, OneAndTwoChannels) {
   // Design A, lambda = 0.1, phi = 0.5, gamma_d = 50, delta_d = 4.5, (gamma1_i, alpha_i) = (0.5, 1.5):
   // d_W = d lambda_max = 0.0045; mu_i = 0.5; d_i = (1.5 + 2.25/0.5) / (50 1.5) 0.1 4.5^2 = 0.08 2.025.
+  // c2_i = (alpha_i - 1)/(gamma_d alpha_i) lambda_i = 0.5/75 0.1; c3_i = 0.1/75 (1 - 0.25/0.5) = 0.05/75.
   const BoundsDesign d = design_a();
-  VectorXd lam(1), phi(1), gd(1), dd(1), g1(1), al(1);
+  const Theorem1Bounds b = theorem1_bounds(d, 0.5, 1.5);
+  VectorXd lam(1), phi(1), gd(1), dd(1), g1(1), al(1), td(1);
   lam << 0.1;
   phi << 0.5;
   gd << 50.0;
   dd << 4.5;
   g1 << 0.5;
   al << 1.5;
-  const Theorem4Bounds one = theorem4_bounds(d, lam, 0.5, 1.5, phi, gd, dd, g1, al);
+  td << 0.01;
+  const Theorem4Bounds one = theorem4_bounds(d, {lam, phi, gd, td, dd}, 0.5, 1.5, g1, al);
   expect_rel(one.d_w, 0.0045);
   expect_rel(one.d_input, 0.162);
   expect_rel(one.psi1, std::sqrt((0.0045 + 0.162) / 2.0));
+  expect_rel(one.c1, 2.0);
+  expect_rel(one.c2, b.c2 * 0.1);  // lambda_min(Lambda) = 0.1
+  expect_rel(one.c3, b.c3 * 0.1);
+  expect_rel(one.c2_i(0), 0.5 / 75.0 * 0.1);
+  expect_rel(one.c3_i(0), 0.05 / 75.0);
   // A second channel: lambda = 0.5, phi = 0.9, gamma_d = 10, delta_d = 1, (0.9, 1.05):
   // mu = 1/0.9 - 1.05 = 0.055/0.9; (1.05 + 1.05^2/mu) / (10 1.05) 0.5 = 10/11. d_W = 0.045 0.5.
-  VectorXd lam2(2), phi2(2), gd2(2), dd2(2), g12(2), al2(2);
+  // c2_i = 0.05/10.5 0.5, c3_i = 0.5/10.5 (1 - 0.81/0.9) = 0.05/10.5; c2 and c3 take lambda_min = 0.1.
+  VectorXd lam2(2), phi2(2), gd2(2), dd2(2), g12(2), al2(2), td2(2);
   lam2 << 0.1, 0.5;
   phi2 << 0.5, 0.9;
   gd2 << 50.0, 10.0;
   dd2 << 4.5, 1.0;
   g12 << 0.5, 0.9;
   al2 << 1.5, 1.05;
-  const Theorem4Bounds two = theorem4_bounds(d, lam2, 0.5, 1.5, phi2, gd2, dd2, g12, al2);
+  td2 << 0.01, 0.02;
+  const Theorem4Bounds two = theorem4_bounds(d, {lam2, phi2, gd2, td2, dd2}, 0.5, 1.5, g12, al2);
   expect_rel(two.d_w, 0.0225);
   expect_rel(two.d_input, 0.162 + 10.0 / 11.0);
+  expect_rel(two.d_i(1), 10.0 / 11.0);
   expect_rel(two.psi1, std::sqrt((0.0225 + 0.162 + 10.0 / 11.0) / 2.0));
+  expect_rel(two.c2, b.c2 * 0.1);
+  expect_rel(two.c2_i(1), 0.05 / 10.5 * 0.5);
+  expect_rel(two.c3_i(1), 0.05 / 10.5);
+  EXPECT_THROW(theorem4_bounds(d, {lam, phi, gd, td, dd}, 0.5, 1.5, VectorXd::Constant(1, 0.25), al), InputError);
+}
+
+// The rigorous Theorem 4 bound (docs/theory.md, section 5) by hand. Design A (a = 0.25, tau =
+// 0.01, gamma2 = 200, lambda_min(Q)/lambda_max(P) = 4, lambda_min(P) = 0.5, delta* = 1.5) with the VI.C
+// channel lambda = 0.1, phi = 0.5, gamma_d = 50, tau_d = 0.01: delta_d* = 9 0.5 = 4.5, and at lambda = 4
+// (e^{0.04} = 1.0408108) both window factors are 1 - 0.25 1.0408108 = 0.7397973:
+//   d_4 = (0.1 2.25/200 + 0.1 20.25/50)/0.7397973 = 0.041625/0.7397973 = 0.0562654,
+//   limsup |e| <= sqrt(0.0562654/(4 0.5)) = 0.167728.
+// g(l) = l (1 - 0.25 e^{0.01 l}) still grows at l = 4 (g'(4) = 1 - 0.25 e^{0.04} 1.04 = 0.73 > 0) and kappa
+// stops at 4, so the best lambda is 4 itself.
+TEST(Theorem4Pinned, RigorousBoundByHandAndItsOptimum) {
+  const BoundsDesign d = design_a();
+  const InputChannels in = InputChannels::constant_lambda(VectorXd::Constant(1, 0.1), VectorXd::Constant(1, 0.5),
+                                                          VectorXd::Constant(1, 50.0), 0.01);
+  expect_rel(in.delta_star(0), 4.5);
+  const RigorousBound at4 = rigorous_bound_at(d, in, 4.0);
+  expect_rel(at4.d, 0.041625 / (1.0 - 0.25 * std::exp(0.04)));
+  expect_rel(at4.kappa, 4.0);
+  EXPECT_NEAR(at4.e_bound, 0.167728, 1e-6);
+  const RigorousBound best = rigorous_bound(d, in);
+  EXPECT_NEAR(best.lambda, 4.0, 1e-9);
+  EXPECT_NEAR(best.e_bound, at4.e_bound, 1e-12);
+  for (double l : {0.5, 1.0, 2.0, 3.0, 3.9, 4.5, 10.0})  // the optimum is no worse than any other lambda
+    EXPECT_LE(best.e_bound, rigorous_bound_at(d, in, l).e_bound * (1.0 + 1e-12)) << l;
+  // inf Psi1 = sqrt((0.1 2.25/(200 0.75) + 0.1 20.25/(50 0.75))/2)
+  expect_rel(psi1_infimum(d, in), std::sqrt((0.1 * 2.25 / 150.0 + 0.1 * 20.25 / 37.5) / 2.0));
+  // phi^2 e^{lambda tau_d} < 1 bounds lambda: ln(4)/0.01 = 138.6 for both windows here.
+  EXPECT_THROW(rigorous_bound_at(d, in, 139.0), InputError);
+}
+
+TEST(Theorem4Pinned, WithoutChannelsItIsTheorem1) {
+  const BoundsDesign d = design_a();
+  const InputChannels none;
+  const RigorousBound a = rigorous_bound(d), b = rigorous_bound(d, none);
+  EXPECT_NEAR(b.e_bound, a.e_bound, 1e-9 * a.e_bound);
+  EXPECT_NEAR(rigorous_bound_at(d, none, 2.0).e_bound, rigorous_bound_at(d, 2.0).e_bound, 1e-15);
+  expect_rel(psi1_infimum(d, none), psi1_infimum(d));
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 
 #include <cmath>
 
+#include "dfmrac/analysis.hpp"
 #include "dfmrac/bounds.hpp"
 #include "dfmrac/simulator.hpp"
 #include "test_util.hpp"
@@ -130,6 +131,102 @@ TEST(LyapunovIdentity, FailsWhenTheDelayIsOffByOneStep) {
     worst = std::max(worst, std::fabs(r.w_hat(i, 0) - om * r.w_hat(j, 0) - p.law.gamma2(0) * x * e * P));
   }
   EXPECT_GT(worst, 1e-3);
+}
+
+// Theorem 4's rigorous form (docs/theory.md, section 5) along VI.C runs (Lambda = 0.1, the input law
+// on): with l the library's lambda, beta = 1/gamma2, beta_d = 1/gamma_d, d = 1 - 1/Lambda, D~ = d - d_hat,
+//   V_l = e'Pe + beta Lambda I_W + beta_d Lambda I_D,  I_X = int_{t - tau}^t e^{-l (t - s)} X~(s)^2 ds,
+//   V_l' = 2 e'P e' + beta Lambda (W~^2 - e^{-l tau} W~_d^2) + beta_d Lambda (D~^2 - e^{-l tau_d} D~_d^2)
+//          - l (beta Lambda I_W + beta_d Lambda I_D),   e' = Am e + B Lambda (W~ sigma + D~ u_n)   (57)
+// satisfies V_l' <= -kappa V_l + d_l at every grid point. Returns the smallest margin over d_l;
+// `d_scale` scales d_l for the control. `sets` vary the run.
+double theorem4_margin(const std::vector<std::string>& sets, double d_scale) {
+  const Problem p = test::load("vi_c.toml", sets);
+  const SimulationResult r = simulate_every_step(p);
+  EXPECT_TRUE(r.completed());
+  const BoundReport br = bound_report(p);
+  EXPECT_TRUE(br.applicable) << br.reason;
+  EXPECT_EQ(br.theorem, BoundReport::kTheorem4);
+  BoundsDesign d;
+  InputChannels in;
+  std::string why;
+  EXPECT_TRUE(theorem4_design(p, d, in, why)) << why;
+  const RigorousBound rb = rigorous_bound(d, in);
+  EXPECT_EQ(rb.e_bound, br.rigorous_e_bound);
+  const double lam = rb.lambda, h = p.run.step_s, P = p.P(0, 0), Am = p.Am(0, 0), B = p.B(0, 0);
+  const double L = p.lambda(0), dd = 1.0 - 1.0 / L, beta = 1.0 / p.law.gamma2(0), beta_d = 1.0 / p.law.gamma_d(0);
+  const double om = p.law.omega1(0, 0), phi = p.law.phi_d(0);
+  // d_l by hand: W part with lambda_max(Lambda) = L, the channel with delta_d* = |d| |1 - phi|.
+  const double d_l = L * d.delta_star * d.delta_star * beta / (1.0 - om * om * std::exp(lam * p.law.tau_s)) +
+                     L * std::pow(std::fabs(dd) * std::fabs(1.0 - phi), 2) * beta_d /
+                         (1.0 - phi * phi * std::exp(lam * p.law.tau_d_s));
+  EXPECT_NEAR(rb.d, d_l, 1e-12 * d_l);
+  const int N = p.tau_steps(), Nd = static_cast<int>(std::lround(p.law.tau_d_s / h));
+  auto wt = [&](std::size_t k) { return r.w_true(static_cast<Eigen::Index>(k), 0) - r.w_hat(static_cast<Eigen::Index>(k), 0); };
+  auto dt = [&](std::size_t k) { return dd - r.d_hat(static_cast<Eigen::Index>(k), 0); };
+  auto window = [&](std::size_t k, int n, auto&& f) {  // trapezoid, weight e^{-l (t - s)}
+    double sum = 0.0;
+    for (int j = 0; j <= n; ++j)
+      sum += std::exp(-lam * j * h) * ((j == 0 || j == n) ? 0.5 : 1.0) * std::pow(f(k - static_cast<std::size_t>(j)), 2) * h;
+    return sum;
+  };
+  double worst = INFINITY;
+  for (std::size_t k = static_cast<std::size_t>(std::max(N, Nd)); k < r.t.size(); ++k) {
+    const auto i = static_cast<Eigen::Index>(k);
+    const double x = r.x(i, 0), e = x - r.xm(i, 0);
+    const double un = p.K1(0, 0) * x + p.K2(0, 0) * r.r(i, 0);
+    const double edot = Am * e + B * L * (wt(k) * x + dt(k) * un);
+    const double IW = window(k, N, wt), ID = window(k, Nd, dt);
+    const double V = e * P * e + beta * L * IW + beta_d * L * ID;
+    const double Vdot = 2.0 * e * P * edot + beta * L * (std::pow(wt(k), 2) - std::exp(-lam * p.law.tau_s) * std::pow(wt(k - N), 2)) +
+                        beta_d * L * (std::pow(dt(k), 2) - std::exp(-lam * p.law.tau_d_s) * std::pow(dt(k - Nd), 2)) -
+                        lam * (beta * L * IW + beta_d * L * ID);
+    worst = std::min(worst, (d_scale * d_l - (Vdot + rb.kappa * V)) / d_l);
+  }
+  return worst;
+}
+
+TEST(LyapunovIdentity, Theorem4RigorousInequalityHoldsAlongVICRuns) {
+  EXPECT_GE(theorem4_margin({}, 1.0), 0.0);
+  EXPECT_GE(theorem4_margin({"law.input.phi=0.0"}, 1.0), 0.0);
+  EXPECT_GE(theorem4_margin({"plant.lambda=[0.5]", "law.input.gamma=5.0", "law.input.tau_s=0.02"}, 1.0), 0.0);
+}
+
+TEST(LyapunovIdentity, Theorem4RigorousInequalityIsTight) {
+  // On the VI.C run V_l' + kappa V_l reaches 59 % of d_l (margin 0.41 d_l): with 55 % of d_l the
+  // check fails, so the test above catches a d_l too small by half (e.g. without the channel's term,
+  // 97 % of d_l here); the hand value of d_l above pins it exactly.
+  EXPECT_LT(theorem4_margin({}, 0.55), 0.0);
+  EXPECT_GE(theorem4_margin({}, 0.6), 0.0);
+}
+
+TEST(LyapunovIdentity, Theorem4BoundHoldsInTheTail) {
+  for (const std::vector<std::string>& sets :
+       {std::vector<std::string>{}, {"law.input.phi=0.0"}, {"plant.lambda=[0.5]", "law.input.gamma=5.0"}}) {
+    const Problem p = test::load("vi_c.toml", sets);
+    const SimulationResult r = simulate(p);
+    ASSERT_TRUE(r.completed());
+    EXPECT_LE(r.metrics.max_e_last_half, bound_report(p).rigorous_e_bound);
+  }
+}
+
+TEST(LyapunovIdentity, Theorem4IsReportedOnlyWhereItsAssumptionsHold) {
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"law.input.kappa=0.1"}, "law.input.kappa > 0: the leakage of (69) is outside Theorem 4"},
+      {{"law.input.phi=1.0"}, "law.input.phi = 1 (Remark 11): Theorem 4's bound needs |phi| < 1"},
+      {{"law.input.enabled=false"}, "plant.lambda is not 1 and the input-uncertainty law is off"},
+      {{"law.dfmrac.modification=sigma", "law.dfmrac.kappa=0.1"}, "original law"},
+      {{"plant.d0=[0.1]"}, "plant.d0 is not 0"}};
+  for (const auto& [sets, reason] : cases) {
+    const BoundReport br = bound_report(test::load("vi_c.toml", sets));
+    EXPECT_FALSE(br.applicable) << sets[0];
+    EXPECT_NE(br.reason.find(reason), std::string::npos) << sets[0] << ": " << br.reason;
+  }
+  const BoundReport ok = bound_report(test::load("vi_c.toml"));
+  ASSERT_TRUE(ok.applicable);
+  EXPECT_EQ(ok.law_row, BoundReport::kLawRowInput);
+  ASSERT_EQ(ok.delta_d_star.size(), 1);
+  EXPECT_DOUBLE_EQ(ok.delta_d_star(0), 4.5);  // |1 - 1/0.1| |1 - 0.5|
 }
 
 }  // namespace

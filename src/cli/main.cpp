@@ -88,9 +88,85 @@ void need_finite(const char* option, double v, const char* rule) {
   if (!std::isfinite(v)) throw dfmrac::InputError(std::string(option) + " = " + g(v) + ": need a finite number " + rule);
 }
 
+// Theorem 4 (input law on): the printed constants at (gamma1, alpha) for W and, per channel, at
+// gamma1_i = (1 + phi_i^2)/2 (the middle of its interval) and alpha_i = gamma1_i^(-1/2) (the alpha that
+// minimises Theorem 1's Psi2); the bound on limsup |e| is the rigorous one (docs/theory.md, section 5).
+int cmd_bounds_theorem4(const dfmrac::Problem& p, const std::string& scenario, const BoundsArgs& a) {
+  using dfmrac::InputError;
+  dfmrac::BoundsDesign d;
+  dfmrac::InputChannels in;
+  std::string why;
+  if (!dfmrac::theorem4_design(p, d, in, why)) throw InputError(scenario + ": the bounds do not apply: " + why);
+  if (a.given_r_star) throw InputError("--r-star: Remark 5 is stated for Theorem 1, not for a scenario with the input law");
+  dfmrac::BoundObjective by_r;
+  by_r.w_psi1 = 0.0;
+  by_r.w_r = 1.0;
+  double gamma1 = 0.0, alpha = 0.0;
+  if (a.given_point) {
+    need_finite("--gamma1", a.gamma1, "in (lambda_max(omega1' omega1), 1)");
+    need_finite("--alpha", a.alpha, "in (1, 1/gamma1)");
+    gamma1 = a.gamma1, alpha = a.alpha;
+  } else {
+    const dfmrac::TightestBound tr = dfmrac::tightest_bound(d, by_r);
+    gamma1 = tr.at.gamma1, alpha = tr.at.alpha;
+  }
+  const Eigen::VectorXd g1i = (1.0 + in.phi.array().square()) / 2.0, ali = g1i.array().rsqrt();
+  dfmrac::Theorem4Bounds t;
+  try {
+    t = dfmrac::theorem4_bounds(d, in, gamma1, alpha, g1i, ali);
+  } catch (const InputError& e) {
+    throw InputError(std::string("--gamma1, --alpha: ") + e.what());
+  }
+  const dfmrac::RigorousBound rb = dfmrac::rigorous_bound(d, in);
+  const double inf1 = dfmrac::psi1_infimum(d, in);
+  auto v = [](const Eigen::VectorXd& x) { return std::vector<double>(x.data(), x.data() + x.size()); };
+  nlohmann::ordered_json j;
+  j["scenario"] = scenario;
+  j["theorem"] = dfmrac::BoundReport::kTheorem4;
+  j["law_row"] = dfmrac::BoundReport::kLawRowInput;
+  j["analysis_point"] = a.given_point ? "given" : "argmin r of the W part";
+  j["gamma1"] = gamma1;
+  j["alpha"] = alpha;
+  j["gamma2"] = d.gamma2;
+  j["tau_s"] = d.tau_s;
+  j["w_star"] = dfmrac::weight_bound(p);
+  j["delta_star"] = d.delta_star;
+  j["channels"] = {{"lambda", v(in.lambda)}, {"phi", v(in.phi)}, {"gamma_d", v(in.gamma_d)}, {"tau_d_s", v(in.tau_s)},
+                   {"delta_d_star", v(in.delta_star)}, {"gamma1_i", v(g1i)}, {"alpha_i", v(ali)}};
+  j["c1"] = t.c1;
+  j["c2"] = t.c2;
+  j["c3"] = t.c3;
+  j["d_w"] = t.d_w;
+  j["c2_i"] = v(t.c2_i);
+  j["c3_i"] = v(t.c3_i);
+  j["d_i"] = v(t.d_i);
+  j["psi1"] = t.psi1;
+  j["psi1_inf"] = inf1;
+  j["rigorous_e_bound"] = rb.e_bound;
+  j["rigorous_lambda"] = rb.lambda;
+  j["rigorous_kappa"] = rb.kappa;
+  if (a.json) {
+    std::printf("%s\n", j.dump(2).c_str());
+    return 0;
+  }
+  std::printf("Theorem 4 bounds for %s at (gamma1, alpha) = (%.6g, %.6g) [%s]\n", scenario.c_str(), gamma1, alpha,
+              a.given_point ? "given" : "argmin r of the W part");
+  std::printf("  delta* = %.6g (w* = %.6g), gamma2 = %.6g, tau = %.6g s\n", d.delta_star, j["w_star"].get<double>(),
+              d.gamma2, d.tau_s);
+  for (Eigen::Index i = 0; i < in.lambda.size(); ++i)
+    std::printf("  channel %ld: lambda = %.6g, phi = %.6g, gamma_d = %.6g, tau_d = %.6g s, delta_d* = %.6g; at (%.4g, %.4g): "
+                "c2_i = %.6g, c3_i = %.6g, d_i = %.6g\n",
+                static_cast<long>(i + 1), in.lambda(i), in.phi(i), in.gamma_d(i), in.tau_s(i), in.delta_star(i), g1i(i),
+                ali(i), t.c2_i(i), t.c3_i(i), t.d_i(i));
+  std::printf("  c1 = %.6g, c2 = %.6g, c3 = %.6g, d_W = %.6g; Psi1 = %.6g (inf %.6g)\n", t.c1, t.c2, t.c3, t.d_w, t.psi1, inf1);
+  std::printf("  rigorous limsup|e| <= %.6g (lambda = %.6g, kappa = %.6g)\n", rb.e_bound, rb.lambda, rb.kappa);
+  return 0;
+}
+
 int cmd_bounds(const std::string& scenario, const std::vector<std::string>& sets, const BoundsArgs& a) {
   using dfmrac::InputError;
   dfmrac::Problem p = dfmrac::load_scenario(scenario, sets);
+  if (p.law.input_law) return cmd_bounds_theorem4(p, scenario, a);
   // Theorem 3 covers the sigma and ALR rows with the Theorem 1 constants and d_S = d + kappa s* w*^2.
   const auto mod = p.law.modification;
   const bool theorem3 = p.law.kind == dfmrac::LawOptions::Kind::kDfmrac &&
@@ -286,7 +362,7 @@ int main(int argc, char** argv) {
   sch->add_option("kind", schema_file, "Only this kind: scenario, study, tune, batch or margin");
 
   BoundsArgs bargs;
-  CLI::App* bnd = app.add_subcommand("bounds", "Theorem 1 / Corollary 1-2 bounds of a DF-MRAC scenario, and the tightest ones");
+  CLI::App* bnd = app.add_subcommand("bounds", "Theorem 1 / Corollary 1-2 bounds (Theorem 4 with the input law) of a DF-MRAC scenario");
   bnd->add_option("scenario", scenario, "Scenario file (TOML)")->required();
   bnd->add_option("--set", sets, "Override a scenario key (repeatable)");
   CLI::Option* opt_gamma1 =

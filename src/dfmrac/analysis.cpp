@@ -8,16 +8,19 @@ namespace dfmrac {
 
 double weight_bound(const Problem& p) { return p.W0.norm() * p.w_signal.bound(); }
 
-bool theorem1_design(const Problem& p, BoundsDesign& d, std::string& why_not) {
+namespace {
+
+bool fail(std::string& why_not, const char* why) {
+  why_not = why;
+  return false;
+}
+
+// The assumptions Theorems 1 and 4 share, then the W part of the design.
+bool shared_design(const Problem& p, BoundsDesign& d, std::string& why_not) {
   auto no = [&](const std::string& why) {
     why_not = why;
     return false;
   };
-  if (p.law.kind != LawOptions::Kind::kDfmrac) return no("law.kind is not dfmrac");
-  if (p.law.modification != LawOptions::Modification::kNone)
-    return no("Theorem 1 bounds are for the original law (no modification)");
-  if (p.law.input_law) return no("the input-uncertainty law is on (Theorem 4 constants not reported here)");
-  if ((p.lambda.array() != 1.0).any()) return no("plant.lambda is not 1 (Theorem 1 assumes no input uncertainty)");
   if (p.unmatched.cwiseAbs().maxCoeff() > 0.0 || p.bias.cwiseAbs().maxCoeff() > 0.0)
     return no("the plant has a bias or an unmatched term outside W(t)' sigma(x)");
   if (p.d0.size() > 0 && p.d0.cwiseAbs().maxCoeff() > 0.0)
@@ -46,9 +49,52 @@ bool theorem1_design(const Problem& p, BoundsDesign& d, std::string& why_not) {
   return true;
 }
 
+bool original_dfmrac(const Problem& p, std::string& why_not) {
+  if (p.law.kind != LawOptions::Kind::kDfmrac) return fail(why_not, "law.kind is not dfmrac");
+  if (p.law.modification != LawOptions::Modification::kNone)
+    return fail(why_not, "Theorem 1 bounds are for the original law (no modification)");
+  return true;
+}
+
+}  // namespace
+
+bool theorem1_design(const Problem& p, BoundsDesign& d, std::string& why_not) {
+  if (!original_dfmrac(p, why_not)) return false;
+  if (p.law.input_law) return fail(why_not, "the input-uncertainty law is on (Theorem 4, not Theorem 1)");
+  if ((p.lambda.array() != 1.0).any())
+    return fail(why_not, "plant.lambda is not 1 and the input-uncertainty law is off (neither Theorem 1 nor 4 covers it)");
+  return shared_design(p, d, why_not);
+}
+
+bool theorem4_design(const Problem& p, BoundsDesign& d, InputChannels& in, std::string& why_not) {
+  if (!original_dfmrac(p, why_not)) return false;
+  if (!p.law.input_law) return fail(why_not, "the input-uncertainty law is off (Theorem 4 is about it)");
+  if (p.law.kappa_d > 0.0) return fail(why_not, "law.input.kappa > 0: the leakage of (69) is outside Theorem 4");
+  if (!(p.law.phi_d.cwiseAbs().maxCoeff() < 1.0))
+    return fail(why_not, "law.input.phi = 1 (Remark 11): Theorem 4's bound needs |phi| < 1");
+  if (!shared_design(p, d, why_not)) return false;
+  in = InputChannels::constant_lambda(p.lambda, p.law.phi_d, p.law.gamma_d, p.law.tau_d_s);
+  return true;
+}
+
 BoundReport bound_report(const Problem& p) {
   BoundReport br;
   BoundsDesign d;
+  if (p.law.input_law) {
+    InputChannels in;
+    br.theorem = BoundReport::kTheorem4;
+    br.law_row = BoundReport::kLawRowInput;
+    if (!theorem4_design(p, d, in, br.reason)) return br;
+    br.applicable = true;
+    br.w_star = weight_bound(p);
+    br.delta_star = d.delta_star;
+    br.delta_d_star = in.delta_star;
+    br.psi1_inf = psi1_infimum(d, in);
+    const RigorousBound rb = rigorous_bound(d, in);
+    br.rigorous_lambda = rb.lambda;
+    br.rigorous_e_bound = rb.e_bound;
+    return br;
+  }
   if (!theorem1_design(p, d, br.reason)) return br;
   br.applicable = true;
   br.w_star = weight_bound(p);

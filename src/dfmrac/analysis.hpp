@@ -19,14 +19,25 @@ double weight_bound(const Problem& p);
 /// ||(I - Omega1) W||; otherwise the spectral bound (22).
 bool theorem1_design(const Problem& p, BoundsDesign& design, std::string& why_not);
 
-/// What summary.json reports.
+/// The Theorem 4 design (docs/theory.md, section 5): the W part as for Theorem 1 and the input
+/// channels of a constant Lambda = diag(plant.lambda). False, with the reason, unless the law is the
+/// original DF-MRAC row with the input law on, without the leakage of (69) and with |phi| < 1, and
+/// the other assumptions of Theorem 1 (all but Lambda = I) hold.
+bool theorem4_design(const Problem& p, BoundsDesign& design, InputChannels& channels, std::string& why_not);
+
+/// What summary.json reports: Theorem 1's rigorous bound, or with the input law Theorem 4's.
 struct BoundReport {
-  static constexpr const char* kTheorem = "Theorem 1, rigorous form (docs/theory.md, section 3)";
+  static constexpr const char* kTheorem1 = "Theorem 1, rigorous form (docs/theory.md, section 3)";
+  static constexpr const char* kTheorem4 = "Theorem 4, rigorous form (docs/theory.md, section 5)";
   static constexpr const char* kLawRow = "DF-MRAC original law (19)-(21), Table 1 row Original";
+  static constexpr const char* kLawRowInput =
+      "DF-MRAC original law (19)-(21), Table 1 row Original, with the input law (58)-(59)";
+  std::string theorem = kTheorem1, law_row = kLawRow;
   bool applicable = false;
   std::string reason;  ///< why not, when not applicable
   double w_star = 0.0, delta_star = 0.0, psi1_inf = 0.0;
   double rigorous_lambda = 0.0, rigorous_e_bound = 0.0;
+  Eigen::VectorXd delta_d_star;  ///< Theorem 4: delta_d,i* per input channel (empty for Theorem 1)
 };
 BoundReport bound_report(const Problem& p);
 

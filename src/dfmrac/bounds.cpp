@@ -148,31 +148,131 @@ Remark5 remark5(const BoundsDesign& d, const Theorem1Bounds& b, double r_star) {
 
 double theorem3_d(double d, double kappa, double s_star, double w_star) { return d + kappa * s_star * w_star * w_star; }
 
-Theorem4Bounds theorem4_bounds(const BoundsDesign& d, const Eigen::VectorXd& lambda, double gamma1, double alpha,
-                               const Eigen::VectorXd& phi, const Eigen::VectorXd& gamma_d,
-                               const Eigen::VectorXd& delta_d, const Eigen::VectorXd& gamma1_i,
-                               const Eigen::VectorXd& alpha_i) {
-  const Theorem1Bounds b = theorem1_bounds(d, gamma1, alpha);
-  const Eigen::Index m = lambda.size();
-  if (phi.size() != m || gamma_d.size() != m || delta_d.size() != m || gamma1_i.size() != m || alpha_i.size() != m)
-    throw InputError("Theorem 4: lambda, phi, gamma_d, delta_d, gamma1_i and alpha_i need one entry per channel");
-  Theorem4Bounds t;
-  // W part in the Lambda-weighted inner product: d_W = beta (alpha + alpha^2/mu) lambda_max(Lambda) delta*^2.
-  t.d_w = b.d * lambda.maxCoeff();
+InputChannels InputChannels::constant_lambda(const Eigen::VectorXd& lambda, const Eigen::VectorXd& phi,
+                                             const Eigen::VectorXd& gamma_d, double tau_d_s) {
+  InputChannels in{lambda, phi, gamma_d, Eigen::VectorXd::Constant(lambda.size(), tau_d_s), {}};
+  in.delta_star = ((1.0 - 1.0 / lambda.array()).abs() * (1.0 - phi.array()).abs()).matrix();
+  return in;
+}
+
+namespace {
+
+void check_channels(const InputChannels& in) {
+  const Eigen::Index m = in.lambda.size();
+  if (in.phi.size() != m || in.gamma_d.size() != m || in.tau_s.size() != m || in.delta_star.size() != m)
+    throw InputError("Theorem 4: lambda, phi, gamma_d, tau_d and delta_d* need one entry per channel");
   for (Eigen::Index i = 0; i < m; ++i) {
-    const double g1 = gamma1_i(i), a = alpha_i(i), p2 = phi(i) * phi(i);
     std::ostringstream os;
-    if (!(lambda(i) > 0.0)) os << "lambda[" << i << "] = " << lambda(i) << ": need > 0 (eq. 55)";
-    else if (!(gamma_d(i) > 0.0)) os << "gamma_d[" << i << "] = " << gamma_d(i) << ": need > 0 (eq. 59)";
-    else if (!(g1 > p2 && g1 < 1.0)) os << "gamma1_i[" << i << "] = " << g1 << ": need phi^2 = " << p2 << " < gamma1_i < 1";
+    if (!(in.lambda(i) > 0.0)) os << "lambda[" << i << "] = " << in.lambda(i) << ": need > 0 (eq. 55)";
+    else if (!(std::fabs(in.phi(i)) < 1.0)) os << "phi[" << i << "] = " << in.phi(i) << ": need |phi| < 1 (eq. 58)";
+    else if (!(in.gamma_d(i) > 0.0)) os << "gamma_d[" << i << "] = " << in.gamma_d(i) << ": need > 0 (eq. 59)";
+    else if (!(in.tau_s(i) > 0.0)) os << "tau_d[" << i << "] = " << in.tau_s(i) << ": need > 0 (eq. 58)";
+    else if (!(in.delta_star(i) >= 0.0)) os << "delta_d*[" << i << "] = " << in.delta_star(i) << ": need >= 0";
+    if (!os.str().empty()) throw InputError("Theorem 4: " + os.str());
+  }
+}
+
+// lambda_max(Lambda); 1 without channels (Theorem 1).
+double lambda_max_of(const InputChannels& in) { return in.lambda.size() ? in.lambda.maxCoeff() : 1.0; }
+
+// sup of the admissible lambda: every exponential weight must keep its window term negative.
+double lambda_sup(const DesignScalars& s, const InputChannels& in) {
+  double sup = s.a > 0.0 ? std::log(1.0 / s.a) / s.tau_s : INFINITY;
+  for (Eigen::Index i = 0; i < in.phi.size(); ++i)
+    if (in.phi(i) != 0.0) sup = std::min(sup, std::log(1.0 / (in.phi(i) * in.phi(i))) / in.tau_s(i));
+  return sup;
+}
+
+}  // namespace
+
+Theorem4Bounds theorem4_bounds(const BoundsDesign& d, const InputChannels& in, double gamma1, double alpha,
+                               const Eigen::VectorXd& gamma1_i, const Eigen::VectorXd& alpha_i) {
+  check_channels(in);
+  const Theorem1Bounds b = theorem1_bounds(d, gamma1, alpha);
+  const Eigen::Index m = in.lambda.size();
+  if (gamma1_i.size() != m || alpha_i.size() != m)
+    throw InputError("Theorem 4: gamma1_i and alpha_i need one entry per channel");
+  const double lmin = in.lambda.minCoeff(), lmax = in.lambda.maxCoeff();
+  Theorem4Bounds t;
+  t.c1 = b.c1;
+  // The W part in the Lambda-weighted inner product tr(X Lambda Y').
+  t.c2 = b.c2 * lmin;
+  t.c3 = b.c3 * lmin;
+  t.d_w = b.d * lmax;
+  t.c2_i.resize(m);
+  t.c3_i.resize(m);
+  t.d_i.resize(m);
+  for (Eigen::Index i = 0; i < m; ++i) {
+    const double g1 = gamma1_i(i), a = alpha_i(i), p2 = in.phi(i) * in.phi(i);
+    std::ostringstream os;
+    if (!(g1 > p2 && g1 < 1.0)) os << "gamma1_i[" << i << "] = " << g1 << ": need phi^2 = " << p2 << " < gamma1_i < 1";
     else if (!(a > 1.0 && a < 1.0 / g1)) os << "alpha_i[" << i << "] = " << a << ": need 1 < alpha_i < 1/gamma1_i = " << 1.0 / g1;
     if (!os.str().empty()) throw InputError("Theorem 4: " + os.str());
-    const double mu = 1.0 / g1 - a;
+    const double mu = 1.0 / g1 - a, beta = 1.0 / (in.gamma_d(i) * a), lam = in.lambda(i), dd = in.delta_star(i);
+    t.c2_i(i) = beta * (a - 1.0) * lam;
+    t.c3_i(i) = beta * lam * (1.0 - p2 / g1);
     // beta_di = 1/(gamma_di alpha_i): d_i' = beta_di (alpha_i + alpha_i^2/mu_i) lambda_i delta_di^2
-    t.d_input += (a + a * a / mu) / (gamma_d(i) * a) * lambda(i) * delta_d(i) * delta_d(i);
+    t.d_i(i) = (a + a * a / mu) / (in.gamma_d(i) * a) * lam * dd * dd;
+    t.d_input += t.d_i(i);
   }
-  t.psi1 = std::sqrt((t.d_w + t.d_input) / lambda_min_sym(d.Q));
+  t.psi1 = std::sqrt((t.d_w + t.d_input) / t.c1);
   return t;
+}
+
+RigorousBound rigorous_bound_at(const BoundsDesign& d, const InputChannels& in, double lambda) {
+  check_design(d);
+  check_channels(in);
+  const DesignScalars s = DesignScalars::of(d);
+  const double sup = lambda_sup(s, in);
+  if (!(lambda >= 0.0 && lambda < sup)) {
+    std::ostringstream os;
+    os << "lambda = " << lambda << ": need 0 <= lambda < " << sup
+       << " (ln(1/a)/tau and ln(1/phi_i^2)/tau_d,i, the smallest)";
+    throw InputError(os.str());
+  }
+  RigorousBound rb;
+  rb.lambda = lambda;
+  rb.kappa = std::min(s.lambda_min_q / s.lambda_max_p, lambda);
+  rb.d = lambda_max_of(in) * s.delta_star * s.delta_star / (s.gamma2 * (1.0 - s.a * std::exp(lambda * s.tau_s)));
+  for (Eigen::Index i = 0; i < in.lambda.size(); ++i) {
+    const double dd = in.delta_star(i), p2 = in.phi(i) * in.phi(i);
+    rb.d += in.lambda(i) * dd * dd / (in.gamma_d(i) * (1.0 - p2 * std::exp(lambda * in.tau_s(i))));
+  }
+  rb.e_bound = rb.kappa > 0.0 ? std::sqrt(rb.d / (rb.kappa * s.lambda_min_p)) : INFINITY;
+  return rb;
+}
+
+RigorousBound rigorous_bound(const BoundsDesign& d, const InputChannels& in) {
+  check_design(d);
+  check_channels(in);
+  const DesignScalars s = DesignScalars::of(d);
+  // d_lambda/kappa: for lambda >= lambda_min(Q)/lambda_max(P) kappa stops growing and d_lambda still
+  // grows, so the best lambda is at most that; below it the objective is d_lambda/lambda, a sum of
+  // c_j/(lambda (1 - a_j e^{lambda tau_j})), each convex (1/g for g concave and positive): a
+  // golden-section search on the open interval finds its minimum.
+  const double hi = std::min(s.lambda_min_q / s.lambda_max_p, lambda_sup(s, in) * (1.0 - 1e-12));
+  auto f = [&](double l) { return rigorous_bound_at(d, in, l).e_bound; };
+  const double g = (std::sqrt(5.0) - 1.0) / 2.0;
+  double lo = 0.0, up = hi, x1 = up - g * (up - lo), x2 = lo + g * (up - lo), f1 = f(x1), f2 = f(x2);
+  for (int k = 0; k < 200 && up - lo > 1e-13 * up; ++k) {
+    if (f1 <= f2) {
+      up = x2, x2 = x1, f2 = f1, x1 = up - g * (up - lo), f1 = f(x1);
+    } else {
+      lo = x1, x1 = x2, f1 = f2, x2 = lo + g * (up - lo), f2 = f(x2);
+    }
+  }
+  const double best = f(hi) <= std::min(f1, f2) ? hi : (f1 <= f2 ? x1 : x2);
+  return rigorous_bound_at(d, in, best);
+}
+
+double psi1_infimum(const BoundsDesign& d, const InputChannels& in) {
+  check_design(d);
+  check_channels(in);
+  const DesignScalars s = DesignScalars::of(d);
+  double sum = lambda_max_of(in) * s.delta_star * s.delta_star / (s.gamma2 * (1.0 - s.a));
+  for (Eigen::Index i = 0; i < in.lambda.size(); ++i)
+    sum += in.lambda(i) * in.delta_star(i) * in.delta_star(i) / (in.gamma_d(i) * (1.0 - in.phi(i) * in.phi(i)));
+  return std::sqrt(sum / s.lambda_min_q);
 }
 
 TightestBound tightest_bound(const BoundsDesign& d, const BoundObjective& objective, int max_evaluations) {

@@ -85,16 +85,42 @@ Remark5 remark5(const BoundsDesign& d, const Theorem1Bounds& b, double r_star);
 /// ALR, and the projection bound on |e| for e-mod (Remark 9: e-mod needs a projection).
 double theorem3_d(double d, double kappa, double s_star, double w_star);
 
-/// Theorem 4 (docs/theory.md, section 5) for input uncertainty Lambda = diag(lambda_i), with the same
-/// (gamma1, alpha) for W and per-channel (gamma1_i, alpha_i) for d_hat_i. Psi1 = sqrt((d_W +
-/// sum d_i)/lambda_min(Q)). delta_d[i] bounds |d_i(t) - phi_i d_i(t - tau_d)|.
-struct Theorem4Bounds {
-  double d_w = 0.0, d_input = 0.0, psi1 = 0.0;
+/// The input channels of Theorem 4 (docs/theory.md, section 5), one entry per channel i:
+/// lambda_i > 0, |phi_i| < 1, gamma_d,i > 0, tau_d,i > 0 and delta_d,i*, the bound on
+/// |d_i - phi_i d_i(t - tau_d,i)|: |d_i| |1 - phi_i| for a constant Lambda, with d_i = 1 - 1/lambda_i.
+struct InputChannels {
+  Eigen::VectorXd lambda, phi, gamma_d, tau_s, delta_star;
+  /// The channels of a constant Lambda (delta_d,i* = |1 - 1/lambda_i| |1 - phi_i|).
+  static InputChannels constant_lambda(const Eigen::VectorXd& lambda, const Eigen::VectorXd& phi,
+                                       const Eigen::VectorXd& gamma_d, double tau_d_s);
 };
-Theorem4Bounds theorem4_bounds(const BoundsDesign& d, const Eigen::VectorXd& lambda, double gamma1, double alpha,
-                               const Eigen::VectorXd& phi, const Eigen::VectorXd& gamma_d,
-                               const Eigen::VectorXd& delta_d, const Eigen::VectorXd& gamma1_i,
-                               const Eigen::VectorXd& alpha_i);
+
+/// Theorem 4's printed constants at (gamma1, alpha) for W and (gamma1_i, alpha_i) per channel, in
+/// the Lambda-weighted inner product: c1 = lambda_min(Q); c2 = beta rho lambda_min(Lambda),
+/// c3 = beta lambda_min(Lambda) lambda_min(I - Omega1'Omega1/gamma1), d_W = lambda_max(Lambda) d of
+/// Theorem 1; per channel c2_i = beta_i rho_i lambda_i, c3_i = beta_i lambda_i (1 - phi_i^2/gamma1_i),
+/// d_i = beta_i (alpha_i + alpha_i^2/mu_i) lambda_i delta_d,i*^2 with beta_i = 1/(gamma_d,i alpha_i),
+/// rho_i = alpha_i - 1, mu_i = 1/gamma1_i - alpha_i; Psi1 = sqrt((d_W + sum d_i)/lambda_min(Q)).
+/// Like Theorem 1's Psi1 these bound V-dot, not limsup |e| (section 3): the rigorous form is
+/// rigorous_bound(d, channels). InputError outside gamma1_i in (phi_i^2, 1), alpha_i in (1, 1/gamma1_i).
+struct Theorem4Bounds {
+  double c1 = 0.0, c2 = 0.0, c3 = 0.0, d_w = 0.0, d_input = 0.0, psi1 = 0.0;
+  Eigen::VectorXd c2_i, c3_i, d_i;
+};
+Theorem4Bounds theorem4_bounds(const BoundsDesign& d, const InputChannels& in, double gamma1, double alpha,
+                               const Eigen::VectorXd& gamma1_i, const Eigen::VectorXd& alpha_i);
+
+/// The rigorous bound with input uncertainty (docs/theory.md, section 5): for lambda in [0, l_sup),
+/// l_sup = min(ln(1/a)/tau, min_i ln(1/phi_i^2)/tau_d,i),
+///   d_lambda = lambda_max(Lambda) delta*^2/(gamma2 (1 - a e^{lambda tau}))
+///              + sum_i lambda_i delta_d,i*^2/(gamma_d,i (1 - phi_i^2 e^{lambda tau_d,i})),
+///   kappa = min(lambda_min(Q)/lambda_max(P), lambda),  limsup |e| <= sqrt(d_lambda/(kappa lambda_min(P))).
+/// Without channels this is rigorous_bound(d). The best lambda minimises d_lambda/kappa (convex).
+RigorousBound rigorous_bound(const BoundsDesign& d, const InputChannels& in);
+RigorousBound rigorous_bound_at(const BoundsDesign& d, const InputChannels& in, double lambda);
+/// inf over the analysis parameters of Theorem 4's Psi1: sqrt((lambda_max(Lambda) delta*^2/(gamma2 (1 - a))
+/// + sum_i lambda_i delta_d,i*^2/(gamma_d,i (1 - phi_i^2)))/lambda_min(Q)).
+double psi1_infimum(const BoundsDesign& d, const InputChannels& in);
 
 /// What the tightest-bound search minimises over (gamma1, alpha).
 struct BoundObjective {

@@ -27,7 +27,7 @@ CheckReport check_scenario(const std::string& path, const std::vector<std::strin
   if (p.law.kind == LawOptions::Kind::kDfmrac)
     s += std::string(" (") + LawOptions::modification_name(p.law.modification) + ")";
   s += ", " + plural(static_cast<std::size_t>(p.steps()), "step") + "; ";
-  s += b.applicable ? std::string("Theorem 1 covers it") : "no bound applies: " + b.reason;
+  s += b.applicable ? b.theorem.substr(0, b.theorem.find(",")) + " covers it" : "no bound applies: " + b.reason;
   return {"scenario", s};
 }
 

@@ -324,10 +324,11 @@ std::string summary_json(const Problem& p, const SimulationResult& res, const st
     j["metrics"]["settle_time_s_by_state"] = vec(res.metrics.settle_time_s);
   }
   const BoundReport br = bound_report(p);
-  j["bounds"] = {{"theorem", BoundReport::kTheorem}, {"law_row", BoundReport::kLawRow}, {"applicable", br.applicable}};
+  j["bounds"] = {{"theorem", br.theorem}, {"law_row", br.law_row}, {"applicable", br.applicable}};
   if (br.applicable) {
     j["bounds"]["w_star"] = br.w_star;
     j["bounds"]["delta_star"] = br.delta_star;
+    if (br.delta_d_star.size() > 0) j["bounds"]["delta_d_star"] = vec(br.delta_d_star);
     j["bounds"]["psi1_inf"] = br.psi1_inf;
     j["bounds"]["rigorous_lambda"] = br.rigorous_lambda;
     j["bounds"]["rigorous_e_bound"] = br.rigorous_e_bound;

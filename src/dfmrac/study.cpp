@@ -410,13 +410,16 @@ std::vector<std::string> simulation_row(const StudySpec& spec, const std::vector
     v["tv_u"] = res.metrics.tv_u;
     for (const auto& o : spec.outputs)
       if (const long i = state_output(o); i > 0 && i <= res.metrics.max_abs_e.size()) v[o] = res.metrics.max_abs_e(i - 1);
+    // The rigorous bound where Theorem 1 or 4 covers the run; the Corollary 1-2 columns for Theorem 1.
+    if (const BoundReport br = bound_report(p); br.applicable) {
+      v["psi1_inf"] = br.psi1_inf;
+      v["rigorous_e_bound"] = br.rigorous_e_bound;
+      if (res.completed()) v["ratio_rigorous"] = res.metrics.max_e_tail / v["rigorous_e_bound"];
+    }
     BoundsDesign d;
     std::string why;
     if (theorem1_design(p, d, why)) {
       const DesignScalars ds = DesignScalars::of(d);
-      v["psi1_inf"] = psi1_infimum(ds);
-      v["rigorous_e_bound"] = rigorous_bound(ds).e_bound;
-      if (res.completed()) v["ratio_rigorous"] = res.metrics.max_e_tail / v["rigorous_e_bound"];
       BoundObjective by_r;
       by_r.w_psi1 = 0.0;
       by_r.w_r = 1.0;
