@@ -278,6 +278,17 @@ TEST(Theorem4Pinned, RigorousBoundByHandAndItsOptimum) {
     EXPECT_LE(best.e_bound, rigorous_bound_at(d, in, l).e_bound * (1.0 + 1e-12)) << l;
   // inf Psi1 = sqrt((0.1 2.25/(200 0.75) + 0.1 20.25/(50 0.75))/2)
   expect_rel(psi1_infimum(d, in), std::sqrt((0.1 * 2.25 / 150.0 + 0.1 * 20.25 / 37.5) / 2.0));
+  // Two channels, lambda = (0.1, 0.5), phi = (0.5, 0), gamma_d = (50, 10), at l = 2: the W part takes
+  // lambda_max(Lambda) = 0.5; the second channel's delta_d* = |1 - 2| |1 - 0| = 1 and its window
+  // factor is 1 (phi = 0): d_2 = (0.5 2.25/200 + 0.1 20.25/50)/(1 - 0.25 e^{0.02}) + 0.5/10.
+  VectorXd l2(2), p2(2), g2(2);
+  l2 << 0.1, 0.5;
+  p2 << 0.5, 0.0;
+  g2 << 50.0, 10.0;
+  const InputChannels two = InputChannels::constant_lambda(l2, p2, g2, 0.01);
+  expect_rel(two.delta_star(1), 1.0);
+  expect_rel(rigorous_bound_at(d, two, 2.0).d,
+             (0.5 * 2.25 / 200.0 + 0.1 * 20.25 / 50.0) / (1.0 - 0.25 * std::exp(0.02)) + 0.05);
   // phi^2 e^{lambda tau_d} < 1 bounds lambda: ln(4)/0.01 = 138.6 for both windows here.
   EXPECT_THROW(rigorous_bound_at(d, in, 139.0), InputError);
 }
