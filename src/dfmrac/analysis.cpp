@@ -10,17 +10,14 @@ double weight_bound(const Problem& p) { return p.W0.norm() * p.w_signal.bound();
 
 namespace {
 
-bool fail(std::string& why_not, const char* why) {
+bool fail(std::string& why_not, const std::string& why) {
   why_not = why;
   return false;
 }
 
 // The assumptions Theorems 1 and 4 share, then the W part of the design.
 bool shared_design(const Problem& p, BoundsDesign& d, std::string& why_not) {
-  auto no = [&](const std::string& why) {
-    why_not = why;
-    return false;
-  };
+  auto no = [&](const std::string& why) { return fail(why_not, why); };
   if (p.unmatched.cwiseAbs().maxCoeff() > 0.0 || p.bias.cwiseAbs().maxCoeff() > 0.0)
     return no("the plant has a bias or an unmatched term outside W(t)' sigma(x)");
   if (p.d0.size() > 0 && p.d0.cwiseAbs().maxCoeff() > 0.0)
@@ -80,27 +77,19 @@ bool theorem4_design(const Problem& p, BoundsDesign& d, InputChannels& in, std::
 BoundReport bound_report(const Problem& p) {
   BoundReport br;
   BoundsDesign d;
-  if (p.law.input_law) {
-    InputChannels in;
+  InputChannels in;  // Theorem 4's; empty for Theorem 1
+  const bool t4 = p.law.input_law;
+  if (t4) {
     br.theorem = BoundReport::kTheorem4;
     br.law_row = BoundReport::kLawRowInput;
-    if (!theorem4_design(p, d, in, br.reason)) return br;
-    br.applicable = true;
-    br.w_star = weight_bound(p);
-    br.delta_star = d.delta_star;
-    br.delta_d_star = in.delta_star;
-    br.psi1_inf = psi1_infimum(d, in);
-    const RigorousBound rb = rigorous_bound(d, in);
-    br.rigorous_lambda = rb.lambda;
-    br.rigorous_e_bound = rb.e_bound;
-    return br;
   }
-  if (!theorem1_design(p, d, br.reason)) return br;
+  if (!(t4 ? theorem4_design(p, d, in, br.reason) : theorem1_design(p, d, br.reason))) return br;
   br.applicable = true;
   br.w_star = weight_bound(p);
   br.delta_star = d.delta_star;
-  br.psi1_inf = psi1_infimum(d);
-  const RigorousBound rb = rigorous_bound(d);
+  br.delta_d_star = in.delta_star;
+  br.psi1_inf = t4 ? psi1_infimum(d, in) : psi1_infimum(d);
+  const RigorousBound rb = t4 ? rigorous_bound(d, in) : rigorous_bound(d);
   br.rigorous_lambda = rb.lambda;
   br.rigorous_e_bound = rb.e_bound;
   return br;

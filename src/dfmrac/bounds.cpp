@@ -87,6 +87,27 @@ double psi1_infimum(const BoundsDesign& d) {
   return psi1_infimum(DesignScalars::of(d));
 }
 
+namespace {
+
+// lambda_max(Lambda); 1 without channels (Theorem 1).
+double lambda_max_of(const InputChannels& in) { return in.lambda.size() ? in.lambda.maxCoeff() : 1.0; }
+
+// The rigorous bound at lambda, unchecked (the callers check the design, the channels and lambda).
+RigorousBound rigorous_at(const DesignScalars& s, const InputChannels& in, double lambda) {
+  RigorousBound rb;
+  rb.lambda = lambda;
+  rb.kappa = std::min(s.lambda_min_q / s.lambda_max_p, lambda);
+  rb.d = lambda_max_of(in) * s.delta_star * s.delta_star / (s.gamma2 * (1.0 - s.a * std::exp(lambda * s.tau_s)));
+  for (Eigen::Index i = 0; i < in.lambda.size(); ++i) {
+    const double dd = in.delta_star(i), p2 = in.phi(i) * in.phi(i);
+    rb.d += in.lambda(i) * dd * dd / (in.gamma_d(i) * (1.0 - p2 * std::exp(lambda * in.tau_s(i))));
+  }
+  rb.e_bound = rb.kappa > 0.0 ? std::sqrt(rb.d / (rb.kappa * s.lambda_min_p)) : INFINITY;
+  return rb;
+}
+
+}  // namespace
+
 RigorousBound rigorous_bound_at(const DesignScalars& d, double lambda) {
   const double a = d.a;
   const double lam_sup = a > 0.0 ? std::log(1.0 / a) / d.tau_s : INFINITY;
@@ -95,12 +116,7 @@ RigorousBound rigorous_bound_at(const DesignScalars& d, double lambda) {
     os << "lambda = " << lambda << ": need 0 <= lambda < ln(1/lambda_max(omega1' omega1))/tau = " << lam_sup;
     throw InputError(os.str());
   }
-  RigorousBound rb;
-  rb.lambda = lambda;
-  rb.kappa = std::min(d.lambda_min_q / d.lambda_max_p, lambda);
-  rb.d = d.delta_star * d.delta_star / (d.gamma2 * (1.0 - a * std::exp(lambda * d.tau_s)));
-  rb.e_bound = rb.kappa > 0.0 ? std::sqrt(rb.d / (rb.kappa * d.lambda_min_p)) : INFINITY;
-  return rb;
+  return rigorous_at(d, InputChannels{}, lambda);
 }
 RigorousBound rigorous_bound_at(const BoundsDesign& d, double lambda) {
   check_design(d);
@@ -172,9 +188,6 @@ void check_channels(const InputChannels& in) {
   }
 }
 
-// lambda_max(Lambda); 1 without channels (Theorem 1).
-double lambda_max_of(const InputChannels& in) { return in.lambda.size() ? in.lambda.maxCoeff() : 1.0; }
-
 // sup of the admissible lambda: every exponential weight must keep its window term negative.
 double lambda_sup(const DesignScalars& s, const InputChannels& in) {
   double sup = s.a > 0.0 ? std::log(1.0 / s.a) / s.tau_s : INFINITY;
@@ -230,16 +243,7 @@ RigorousBound rigorous_bound_at(const BoundsDesign& d, const InputChannels& in, 
        << " (ln(1/a)/tau and ln(1/phi_i^2)/tau_d,i, the smallest)";
     throw InputError(os.str());
   }
-  RigorousBound rb;
-  rb.lambda = lambda;
-  rb.kappa = std::min(s.lambda_min_q / s.lambda_max_p, lambda);
-  rb.d = lambda_max_of(in) * s.delta_star * s.delta_star / (s.gamma2 * (1.0 - s.a * std::exp(lambda * s.tau_s)));
-  for (Eigen::Index i = 0; i < in.lambda.size(); ++i) {
-    const double dd = in.delta_star(i), p2 = in.phi(i) * in.phi(i);
-    rb.d += in.lambda(i) * dd * dd / (in.gamma_d(i) * (1.0 - p2 * std::exp(lambda * in.tau_s(i))));
-  }
-  rb.e_bound = rb.kappa > 0.0 ? std::sqrt(rb.d / (rb.kappa * s.lambda_min_p)) : INFINITY;
-  return rb;
+  return rigorous_at(s, in, lambda);
 }
 
 RigorousBound rigorous_bound(const BoundsDesign& d, const InputChannels& in) {
@@ -251,7 +255,7 @@ RigorousBound rigorous_bound(const BoundsDesign& d, const InputChannels& in) {
   // c_j/(lambda (1 - a_j e^{lambda tau_j})), each convex (1/g for g concave and positive): a
   // golden-section search on the open interval finds its minimum.
   const double hi = std::min(s.lambda_min_q / s.lambda_max_p, lambda_sup(s, in) * (1.0 - 1e-12));
-  auto f = [&](double l) { return rigorous_bound_at(d, in, l).e_bound; };
+  auto f = [&](double l) { return rigorous_at(s, in, l).e_bound; };
   const double g = (std::sqrt(5.0) - 1.0) / 2.0;
   double lo = 0.0, up = hi, x1 = up - g * (up - lo), x2 = lo + g * (up - lo), f1 = f(x1), f2 = f(x2);
   for (int k = 0; k < 200 && up - lo > 1e-13 * up; ++k) {
@@ -262,7 +266,7 @@ RigorousBound rigorous_bound(const BoundsDesign& d, const InputChannels& in) {
     }
   }
   const double best = f(hi) <= std::min(f1, f2) ? hi : (f1 <= f2 ? x1 : x2);
-  return rigorous_bound_at(d, in, best);
+  return rigorous_at(s, in, best);
 }
 
 double psi1_infimum(const BoundsDesign& d, const InputChannels& in) {

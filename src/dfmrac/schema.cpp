@@ -74,7 +74,7 @@ std::vector<SchemaTable> scenario_tables() {
         {"input_names", "strings, one per column of B", "none", "the inputs' names"}}},
       {"scenario", "damage",
        "From grid time `time_s` on, (A, B, d0) are replaced; every stage of the step that starts at time_s uses "
-       "the damaged plant. A damaged run is outside Theorem 1: no bound is reported.",
+       "the damaged plant. A damaged run is outside Theorems 1 and 4: no bound is reported.",
        {{"time_s", "number in [0, run.duration_s]", kReq, "the switch time"},
         {"A", "matrix, the size of plant.A", kReq, "the damaged state matrix"},
         {"B", "matrix, the size of plant.B", kReq, "the damaged input matrix"},

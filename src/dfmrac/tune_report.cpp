@@ -16,7 +16,8 @@ namespace dfmrac::tune_detail {
 namespace {
 
 // Constraint c at an evaluation of point x, as the report shows it: the worst scenario's value, or,
-// for a rigorous bound Theorem 1 does not give, "not covered" with the first such scenario's reason.
+// for a rigorous bound no theorem gives (Theorem 1, or 4 with the input law), "not covered" with the first
+// such scenario's reason.
 std::string constraint_cell(const TuneSpec& spec, const TuneEvaluation& ev, const std::vector<double>& x, std::size_t c) {
   double worst = 0.0;
   for (std::size_t s = 0; s < ev.scenarios.size(); ++s) {
