@@ -14,7 +14,7 @@ before the next mutant. Prints one line per mutant and a summary with the kill r
 mutants, marked in the list with a reason, are left out of the rate).
 
 The copy builds with Ninja when it is installed (objects compile while the library links) and
-at -O1 (the kernel's compile time is template instantiation, so -O3 costs 25 % more for the
+at -O1 (the kernel's compile time is template instantiation, so -O3 costs 30-40 % more for the
 same verdicts; the suite passes at -O1, as it does in the sanitizer build).
 
   bash scripts/mutate.sh [--only ID,ID] [--work DIR] [--jobs N] [--report FILE] [--check]
