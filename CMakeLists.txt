@@ -67,7 +67,7 @@ add_library(dfmrac_lib
   src/dfmrac/fit.cpp
   src/dfmrac/margin.cpp
   src/dfmrac/tune.cpp src/dfmrac/tune_spec.cpp src/dfmrac/tune_evaluate.cpp src/dfmrac/tune_history.cpp
-  src/dfmrac/tune_search.cpp src/dfmrac/tune_refine.cpp src/dfmrac/tune_report.cpp
+  src/dfmrac/tune_search.cpp src/dfmrac/tune_refine.cpp src/dfmrac/tune_report.cpp src/dfmrac/tune_parallel.cpp
   src/dfmrac/fingerprint.cpp
   src/dfmrac/check.cpp src/dfmrac/schema.cpp
   src/dfmrac/executor.cpp

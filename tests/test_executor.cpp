@@ -1,5 +1,6 @@
 // The executor (executor.hpp): items packed and unpacked exactly; the local executor emits every
-// item once, in index order, in chunks, and stops at the first item an interrupt left undone.
+// item once, in index order, in chunks, and stops at the first item an interrupt left undone; a
+// request's items see its bytes.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -56,6 +57,27 @@ TEST(Executor, LocalStopsAtTheFirstItemNotComputed) {
   EXPECT_EQ(n, 12);
   EXPECT_EQ(emitted, 12);
   EXPECT_EQ(last, 11);
+}
+
+TEST(Executor, LocalRequestHandsEveryItemItsRequestBytes) {
+  // Two requests in a row (as a tuning run makes them): each item sees its own request's bytes,
+  // and the items come back once each, in index order.
+  const dfmrac::Executor& ex = dfmrac::local_executor();
+  EXPECT_EQ(ex.processes(), 1);
+  for (const std::string& req : {std::string("ab"), std::string("\0x", 2)}) {
+    std::vector<std::string> seen;
+    const long n = ex.request(
+        "", req, 9, 4, [](const std::string& r, long i) { return r + std::to_string(i); },
+        [&](long first, std::vector<std::string>& items) {
+          EXPECT_EQ(first, static_cast<long>(seen.size()));
+          seen.insert(seen.end(), items.begin(), items.end());
+        });
+    EXPECT_EQ(n, 9);
+    ASSERT_EQ(seen.size(), 9u);
+    for (long i = 0; i < 9; ++i) EXPECT_EQ(seen[static_cast<std::size_t>(i)], req + std::to_string(i));
+  }
+  // With no other process there is nothing to serve: serve() returns without computing an item.
+  ex.serve("", [](const std::string&, long) -> std::string { throw std::logic_error("served an item"); });
 }
 
 }  // namespace

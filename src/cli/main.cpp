@@ -404,11 +404,12 @@ int main(int argc, char** argv) {
   }
   bargs.given_point = opt_gamma1->count() > 0;
   bargs.given_r_star = opt_r_star->count() > 0;
-  sopt.executor = executor;
-  // Only study, batch and margin are spread over MPI ranks; any other command runs on rank 0 alone.
-  if (!rank0 && !*stu && !*bat && !*mar) return 0;
+  sopt.executor = topt.executor = executor;
+  // Only study, batch, margin and tune are spread over MPI ranks; any other command runs on rank 0 alone.
+  const bool spread = *stu || *bat || *mar || *tun;
+  if (!rank0 && !spread) return 0;
 #ifdef DFMRAC_HAVE_MPI
-  if (*stu || *bat || *mar) mpi.distribute();
+  if (spread) mpi.distribute();
 #endif
   // An error is printed by rank 0; a worker rank hands its error to rank 0, which reports it.
   auto report = [&](int code, const std::string& message) {
@@ -443,6 +444,7 @@ int main(int argc, char** argv) {
     if (*tun) {
       const dfmrac::TuneSpec ts = dfmrac::load_tune(tune_file, sets);
       const dfmrac::TuneResult r = dfmrac::run_tune(ts, out, topt);
+      if (!rank0) return 0;
       std::printf("%s: %d evaluations (%d replayed), stopped on %s; cost %.6g -> %.6g; wrote %s/best.toml, history.csv, report.md\n",
                   ts.name.c_str(), r.evaluations, r.cached, r.stop_reason.c_str(), r.start.cost, r.best.cost, out.c_str());
       if (r.stop_reason == "interrupted") {

@@ -103,10 +103,23 @@ void MpiExecutor::finish() {
 long MpiExecutor::run(const std::string& inputs, long begin, long end, long chunk, const Item& item,
                       const Emit& emit) const {
   if (size_ == 1) return Executor::run(inputs, begin, end, chunk, item, emit);
-  return rank_ == 0 ? run_writer(inputs, begin, end, chunk, item, emit) : run_worker(inputs, item);
+  const RequestItem by_index = [&item](const std::string&, long i) { return item(i); };
+  if (rank_ != 0) {
+    serve(inputs, by_index);
+    return 0;
+  }
+  return run_writer(inputs, "", begin, end, chunk, by_index, emit, false);
 }
 
-long MpiExecutor::run_worker(const std::string& inputs, const Item& item) const {
+long MpiExecutor::request(const std::string& inputs, const std::string& request, long n, long chunk,
+                          const RequestItem& item, const Emit& emit) const {
+  if (size_ == 1) return Executor::request(inputs, request, n, chunk, item, emit);
+  if (rank_ != 0) throw std::logic_error("MpiExecutor::request: only rank 0 makes requests; the others serve");
+  return run_writer(inputs, request, 0, n, chunk, item, emit, true);
+}
+
+void MpiExecutor::serve(const std::string& inputs, const RequestItem& item) const {
+  if (size_ == 1 || rank_ == 0) return;
   send(0, kHello, inputs);
   MPI_Request pending = MPI_REQUEST_NULL;
   std::string sending;  // the bytes of `pending`, kept alive until it completes
@@ -117,28 +130,28 @@ long MpiExecutor::run_worker(const std::string& inputs, const Item& item) const 
     if (st.MPI_TAG == kStop) break;
     std::vector<std::string> work;
     const long first = unpack(msg, work), n = std::stol(work.at(0));
+    const std::string& req = work.at(1);
     std::string result;
     try {
-      result = pack(first, compute_chunk(first, n, item));
+      result = pack(first, compute_chunk(first, n, [&](long i) { return item(req, i); }));
     } catch (const std::exception& e) {
       MPI_Wait(&pending, MPI_STATUS_IGNORE);
       send(0, kFail, fail_message(1, "rank " + std::to_string(rank_) + " failed at items " + std::to_string(first) +
                                          ".." + std::to_string(first + n - 1) + ": " + one_line(e.what())));
       wait_for_stop();
-      return 0;
+      return;
     }
     MPI_Wait(&pending, MPI_STATUS_IGNORE);
     sending = std::move(result);
     MPI_Isend(sending.data(), static_cast<int>(sending.size()), MPI_BYTE, 0, kResult, MPI_COMM_WORLD, &pending);
   }
   MPI_Wait(&pending, MPI_STATUS_IGNORE);
-  return 0;
 }
 
-long MpiExecutor::run_writer(const std::string& inputs, long begin, long end, long chunk, const Item& item,
-                             const Emit& emit) const {
+long MpiExecutor::run_writer(const std::string& inputs, const std::string& request, long begin, long end, long chunk,
+                             const RequestItem& item, const Emit& emit, bool requests) const {
   long next = begin, emitted = begin;
-  bool stopping = false, gap = false;
+  bool stopping = !failure_.empty(), gap = false;
   int outstanding = 0;
   std::map<long, std::vector<std::string>> done;  // finished chunks not yet emitted, by first item
   Fingerprint ours;
@@ -152,18 +165,25 @@ long MpiExecutor::run_writer(const std::string& inputs, long begin, long end, lo
     stopping = true;
   };
   // Guided chunks: at most `chunk`, shrinking with the work left so that the ranks finish together,
-  // and no fewer items than a rank has threads.
-  const long min_chunk = std::min<long>(chunk, omp_get_max_threads());
+  // and no fewer items than a rank has threads unless that would leave a rank without work (a
+  // few long items, such as a tuning run's starts, go one rank each).
+  const long threads = omp_get_max_threads(), min_chunk = std::min<long>(chunk, threads);
   auto next_size = [&] {
-    const long share = (end - next + 2L * size_ - 1) / (2L * size_);
-    return std::min(end - next, std::clamp(share, min_chunk, chunk));
+    const long left = end - next, share = (left + 2L * size_ - 1) / (2L * size_);
+    const long lower = std::min(min_chunk, (left + size_ - 1) / size_);
+    return std::min(left, std::clamp(share, lower, chunk));
   };
+  // In a request (a few long items, such as tuning starts or a point's scenarios), a worker gets a
+  // second and third chunk only while there are two more for every rank, so that the last items
+  // are not queued behind a busy rank.
   auto hand_out = [&](int w) {
-    if (stopping || next >= end) return;
+    Peer& p = peers_[static_cast<std::size_t>(w)];
+    if (stopping || next >= end || p.outstanding >= kDepth) return;
+    if (requests && p.outstanding > 0 && end - next < 2L * size_ * min_chunk) return;
     const long n = next_size();
-    send(w, kWork, pack(next, {std::to_string(n)}));
+    send(w, kWork, pack(next, {std::to_string(n), request}));
     next += n;
-    ++peers_[static_cast<std::size_t>(w)].outstanding;
+    ++p.outstanding;
     ++outstanding;
   };
   auto handle = [&](const MPI_Status& st) {
@@ -211,16 +231,31 @@ long MpiExecutor::run_writer(const std::string& inputs, long begin, long end, lo
   };
 
   MPI_Status st;
+  if (requests) {
+    // Every worker is heard before the first chunk (each sends HELLO or FAIL as it enters serve), so
+    // that a request of a few long items is shared from the start; the workers heard at an earlier
+    // request get their chunks first.
+    for (int w = 1; w < size_; ++w)
+      while (!peers_[static_cast<std::size_t>(w)].heard) {
+        MPI_Probe(w, MPI_ANY_TAG, MPI_COMM_WORLD, &st);
+        handle(st);
+      }
+    for (int w = 1; w < size_; ++w)
+      if (peers_[static_cast<std::size_t>(w)].ready)
+        for (int k = 0; k < kDepth; ++k) hand_out(w);
+  }
   while (true) {
     int flag = 0;
     while (MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &st), flag) handle(st);
-    if (interrupted()) stopping = true;
+    // A request is short (one evaluation, or starts that watch the interrupt themselves): it is
+    // always completed, and the caller stops after it.
+    if (!requests && interrupted()) stopping = true;
     if (!stopping && next < end) {
       // Rank 0's own chunks are the smallest (one item per thread), so that it answers the
       // workers' messages within about one item's time.
       const long first = next, n = std::min(end - next, min_chunk);
       next += n;
-      done[first] = compute_chunk(first, n, item);
+      done[first] = compute_chunk(first, n, [&](long i) { return item(request, i); });
     } else if (outstanding > 0) {
       MPI_Probe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &st);
       handle(st);
@@ -230,7 +265,8 @@ long MpiExecutor::run_writer(const std::string& inputs, long begin, long end, lo
     flush();
   }
   // Every worker has entered the run (HELLO) or failed (FAIL) before rank 0 reports: a worker that
-  // could not read its inputs is named even when rank 0 and the others did all the work.
+  // could not read its inputs is named even when rank 0 and the others did all the work. (A
+  // request heard them all before its first chunk.)
   for (int w = 1; w < size_; ++w)
     while (!peers_[static_cast<std::size_t>(w)].heard) {
       MPI_Probe(w, MPI_ANY_TAG, MPI_COMM_WORLD, &st);

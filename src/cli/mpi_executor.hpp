@@ -5,14 +5,16 @@
 // print nothing.
 //
 // The protocol between rank 0 and a worker rank w, for one command:
-//   w -> 0  HELLO(fingerprint)  when w enters the run, or FAIL(code, message) if w cannot
-//   0 -> w  WORK(first, n)      at most two chunks outstanding per worker, one more per RESULT
+//   w -> 0  HELLO(fingerprint)  when w enters the run (or serve), or FAIL(code, message) if w cannot
+//   0 -> w  WORK(first, n, request)  at most three chunks outstanding per worker, one more per
+//                               RESULT; a request's bytes (empty for run()) travel with its chunks
 //   w -> 0  RESULT(first, items)
 //   w -> 0  FAIL(code, message) if w fails inside a chunk (it then waits for STOP)
 //   0 -> w  STOP                once rank 0 is done (success or not), after every outstanding
 //                               RESULT and each worker's HELLO or FAIL has arrived
-// so no message is left unmatched and no rank waits for one that never comes. Rank 0 computes
-// chunks itself between messages. A killed rank ends the whole job (mpirun's default); rows that
+// so no message is left unmatched and no rank waits for one that never comes. A command is one
+// run() (study, batch, margin) or many requests (tune: one per evaluation or set of starts), all
+// between the one HELLO and the one STOP. Rank 0 computes chunks itself between messages. A killed rank ends the whole job (mpirun's default); rows that
 // rank 0 had written stay in the .partial stream, which resumes.
 #include <map>
 #include <string>
@@ -36,11 +38,15 @@ class MpiExecutor final : public Executor {
   int size() const { return size_; }
 
   bool writer() const override { return rank_ == 0; }
+  int processes() const override { return size_; }
   long run(const std::string& inputs, long begin, long end, long chunk, const Item& item,
            const Emit& emit) const override;
+  long request(const std::string& inputs, const std::string& request, long n, long chunk, const RequestItem& item,
+               const Emit& emit) const override;
+  void serve(const std::string& inputs, const RequestItem& item) const override;
 
   /// Called on every rank once the command is known to be one that is spread (study, batch,
-  /// margin): from then on rank 0's finish() waits for every worker.
+  /// margin, tune): from then on rank 0's finish() waits for every worker.
   void distribute() { distributed_ = true; }
   /// On a worker whose command failed before run(): tells rank 0 (code: the exit code the failure
   /// maps to) and waits for STOP.
@@ -55,9 +61,10 @@ class MpiExecutor final : public Executor {
     bool ready = false;  // its HELLO matched rank 0's inputs
     int outstanding = 0;  // chunks handed out, not yet returned
   };
-  long run_writer(const std::string& inputs, long begin, long end, long chunk, const Item& item,
-                  const Emit& emit) const;
-  long run_worker(const std::string& inputs, const Item& item) const;
+  // `requests`: one of many requests (every worker is heard before the first chunk, and the ready
+  // ones get theirs first); otherwise the command's one run() (every worker heard by the end).
+  long run_writer(const std::string& inputs, const std::string& request, long begin, long end, long chunk,
+                  const RequestItem& item, const Emit& emit, bool requests) const;
   void wait_for_stop() const;
 
   int rank_ = 0, size_ = 1;

@@ -8,6 +8,12 @@
 // hands out chunks of items to the other ranks, computes chunks itself in between, and emits the
 // items in index order; the other ranks only compute (docs/cluster.md). Either way the writer
 // sees the same items in the same order, so the outputs are the same bytes.
+//
+// A study, batch or margin run is one run() over items known in advance. A tuning run cannot know
+// its points in advance (the optimiser makes them), so it makes many requests: each request's
+// bytes (the points to evaluate, or the starts and the replayed history) travel with its chunks,
+// and the item is computed from them. The writer calls request(); every other process calls
+// serve() and computes what the writer's requests hand it until the command ends.
 #include <functional>
 #include <string>
 #include <vector>
@@ -21,6 +27,8 @@ class Executor {
   using Item = std::function<std::string(long i)>;
   /// Receives finished items [first, first + items.size()) in index order, on the writer only.
   using Emit = std::function<void(long first, std::vector<std::string>& items)>;
+  /// Computes item i of the request whose bytes are `request`; called from several threads at once.
+  using RequestItem = std::function<std::string(const std::string& request, long i)>;
 
   virtual ~Executor() = default;
 
@@ -35,6 +43,18 @@ class Executor {
   /// other inputs than the writer is refused.
   virtual long run(const std::string& inputs, long begin, long end, long chunk, const Item& item,
                    const Emit& emit) const;
+
+  /// How many processes compute items: 1 here, the number of ranks under MPI.
+  virtual int processes() const { return 1; }
+
+  /// On the writer, one of many requests of a command: items [0, n) of `request`, in chunks of at
+  /// most `chunk`, emitted in index order as run() emits them; returns how many were emitted (an
+  /// item that returns "" ends the request there). A worker's failure is thrown here, as in run().
+  virtual long request(const std::string& inputs, const std::string& request, long n, long chunk,
+                       const RequestItem& item, const Emit& emit) const;
+  /// On every process but the writer: computes the items of the writer's requests until the
+  /// command ends. Here, with no other process, it returns at once.
+  virtual void serve(const std::string& /*inputs*/, const RequestItem& /*item*/) const {}
 };
 
 /// The one-process executor (what every library function uses unless given another).

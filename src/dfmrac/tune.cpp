@@ -24,8 +24,20 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
   const fs::path out(out_dir);
   const std::string hist_final = (out / "history.csv").string(), hist_partial = hist_final + ".partial";
   const std::string header = history_header(spec);
-  if (!spec.plot_script.empty()) check_plot_step(spec.plot_script);
+  const Executor& executor = options.executor ? *options.executor : local_executor();
+  if (options.threads > 0) omp_set_num_threads(options.threads);
   const Fingerprint fp = tune_fingerprint(spec);
+  if (!executor.writer()) {  // an MPI worker: computes what rank 0's requests hand it, writes nothing
+    const CooperativeStop cooperative;
+    Shared shared;
+    shared.spec = &spec;
+    shared.executor = &executor;
+    shared.inputs = fp.json();
+    shared.t0 = std::chrono::steady_clock::now();
+    serve_tune(spec, shared);
+    return {};
+  }
+  if (!spec.plot_script.empty()) check_plot_step(spec.plot_script);
   ensure_writable_dir(out_dir);
   const OutputLock lock(out_dir);
   for (const char* f : {"best.toml", "report.md", "history.csv", "metadata.json"}) check_output_file((out / f).string());
@@ -44,13 +56,13 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
   hist.truncate(0);
   hist.write(stream_head(fp) + header);
 
-  if (options.threads > 0) omp_set_num_threads(options.threads);
   g_write_failed = false;
   const CooperativeStop cooperative;
   Shared shared;
   shared.spec = &spec;
-  shared.cache = &cache;
   shared.hist = &hist;
+  shared.executor = &executor;
+  shared.inputs = fp.json();
   shared.t0 = std::chrono::steady_clock::now();
   shared.progress = options.progress;
   TuneResult res;

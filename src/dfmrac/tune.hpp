@@ -40,7 +40,9 @@
 // NLopt sees the variables on the unit cube (log or linear maps), one point at a time. The two cores
 // work inside each evaluation (the scenarios, with OpenMP) or, with starts > 1, on different starts
 // at once (each start with a fixed budget and its own seed); the history is written in start order,
-// so 1 and 2 threads give identical files.
+// so 1 and 2 threads give identical files. Under MPI (docs/cluster.md) the same work spreads over
+// the ranks: one start's evaluations each send their scenarios (and the refinement its Jacobian's
+// points) to the ranks, several starts run on different ranks; the history has the same bytes.
 //
 // Refinement: residuals r = [sqrt(w_s track_weight dt) e_i(t_k); sqrt(w_s tv_weight TV_k);
 // sqrt(w_s udot_weight U_k); sqrt(w_s limit_weight L_k)] over the recorded samples t_k
@@ -56,6 +58,7 @@
 #include <string>
 #include <vector>
 
+#include "dfmrac/executor.hpp"
 #include "dfmrac/fingerprint.hpp"
 #include "dfmrac/scenario.hpp"
 
@@ -166,6 +169,9 @@ struct TuneResult {
 struct TuneRunOptions {
   int threads = 0;
   bool resume = false, progress = true;
+  /// Where the evaluations and starts are computed (executor.hpp); null: this process's threads.
+  /// Under MPI every rank calls run_tune: rank 0 runs the search and writes, the others serve it.
+  const Executor* executor = nullptr;
 };
 
 /// Runs the search and writes OUT/best.toml (the first scenario with the best gains, a file that

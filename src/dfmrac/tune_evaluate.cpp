@@ -53,80 +53,73 @@ bool native_constraints(const TuneSpec& spec) {
   return !spec.constraints.empty() && (spec.algorithm == "LN_COBYLA" || spec.algorithm == "GN_ISRES");
 }
 
-TuneEvaluation evaluate_tune(const TuneSpec& spec, const std::vector<double>& x, std::vector<double>* residuals) {
-  const int n = static_cast<int>(spec.scenarios.size());
-  const std::size_t nc = spec.constraints.size();
-  TuneEvaluation ev;
-  ev.scenarios.resize(static_cast<std::size_t>(n));
-  std::vector<std::string> errors(static_cast<std::size_t>(n));
-  std::vector<std::vector<double>> res(residuals ? static_cast<std::size_t>(n) : 0);
-  auto one = [&](int s) {
-    const auto k = static_cast<std::size_t>(s);
-    try {
-      std::vector<std::string> o = spec.scenarios[k].overrides;
-      const auto t = tune_overrides(spec, k, x);
-      o.insert(o.end(), t.begin(), t.end());
-      Problem p = build_scenario(spec.scenarios[k], o);
-      // The settling-time constraints need the kernel to watch |e_i| against their bands.
-      for (const auto& c : spec.constraints)
-        if (c.kind == TuneConstraint::Kind::kSettlingTime) {
-          if (p.run.settle_band.size() != p.n()) p.run.settle_band = Eigen::VectorXd::Constant(p.n(), 1e300);
-          if (c.states.empty()) p.run.settle_band.setConstant(c.band[0]);
-          for (int i : c.states) p.run.settle_band(i) = settle_band_of(c, i);
-        }
-      const SimulationResult r = simulate(p);
-      const Metrics& m = r.metrics;
-      ScenarioCost& c = ev.scenarios[k];
-      if (spec.cost.states.empty()) c.track = m.ise.sum();
-      else
-        for (int i : spec.cost.states) c.track += m.ise(i);
-      c.tv = m.tv_u;
-      c.udot = m.udot2;
-      c.limit = m.limit_time_s;
-      c.diverged = !r.completed();
-      c.cost = spec.cost.track_weight * c.track + spec.cost.tv_weight * c.tv + spec.cost.udot_weight * c.udot +
-               spec.cost.limit_weight * c.limit;
-      if (c.diverged) c.cost += spec.cost.divergence_penalty * (2.0 - r.t_end / p.run.duration_s);
-      for (const auto& con : spec.constraints) {
-        if (con.kind == TuneConstraint::Kind::kRigorousBound) {
-          const BoundReport br = bound_report(p);
-          c.constraints.push_back(br.applicable ? br.rigorous_e_bound : std::nan(""));
-          continue;
-        }
-        std::vector<int> st = con.states;
-        if (st.empty())
-          for (int i = 0; i < p.n(); ++i) st.push_back(i);
-        double v = 0.0;
-        for (int i : st) {
-          if (con.kind == TuneConstraint::Kind::kOvershoot) {
-            const double peak = m.max_abs_xm(i);
-            v = std::max(v, std::max(0.0, m.max_abs_x(i) - peak) / std::max(peak, 1e-12));
-          } else {
-            v = std::max(v, c.diverged ? p.run.duration_s : m.settle_time_s(i));
-          }
-        }
-        c.constraints.push_back(v);
+namespace tune_detail {
+
+ScenarioOutcome evaluate_scenario(const TuneSpec& spec, std::size_t k, const std::vector<double>& x, bool residuals) {
+  ScenarioOutcome out;
+  try {
+    std::vector<std::string> o = spec.scenarios[k].overrides;
+    const auto t = tune_overrides(spec, k, x);
+    o.insert(o.end(), t.begin(), t.end());
+    Problem p = build_scenario(spec.scenarios[k], o);
+    // The settling-time constraints need the kernel to watch |e_i| against their bands.
+    for (const auto& c : spec.constraints)
+      if (c.kind == TuneConstraint::Kind::kSettlingTime) {
+        if (p.run.settle_band.size() != p.n()) p.run.settle_band = Eigen::VectorXd::Constant(p.n(), 1e300);
+        if (c.states.empty()) p.run.settle_band.setConstant(c.band[0]);
+        for (int i : c.states) p.run.settle_band(i) = settle_band_of(c, i);
       }
-      if (residuals) scenario_residuals(spec, k, p, r, res[k]);
-    } catch (const std::exception& e) {
-      errors[k] = e.what();
+    const SimulationResult r = simulate(p);
+    const Metrics& m = r.metrics;
+    ScenarioCost& c = out.cost;
+    if (spec.cost.states.empty()) c.track = m.ise.sum();
+    else
+      for (int i : spec.cost.states) c.track += m.ise(i);
+    c.tv = m.tv_u;
+    c.udot = m.udot2;
+    c.limit = m.limit_time_s;
+    c.diverged = !r.completed();
+    c.cost = spec.cost.track_weight * c.track + spec.cost.tv_weight * c.tv + spec.cost.udot_weight * c.udot +
+             spec.cost.limit_weight * c.limit;
+    if (c.diverged) c.cost += spec.cost.divergence_penalty * (2.0 - r.t_end / p.run.duration_s);
+    for (const auto& con : spec.constraints) {
+      if (con.kind == TuneConstraint::Kind::kRigorousBound) {
+        const BoundReport br = bound_report(p);
+        c.constraints.push_back(br.applicable ? br.rigorous_e_bound : std::nan(""));
+        continue;
+      }
+      std::vector<int> st = con.states;
+      if (st.empty())
+        for (int i = 0; i < p.n(); ++i) st.push_back(i);
+      double v = 0.0;
+      for (int i : st) {
+        if (con.kind == TuneConstraint::Kind::kOvershoot) {
+          const double peak = m.max_abs_xm(i);
+          v = std::max(v, std::max(0.0, m.max_abs_x(i) - peak) / std::max(peak, 1e-12));
+        } else {
+          v = std::max(v, c.diverged ? p.run.duration_s : m.settle_time_s(i));
+        }
+      }
+      c.constraints.push_back(v);
     }
-  };
-  if (omp_in_parallel()) {
-    // Inside a start's task (several starts at once) or a Jacobian column: the scenarios become
-    // tasks, which a thread whose own work is done takes over.
-#pragma omp taskloop grainsize(1)
-    for (int s = 0; s < n; ++s) one(s);
-  } else {
-#pragma omp parallel for schedule(dynamic, 1)
-    for (int s = 0; s < n; ++s) one(s);
+    if (residuals) scenario_residuals(spec, k, p, r, out.residuals);
+  } catch (const std::exception& e) {
+    out.error = e.what();
   }
-  for (const auto& e : errors)
-    if (!e.empty()) throw InputError(e);
-  // Combined in scenario order, whatever the thread count.
+  return out;
+}
+
+TuneEvaluation combine_scenarios(const TuneSpec& spec, std::vector<ScenarioOutcome>& outcomes,
+                                 std::vector<double>* residuals) {
+  for (const auto& o : outcomes)
+    if (!o.error.empty()) throw InputError(o.error);
+  const std::size_t n = outcomes.size(), nc = spec.constraints.size();
+  TuneEvaluation ev;
+  for (auto& o : outcomes) ev.scenarios.push_back(std::move(o.cost));
+  // Combined in scenario order, whatever the thread or process count.
   double wsum = 0.0, acc = 0.0, worst = 0.0;
-  for (int s = 0; s < n; ++s) {
-    const double w = spec.scenarios[static_cast<std::size_t>(s)].weight, c = ev.scenarios[static_cast<std::size_t>(s)].cost;
+  for (std::size_t s = 0; s < n; ++s) {
+    const double w = spec.scenarios[s].weight, c = ev.scenarios[s].cost;
     wsum += w;
     acc += w * c;
     worst = std::max(worst, c);
@@ -151,9 +144,29 @@ TuneEvaluation evaluate_tune(const TuneSpec& spec, const std::vector<double>& x,
   if (!native_constraints(spec)) ev.objective += spec.cost.constraint_penalty * penalty;
   if (residuals) {
     residuals->clear();
-    for (const auto& r : res) residuals->insert(residuals->end(), r.begin(), r.end());
+    for (const auto& o : outcomes) residuals->insert(residuals->end(), o.residuals.begin(), o.residuals.end());
   }
   return ev;
+}
+
+}  // namespace tune_detail
+
+TuneEvaluation evaluate_tune(const TuneSpec& spec, const std::vector<double>& x, std::vector<double>* residuals) {
+  const int n = static_cast<int>(spec.scenarios.size());
+  std::vector<tune_detail::ScenarioOutcome> outcomes(static_cast<std::size_t>(n));
+  auto one = [&](int s) {
+    outcomes[static_cast<std::size_t>(s)] = tune_detail::evaluate_scenario(spec, static_cast<std::size_t>(s), x, residuals);
+  };
+  if (omp_in_parallel()) {
+    // Inside a start's task (several starts at once) or a Jacobian column: the scenarios become
+    // tasks, which a thread whose own work is done takes over.
+#pragma omp taskloop grainsize(1)
+    for (int s = 0; s < n; ++s) one(s);
+  } else {
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int s = 0; s < n; ++s) one(s);
+  }
+  return tune_detail::combine_scenarios(spec, outcomes, residuals);
 }
 
 }  // namespace dfmrac

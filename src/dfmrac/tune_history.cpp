@@ -56,6 +56,8 @@ bool parse_number(const std::string& field, double& v) {
   return end == field.c_str() + field.size();
 }
 
+}  // namespace
+
 // Reads a history row back: every field must be complete, or the row is refused (false).
 bool parse_history_row(const TuneSpec& spec, const std::string& line, std::vector<double>& u, TuneEvaluation& ev) {
   std::vector<std::string> f;
@@ -103,8 +105,6 @@ bool parse_history_row(const TuneSpec& spec, const std::string& line, std::vecto
   }
   return ok;
 }
-
-}  // namespace
 
 // The evaluations of an earlier run of the same inputs, from OUT/history.csv.partial (checked row
 // by row) or from a finished OUT/history.csv (checked whole against metadata.json). Refuses

@@ -1,8 +1,6 @@
 // The refinement of a tuning run (tune.hpp): Ceres Levenberg-Marquardt from the search's best
 // point on the residual vector, the cube mapped by u = (1 + sin p) / 2, the Jacobian by central
-// differences with its columns evaluated in parallel.
-#include <omp.h>
-
+// differences with its columns evaluated at once (their scenarios spread over the threads and ranks).
 #include <algorithm>
 #include <ceres/ceres.h>
 #include <cmath>
@@ -16,7 +14,7 @@ namespace dfmrac::tune_detail {
 namespace {
 
 // Ceres Levenberg-Marquardt on the residuals (tune.hpp), the free variables on [0, 1]; the
-// Jacobian by central differences, its columns evaluated in parallel.
+// Jacobian by central differences, its columns evaluated at once.
 class RefineCost : public ceres::CostFunction {
  public:
   RefineCost(const TuneSpec& spec, Shared& shared, std::vector<double> u0, std::vector<std::size_t> free, int residuals)
@@ -51,9 +49,12 @@ class RefineCost : public ceres::CostFunction {
     if (u == last_u_) {  // Ceres asks for an accepted point again, with the Jacobian
       r = last_r_;
     } else {
-      Record rec;
-      error = simulate_point(u, rec, r);
+      std::vector<Record> recs;
+      std::vector<std::vector<double>> rs;
+      error = simulate_points({u}, recs, rs);
       if (!error.empty()) return false;
+      const Record& rec = recs[0];
+      r = rs[0];
       shared_.log(rec);
       records.push_back(rec);
       last_u_ = u;
@@ -61,45 +62,49 @@ class RefineCost : public ceres::CostFunction {
     }
     std::copy(r.begin(), r.end(), residuals);
     if (!jacobians || !jacobians[0]) return true;
-    // Central differences in p (both sides always inside the cube), the 2 nf points in parallel.
+    // Central differences in p (both sides always inside the cube), the 2 nf points at once.
     const std::size_t nf = free_.size(), R = r.size();
     const double h = spec_.refine.fd_step;
-    std::vector<std::vector<double>> rs(2 * nf);
-    std::vector<Record> recs(2 * nf);
-    std::vector<std::string> errs(2 * nf);
-    const int npts = static_cast<int>(2 * nf);
-#pragma omp parallel for schedule(dynamic, 1)
-    for (int k = 0; k < npts; ++k) {
-      const auto kk = static_cast<std::size_t>(k);
-      std::vector<double> pk(parameters[0], parameters[0] + nf);
-      pk[kk / 2] += kk % 2 == 0 ? h : -h;
-      errs[kk] = simulate_point(full(pk.data()), recs[kk], rs[kk]);
-    }
+    std::vector<std::vector<double>> us;
     for (std::size_t k = 0; k < 2 * nf; ++k) {
-      if (!errs[k].empty()) {
-        error = errs[k];
-        return false;
-      }
-      shared_.log(recs[k]);
-      records.push_back(recs[k]);
+      std::vector<double> pk(parameters[0], parameters[0] + nf);
+      pk[k / 2] += k % 2 == 0 ? h : -h;
+      us.push_back(full(pk.data()));
+    }
+    std::vector<Record> recs;
+    std::vector<std::vector<double>> rs;
+    error = simulate_points(us, recs, rs);
+    if (!error.empty()) return false;
+    for (const Record& rec : recs) {
+      shared_.log(rec);
+      records.push_back(rec);
     }
     for (std::size_t j = 0; j < nf; ++j)
       for (std::size_t q = 0; q < R; ++q) jacobians[0][q * nf + j] = (rs[2 * j][q] - rs[2 * j + 1][q]) / (2.0 * h);
     return true;
   }
 
-  // Simulates the point u into a history record and its residuals; returns an error message, empty
-  // if none (it runs inside the parallel loop, so it must not throw).
-  std::string simulate_point(const std::vector<double>& u, Record& rec, std::vector<double>& r) const {
+  // Simulates the points us (their scenarios spread over the threads and ranks) into history records
+  // and residual vectors; returns an error message, empty if none.
+  std::string simulate_points(const std::vector<std::vector<double>>& us, std::vector<Record>& recs,
+                              std::vector<std::vector<double>>& rs) const {
+    std::vector<std::vector<double>> xs;
+    for (const auto& u : us) {
+      recs.push_back(Record{-1, u, to_physical(spec_, u), {}});
+      xs.push_back(recs.back().x);
+    }
+    std::vector<TuneEvaluation> evs;
     try {
-      rec = Record{-1, u, to_physical(spec_, u), {}};
-      rec.ev = evaluate_tune(spec_, rec.x, &r);
+      evs = evaluate_points(shared_, xs, &rs);
     } catch (const std::exception& e) {
       return e.what();
     }
-    if (r.size() != static_cast<std::size_t>(num_residuals()))
-      return "refine: the number of residuals changed from " + std::to_string(num_residuals()) + " to " + std::to_string(r.size()) +
-             " (does a variable change run.step_s, run.duration_s or run.record_every_s?)";
+    for (std::size_t k = 0; k < us.size(); ++k) {
+      recs[k].ev = std::move(evs[k]);
+      if (rs[k].size() != static_cast<std::size_t>(num_residuals()))
+        return "refine: the number of residuals changed from " + std::to_string(num_residuals()) + " to " +
+               std::to_string(rs[k].size()) + " (does a variable change run.step_s, run.duration_s or run.record_every_s?)";
+    }
     return "";
   }
 
@@ -119,13 +124,13 @@ RefineOutcome refine(const TuneSpec& spec, Shared& shared, const Record& best, c
   std::vector<std::size_t> free;
   for (std::size_t i = 0; i < d; ++i)
     if (!spec.variables[i].round_steps) free.push_back(i);
-  std::vector<double> r0;
+  std::vector<std::vector<double>> r0;
   try {
-    (void)evaluate_tune(spec, best.x, &r0);  // the residual count (a diverged run is padded to it)
+    (void)evaluate_points(shared, {best.x}, &r0);  // the residual count (a diverged run is padded to it)
   } catch (const std::exception& e) {
     throw InputError(e.what());
   }
-  auto* cost = new RefineCost(spec, shared, best.u, free, static_cast<int>(r0.size()));
+  auto* cost = new RefineCost(spec, shared, best.u, free, static_cast<int>(r0[0].size()));
   std::vector<double> p = cost->parameters(best.u);
   ceres::Problem problem;  // owns cost
   problem.AddResidualBlock(cost, nullptr, p.data());
@@ -136,7 +141,7 @@ RefineOutcome refine(const TuneSpec& spec, Shared& shared, const Record& best, c
   so.max_num_iterations = spec.refine.iterations;
   so.function_tolerance = 1e-10;
   so.parameter_tolerance = 1e-10;
-  so.num_threads = 1;  // the Jacobian's columns run in parallel in RefineCost
+  so.num_threads = 1;  // the Jacobian's columns are spread in RefineCost
   so.logging_type = ceres::SILENT;
   so.minimizer_progress_to_stdout = false;
   ceres::Solver::Summary summary;

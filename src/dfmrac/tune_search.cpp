@@ -1,7 +1,5 @@
 // The NLopt starts of a tuning run (tune.hpp): each start with its own optimiser, seed and
 // budget, on the unit cube, with the constraints natively (COBYLA, ISRES) or as a penalty.
-#include <omp.h>
-
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -50,6 +48,7 @@ std::size_t best_record(const std::vector<Record>& records) {
 }
 
 void Shared::log(const Record& r) {
+  if (!hist) return;
 #pragma omp critical(dfmrac_tune_history)
   {
     const int k = ++made;
@@ -75,6 +74,8 @@ namespace {
 // One NLopt start: its own optimiser, seed and budget; its records in the order it made them.
 struct StartRun {
   Shared* shared = nullptr;
+  const ReplayCache* cache = nullptr;
+  bool spread = true;  // evaluations as executor requests; otherwise on this process's threads
   int index = 0, budget = 0, cached = 0;
   std::vector<Record> records;
   std::string stop = "evaluation budget", error;
@@ -82,12 +83,12 @@ struct StartRun {
   Record evaluate(const std::vector<double>& u) {
     const TuneSpec& spec = *shared->spec;
     Record r{index, u, to_physical(spec, u), {}};
-    const auto hit = shared->cache->find(u);
-    if (hit != shared->cache->end()) {
+    const auto hit = cache->find(u);
+    if (hit != cache->end()) {
       r.ev = hit->second;
       ++cached;
     } else {
-      r.ev = evaluate_tune(spec, r.x);
+      r.ev = spread ? evaluate_points(*shared, {r.x}, nullptr)[0] : evaluate_tune(spec, r.x);
     }
     shared->log(r);
     records.push_back(r);
@@ -163,15 +164,35 @@ struct StartRun {
 
 }  // namespace
 
+StartOutcome run_start(const TuneSpec& spec, Shared& shared, const ReplayCache& cache, int k, bool spread) {
+  // Fixed budgets (the remainder to the last), so that what a start does does not depend on the
+  // others; start 0 at the declared start, the others at seeded points of the cube.
+  const int budget_all = spec.evaluations - 1;
+  StartRun r;
+  r.shared = &shared;
+  r.cache = &cache;
+  r.spread = spread;
+  r.index = k;
+  r.budget = budget_all / spec.starts + (k + 1 == spec.starts ? budget_all % spec.starts : 0);
+  if (r.budget >= 1 && !stop_now()) {
+    const std::size_t d = spec.variables.size();
+    std::vector<double> u = start_on_cube(spec);
+    if (k > 0)
+      for (std::size_t i = 0; i < d; ++i)
+        u[i] = hash_uniform(spec.seed, static_cast<std::uint64_t>(k * 1000 + static_cast<int>(i)));
+    r.run(u);
+  }
+  return {std::move(r.records), r.cached, r.stop, r.error};
+}
+
 SearchOutcome run_search(const TuneSpec& spec, Shared& shared, ReplayCache& cache) {
-  const std::size_t d = spec.variables.size();
   SearchOutcome out;
   // The declared start (e.g. the paper's gains) is evaluated first: the report compares with it.
   const std::vector<double> u_start = start_on_cube(spec);
   {
     StartRun s0;
     s0.shared = &shared;
-    s0.index = 0;
+    s0.cache = &cache;
     try {
       s0.evaluate(u_start);
     } catch (const std::exception& e) {
@@ -182,42 +203,14 @@ SearchOutcome run_search(const TuneSpec& spec, Shared& shared, ReplayCache& cach
     cache[u_start] = out.records[0].ev;  // a search that starts there does not simulate it again
   }
 
-  // The starts: fixed budgets (the remainder to the last), so that what each does does not depend
-  // on the others; in parallel when there are several.
-  const int budget_all = spec.evaluations - 1;
-  std::vector<StartRun> runs(static_cast<std::size_t>(spec.starts));
-  for (int k = 0; k < spec.starts; ++k) {
-    StartRun& r = runs[static_cast<std::size_t>(k)];
-    r.shared = &shared;
-    r.index = k;
-    r.budget = budget_all / spec.starts + (k + 1 == spec.starts ? budget_all % spec.starts : 0);
-  }
-  auto run_start = [&](int k) {
-    StartRun& r = runs[static_cast<std::size_t>(k)];
-    if (r.budget < 1 || stop_now()) return;
-    std::vector<double> u(d);
-    // Start 0 at the declared start; further starts at seeded points of the cube.
-    for (std::size_t i = 0; i < d; ++i)
-      u[i] = k == 0 ? u_start[i] : hash_uniform(spec.seed, static_cast<std::uint64_t>(k * 1000 + static_cast<int>(i)));
-    r.run(u);
-  };
-  const int nstarts = spec.starts;
-  if (nstarts == 1) {
-    run_start(0);
-  } else {
-    // One (tied) task per start; each evaluation's scenarios are tasks too, so a thread whose start
-    // has ended helps with the scenarios of another start instead of idling.
-#pragma omp parallel
-#pragma omp single
-    for (int k = 0; k < nstarts; ++k) {
-#pragma omp task firstprivate(k)
-      run_start(k);
-    }
-  }
+  // One start spreads each evaluation's scenarios; several starts run at once (on the threads, and
+  // under MPI on the ranks), each evaluating on the threads of its process.
+  const std::vector<StartOutcome> runs =
+      spec.starts == 1 ? std::vector<StartOutcome>{run_start(spec, shared, cache, 0, true)} : run_starts(spec, shared, cache);
   std::string error;
   out.stop_reason = "evaluation budget";
   bool all_converged = true;
-  for (const StartRun& r : runs) {
+  for (const StartOutcome& r : runs) {
     out.records.insert(out.records.end(), r.records.begin(), r.records.end());
     out.cached += r.cached;
     if (error.empty() && !r.error.empty()) error = r.error;
