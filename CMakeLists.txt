@@ -15,6 +15,7 @@ option(DFMRAC_PYTHON "Build the Python module (when pybind11 is found)" ON)
 option(DFMRAC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(DFMRAC_FUZZ "Build the libFuzzer targets (clang; ASan + UBSan); nothing else" OFF)
 option(DFMRAC_MPI "Build the program with MPI for study, batch and margin (when MPI is found)" ON)
+option(BUILD_SHARED_LIBS "Build libdfmrac as a shared library (the default is static)" OFF)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(NLopt REQUIRED)
@@ -26,6 +27,10 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(GSL REQUIRED)
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
+if(BUILD_SHARED_LIBS)
+  # The installed program finds the installed library beside it (the Python module sets its own).
+  set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+endif()
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(DFMRAC_SANITIZE)
@@ -107,7 +112,8 @@ list(TRANSFORM DFMRAC_PUBLIC_HEADERS PREPEND src/dfmrac/)
 list(TRANSFORM DFMRAC_PUBLIC_HEADERS APPEND .hpp)
 install(FILES ${DFMRAC_PUBLIC_HEADERS} ${PROJECT_BINARY_DIR}/generated/dfmrac/version.hpp
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/dfmrac)
-install(TARGETS dfmrac_lib EXPORT dfmracTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS dfmrac_lib EXPORT dfmracTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS dfmrac RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(EXPORT dfmracTargets NAMESPACE dfmrac:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/dfmrac)
 configure_package_config_file(cmake/dfmracConfig.cmake.in ${PROJECT_BINARY_DIR}/dfmracConfig.cmake
@@ -133,6 +139,9 @@ if(DFMRAC_PYTHON AND NOT DFMRAC_FUZZ)
     # Installed where Debian's python3 looks under the prefix (/usr/local/lib/python3.X/dist-packages).
     set(DFMRAC_PYTHON_INSTALL_DIR "lib/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/dist-packages"
         CACHE STRING "Where cmake --install puts the Python module, relative to the prefix")
+    if(BUILD_SHARED_LIBS)  # lib/pythonX.Y/dist-packages -> lib
+      set_target_properties(dfmrac_python PROPERTIES INSTALL_RPATH "$ORIGIN/../..")
+    endif()
     install(TARGETS dfmrac_python LIBRARY DESTINATION ${DFMRAC_PYTHON_INSTALL_DIR})
   else()
     message(STATUS "dfmrac: pybind11 or Python not found; the Python module is not built")

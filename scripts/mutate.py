@@ -4,8 +4,10 @@
 Works on a copy of the source tree (tracked and untracked files, no build folders) in a work
 folder, so the tree you run it from is never modified. Per mutant: apply the one replacement
 (the text must occur exactly once), then
-  1. rebuild the library and the (at most two) test programs that killed the earlier mutants of
-     the same file (of any file for the first one), and run their tests;
+  1. rebuild the library and the test programs most likely to kill it, and run their tests: the
+     programs of the tests that killed this mutant in the last report (tests/mutants/report.md,
+     or --hints FILE), else the (at most two) that killed the earlier mutants of the same file
+     (of any file for the first one);
   2. if those all pass, rebuild everything and run the whole suite: the C++ tests, then the
      command-line tests.
 Killed = some test failed or timed out, so step 1 only saves the time of building and running
@@ -13,16 +15,20 @@ what a killed mutant never needed; a survivor always faces the whole suite. The 
 before the next mutant. Prints one line per mutant and a summary with the kill rate (equivalent
 mutants, marked in the list with a reason, are left out of the rate).
 
-The copy builds with Ninja when it is installed (objects compile while the library links) and
-at -O1 (the kernel's compile time is template instantiation, so -O3 costs 30-40 % more for the
-same verdicts; the suite passes at -O1, as it does in the sanitizer build).
+The copy builds the library shared, with executables that do not depend on the library file
+(CMAKE_LINK_DEPENDS_NO_SHARED): a mutant recompiles only the objects of the mutated file and
+relinks libdfmrac.so, and every test program loads the mutant at run time. It builds with Ninja
+when it is installed and at -O1 (the kernel's compile time is template instantiation, so -O3
+costs 30-40 % more for the same verdicts; the suite passes at -O1, as it does in the sanitizer
+build).
 
-  bash scripts/mutate.sh [--only ID,ID] [--work DIR] [--jobs N] [--report FILE] [--check]
+  bash scripts/mutate.sh [--only ID,ID] [--work DIR] [--jobs N] [--report FILE] [--hints FILE|none] [--check]
 
 --check only verifies that every mutant's text occurs exactly once (no build).
 """
 import argparse
 import collections
+import filecmp
 import json
 import os
 import re
@@ -64,18 +70,24 @@ def check_texts(mutants, root):
 
 
 def copy_tree(work):
+    """Copies the tree into work/src; a file already there with the same bytes is kept as it is,
+    so a work folder used before rebuilds only what changed. Any other file gets a fresh
+    modification time: a build left by an interrupted run (a mutant applied) recompiles every
+    file that differs and never keeps an object built from a mutant."""
     src = os.path.join(work, "src")
-    if os.path.exists(src):
-        shutil.rmtree(src)
     files = subprocess.run(["git", "-C", ROOT, "ls-files", "-co", "--exclude-standard", "-z"], check=True,
                            capture_output=True).stdout.decode().split("\0")
-    for f in files:
-        if not f or not os.path.isfile(os.path.join(ROOT, f)):
-            continue
+    files = {f for f in files if f and os.path.isfile(os.path.join(ROOT, f))}
+    for dirpath, _, names in os.walk(src):
+        for name in names:
+            path = os.path.join(dirpath, name)
+            if os.path.relpath(path, src) not in files:
+                os.remove(path)
+    for f in sorted(files):
         dst = os.path.join(src, f)
+        if os.path.isfile(dst) and filecmp.cmp(os.path.join(ROOT, f), dst, shallow=False):
+            continue
         os.makedirs(os.path.dirname(dst), exist_ok=True)
-        # A fresh modification time: a build folder left by an interrupted run (a mutant applied)
-        # must recompile every file that differs, never keep an object built from a mutant.
         shutil.copy(os.path.join(ROOT, f), dst)
     return src
 
@@ -101,11 +113,38 @@ def test_programs(build):
     return programs
 
 
-def first_step(build, jobs, log, targets, programs):
-    """True when a test of the given programs fails (after building only them and the library)."""
-    if run(["cmake", "--build", build, "-j%d" % jobs, "--target", "dfmrac_lib"] + targets, build, 1800, log) != 0:
+def read_hints(path):
+    """{mutant id: the tests that killed it} from an earlier report (empty when there is none)."""
+    if not path or path == "none" or not os.path.exists(path):
+        return {}
+    hints = {}
+    with open(path) as fh:
+        for line in fh:
+            cells = [c.strip() for c in line.strip().strip("|").split("|")]
+            if len(cells) in (5, 6) and cells[3] == "killed" and ": " in cells[4]:
+                hints[cells[0]] = cells[4].split(": ", 1)[1].split(", ")
+    return hints
+
+
+def first_targets(m, hints, killers, programs):
+    """(build targets, extra test names) for step 1; targets None = build everything."""
+    hinted = [n for n in hints.get(m["id"], []) if n in programs]
+    if hinted:
+        scripts = [n for n in hinted if programs[n] is None]
+        exes = sorted({programs[n] for n in hinted if programs[n]})
+        return (None if scripts else exes), exes, scripts
+    seen = killers[m["file"]] or sum(killers.values(), collections.Counter())
+    exes = [exe for exe, _ in seen.most_common(2)]
+    return exes, exes, []
+
+
+def first_step(build, jobs, log, targets, exes, scripts, programs):
+    """True when a test of the given programs (or a given script test) fails, after building
+    the library and those programs (targets None: everything)."""
+    cmd = ["cmake", "--build", build, "-j%d" % jobs] + ([] if targets is None else ["--target", "dfmrac_lib"] + targets)
+    if run(cmd, build, 1800, log) != 0:
         return False  # left to the full build, which tells "not built"
-    names = [n for n, exe in programs.items() if exe in targets]
+    names = [n for n, exe in programs.items() if exe in exes] + scripts
     regex = "^(" + "|".join(re.escape(n) for n in names) + ")$"
     return run(["ctest", "-j%d" % jobs, "--stop-on-failure", "--timeout", "120", "-R", regex], build, 900, log) != 0
 
@@ -129,12 +168,33 @@ def failed_tests(log):
     return names[:3]
 
 
+def try_mutant(m, src, build, a, log, first, programs):
+    """(verdict, why) for one mutant: applied, built, tested, then the file restored."""
+    path = os.path.join(src, m["file"])
+    with open(path) as fh:
+        original = fh.read()
+    targets, exes, scripts = first
+    try:
+        with open(path, "w") as fh:
+            fh.write(original.replace(m["find"], m["replace"], 1))
+        if (exes or scripts) and first_step(build, a.jobs, log, targets, exes, scripts, programs):
+            return "killed", "first step (%s): %s" % (", ".join(exes + scripts), ", ".join(failed_tests(log)))
+        if run(["cmake", "--build", build, "-j%d" % a.jobs], a.work, 1800, log) != 0:
+            return "not built", "the mutant does not compile"
+        phase = suite(build, a.jobs, log)
+        return ("killed", "%s: %s" % (phase, ", ".join(failed_tests(log)))) if phase else ("survived", "")
+    finally:
+        with open(path, "w") as fh:
+            fh.write(original)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--only", default="")
     ap.add_argument("--work", default=os.path.join(os.environ.get("TMPDIR", "/tmp"), "dfmrac-mutate"))
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--report", default="")
+    ap.add_argument("--hints", default=os.path.join(ROOT, "tests", "mutants", "report.md"))
     ap.add_argument("--check", action="store_true")
     ap.add_argument("--list", default=os.path.join(ROOT, "tests", "mutants", "mutants.toml"))
     a = ap.parse_args()
@@ -161,45 +221,32 @@ def main():
     print("mutate: building the unmutated copy in %s (log: %s)" % (build, log), flush=True)
     generator = ["-G", "Ninja"] if shutil.which("ninja") else []
     if run(["cmake", "-S", src, "-B", build, "-DCMAKE_BUILD_TYPE=Release", "-DCMAKE_CXX_FLAGS_RELEASE=-O1 -DNDEBUG",
-            "-DDFMRAC_BUILD_BENCH=OFF"] + generator, a.work, 600, log) or \
+            "-DDFMRAC_BUILD_BENCH=OFF", "-DBUILD_SHARED_LIBS=ON", "-DCMAKE_LINK_DEPENDS_NO_SHARED=ON"] + generator, a.work, 600, log) or \
             run(["cmake", "--build", build, "-j%d" % a.jobs], a.work, 3600, log):
         sys.exit("mutate: the unmutated tree does not build (see %s)" % log)
     if suite(build, a.jobs, log):
         sys.exit("mutate: the unmutated tree fails its tests (see %s)" % log)
     print("mutate: baseline built and passing in %.0f s" % (time.time() - t0), flush=True)
     programs = test_programs(build)
+    hints = read_hints(a.hints)
     killers = collections.defaultdict(collections.Counter)  # file -> {program: mutants it killed}
 
-    rows = []
-    for i, m in enumerate(mutants, 1):
-        path = os.path.join(src, m["file"])
-        with open(path) as fh:
-            original = fh.read()
+    # Headers first, then sources, each file's mutants together: restoring a file recompiles what
+    # depends on it, so a header left for a source file costs that rebuild once, not per mutant.
+    order = sorted(range(len(mutants)), key=lambda i: (not mutants[i]["file"].endswith(".hpp"), mutants[i]["file"]))
+    rows = [None] * len(mutants)
+    for done, i in enumerate(order, 1):
+        m = mutants[i]
         t1 = time.time()
-        try:
-            with open(path, "w") as fh:
-                fh.write(original.replace(m["find"], m["replace"], 1))
-            seen = killers[m["file"]] or sum(killers.values(), collections.Counter())
-            first = [exe for exe, _ in seen.most_common(2)]
-            if first and first_step(build, a.jobs, log, first, programs):
-                verdict, why = "killed", "first step (%s): %s" % (", ".join(first), ", ".join(failed_tests(log)))
-            elif run(["cmake", "--build", build, "-j%d" % a.jobs], a.work, 1800, log) != 0:
-                verdict, why = "not built", "the mutant does not compile"
-            else:
-                phase = suite(build, a.jobs, log)
-                verdict = "killed" if phase else "survived"
-                why = ("%s: %s" % (phase, ", ".join(failed_tests(log)))) if phase else ""
-        finally:
-            with open(path, "w") as fh:
-                fh.write(original)
+        verdict, why = try_mutant(m, src, build, a, log, first_targets(m, hints, killers, programs), programs)
         if verdict == "killed":
             for name in failed_tests(log):
                 if programs.get(name):
                     killers[m["file"]][programs[name]] += 1
         if "equivalent" in m and verdict == "survived":
             verdict, why = "equivalent", m["equivalent"]
-        rows.append((m, verdict, why))
-        print("%2d/%d %-10s %-48s %5.0f s  %s" % (i, len(mutants), verdict, m["id"], time.time() - t1, why), flush=True)
+        rows[i] = (m, verdict, why, time.time() - t1)
+        print("%2d/%d %-10s %-48s %5.0f s  %s" % (done, len(mutants), verdict, m["id"], rows[i][3], why), flush=True)
     # Leave the copy's build matching its restored sources.
     run(["cmake", "--build", build, "-j%d" % a.jobs], a.work, 3600, log)
 
@@ -215,10 +262,10 @@ def main():
                                                    len(counted), (time.time() - t0) / 60.0, a.jobs),
              "New bug classes (not listed in issue 16): %d of %d killed (%.1f %%)." %
              (new_killed, len(new), 100.0 * new_killed / len(new) if new else 0.0),
-             "", "| mutant | area | origin | verdict | first failing tests |", "|---|---|---|---|---|"]
-    for m, verdict, why in rows:
-        lines.append("| %s | %s | %s | %s | %s |" % (m["id"], m["area"], m.get("origin", "new"), verdict,
-                                                    why.replace("|", "/")))
+             "", "| mutant | area | origin | verdict | first failing tests | s |", "|---|---|---|---|---|---|"]
+    for m, verdict, why, seconds in rows:
+        lines.append("| %s | %s | %s | %s | %s | %.0f |" % (m["id"], m["area"], m.get("origin", "new"), verdict,
+                                                           why.replace("|", "/"), seconds))
     text = "\n".join(lines) + "\n"
     print(text)
     if a.report:

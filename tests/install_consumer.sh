@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The installed CMake package works for an outside project (issue 11): `cmake --install` into a
-# temporary prefix puts the library, the public headers under include/dfmrac/ (and none of the
+# temporary prefix puts the library (static, or shared with -DBUILD_SHARED_LIBS=ON), the public headers under include/dfmrac/ (and none of the
 # internal ones), the program and dfmracConfig.cmake there; tests/consumer builds against that
 # prefix with find_package(dfmrac) and dfmrac::dfmrac, and its max|e| on VI.A equals, to the bit,
 # the installed program's. Everything is written under a temporary folder.
@@ -15,7 +15,8 @@ for f in include/dfmrac/scenario.hpp include/dfmrac/simulator.hpp include/dfmrac
          lib/cmake/dfmrac/dfmracConfig.cmake lib/cmake/dfmrac/dfmracConfigVersion.cmake; do
   [ -e "$p/$f" ] || fail "not installed: $f"
 done
-ls "$p"/lib*/libdfmrac.a > /dev/null 2>&1 || fail "not installed: libdfmrac.a"
+compgen -G "$p/lib*/libdfmrac.a" > /dev/null || compgen -G "$p/lib*/libdfmrac.so" > /dev/null ||
+  fail "not installed: libdfmrac.a or libdfmrac.so"
 for f in kernel kernel_sizes recorder history integrator laws toml_reader tune_detail; do
   [ ! -e "$p/include/dfmrac/$f.hpp" ] || fail "an internal header is installed: $f.hpp"
 done
