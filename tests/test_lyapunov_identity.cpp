@@ -229,5 +229,77 @@ TEST(LyapunovIdentity, Theorem4IsReportedOnlyWhereItsAssumptionsHold) {
   EXPECT_DOUBLE_EQ(ok.delta_d_star(0), 4.5);  // |1 - 1/0.1| |1 - 0.5|
 }
 
+// Theorem 3 (docs/theory.md section 5) along VI.A runs. A row M = -kappa S W_hat adds to the cross
+// term of V' (V = e'Pe + beta int_{t-tau}^t |W~|^2, beta = 1/(gamma2 alpha)) the amount
+//   -2 <W~, M> = 2 kappa <W~, S W> - 2 kappa <W~, S W~> <= kappa <W, S W> - kappa <W~, S W~> <= kappa s* w*^2,
+// so (30) holds with c1, c2, c3 unchanged and d_S = d + kappa s* w*^2. Returns the smallest margin
+// -c1 e^2 - c2 |W~|^2 - c3 |W~_d|^2 + d_eff - V' over the run, for a one-state run with any basis.
+double margin30(const Problem& p, const Theorem1Bounds& tb, double d_eff) {
+  const SimulationResult r = simulate_every_step(p);
+  EXPECT_TRUE(r.completed());
+  const int N = p.tau_steps();
+  const double P = p.P(0, 0), Am = p.Am(0, 0), B = p.B(0, 0);
+  Eigen::VectorXd x(1), sigma(p.s());
+  double worst = INFINITY;
+  for (Eigen::Index i = N; i < static_cast<Eigen::Index>(r.t.size()); ++i) {
+    x(0) = r.x(i, 0);
+    const double e = x(0) - r.xm(i, 0);
+    p.basis.eval(x, sigma);
+    const Eigen::VectorXd wt = (r.w_true.row(i) - r.w_hat.row(i)).transpose();
+    const Eigen::VectorXd wtd = (r.w_true.row(i - N) - r.w_hat.row(i - N)).transpose();
+    const double edot = Am * e + B * wt.dot(sigma);  // (16)
+    const double vdot = 2.0 * e * P * edot + tb.beta * (wt.squaredNorm() - wtd.squaredNorm());
+    const double rhs = -tb.c1 * e * e - tb.c2 * wt.squaredNorm() - tb.c3 * wtd.squaredNorm() + d_eff;
+    worst = std::min(worst, rhs - vdot);
+  }
+  return worst;
+}
+
+struct Theorem3Case {
+  Problem p;
+  Theorem1Bounds tb;
+  double d_s;
+};
+
+// gamma1 = 0.5, alpha = sqrt(2); w* = |W0|_F (the weight signals here have amplitude 1).
+Theorem3Case theorem3_case(const std::vector<std::string>& sets, double s_star) {
+  Theorem3Case c{test::load("vi_a_square.toml", sets), {}, 0.0};
+  const double w_star = c.p.W0.norm();
+  BoundsDesign d;
+  d.omega1 = c.p.law.omega1;
+  d.gamma2 = c.p.law.gamma2(0);
+  d.tau_s = c.p.law.tau_s;
+  d.Q = c.p.law.Q;
+  d.P = c.p.P;
+  d.delta_star = BoundsDesign::delta_star_spectral(d.omega1, w_star);
+  c.tb = theorem1_bounds(d, 0.5, std::sqrt(2.0));
+  c.d_s = theorem3_d(c.tb.d, c.p.law.kappa, s_star, w_star);
+  return c;
+}
+
+TEST(Theorem3AlongRuns, SigmaRowHoldsWithDSAndNeedsItsExtraTerm) {
+  // sigma row: S = I, s* = 1. d = 0.0384 at (gamma1, alpha) = (0.5, sqrt 2). At kappa = 0.5
+  // (d_S = 0.538) the margin is 0.287, and with plain d it is -0.213: the run uses 0.25 of the
+  // kappa s* w*^2 = 0.5 that Theorem 3 adds (at kappa = 0.05 plain d still holds, by 0.011).
+  for (const char* kappa : {"0.05", "0.5"}) {
+    const Theorem3Case c = theorem3_case({"law.dfmrac.modification=sigma", std::string("law.dfmrac.kappa=") + kappa}, 1.0);
+    EXPECT_GE(margin30(c.p, c.tb, c.d_s), 0.0) << "kappa = " << kappa;
+  }
+  const Theorem3Case c = theorem3_case({"law.dfmrac.modification=sigma", "law.dfmrac.kappa=0.5"}, 1.0);
+  EXPECT_LT(margin30(c.p, c.tb, c.tb.d), 0.0) << "plain d should not suffice";
+}
+
+TEST(Theorem3AlongRuns, AlrRowWithTheSigmoidBasisHoldsWithDS) {
+  // ALR row with sigma = [1, bipolar(x)]: S = diag(0, bipolar'(x)^2), s* = 1/4 (E13). Here the extra
+  // term stays small (the row shrinks only the x weight, and kappa W_hat_x tends to R_x/(gamma2 S)
+  // as kappa grows), so plain d holds too (margin 0.039 of d = 0.048, at kappa = 2 and at 20); without
+  // d the inequality fails, so the check depends on d's size.
+  const std::vector<std::string> sets = {"uncertainty.basis=\"sigmoid\"", "uncertainty.weights=[[0.5], [1.0]]",
+                                         "law.dfmrac.modification=alr", "law.dfmrac.kappa=2.0"};
+  const Theorem3Case c = theorem3_case(sets, 0.25);
+  EXPECT_GE(margin30(c.p, c.tb, c.d_s), 0.0);
+  EXPECT_LT(margin30(c.p, c.tb, 0.0), 0.0);
+}
+
 }  // namespace
 }  // namespace dfmrac
