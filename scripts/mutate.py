@@ -20,7 +20,9 @@ The copy builds the library shared, with executables that do not depend on the l
 relinks libdfmrac.so, and every test program loads the mutant at run time. It builds with Ninja
 when it is installed and at -O1 (the kernel's compile time is template instantiation, so -O3
 costs 30-40 % more for the same verdicts; the suite passes at -O1, as it does in the sanitizer
-build).
+build). With ccache installed it compiles through ccache, with its cache in the work folder (so a
+new work folder starts cold): restoring a file after its mutant then recompiles nothing that was
+compiled before, from the same bytes.
 
   bash scripts/mutate.sh [--only ID,ID] [--work DIR] [--jobs N] [--report FILE] [--hints FILE|none] [--check]
 
@@ -220,6 +222,10 @@ def main():
     t0 = time.time()
     print("mutate: building the unmutated copy in %s (log: %s)" % (build, log), flush=True)
     generator = ["-G", "Ninja"] if shutil.which("ninja") else []
+    if shutil.which("ccache"):
+        os.environ["CCACHE_DIR"] = os.path.join(a.work, "ccache")
+        os.environ.setdefault("CCACHE_MAXSIZE", "5G")
+        generator += ["-DCMAKE_CXX_COMPILER_LAUNCHER=ccache"]
     if run(["cmake", "-S", src, "-B", build, "-DCMAKE_BUILD_TYPE=Release", "-DCMAKE_CXX_FLAGS_RELEASE=-O1 -DNDEBUG",
             "-DDFMRAC_BUILD_BENCH=OFF", "-DBUILD_SHARED_LIBS=ON", "-DCMAKE_LINK_DEPENDS_NO_SHARED=ON"] + generator, a.work, 600, log) or \
             run(["cmake", "--build", build, "-j%d" % a.jobs], a.work, 3600, log):
