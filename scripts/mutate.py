@@ -129,21 +129,19 @@ def read_hints(path):
 
 
 def first_targets(m, hints, killers, programs):
-    """(build targets, extra test names) for step 1; targets None = build everything."""
+    """(test programs, script tests) for step 1: the last report's killers of this mutant, else
+    the (at most two) programs that killed the file's earlier mutants (of any file at first)."""
     hinted = [n for n in hints.get(m["id"], []) if n in programs]
     if hinted:
-        scripts = [n for n in hinted if programs[n] is None]
-        exes = sorted({programs[n] for n in hinted if programs[n]})
-        return (None if scripts else exes), exes, scripts
+        return sorted({programs[n] for n in hinted if programs[n]}), [n for n in hinted if programs[n] is None]
     seen = killers[m["file"]] or sum(killers.values(), collections.Counter())
-    exes = [exe for exe, _ in seen.most_common(2)]
-    return exes, exes, []
+    return [exe for exe, _ in seen.most_common(2)], []
 
 
-def first_step(build, jobs, log, targets, exes, scripts, programs):
+def first_step(build, jobs, log, exes, scripts, programs):
     """True when a test of the given programs (or a given script test) fails, after building
-    the library and those programs (targets None: everything)."""
-    cmd = ["cmake", "--build", build, "-j%d" % jobs] + ([] if targets is None else ["--target", "dfmrac_lib"] + targets)
+    the library and those programs (everything when a script test is named)."""
+    cmd = ["cmake", "--build", build, "-j%d" % jobs] + ([] if scripts else ["--target", "dfmrac_lib"] + exes)
     if run(cmd, build, 1800, log) != 0:
         return False  # left to the full build, which tells "not built"
     names = [n for n, exe in programs.items() if exe in exes] + scripts
@@ -151,35 +149,16 @@ def first_step(build, jobs, log, targets, exes, scripts, programs):
     return run(["ctest", "-j%d" % jobs, "--stop-on-failure", "--timeout", "120", "-R", regex], build, 900, log) != 0
 
 
-def suite(build, jobs, log):
-    """0 when every test passes; otherwise the first phase that failed."""
-    fast = ["ctest", "-j%d" % jobs, "--stop-on-failure", "--timeout", "120", "-E", SLOW]
-    if run(fast, build, 900, log) != 0:
-        return "C++ tests"
-    if run(["ctest", "-j%d" % jobs, "--timeout", "300", "-R", SLOW], build, 1200, log) != 0:
-        return "command-line tests"
-    return None
-
-
-def failed_tests(log):
-    """The names ctest listed as failed in the last run of the log."""
-    with open(log) as fh:
-        text = fh.read()
-    tail = text[text.rfind("$ ctest"):]
-    names = [ln.split(" - ")[1].split(" (")[0] for ln in tail.splitlines() if " - " in ln and ln.strip()[:1].isdigit()]
-    return names[:3]
-
-
 def try_mutant(m, src, build, a, log, first, programs):
     """(verdict, why) for one mutant: applied, built, tested, then the file restored."""
     path = os.path.join(src, m["file"])
     with open(path) as fh:
         original = fh.read()
-    targets, exes, scripts = first
+    exes, scripts = first
     try:
         with open(path, "w") as fh:
             fh.write(original.replace(m["find"], m["replace"], 1))
-        if (exes or scripts) and first_step(build, a.jobs, log, targets, exes, scripts, programs):
+        if (exes or scripts) and first_step(build, a.jobs, log, exes, scripts, programs):
             return "killed", "first step (%s): %s" % (", ".join(exes + scripts), ", ".join(failed_tests(log)))
         if run(["cmake", "--build", build, "-j%d" % a.jobs], a.work, 1800, log) != 0:
             return "not built", "the mutant does not compile"
