@@ -149,6 +149,25 @@ def first_step(build, jobs, log, exes, scripts, programs):
     return run(["ctest", "-j%d" % jobs, "--stop-on-failure", "--timeout", "120", "-R", regex], build, 900, log) != 0
 
 
+def suite(build, jobs, log):
+    """0 when every test passes; otherwise the first phase that failed."""
+    fast = ["ctest", "-j%d" % jobs, "--stop-on-failure", "--timeout", "120", "-E", SLOW]
+    if run(fast, build, 900, log) != 0:
+        return "C++ tests"
+    if run(["ctest", "-j%d" % jobs, "--timeout", "300", "-R", SLOW], build, 1200, log) != 0:
+        return "command-line tests"
+    return None
+
+
+def failed_tests(log):
+    """The names ctest listed as failed in the last run of the log."""
+    with open(log) as fh:
+        text = fh.read()
+    tail = text[text.rfind("$ ctest"):]
+    names = [ln.split(" - ")[1].split(" (")[0] for ln in tail.splitlines() if " - " in ln and ln.strip()[:1].isdigit()]
+    return names[:3]
+
+
 def try_mutant(m, src, build, a, log, first, programs):
     """(verdict, why) for one mutant: applied, built, tested, then the file restored."""
     path = os.path.join(src, m["file"])
