@@ -6,7 +6,8 @@ pkgs=(g++ cmake make git libeigen3-dev libnlopt-cxx-dev libceres-dev libtomlplus
       libcli11-dev nlohmann-json3-dev libgsl-dev libgtest-dev libbenchmark-dev gnuplot-nox
       clang-14 libclang-rt-14-dev libomp-14-dev
       python3-dev pybind11-dev python3-numpy python3-pandas python3-pytest
-      python3-matplotlib jupyter-nbconvert python3-ipykernel libopenmpi-dev openmpi-bin)
+      python3-matplotlib jupyter-nbconvert python3-ipykernel libopenmpi-dev openmpi-bin
+      ninja-build ccache)  # the last two: the mutation harness (scripts/mutate.py)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
