@@ -68,7 +68,7 @@ add_library(dfmrac_lib
   src/dfmrac/toml_reader.cpp
   src/dfmrac/io.cpp
   src/dfmrac/batch.cpp
-  src/dfmrac/study.cpp src/dfmrac/study_sampling.cpp src/dfmrac/sampling.cpp src/dfmrac/statistics.cpp
+  src/dfmrac/study.cpp src/dfmrac/study_sampling.cpp src/dfmrac/study_worst.cpp src/dfmrac/sampling.cpp src/dfmrac/statistics.cpp
   src/dfmrac/fit.cpp
   src/dfmrac/margin.cpp
   src/dfmrac/tune.cpp src/dfmrac/tune_spec.cpp src/dfmrac/tune_evaluate.cpp src/dfmrac/tune_history.cpp

@@ -8,14 +8,16 @@
 // apart, so parallel runs share a Model and need no locks. After construction nothing allocates.
 //
 // One evaluation of the right-hand side, eval(), runs in named stages:
-//   signals_at    r(t), W(t)'s signal and g(t), once per distinct stage time
+//   signals_at    r(t), W(t)'s signal and g(t), once per distinct stage time (a feedback W(t)
+//                 signal: the value held since the last decision, feedback_weight)
 //   inputs        e, sigma(x), B'Pe, u_n = K1 x + K2 r
 //   weights       W_hat: MRAC's state, or DF-MRAC's eq. (19) with the Table 1 row
 //   control       the input law (58) and u = G (I - D_hat) u_n - W_hat' sigma
 //   plant_rates   the actuators, xdot (with W(t), damage, feed-throughs), xm_dot
 //   law_rates     MRAC's dW/dt and the window integrals of the q and k rows
-// and step() is one RK4 step, the grid evaluation (reused as the next first stage), the finite
-// check and the push of the delayed quantities.
+// and step() is one RK4 step, the grid evaluation (reused as the next first stage; with a feedback
+// W(t) signal, redone when the decision at that grid point changes W), the finite check and the
+// push of the delayed quantities.
 //
 // Speed (bench_kernel, docs/testing.md "Tests and benchmarks"): matrix-vector products are Eigen's
 // coefficient-based lazyProduct, which for the small matrices of a plant avoids the blocked GEMV
@@ -110,6 +112,10 @@ class Kernel {
     double kappa, kappa_d, h, div_limit, damage_time;
     bool input_law, has_window, unit_lambda, has_bias, has_br, has_unmatched, has_d0, damage, has_act, unit_g;
     bool scalar_omega1;  // Omega1 = omega I: skip the s x s product
+    bool feedback_w;     // W(t)'s signal is the feedback adversary (signals.hpp)
+    Signal::Policy w_policy;
+    double w_amp;
+    long w_hold_steps;
     long steps, record_every;
     int tau_steps, tau_d_steps, win_steps;
     int win_size() const { return has_window ? s + n + m + s * m : 0; }
@@ -157,6 +163,10 @@ class Kernel {
         act_delay_steps[static_cast<std::size_t>(i)] =
             static_cast<int>(whole_steps(a.delay_s, h, "actuators.channels[" + std::to_string(i) + "].delay_s"));
       }
+      feedback_w = p.w_signal.kind == Signal::Kind::kFeedback;
+      w_policy = p.w_signal.policy;
+      w_amp = p.w_signal.amplitude;
+      w_hold_steps = feedback_w ? std::max(1L, whole_steps(p.w_signal.hold_s, h, "uncertainty.signal.hold_s")) : 1;
       steps = p.steps();
       record_every = p.record_every_steps();
       tau_steps = tau_d_steps = win_steps = 1;
@@ -194,10 +204,13 @@ class Kernel {
     VecQ un, pbg, dhat, dd, v;
     VecR r;                        // r(t) at sig_t
     double sig_t = NAN, w_t = 0.0, g_t = 0.0;  // the time of r, W(t)'s signal and g(t)
+    double w_hold = 0.0;                       // a feedback signal's current value
     MatSM what, wd, wtrue, wwin;
     MatMM mm;
     Eigen::PartialPivLU<MatMM> lu;
     Eigen::VectorXd win_read, win_push;
+    VecS fb_sigma;  // feedback_weight's sigma(x) and B'Pe
+    VecM fb_pbe;
 
     State(const Model& md, const Problem& p)
         : z(make_z(md, p)), rk(z), sigma(VecS::Zero(md.s)), q(VecS::Zero(md.s)), e(VecN::Zero(md.n)),
@@ -205,7 +218,7 @@ class Kernel {
           saturated(pbe), un(VecQ::Zero(md.q)), pbg(un), dhat(un), dd(un), v(un), r(VecR::Zero(md.rd)),
           what(MatSM::Zero(md.s, md.m)), wd(what), wtrue(what), wwin(what), mm(MatMM::Zero(md.m, md.m)),
           lu(md.m), win_read(Eigen::VectorXd::Zero(md.win_size() ? md.win_size() + md.n : 0)),
-          win_push(win_read) {
+          win_push(win_read), fb_sigma(sigma), fb_pbe(pbe) {
       w_line = DelayLine(md.tau_steps, md.s * md.m, md.w_hist0.data());
       const Eigen::VectorXd zero_q = Eigen::VectorXd::Zero(md.q);
       d_line = DelayLine(md.tau_d_steps, md.q, zero_q.data());
@@ -269,7 +282,7 @@ class Kernel {
     if (t == st.sig_t) return;
     st.sig_t = t;
     for (int i = 0; i < md.rd; ++i) st.r(i) = md.r[static_cast<std::size_t>(i)](t);
-    st.w_t = md.w_signal(t);
+    st.w_t = md.feedback_w ? st.w_hold : md.w_signal(t);
     st.g_t = md.has_unmatched ? md.unmatched_signal(t) : 0.0;
   }
 
@@ -450,9 +463,41 @@ class Kernel {
         if (md.act_delay_steps[static_cast<std::size_t>(i)] > 0) st.cmd_lines[static_cast<std::size_t>(i)].push(&st.u(i));
   }
 
-  /// Grid point 0: W_hat(0) from the initial history; st.rk.k1 becomes the first stage.
+  /// The feedback adversary's W(t) signal from the grid point's state (eval at the point done):
+  /// a sgn(f), f of signals.hpp (docs/theory.md section 6); f = 0 keeps the held value.
+  static double feedback_weight(const Model& md, State& st) {
+    using P = Signal::Policy;
+    double f = 0.0;
+    if (md.w_policy != P::kOpposeEstimate) {  // sigma' W0 Lambda B'P e
+      md.basis.eval(st.z.x, st.fb_sigma);
+      st.fb_pbe.noalias() = md.PB.transpose().lazyProduct(st.e);
+      for (int j = 0; j < md.m; ++j) f += md.lambda(j) * st.fb_pbe(j) * md.W0.col(j).dot(st.fb_sigma);
+    }
+    for (int j = 0; j < md.m && md.w_policy != P::kDriveError; ++j)  // - <W0, W_hat> (per channel / gamma2)
+      f -= md.W0.col(j).dot(st.what.col(j)) / (md.w_policy == P::kLyapunov ? md.gamma2(j) : 1.0);
+    return f > 0.0 ? md.w_amp : f < 0.0 ? -md.w_amp : st.w_hold;
+  }
+
+  /// The evaluation at grid point k (time t) into st.rk.k1. With a feedback W(t) signal, a
+  /// decision point (k a multiple of the hold) whose decision changes W is evaluated again: W(t)
+  /// enters only xdot, so the rest of the evaluation is the same.
+  static void grid_eval(const Model& md, State& st, double t) {
+    eval(md, st, t, 1.0, t, st.z, st.rk.k1);
+    if (md.feedback_w && st.k % md.w_hold_steps == 0) {
+      const double w = feedback_weight(md, st);
+      if (w != st.w_hold) {
+        st.w_hold = w;
+        st.sig_t = NAN;
+        eval(md, st, t, 1.0, t, st.z, st.rk.k1);
+      }
+    }
+  }
+
+  /// Grid point 0: W_hat(0) from the initial history; st.rk.k1 becomes the first stage. A feedback
+  /// signal starts at +a (as a square wave does) until its first decision.
   static void start(const Model& md, State& st) {
-    eval(md, st, 0.0, 1.0, 0.0, st.z, st.rk.k1);
+    st.w_hold = md.w_amp;
+    grid_eval(md, st, 0.0);
     push_grid(md, st);
   }
 
@@ -479,7 +524,7 @@ class Kernel {
     rk4_step_from_k1(f, t, md.h, st.z, st.rk);
     ++st.k;
     const double t1 = static_cast<double>(st.k) * md.h;
-    eval(md, st, t1, 1.0, t1, st.z, st.rk.k1);
+    grid_eval(md, st, t1);
     if (!finite_and_bounded(md, st)) return false;
     push_grid(md, st);
     return true;

@@ -215,6 +215,21 @@ void Problem::validate() {
       throw InputError(key + ".hold_s = " + num(sg.hold_s) + ": need >= run.duration_s / 1e15 = " + num(run.duration_s / 1e15));
   };
   check_hold(w_signal, "uncertainty.signal");
+  // The feedback adversary decides W(t) from the state at grid points: only for W(t), every whole
+  // number of steps.
+  if (w_signal.kind == Signal::Kind::kFeedback) {
+    whole_steps(w_signal.hold_s, run.step_s, "uncertainty.signal.hold_s");
+    if (w_signal.policy == Signal::Policy::kLyapunov && law.kind != LawOptions::Kind::kDfmrac)
+      throw InputError(std::string("uncertainty.signal.policy = \"lyapunov\": needs law.kind = \"dfmrac\" (its gamma2), "
+                                   "not \"") + LawOptions::kind_name(law.kind) + "\"");
+  }
+  auto no_feedback = [](const Signal& sg, const std::string& key) {
+    if (sg.kind == Signal::Kind::kFeedback)
+      throw InputError(key + ".kind = \"feedback\": a state-feedback signal is allowed only as uncertainty.signal "
+                             "(the adversary for W(t))");
+  };
+  no_feedback(unmatched_signal, "uncertainty.unmatched_signal");
+  for (std::size_t i = 0; i < r.size(); ++i) no_feedback(r[i], "reference.signals[" + std::to_string(i) + "]");
   check_hold(unmatched_signal, "uncertainty.unmatched_signal");
   for (std::size_t i = 0; i < r.size(); ++i) check_hold(r[i], "reference.signals[" + std::to_string(i) + "]");
   for (std::size_t i = 0; i < actuators.size(); ++i) {

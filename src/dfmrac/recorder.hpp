@@ -67,7 +67,7 @@ class SampleRecorder {
     res_.u.row(row_) = st_.u.transpose();
     if (md_.has_act) res_.act.row(row_) = st_.uact.transpose();
     res_.w_hat.row(row_) = Eigen::Map<const Eigen::RowVectorXd>(st_.what.data(), md_.s * md_.m);
-    st_.wtrue = md_.W0 * md_.w_signal(t);
+    st_.wtrue = md_.W0 * st_.w_t;  // W(t)'s signal at the grid point (also a feedback one's)
     res_.w_true.row(row_) = Eigen::Map<const Eigen::RowVectorXd>(st_.wtrue.data(), md_.s * md_.m);
     if (md_.input_law)
       res_.d_hat.row(row_) = st_.dhat.transpose();
@@ -114,7 +114,7 @@ class MetricsAccumulator {
     mt.max_abs_x = st.z.x.cwiseAbs();
     mt.max_abs_xm = st.z.xm.cwiseAbs();
     mt.settle_time_s = Eigen::VectorXd::Zero(settle_ ? md.n : 0);
-    if (tail_ <= 0) tail(0.0);
+    if (tail_ <= 0) tail();
   }
 
   /// Grid point k1 at time t1; returns the control activity of the step that ended there.
@@ -127,7 +127,7 @@ class MetricsAccumulator {
     mt_.max_abs_e = mt_.max_abs_e.cwiseMax(e.cwiseAbs());
     mt_.ise += md_.h * e.cwiseAbs2();
     if (k1 >= half_) mt_.max_e_last_half = std::max(mt_.max_e_last_half, en);
-    if (k1 >= tail_) tail(t1);
+    if (k1 >= tail_) tail();
     mt_.max_u = std::max(mt_.max_u, st_.u.cwiseAbs().maxCoeff());
     Activity a;
     du_ = st_.u - u_prev_;
@@ -151,9 +151,9 @@ class MetricsAccumulator {
   void finish() { mt_.rms_e = std::sqrt(sum_e2_ / static_cast<double>(points_)); }
 
  private:
-  void tail(double t) {
+  void tail() {
     mt_.max_e_tail = std::max(mt_.max_e_tail, st_.e.norm());
-    st_.wtrue = md_.W0 * md_.w_signal(t) - st_.what;
+    st_.wtrue = md_.W0 * st_.w_t - st_.what;
     mt_.max_w_tilde_tail = std::max(mt_.max_w_tilde_tail, st_.wtrue.norm());
   }
 

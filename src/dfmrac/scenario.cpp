@@ -39,13 +39,16 @@ Signal read_signal(const toml::node& node, const std::string& key) {
   s.f0_rad_s = r.number("f0_rad_s", s.f0_rad_s);
   s.f1_rad_s = r.number("f1_rad_s", s.f1_rad_s);
   s.sweep_s = r.number("sweep_s", s.sweep_s);
-  s.hold_s = r.number("hold_s", s.hold_s);
+  s.hold_s = r.number("hold_s", s.kind == Signal::Kind::kFeedback ? 0.0 : s.hold_s);
+  s.policy = Signal::policy_from_string(r.string("policy", "drive_error"), key);
   s.width_s = r.number("width_s", s.width_s);
   const long seed = r.integer("seed", 1);
   if (seed < 0) throw InputError(key + ".seed = " + std::to_string(seed) + ": need an integer >= 0");
   s.seed = static_cast<std::uint64_t>(seed);
   const Eigen::VectorXd v = r.vector("values");
   s.values.assign(v.data(), v.data() + v.size());
+  const Eigen::VectorXd sw = r.vector("switch_s");
+  s.switch_s.assign(sw.data(), sw.data() + sw.size());
   return s;
 }
 
@@ -518,7 +521,12 @@ Problem ParsedScenario::build(const std::vector<std::string>& overrides) const {
       continue;
     toml::table alt = root;
     alt["law"].as_table()->insert_or_assign("kind", other);
-    if (std::string(other) == "mrac") alt["law"].as_table()->erase("input");  // the input law is DF-MRAC's (58)
+    if (std::string(other) == "mrac") {
+      alt["law"].as_table()->erase("input");  // the input law is DF-MRAC's (58)
+      // and so is the lyapunov adversary's gamma2 (signals.hpp): MRAC's table is checked with another policy
+      if (toml::table* sig = alt["uncertainty"]["signal"].as_table(); sig && sig->contains("policy"))
+        sig->insert_or_assign("policy", "drive_error");
+    }
     try {
       (void)build_problem(alt, base);
     } catch (const InputError& e) {

@@ -22,7 +22,8 @@
 //                  kappa, window_s, w_hat_history (s x m)
 //   [law.input]    enabled (default true), phi, gamma (scalar or m), tau_s, kappa
 //   [run]          duration_s, step_s, divergence_limit, record_every_s, tail_start_s, settle_band
-// Signals: kind = constant | step | square | sine | chirp | noise | doublet | piecewise with the
+// Signals: kind = constant | step | square | sine | chirp | noise | doublet | piecewise | bang_bang |
+// feedback (uncertainty.signal only) with the
 // fields of signals.hpp; a field that the kind does not use is rejected. A matrix or vector may be
 // {file = "name.csv"}, relative to the scenario file.
 //

@@ -37,6 +37,13 @@ std::vector<SchemaTable> signal_tables() {
         {{"time_s", "number", "0", "t0"}, {"width_s", "number > 0", "1", "the half-width w"}}),
       t("piecewise", "`a v_k` on [k h, (k + 1) h), the last value after.",
         {{"hold_s", "number > 0", "0.05", "the hold time h"}, {"values", "vector", kReq, "v_0, v_1, ..."}}),
+      t("bang_bang", "`+a`, changing sign at each switching time.",
+        {{"switch_s", "vector of times >= 0, non-decreasing", kReq, "t_1, t_2, ..."}}),
+      t("feedback", "`+a` or `-a` = `a sgn(f)`, decided from the closed loop's state at a grid point and held; "
+                    "`uncertainty.signal` only (an adversary for W(t); docs/theory.md section 6).",
+        {{"policy", "\"drive_error\", \"oppose_estimate\" or \"lyapunov\" (DF-MRAC)", "\"drive_error\"",
+          "f = sigma' W0 Lambda B'P e, -<W0, W_hat>, or the first minus the second over gamma2"},
+         {"hold_s", "number >= 0, a whole number of run.step_s", "0", "the decision interval (0: every step)"}}),
   };
 }
 
@@ -194,9 +201,13 @@ std::vector<SchemaTable> study_tables() {
         {"count", "integer in [1, 1e7]", kReq, "the number of samples"},
         {"seed", "integer >= 0 (not for sobol)", "1", "the random stream"},
         {"at_most", "table of output = number", "none", "pass/fail thresholds whose probabilities are reported"}}},
-      {"study", "worst_case", "A search over piecewise-constant weights with |W(t)| <= w* at each point.",
-       {{"segments", "integer in [1, 200]", "8", "the number of segments"},
-        {"evaluations", "integer in [10, 1e7]", "200", "the search's budget"}}},
+      {"study", "worst_case",
+       "Searches for the worst admissible weight (|W(t)| <= w*) at each point: piecewise constant, bang-bang.",
+       {{"segments", "integer in [0, 200]", "8", "the piecewise search's segments (0: no piecewise search)"},
+        {"evaluations", "integer in [10, 1e7]", "200", "the piecewise search's budget"},
+        {"switches", "integer in [0, 200]", "0", "the bang-bang search's switching times (0: no bang-bang search)"},
+        {"starts", "integer in [1, 1000]", "4", "the bang-bang search's starts"},
+        {"switch_evaluations", "integer in [10, 1e7]", "100", "the bang-bang search's budget per start"}}},
       {"study", "fit", "", {{"window_s", "number > 0", "0.1", "the window of the envelope fit"}}},
   };
   const SchemaKey name{"name", "a scenario key or an analysis parameter, as for [[axis]]", kReq, "what is sampled"};

@@ -63,6 +63,22 @@ void Signal::validate(const std::string& key) const {
           throw InputError(os.str());
         }
       break;
+    case Kind::kBangBang:
+      if (switch_s.empty()) throw InputError(key + ".switch_s: need at least one switching time");
+      for (std::size_t i = 0; i < switch_s.size(); ++i)
+        if (!std::isfinite(switch_s[i]) || switch_s[i] < 0.0 || (i > 0 && switch_s[i] < switch_s[i - 1])) {
+          std::ostringstream os;
+          os << key << ".switch_s[" << i << "] = " << switch_s[i] << ": need finite times >= 0, each >= the one before";
+          throw InputError(os.str());
+        }
+      break;
+    case Kind::kFeedback:
+      if (!(hold_s >= 0.0) || !std::isfinite(hold_s)) {
+        std::ostringstream os;
+        os << key << ".hold_s = " << hold_s << ": need a finite value >= 0 (0: decide at every step)";
+        throw InputError(os.str());
+      }
+      break;
     default: break;
   }
 }
@@ -76,8 +92,11 @@ Signal::Kind Signal::kind_from_string(const std::string& name, const std::string
   if (name == "noise") return Kind::kNoise;
   if (name == "doublet") return Kind::kDoublet;
   if (name == "piecewise") return Kind::kPiecewise;
+  if (name == "bang_bang") return Kind::kBangBang;
+  if (name == "feedback") return Kind::kFeedback;
   throw InputError(key + ".kind = \"" + name +
-                   "\": unknown signal (allowed: constant, step, square, sine, chirp, noise, doublet, piecewise)");
+                   "\": unknown signal (allowed: constant, step, square, sine, chirp, noise, doublet, piecewise, "
+                   "bang_bang, feedback)");
 }
 
 const char* Signal::kind_name(Kind k) {
@@ -90,6 +109,24 @@ const char* Signal::kind_name(Kind k) {
     case Kind::kNoise: return "noise";
     case Kind::kDoublet: return "doublet";
     case Kind::kPiecewise: return "piecewise";
+    case Kind::kBangBang: return "bang_bang";
+    case Kind::kFeedback: return "feedback";
+  }
+  return "?";
+}
+
+Signal::Policy Signal::policy_from_string(const std::string& name, const std::string& key) {
+  if (name == "drive_error") return Policy::kDriveError;
+  if (name == "oppose_estimate") return Policy::kOpposeEstimate;
+  if (name == "lyapunov") return Policy::kLyapunov;
+  throw InputError(key + ".policy = \"" + name + "\": unknown policy (allowed: drive_error, oppose_estimate, lyapunov)");
+}
+
+const char* Signal::policy_name(Policy p) {
+  switch (p) {
+    case Policy::kDriveError: return "drive_error";
+    case Policy::kOpposeEstimate: return "oppose_estimate";
+    case Policy::kLyapunov: return "lyapunov";
   }
   return "?";
 }

@@ -10,8 +10,13 @@
 //             function of (seed, k), so a run is the same on every machine and thread count
 //   doublet   +a on [t0, t0 + w), -a on [t0 + w, t0 + 2 w), 0 elsewhere
 //   piecewise a v_k on [k h, (k+1) h), k = 0..K-1, and a v_{K-1} after (the worst-case search)
+//   bang_bang +a, flipping sign at each of the times t_1 <= t_2 <= ... (the worst-case search)
+//   feedback  +-a chosen from the closed loop's state at the grid points, held for hold_s (0: one
+//             step): an adversary for W(t) only (docs/theory.md, section 6). It is not a function
+//             of t: the kernel decides its value (kernel.hpp, feedback_weight) and operator() is NaN.
 //
 // A Signal is an immutable value; evaluation is const and allocation-free.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -20,8 +25,14 @@
 namespace dfmrac {
 
 struct Signal {
-  enum class Kind { kConstant, kStep, kSquare, kSine, kChirp, kNoise, kDoublet, kPiecewise };
+  enum class Kind { kConstant, kStep, kSquare, kSine, kChirp, kNoise, kDoublet, kPiecewise, kBangBang, kFeedback };
+  /// The feedback adversary's switching function f; W(t) = W0 a sgn(f) (docs/theory.md, section 6):
+  /// drive_error f = sigma' W0 Lambda B'P e (raises e'Pe fastest), oppose_estimate f = -<W0, W_hat>
+  /// (makes |W~| largest), lyapunov f = sigma' W0 Lambda B'P e - sum_j <W0_j, W_hat_j> / gamma2_j
+  /// (raises the functional of Theorem 1 with alpha = 1 fastest; DF-MRAC only).
+  enum class Policy { kDriveError, kOpposeEstimate, kLyapunov };
   Kind kind = Kind::kConstant;
+  Policy policy = Policy::kDriveError;  ///< feedback
   double amplitude = 1.0;
   double time_s = 0.0;      ///< step time, doublet start
   double period_s = 1.0;    ///< square
@@ -30,10 +41,11 @@ struct Signal {
   double f0_rad_s = 0.5;    ///< chirp start frequency
   double f1_rad_s = 50.0;   ///< chirp end frequency
   double sweep_s = 20.0;    ///< chirp sweep duration T
-  double hold_s = 0.05;     ///< noise sample-and-hold interval
+  double hold_s = 0.05;     ///< noise, piecewise: sample-and-hold interval; feedback: decision interval
   double width_s = 1.0;     ///< doublet half-width
   std::uint64_t seed = 1;   ///< noise seed
   std::vector<double> values;  ///< piecewise values v_k (hold_s each)
+  std::vector<double> switch_s;  ///< bang_bang switching times, non-decreasing
 
   double operator()(double t) const;
   /// sup_t |s(t)|; used for w* in the bounds.
@@ -43,6 +55,8 @@ struct Signal {
 
   static Kind kind_from_string(const std::string& name, const std::string& key);
   static const char* kind_name(Kind k);
+  static Policy policy_from_string(const std::string& name, const std::string& key);
+  static const char* policy_name(Policy p);
 };
 
 /// Uniform [0,1) from (seed, index): splitmix64 finaliser on a combined key.
@@ -81,6 +95,12 @@ inline double Signal::operator()(double t) const {
       const std::size_t i = k <= 0.0 ? 0 : k >= static_cast<double>(last) ? last : static_cast<std::size_t>(k);
       return amplitude * values[i];
     }
+    case Kind::kBangBang: {
+      const auto flips = std::upper_bound(switch_s.begin(), switch_s.end(), t) - switch_s.begin();
+      return flips % 2 ? -amplitude : amplitude;
+    }
+    case Kind::kFeedback:
+      return NAN;  // decided by the kernel from the state
   }
   return 0.0;
 }

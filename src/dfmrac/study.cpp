@@ -12,7 +12,6 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
-#include <nlopt.hpp>
 #include <sstream>
 
 #include "dfmrac/analysis.hpp"
@@ -44,7 +43,7 @@ const std::vector<std::string> kSimulationOutputs = {
     "status_time_s", "max_e", "rms_e", "max_e_tail", "max_w_tilde_tail", "worst_family_member", "max_u", "tv_u",
     "psi1_inf", "psi1_at_r",
     "rigorous_e_bound", "ratio_rigorous", "cr_printed", "cr_ecr1", "cr_ecr2", "worst_max_e_tail", "worst_ratio_rigorous",
-    "fit_rate", "fit_e_inf"};
+    "bang_bang_max_e_tail", "adversary_max_e_tail", "adversary_ratio_rigorous", "fit_rate", "fit_e_inf"};
 
 std::string join(const std::vector<std::string>& v) {
   std::string out;
@@ -56,10 +55,9 @@ bool contains(const std::vector<std::string>& v, const std::string& s) {
   return std::find(v.begin(), v.end(), s) != v.end();
 }
 
-// "max_abs_e_<i>": max_t |e_i(t)| of state i (1-based, after keep_states and the integrators);
-// returns i, or 0 for another name.
-long state_output(const std::string& name) {
-  const std::string prefix = "max_abs_e_";
+// "<prefix><i>" with i a 1-based index (no leading zero, at most 4 digits): returns i, or 0 for
+// another name.
+long indexed_output(const std::string& name, const std::string& prefix) {
   if (name.compare(0, prefix.size(), prefix) != 0 || name.size() == prefix.size() || name.size() > prefix.size() + 4)
     return 0;
   long i = 0;
@@ -69,6 +67,11 @@ long state_output(const std::string& name) {
   }
   return name[prefix.size()] == '0' ? 0 : i;
 }
+
+// "max_abs_e_<i>": max_t |e_i(t)| of state i (1-based, after keep_states and the integrators).
+long state_output(const std::string& name) { return indexed_output(name, "max_abs_e_"); }
+// "member_max_e_tail_<i>": the tail max |e| of the weight family's member i (1-based).
+long member_output(const std::string& name) { return indexed_output(name, "member_max_e_tail_"); }
 
 std::string num(double v) { return format_number(v); }
 
@@ -161,9 +164,11 @@ StudySpec parse_study(const std::string& text, const std::string& path) {
     const std::vector<std::string>& allowed_out = sim ? kSimulationOutputs : kBoundsOutputs;
     if (spec.outputs.empty()) spec.outputs = allowed_out;
     for (const auto& o : spec.outputs)
-      if (!contains(allowed_out, o) && !(sim && state_output(o) > 0))
+      if (!contains(allowed_out, o) && !(sim && (state_output(o) > 0 || member_output(o) > 0)))
         throw InputError("study.outputs contains '" + o + "': unknown output for a " + spec.kind + " study (allowed: " +
-                         join(allowed_out) + (sim ? ", max_abs_e_<i> for state i" : "") + ")");
+                         join(allowed_out) +
+                         (sim ? ", max_abs_e_<i> for state i, member_max_e_tail_<i> for study.weights[i - 1]" : "") +
+                         ")");
     if (const toml::node* n = r.node("weights")) {
       if (!sim) throw InputError("study.weights: only a simulation study takes weight families");
       const toml::array* a = n->as_array();
@@ -173,6 +178,11 @@ StudySpec parse_study(const std::string& text, const std::string& path) {
         spec.weights.push_back(inline_toml(*(*a)[i].as_table()));
       }
     }
+    for (const auto& o : spec.outputs)
+      if (const long i = member_output(o); i > static_cast<long>(spec.weights.size()))
+        throw InputError("study.outputs contains '" + o + "': study.weights has " + std::to_string(spec.weights.size()) +
+                         " members (" + (spec.weights.empty() ? "none" : "1.." + std::to_string(spec.weights.size())) +
+                         ")");
 
     detail::parse_sampling(root, spec);
     const toml::node* axes = root.get("axis");
@@ -242,8 +252,13 @@ StudySpec parse_study(const std::string& text, const std::string& path) {
     if (const toml::table* w = top.table("worst_case")) {
       if (!sim) throw InputError("worst_case: only a simulation study searches worst-case weights");
       detail::TableReader wr(*w, "worst_case", schema_keys("study", "worst_case"));
-      spec.worst_segments = static_cast<int>(wr.integer_in("segments", 8, 1, 200));
+      spec.worst_segments = static_cast<int>(wr.integer_in("segments", 8, 0, 200));
       spec.worst_evaluations = static_cast<int>(wr.integer_in("evaluations", 200, 10, 10000000));
+      spec.worst_switches = static_cast<int>(wr.integer_in("switches", 0, 0, 200));
+      spec.worst_starts = static_cast<int>(wr.integer_in("starts", 4, 1, 1000));
+      spec.worst_switch_evaluations = static_cast<int>(wr.integer_in("switch_evaluations", 100, 10, 10000000));
+      if (spec.worst_segments == 0 && spec.worst_switches == 0)
+        throw InputError("worst_case: segments = 0 and switches = 0: need at least one search (segments or switches > 0)");
     }
     if (const toml::table* f = top.table("fit")) {
       if (!sim) throw InputError("fit: only a simulation study fits envelopes");
@@ -376,6 +391,26 @@ SimulationResult simulate_member(const StudySpec& spec, const std::vector<std::s
   return spec.fit_window_s > 0.0 ? simulate_every_step(p) : simulate(p);
 }
 
+// The [worst_case] searches at a point whose family run completed (p: its problem); the adversary
+// output is the worst of the family and every search, unknown (NaN) if one of them diverged.
+void worst_case(const StudySpec& spec, const Problem& p, std::map<std::string, double>& v) {
+  double adversary = v["max_e_tail"];
+  auto include = [&](const char* name, double worst) {
+    v[name] = worst;
+    adversary = std::isnan(worst) || std::isnan(adversary) ? NAN : std::max(adversary, worst);
+  };
+  if (spec.worst_segments > 0)
+    include("worst_max_e_tail", detail::worst_piecewise(p, spec.worst_segments, spec.worst_evaluations));
+  if (spec.worst_switches > 0)
+    include("bang_bang_max_e_tail",
+            detail::worst_bang_bang(p, spec.worst_switches, spec.worst_starts, spec.worst_switch_evaluations));
+  v["adversary_max_e_tail"] = adversary;
+  if (v.count("rigorous_e_bound")) {
+    if (v.count("worst_max_e_tail")) v["worst_ratio_rigorous"] = v["worst_max_e_tail"] / v["rigorous_e_bound"];
+    v["adversary_ratio_rigorous"] = adversary / v["rigorous_e_bound"];
+  }
+}
+
 std::vector<std::string> simulation_row(const StudySpec& spec, const std::vector<double>& pt) {
   std::vector<std::string> sets = spec.overrides;
   for (std::size_t i = 0; i < spec.axes.size(); ++i) sets.push_back(sim_key(spec.axes[i].name) + "=" + num(pt[i]));
@@ -389,6 +424,7 @@ std::vector<std::string> simulation_row(const StudySpec& spec, const std::vector
     for (int w = 0; w < members; ++w) {
       Problem pw;
       SimulationResult rw = simulate_member(spec, sets, spec.weights.empty() ? -1 : w, pw);
+      v["member_max_e_tail_" + std::to_string(w + 1)] = rw.metrics.max_e_tail;
       const bool worse = w == 0 || (!rw.completed() && res.completed()) ||
                          (rw.completed() == res.completed() && rw.metrics.max_e_tail > res.metrics.max_e_tail);
       if (worse) {
@@ -437,48 +473,7 @@ std::vector<std::string> simulation_row(const StudySpec& spec, const std::vector
       v["fit_rate"] = f.rate;
       v["fit_e_inf"] = f.e_inf;
     }
-    if (spec.worst_segments > 0 && res.completed()) {
-      // Worst admissible W(t) = W0 s(t), |s| <= sup|w|, piecewise constant on K segments.
-      const int K = spec.worst_segments;
-      Signal base = p.w_signal;
-      Signal pw;
-      pw.kind = Signal::Kind::kPiecewise;
-      pw.amplitude = base.bound();
-      pw.hold_s = p.run.duration_s / K;
-      struct Ctx {
-        Problem* p;
-        Signal* pw;
-      } ctx{&p, &pw};
-      auto f = [](unsigned n, const double* x, double*, void* data) -> double {
-        auto* c = static_cast<Ctx*>(data);
-        c->pw->values.assign(x, x + n);
-        c->p->w_signal = *c->pw;
-        const SimulationResult r = simulate(*c->p);
-        return r.completed() ? r.metrics.max_e_tail : 1e6;
-      };
-      std::vector<double> x(static_cast<std::size_t>(K), 0.0), lo(x.size(), -1.0), hi(x.size(), 1.0);
-      double best = 0.0;
-      nlopt::opt g(nlopt::GN_DIRECT_L, static_cast<unsigned>(K));
-      g.set_lower_bounds(lo);
-      g.set_upper_bounds(hi);
-      g.set_max_objective(f, &ctx);
-      g.set_maxeval(spec.worst_evaluations * 2 / 3);
-      try {
-        g.optimize(x, best);
-      } catch (const nlopt::roundoff_limited&) {
-      }
-      nlopt::opt l(nlopt::LN_BOBYQA, static_cast<unsigned>(K));
-      l.set_lower_bounds(lo);
-      l.set_upper_bounds(hi);
-      l.set_max_objective(f, &ctx);
-      l.set_maxeval(spec.worst_evaluations - spec.worst_evaluations * 2 / 3);
-      try {
-        l.optimize(x, best);
-      } catch (const nlopt::roundoff_limited&) {
-      }
-      v["worst_max_e_tail"] = best;
-      if (v.count("rigorous_e_bound")) v["worst_ratio_rigorous"] = best / v["rigorous_e_bound"];
-    }
+    if ((spec.worst_segments > 0 || spec.worst_switches > 0) && res.completed()) worst_case(spec, p, v);
   } catch (const InputError& e) {
     status = e.what();
   }

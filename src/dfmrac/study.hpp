@@ -12,7 +12,9 @@
 //             point; the tail outputs are the family's worst)
 //   [[axis]]  name, and either values = [...] or from, to, count, scale = "linear" | "log"
 //   [worst_case] (simulation only) segments, evaluations: also search, with NLopt (DIRECT-L then
-//             BOBYQA), the piecewise-constant W(t) with |w| <= w* that maximises max_e_tail
+//             BOBYQA), the piecewise-constant W(t) with |w| <= w* that maximises max_e_tail;
+//             switches, starts, switch_evaluations: and the bang-bang W(t) = +-w* with that many
+//             switching times (BOBYQA, multi-start)
 //   [fit]     (simulation only) window_s: fit |e(t)| ~ k e^{-c t} + e_inf to the windowed peaks of
 //             |e| with Ceres and report c as fit_rate
 //   [sampling] method, count, seed, at_most = {output = threshold, ...}, with [[variable]] name,
@@ -56,6 +58,7 @@ struct StudySpec {
   std::vector<int> output_index;     ///< bounds: position of each output in the evaluator's list
   std::vector<std::string> weights;  ///< simulation: TOML inline tables for uncertainty.signal
   int worst_segments = 0, worst_evaluations = 0;
+  int worst_switches = 0, worst_starts = 0, worst_switch_evaluations = 0;
   double fit_window_s = 0.0;
   // Derived when loading a bounds study: the base design of the scenario.
   BoundsDesign base;

@@ -1,10 +1,11 @@
 #pragma once
-// Internal to the study engine (study.cpp, study_sampling.cpp); not installed.
+// Internal to the study engine (study.cpp, study_sampling.cpp, study_worst.cpp); not installed.
 #include <string>
 #include <toml++/toml.h>
 #include <vector>
 
 #include "dfmrac/io.hpp"
+#include "dfmrac/problem.hpp"
 #include "dfmrac/study.hpp"
 
 namespace dfmrac::detail {
@@ -16,6 +17,14 @@ void check_axis_name(const std::string& kind, const std::string& key, const std:
 /// Reads [sampling] and [[variable]] into spec.sampling, spec.at_most and spec.axes (one axis per
 /// variable, holding its sampled values). Needs spec.kind and spec.outputs.
 void parse_sampling(const toml::table& root, StudySpec& spec);
+/// The largest tail max |e| over W(t) = W0 w* v(t), v piecewise constant on `segments` equal
+/// intervals with |v| <= 1, found by NLopt (DIRECT-L for two thirds of `evaluations`, then
+/// BOBYQA); w* is the bound of p's W(t) signal. NaN when a searched W(t) made the run diverge.
+double worst_piecewise(const Problem& p, int segments, int evaluations);
+/// The same over bang-bang W(t) = +-W0 w* with `switches` switching times in [0, duration] (BOBYQA
+/// from `starts` starts: equal spacing, then fixed pseudo-random times).
+double worst_bang_bang(const Problem& p, int switches, int starts, int evaluations_per_start);
+
 /// Stages both files, computed from the final CSV text (header and rows).
 void stage_sample_statistics(const StudySpec& spec, const std::string& csv_text, const std::string& csv_path,
                              AtomicFiles& files);

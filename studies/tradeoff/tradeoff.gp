@@ -61,7 +61,7 @@ set xlabel "gamma2"
 set ylabel "bound"
 set key bottom left
 plot for [q in "psi1 psi2 psi3 r"] g using (abs(column("gamma1")-0.5)<1e-9 ? ok("gamma2") : NaN):(ok(q)) with lines lw 2 title q." (gamma1 = 0.5, alpha = sqrt 2)", \
-     g using (abs(column("gamma1")-0.5)<1e-9 ? ok("gamma2") : NaN):(ok("rigorous_e_bound")) with lines lw 2 dt 2 title "rigorous bound on e (4.4)", \
+     g using (abs(column("gamma1")-0.5)<1e-9 ? ok("gamma2") : NaN):(ok("rigorous_e_bound")) with lines lw 2 dt 2 title "rigorous bound on e (theory.md section 3)", \
      g using (abs(column("gamma1")-0.5)<1e-9 ? ok("gamma2") : NaN):(ok("psi1_inf")) with lines lw 1 dt 3 title "inf Psi1"
 set ylabel "tightest r (NLopt over gamma1, alpha)"
 plot for [tau in "0.001 0.01 0.1"] t using (abs(column("tau_s")-(tau+0))<1e-12 ? ok("gamma2") : NaN):(ok("r")) with lines lw 2 title "tau = ".tau." s"
@@ -94,7 +94,7 @@ do for [tau in "0.001 0.01 0.05 0.1"] {
   sl(c) = (abs(column("tau_s")-(tau+0))<1e-12 && strcol("status") eq "completed") ? column(c) : NaN
   plot s using (sl("gamma2")):(sl("max_e_tail")) with linespoints lw 2 pt 7 title "family worst", \
        s using (sl("gamma2")):(sl("worst_max_e_tail")) with linespoints lw 2 pt 5 title "NLopt worst (20 segments)", \
-       s using (sl("gamma2")):(sl("rigorous_e_bound")) with lines lw 2 dt 2 title "rigorous bound (4.4)", \
+       s using (sl("gamma2")):(sl("rigorous_e_bound")) with lines lw 2 dt 2 title "rigorous bound (theory.md section 3)", \
        s using (sl("gamma2")):(sl("psi1_at_r")) with lines lw 1 dt 3 title "Psi1 at argmin r"
 }
 unset multiplot
