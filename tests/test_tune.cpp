@@ -10,6 +10,7 @@
 
 #include "dfmrac/analysis.hpp"
 #include "dfmrac/error.hpp"
+#include "dfmrac/margin.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
 #include "dfmrac/tune.hpp"
@@ -414,6 +415,82 @@ TEST(Tune, AScenarioTheTheoremDoesNotCoverIsInfeasibleWithItsReason) {
   EXPECT_NE(tune_error(certified_problem(0.05) + "states = [1]\n").find("give no states"), std::string::npos);
   EXPECT_NE(tune_error(certified_problem(0.05) + "band = 0.1\n").find("only a settling_time constraint takes a band"),
             std::string::npos);
+  fs::remove_all(d);
+}
+
+}  // namespace
+}  // namespace dfmrac
+
+namespace dfmrac {
+namespace {
+
+// Issue 13, a delay-margin constraint: a gamma2 search on VI.A whose tracking optimum is a high
+// gain, which the margin of the input channel limits (a larger gamma2 tolerates less delay).
+std::string margin_problem(const std::string& constraint) {
+  return "[tune]\nalgorithm = \"LN_COBYLA\"\nevaluations = 60\nseed = 1\n"
+         "[[variable]]\nkey = \"law.dfmrac.gamma2\"\nlower = 5.0\nupper = 5000.0\nscale = \"log\"\nstart = 100.0\n"
+         "[[scenario]]\nfile = \"" + kScenario + "\"\nset = [\"run.duration_s=10.0\", \"run.record_every_s=0.0\"]\n"
+         "[[constraint]]\nkind = \"delay_margin\"\n" + constraint;
+}
+
+// Measured with `dfmrac margin` (tolerance 0.1, 10 s runs): 0.022, 0.018, 0.015, 0.009, 0 s at
+// gamma2 = 10, 50, 100, 200, 2000.
+const std::string kMargin = "channel = 1\nmin_s = 0.015\ntolerance = 0.1\n";
+
+TEST(Tune, DelayMarginConstraintIsTheMarginBisection) {
+  const fs::path d = workdir("margin");
+  const TuneSpec spec = load_tune(write_file(d, margin_problem(kMargin)).string());
+  for (double gamma2 : {50.0, 2000.0}) {
+    SCOPED_TRACE(gamma2);
+    const TuneEvaluation ev = evaluate_tune(spec, {gamma2});
+    const Problem p = load_scenario(kScenario, {"run.duration_s=10.0", "run.record_every_s=0.0",
+                                                "law.dfmrac.gamma2=" + std::to_string(gamma2)});
+    const DelayMarginResult m = delay_margin(p, 0, 0.03, 0.1, {});  // max_delay_s: 2 min_s
+    EXPECT_EQ(ev.scenarios[0].constraints[0], m.margin_s);
+    EXPECT_DOUBLE_EQ(ev.constraints[0], 1.0 - m.margin_s / 0.015);
+    EXPECT_EQ(ev.feasible, m.margin_s >= 0.015);
+  }
+  const double low = evaluate_tune(spec, {50.0}).scenarios[0].constraints[0];
+  const double high = evaluate_tune(spec, {2000.0}).scenarios[0].constraints[0];
+  EXPECT_GE(low, 0.015);  // a low gain meets the constraint, a high one does not
+  EXPECT_LT(high, 0.015);
+  fs::remove_all(d);
+}
+
+TEST(Tune, DelayMarginTuningStopsAtTheSmallestMarginAllowed) {
+  const fs::path d = workdir("margin_run");
+  const TuneResult r = run_tune(load_tune(write_file(d, margin_problem(kMargin)).string()), (d / "out").string(), quiet());
+  EXPECT_TRUE(r.best.feasible);
+  EXPECT_GE(r.best.scenarios[0].constraints[0], 0.015);
+  // The tracking cost falls as gamma2 rises, so the constraint stops the search: the best gain is
+  // above the start's half and below 200 (margin 0.009).
+  EXPECT_GT(r.best_x[0], 50.0);
+  EXPECT_LT(r.best_x[0], 200.0);
+  const std::string report = slurp(d / "out" / "report.md");
+  EXPECT_NE(report.find("| delay_margin | channel 1 | at least 0.015 |"), std::string::npos) << report;
+  fs::remove_all(d);
+}
+
+TEST(Tune, BadDelayMarginConstraintsAreNamed) {
+  EXPECT_NE(tune_error(margin_problem(kMargin + "max = 1.0\n")).find("constraint[0].max: a delay_margin constraint takes min_s"),
+            std::string::npos);
+  EXPECT_NE(tune_error(margin_problem("min_s = 0.02\ntolerance = 0.1\n")).find("constraint[0].channel"), std::string::npos);
+  EXPECT_NE(tune_error(margin_problem("channel = 1\nmin_s = 0.02\ntolerance = 0.0\n")).find("constraint[0].tolerance = 0"),
+            std::string::npos);
+  EXPECT_NE(tune_error(margin_problem(kMargin + "max_delay_s = 0.01\n")).find("need a finite value >= min_s"),
+            std::string::npos);
+  std::string overshoot = certified_problem(0.05);
+  overshoot.replace(overshoot.find("rigorous_bound"), 14, "overshoot");
+  EXPECT_NE(tune_error(overshoot + "channel = 1\n").find("only a delay_margin constraint takes channel"), std::string::npos);
+  // A channel the scenario does not have: named when the point is evaluated.
+  const fs::path d = workdir("margin_bad");
+  const TuneSpec spec = load_tune(write_file(d, margin_problem("channel = 2\nmin_s = 0.02\ntolerance = 0.1\n")).string());
+  try {
+    evaluate_tune(spec, {100.0});
+    ADD_FAILURE() << "channel 2 of a 1-input plant was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("channel 2): the scenario has 1 input channel"), std::string::npos) << e.what();
+  }
   fs::remove_all(d);
 }
 

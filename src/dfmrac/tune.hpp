@@ -14,9 +14,10 @@
 //   [cost]       track_weight, states (1-based; default all), tv_weight (total variation of u),
 //                udot_weight (integral of |du/dt|^2), limit_weight (time on an actuator limit),
 //                divergence_penalty, constraint_penalty
-//   [[constraint]] kind = "overshoot" | "settling_time" | "rigorous_bound", states (1-based; default
-//                the cost's), max, band (settling_time: |x_i - x_m,i| band, a number or one per
-//                listed state; rigorous_bound takes neither states nor band)
+//   [[constraint]] kind = "overshoot" | "settling_time" | "rigorous_bound" | "delay_margin", states
+//                (1-based; default the cost's), max, band (settling_time: |x_i - x_m,i| band, a number
+//                or one per listed state; rigorous_bound takes neither states nor band);
+//                delay_margin: channel (1-based), min_s, tolerance, max_delay_s (instead of max)
 //   [refine]     iterations, fd_step: after the search, Ceres Levenberg-Marquardt from the best
 //                point on the residual vector (below); needs combine = "mean" or "weighted"
 //
@@ -32,7 +33,10 @@
 // time |x_i - x_m,i| > band_i (the run's duration if it diverged), rigorous_bound = Theorem 1's
 // rigorous bound on limsup |e| (docs/theory.md section 3) at the candidate's gains, where the theorem
 // covers the scenario; where it does not, the value is NaN ("nan" in the history, "not covered" with
-// the reason in the report) and the point is infeasible (c = kNotCovered). With c = value / max - 1 <= 0,
+// the reason in the report) and the point is infeasible (c = kNotCovered); delay_margin = the
+// simulated delay margin of the channel (margin.hpp: bisection over whole steps up to max_delay_s, a
+// run OK when it completes with max_t |e_i| <= tolerance on the listed states, all by default), with
+// the smallest over the scenarios the worst and c = 1 - value / min_s. With c = value / max - 1 <= 0,
 // COBYLA and ISRES take them as NLopt inequality constraints; every other algorithm minimises
 // J + constraint_penalty sum max(0, c)^2. The best point is the feasible one with the lowest J, or,
 // if none is feasible, the one with the lowest penalised J.
@@ -87,16 +91,27 @@ struct TuneCost {
 };
 
 struct TuneConstraint {
-  enum class Kind { kOvershoot, kSettlingTime, kRigorousBound };
+  enum class Kind { kOvershoot, kSettlingTime, kRigorousBound, kDelayMargin };
   /// The normalised violation c of a point where Theorem 1 does not cover some scenario: finite, so
   /// that every NLopt algorithm and the penalty can use it, and far beyond any covered point's.
   static constexpr double kNotCovered = 1e3;
   Kind kind = Kind::kOvershoot;
   std::vector<int> states;  ///< 0-based; empty: the cost's states (or all)
   std::vector<double> band; ///< settling time: one per listed state (or one for all)
-  double max = 0.0;
+  double max = 0.0;           ///< the limit: the largest value allowed (delay_margin: the smallest, min_s)
+  int channel = 0;            ///< delay_margin: 0-based input channel
+  double tolerance = 0.0;     ///< delay_margin: the largest max_t |e_i| of a run that counts as OK
+  double max_delay_s = 0.0;   ///< delay_margin: the bisection's upper end (0: 2 min_s, whole steps)
+  /// True for a lower limit (delay_margin): the worst scenario is the smallest value.
+  bool at_least() const { return kind == Kind::kDelayMargin; }
   std::string name() const {
-    return kind == Kind::kOvershoot ? "overshoot" : kind == Kind::kSettlingTime ? "settling_time" : "rigorous_bound";
+    switch (kind) {
+      case Kind::kOvershoot: return "overshoot";
+      case Kind::kSettlingTime: return "settling_time";
+      case Kind::kRigorousBound: return "rigorous_bound";
+      case Kind::kDelayMargin: return "delay_margin";
+    }
+    return "?";
   }
 };
 

@@ -2,10 +2,12 @@
 // overrides, its cost terms and constraint values, the combined cost, and the refinement residuals.
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "dfmrac/analysis.hpp"
 #include "dfmrac/error.hpp"
+#include "dfmrac/margin.hpp"
 #include "dfmrac/simulator.hpp"
 #include "dfmrac/tune.hpp"
 #include "dfmrac/tune_detail.hpp"
@@ -55,6 +57,23 @@ bool native_constraints(const TuneSpec& spec) {
 
 namespace tune_detail {
 
+namespace {
+
+// The delay margin of the constraint's channel in the scenario (0 when the run fails with no delay),
+// bisected up to max_delay_s (default: 2 min_s, rounded up to whole steps).
+double scenario_delay_margin(const TuneConstraint& con, const Problem& p) {
+  const std::string key = "constraint (delay_margin, channel " + std::to_string(con.channel + 1) + ")";
+  if (con.channel >= p.m())
+    throw InputError(key + ": the scenario has " + std::to_string(p.m()) + " input channel" + (p.m() == 1 ? "" : "s"));
+  for (int i : con.states)
+    if (i >= p.n()) throw InputError(key + ": state " + std::to_string(i + 1) + " outside the plant (" + std::to_string(p.n()) + " states)");
+  const double h = p.run.step_s;
+  const double top = con.max_delay_s > 0.0 ? con.max_delay_s : std::ceil(2.0 * con.max / h - 1e-9) * h;
+  return delay_margin(p, con.channel, top, con.tolerance, con.states).margin_s;
+}
+
+}  // namespace
+
 ScenarioOutcome evaluate_scenario(const TuneSpec& spec, std::size_t k, const std::vector<double>& x, bool residuals) {
   ScenarioOutcome out;
   try {
@@ -86,6 +105,10 @@ ScenarioOutcome evaluate_scenario(const TuneSpec& spec, std::size_t k, const std
       if (con.kind == TuneConstraint::Kind::kRigorousBound) {
         const BoundReport br = bound_report(p);
         c.constraints.push_back(br.applicable ? br.rigorous_e_bound : std::nan(""));
+        continue;
+      }
+      if (con.kind == TuneConstraint::Kind::kDelayMargin) {
+        c.constraints.push_back(scenario_delay_margin(con, p));
         continue;
       }
       std::vector<int> st = con.states;
@@ -128,13 +151,14 @@ TuneEvaluation combine_scenarios(const TuneSpec& spec, std::vector<ScenarioOutco
   ev.objective = ev.cost;
   double penalty = 0.0;
   for (std::size_t c = 0; c < nc; ++c) {
-    double v = 0.0;
+    const TuneConstraint& con = spec.constraints[c];
+    double v = con.at_least() ? INFINITY : 0.0;
     bool covered = true;  // a rigorous bound that does not apply is NaN
     for (const auto& sc : ev.scenarios) {
       covered = covered && !std::isnan(sc.constraints[c]);
-      if (covered) v = std::max(v, sc.constraints[c]);
+      if (covered) v = con.at_least() ? std::min(v, sc.constraints[c]) : std::max(v, sc.constraints[c]);
     }
-    const double viol = covered ? v / spec.constraints[c].max - 1.0 : TuneConstraint::kNotCovered;
+    const double viol = !covered ? TuneConstraint::kNotCovered : con.at_least() ? 1.0 - v / con.max : v / con.max - 1.0;
     ev.constraints.push_back(viol);
     if (viol > 0.0) {
       ev.feasible = false;

@@ -19,10 +19,11 @@ namespace {
 // for a rigorous bound no theorem gives (Theorem 1, or 4 with the input law), "not covered" with the first
 // such scenario's reason.
 std::string constraint_cell(const TuneSpec& spec, const TuneEvaluation& ev, const std::vector<double>& x, std::size_t c) {
-  double worst = 0.0;
+  const bool at_least = spec.constraints[c].at_least();  // the worst is the smallest (a delay margin)
+  double worst = at_least ? INFINITY : 0.0;
   for (std::size_t s = 0; s < ev.scenarios.size(); ++s) {
-    if (!std::isnan(ev.scenarios[s].constraints[c])) {
-      worst = std::max(worst, ev.scenarios[s].constraints[c]);
+    if (const double v = ev.scenarios[s].constraints[c]; !std::isnan(v)) {
+      worst = at_least ? std::min(worst, v) : std::max(worst, v);
       continue;
     }
     std::vector<std::string> o = spec.scenarios[s].overrides;
@@ -92,7 +93,8 @@ std::string report(const TuneSpec& spec, const TuneResult& r) {
       const TuneConstraint& k = spec.constraints[c];
       std::string st;
       for (int i : k.states) st += (st.empty() ? "" : ", ") + std::to_string(i + 1);
-      os << "| " << k.name() << " | " << (st.empty() ? "all" : st) << " | " << num(k.max) << " | "
+      if (k.at_least()) st = "channel " + std::to_string(k.channel + 1) + (st.empty() ? "" : "; states " + st);
+      os << "| " << k.name() << " | " << (st.empty() ? "all" : st) << " | " << (k.at_least() ? "at least " : "") << num(k.max) << " | "
          << constraint_cell(spec, r.start, r.start_x, c) << " | " << constraint_cell(spec, r.best, r.best_x, c) << " | "
          << (r.best.constraints[c] <= 0.0 ? "yes" : "no") << " |\n";
     }

@@ -68,6 +68,29 @@ std::vector<int> state_list(const detail::TableReader& r, const std::string& k) 
 }
 
 
+// [[constraint]] kind = "delay_margin": channel, min_s, tolerance, and optionally states and
+// max_delay_s (whole steps are checked per scenario, where run.step_s is known).
+TuneConstraint read_delay_margin(const detail::TableReader& c) {
+  for (const char* k : {"max", "band"})
+    if (c.has(k)) throw InputError(c.key(k) + ": a delay_margin constraint takes min_s (the smallest margin allowed), not " + k);
+  c.require("channel", "the 1-based input channel whose delay margin is bounded");
+  c.require("min_s", "the smallest delay margin allowed, in seconds");
+  c.require("tolerance", "the largest max_t |e_i| of a run that counts as OK");
+  TuneConstraint tc;
+  tc.kind = TuneConstraint::Kind::kDelayMargin;
+  tc.channel = static_cast<int>(c.integer_in("channel", 1, 1, 1000)) - 1;
+  tc.max = c.number("min_s", 0.0);
+  if (!(tc.max > 0.0) || !std::isfinite(tc.max)) throw InputError(c.key("min_s") + " = " + num(tc.max) + ": need a finite value > 0");
+  tc.tolerance = c.number("tolerance", 0.0);
+  if (!(tc.tolerance > 0.0) || !std::isfinite(tc.tolerance))
+    throw InputError(c.key("tolerance") + " = " + num(tc.tolerance) + ": need a finite value > 0");
+  tc.max_delay_s = c.number("max_delay_s", 0.0);
+  if (c.has("max_delay_s") && !(tc.max_delay_s >= tc.max && std::isfinite(tc.max_delay_s)))
+    throw InputError(c.key("max_delay_s") + " = " + num(tc.max_delay_s) + ": need a finite value >= min_s = " + num(tc.max));
+  tc.states = state_list(c, "states");
+  return tc;
+}
+
 // One past the largest state two constraints list (at least 1, for "all states").
 int max_state(const TuneConstraint& a, const TuneConstraint& b) {
   int m = 1;
@@ -195,12 +218,19 @@ TuneSpec parse_tune(const std::string& text, const std::string& path) {
       for (std::size_t i = 0; i < cs->as_array()->size(); ++i) {
         const std::string key = "constraint[" + std::to_string(i) + "]";
         detail::TableReader c(*(*cs->as_array())[i].as_table(), key, schema_keys("tune", "constraint[]"));
-        c.require("kind", "\"overshoot\", \"settling_time\" or \"rigorous_bound\"");
-        c.require("max", "the largest value allowed");
+        c.require("kind", "\"overshoot\", \"settling_time\", \"rigorous_bound\" or \"delay_margin\"");
         TuneConstraint tc;
         const std::string kind = c.string("kind", "");
-        if (kind != "overshoot" && kind != "settling_time" && kind != "rigorous_bound")
-          throw InputError(c.key("kind") + " = \"" + kind + "\": unknown constraint (allowed: overshoot, settling_time, rigorous_bound)");
+        if (kind != "overshoot" && kind != "settling_time" && kind != "rigorous_bound" && kind != "delay_margin")
+          throw InputError(c.key("kind") + " = \"" + kind +
+                           "\": unknown constraint (allowed: overshoot, settling_time, rigorous_bound, delay_margin)");
+        if (kind == "delay_margin") {
+          spec.constraints.push_back(read_delay_margin(c));
+          continue;
+        }
+        for (const char* k : {"channel", "min_s", "tolerance", "max_delay_s"})
+          if (c.has(k)) throw InputError(c.key(k) + ": only a delay_margin constraint takes " + k);
+        c.require("max", "the largest value allowed");
         tc.kind = kind == "overshoot"       ? TuneConstraint::Kind::kOvershoot
                   : kind == "settling_time" ? TuneConstraint::Kind::kSettlingTime
                                             : TuneConstraint::Kind::kRigorousBound;
