@@ -2,15 +2,18 @@
 # Regenerates results/tuning/: (a) VI.A DF-MRAC and MRAC tuned against the same cost, (b) the GTM
 # damage-case auto-tuning (left wingtip; then robust over both damage cases with and without the
 # paper's delays), (d) VI.A tuned under a certified bound (Theorem 1's rigorous bound on limsup |e|
-# at most 0.05) and without it, (c) a Pareto front of tracking cost against control activity (total variation
+# at most 0.05) and without it, (e) the left-wingtip tuning with delay margins of at least 20 ms on the
+# aileron and rudder and the margins of both tunings, (c) a Pareto front of tracking cost against control activity (total variation
 # of u), by sweeping the TV weight of the VI.A tuning. Needs a build (scripts/build.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=results/tuning
 mkdir -p "$out"
-for t in via_dfmrac via_mrac via_constrained via_certified gtm_left_wingtip gtm_robust; do
+for t in via_dfmrac via_mrac via_constrained via_certified gtm_left_wingtip gtm_left_wingtip_margin gtm_robust; do
   build/dfmrac tune "studies/tuning/$t.toml" --out "$out/$t" --no-progress
 done
+# (e) The delay margins of the left-wingtip tunings, from their best.toml files.
+build/dfmrac margin studies/tuning/gtm_margins.toml --out "$out/gtm_margins"
 # (d) The certified tuning's file with its bound constraint relaxed: the unconstrained optimum, whose
 # report still gives its rigorous bound.
 build/dfmrac tune studies/tuning/via_certified.toml --set 'constraint[0].max=1e6' --set 'tune.name="via_uncertified"' --out "$out/via_uncertified" --no-progress

@@ -459,7 +459,10 @@ TEST(Tune, DelayMarginConstraintIsTheMarginBisection) {
 
 TEST(Tune, DelayMarginTuningStopsAtTheSmallestMarginAllowed) {
   const fs::path d = workdir("margin_run");
-  const TuneResult r = run_tune(load_tune(write_file(d, margin_problem(kMargin)).string()), (d / "out").string(), quiet());
+  // A second constraint whose bisection stops at 0.01 s, below the margin: the report gives a lower bound.
+  const std::string capped = "[[constraint]]\nkind = \"delay_margin\"\nchannel = 1\nmin_s = 0.005\nmax_delay_s = 0.01\ntolerance = 0.1\n";
+  const TuneResult r =
+      run_tune(load_tune(write_file(d, margin_problem(kMargin) + capped).string()), (d / "out").string(), quiet());
   EXPECT_TRUE(r.best.feasible);
   EXPECT_GE(r.best.scenarios[0].constraints[0], 0.015);
   // The tracking cost falls as gamma2 rises, so the constraint stops the search: the best gain is
@@ -468,6 +471,10 @@ TEST(Tune, DelayMarginTuningStopsAtTheSmallestMarginAllowed) {
   EXPECT_LT(r.best_x[0], 200.0);
   const std::string report = slurp(d / "out" / "report.md");
   EXPECT_NE(report.find("| delay_margin | channel 1 | at least 0.015 |"), std::string::npos) << report;
+  EXPECT_NE(report.find("| delay_margin | channel 1 | at least 0.005 | >= 0.01 (no failure up to max_delay_s) | "
+                        ">= 0.01 (no failure up to max_delay_s) | yes |"),
+            std::string::npos)
+      << report;
   fs::remove_all(d);
 }
 

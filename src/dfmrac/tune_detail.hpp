@@ -42,6 +42,9 @@ struct ScenarioOutcome {
   std::string error;              ///< why the scenario could not be built or run; "" if it ran
 };
 /// Scenario s at the physical point x (never throws: an error is in the outcome).
+/// A delay_margin constraint's bisection top in scenario p: max_delay_s, or 2 min_s rounded up to
+/// whole steps of p's run.step_s.
+double delay_margin_top(const TuneConstraint& con, const Problem& p);
 ScenarioOutcome evaluate_scenario(const TuneSpec& spec, std::size_t s, const std::vector<double>& x, bool residuals);
 /// The point's evaluation from its scenarios' outcomes (moved from), combined in scenario order;
 /// throws InputError with the first scenario's error. evaluate_tune is the two in one process.

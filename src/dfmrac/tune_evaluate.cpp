@@ -57,19 +57,22 @@ bool native_constraints(const TuneSpec& spec) {
 
 namespace tune_detail {
 
+double delay_margin_top(const TuneConstraint& con, const Problem& p) {
+  const double h = p.run.step_s;
+  return con.max_delay_s > 0.0 ? con.max_delay_s : std::ceil(2.0 * con.max / h - 1e-9) * h;
+}
+
 namespace {
 
 // The delay margin of the constraint's channel in the scenario (0 when the run fails with no delay),
-// bisected up to max_delay_s (default: 2 min_s, rounded up to whole steps).
+// bisected up to delay_margin_top (the top itself when no delay up to it fails).
 double scenario_delay_margin(const TuneConstraint& con, const Problem& p) {
   const std::string key = "constraint (delay_margin, channel " + std::to_string(con.channel + 1) + ")";
   if (con.channel >= p.m())
     throw InputError(key + ": the scenario has " + std::to_string(p.m()) + " input channel" + (p.m() == 1 ? "" : "s"));
   for (int i : con.states)
     if (i >= p.n()) throw InputError(key + ": state " + std::to_string(i + 1) + " outside the plant (" + std::to_string(p.n()) + " states)");
-  const double h = p.run.step_s;
-  const double top = con.max_delay_s > 0.0 ? con.max_delay_s : std::ceil(2.0 * con.max / h - 1e-9) * h;
-  return delay_margin(p, con.channel, top, con.tolerance, con.states).margin_s;
+  return delay_margin(p, con.channel, delay_margin_top(con, p), con.tolerance, con.states).margin_s;
 }
 
 }  // namespace

@@ -19,10 +19,13 @@ namespace {
 // for a rigorous bound no theorem gives (Theorem 1, or 4 with the input law), "not covered" with the first
 // such scenario's reason.
 std::string constraint_cell(const TuneSpec& spec, const TuneEvaluation& ev, const std::vector<double>& x, std::size_t c) {
-  const bool at_least = spec.constraints[c].at_least();  // the worst is the smallest (a delay margin)
+  const TuneConstraint& con = spec.constraints[c];
+  const bool at_least = con.at_least();  // the worst is the smallest (a delay margin)
   double worst = at_least ? INFINITY : 0.0;
+  std::size_t worst_s = 0;
   for (std::size_t s = 0; s < ev.scenarios.size(); ++s) {
     if (const double v = ev.scenarios[s].constraints[c]; !std::isnan(v)) {
+      if (at_least ? v < worst : v > worst) worst_s = s;
       worst = at_least ? std::min(worst, v) : std::max(worst, v);
       continue;
     }
@@ -30,6 +33,13 @@ std::string constraint_cell(const TuneSpec& spec, const TuneEvaluation& ev, cons
     const std::vector<std::string> t = tune_overrides(spec, s, x);
     o.insert(o.end(), t.begin(), t.end());
     return "not covered (scenario " + std::to_string(s + 1) + ": " + bound_report(build_scenario(spec.scenarios[s], o)).reason + ")";
+  }
+  if (at_least) {  // a margin at the bisection's upper end is a lower bound on the margin
+    std::vector<std::string> o = spec.scenarios[worst_s].overrides;
+    const std::vector<std::string> t = tune_overrides(spec, worst_s, x);
+    o.insert(o.end(), t.begin(), t.end());
+    if (worst >= tune_detail::delay_margin_top(con, build_scenario(spec.scenarios[worst_s], o)) * (1.0 - 1e-12))
+      return ">= " + num(worst) + " (no failure up to max_delay_s)";
   }
   return num(worst);
 }
