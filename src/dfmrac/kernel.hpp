@@ -113,8 +113,6 @@ class Kernel {
     bool input_law, has_window, unit_lambda, has_bias, has_br, has_unmatched, has_d0, damage, has_act, unit_g;
     bool scalar_omega1;  // Omega1 = omega I: skip the s x s product
     bool feedback_w;     // W(t)'s signal is the feedback adversary (signals.hpp)
-    Signal::Policy w_policy;
-    double w_amp;
     long w_hold_steps;
     long steps, record_every;
     int tau_steps, tau_d_steps, win_steps;
@@ -164,8 +162,6 @@ class Kernel {
             static_cast<int>(whole_steps(a.delay_s, h, "actuators.channels[" + std::to_string(i) + "].delay_s"));
       }
       feedback_w = p.w_signal.kind == Signal::Kind::kFeedback;
-      w_policy = p.w_signal.policy;
-      w_amp = p.w_signal.amplitude;
       w_hold_steps = feedback_w ? std::max(1L, whole_steps(p.w_signal.hold_s, h, "uncertainty.signal.hold_s")) : 1;
       steps = p.steps();
       record_every = p.record_every_steps();
@@ -467,15 +463,17 @@ class Kernel {
   /// a sgn(f), f of signals.hpp (docs/theory.md section 6); f = 0 keeps the held value.
   static double feedback_weight(const Model& md, State& st) {
     using P = Signal::Policy;
+    const P policy = md.w_signal.policy;
+    const double a = md.w_signal.amplitude;
     double f = 0.0;
-    if (md.w_policy != P::kOpposeEstimate) {  // sigma' W0 Lambda B'P e
+    if (policy != P::kOpposeEstimate) {  // sigma' W0 Lambda B'P e
       md.basis.eval(st.z.x, st.fb_sigma);
       st.fb_pbe.noalias() = md.PB.transpose().lazyProduct(st.e);
       for (int j = 0; j < md.m; ++j) f += md.lambda(j) * st.fb_pbe(j) * md.W0.col(j).dot(st.fb_sigma);
     }
-    for (int j = 0; j < md.m && md.w_policy != P::kDriveError; ++j)  // - <W0, W_hat> (per channel / gamma2)
-      f -= md.W0.col(j).dot(st.what.col(j)) / (md.w_policy == P::kLyapunov ? md.gamma2(j) : 1.0);
-    return f > 0.0 ? md.w_amp : f < 0.0 ? -md.w_amp : st.w_hold;
+    for (int j = 0; j < md.m && policy != P::kDriveError; ++j)  // - <W0, W_hat> (per channel / gamma2)
+      f -= md.W0.col(j).dot(st.what.col(j)) / (policy == P::kLyapunov ? md.gamma2(j) : 1.0);
+    return f > 0.0 ? a : f < 0.0 ? -a : st.w_hold;
   }
 
   /// The evaluation at grid point k (time t) into st.rk.k1. With a feedback W(t) signal, a
@@ -496,7 +494,7 @@ class Kernel {
   /// Grid point 0: W_hat(0) from the initial history; st.rk.k1 becomes the first stage. A feedback
   /// signal starts at +a (as a square wave does) until its first decision.
   static void start(const Model& md, State& st) {
-    st.w_hold = md.w_amp;
+    st.w_hold = md.w_signal.amplitude;
     grid_eval(md, st, 0.0);
     push_grid(md, st);
   }

@@ -122,13 +122,4 @@ Signal::Policy Signal::policy_from_string(const std::string& name, const std::st
   throw InputError(key + ".policy = \"" + name + "\": unknown policy (allowed: drive_error, oppose_estimate, lyapunov)");
 }
 
-const char* Signal::policy_name(Policy p) {
-  switch (p) {
-    case Policy::kDriveError: return "drive_error";
-    case Policy::kOpposeEstimate: return "oppose_estimate";
-    case Policy::kLyapunov: return "lyapunov";
-  }
-  return "?";
-}
-
 }  // namespace dfmrac

@@ -56,7 +56,6 @@ struct Signal {
   static Kind kind_from_string(const std::string& name, const std::string& key);
   static const char* kind_name(Kind k);
   static Policy policy_from_string(const std::string& name, const std::string& key);
-  static const char* policy_name(Policy p);
 };
 
 /// Uniform [0,1) from (seed, index): splitmix64 finaliser on a combined key.
