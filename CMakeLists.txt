@@ -60,8 +60,8 @@ add_library(dfmrac_lib
   src/dfmrac/basis.cpp
   src/dfmrac/problem.cpp
   src/dfmrac/simulator.cpp
-  src/dfmrac/kernel_size_0.cpp src/dfmrac/kernel_size_1.cpp src/dfmrac/kernel_size_2.cpp
-  src/dfmrac/kernel_size_dynamic.cpp
+  src/dfmrac/kernel_size_0.cpp src/dfmrac/kernel_size_1.cpp src/dfmrac/kernel_size_2.cpp src/dfmrac/kernel_size_3.cpp
+  src/dfmrac/kernel_size_dynamic.cpp src/dfmrac/kernel_terms.cpp
   src/dfmrac/bounds.cpp
   src/dfmrac/analysis.cpp
   src/dfmrac/scenario.cpp

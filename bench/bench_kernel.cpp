@@ -20,12 +20,23 @@ Problem via(const std::vector<std::string>& sets = {}) {
 }
 
 
+// The fixed-size kernel that simulate() runs VI.A on: the lean row of kernel_sizes.hpp, with the
+// optional parts (kernel_terms.hpp) compiled out.
 void BM_ViaKernelFixed(benchmark::State& state) {
+  const Problem p = via();
+  for (auto _ : state) benchmark::DoNotOptimize(run_steps<1, 1, 1, 1, 1, 0>(p, 20000));
+  state.SetItemsProcessed(state.iterations() * 20000);
+}
+BENCHMARK(BM_ViaKernelFixed)->Unit(benchmark::kMillisecond);
+
+// The full scalar row (every optional part compiled in, skipped at run time): VI.C and the scalar
+// problems with MRAC, a modification, the input law, actuators or plant terms.
+void BM_ViaKernelFixedAllParts(benchmark::State& state) {
   const Problem p = via();
   for (auto _ : state) benchmark::DoNotOptimize(run_steps<1, 1, 1, 1>(p, 20000));
   state.SetItemsProcessed(state.iterations() * 20000);
 }
-BENCHMARK(BM_ViaKernelFixed)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ViaKernelFixedAllParts)->Unit(benchmark::kMillisecond);
 
 void BM_ViaKernelDynamic(benchmark::State& state) {
   const Problem p = via();
@@ -122,11 +133,11 @@ void BM_GtmLeftWingtip30s(benchmark::State& state) {
 }
 BENCHMARK(BM_GtmLeftWingtip30s)->Unit(benchmark::kMillisecond);
 
-// Step cost against tau/h: a ring buffer read costs the same for any delay.
+// Step cost against tau/h (the lean scalar row): a ring buffer read costs the same for any delay.
 void BM_StepCostVsDelay(benchmark::State& state) {
   const long n_tau = state.range(0);
   const Problem p = via({"law.dfmrac.tau_s=" + std::to_string(n_tau * 1e-3), "run.duration_s=20.0"});
-  for (auto _ : state) benchmark::DoNotOptimize(run_steps<1, 1, 1, 1>(p, 20000));
+  for (auto _ : state) benchmark::DoNotOptimize(run_steps<1, 1, 1, 1, 1, 0>(p, 20000));
   state.SetItemsProcessed(state.iterations() * 20000);
 }
 BENCHMARK(BM_StepCostVsDelay)->Arg(1)->Arg(10)->Arg(100)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);

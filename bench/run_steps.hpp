@@ -35,9 +35,9 @@ inline Problem random_problem(int n, int m, int rd, int basis_states, unsigned s
   return p;
 }
 
-template <int N, int M, int S, int R, int Q = R>
+template <int N, int M, int S, int R, int Q = R, unsigned Parts = detail::part::kAll>
 inline double run_steps(const Problem& p, long steps) {
-  using K = detail::Kernel<N, M, S, R, Q>;
+  using K = detail::Kernel<N, M, S, R, Q, Parts>;
   const typename K::Model md(p);
   typename K::State st(md, p);
   K::start(md, st);

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Runs the kernel benchmarks (issue 15) and prints the tables docs/testing.md quotes:
-#  1. VI.A DF-MRAC (20,000 RK4 steps): the fixed- and dynamic-size kernels against the hand loop;
+#  1. VI.A DF-MRAC (20,000 RK4 steps): the fixed-size kernels (lean and full rows) and the
+#     dynamic-size one against the hand loop;
 #  2. the step cost against tau/h (1 to 1e4) and its spread;
 #  3. the step cost against the number of states (1 to 32), fixed and dynamic, per Table 1 row.
 # Medians of 5 repetitions (the machine's speed drifts by 10-20 % between minutes). Needs a
@@ -26,7 +27,9 @@ k = medians(sys.argv[1])
 fixed, dyn, hand = k["BM_ViaKernelFixed"], k["BM_ViaKernelDynamic"], k["BM_ViaHandLoop"]
 print("| VI.A DF-MRAC, 20,000 steps | time | per step | / hand loop |")
 print("|---|---|---|---|")
-for name, t in (("hand-written loop", hand), ("fixed-size kernel", fixed), ("dynamic-size kernel", dyn),
+for name, t in (("hand-written loop", hand), ("fixed-size kernel (the lean row simulate() uses)", fixed),
+                ("fixed-size kernel, every part compiled in", k["BM_ViaKernelFixedAllParts"]),
+                ("dynamic-size kernel", dyn),
                 ("simulate() with recording and metrics", k["BM_ViaSimulateWithRecording"])):
     print("| %s | %.2f ms | %.0f ns | %.2fx |" % (name, t * 1e3, t / 20000 * 1e9, t / hand))
 delay = [(int(n.split("/")[1]), t) for n, t in k.items() if n.startswith("BM_StepCostVsDelay/")]

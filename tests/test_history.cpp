@@ -1,4 +1,4 @@
-// DelayLine: exact k-step-old values, the initial history before t = 0, and interpolation at
+// DelayLine (and DelayLineOf<W>): exact k-step-old values, the initial history before t = 0, and interpolation at
 // RK stage fractions.
 #include <gtest/gtest.h>
 
@@ -7,10 +7,12 @@
 namespace dfmrac {
 namespace {
 
-TEST(DelayLine, ReturnsValueExactlyNStepsOldAndInitialHistoryBefore) {
+// Line: DelayLine (run-time width) or DelayLineOf<2> (the fixed-size kernels' compile-time width).
+template <class Line>
+void check_exact_lags() {
   const int N = 7;
   const double init[2] = {-3.0, 4.0};
-  DelayLine line(N, 2, init);
+  Line line(N, 2, init);
   double out[2];
   for (int k = 0; k < 40; ++k) {
     // Before pushing v_k, a read at c = 1 is v(t_{k-1} + h - N h) = v_{k-N}.
@@ -30,8 +32,18 @@ TEST(DelayLine, ReturnsValueExactlyNStepsOldAndInitialHistoryBefore) {
     for (int lag = 0; lag <= N; ++lag) {
       const double* p = line.at_lag(lag);
       EXPECT_EQ(p[0], k - lag < 0 ? -3.0 : 0.5 * (k - lag)) << "lag " << lag << " at k " << k;
+      EXPECT_EQ(p[1], k - lag < 0 ? 4.0 : -1.0 * (k - lag)) << "lag " << lag << " at k " << k;
     }
   }
+}
+
+TEST(DelayLine, ReturnsValueExactlyNStepsOldAndInitialHistoryBefore) {
+  check_exact_lags<DelayLine>();
+  check_exact_lags<DelayLineOf<2>>();
+  // A compile-time width is a promise about every sample: a line built wider or narrower is refused.
+  const double init[3] = {0.0, 0.0, 0.0};
+  EXPECT_THROW(DelayLineOf<2>(3, 3, init), std::logic_error);
+  EXPECT_THROW(DelayLineOf<2>(3, 1, init), std::logic_error);
 }
 
 TEST(DelayLine, InterpolatesBetweenNeighbouringGridValues) {

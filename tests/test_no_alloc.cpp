@@ -1,6 +1,7 @@
 // No heap allocation per step: after start(), the step loop runs with Eigen's runtime
 // allocation guard armed (EIGEN_RUNTIME_NO_MALLOC, set for this target only), for the fixed
-// 1 x 1 kernel and the dynamic one, with every Table 1 row and the input law.
+// 1 x 1 kernels (the lean row and the full one) and the dynamic one, with every Table 1 row and
+// the input law.
 #include <gtest/gtest.h>
 
 #include "dfmrac/kernel.hpp"
@@ -9,9 +10,9 @@
 namespace dfmrac {
 namespace {
 
-template <int N, int M, int S, int R, int Q = R>
+template <int N, int M, int S, int R, int Q = R, unsigned Parts = detail::part::kAll>
 void steps_without_allocation(const Problem& p) {
-  using K = detail::Kernel<N, M, S, R, Q>;
+  using K = detail::Kernel<N, M, S, R, Q, Parts>;
   const typename K::Model md(p);
   typename K::State st(md, p);
   K::start(md, st);
@@ -25,6 +26,7 @@ void steps_without_allocation(const Problem& p) {
 constexpr int D = Eigen::Dynamic;
 
 TEST(NoAlloc, FixedSizeScalarKernel) {
+  steps_without_allocation<1, 1, 1, 1, 1, 0>(test::load("vi_a_square.toml"));  // the lean row
   steps_without_allocation<1, 1, 1, 1>(test::load("vi_a_square.toml"));
   steps_without_allocation<1, 1, 1, 1>(test::load("vi_c.toml"));
   steps_without_allocation<1, 1, 1, 1>(test::load("vi_a_square.toml", {"law.kind=mrac"}));

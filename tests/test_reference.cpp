@@ -17,6 +17,8 @@
 #include <sstream>
 #include <string>
 #include <tuple>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "dfmrac/kernel_sizes.hpp"
@@ -105,19 +107,38 @@ TEST(Reference, FixedAndDynamicKernelsMatchTheIndependentSimulatorSampleBySample
   }
 }
 
-// The dispatch table (kernel_sizes.hpp): each listed size runs on its fixed-size kernel, which must
-// give the dynamic kernel's trajectory to rounding (the two sum products in a different order).
+// The row of the fixed-size table that Dm is, or -1.
+template <class Dm, std::size_t... I>
+int row_of(std::index_sequence<I...>) {
+  int row = -1;
+  ((row = std::is_same_v<Dm, std::tuple_element_t<I, detail::FixedSizes>> ? static_cast<int>(I) : row), ...);
+  return row;
+}
+
+// The row a problem is dispatched to, or -1 for the dynamic kernel.
+int dispatched_row(const Problem& p) {
+  int row = -1, calls = 0;
+  detail::with_fixed_size(p.n(), p.m(), p.s(), p.rdim(), p.q(), detail::kernel_terms(p).parts(), [&](auto d) {
+    row = row_of<decltype(d)>(std::make_index_sequence<std::tuple_size_v<detail::FixedSizes>>{});
+    ++calls;
+  });
+  EXPECT_LE(calls, 1);
+  return row;
+}
+
+// The dispatch table (kernel_sizes.hpp): each row runs its problems on its fixed-size kernel, which
+// must give the dynamic kernel's trajectory to rounding (the two sum products in a different order).
 TEST(Reference, EveryFixedSizeOfTheTableMatchesTheDynamicKernel) {
-  const std::vector<std::string> paths = {test::scenario_path("vi_a_square.toml"),
+  // One problem per row, in the table's order: VI.A needs no optional part (the lean row), VI.C
+  // the input law (the full scalar row).
+  const std::vector<std::string> paths = {test::scenario_path("vi_a_square.toml"), test::scenario_path("vi_c.toml"),
                                           test::scenario_path("vi_b.toml"),
                                           std::string(DFMRAC_SOURCE_DIR) + "/studies/gtm/gtm_left_wingtip.toml"};
   ASSERT_EQ(paths.size(), std::tuple_size_v<detail::FixedSizes>);
-  for (const std::string& path : paths) {
-    SCOPED_TRACE(path);
-    const Problem p = load_scenario(path, {"run.duration_s=5"});
-    int rows_matched = 0;
-    EXPECT_TRUE(detail::with_fixed_size(p.n(), p.m(), p.s(), p.rdim(), p.q(), [&](auto) { ++rows_matched; }));
-    EXPECT_EQ(rows_matched, 1);
+  for (std::size_t i = 0; i < paths.size(); ++i) {
+    SCOPED_TRACE(paths[i]);
+    const Problem p = load_scenario(paths[i], {"run.duration_s=5"});
+    EXPECT_EQ(dispatched_row(p), static_cast<int>(i));
     const SimulationResult fixed = simulate(p);
     constexpr int D = Eigen::Dynamic;
     const SimulationResult dyn = detail::record_run<detail::Kernel<D, D, D, D, D>>(p, false);
@@ -134,20 +155,77 @@ TEST(Reference, EveryFixedSizeOfTheTableMatchesTheDynamicKernel) {
   }
   // A size not in the table runs on the dynamic kernel, even when it differs from a row in one
   // dimension only (VI.B with the linear basis has s = 2).
-  EXPECT_FALSE(detail::with_fixed_size(11, 6, 7, 3, 3, [](auto) {}));
+  EXPECT_FALSE(detail::with_fixed_size(11, 6, 7, 3, 3, detail::part::kAll, [](auto) {}));
   std::apply(
       [](auto... d) {
-        for (const auto& [n, m, s, r, q] : {std::array<int, 5>{decltype(d)::n, decltype(d)::m, decltype(d)::s,
-                                                               decltype(d)::rdim, decltype(d)::q}...}) {
-          EXPECT_TRUE(detail::with_fixed_size(n, m, s, r, q, [](auto) {}));
-          EXPECT_FALSE(detail::with_fixed_size(n + 1, m, s, r, q, [](auto) {}));
-          EXPECT_FALSE(detail::with_fixed_size(n, m + 1, s, r, q, [](auto) {}));
-          EXPECT_FALSE(detail::with_fixed_size(n, m, s + 1, r, q, [](auto) {}));
-          EXPECT_FALSE(detail::with_fixed_size(n, m, s, r + 1, q, [](auto) {}));
-          EXPECT_FALSE(detail::with_fixed_size(n, m, s, r, q + 1, [](auto) {}));
+        for (const auto& [n, m, s, r, q, parts] :
+             {std::array<unsigned, 6>{decltype(d)::n, decltype(d)::m, decltype(d)::s, decltype(d)::rdim,
+                                      decltype(d)::q, decltype(d)::parts}...}) {
+          const int n1 = static_cast<int>(n), m1 = static_cast<int>(m), s1 = static_cast<int>(s),
+                    r1 = static_cast<int>(r), q1 = static_cast<int>(q);
+          EXPECT_TRUE(detail::with_fixed_size(n1, m1, s1, r1, q1, parts, [](auto) {}));
+          EXPECT_FALSE(detail::with_fixed_size(n1 + 1, m1, s1, r1, q1, parts, [](auto) {}));
+          EXPECT_FALSE(detail::with_fixed_size(n1, m1 + 1, s1, r1, q1, parts, [](auto) {}));
+          EXPECT_FALSE(detail::with_fixed_size(n1, m1, s1 + 1, r1, q1, parts, [](auto) {}));
+          EXPECT_FALSE(detail::with_fixed_size(n1, m1, s1, r1 + 1, q1, parts, [](auto) {}));
+          EXPECT_FALSE(detail::with_fixed_size(n1, m1, s1, r1, q1 + 1, parts, [](auto) {}));
         }
       },
       detail::FixedSizes{});
+}
+
+// Each optional part sends VI.A from the lean row to the full scalar row, and the problem's terms
+// say so: a part whose flag the lean kernel ignored would run with that term dropped.
+TEST(Reference, EachOptionalPartLeavesTheLeanRow) {
+  namespace part = detail::part;
+  EXPECT_EQ(detail::kernel_terms(test::load("vi_a_square.toml")).parts(), 0u);
+  const std::vector<std::pair<unsigned, std::vector<std::string>>> cases = {
+      {part::kOtherLaws, {"law.kind=mrac"}},
+      {part::kOtherLaws, {"law.kind=none"}},
+      {part::kModification, {"law.dfmrac.modification=sigma", "law.dfmrac.kappa=0.1"}},
+      {part::kInputLaw, {"law.input.phi=0.5", "law.input.gamma=1.0", "law.input.tau_s=0.01"}},
+      {part::kModification | part::kWindow,
+       {"law.dfmrac.modification=k", "law.dfmrac.kappa=0.1", "law.dfmrac.window_s=0.1"}},
+      {part::kPlantTerms, {"plant.lambda=[0.5]"}},
+      {part::kPlantTerms, {"uncertainty.bias=[0.1]"}},
+      {part::kPlantTerms, {"plant.d0=[0.1]"}},
+      {part::kPlantTerms, {"plant.Br=[[0.5]]"}},
+      {part::kPlantTerms, {"uncertainty.unmatched=[0.1]"}},
+      {part::kPlantTerms, {"damage.time_s=1.0", "damage.A=[[-1.5]]", "damage.B=[[1.0]]"}},
+      {part::kActuators, {"actuators.channels=[{bandwidth_rad_s=50.0}]"}},
+      {part::kFeedback, {"uncertainty.signal={kind=\"feedback\", amplitude=1.0}"}},
+  };
+  for (const auto& [parts, sets] : cases) {
+    SCOPED_TRACE(sets.front());
+    const Problem p = test::load("vi_a_square.toml", sets);
+    EXPECT_EQ(detail::kernel_terms(p).parts(), parts);
+    EXPECT_EQ(dispatched_row(p), 1);
+  }
+  // A scalar plant has no basis but sigma = x of its size; VI.B's [1, x1, x2] needs the part.
+  EXPECT_EQ(detail::kernel_terms(test::load("vi_b.toml")).parts() & part::kBasis, part::kBasis);
+  auto basis_part = [](std::vector<std::string> sets) {
+    sets.push_back("uncertainty.weights=[[1.0], [0.5]]");
+    return detail::kernel_terms(test::load("vi_b.toml", sets)).parts() & part::kBasis;
+  };
+  EXPECT_EQ(basis_part({"uncertainty.basis=linear"}), 0u);
+  EXPECT_EQ(basis_part({"uncertainty.basis=linear", "uncertainty.states=[2, 1]"}), part::kBasis);
+}
+
+// The lean row compiles the optional parts out; on a problem that needs none it must do the very
+// same arithmetic as the full kernel of its size (identical bytes), and it refuses a problem that
+// needs a part it lacks rather than running it without that term.
+TEST(Reference, TheLeanKernelIsTheFullKernelWithoutItsDeadParts) {
+  using Lean = detail::Kernel<1, 1, 1, 1, 1, 0>;
+  using Full = detail::Kernel<1, 1, 1, 1, 1, detail::part::kAll>;
+  const Problem p = test::load("vi_a_square.toml");
+  const SimulationResult a = detail::record_run<Lean>(p, false), b = detail::record_run<Full>(p, false);
+  ASSERT_TRUE(a.completed() && b.completed());
+  EXPECT_EQ(a.x, b.x);
+  EXPECT_EQ(a.u, b.u);
+  EXPECT_EQ(a.w_hat, b.w_hat);
+  EXPECT_EQ(a.metrics.max_e_tail, b.metrics.max_e_tail);
+  const Problem mrac = test::load("vi_a_square.toml", {"law.kind=mrac"});
+  EXPECT_THROW(detail::record_run<Lean>(mrac, false), std::logic_error);
 }
 
 TEST(Reference, TheCasesAreNotTrivial) {

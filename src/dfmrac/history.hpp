@@ -6,30 +6,41 @@
 //     v(t_k + c h - tau) = (1 - c) v_{k-N} + c v_{k-N+1}       (docs/theory.md, section 1)
 // which is exact at grid points (c = 0 or 1). Indices before the first stored value return the
 // initial history v(theta), theta in [-tau, 0). The ring holds N + 1 slots, so a read costs the
-// same for any N and nothing is allocated after construction.
+// same for any N and nothing is allocated after construction. The width (doubles per sample) is
+// a run-time value (DelayLine) or, for the fixed-size kernels, a compile-time one (DelayLineOf<W>):
+// their copy loops then unroll, which is 13 % of VI.A's step (bench_kernel).
 #include <cstddef>
+#include <stdexcept>
 #include <vector>
 
 namespace dfmrac {
 
-class DelayLine {
+/// Width: doubles per sample, or kRuntimeWidth to take it from the constructor.
+constexpr int kRuntimeWidth = -1;
+
+template <int Width = kRuntimeWidth>
+class DelayLineOf {
  public:
-  DelayLine() = default;
-  /// `width` doubles per sample; `initial` (size width) is the history before t = 0.
-  DelayLine(int delay_steps, int width, const double* initial)
+  DelayLineOf() = default;
+  /// `width` doubles per sample (equal to Width unless that is kRuntimeWidth); `initial` (size
+  /// width) is the history before t = 0.
+  DelayLineOf(int delay_steps, int width, const double* initial)
       : n_(delay_steps), w_(width), head_(delay_steps), ring_(static_cast<std::size_t>(delay_steps + 1) * width),
-        init_(initial, initial + width) {}
+        init_(initial, initial + width) {
+    if (Width != kRuntimeWidth && width != Width) throw std::logic_error("DelayLineOf: width differs from Width");
+  }
 
   int delay_steps() const { return n_; }
-  int width() const { return w_; }
+  int width() const { return Width == kRuntimeWidth ? w_ : Width; }
   /// Number of values pushed so far.
   long count() const { return count_; }
 
   /// Stores the value at the next grid point.
   void push(const double* v) {
     head_ = head_ == n_ ? 0 : head_ + 1;
-    double* slot = &ring_[static_cast<std::size_t>(head_) * w_];
-    for (int i = 0; i < w_; ++i) slot[i] = v[i];
+    const int w = width();
+    double* slot = &ring_[static_cast<std::size_t>(head_) * w];
+    for (int i = 0; i < w; ++i) slot[i] = v[i];
     ++count_;
   }
 
@@ -38,22 +49,23 @@ class DelayLine {
   const double* at_lag(int lag) const {
     if (count_ - 1 - lag < 0) return init_.data();
     const int slot = head_ >= lag ? head_ - lag : head_ - lag + n_ + 1;
-    return &ring_[static_cast<std::size_t>(slot) * w_];
+    return &ring_[static_cast<std::size_t>(slot) * width()];
   }
 
   /// v(t_k + c h - N h), with t_k the latest pushed grid point; c in [0, 1].
   void read(double c, double* out) const {
+    const int w = width();
     const double* a = at_lag(n_);
     if (c == 0.0) {
-      for (int i = 0; i < w_; ++i) out[i] = a[i];
+      for (int i = 0; i < w; ++i) out[i] = a[i];
       return;
     }
     const double* b = at_lag(n_ - 1);
     if (c == 1.0) {
-      for (int i = 0; i < w_; ++i) out[i] = b[i];
+      for (int i = 0; i < w; ++i) out[i] = b[i];
       return;
     }
-    for (int i = 0; i < w_; ++i) out[i] = (1.0 - c) * a[i] + c * b[i];
+    for (int i = 0; i < w; ++i) out[i] = (1.0 - c) * a[i] + c * b[i];
   }
 
  private:
@@ -64,5 +76,7 @@ class DelayLine {
   std::vector<double> ring_;
   std::vector<double> init_;
 };
+
+using DelayLine = DelayLineOf<>;
 
 }  // namespace dfmrac

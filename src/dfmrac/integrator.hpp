@@ -5,7 +5,8 @@
 //   y <- y + h/6 (k1 + 2 k2 + 2 k3 + k4).
 // f is called as f(t, c, y, dy) with c in {0, 1/2, 1} the stage's fraction of the step, which the
 // simulator uses to read delayed values from a DelayLine. The state type needs
-// lincomb(out, a, s, b): out = a + s b; scratch is passed in so that a step allocates nothing.
+// lincomb(out, a, s, b): out = a + s b, also when out is a; scratch is passed in so that a step
+// allocates nothing.
 #include <Eigen/Dense>
 
 namespace dfmrac {
@@ -33,12 +34,11 @@ void rk4_step_from_k1(F&& f, double t, double h, State& y, Rk4Scratch<State>& w)
   f(t + 0.5 * h, 0.5, w.tmp, w.k3);
   lincomb(w.tmp, y, h, w.k3);
   f(t + h, 1.0, w.tmp, w.k4);
-  // y += h/6 (k1 + 2 k2 + 2 k3 + k4), as three lincombs into scratch then one into y.
+  // y += h/6 (k1 + 2 k2 + 2 k3 + k4), as three lincombs into scratch then one into y in place.
   lincomb(w.tmp, w.k1, 2.0, w.k2);
   lincomb(w.k1, w.tmp, 2.0, w.k3);
   lincomb(w.tmp, w.k1, 1.0, w.k4);
-  lincomb(w.k1, y, h / 6.0, w.tmp);
-  y = w.k1;
+  lincomb(y, y, h / 6.0, w.tmp);
 }
 
 template <class State, class F>

@@ -19,21 +19,26 @@
 // W(t) signal, redone when the decision at that grid point changes W), the finite check and the
 // push of the delayed quantities.
 //
-// Speed (bench_kernel, docs/testing.md "Tests and benchmarks"): matrix-vector products are Eigen's
-// coefficient-based lazyProduct, which for the small matrices of a plant avoids the blocked GEMV
-// that a dynamic-size `*` dispatches to (outer products keep `*`: a lazy one allocates a
-// temporary); and for small fixed sizes (n <= 4) the whole step is inlined into one function
-// ([[gnu::flatten]], in optimised builds only: in a Debug or sanitizer build it makes one
-// function of tens of thousands of instrumented statements, and minutes of compile time).
+// Speed (bench_kernel, docs/testing.md "Tests and benchmarks"): an instantiation compiles in only
+// the optional parts of its mask (kernel_terms.hpp), so VI.A's lean row has no branch, ODE state or
+// delay line for the terms it does not use; delay lines of fixed-size kernels have a compile-time
+// width (history.hpp); matrix-vector products are Eigen's coefficient-based lazyProduct, which
+// for the small matrices of a plant avoids the blocked GEMV that a dynamic-size `*` dispatches to
+// (outer products keep `*`: a lazy one allocates a temporary); and for small fixed sizes (n <= 4)
+// the whole step is inlined into one function ([[gnu::flatten]], in optimised builds only: in a
+// Debug or sanitizer build it makes one function of tens of thousands of instrumented statements,
+// and minutes of compile time).
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <string>
 #include <type_traits>
 #include <vector>
 
 #include "dfmrac/history.hpp"
 #include "dfmrac/integrator.hpp"
+#include "dfmrac/kernel_terms.hpp"
 #include "dfmrac/laws.hpp"
 #include "dfmrac/problem.hpp"
 
@@ -42,7 +47,8 @@ namespace dfmrac::detail {
 /// ODE state: plant x, reference model xm, MRAC weights w (unused for DF-MRAC, whose weights are
 /// algebraic), servo positions act (unused without actuators) and the window integrals of the q
 /// and k rows, win = [int sigma; int e; int u_ad; vec(int W_hat)] (empty unless those rows are used).
-template <int N, int M, int S>
+/// Members whose part the kernel leaves out (Parts, kernel_terms.hpp) stay as they start.
+template <int N, int M, int S, unsigned Parts>
 struct OdeState {
   Eigen::Matrix<double, N, 1> x, xm;
   Eigen::Matrix<double, S, M> w;
@@ -50,19 +56,27 @@ struct OdeState {
   Eigen::VectorXd win;
 };
 
-template <int N, int M, int S>
-void lincomb(OdeState<N, M, S>& out, const OdeState<N, M, S>& a, double s, const OdeState<N, M, S>& b) {
+/// out = a + s b (out may be a).
+template <int N, int M, int S, unsigned Parts>
+void lincomb(OdeState<N, M, S, Parts>& out, const OdeState<N, M, S, Parts>& a, double s,
+             const OdeState<N, M, S, Parts>& b) {
   out.x.noalias() = a.x + s * b.x;
   out.xm.noalias() = a.xm + s * b.xm;
-  out.w.noalias() = a.w + s * b.w;
-  out.act.noalias() = a.act + s * b.act;
-  if (a.win.size()) out.win.noalias() = a.win + s * b.win;
+  if constexpr ((Parts & part::kOtherLaws) != 0) out.w.noalias() = a.w + s * b.w;
+  if constexpr ((Parts & part::kActuators) != 0) out.act.noalias() = a.act + s * b.act;
+  if constexpr ((Parts & part::kWindow) != 0)
+    if (a.win.size()) out.win.noalias() = a.win + s * b.win;
 }
 
-template <int N, int M, int S, int R, int Qd>
+/// The kernel for sizes (N, M, S, R, Qd) with the optional parts in the mask Parts compiled in
+/// (part::kAll: every problem of these sizes; a problem needing a part outside the mask is refused
+/// by the Model). A part that is compiled in is still skipped at run time when the problem does
+/// not use it.
+template <int N, int M, int S, int R, int Qd, unsigned Parts = part::kAll>
 class Kernel {
  public:
   static constexpr int D = Eigen::Dynamic;
+  static_assert(D == kRuntimeWidth, "a dynamic size must give a delay line of run-time width");
   using VecN = Eigen::Matrix<double, N, 1>;
   using VecM = Eigen::Matrix<double, M, 1>;
   using VecS = Eigen::Matrix<double, S, 1>;
@@ -79,13 +93,17 @@ class Kernel {
   using MatMM = Eigen::Matrix<double, M, M>;
   using MatSM = Eigen::Matrix<double, S, M>;
   using MatSS = Eigen::Matrix<double, S, S>;
-  using VecSM = Eigen::Matrix<double, (S == D || M == D) ? D : S * M, 1>;
-  using Z = OdeState<N, M, S>;
+  static constexpr int SM = (S == D || M == D) ? D : S * M;
+  using VecSM = Eigen::Matrix<double, SM, 1>;
+  using Z = OdeState<N, M, S, Parts>;
   using Kind = LawOptions::Kind;
   using Mod = LawOptions::Modification;
 
-  /// Fixed-size copies of the problem's matrices and the derived constants.
-  struct Model {
+  /// Whether this instantiation compiles in the optional part p (a part:: bit).
+  static constexpr bool compiled(unsigned p) { return (Parts & p) != 0; }
+
+  /// Fixed-size copies of the problem's matrices, the derived constants and the problem's terms.
+  struct Model : KernelTerms {
     int n, m, s, rd, q;
     MatNN A, Am, Ad;
     MatNM B, PB, Bd;
@@ -110,21 +128,20 @@ class Kernel {
     Kind kind;
     Mod mod;
     double kappa, kappa_d, h, div_limit, damage_time;
-    bool input_law, has_window, unit_lambda, has_bias, has_br, has_unmatched, has_d0, damage, has_act, unit_g;
-    bool scalar_omega1;  // Omega1 = omega I: skip the s x s product
-    bool feedback_w;     // W(t)'s signal is the feedback adversary (signals.hpp)
     long w_hold_steps;
     long steps, record_every;
     int tau_steps, tau_d_steps, win_steps;
     int win_size() const { return has_window ? s + n + m + s * m : 0; }
 
     explicit Model(const Problem& p)
-        : n(p.n()), m(p.m()), s(p.s()), rd(p.rdim()), q(p.q()), A(p.A), Am(p.Am), B(p.B), PB(p.P * p.B),
-          PBG(p.P * p.B * p.G), G(p.G), Br(p.Br), Bm(p.Bm), K1(p.K1), K2(p.K2), lambda(p.lambda), bias(p.bias),
-          W0(p.W0), unmatched(p.unmatched), d0(p.d0), basis(p.basis), w_signal(p.w_signal),
+        : KernelTerms(kernel_terms(p)), n(p.n()), m(p.m()), s(p.s()), rd(p.rdim()), q(p.q()), A(p.A), Am(p.Am),
+          B(p.B), PB(p.P * p.B), PBG(p.P * p.B * p.G), G(p.G), Br(p.Br), Bm(p.Bm), K1(p.K1), K2(p.K2),
+          lambda(p.lambda), bias(p.bias), W0(p.W0), unmatched(p.unmatched), d0(p.d0), basis(p.basis), w_signal(p.w_signal),
           unmatched_signal(p.unmatched_signal), r(p.r), kind(p.law.kind), mod(p.law.modification),
-          kappa(p.law.kappa), kappa_d(p.law.kappa_d), h(p.run.step_s), div_limit(p.run.divergence_limit),
-          input_law(p.law.input_law) {
+          kappa(p.law.kappa), kappa_d(p.law.kappa_d), h(p.run.step_s), div_limit(p.run.divergence_limit) {
+      if ((parts() & ~Parts) != 0)
+        throw std::logic_error("kernel: the problem needs parts " + std::to_string(parts()) +
+                               " outside this instantiation's " + std::to_string(Parts));
       Bplus = MatMN::Zero(m, n);
       M0 = MatMM::Zero(m, m);
       gamma2 = VecM::Ones(m);
@@ -133,20 +150,10 @@ class Kernel {
       omega1 = MatSS::Zero(s, s);
       gamma = VecS::Ones(s);
       w_hist0 = MatSM::Zero(s, m);
-      has_window = kind == Kind::kDfmrac && (mod == Mod::kQ || mod == Mod::kK);
-      // Terms that are identically zero (or one) are skipped in the hot path.
-      unit_lambda = (p.lambda.array() == 1.0).all();
-      has_bias = p.bias.cwiseAbs().maxCoeff() > 0.0;
-      has_br = p.Br.size() && p.Br.cwiseAbs().maxCoeff() > 0.0;
-      has_unmatched = p.unmatched.cwiseAbs().maxCoeff() > 0.0;
-      unit_g = p.G.rows() == p.G.cols() && p.G.isIdentity(0.0);
-      damage = p.damage.on;
       damage_time = damage ? p.damage.time_s : INFINITY;
       Ad = damage ? MatNN(p.damage.A) : A;
       Bd = damage ? MatNM(p.damage.B) : B;
       d0d = damage ? VecN(p.damage.d0) : d0;
-      has_d0 = d0.cwiseAbs().maxCoeff() > 0.0 || d0d.cwiseAbs().maxCoeff() > 0.0;
-      has_act = !p.actuators.empty();
       act_bw = VecM::Zero(m);
       act_rate = VecM::Constant(m, INFINITY);
       act_min = VecM::Constant(m, -INFINITY);
@@ -161,16 +168,13 @@ class Kernel {
         act_delay_steps[static_cast<std::size_t>(i)] =
             static_cast<int>(whole_steps(a.delay_s, h, "actuators.channels[" + std::to_string(i) + "].delay_s"));
       }
-      feedback_w = p.w_signal.kind == Signal::Kind::kFeedback;
       w_hold_steps = feedback_w ? std::max(1L, whole_steps(p.w_signal.hold_s, h, "uncertainty.signal.hold_s")) : 1;
       steps = p.steps();
       record_every = p.record_every_steps();
       tau_steps = tau_d_steps = win_steps = 1;
-      scalar_omega1 = false;
       if (kind == Kind::kMrac) gamma = p.law.gamma;
       if (kind == Kind::kDfmrac) {
         omega1 = p.law.omega1;
-        scalar_omega1 = p.law.omega1.isDiagonal(0.0) && (p.law.omega1.diagonal().array() == p.law.omega1(0, 0)).all();
         gamma2 = p.law.gamma2;
         w_hist0 = p.law.w_hat_history;
         tau_steps = p.tau_steps();
@@ -191,8 +195,10 @@ class Kernel {
     long k = 0;  // grid index of z
     Z z;
     Rk4Scratch<Z> rk;
-    DelayLine w_line, d_line, win_line;
-    std::vector<DelayLine> cmd_lines;  // one per actuator channel with a delay
+    DelayLineOf<SM> w_line;  // W_hat, column-major
+    DelayLineOf<Qd> d_line;  // D_hat of the input law
+    DelayLine win_line;
+    std::vector<DelayLineOf<1>> cmd_lines;  // one per actuator channel with a delay
     // Stage values (after a grid evaluation they hold the grid point's values).
     VecS sigma, q;
     VecN e, vn1, vn2;
@@ -215,9 +221,9 @@ class Kernel {
           what(MatSM::Zero(md.s, md.m)), wd(what), wtrue(what), wwin(what), mm(MatMM::Zero(md.m, md.m)),
           lu(md.m), win_read(Eigen::VectorXd::Zero(md.win_size() ? md.win_size() + md.n : 0)),
           win_push(win_read), fb_sigma(sigma), fb_pbe(pbe) {
-      w_line = DelayLine(md.tau_steps, md.s * md.m, md.w_hist0.data());
+      w_line = DelayLineOf<SM>(md.tau_steps, md.s * md.m, md.w_hist0.data());
       const Eigen::VectorXd zero_q = Eigen::VectorXd::Zero(md.q);
-      d_line = DelayLine(md.tau_d_steps, md.q, zero_q.data());
+      d_line = DelayLineOf<Qd>(md.tau_d_steps, md.q, zero_q.data());
       win_line = DelayLine(md.win_steps, static_cast<int>(win_read.size()), win_read.data());
       const double zero = 0.0;
       for (int i = 0; i < md.m; ++i) {
@@ -258,7 +264,7 @@ class Kernel {
     inputs(md, z, r, e, sigma, pbe, un);
     weights(md, st, c, z, e, sigma, pbe, what);
     control(md, st, c, e, sigma, un, what, u);
-    if (md.has_window) {
+    if (compiled(part::kWindow) && md.has_window) {
       uad.noalias() = md.G.lazyProduct(un);
       uad -= u;
     }
@@ -278,15 +284,16 @@ class Kernel {
     if (t == st.sig_t) return;
     st.sig_t = t;
     for (int i = 0; i < md.rd; ++i) st.r(i) = md.r[static_cast<std::size_t>(i)](t);
-    st.w_t = md.feedback_w ? st.w_hold : md.w_signal(t);
-    st.g_t = md.has_unmatched ? md.unmatched_signal(t) : 0.0;
+    st.w_t = compiled(part::kFeedback) && md.feedback_w ? st.w_hold : md.w_signal(t);
+    st.g_t = compiled(part::kPlantTerms) && md.has_unmatched ? md.unmatched_signal(t) : 0.0;
   }
 
   /// e = x - xm, sigma(x), B'Pe and the nominal control u_n = K1 x + K2 r.
   template <class Rv, class E, class Sg, class Pb, class Un>
   static void inputs(const Model& md, const Z& z, const Rv& r, E& e, Sg& sigma, Pb& pbe, Un& un) {
     e = z.x - z.xm;
-    md.basis.eval(z.x, sigma);
+    if constexpr (!compiled(part::kBasis) && S == N) sigma = z.x;
+    else md.basis.eval(z.x, sigma);
     pbe.noalias() = md.PB.transpose().lazyProduct(e);
     un.noalias() = md.K1.lazyProduct(z.x);
     un.noalias() += md.K2.lazyProduct(r);
@@ -296,6 +303,7 @@ class Kernel {
   template <class E, class Sg, class Pb, class W>
   static void weights(const Model& md, State& st, double c, const Z& z, const E& e, const Sg& sigma, const Pb& pbe,
                       W& what) {
+    if (!compiled(part::kOtherLaws)) return dfmrac_weights(md, st, c, z, e, sigma, pbe, what);
     switch (md.kind) {
       case Kind::kNone:
         what.setZero();
@@ -313,14 +321,15 @@ class Kernel {
   template <class E, class Sg, class Un, class W, class U>
   static void control(const Model& md, State& st, double c, const E& e, const Sg& sigma, const Un& un, const W& what,
                       U& u) {
-    if (md.input_law) {
+    const bool input_law = compiled(part::kInputLaw) && md.input_law;
+    if (input_law) {
       st.d_line.read(c, st.dd.data());
       st.pbg.noalias() = md.PBG.transpose().lazyProduct(e);
       for (int i = 0; i < md.q; ++i)
         st.dhat(i) = (md.phi_d(i) * st.dd(i) + md.gamma_d(i) * un(i) * st.pbg(i)) / (1.0 + md.gamma_d(i) * md.kappa_d);
       st.v = un - st.dhat.cwiseProduct(un);
     }
-    const VecQ& v = md.input_law ? st.v : un;
+    const VecQ& v = input_law ? st.v : un;
     if constexpr (M == Qd) {
       if (md.unit_g) u = v;
       else u.noalias() = md.G.lazyProduct(v);
@@ -337,18 +346,19 @@ class Kernel {
   static void plant_rates(const Model& md, State& st, double c, double t0, const Z& z, const Sg& sigma,
                           const Rv& r, const U& u, Z& dz) {
     Scratch<VecM> zm1 = st.zm1;
-    const VecM& u_plant = md.has_act ? actuate(md, st, c, z, dz, u) : u;
-    if (!md.has_act) dz.act.setZero();
-    const bool damaged = md.damage && t0 >= md.damage_time - 1e-9 * md.h;
+    const bool act = compiled(part::kActuators) && md.has_act, terms = compiled(part::kPlantTerms);
+    const VecM& u_plant = act ? actuate(md, st, c, z, dz, u) : u;
+    if (!act) dz.act.setZero();
+    const bool damaged = terms && md.damage && t0 >= md.damage_time - 1e-9 * md.h;
     zm1.noalias() = md.W0.transpose().lazyProduct(sigma);
     zm1 = u_plant + st.w_t * zm1;
-    if (md.has_bias) zm1 += md.bias;
-    if (!md.unit_lambda) zm1 = md.lambda.cwiseProduct(zm1);
+    if (terms && md.has_bias) zm1 += md.bias;
+    if (terms && !md.unit_lambda) zm1 = md.lambda.cwiseProduct(zm1);
     dz.x.noalias() = (damaged ? md.Ad : md.A).lazyProduct(z.x);
     dz.x.noalias() += (damaged ? md.Bd : md.B).lazyProduct(zm1);
-    if (md.has_br) dz.x.noalias() += md.Br.lazyProduct(r);
-    if (md.has_d0) dz.x += damaged ? md.d0d : md.d0;
-    if (md.has_unmatched) dz.x += st.g_t * md.unmatched;
+    if (terms && md.has_br) dz.x.noalias() += md.Br.lazyProduct(r);
+    if (terms && md.has_d0) dz.x += damaged ? md.d0d : md.d0;
+    if (terms && md.has_unmatched) dz.x += st.g_t * md.unmatched;
     dz.xm.noalias() = md.Am.lazyProduct(z.xm);
     dz.xm.noalias() += md.Bm.lazyProduct(r);
   }
@@ -358,13 +368,13 @@ class Kernel {
   template <class E, class Sg, class Pb, class Ua, class W>
   static void law_rates(const Model& md, const Z& z, const E& e, const Sg& sigma, const Pb& pbe, const Ua& uad,
                         const W& what, Z& dz) {
-    if (md.kind == Kind::kMrac) {
+    if (compiled(part::kOtherLaws) && md.mrac) {
       const double leak = md.mod == Mod::kSigma ? md.kappa : md.mod == Mod::kE ? md.kappa * e.norm() : 0.0;
       laws::mrac_rate(md.gamma, sigma, pbe, leak, z.w, dz.w);
     } else {
       dz.w.setZero();
     }
-    if (md.has_window) {
+    if (compiled(part::kWindow) && md.has_window) {
       const int s = md.s, n = md.n, m = md.m;
       dz.win.segment(0, s) = sigma;
       dz.win.segment(s, n) = e;
@@ -405,6 +415,7 @@ class Kernel {
     } else {
       laws::dfmrac_original(md.omega1, st.wd, sigma, pbe, md.gamma2, what);
     }
+    if (!compiled(part::kModification)) return;
     switch (md.mod) {
       case Mod::kNone:
         break;
@@ -447,14 +458,14 @@ class Kernel {
 
   /// Stores the grid point's delayed quantities (after eval at that point).
   static void push_grid(const Model& md, State& st) {
-    if (md.kind == Kind::kDfmrac) st.w_line.push(st.what.data());
-    if (md.input_law) st.d_line.push(st.dhat.data());
-    if (md.has_window) {
+    if (!compiled(part::kOtherLaws) || md.dfmrac) st.w_line.push(st.what.data());
+    if (compiled(part::kInputLaw) && md.input_law) st.d_line.push(st.dhat.data());
+    if (compiled(part::kWindow) && md.has_window) {
       st.win_push.head(md.win_size()) = st.z.win;
       st.win_push.tail(md.n) = st.e;
       st.win_line.push(st.win_push.data());
     }
-    if (md.has_act)
+    if (compiled(part::kActuators) && md.has_act)
       for (int i = 0; i < md.m; ++i)
         if (md.act_delay_steps[static_cast<std::size_t>(i)] > 0) st.cmd_lines[static_cast<std::size_t>(i)].push(&st.u(i));
   }
@@ -481,7 +492,7 @@ class Kernel {
   /// enters only xdot, so the rest of the evaluation is the same.
   static void grid_eval(const Model& md, State& st, double t) {
     eval(md, st, t, 1.0, t, st.z, st.rk.k1);
-    if (md.feedback_w && st.k % md.w_hold_steps == 0) {
+    if (compiled(part::kFeedback) && md.feedback_w && st.k % md.w_hold_steps == 0) {
       const double w = feedback_weight(md, st);
       if (w != st.w_hold) {
         st.w_hold = w;

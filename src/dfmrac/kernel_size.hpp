@@ -10,7 +10,7 @@ static_assert(DynamicSize::n == Eigen::Dynamic, "DynamicSize must spell Eigen::D
 
 template <class Dm>
 SimulationResult run_sized(const Problem& p, bool every_step) {
-  return record_run<Kernel<Dm::n, Dm::m, Dm::s, Dm::rdim, Dm::q>>(p, every_step);
+  return record_run<Kernel<Dm::n, Dm::m, Dm::s, Dm::rdim, Dm::q, Dm::parts>>(p, every_step);
 }
 
 }  // namespace dfmrac::detail

@@ -10,7 +10,8 @@ namespace {
 SimulationResult dispatch(const Problem& p, bool every_step) {
   SimulationResult res;
   auto fixed = [&](auto d) { res = detail::run_sized<decltype(d)>(p, every_step); };
-  if (detail::with_fixed_size(p.n(), p.m(), p.s(), p.rdim(), p.q(), fixed)) return res;
+  const unsigned parts = detail::kernel_terms(p).parts();
+  if (detail::with_fixed_size(p.n(), p.m(), p.s(), p.rdim(), p.q(), parts, fixed)) return res;
   return detail::run_sized<detail::DynamicSize>(p, every_step);
 }
 

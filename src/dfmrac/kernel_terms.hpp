@@ -1,0 +1,52 @@
+#pragma once
+// Which terms of the closed loop a problem uses (internal). The kernel skips the others in its hot
+// path, at run time from these flags, and at compile time for the parts an instantiation leaves
+// out (its `Parts` mask): kernel_sizes.hpp runs a problem on the first instantiation of its size
+// whose mask covers the problem's parts(), so a lean row (VI.A's DF-MRAC runs, with none of them) precedes the
+// full row of its size. One function decides both, so the flags and the mask cannot disagree.
+
+namespace dfmrac {
+struct Problem;
+}  // namespace dfmrac
+
+namespace dfmrac::detail {
+
+/// The kernel's optional parts, one bit each.
+namespace part {
+constexpr unsigned kOtherLaws = 1u << 0;     ///< law.kind "none" or "mrac" (MRAC's weights z.w, rate (7))
+constexpr unsigned kModification = 1u << 1;  ///< a Table 1 row other than the original; MRAC's leakage
+constexpr unsigned kInputLaw = 1u << 2;      ///< the input-uncertainty law (58) and its delay line
+constexpr unsigned kWindow = 1u << 3;        ///< the q and k rows' window integrals
+constexpr unsigned kActuators = 1u << 4;     ///< servos, limits and command delays
+constexpr unsigned kPlantTerms = 1u << 5;    ///< Lambda != I, bias, Br r, d0, d_u g(t), damage
+constexpr unsigned kFeedback = 1u << 6;      ///< W(t)'s signal is the feedback adversary
+constexpr unsigned kBasis = 1u << 7;         ///< a basis other than sigma(x) = x (linear, all states in order)
+constexpr unsigned kAll = (1u << 8) - 1;
+}  // namespace part
+
+struct KernelTerms {
+  bool mrac = false;           ///< law.kind = "mrac"
+  bool dfmrac = false;         ///< law.kind = "dfmrac"
+  bool modified = false;       ///< law.modification is not "none"
+  bool input_law = false;
+  bool has_window = false;     ///< DF-MRAC with the q or k row
+  bool has_act = false;
+  bool unit_lambda = true;     ///< Lambda = I
+  bool has_bias = false;
+  bool has_br = false;
+  bool has_unmatched = false;
+  bool has_d0 = false;         ///< d0 non-zero before or after the damage
+  bool damage = false;
+  bool unit_g = true;          ///< the allocation G is the identity
+  bool scalar_omega1 = false;  ///< DF-MRAC's Omega1 = omega I: skip the s x s product
+  bool feedback_w = false;     ///< W(t)'s signal is the feedback adversary (signals.hpp)
+  bool identity_basis = false; ///< sigma(x) = x: the linear basis over every state, in order
+
+  /// The part::k* bits these terms need.
+  unsigned parts() const;
+};
+
+/// The terms of a validated problem; terms that are identically zero (or one) are off.
+KernelTerms kernel_terms(const Problem& p);
+
+}  // namespace dfmrac::detail
