@@ -8,7 +8,9 @@
 
 #include "dfmrac/bounds.hpp"
 #include "dfmrac/error.hpp"
+#include "dfmrac/simulator.hpp"
 #include "dfmrac/study.hpp"
+#include "test_util.hpp"
 
 namespace fs = std::filesystem;
 
@@ -110,6 +112,30 @@ TEST(Study, SimulationStudyReportsTheFamilyWorstAndTheBound) {
   EXPECT_GT(e, 0.0);
   EXPECT_LT(e, bound);
   EXPECT_NEAR(std::stod(row[3]), e / bound, 1e-12);
+}
+
+// The control-activity outputs are the worst member's run metrics: TV(u) and int |du/dt|^2 dt
+// (the rectangle rule of the recorder), equal to a direct simulate() of that member.
+TEST(Study, ControlActivityOutputsEqualTheWorstMembersRun) {
+  const std::string text =
+      "[study]\nname = \"activity\"\nkind = \"simulation\"\nscenario = \"" + std::string(DFMRAC_SOURCE_DIR) +
+      "/studies/scenarios/vi_a_square.toml\"\nset = [\"run.duration_s=4.0\"]\n"
+      "outputs = [\"tv_u\", \"udot2\", \"worst_family_member\"]\n"
+      "weights = [{ kind = \"constant\", amplitude = 0.5 }, { kind = \"square\", amplitude = 1.0, period_s = 1.0 }]\n"
+      "[[axis]]\nname = \"law.dfmrac.omega1\"\nvalues = [0.0, 0.5]\n";
+  const StudySpec spec = parse_study(text, tmp("activity"));
+  for (std::size_t i = 0; i < 2; ++i) {
+    const std::vector<std::string> row = evaluate_point(spec, spec.point(i));
+    ASSERT_EQ(row.back(), "completed");
+    EXPECT_EQ(row[2], "1");  // the square wave is the worse member
+    const double omega1 = i == 0 ? 0.0 : 0.5;
+    const SimulationResult r = simulate(test::load(
+        "vi_a_square.toml", {"run.duration_s=4.0", "law.dfmrac.omega1=" + std::to_string(omega1),
+                             "uncertainty.signal={kind=\"square\", amplitude=1.0, period_s=1.0}"}));
+    EXPECT_NEAR(std::stod(row[0]), r.metrics.tv_u, 1e-9 * r.metrics.tv_u);
+    EXPECT_NEAR(std::stod(row[1]), r.metrics.udot2, 1e-9 * r.metrics.udot2);
+    EXPECT_GT(r.metrics.udot2, 0.0);
+  }
 }
 
 std::string study_error(const std::string& body) {
