@@ -40,6 +40,9 @@ TEST(NoAlloc, DynamicAndFixedVIBKernelsEveryRow) {
     steps_without_allocation<2, 1, 3, 1>(p);  // VI.B's row of the fixed-size table
   }
   steps_without_allocation<D, D, D, D>(test::load("vi_c.toml"));
+  // The Optimal row's solve at dynamic size: Eigen's fixed-size LU for m = 2, the dynamic LU for m = 5.
+  steps_without_allocation<D, D, D, D>(test::optimal_row_problem(2));
+  steps_without_allocation<D, D, D, D>(test::optimal_row_problem(5));
 }
 
 }  // namespace

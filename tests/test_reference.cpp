@@ -228,6 +228,30 @@ TEST(Reference, TheLeanKernelIsTheFullKernelWithoutItsDeadParts) {
   EXPECT_THROW(detail::record_run<Lean>(mrac, false), std::logic_error);
 }
 
+template <int M>
+void expect_optimal_row_matches_fixed() {
+  SCOPED_TRACE(M);
+  const Problem p = test::optimal_row_problem(M);
+  constexpr int D = Eigen::Dynamic;
+  const SimulationResult dyn = detail::record_run<detail::Kernel<D, D, D, D, D>>(p, false);
+  const SimulationResult fix = detail::record_run<detail::Kernel<6, M, 6, 1, M>>(p, false);
+  ASSERT_TRUE(dyn.completed() && fix.completed());
+  const double scale = std::max(1.0, fix.w_hat.cwiseAbs().maxCoeff());
+  EXPECT_LT((dyn.w_hat - fix.w_hat).cwiseAbs().maxCoeff() / scale, 1e-10);
+  EXPECT_LT((dyn.x - fix.x).cwiseAbs().maxCoeff(), 1e-10);
+  EXPECT_GT(fix.w_hat.cwiseAbs().maxCoeff(), 1e-3);  // the law acts
+}
+
+// The dynamic kernel solves the Optimal row's m x m system on Eigen's fixed-size LU for m = 1 to
+// 4 and on the dynamic one beyond: every branch gives the fixed-size kernel's weights.
+TEST(Reference, TheOptimalRowsSolveAgreesAtEveryInputCount) {
+  expect_optimal_row_matches_fixed<1>();
+  expect_optimal_row_matches_fixed<2>();
+  expect_optimal_row_matches_fixed<3>();
+  expect_optimal_row_matches_fixed<4>();
+  expect_optimal_row_matches_fixed<5>();
+}
+
 TEST(Reference, TheCasesAreNotTrivial) {
   // Each law moves W_hat and the error far from zero, so that 1e-9 agreement means something:
   // the laws differ from each other by much more than the tolerance.

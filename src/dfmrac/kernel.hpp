@@ -430,7 +430,7 @@ class Kernel {
         laws::solve_alr(what, st.q, md.kappa, md.gamma2);
         break;
       case Mod::kOptimal:
-        laws::solve_optimal(what, sigma, md.M0, md.kappa, md.gamma2, st.lu, st.mm, st.zm1, st.zm2);
+        optimal_solve(md, st, sigma, what);
         break;
       case Mod::kQ: {
         // q = int_{t-td}^t sigma, c = B^+[e - e(t-td) - Am int e] + int u_ad   (Table 1, Q row)
@@ -454,6 +454,30 @@ class Kernel {
         break;
       }
     }
+  }
+
+  /// The Optimal row's m x m solve. At dynamic size, m = 1 to 4 inputs run on Eigen's fixed-size
+  /// LU: the dynamic one costs more than the rest of a VI.B-sized step (bench_step_cost).
+  template <class Sg, class W>
+  static void optimal_solve(const Model& md, State& st, const Sg& sigma, W& what) {
+    if constexpr (M == D) {
+      switch (md.m) {
+        case 1: return optimal_solve_fixed<1>(md, sigma, what);
+        case 2: return optimal_solve_fixed<2>(md, sigma, what);
+        case 3: return optimal_solve_fixed<3>(md, sigma, what);
+        case 4: return optimal_solve_fixed<4>(md, sigma, what);
+        default: break;
+      }
+    }
+    laws::solve_optimal(what, sigma, md.M0, md.kappa, md.gamma2, st.lu, st.mm, st.zm1, st.zm2);
+  }
+
+  template <int K, class Sg, class W>
+  static void optimal_solve_fixed(const Model& md, const Sg& sigma, W& what) {
+    Eigen::Matrix<double, K, K> mm;
+    Eigen::PartialPivLU<Eigen::Matrix<double, K, K>> lu;
+    Eigen::Matrix<double, K, 1> z, zt;
+    laws::solve_optimal(what, sigma, md.M0, md.kappa, md.gamma2, lu, mm, z, zt);
   }
 
   /// Stores the grid point's delayed quantities (after eval at that point).
