@@ -4,12 +4,15 @@
 #     dynamic-size one against the hand loop;
 #  2. the step cost against tau/h (1 to 1e4) and its spread;
 #  3. the step cost against the number of states (1 to 32), fixed and dynamic, per Table 1 row.
-# Medians of 5 repetitions (the machine's speed drifts by 10-20 % between minutes). Needs a
-# Release build with the benchmarks (scripts/build.sh). Takes about 8 minutes (one core used).
+# Medians of 5 repetitions, run in random order (the machine's speed drifts by 10-20 % between
+# minutes: interleaved, the drift falls on every benchmark alike instead of on the ones measured
+# last). Needs a Release build with the benchmarks (scripts/build.sh). Takes about 8 minutes (one
+# core used).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
-reps=(--benchmark_repetitions=5 --benchmark_report_aggregates_only=true --benchmark_format=json)
+reps=(--benchmark_repetitions=5 --benchmark_enable_random_interleaving=true --benchmark_report_aggregates_only=true
+      --benchmark_format=json)
 build/bench/bench_kernel --benchmark_filter='Via|StepCostVsDelay' "${reps[@]}" > "$tmp/kernel.json"
 build/bench/bench_step_cost "${reps[@]}" > "$tmp/cost.json"
 /usr/bin/python3 - "$tmp/kernel.json" "$tmp/cost.json" <<'PY'

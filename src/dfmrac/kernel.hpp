@@ -47,7 +47,8 @@ namespace dfmrac::detail {
 /// ODE state: plant x, reference model xm, MRAC weights w (unused for DF-MRAC, whose weights are
 /// algebraic), servo positions act (unused without actuators) and the window integrals of the q
 /// and k rows, win = [int sigma; int e; int u_ad; vec(int W_hat)] (empty unless those rows are used).
-/// Members whose part the kernel leaves out (Parts, kernel_terms.hpp) stay as they start.
+/// Members whose part the kernel leaves out (Parts, kernel_terms.hpp) stay as they start; at
+/// dynamic size a member the problem does not use is empty.
 template <int N, int M, int S, unsigned Parts>
 struct OdeState {
   Eigen::Matrix<double, N, 1> x, xm;
@@ -62,8 +63,10 @@ void lincomb(OdeState<N, M, S, Parts>& out, const OdeState<N, M, S, Parts>& a, d
              const OdeState<N, M, S, Parts>& b) {
   out.x.noalias() = a.x + s * b.x;
   out.xm.noalias() = a.xm + s * b.xm;
-  if constexpr ((Parts & part::kOtherLaws) != 0) out.w.noalias() = a.w + s * b.w;
-  if constexpr ((Parts & part::kActuators) != 0) out.act.noalias() = a.act + s * b.act;
+  if constexpr ((Parts & part::kOtherLaws) != 0)
+    if (a.w.size()) out.w.noalias() = a.w + s * b.w;
+  if constexpr ((Parts & part::kActuators) != 0)
+    if (a.act.size()) out.act.noalias() = a.act + s * b.act;
   if constexpr ((Parts & part::kWindow) != 0)
     if (a.win.size()) out.win.noalias() = a.win + s * b.win;
 }
@@ -239,6 +242,11 @@ class Kernel {
       z.w = MatSM::Zero(md.s, md.m);
       if (md.kind == Kind::kMrac && p.law.w_hat_history.size()) z.w = p.law.w_hat_history;
       z.act = VecM::Zero(md.m);
+      // Empty at dynamic size when unused, so that RK4 skips them (lincomb).
+      if constexpr (MatSM::SizeAtCompileTime == D)
+        if (!md.mrac) z.w.resize(0, 0);
+      if constexpr (VecM::SizeAtCompileTime == D)
+        if (!md.has_act) z.act.resize(0);
       z.win = Eigen::VectorXd::Zero(md.win_size());
       return z;
     }
