@@ -139,9 +139,10 @@ class Kernel {
     explicit Model(const Problem& p)
         : KernelTerms(kernel_terms(p)), n(p.n()), m(p.m()), s(p.s()), rd(p.rdim()), q(p.q()), A(p.A), Am(p.Am),
           B(p.B), PB(p.P * p.B), PBG(p.P * p.B * p.G), G(p.G), Br(p.Br), Bm(p.Bm), K1(p.K1), K2(p.K2),
-          lambda(p.lambda), bias(p.bias), W0(p.W0), unmatched(p.unmatched), d0(p.d0), basis(p.basis), w_signal(p.w_signal),
-          unmatched_signal(p.unmatched_signal), r(p.r), kind(p.law.kind), mod(p.law.modification),
-          kappa(p.law.kappa), kappa_d(p.law.kappa_d), h(p.run.step_s), div_limit(p.run.divergence_limit) {
+          lambda(p.lambda), bias(p.bias), W0(p.W0), unmatched(p.unmatched), d0(p.d0), basis(p.basis),
+          w_signal(p.w_signal), unmatched_signal(p.unmatched_signal), r(p.r), kind(p.law.kind),
+          mod(p.law.modification), kappa(p.law.kappa), kappa_d(p.law.kappa_d), h(p.run.step_s),
+          div_limit(p.run.divergence_limit) {
       if ((parts() & ~Parts) != 0)
         throw std::logic_error("kernel: the problem needs parts " + std::to_string(parts()) +
                                " outside this instantiation's " + std::to_string(Parts));
