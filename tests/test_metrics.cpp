@@ -49,6 +49,8 @@ settle_band = [0.1, 0.16]
 
 struct Brute {
   double max_e = 0, sum_e2 = 0, max_half = 0, max_tail = 0, max_wt_tail = 0, max_u = 0, tv = 0, udot2 = 0, limit = 0;
+  double sum_wt2_tail = 0, sum_w2_tail = 0, max_w_tail = 0;  // sums over the tail's grid points
+  long tail_points = 0;
   VectorXd max_abs_e, ise, max_abs_x, max_abs_xm, settle;
   double first_half_max = 0;  // for the non-triviality checks
   long limit_steps[2] = {0, 0};
@@ -72,7 +74,12 @@ Brute brute_force(const Problem& p, const SimulationResult& r) {
     else b.first_half_max = std::max(b.first_half_max, en);
     if (k >= tail) {
       b.max_tail = std::max(b.max_tail, en);
-      b.max_wt_tail = std::max(b.max_wt_tail, (r.w_true.row(i) - r.w_hat.row(i)).norm());
+      const double wt = (r.w_true.row(i) - r.w_hat.row(i)).norm();
+      b.max_wt_tail = std::max(b.max_wt_tail, wt);
+      b.sum_wt2_tail += wt * wt;
+      b.sum_w2_tail += r.w_true.row(i).squaredNorm();
+      b.max_w_tail = std::max(b.max_w_tail, r.w_true.row(i).norm());
+      ++b.tail_points;
     }
     b.max_u = std::max(b.max_u, r.u.row(i).cwiseAbs().maxCoeff());
     for (int j = 0; j < n; ++j) {
@@ -111,6 +118,13 @@ TEST(MetricsBruteForce, EveryMetricEqualsItsRecomputationFromTheTrajectory) {
   EXPECT_EQ(m.max_e_last_half, b.max_half);
   EXPECT_EQ(m.max_e_tail, b.max_tail);
   EXPECT_NEAR(m.max_w_tilde_tail, b.max_wt_tail, rel * b.max_wt_tail);
+  const double points = static_cast<double>(b.tail_points);
+  EXPECT_EQ(b.tail_points, p.steps() + 1 - 3700);  // grid points t_k >= 3.7 s
+  EXPECT_NEAR(m.rms_w_tilde_tail, std::sqrt(b.sum_wt2_tail / points), rel * m.rms_w_tilde_tail);
+  EXPECT_NEAR(m.rms_w_tail, std::sqrt(b.sum_w2_tail / points), rel * m.rms_w_tail);
+  // An RMS lies strictly below the maximum of a varying signal (a maximum would pass for it).
+  EXPECT_LT(m.rms_w_tilde_tail, 0.9 * b.max_wt_tail);
+  EXPECT_LT(m.rms_w_tail, 0.9 * b.max_w_tail);
   EXPECT_EQ(m.max_u, b.max_u);
   EXPECT_NEAR(m.tv_u, b.tv, rel * b.tv);
   EXPECT_NEAR(m.udot2, b.udot2, rel * b.udot2);

@@ -177,6 +177,9 @@ TEST(BoundApplicability, AWindowTheRunNeverReachedIsNaN) {
   EXPECT_LT(r.t_end, 10.0);
   EXPECT_TRUE(std::isnan(r.metrics.max_e_last_half));
   EXPECT_TRUE(std::isnan(r.metrics.max_e_tail));
+  EXPECT_TRUE(std::isnan(r.metrics.max_w_tilde_tail));
+  EXPECT_TRUE(std::isnan(r.metrics.rms_w_tilde_tail));
+  EXPECT_TRUE(std::isnan(r.metrics.rms_w_tail));
   EXPECT_GT(r.metrics.max_e, 0.0);
 }
 

@@ -138,6 +138,28 @@ TEST(Study, ControlActivityOutputsEqualTheWorstMembersRun) {
   }
 }
 
+// The estimation outputs are the run's RMS of W - W_hat over the tail and its ratio to the RMS of
+// W; with W = 0 over the tail the ratio is undefined: an empty cell, not 0 or inf.
+TEST(Study, RelativeWeightErrorIsTheRatioOfTheTailRms) {
+  const std::string text =
+      "[study]\nname = \"estimation\"\nkind = \"simulation\"\nscenario = \"" + std::string(DFMRAC_SOURCE_DIR) +
+      "/studies/scenarios/vi_a_square.toml\"\nset = [\"run.duration_s=4.0\", \"run.tail_start_s=2.0\"]\n"
+      "outputs = [\"rms_w_tilde_tail\", \"rel_rms_w_tilde_tail\"]\n"
+      "[[axis]]\nname = \"uncertainty.signal.amplitude\"\nvalues = [0.0, 1.0]\n";
+  const StudySpec spec = parse_study(text, tmp("estimation"));
+  const std::vector<std::string> zero = evaluate_point(spec, spec.point(0));
+  ASSERT_EQ(zero.back(), "completed");
+  EXPECT_EQ(zero[1], "");
+  const std::vector<std::string> row = evaluate_point(spec, spec.point(1));
+  ASSERT_EQ(row.back(), "completed");
+  const SimulationResult r = simulate(test::load("vi_a_square.toml", {"run.duration_s=4.0", "run.tail_start_s=2.0"}));
+  ASSERT_GT(r.metrics.rms_w_tail, 0.0);
+  EXPECT_NEAR(std::stod(row[0]), r.metrics.rms_w_tilde_tail, 1e-12 * r.metrics.rms_w_tilde_tail);
+  EXPECT_NEAR(std::stod(row[1]), r.metrics.rms_w_tilde_tail / r.metrics.rms_w_tail, 1e-12);
+  EXPECT_GT(std::stod(row[1]), 0.0);
+  EXPECT_LT(std::stod(row[1]), 1.0);  // W_hat tracks W: better than W_hat = 0
+}
+
 std::string study_error(const std::string& body) {
   const std::string path = tmp("bad");
   std::ofstream(path) << body;

@@ -313,6 +313,8 @@ std::string summary_json(const Problem& p, const SimulationResult& res, const st
                   {"tail_start_s", p.run.tail_start_s},
                   {"max_e_tail", res.metrics.max_e_tail},
                   {"max_w_tilde_tail", res.metrics.max_w_tilde_tail},
+                  {"rms_w_tilde_tail", res.metrics.rms_w_tilde_tail},
+                  {"rms_w_tail", res.metrics.rms_w_tail},
                   {"limit_time_s", res.metrics.limit_time_s},
                   {"max_abs_e_by_state", std::vector<double>(res.metrics.max_abs_e.data(),
                                                              res.metrics.max_abs_e.data() + res.metrics.max_abs_e.size())}};

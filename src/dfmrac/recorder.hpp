@@ -148,13 +148,23 @@ class MetricsAccumulator {
     return a;
   }
 
-  void finish() { mt_.rms_e = std::sqrt(sum_e2_ / static_cast<double>(points_)); }
+  void finish() {
+    mt_.rms_e = std::sqrt(sum_e2_ / static_cast<double>(points_));
+    const double n = static_cast<double>(tail_points_);  // 0 leaves NaN: the run never reached the tail
+    mt_.rms_w_tilde_tail = std::sqrt(sum_wt2_ / n);
+    mt_.rms_w_tail = std::sqrt(sum_w2_ / n);
+  }
 
  private:
   void tail() {
     mt_.max_e_tail = std::max(mt_.max_e_tail, st_.e.norm());
-    st_.wtrue = md_.W0 * st_.w_t - st_.what;
-    mt_.max_w_tilde_tail = std::max(mt_.max_w_tilde_tail, st_.wtrue.norm());
+    st_.wtrue = md_.W0 * st_.w_t;
+    sum_w2_ += st_.wtrue.squaredNorm();
+    st_.wtrue -= st_.what;
+    const double wt2 = st_.wtrue.squaredNorm();
+    sum_wt2_ += wt2;
+    ++tail_points_;
+    mt_.max_w_tilde_tail = std::max(mt_.max_w_tilde_tail, std::sqrt(wt2));
   }
 
   const typename Kn::Model& md_;
@@ -163,8 +173,8 @@ class MetricsAccumulator {
   const Eigen::VectorXd& band_;
   typename Kn::VecM u_prev_, du_;  // du: the step's change of u (sized once: no allocation per step)
   bool settle_ = false;
-  long half_ = 0, tail_ = 0, points_ = 1;
-  double inv_h_ = 0.0, sum_e2_ = 0.0;
+  long half_ = 0, tail_ = 0, points_ = 1, tail_points_ = 0;
+  double inv_h_ = 0.0, sum_e2_ = 0.0, sum_wt2_ = 0.0, sum_w2_ = 0.0;
 };
 
 /// Runs kernel Kn (a Kernel<N, M, S, R, Q>) over the problem, recording every run.record_every_s

@@ -160,7 +160,7 @@ std::vector<SchemaTable> scenario_tables() {
         {"record_every_s", "number >= 0, whole steps", "0 (every step)",
          "the trajectory's sampling; metrics use every step whatever it is"},
         {"tail_start_s", "number in [0, duration_s]", "duration_s / 2",
-         "the start of the tail window of max_e_tail and max_w_tilde_tail"},
+         "the start of the tail window of max_e_tail, max_w_tilde_tail and rms_w_tilde_tail"},
         {"settle_band", "number or n vector, > 0", "off", "reports settle_time_s: per state the last time |e_i| > band_i"}}},
   };
   for (auto& s : signal_tables()) v.push_back(std::move(s));

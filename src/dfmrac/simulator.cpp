@@ -24,7 +24,7 @@ SimulationResult finish(const Problem& p, SimulationResult res) {
   const long tail = static_cast<long>(std::ceil(p.run.tail_start_s / h - 1e-9));
   Metrics& m = res.metrics;
   if (last < half) m.max_e_last_half = NAN;
-  if (last < tail) m.max_e_tail = m.max_w_tilde_tail = NAN;
+  if (last < tail) m.max_e_tail = m.max_w_tilde_tail = m.rms_w_tilde_tail = m.rms_w_tail = NAN;
   if (!res.completed()) m.settle_time_s.setConstant(NAN);  // it never settled for good
   return res;
 }

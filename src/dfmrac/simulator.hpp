@@ -26,6 +26,8 @@ struct Metrics {
   double udot2 = 0.0;            ///< sum_k ||u_{k+1} - u_k||_2^2 / h, the rectangle rule for int ||du/dt||^2 dt
   double max_e_tail = 0.0;       ///< max |e(t)| for t >= run.tail_start_s
   double max_w_tilde_tail = 0.0; ///< max ||W(t) - W_hat(t)||_F for t >= run.tail_start_s
+  double rms_w_tilde_tail = 0.0; ///< sqrt(mean_k ||W_k - W_hat_k||_F^2) over the grid points of the tail
+  double rms_w_tail = 0.0;       ///< sqrt(mean_k ||W_k||_F^2) over the same points (the scale of W_tilde)
   double limit_time_s = 0.0;     ///< time with some actuator channel on a position or rate limit
   Eigen::VectorXd max_abs_e;     ///< max_t |e_i(t)| per state (for states in different units)
   Eigen::VectorXd ise;           ///< integral of e_i(t)^2 dt per state (rectangle rule on the grid)
