@@ -9,12 +9,20 @@
 // which is what the row's term -k q (W_hat' q - c)' pulls W_hat towards. VI.B has constant
 // weights W = [1, 5, 0]'. A wrong reconstruction (a missing term, a sign, the window misread) breaks
 // the identity by the size of that term, checked below to be far above the tolerance.
+//
+// The composite row (docs/theory.md section 5). Its filters v_f' = lambda_f (v - v_f) of v = x, u
+// and sigma make xi = lambda_f (x - x_f) - A x_f - B u_f - B W' sigma_f obey xi' = -lambda_f xi for a
+// constant W (the plant's rate, filtered), and RK4 keeps that linear relation exactly, so from
+// x(0) = 0 and zero filters c = B^+ [lambda_f (x - x_f) - A x_f] - u_f equals W' sigma_f to rounding.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <string>
+#include <vector>
 
 #include "dfmrac/kernel.hpp"
+#include "dfmrac/simulator.hpp"
 #include "test_util.hpp"
 
 namespace dfmrac {
@@ -76,6 +84,83 @@ TEST(QRow, TheIdentityFailsWhenTheTrueWeightsChangeWithinTheWindow) {
                                              "law.dfmrac.window_s=0.2",
                                              "uncertainty.signal={kind=\"square\", amplitude=1.0, period_s=2.0}"});
   EXPECT_GT(run_q_row(p).worst, 1e-3);
+}
+
+struct CompositeRun {
+  double identity = 0.0;  // max_k |c_k - W' sigma_f,k| / max(1, |W' sigma_f,k|)
+  double solve = 0.0;     // max_k of the residual of W_hat = R - k gamma2 sigma_f (W_hat' sigma_f - c)'
+  double max_wsf = 0.0, max_what = 0.0;
+};
+
+CompositeRun run_composite(const Problem& p) {
+  const K::Model md(p);
+  K::State st(md, p);
+  K::start(md, st);
+  const int N = p.tau_steps();
+  const double k = p.law.kappa, g = p.law.gamma2(0);
+  const Eigen::MatrixXd PB = p.P * p.B;
+  std::vector<Eigen::MatrixXd> what(1, st.what);
+  CompositeRun out;
+  for (long i = 0; i < p.steps(); ++i) {
+    EXPECT_TRUE(K::step(md, st)) << "the run stopped at step " << i;
+    what.push_back(st.what);
+    const double t = static_cast<double>(st.k) * p.run.step_s;
+    const Eigen::VectorXd wsf = (p.W0 * p.w_signal(t)).transpose() * st.q;
+    out.identity = std::max(out.identity, (st.c - wsf).norm() / std::max(1.0, wsf.norm()));
+    out.max_wsf = std::max(out.max_wsf, wsf.norm());
+    out.max_what = std::max(out.max_what, st.what.norm());
+    if (st.k < N) continue;
+    Eigen::VectorXd sigma(p.s());
+    p.basis.eval(st.z.x, sigma);
+    const Eigen::MatrixXd R = p.law.omega1 * what[static_cast<std::size_t>(st.k - N)] +
+                              g * sigma * (PB.transpose() * st.e).transpose();
+    const Eigen::MatrixXd rhs = R - k * g * st.q * (st.what.transpose() * st.q - st.c).transpose();
+    out.solve = std::max(out.solve, (st.what - rhs).norm() / std::max(1.0, st.what.norm()));
+  }
+  return out;
+}
+
+// W = [1, 5, 2]' so that every entry of sigma_f = [1, x, x_i]_f enters W' sigma_f.
+const std::vector<std::string> kComposite = {"law.dfmrac.modification=composite", "law.dfmrac.kappa=0.1",
+                                              "law.dfmrac.filter_rad_s=10.0", "uncertainty.weights=[[1.0], [5.0], [2.0]]",
+                                              "run.duration_s=10.0"};
+
+TEST(CompositeRow, ThePredictorGivesTheTrueWeightsTimesTheFilteredRegressor) {
+  for (const char* omega1 : {"0.5", "1.0"}) {
+    std::vector<std::string> sets = kComposite;
+    sets.push_back(std::string("law.dfmrac.omega1=") + omega1);
+    const CompositeRun r = run_composite(test::load("vi_b.toml", sets));
+    SCOPED_TRACE(std::string("omega1 = ") + omega1);
+    EXPECT_LT(r.identity, 1e-11);
+    EXPECT_LT(r.solve, 1e-10);  // the kernel's W_hat solves the row's implicit equation (1.4e-12 measured)
+    EXPECT_GT(r.max_wsf, 0.5);
+    EXPECT_GT(r.max_what, 0.5);
+  }
+}
+
+TEST(CompositeRow, ThePredictorIdentityFailsForATimeVaryingWeightOrAnInitialState) {
+  std::vector<std::string> square = kComposite;
+  square.push_back("uncertainty.signal={kind=\"square\", amplitude=1.0, period_s=2.0}");
+  EXPECT_GT(run_composite(test::load("vi_b.toml", square)).identity, 1e-3);
+  // xi(0) = lambda_f x(0) decays as exp(-lambda_f t): the identity is off by B^+ xi(t) at first.
+  std::vector<std::string> start = kComposite;
+  start.push_back("plant.x0=[0.5, 0.0]");
+  start.push_back("reference.xm0=[0.5, 0.0]");
+  EXPECT_GT(run_composite(test::load("vi_b.toml", start)).identity, 1.0);
+}
+
+// Why the row exists (Lavretsky's composite adaptation): with the integrator Omega1 = I the
+// prediction error drives W_hat to W; the original row only to the projection of W on sigma.
+TEST(CompositeRow, WithTheIntegratorTheEstimateConvergesToW) {
+  auto rel = [](const std::string& kappa) {
+    const SimulationResult r = simulate(test::load(
+        "vi_b.toml", {"law.dfmrac.omega1=1.0", "law.dfmrac.modification=composite", "law.dfmrac.kappa=" + kappa,
+                      "law.dfmrac.filter_rad_s=10.0", "run.tail_start_s=10.0"}));
+    EXPECT_TRUE(r.completed());
+    return r.metrics.rms_w_tilde_tail / r.metrics.rms_w_tail;
+  };
+  EXPECT_GT(rel("0.0"), 0.9);
+  EXPECT_LT(rel("0.1"), 0.02);
 }
 
 }  // namespace

@@ -166,6 +166,23 @@ TEST(LawRows, KernelSigmaAndERowsAtEveryGridPoint) {
   EXPECT_GT(ge.moved, 0.5);
 }
 
+// Remark 9's projection after the e row's solve: W_hat = R / (1 + k |e| gamma2), then scaled back
+// onto |W_hat|_F <= 2 where it is outside (VI.B's W_hat reaches 5 without it).
+TEST(LawRows, KernelERowWithTheProjectionAtEveryGridPoint) {
+  const GridCheck g = check_grid(
+      vi_b_with({"law.dfmrac.modification=e", "law.dfmrac.kappa=0.03", "law.dfmrac.projection_radius=2.0"}),
+      [&](MatrixXd& R, const VectorXd&, const VectorXd& e) {
+        R /= 1.0 + 0.03 * e.norm() * 200.0;
+        if (R.norm() > 2.0) R *= 2.0 / R.norm();
+      });
+  EXPECT_LT(g.worst, 1e-12);
+  EXPECT_GT(g.moved, 1.9);
+  EXPECT_LE(g.moved, 2.0 + 1e-12);
+  EXPECT_GT(check_grid(vi_b_with({"law.dfmrac.modification=e", "law.dfmrac.kappa=0.03"}),
+                       [](MatrixXd&, const VectorXd&, const VectorXd&) {}).moved,
+            3.0);
+}
+
 TEST(LawRows, KernelAlrAndOptimalRowsAtEveryGridPoint) {
   // bias_linear: S = diag(0, 1, 1), so the bias row is not leaked and the others are.
   const GridCheck ga = check_grid(vi_b_with({"law.dfmrac.modification=alr", "law.dfmrac.kappa=0.004"}),

@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
+#include <vector>
 
 #include "dfmrac/analysis.hpp"
 #include "dfmrac/bounds.hpp"
@@ -64,8 +66,8 @@ TEST(LyapunovIdentity, NoiseWeight) { check_identity("vi_a_noise.toml", 0.3, 1.5
 // at every grid point, with the library's lambda, kappa and d_l, and d_l as derived there:
 // delta*^2 / (gamma2 (1 - a e^{l tau})), a = omega1^2. Returns the smallest margin d_l - (V_l' + kappa V_l)
 // over the run divided by d_l (>= 0 when the inequality holds); `d_scale` scales d_l for the control.
-double rigorous_margin(const std::string& file, double d_scale) {
-  const Problem p = test::load(file);
+double rigorous_margin(const std::string& file, double d_scale, const std::vector<std::string>& sets = {}) {
+  const Problem p = test::load(file, sets);
   const SimulationResult r = simulate_every_step(p);
   EXPECT_TRUE(r.completed());
   BoundsDesign d;
@@ -108,6 +110,24 @@ double rigorous_margin(const std::string& file, double d_scale) {
 TEST(LyapunovIdentity, RigorousBoundInequalityHoldsAlongRuns) {
   for (const char* f : {"vi_a_square.toml", "vi_a_chirp.toml", "vi_a_noise.toml"})
     EXPECT_GE(rigorous_margin(f, 1.0), 0.0) << f;
+}
+
+// Remark 9's projection onto |W_hat|_F <= r adds (2/gamma2) <W~, W_hat0 - Pi(W_hat0)> <= 0 to V' when
+// the ball holds W(t) (docs/theory.md section 5): the rigorous inequality still holds. At r = w* = 1
+// the projection is active (W_hat peaks at 1.25 without it); below w* no bound is reported.
+TEST(LyapunovIdentity, RigorousBoundInequalityHoldsWithTheProjection) {
+  const std::vector<std::string> sets = {"law.dfmrac.projection_radius=1.0"};
+  EXPECT_GE(rigorous_margin("vi_a_square.toml", 1.0, sets), 0.0);
+  const Problem p = test::load("vi_a_square.toml", sets);
+  const SimulationResult r = simulate(p);
+  EXPECT_NEAR(r.w_hat.cwiseAbs().maxCoeff(), 1.0, 1e-15);
+  EXPECT_GT(simulate(test::load("vi_a_square.toml")).w_hat.cwiseAbs().maxCoeff(), 1.2);
+  const BoundReport br = bound_report(p);
+  EXPECT_TRUE(br.applicable) << br.reason;
+  EXPECT_NE(br.law_row.find("projection"), std::string::npos) << br.law_row;
+  const BoundReport small = bound_report(test::load("vi_a_square.toml", {"law.dfmrac.projection_radius=0.9"}));
+  EXPECT_FALSE(small.applicable);
+  EXPECT_NE(small.reason.find("law.dfmrac.projection_radius = 0.9"), std::string::npos) << small.reason;
 }
 
 TEST(LyapunovIdentity, RigorousBoundInequalityIsTight) {
@@ -234,7 +254,7 @@ TEST(LyapunovIdentity, Theorem4IsReportedOnlyWhereItsAssumptionsHold) {
 //   -2 <W~, M> = 2 kappa <W~, S W> - 2 kappa <W~, S W~> <= kappa <W, S W> - kappa <W~, S W~> <= kappa s* w*^2,
 // so (30) holds with c1, c2, c3 unchanged and d_S = d + kappa s* w*^2. Returns the smallest margin
 // -c1 e^2 - c2 |W~|^2 - c3 |W~_d|^2 + d_eff - V' over the run, for a one-state run with any basis.
-double margin30(const Problem& p, const Theorem1Bounds& tb, double d_eff) {
+double margin30(const Problem& p, const Theorem1Bounds& tb, double d_eff, double c1) {
   const SimulationResult r = simulate_every_step(p);
   EXPECT_TRUE(r.completed());
   const int N = p.tau_steps();
@@ -249,7 +269,7 @@ double margin30(const Problem& p, const Theorem1Bounds& tb, double d_eff) {
     const Eigen::VectorXd wtd = (r.w_true.row(i - N) - r.w_hat.row(i - N)).transpose();
     const double edot = Am * e + B * wt.dot(sigma);  // (16)
     const double vdot = 2.0 * e * P * edot + tb.beta * (wt.squaredNorm() - wtd.squaredNorm());
-    const double rhs = -tb.c1 * e * e - tb.c2 * wt.squaredNorm() - tb.c3 * wtd.squaredNorm() + d_eff;
+    const double rhs = -c1 * e * e - tb.c2 * wt.squaredNorm() - tb.c3 * wtd.squaredNorm() + d_eff;
     worst = std::min(worst, rhs - vdot);
   }
   return worst;
@@ -283,10 +303,10 @@ TEST(Theorem3AlongRuns, SigmaRowHoldsWithDSAndNeedsItsExtraTerm) {
   // kappa s* w*^2 = 0.5 that Theorem 3 adds (at kappa = 0.05 plain d still holds, by 0.011).
   for (const char* kappa : {"0.05", "0.5"}) {
     const Theorem3Case c = theorem3_case({"law.dfmrac.modification=sigma", std::string("law.dfmrac.kappa=") + kappa}, 1.0);
-    EXPECT_GE(margin30(c.p, c.tb, c.d_s), 0.0) << "kappa = " << kappa;
+    EXPECT_GE(margin30(c.p, c.tb, c.d_s, c.tb.c1), 0.0) << "kappa = " << kappa;
   }
   const Theorem3Case c = theorem3_case({"law.dfmrac.modification=sigma", "law.dfmrac.kappa=0.5"}, 1.0);
-  EXPECT_LT(margin30(c.p, c.tb, c.tb.d), 0.0) << "plain d should not suffice";
+  EXPECT_LT(margin30(c.p, c.tb, c.tb.d, c.tb.c1), 0.0) << "plain d should not suffice";
 }
 
 TEST(Theorem3AlongRuns, AlrRowWithTheSigmoidBasisHoldsWithDS) {
@@ -297,8 +317,22 @@ TEST(Theorem3AlongRuns, AlrRowWithTheSigmoidBasisHoldsWithDS) {
   const std::vector<std::string> sets = {"uncertainty.basis=\"sigmoid\"", "uncertainty.weights=[[0.5], [1.0]]",
                                          "law.dfmrac.modification=alr", "law.dfmrac.kappa=2.0"};
   const Theorem3Case c = theorem3_case(sets, 0.25);
-  EXPECT_GE(margin30(c.p, c.tb, c.d_s), 0.0);
-  EXPECT_LT(margin30(c.p, c.tb, 0.0), 0.0);
+  EXPECT_GE(margin30(c.p, c.tb, c.d_s, c.tb.c1), 0.0);
+  EXPECT_LT(margin30(c.p, c.tb, 0.0, c.tb.c1), 0.0);
+}
+
+// The e row, S = |e| I, has no bound s* (Remark 9), but its extra term is linear in |e|:
+// -2 <W~, M> <= kappa |e| w*^2, and -c1 |e|^2 + kappa w*^2 |e| <= -(c1/2) |e|^2 + kappa^2 w*^4 / (2 c1).
+// So (30) holds with c1/2 and d_e = d + kappa^2 w*^4 / (2 c1), without a projection and with one
+// (which only adds a term <= 0); plain (c1, d) fails at kappa = 2, where the row shrinks W_hat.
+TEST(Theorem3AlongRuns, ERowHoldsWithHalfC1AndDE) {
+  for (const char* radius : {"inf", "1.0"}) {
+    const Theorem3Case c = theorem3_case({"law.dfmrac.modification=e", "law.dfmrac.kappa=2.0",
+                                          std::string("law.dfmrac.projection_radius=") + radius}, 0.0);
+    const double w_star = 1.0, d_e = c.tb.d + std::pow(2.0 * w_star * w_star, 2) / (2.0 * c.tb.c1);
+    EXPECT_GE(margin30(c.p, c.tb, d_e, 0.5 * c.tb.c1), 0.0) << "radius " << radius;
+    EXPECT_LT(margin30(c.p, c.tb, c.tb.d, c.tb.c1), 0.0) << "radius " << radius << ": plain d should not suffice";
+  }
 }
 
 }  // namespace

@@ -33,9 +33,9 @@ TEST(NoAlloc, FixedSizeScalarKernel) {
 }
 
 TEST(NoAlloc, DynamicAndFixedVIBKernelsEveryRow) {
-  for (const char* mod : {"none", "sigma", "e", "alr", "optimal", "q", "k"}) {
-    const Problem p = test::load("vi_b.toml", {std::string("law.dfmrac.modification=") + mod,
-                                               "law.dfmrac.kappa=0.05", "law.dfmrac.window_s=0.1"});
+  for (const char* mod : {"none", "sigma", "e", "alr", "optimal", "q", "composite", "k"}) {
+    const Problem p = test::load("vi_b.toml", {std::string("law.dfmrac.modification=") + mod, "law.dfmrac.kappa=0.05",
+                                               "law.dfmrac.window_s=0.1", "law.dfmrac.filter_rad_s=10.0"});
     steps_without_allocation<D, D, D, D>(p);
     steps_without_allocation<2, 1, 3, 1>(p);  // VI.B's row of the fixed-size table
   }

@@ -186,6 +186,8 @@ TEST(Reference, EachOptionalPartLeavesTheLeanRow) {
       {part::kInputLaw, {"law.input.phi=0.5", "law.input.gamma=1.0", "law.input.tau_s=0.01"}},
       {part::kModification | part::kWindow,
        {"law.dfmrac.modification=k", "law.dfmrac.kappa=0.1", "law.dfmrac.window_s=0.1"}},
+      {part::kModification | part::kWindow,
+       {"law.dfmrac.modification=composite", "law.dfmrac.kappa=0.1", "law.dfmrac.filter_rad_s=10.0"}},
       {part::kPlantTerms, {"plant.lambda=[0.5]"}},
       {part::kPlantTerms, {"uncertainty.bias=[0.1]"}},
       {part::kPlantTerms, {"plant.d0=[0.1]"}},

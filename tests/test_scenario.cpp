@@ -116,6 +116,10 @@ TEST(Scenario, LawFamily) {
   expect_rejected({"law.dfmrac.tau_s=0.0"}, "law.dfmrac.tau_s");
   expect_rejected({"law.dfmrac.modification=\"x\""}, "law.dfmrac.modification");
   expect_rejected({"law.dfmrac.modification=\"k\""}, "law.dfmrac.window_s");
+  expect_rejected({"law.dfmrac.modification=\"composite\""}, "law.dfmrac.filter_rad_s");
+  expect_rejected({"law.dfmrac.modification=\"composite\"", "law.dfmrac.filter_rad_s=-1.0"}, "law.dfmrac.filter_rad_s");
+  expect_rejected({"law.dfmrac.projection_radius=0.0"}, "law.dfmrac.projection_radius");
+  expect_rejected({"law.dfmrac.projection_radius=nan"}, "law.dfmrac.projection_radius");
   expect_rejected({"law.dfmrac.kappa=-1.0"}, "law.dfmrac.kappa");
   expect_rejected({"law.kind=mrac", "law.mrac.gamma=0.0"}, "law.mrac.gamma");
   expect_rejected({"law.kind=mrac", "law.mrac.modification=\"alr\""}, "law.mrac.modification");

@@ -70,9 +70,9 @@ TEST(Divergence, IsAnOutcomeWithTheTime) {
 }
 
 TEST(Laws, EveryTableOneRowRunsOnVIBAndTracks) {
-  for (const char* mod : {"none", "sigma", "e", "alr", "optimal", "q", "k"}) {
+  for (const char* mod : {"none", "sigma", "e", "alr", "optimal", "q", "composite", "k"}) {
     std::vector<std::string> sets = {std::string("law.dfmrac.modification=") + mod, "law.dfmrac.kappa=0.002",
-                                     "law.dfmrac.window_s=0.1"};
+                                     "law.dfmrac.window_s=0.1", "law.dfmrac.filter_rad_s=10.0"};
     const SimulationResult r = simulate(load("vi_b.toml", sets));
     ASSERT_TRUE(r.completed()) << mod << ": " << r.message;
     EXPECT_LT(r.metrics.max_e, 0.1) << mod;

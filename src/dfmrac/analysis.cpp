@@ -35,6 +35,10 @@ bool shared_design(const Problem& p, BoundsDesign& d, std::string& why_not) {
   if ((p.law.gamma2.array() != p.law.gamma2(0)).any()) return no("law.dfmrac.gamma2 is not a scalar");
   const Eigen::MatrixXd& O = p.law.omega1;
   if (!(norm2(O) < 1.0)) return no("omega1 = I (Theorem 2 mode): the Theorem 1 bounds need ||omega1|| < 1");
+  // The projection adds a term <= 0 to V' only if the ball holds every W(t) (docs/theory.md section 5).
+  if (p.law.projection_radius < weight_bound(p))
+    return no("law.dfmrac.projection_radius = " + format_number(p.law.projection_radius) + " is below w* = " +
+              format_number(weight_bound(p)) + ": the projection's ball must contain W(t)");
   d.omega1 = O;
   d.gamma2 = p.law.gamma2(0);
   d.tau_s = p.law.tau_s;
@@ -85,6 +89,8 @@ BoundReport bound_report(const Problem& p) {
   }
   if (!(t4 ? theorem4_design(p, d, in, br.reason) : theorem1_design(p, d, br.reason))) return br;
   br.applicable = true;
+  if (std::isfinite(p.law.projection_radius))
+    br.law_row += ", with the projection onto |W_hat|_F <= " + format_number(p.law.projection_radius) + " (Remark 9)";
   br.w_star = weight_bound(p);
   br.delta_star = d.delta_star;
   br.delta_d_star = in.delta_star;

@@ -45,8 +45,9 @@
 namespace dfmrac::detail {
 
 /// ODE state: plant x, reference model xm, MRAC weights w (unused for DF-MRAC, whose weights are
-/// algebraic), servo positions act (unused without actuators) and the window integrals of the q
-/// and k rows, win = [int sigma; int e; int u_ad; vec(int W_hat)] (empty unless those rows are used).
+/// algebraic), servo positions act (unused without actuators) and the law's own states win: the
+/// window integrals of the q and k rows, [int sigma; int e; int u_ad; vec(int W_hat)], or the
+/// composite row's filter states [x_f; u_f; sigma_f] (empty unless one of those rows is used).
 /// Members whose part the kernel leaves out (Parts, kernel_terms.hpp) stay as they start; at
 /// dynamic size a member the problem does not use is empty.
 template <int N, int M, int S, unsigned Parts>
@@ -134,7 +135,8 @@ class Kernel {
     long w_hold_steps;
     long steps, record_every;
     int tau_steps, tau_d_steps, win_steps;
-    int win_size() const { return has_window ? s + n + m + s * m : 0; }
+    double lambda_f, radius;
+    int win_size() const { return has_window ? s + n + m + s * m : has_filter ? n + m + s : 0; }
 
     explicit Model(const Problem& p)
         : KernelTerms(kernel_terms(p)), n(p.n()), m(p.m()), s(p.s()), rd(p.rdim()), q(p.q()), A(p.A), Am(p.Am),
@@ -142,7 +144,8 @@ class Kernel {
           lambda(p.lambda), bias(p.bias), W0(p.W0), unmatched(p.unmatched), d0(p.d0), basis(p.basis),
           w_signal(p.w_signal), unmatched_signal(p.unmatched_signal), r(p.r), kind(p.law.kind),
           mod(p.law.modification), kappa(p.law.kappa), kappa_d(p.law.kappa_d), h(p.run.step_s),
-          div_limit(p.run.divergence_limit) {
+          div_limit(p.run.divergence_limit), lambda_f(p.law.filter_rad_s),
+          radius(p.law.projection_radius) {
       if ((parts() & ~Parts) != 0)
         throw std::logic_error("kernel: the problem needs parts " + std::to_string(parts()) +
                                " outside this instantiation's " + std::to_string(Parts));
@@ -184,7 +187,7 @@ class Kernel {
         tau_steps = p.tau_steps();
         if (has_window) win_steps = p.window_steps();
         if (mod == Mod::kOptimal) M0 = p.B.transpose() * p.P * p.Am.inverse() * p.B;
-        if (mod == Mod::kQ) Bplus = (p.B.transpose() * p.B).inverse() * p.B.transpose();
+        if (mod == Mod::kQ || mod == Mod::kComposite) Bplus = (p.B.transpose() * p.B).inverse() * p.B.transpose();
         if (input_law) {
           phi_d = p.law.phi_d;
           gamma_d = p.law.gamma_d;
@@ -223,7 +226,7 @@ class Kernel {
           vn1(e), vn2(e), pbe(VecM::Zero(md.m)), u(pbe), uad(pbe), c(pbe), zm1(pbe), zm2(pbe), uact(pbe),
           saturated(pbe), un(VecQ::Zero(md.q)), pbg(un), dhat(un), dd(un), v(un), r(VecR::Zero(md.rd)),
           what(MatSM::Zero(md.s, md.m)), wd(what), wtrue(what), wwin(what), mm(MatMM::Zero(md.m, md.m)),
-          lu(md.m), win_read(Eigen::VectorXd::Zero(md.win_size() ? md.win_size() + md.n : 0)),
+          lu(md.m), win_read(Eigen::VectorXd::Zero(md.has_window ? md.win_size() + md.n : 0)),
           win_push(win_read), fb_sigma(sigma), fb_pbe(pbe) {
       w_line = DelayLineOf<SM>(md.tau_steps, md.s * md.m, md.w_hist0.data());
       const Eigen::VectorXd zero_q = Eigen::VectorXd::Zero(md.q);
@@ -278,7 +281,7 @@ class Kernel {
       uad -= u;
     }
     plant_rates(md, st, c, t0, z, sigma, r, u, dz);
-    law_rates(md, z, e, sigma, pbe, uad, what, dz);
+    law_rates(md, z, e, sigma, pbe, uad, u, what, dz);
     if constexpr (kFixed) {  // what record() and push_grid() read
       st.e = e;
       st.u = u;
@@ -373,10 +376,11 @@ class Kernel {
   }
 
   /// MRAC (7) with (10)/(11), Gamma [sigma e'PB - sigma_0 (|e|) W_hat]; the q and k rows' window
-  /// integrands [sigma; e; u_ad; vec W_hat].
-  template <class E, class Sg, class Pb, class Ua, class W>
+  /// integrands [sigma; e; u_ad; vec W_hat]; the composite row's filters, v_f' = lambda_f (v - v_f)
+  /// for v = [x; u; sigma].
+  template <class E, class Sg, class Pb, class Ua, class U, class W>
   static void law_rates(const Model& md, const Z& z, const E& e, const Sg& sigma, const Pb& pbe, const Ua& uad,
-                        const W& what, Z& dz) {
+                        const U& u, const W& what, Z& dz) {
     if (compiled(part::kOtherLaws) && md.mrac) {
       const double leak = md.mod == Mod::kSigma ? md.kappa : md.mod == Mod::kE ? md.kappa * e.norm() : 0.0;
       laws::mrac_rate(md.gamma, sigma, pbe, leak, z.w, dz.w);
@@ -389,6 +393,12 @@ class Kernel {
       dz.win.segment(s, n) = e;
       dz.win.segment(s + n, m) = uad;
       dz.win.segment(s + n + m, s * m) = Eigen::Map<const VecSM>(what.data(), s * m);
+    }
+    if (compiled(part::kWindow) && md.has_filter) {
+      const int s = md.s, n = md.n, m = md.m;
+      dz.win.segment(0, n) = md.lambda_f * (z.x - z.win.segment(0, n));
+      dz.win.segment(n, m) = md.lambda_f * (u - z.win.segment(n, m));
+      dz.win.segment(n + m, s) = md.lambda_f * (sigma - z.win.segment(n + m, s));
     }
   }
 
@@ -413,10 +423,21 @@ class Kernel {
     return st.uact;
   }
 
-  /// Eq. (19) with the Table 1 row: W_hat = Omega1 W_hat(t - tau) + [sigma e'PB + M] Gamma2.
+  /// Eq. (19) with the Table 1 row, W_hat = Omega1 W_hat(t - tau) + [sigma e'PB + M] Gamma2, then
+  /// Remark 9's projection onto the ball |W_hat|_F <= radius when it is on.
   template <class E, class Sg, class Pb, class W>
   static void dfmrac_weights(const Model& md, State& st, double c, const Z& z, const E& e, const Sg& sigma,
                              const Pb& pbe, W& what) {
+    row_solve(md, st, c, z, e, sigma, pbe, what);
+    if (compiled(part::kModification) && md.projected) {
+      const double norm = what.norm();
+      if (norm > md.radius) what *= md.radius / norm;
+    }
+  }
+
+  template <class E, class Sg, class Pb, class W>
+  static void row_solve(const Model& md, State& st, double c, const Z& z, const E& e, const Sg& sigma,
+                        const Pb& pbe, W& what) {
     st.w_line.read(c, st.wd.data());
     if (md.scalar_omega1) {
       what = md.omega1(0, 0) * st.wd;
@@ -451,6 +472,19 @@ class Kernel {
         st.vn1 = e - st.win_read.segment(md.win_size(), n) - st.vn2;
         st.c.noalias() = md.Bplus.lazyProduct(st.vn1);
         st.c += z.win.segment(s + n, m) - st.win_read.segment(s + n, m);
+        laws::solve_q(what, st.q, st.c, md.kappa, md.gamma2);
+        break;
+      }
+      case Mod::kComposite: {
+        // The predictor of the filtered plant x_f' = A x_f + B (u_f + W' sigma_f), x_f' = lambda_f (x - x_f):
+        // c = B^+ [lambda_f (x - x_f) - A x_f] - u_f = W' sigma_f, and M = -k sigma_f (W_hat' sigma_f - c)'
+        // (docs/theory.md section 5): the Q row's solve with q = sigma_f.
+        const int n = md.n, m = md.m;
+        st.vn1 = md.lambda_f * (z.x - z.win.segment(0, n));
+        st.vn1.noalias() -= md.A.lazyProduct(z.win.segment(0, n));
+        st.c.noalias() = md.Bplus.lazyProduct(st.vn1);
+        st.c -= z.win.segment(n, m);
+        st.q = z.win.segment(n + m, md.s);
         laws::solve_q(what, st.q, st.c, md.kappa, md.gamma2);
         break;
       }

@@ -1,5 +1,7 @@
 #include "dfmrac/kernel_terms.hpp"
 
+#include <cmath>
+
 #include "dfmrac/problem.hpp"
 
 namespace dfmrac::detail {
@@ -12,9 +14,9 @@ bool nonzero(const Eigen::MatrixBase<T>& a) { return a.size() && a.cwiseAbs().ma
 unsigned KernelTerms::parts() const {
   unsigned p = 0;
   if (!dfmrac) p |= part::kOtherLaws;
-  if (modified) p |= part::kModification;
+  if (modified || projected) p |= part::kModification;
   if (input_law) p |= part::kInputLaw;
-  if (has_window) p |= part::kWindow;
+  if (has_window || has_filter) p |= part::kWindow;
   if (has_act) p |= part::kActuators;
   if (!unit_lambda || has_bias || has_br || has_unmatched || has_d0 || damage) p |= part::kPlantTerms;
   if (feedback_w) p |= part::kFeedback;
@@ -32,6 +34,8 @@ KernelTerms kernel_terms(const Problem& p) {
   t.modified = law.kind != Kind::kNone && law.modification != Mod::kNone;
   t.input_law = law.input_law;
   t.has_window = law.kind == Kind::kDfmrac && (law.modification == Mod::kQ || law.modification == Mod::kK);
+  t.has_filter = law.kind == Kind::kDfmrac && law.modification == Mod::kComposite;
+  t.projected = law.kind == Kind::kDfmrac && std::isfinite(law.projection_radius);
   t.has_act = !p.actuators.empty();
   t.unit_lambda = (p.lambda.array() == 1.0).all();
   t.has_bias = nonzero(p.bias);

@@ -14,9 +14,9 @@ namespace dfmrac::detail {
 /// The kernel's optional parts, one bit each.
 namespace part {
 constexpr unsigned kOtherLaws = 1u << 0;     ///< law.kind "none" or "mrac" (MRAC's weights z.w, rate (7))
-constexpr unsigned kModification = 1u << 1;  ///< a Table 1 row other than the original; MRAC's leakage
+constexpr unsigned kModification = 1u << 1;  ///< a Table 1 row other than the original; MRAC's leakage; the projection
 constexpr unsigned kInputLaw = 1u << 2;      ///< the input-uncertainty law (58) and its delay line
-constexpr unsigned kWindow = 1u << 3;        ///< the q and k rows' window integrals
+constexpr unsigned kWindow = 1u << 3;        ///< the q and k rows' window integrals, the composite row's filters
 constexpr unsigned kActuators = 1u << 4;     ///< servos, limits and command delays
 constexpr unsigned kPlantTerms = 1u << 5;    ///< Lambda != I, bias, Br r, d0, d_u g(t), damage
 constexpr unsigned kFeedback = 1u << 6;      ///< W(t)'s signal is the feedback adversary
@@ -28,8 +28,10 @@ struct KernelTerms {
   bool mrac = false;           ///< law.kind = "mrac"
   bool dfmrac = false;         ///< law.kind = "dfmrac"
   bool modified = false;       ///< law.modification is not "none"
+  bool projected = false;      ///< DF-MRAC with a finite law.dfmrac.projection_radius (Remark 9)
   bool input_law = false;
   bool has_window = false;     ///< DF-MRAC with the q or k row
+  bool has_filter = false;     ///< DF-MRAC with the composite row
   bool has_act = false;
   bool unit_lambda = true;     ///< Lambda = I
   bool has_bias = false;

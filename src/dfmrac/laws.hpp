@@ -17,7 +17,10 @@
 //             z := sigma' W = sigma' R (I - k |sigma|^2 M0 Gamma2)^{-1},  W = R + k sigma z M0 Gamma2
 //   Q         M = -k q (W' q - c)'                (I + k g_j q q') W_:j = R_:j + k g_j q c_j
 //                                                 (Sherman-Morrison)
+//   composite M = -k sigma_f (W' sigma_f - c)'     the Q row's solve with q = sigma_f, the filtered
+//             c = B^+ [lambda_f (x - x_f) - A x_f] - u_f   regressor, and c the filtered plant's W' sigma_f
 //   K         M = -k int_{t-td}^t W ds             explicit: W = R - k (window integral) Gamma2
+// Any row may be followed by Remark 9's projection, W <- W min(1, radius / |W|_F).
 // Input uncertainty (58)-(59), with the leakage of (69) when kappa_d > 0:
 //   d_hat_i(t) = [ phi_i d_hat_i(t - tau_d) + gamma_d,i u_n,i e' P B_i ] / (1 + gamma_d,i kappa_d)
 //

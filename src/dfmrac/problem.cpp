@@ -25,6 +25,7 @@ const char* LawOptions::modification_name(Modification m) {
     case Modification::kAlr: return "alr";
     case Modification::kOptimal: return "optimal";
     case Modification::kQ: return "q";
+    case Modification::kComposite: return "composite";
     case Modification::kK: return "k";
   }
   return "?";
@@ -326,8 +327,16 @@ void Problem::validate() {
                          num(run.duration_s) + " for the q and k modifications");
       window_steps();
     }
-    if (law.modification == Mod::kQ && (B.transpose() * B).fullPivLu().rank() < m)
-      throw InputError("law.dfmrac.modification = \"q\": needs B of full column rank for B^+");
+    const bool composite = law.modification == Mod::kComposite;
+    if ((law.modification == Mod::kQ || composite) && (B.transpose() * B).fullPivLu().rank() < m)
+      throw InputError(std::string("law.dfmrac.modification = \"") + LawOptions::modification_name(law.modification) +
+                       "\": needs B of full column rank for B^+");
+    if (!(law.projection_radius > 0.0))
+      throw InputError("law.dfmrac.projection_radius = " + num(law.projection_radius) +
+                       ": need a radius > 0 (inf: no projection)");
+    if (composite && !(law.filter_rad_s > 0.0 && std::isfinite(law.filter_rad_s)))
+      throw InputError("law.dfmrac.filter_rad_s = " + num(law.filter_rad_s) +
+                       ": need a finite lambda_f > 0 for the composite modification");
     if (law.input_law) {
       if (law.phi_d.size() == 1 && q > 1) law.phi_d = Eigen::VectorXd::Constant(q, law.phi_d(0));
       if (law.gamma_d.size() == 1 && q > 1) law.gamma_d = Eigen::VectorXd::Constant(q, law.gamma_d(0));

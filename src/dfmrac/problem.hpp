@@ -30,14 +30,15 @@ namespace dfmrac {
 struct LawOptions {
   enum class Kind { kNone, kMrac, kDfmrac };
   /// MRAC (7) modifications: none, sigma (10), e (11). DF-MRAC Table 1 rows: none (Original),
-  /// sigma, e, alr, optimal, q, k.
-  enum class Modification { kNone, kSigma, kE, kAlr, kOptimal, kQ, kK };
+  /// sigma, e, alr, optimal, q, composite, k.
+  enum class Modification { kNone, kSigma, kE, kAlr, kOptimal, kQ, kK, kComposite };
 
   Kind kind = Kind::kNone;
   Eigen::MatrixXd Q;                 ///< (9); n x n, symmetric positive definite
   Modification modification = Modification::kNone;
   double kappa = 0.0;                ///< sigma_0 in (10)-(11), kappa_m in Table 1; >= 0
   double window_s = 0.0;             ///< td of the Q and K rows; a whole number of steps
+  double filter_rad_s = 0.0;         ///< lambda_f of the composite row's filters lambda_f / (s + lambda_f); > 0
 
   // MRAC (7)
   Eigen::VectorXd gamma;             ///< Gamma = diag(gamma), s entries > 0
@@ -47,6 +48,9 @@ struct LawOptions {
   Eigen::VectorXd gamma2;            ///< right factor diag(gamma2), m entries > 0
   double tau_s = 0.0;                ///< > 0, a whole number of steps
   Eigen::MatrixXd w_hat_history;     ///< W_hat(theta), theta in [-tau, 0); s x m (default 0)
+  /// Remark 9: after the row's solve W_hat is projected onto the ball |W_hat|_F <= radius
+  /// (scaled back radially); infinity (the default) turns the projection off.
+  double projection_radius = INFINITY;
 
   // Input-uncertainty law (58)-(59), with the sigma-type leakage of (69) when kappa_d > 0.
   bool input_law = false;

@@ -62,10 +62,11 @@ LawOptions::Modification read_modification(const TableReader& r, bool dfmrac) {
     if (name == "alr") return M::kAlr;
     if (name == "optimal") return M::kOptimal;
     if (name == "q") return M::kQ;
+    if (name == "composite") return M::kComposite;
     if (name == "k") return M::kK;
   }
   throw InputError(r.key("modification") + " = \"" + name + "\": unknown modification (allowed: " +
-                   (dfmrac ? "none, sigma, e, alr, optimal, q, k)" : "none, sigma, e)"));
+                   (dfmrac ? "none, sigma, e, alr, optimal, q, composite, k)" : "none, sigma, e)"));
 }
 
 const toml::table& need_table(const toml::table& root, const std::string& k) {
@@ -408,6 +409,7 @@ void read_dfmrac(const TableReader& r, Problem& p) {
   const double tau = d.number("tau_s", 0.0);
   const auto mod = read_modification(d, true);
   const double kappa = d.number("kappa", 0.0), window = d.number("window_s", 0.0);
+  const double filter = d.number("filter_rad_s", 0.0), radius = d.number("projection_radius", INFINITY);
   const Eigen::MatrixXd hist = d.matrix("w_hat_history");
   if (!used) return;
   p.law.omega1 = omega1;
@@ -416,6 +418,8 @@ void read_dfmrac(const TableReader& r, Problem& p) {
   p.law.modification = mod;
   p.law.kappa = kappa;
   p.law.window_s = window;
+  p.law.filter_rad_s = filter;
+  p.law.projection_radius = radius;
   p.law.w_hat_history = hist;
 }
 

@@ -18,8 +18,8 @@
 //   [law]          kind = "none" | "mrac" | "dfmrac" (required), Q (n x n; required unless none)
 //   [law.mrac]     gamma (scalar or s), modification = "none" | "sigma" | "e", kappa, w_hat0
 //   [law.dfmrac]   omega1 (scalar or s x s), gamma2 (scalar or m), tau_s,
-//                  modification = "none" | "sigma" | "e" | "alr" | "optimal" | "q" | "k",
-//                  kappa, window_s, w_hat_history (s x m)
+//                  modification = "none" | "sigma" | "e" | "alr" | "optimal" | "q" | "composite" | "k",
+//                  kappa, window_s, filter_rad_s, projection_radius, w_hat_history (s x m)
 //   [law.input]    enabled (default true), phi, gamma (scalar or m), tau_s, kappa
 //   [run]          duration_s, step_s, divergence_limit, record_every_s, tail_start_s, settle_band
 // Signals: kind = constant | step | square | sine | chirp | noise | doublet | piecewise | bang_bang |
