@@ -161,6 +161,49 @@ TEST(MetricsBruteForce, EveryMetricEqualsItsRecomputationFromTheTrajectory) {
   EXPECT_NEAR(lim, m.limit_time_s, 1e-9);
 }
 
+// Per channel: the time on a limit, the command and deflection peaks. Channel 0 made one-sided
+// (limits [0, 1.5], a spoiler): its command is clamped at 0 for much of the run, which is its rest
+// position and not time on a limit; its clamps at 1.5 are. Without servos the deflection is the
+// clamped command.
+TEST(MetricsBruteForce, PerChannelLimitsAndAOneSidedSurfaceAtRest) {
+  std::string text = kTwoChannels;
+  const std::string from = "{ min = -1.5, max = 1.5 }";
+  text.replace(text.find(from), from.size(), "{ min = 0.0, max = 1.5 }");
+  const Problem p = parse_scenario(text, "two_channels.toml");
+  const SimulationResult r = simulate_every_step(p);
+  ASSERT_TRUE(r.completed()) << r.message;
+  const Metrics& m = r.metrics;
+  ASSERT_EQ(m.limit_time_by_channel_s.size(), 2);
+  long on_limit[2] = {0, 0}, at_rest = 0, union_steps = 0;
+  double cmd[2] = {0, 0}, defl[2] = {0, 0};
+  for (Index k = 0; k < static_cast<Index>(r.t.size()); ++k) {
+    bool any = false;
+    for (int j = 0; j < 2; ++j) {
+      const Actuator& a = p.actuators[static_cast<std::size_t>(j)];
+      const double u = r.u(k, j);
+      cmd[j] = std::max(cmd[j], std::abs(u));
+      defl[j] = std::max(defl[j], std::abs(std::clamp(u, a.min, a.max)));
+      if (k == 0) continue;
+      const bool rest = j == 0 && u < 0.0;
+      const bool sat = (u < a.min || u > a.max) && !rest;
+      at_rest += rest;
+      on_limit[j] += sat;
+      any = any || sat;
+    }
+    union_steps += k > 0 && any;
+  }
+  const double h = p.run.step_s;
+  EXPECT_GT(at_rest, 500);   // the exclusion matters
+  EXPECT_GT(on_limit[0], 50);  // and the upper limit still counts
+  for (int j = 0; j < 2; ++j) {
+    EXPECT_NEAR(m.limit_time_by_channel_s(j), h * static_cast<double>(on_limit[j]), 1e-9) << "channel " << j;
+    EXPECT_EQ(m.max_abs_command(j), cmd[j]) << "channel " << j;
+    EXPECT_EQ(m.max_abs_deflection(j), defl[j]) << "channel " << j;
+  }
+  EXPECT_GT(m.max_abs_command(0), m.max_abs_deflection(0) + 0.1);  // the command beyond the limit
+  EXPECT_NEAR(m.limit_time_s, h * static_cast<double>(union_steps), 1e-9);
+}
+
 TEST(MetricsBruteForce, TheLargestInputOnTheSecondChannel) {
   // The first channel's reference three times smaller: max_u comes from channel 1.
   std::string text = kTwoChannels;

@@ -88,7 +88,7 @@ double worst_difference(const SimulationResult& res, const Reference& ref, std::
 
 TEST(Reference, AllCasesArePresent) {
   // A deleted reference file must not pass by being skipped.
-  EXPECT_EQ(cases().size(), 15u);
+  EXPECT_EQ(cases().size(), 17u);
 }
 
 TEST(Reference, FixedAndDynamicKernelsMatchTheIndependentSimulatorSampleBySample) {

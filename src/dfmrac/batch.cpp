@@ -79,10 +79,11 @@ namespace {
 // stopped it. Computed wherever the executor puts the run, written by the writer.
 struct RunOutputs {
   std::string error, trajectory, summary, csv_row, md_row, diverged;  // diverged: "" if completed
-  std::string pack() const { return pack_strings({error, trajectory, summary, csv_row, md_row, diverged}); }
+  std::string act_md;  // the run's rows of the actuator table (batch.limits)
+  std::string pack() const { return pack_strings({error, trajectory, summary, csv_row, md_row, diverged, act_md}); }
   static RunOutputs unpack(const std::string& bytes) {
     const std::vector<std::string> f = unpack_strings(bytes);
-    return {f.at(0), f.at(1), f.at(2), f.at(3), f.at(4), f.at(5)};
+    return {f.at(0), f.at(1), f.at(2), f.at(3), f.at(4), f.at(5), f.at(6)};
   }
 };
 
@@ -99,8 +100,8 @@ void table_rows(const BatchFile& batch, std::size_t k, const Problem& p, const S
       << ',' << LawOptions::modification_name(p.law.modification) << ',' << SimulationResult::status_name(r.status) << ','
       << fmt(r.t_end) << ',' << fmt(r.metrics.max_e) << ',' << fmt(r.metrics.rms_e) << ','
       << fmt(r.metrics.max_e_last_half) << ',' << fmt(r.metrics.max_u) << ',' << fmt(r.metrics.tv_u) << ',' << bound;
-  // metrics.md: the listed states' errors right after the status (each in its own unit), then the
-  // norms over all states; metrics.csv keeps its column order.
+  // metrics.md: the listed states' errors right after the status, each in its own unit; the norms
+  // over all states only without a list (with one they mix units); metrics.csv keeps every column.
   std::string per_state;
   for (int s : batch.states) {
     csv << ',' << fmt(r.metrics.max_abs_e(s));
@@ -113,11 +114,21 @@ void table_rows(const BatchFile& batch, std::size_t k, const Problem& p, const S
   }
   csv << '\n';
   md << "| " << md_cell(batch.runs[k].name) << " | " << md_cell(batch.runs[k].caption) << " | " << law << " | "
-     << SimulationResult::status_name(r.status) << " |" << per_state << " " << fmt(r.metrics.max_e) << " | "
-     << fmt(r.metrics.rms_e) << " | " << fmt(r.metrics.max_e_last_half) << " | " << fmt(r.metrics.max_u) << " | "
-     << fmt(r.metrics.tv_u) << " | " << bound << " |" << limit << "\n";
+     << SimulationResult::status_name(r.status) << " |" << per_state;
+  if (batch.states.empty())
+    md << " " << fmt(r.metrics.max_e) << " | " << fmt(r.metrics.rms_e) << " | " << fmt(r.metrics.max_e_last_half) << " |";
+  md << " " << fmt(r.metrics.max_u) << " | " << fmt(r.metrics.tv_u) << " | " << bound << " |" << limit << "\n";
   o.csv_row = csv.str();
   o.md_row = md.str();
+  const Metrics& m = r.metrics;
+  for (Eigen::Index i = 0; batch.limits && i < m.limit_time_by_channel_s.size(); ++i) {
+    const auto j = static_cast<std::size_t>(i);
+    const std::string channel = j < p.input_names.size() ? p.input_names[j] : "u_" + std::to_string(i + 1);
+    const Actuator& a = p.actuators[j];
+    o.act_md += "| " + md_cell(batch.runs[k].name) + " | " + md_cell(channel) + " | " + fmt(a.min) + " to " + fmt(a.max) +
+                " | " + fmt(m.max_abs_command(i)) + " | " + fmt(m.max_abs_deflection(i)) + " | " +
+                fmt(m.limit_time_by_channel_s(i)) + " |\n";
+  }
   o.diverged = r.completed() ? "" : batch.runs[k].name + " (" + r.message + ")";
 }
 
@@ -145,10 +156,10 @@ void table_heads(const BatchFile& batch, const Problem& first, std::ostringstrea
       << extra_csv << "\n";
   md << "# " << (batch.name.empty() ? "batch" : batch.name) << " metrics\n\n";
   if (!batch.description.empty()) md << batch.description << "\n\n";
-  const std::string norm = batch.states.empty() ? "" : " (all states)";
-  md << "| run | figure | law | status |" << per_state_md << " max abs e" << norm << " | RMS e" << norm
-     << " | max abs e, last half | max abs u | TV(u) | rigorous bound on e |" << limit_md
-     << "\n|---|---|---|---|---|---|---|---|---|---|" << extra_sep << "\n";
+  const bool norms = batch.states.empty();
+  md << "| run | figure | law | status |" << per_state_md
+     << (norms ? " max abs e | RMS e | max abs e, last half |" : "") << " max abs u | TV(u) | rigorous bound on e |"
+     << limit_md << "\n|---|---|---|---|" << (norms ? "---|---|---|" : "") << "---|---|---|" << extra_sep << "\n";
 }
 
 // What every rank must have read alike: each run's scenario with its overrides and data files.
@@ -213,7 +224,7 @@ BatchOutcome run_batch(const BatchFile& batch, const std::string& out_dir, int t
   for (const char* f : {"metrics.csv", "metrics.md", "metadata.json"}) check_output_file((fs::path(out_dir) / f).string());
 
   BatchOutcome out;
-  std::ostringstream csv, md;
+  std::ostringstream csv, md, act_md;
   table_heads(batch, problems.front(), csv, md);
   std::string first_error;
   // Each run's folder is written as its outputs arrive, in run order.
@@ -237,6 +248,7 @@ BatchOutcome run_batch(const BatchFile& batch, const std::string& out_dir, int t
       if (!error.empty() && first_error.empty()) first_error = "run '" + batch.runs[k].name + "': " + error;
       csv << o.csv_row;
       md << o.md_row;
+      act_md << o.act_md;
       if (o.diverged.empty()) ++out.completed;
       else {
         ++out.diverged;
@@ -258,6 +270,13 @@ BatchOutcome run_batch(const BatchFile& batch, const std::string& out_dir, int t
                                  {"runs", count}};
   AtomicFiles files;
   files.stage((fs::path(out_dir) / "metrics.csv").string(), csv.str());
+  if (batch.limits)
+    md << "\n## Actuators\n\nPer channel: the position limits, the largest |command| u, the largest |deflection| (the "
+          "position the plant sees, after the servo and the limits), and the time on a position or rate limit, where "
+          "a one-sided surface (a limit at 0, a spoiler) held at its rest position 0 does not count.\n\n"
+          "| run | channel | limits | max abs command | max abs deflection | time on a limit (s) |\n"
+          "|---|---|---|---|---|---|\n"
+       << act_md.str();
   files.stage((fs::path(out_dir) / "metrics.md").string(), md.str());
   files.stage((fs::path(out_dir) / "metadata.json").string(), meta.dump(2) + "\n");
   files.commit();

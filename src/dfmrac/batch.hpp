@@ -5,7 +5,8 @@
 //
 //   [batch]  name, description, plot = "script.gp" (relative to the batch file; run as
 //            gnuplot -e "dir='OUT'" script), states = [i, ...] (1-based: also tabulate max|e_i|),
-//            limits = true (also tabulate the time on an actuator limit)
+//            limits = true (also tabulate the time on an actuator limit, and per channel the
+//            command and deflection peaks and the limit time)
 //   [[run]]  name (required, [A-Za-z0-9_-]), scenario (required, relative to the batch file),
 //            set = ["key=value", ...], caption
 //

@@ -321,6 +321,11 @@ std::string summary_json(const Problem& p, const SimulationResult& res, const st
   auto vec = [](const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
   j["metrics"]["max_abs_x_by_state"] = vec(res.metrics.max_abs_x);
   j["metrics"]["max_abs_xm_by_state"] = vec(res.metrics.max_abs_xm);
+  if (res.metrics.limit_time_by_channel_s.size() > 0) {
+    j["metrics"]["limit_time_by_channel_s"] = vec(res.metrics.limit_time_by_channel_s);
+    j["metrics"]["max_abs_command_by_channel"] = vec(res.metrics.max_abs_command);
+    j["metrics"]["max_abs_deflection_by_channel"] = vec(res.metrics.max_abs_deflection);
+  }
   if (res.metrics.settle_time_s.size() > 0) {
     j["metrics"]["settle_band"] = vec(p.run.settle_band);
     j["metrics"]["settle_time_s_by_state"] = vec(res.metrics.settle_time_s);

@@ -408,7 +408,9 @@ class Kernel {
       double cmd = u(i);
       if (md.act_delay_steps[static_cast<std::size_t>(i)] > 0) st.cmd_lines[static_cast<std::size_t>(i)].read(c, &cmd);
       const double target = std::clamp(cmd, md.act_min(i), md.act_max(i));
-      double sat = target != cmd ? 1.0 : 0.0;
+      // A one-sided surface clamped at 0 is at rest, not on a limit.
+      const bool at_rest = target == 0.0 && (md.act_min(i) == 0.0 || md.act_max(i) == 0.0);
+      double sat = target != cmd && !at_rest ? 1.0 : 0.0;
       if (md.act_bw(i) > 0.0) {
         const double rate = md.act_bw(i) * (target - z.act(i));
         dz.act(i) = std::clamp(rate, -md.act_rate(i), md.act_rate(i));

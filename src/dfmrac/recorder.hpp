@@ -114,6 +114,10 @@ class MetricsAccumulator {
     mt.max_abs_x = st.z.x.cwiseAbs();
     mt.max_abs_xm = st.z.xm.cwiseAbs();
     mt.settle_time_s = Eigen::VectorXd::Zero(settle_ ? md.n : 0);
+    mt.limit_time_by_channel_s = Eigen::VectorXd::Zero(md.has_act ? md.m : 0);
+    mt.max_abs_command = Eigen::VectorXd::Zero(md.has_act ? md.m : 0);
+    mt.max_abs_deflection = mt.max_abs_command;
+    if (md.has_act) actuators();
     if (tail_ <= 0) tail();
   }
 
@@ -144,6 +148,11 @@ class MetricsAccumulator {
       mt_.limit_time_s += md_.h;
       a.limit = md_.h;
     }
+    if (md_.has_act) {
+      for (Eigen::Index i = 0; i < md_.m; ++i)
+        if (st_.saturated(i) > 0.0) mt_.limit_time_by_channel_s(i) += md_.h;
+      actuators();
+    }
     u_prev_ = st_.u;
     return a;
   }
@@ -156,6 +165,11 @@ class MetricsAccumulator {
   }
 
  private:
+  void actuators() {
+    mt_.max_abs_command = mt_.max_abs_command.cwiseMax(st_.u.cwiseAbs());
+    mt_.max_abs_deflection = mt_.max_abs_deflection.cwiseMax(st_.uact.cwiseAbs());
+  }
+
   void tail() {
     mt_.max_e_tail = std::max(mt_.max_e_tail, st_.e.norm());
     st_.wtrue = md_.W0 * st_.w_t;

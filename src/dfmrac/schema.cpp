@@ -96,7 +96,7 @@ std::vector<SchemaTable> scenario_tables() {
        {{"name", "string", "\"\"", "a label"},
         {"bandwidth_rad_s", "number >= 0", "0 (no servo)", "the first-order servo delta' = sat_rate(bw (u_delayed - delta))"},
         {"rate_limit", "number > 0 (needs a servo)", "inf", "the limit on |delta'|"},
-        {"min", "number < max", "-inf", "the lower position limit"},
+        {"min", "number < max", "-inf", "the lower position limit (0 or max = 0: a one-sided surface, whose rest at 0 is not time on a limit)"},
         {"max", "number > min", "inf", "the upper position limit"},
         {"delay_s", "number >= 0, whole steps", "0", "a pure delay of the command"}}},
       {"scenario", "uncertainty",
@@ -312,7 +312,7 @@ std::vector<SchemaTable> batch_tables() {
         {"description", "string", "\"\"", "free text"},
         {"plot", "path, relative to the batch file", "none", "a gnuplot script run with dir='OUT'"},
         {"states", "1-based state indices", "none", "also tabulate max|e_i| of these states"},
-        {"limits", "boolean", "false", "also tabulate the time on an actuator limit"}}},
+        {"limits", "boolean", "false", "also tabulate the time on an actuator limit, and a per-channel actuator table"}}},
       run_table("batch", "One run: its own folder OUT/<name>."),
   };
 }

@@ -28,7 +28,11 @@ struct Metrics {
   double max_w_tilde_tail = 0.0; ///< max ||W(t) - W_hat(t)||_F for t >= run.tail_start_s
   double rms_w_tilde_tail = 0.0; ///< sqrt(mean_k ||W_k - W_hat_k||_F^2) over the grid points of the tail
   double rms_w_tail = 0.0;       ///< sqrt(mean_k ||W_k||_F^2) over the same points (the scale of W_tilde)
-  double limit_time_s = 0.0;     ///< time with some actuator channel on a position or rate limit
+  double limit_time_s = 0.0;     ///< time with some actuator channel on a position or rate limit (below)
+  /// Per actuator channel (empty without actuators): the time on a position or rate limit, where a
+  /// one-sided channel (min or max = 0, a spoiler) held at its rest position 0 does not count; the
+  /// largest |command| (u) and the largest |deflection| (the position the plant sees).
+  Eigen::VectorXd limit_time_by_channel_s, max_abs_command, max_abs_deflection;
   Eigen::VectorXd max_abs_e;     ///< max_t |e_i(t)| per state (for states in different units)
   Eigen::VectorXd ise;           ///< integral of e_i(t)^2 dt per state (rectangle rule on the grid)
   Eigen::VectorXd max_abs_x;     ///< max_t |x_i(t)| per state

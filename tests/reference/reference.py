@@ -65,6 +65,8 @@ CASES = {
     "dfmrac_optimal": (VI_A, dict(law="dfmrac", om=0.5, g2=200.0, tau=0.01, mod="optimal", k=0.01)),
     "dfmrac_q": (VI_A, dict(law="dfmrac", om=0.5, g2=200.0, tau=0.01, mod="q", k=0.5, td=0.05)),
     "dfmrac_k": (VI_A, dict(law="dfmrac", om=0.5, g2=200.0, tau=0.01, mod="k", k=0.2, td=0.03)),
+    "dfmrac_composite": (VI_A, dict(law="dfmrac", om=0.8, g2=100.0, tau=0.01, mod="composite", k=0.3, lf=10.0)),
+    "dfmrac_e_projection": (VI_A, dict(law="dfmrac", om=0.5, g2=200.0, tau=0.01, mod="e", k=0.02, radius=1.0)),
     "mrac_g100": (VI_A, dict(law="mrac", gamma=100.0)),
     "mrac_g1000_sigma": (VI_A, dict(law="mrac", gamma=1000.0, mod="sigma", k=0.05)),
     "mrac_g300_e": (VI_A, dict(law="mrac", gamma=300.0, mod="e", k=0.5)),
@@ -92,6 +94,10 @@ def overrides(law):
               "law.dfmrac.kappa=%r" % law.get("k", 0.0)]
         if "td" in law:
             s.append("law.dfmrac.window_s=%r" % law["td"])
+        if "lf" in law:
+            s.append("law.dfmrac.filter_rad_s=%r" % law["lf"])
+        if "radius" in law:
+            s.append("law.dfmrac.projection_radius=%r" % law["radius"])
     if "phi" in law:
         s += ["law.input.enabled=true", "law.input.phi=%r" % law["phi"], "law.input.gamma=%r" % law["gd"],
               "law.input.tau_s=%r" % law["taud"], "law.input.kappa=%r" % law.get("kd", 0.0)]
@@ -127,12 +133,14 @@ def simulate(plant, law):
     wline = Delayed(steps(law.get("tau", H)))
     dline = Delayed(steps(law.get("taud", H)))
     window = mod in ("q", "k") and kind == "dfmrac"
+    composite = mod == "composite"
     td = steps(law.get("td", H))
     # windowed quantities: int x, int e, int u_ad, int W and e itself, stored per grid point
     wins = [Delayed(td) for _ in range(5)]
 
     def f(t, k, c, z):
-        """z = [x, xm, w_mrac, int x, int e, int u_ad, int W]; returns (dz, outputs)."""
+        """z = [x, xm, w_mrac, int x, int e, int u_ad, int W], or for the composite row
+        [x, xm, w_mrac, x_f, u_f, sigma_f, 0]; returns (dz, outputs)."""
         x, xm, wm = z[0], z[1], z[2]
         e = x - xm
         rr = plant["r"](t)
@@ -159,6 +167,12 @@ def simulate(plant, law):
                 what = (R + kap * g2 * qv * cv) / (1.0 + kap * g2 * qv * qv)
             elif mod == "k":
                 what = R - kap * g2 * (z[6] - wins[3].read(k, c))
+            elif mod == "composite":
+                sf = z[5]
+                cv = (law["lf"] * (x - z[3]) - a * z[3]) / b - z[4]
+                what = (R + kap * g2 * sf * cv) / (1.0 + kap * g2 * sf * sf)
+            if abs(what) > law.get("radius", float("inf")):
+                what = law["radius"] if what > 0.0 else -law["radius"]
         dhat = 0.0
         if "phi" in law:
             dhat = (law["phi"] * dline.read(k, c) + law["gd"] * un * pbe) / (1.0 + law["gd"] * law.get("kd", 0.0))
@@ -169,7 +183,13 @@ def simulate(plant, law):
         if kind == "mrac":
             leak = kap if mod == "sigma" else kap * abs(e) if mod == "e" else 0.0
             wdot = law["gamma"] * (x * pbe - leak * wm)
-        dz = [xdot, xmdot, wdot, x, e, un - u, what] if window else [xdot, xmdot, wdot, 0.0, 0.0, 0.0, 0.0]
+        if window:
+            dz = [xdot, xmdot, wdot, x, e, un - u, what]
+        elif composite:
+            lf = law["lf"]
+            dz = [xdot, xmdot, wdot, lf * (x - z[3]), lf * (u - z[4]), lf * (x - z[5]), 0.0]
+        else:
+            dz = [xdot, xmdot, wdot, 0.0, 0.0, 0.0, 0.0]
         return dz, dict(x=x, xm=xm, u=u, w_hat=what, d_hat=dhat, e=e, r=rr)
 
     def push(z, out):
