@@ -161,15 +161,19 @@ TEST(MetricsBruteForce, EveryMetricEqualsItsRecomputationFromTheTrajectory) {
   EXPECT_NEAR(lim, m.limit_time_s, 1e-9);
 }
 
+// The two-channel scenario with one piece of its text replaced.
+Problem two_channels_with(const std::string& from, const std::string& to) {
+  std::string text = kTwoChannels;
+  text.replace(text.find(from), from.size(), to);
+  return parse_scenario(text, "two_channels.toml");
+}
+
 // Per channel: the time on a limit, the command and deflection peaks. Channel 0 made one-sided
 // (limits [0, 1.5], a spoiler): its command is clamped at 0 for much of the run, which is its rest
 // position and not time on a limit; its clamps at 1.5 are. Without servos the deflection is the
 // clamped command.
 TEST(MetricsBruteForce, PerChannelLimitsAndAOneSidedSurfaceAtRest) {
-  std::string text = kTwoChannels;
-  const std::string from = "{ min = -1.5, max = 1.5 }";
-  text.replace(text.find(from), from.size(), "{ min = 0.0, max = 1.5 }");
-  const Problem p = parse_scenario(text, "two_channels.toml");
+  const Problem p = two_channels_with("{ min = -1.5, max = 1.5 }", "{ min = 0.0, max = 1.5 }");
   const SimulationResult r = simulate_every_step(p);
   ASSERT_TRUE(r.completed()) << r.message;
   const Metrics& m = r.metrics;
@@ -206,10 +210,7 @@ TEST(MetricsBruteForce, PerChannelLimitsAndAOneSidedSurfaceAtRest) {
 
 TEST(MetricsBruteForce, TheLargestInputOnTheSecondChannel) {
   // The first channel's reference three times smaller: max_u comes from channel 1.
-  std::string text = kTwoChannels;
-  const std::string from = "amplitude = 0.6, period_s = 3.0";
-  text.replace(text.find(from), from.size(), "amplitude = 0.2, period_s = 3.0");
-  const Problem p = parse_scenario(text, "two_channels.toml");
+  const Problem p = two_channels_with("amplitude = 0.6, period_s = 3.0", "amplitude = 0.2, period_s = 3.0");
   const SimulationResult r = simulate_every_step(p);
   ASSERT_TRUE(r.completed()) << r.message;
   const Brute b = brute_force(p, r);
