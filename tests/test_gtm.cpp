@@ -6,6 +6,7 @@
 #include <complex>
 
 #include "dfmrac/linalg.hpp"
+#include "dfmrac/error.hpp"
 #include "dfmrac/margin.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
@@ -144,6 +145,27 @@ TEST(DelayMargin, BracketsTheClosedFormMarginOfADelayedFirstOrderLoop) {
   };
   EXPECT_TRUE(ok_with_delay(m.margin_s));
   EXPECT_FALSE(ok_with_delay(m.margin_s + p.run.step_s));
+}
+
+// The stability margin of the same loop: past d* = pi/4 the root pair crosses with growth rate
+// Re ds/dd = w^2 / (1 + w^2 d*^2) = 1.15 per second of delay, so the envelope over a quarter of the
+// 60 s run (15 s) grows by kGrowth = 1.1 at d* + 0.0055 s: the margin lies in [d* - h, d* + 0.01].
+// The tolerance margin of the same loop is set by its 2.0 error bound instead.
+TEST(DelayMargin, TheStabilityMarginIsTheClosedFormCrossing) {
+  const Problem p = load_scenario(std::string(DFMRAC_SOURCE_DIR) + "/studies/scenarios/vi_a_square.toml",
+                                  {"law.kind=none", "plant.A=[[0.0]]", "uncertainty.weights=[[0.0]]", "plant.x0=[1.0]",
+                                   "reference.xm0=[1.0]", "reference.signals={kind=\"constant\", amplitude=0.0}",
+                                   "run.duration_s=60.0"});
+  const double d_star = std::acos(0.0) / 2.0;
+  const DelayMarginResult s = stability_delay_margin(p, 0, 1.5, {});
+  EXPECT_TRUE(s.bracketed) << s.note;
+  EXPECT_GE(s.margin_s, d_star - p.run.step_s);
+  EXPECT_LE(s.margin_s, d_star + 0.01);
+  // Far from the crossing each side is clear: decaying at 0.7 s, growing at 0.9 s.
+  EXPECT_EQ(stability_delay_margin(p, 0, 0.7, {}).note, "no failure up to max_delay_s");
+  const Problem q = load_scenario(std::string(DFMRAC_SOURCE_DIR) + "/studies/scenarios/vi_a_square.toml",
+                                  {"law.kind=none", "run.duration_s=0.01", "run.record_every_s=0.01"});
+  EXPECT_THROW(stability_delay_margin(q, 0, 0.005, {}), InputError);  // 2 samples: no envelope
 }
 
 TEST(GtmClaims, DamageDegradesTheNominalLoopAndDfmracRecovers) {

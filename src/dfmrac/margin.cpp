@@ -2,6 +2,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -30,15 +31,32 @@ bool within(const Problem& p, const std::vector<int>& states, double tolerance) 
     if (r.metrics.max_abs_e(i) > tolerance) return false;
   return true;
 }
-}  // namespace
 
-DelayMarginResult delay_margin(const Problem& base, int channel, double max_delay_s, double tolerance,
-                               const std::vector<int>& states) {
+// The run completes and, on every listed state, max |e_i| over the last quarter of the recorded
+// samples is at most kGrowth times (plus 1e-9) its max over the quarter before.
+bool stable(const Problem& p, const std::vector<int>& states) {
+  const SimulationResult r = simulate(p);
+  if (!r.completed()) return false;
+  const Eigen::Index n = static_cast<Eigen::Index>(r.t.size()), q = n / 4;
+  for (Eigen::Index i = 0; i < p.n(); ++i) {
+    if (!states.empty() && std::find(states.begin(), states.end(), static_cast<int>(i)) == states.end()) continue;
+    const Eigen::VectorXd e = (r.x.col(i) - r.xm.col(i)).cwiseAbs();
+    const double before = e.segment(n - 2 * q, q).maxCoeff(), last = e.tail(q).maxCoeff();
+    if (last > kGrowth * before + 1e-9) return false;
+  }
+  return true;
+}
+
+void check_margin_inputs(const Problem& base, int channel, const std::vector<int>& states) {
   if (channel < 0 || channel >= base.m())
     throw InputError("delay margin: channel " + std::to_string(channel + 1) + " outside [1, " + std::to_string(base.m()) + "]");
-  if (!(tolerance > 0.0)) throw InputError("margin.tolerance: need > 0");
   for (int i : states)
     if (i < 0 || i >= base.n()) throw InputError("margin.states: state " + std::to_string(i + 1) + " outside the plant");
+}
+
+// The bisection over whole steps of the delay on `channel`, with `ok` the test of a trial problem.
+template <class Ok>
+DelayMarginResult bisect_delay(const Problem& base, int channel, double max_delay_s, Ok test) {
   const long max_steps = whole_steps(max_delay_s, base.run.step_s, "margin.max_delay_s");
   Problem p = base;
   if (p.actuators.empty()) p.actuators.assign(static_cast<std::size_t>(p.m()), Actuator{});
@@ -46,7 +64,7 @@ DelayMarginResult delay_margin(const Problem& base, int channel, double max_dela
   auto ok = [&](long steps) {
     p.actuators[static_cast<std::size_t>(channel)].delay_s = static_cast<double>(steps) * p.run.step_s;
     ++res.simulations;
-    return within(p, states, tolerance);
+    return test(p);
   };
   if (!ok(0)) {
     res.note = "fails with no delay";
@@ -66,6 +84,24 @@ DelayMarginResult delay_margin(const Problem& base, int channel, double max_dela
   res.bracketed = true;
   res.note = "ok";
   return res;
+}
+}  // namespace
+
+DelayMarginResult delay_margin(const Problem& base, int channel, double max_delay_s, double tolerance,
+                               const std::vector<int>& states) {
+  check_margin_inputs(base, channel, states);
+  if (!(tolerance > 0.0)) throw InputError("margin.tolerance: need > 0");
+  return bisect_delay(base, channel, max_delay_s, [&](const Problem& p) { return within(p, states, tolerance); });
+}
+
+DelayMarginResult stability_delay_margin(const Problem& base, int channel, double max_delay_s,
+                                         const std::vector<int>& states) {
+  check_margin_inputs(base, channel, states);
+  if (base.recorded_samples(base.record_every_steps()) < 8)
+    throw InputError("stability margin: need at least 8 recorded samples (run.record_every_s = " +
+                     format_number(base.run.record_every_s) + " over run.duration_s = " +
+                     format_number(base.run.duration_s) + ")");
+  return bisect_delay(base, channel, max_delay_s, [&](const Problem& p) { return stable(p, states); });
 }
 
 MarginStudy load_margin_study(const std::string& path) {
@@ -139,15 +175,23 @@ void run_margin_study(const MarginStudy& study, const std::string& out_dir, int 
     const auto& run = study.runs[static_cast<std::size_t>(k / nc)];
     const int channel = study.channels[static_cast<std::size_t>(k % nc)];
     try {
-      const DelayMarginResult r = delay_margin(problems[static_cast<std::size_t>(k / nc)], channel, study.max_delay_s,
-                                               study.tolerance, study.states);
-      char m[32];
-      std::snprintf(m, sizeof m, "%.4g", r.margin_s);
+      const Problem& p = problems[static_cast<std::size_t>(k / nc)];
+      const DelayMarginResult r = delay_margin(p, channel, study.max_delay_s, study.tolerance, study.states);
+      const DelayMarginResult s = stability_delay_margin(p, channel, study.max_delay_s, study.states);
+      auto value = [](const DelayMarginResult& x) {
+        char m[32];
+        std::snprintf(m, sizeof m, "%.4g", x.margin_s);
+        return std::string(m);
+      };
+      auto shown = [&](const DelayMarginResult& x) {
+        return (x.note == "no failure up to max_delay_s" ? ">= " : "") + value(x);
+      };
       std::ostringstream csv, md;
-      csv << csv_field(run.name) << ',' << csv_field(run.caption) << ',' << channel + 1 << ',' << m << ','
-          << (r.bracketed ? "true" : "false") << ',' << csv_field(r.note) << ',' << r.simulations << '\n';
-      md << "| " << md_cell(run.name) << " | " << md_cell(run.caption) << " | " << channel + 1 << " | "
-         << (r.note == "no failure up to max_delay_s" ? ">= " : "") << m << " | " << r.note << " |\n";
+      csv << csv_field(run.name) << ',' << csv_field(run.caption) << ',' << channel + 1 << ',' << value(r) << ','
+          << (r.bracketed ? "true" : "false") << ',' << csv_field(r.note) << ',' << r.simulations << ',' << value(s)
+          << ',' << (s.bracketed ? "true" : "false") << ',' << csv_field(s.note) << ',' << s.simulations << '\n';
+      md << "| " << md_cell(run.name) << " | " << md_cell(run.caption) << " | " << channel + 1 << " | " << shown(r)
+         << " | " << r.note << " | " << shown(s) << " | " << s.note << " |\n";
       return pack_strings({"", csv.str(), md.str()});
     } catch (const std::exception& e) {  // never let an exception cross the OpenMP region
       return pack_strings({e.what(), "", ""});
@@ -169,10 +213,14 @@ void run_margin_study(const MarginStudy& study, const std::string& out_dir, int 
   const OutputLock lock(out_dir);
   for (const char* f : {"margins.csv", "margins.md"}) check_output_file((fs::path(out_dir) / f).string());
   std::ostringstream csv, md;
-  csv << "run,caption,channel,margin_s,bracketed,note,simulations\n";
+  csv << "run,caption,channel,margin_s,bracketed,note,simulations,stability_margin_s,stability_bracketed,"
+         "stability_note,stability_simulations\n";
   md << "# " << study.name << " delay margins\n\nLargest pure delay (s) on each channel for which the run completes with max|e_i| <= "
-     << study.tolerance << " on the listed states (bisection over whole steps, up to " << study.max_delay_s << " s).\n\n";
-  md << "| run | figure | channel | margin (s) | note |\n|---|---|---|---|---|\n";
+     << study.tolerance << " on the listed states (bisection over whole steps, up to " << study.max_delay_s
+     << " s), and the stability margin: the largest delay at which the run completes and the error envelope of "
+        "each listed state does not grow (max |e_i| over the last quarter of the run at most "
+     << kGrowth << " times its max over the quarter before).\n\n";
+  md << "| run | figure | channel | margin (s) | note | stability margin (s) | note |\n|---|---|---|---|---|---|---|\n";
   std::string first_error;
   const Executor::Emit emit = [&](long, std::vector<std::string>& items) {
     for (const std::string& bytes : items) {

@@ -6,6 +6,12 @@
 // state i (all states if none are listed). The search assumes that property is monotone in the
 // delay; it reports whether the result is bracketed (OK at the margin, not OK one step above).
 //
+// The stability margin uses the same bisection with another test, "stable": the run completes and
+// the error envelope does not grow, max |e_i| over the last quarter of the run at most kGrowth
+// times its max over the quarter before (plus 1e-9), for every listed state. It needs a run whose
+// commands are over before its last half, so that a stable loop's error decays there; a loop that
+// chatters on a limit cycle has a flat envelope and counts as stable (bounded).
+//
 // A margin study file (dfmrac margin FILE):
 //   [margin]  name, max_delay_s, tolerance, states = [...] (1-based), channels = [...] (1-based)
 //   [[run]]   name, scenario (relative to the file), set = [...], caption
@@ -28,6 +34,13 @@ struct DelayMarginResult {
 /// without an [actuators] table, ideal channels (no servo, no limits) are added.
 DelayMarginResult delay_margin(const Problem& base, int channel, double max_delay_s, double tolerance,
                                const std::vector<int>& states);
+
+/// The envelope growth over a quarter of the run that counts as unstable (above).
+inline constexpr double kGrowth = 1.1;
+
+/// The stability margin (above): the largest delay at which the run stays stable.
+DelayMarginResult stability_delay_margin(const Problem& base, int channel, double max_delay_s,
+                                         const std::vector<int>& states);
 
 struct MarginStudy {
   std::string name;

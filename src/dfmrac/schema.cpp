@@ -320,7 +320,9 @@ std::vector<SchemaTable> batch_tables() {
 std::vector<SchemaTable> margin_tables() {
   return {
       {"margin", "", "", {{"margin", "table", kReq, "the test"}, {"run", "array of tables", kReq, "the runs"}}},
-      {"margin", "margin", "Per run and channel, the largest added delay with max|e_i| <= tolerance (bisection).",
+      {"margin", "margin",
+       "Per run and channel, the largest added delay with max|e_i| <= tolerance, and the stability margin: the "
+       "largest with a completed run whose error envelope does not grow (src/dfmrac/margin.hpp; bisection).",
        {{"name", "string", "the file's stem", "names the outputs"},
         {"max_delay_s", "number > 0", "0.5", "the largest delay tried"},
         {"tolerance", "number > 0", kReq, "the largest allowed max|e_i|"},
