@@ -218,7 +218,7 @@ void run_margin_study(const MarginStudy& study, const std::string& out_dir, int 
   md << "# " << study.name << " delay margins\n\nLargest pure delay (s) on each channel for which the run completes with max|e_i| <= "
      << study.tolerance << " on the listed states (bisection over whole steps, up to " << study.max_delay_s
      << " s), and the stability margin: the largest delay at which the run completes and the error envelope of "
-        "each listed state does not grow (max |e_i| over the last quarter of the run at most "
+        "each listed state does not grow (max |e_i| over the recorded samples of the last quarter of the run at most "
      << kGrowth << " times its max over the quarter before).\n\n";
   md << "| run | figure | channel | margin (s) | note | stability margin (s) | note |\n|---|---|---|---|---|---|---|\n";
   std::string first_error;

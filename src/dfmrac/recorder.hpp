@@ -144,13 +144,17 @@ class MetricsAccumulator {
     if (settle_)
       for (Eigen::Index i = 0; i < md_.n; ++i)
         if (std::abs(e(i)) > band_(i)) mt_.settle_time_s(i) = t1;
-    if (md_.has_act && st_.saturated.maxCoeff() > 0.0) {
-      mt_.limit_time_s += md_.h;
-      a.limit = md_.h;
-    }
     if (md_.has_act) {
+      bool any = false;  // some channel on a limit: the union, for limit_time_s
       for (Eigen::Index i = 0; i < md_.m; ++i)
-        if (st_.saturated(i) > 0.0) mt_.limit_time_by_channel_s(i) += md_.h;
+        if (st_.saturated(i) > 0.0) {
+          mt_.limit_time_by_channel_s(i) += md_.h;
+          any = true;
+        }
+      if (any) {
+        mt_.limit_time_s += md_.h;
+        a.limit = md_.h;
+      }
       actuators();
     }
     u_prev_ = st_.u;
