@@ -12,6 +12,8 @@ mkdir -p "$out"
 for t in via_dfmrac via_mrac via_constrained via_certified gtm_left_wingtip gtm_left_wingtip_margin gtm_robust; do
   build/dfmrac tune "studies/tuning/$t.toml" --out "$out/$t" --no-progress
 done
+# (b) The robust tuning with the worst scenario's cost instead of the mean.
+build/dfmrac tune studies/tuning/gtm_robust.toml --set 'tune.combine="max"' --set 'tune.name="gtm_robust_max"' --out "$out/gtm_robust_max" --no-progress
 # (e) The delay margins of the left-wingtip tunings, from their best.toml files.
 build/dfmrac margin studies/tuning/gtm_margins.toml --out "$out/gtm_margins"
 # (d) The certified tuning's file with its bound constraint relaxed: the unconstrained optimum, whose

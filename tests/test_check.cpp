@@ -36,7 +36,7 @@ TEST(Check, EveryKindIsRecognisedAndSummarised) {
   EXPECT_EQ(check_file(src("studies/robustness/vi_a_designs.toml")).summary,
             "a simulation study, 1000 samples (latin_hypercube) of 5 variables, 6 outputs");
   EXPECT_EQ(check_file(src("studies/tuning/via_dfmrac.toml")).kind, "tune");
-  EXPECT_EQ(check_file(src("studies/gtm/gtm.toml")).summary, "19 runs, a plot step");
+  EXPECT_EQ(check_file(src("studies/gtm/gtm.toml")).summary, "23 runs, a plot step");
   EXPECT_EQ(check_file(src("studies/gtm/margins.toml")).summary, "15 runs x 2 channels, delays up to 0.5 s");
 }
 

@@ -181,5 +181,28 @@ TEST(GtmClaims, DamageDegradesTheNominalLoopAndDfmracRecovers) {
   EXPECT_LT(vt.metrics.max_abs_e.segment(3, 3).maxCoeff(), 0.01);
 }
 
+TEST(GtmDesignStates, WithoutTheGravityTermsTheFullAircraftRunsAsTheReducedOne) {
+  // plant.design_states keeps the ninth-order design on the 8-state aircraft; the left-out roll and
+  // pitch attitude feed back only through the gravity terms of u', v', w'. With those zeroed, the
+  // designed states follow the reduced plant's run (printed gains: not a chaotic run) to rounding;
+  // with them, the spiral and phugoid change the run.
+  const std::vector<std::string> full = {"plant.keep_states=[1, 2, 3, 4, 5, 6, 7, 8]", "plant.design_states=[1, 2, 3, 4, 5, 6]"};
+  const SimulationResult reduced = simulate(load_scenario(gtm("gtm_left_wingtip.toml")));
+  Problem p = load_scenario(gtm("gtm_left_wingtip.toml"), full);
+  ASSERT_EQ(p.n(), 11);
+  const SimulationResult with_gravity = simulate(p);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 6; j < 8; ++j) p.A(i, j) = p.damage.A(i, j) = 0.0;
+  const SimulationResult without = simulate(p);
+  ASSERT_TRUE(reduced.completed() && without.completed() && with_gravity.completed());
+  double gap = 0.0;
+  for (auto [a, b] : {std::pair{0, 0}, std::pair{1, 1}, std::pair{2, 2}, std::pair{3, 3}, std::pair{4, 4}, std::pair{5, 5},
+                      std::pair{6, 8}, std::pair{7, 9}, std::pair{8, 10}})
+    gap = std::max(gap, (reduced.x.col(a) - without.x.col(b)).cwiseAbs().maxCoeff());
+  EXPECT_LT(gap, 1e-12);
+  EXPECT_GT((reduced.x.col(1) - with_gravity.x.col(1)).cwiseAbs().maxCoeff(), 1.0);  // v, ft/s
+  EXPECT_GT(with_gravity.x.col(6).cwiseAbs().maxCoeff(), 0.5);                        // phi, rad
+}
+
 }  // namespace
 }  // namespace dfmrac

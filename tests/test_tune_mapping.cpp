@@ -10,9 +10,11 @@
 #include <fstream>
 #include <sstream>
 
+#include "dfmrac/error.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
 #include "dfmrac/tune.hpp"
+#include "dfmrac/tune_detail.hpp"
 
 namespace fs = std::filesystem;
 
@@ -112,20 +114,51 @@ TEST(TuneMapping, CombineRulesAgainstHandSums) {
 }
 
 
-TEST(TuneMapping, DivergencePenaltyGrowsWithHowEarlyTheRunEnds) {
-  // K1 = +2 makes x' = x + ...: the run diverges at t_end < T, and the cost adds
-  // divergence_penalty (2 - t_end / T) to its terms.
+TEST(TuneMapping, DivergenceRanksBelowEveryCompletedPoint) {
+  // K1 = +2 makes x' = x + ...: the run diverges at t_end < T. The point has no cost (its run never
+  // covered [0, T]) and the objective F (1 + (2 - t_end / T)), whatever error it gathered first.
   const std::string body = "[tune]\n[[variable]]\nkey = \"nominal.K1\"\nlower = -3.0\nupper = 3.0\nstart = 2.0\n" + kCost +
-                           "divergence_penalty = 50.0\n[[scenario]]\nfile = \"" + kScenario +
+                           "divergence_floor = 50.0\n[[scenario]]\nfile = \"" + kScenario +
                            "\"\nset = [\"law.kind=none\", \"run.duration_s=30.0\", \"nominal.K2=2.0\"]\n";
   const TuneSpec spec = parse_tune(body, "t.toml");
   const SimulationResult r = simulate(load_scenario(kScenario, {"law.kind=none", "run.duration_s=30.0", "nominal.K2=2.0", "nominal.K1=2.0"}));
   ASSERT_FALSE(r.completed());
   ASSERT_LT(r.t_end, 25.0);
-  const double want = 2.0 * r.metrics.ise(0) + 1e-3 * r.metrics.tv_u + 1e-6 * r.metrics.udot2 + 50.0 * (2.0 - r.t_end / 30.0);
   const TuneEvaluation ev = evaluate_tune(spec, {2.0});
   EXPECT_TRUE(ev.scenarios[0].diverged);
-  EXPECT_NEAR(ev.cost, want, 1e-12 * want);
+  EXPECT_TRUE(ev.diverged());
+  EXPECT_TRUE(std::isnan(ev.cost));
+  EXPECT_TRUE(std::isnan(ev.scenarios[0].cost));
+  EXPECT_DOUBLE_EQ(ev.scenarios[0].end_fraction, r.t_end / 30.0);
+  EXPECT_NEAR(ev.objective, 50.0 * (1.0 + 2.0 - r.t_end / 30.0), 1e-12 * ev.objective);
+  // A diverging run ends later at K1 = 1.5: it ranks above the K1 = 2 point, below any completed one.
+  const TuneEvaluation later = evaluate_tune(spec, {1.5});
+  ASSERT_TRUE(later.diverged());
+  EXPECT_GT(later.scenarios[0].end_fraction, ev.scenarios[0].end_fraction);
+  EXPECT_LT(later.objective, ev.objective);
+  EXPECT_GT(later.objective, 50.0);
+  // A stable K1 completes with an objective below the floor.
+  const TuneEvaluation done = evaluate_tune(spec, {-1.0});
+  ASSERT_FALSE(done.diverged());
+  EXPECT_LT(done.objective, 50.0);
+  EXPECT_EQ(done.objective, done.cost);
+}
+
+TEST(TuneMapping, ACompletedPointAtTheDivergenceFloorIsRefused) {
+  // With the floor below a completed point's cost, divergence would not rank last: an error names the key.
+  const std::string body = "[tune]\n[[variable]]\nkey = \"nominal.K1\"\nlower = -3.0\nupper = 3.0\nstart = -1.0\n" + kCost +
+                           "divergence_floor = 1e-9\n[[scenario]]\nfile = \"" + kScenario +
+                           "\"\nset = [\"law.kind=none\", \"nominal.K2=2.0\"]\n";
+  const TuneSpec spec = parse_tune(body, "t.toml");
+  try {
+    evaluate_tune(spec, {-1.0});
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("cost.divergence_floor = 1e-09"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(parse_tune("[tune]\n[[variable]]\nkey = \"nominal.K1\"\nlower = -3.0\nupper = 3.0\n" + kCost +
+                              "divergence_floor = 0.0\n[[scenario]]\nfile = \"" + kScenario + "\"\n", "t.toml"),
+               InputError);
 }
 
 TEST(TuneMapping, OvershootIsRelativeToTheReferenceModelsPeak) {
@@ -150,6 +183,22 @@ TEST(TuneMapping, TheTrackingTermSumsOnlyTheListedStates) {
   const SimulationResult r = simulate(load_scenario(vib, {"run.duration_s=4.0", "law.dfmrac.gamma2=50"}));
   ASSERT_GT(r.metrics.ise(0), 0.1 * r.metrics.ise(1));  // the first state's term is not negligible
   EXPECT_NEAR(ev.scenarios[0].track, r.metrics.ise(1), 1e-12 * r.metrics.ise(1));
+}
+
+TEST(TuneMapping, ACompletedPointRanksAboveADivergedOneWhateverTheirFeasibility) {
+  // Lexicographic: completed first, then feasible, then the objective.
+  TuneEvaluation completed_infeasible, diverged_feasible, completed_feasible;
+  completed_infeasible.feasible = false;
+  completed_infeasible.objective = 1e3;
+  completed_infeasible.scenarios.resize(1);
+  diverged_feasible.objective = 1.0;
+  diverged_feasible.scenarios.resize(1);
+  diverged_feasible.scenarios[0].diverged = true;
+  completed_feasible.objective = 2e3;
+  completed_feasible.scenarios.resize(1);
+  EXPECT_TRUE(tune_detail::better(completed_infeasible, diverged_feasible));
+  EXPECT_FALSE(tune_detail::better(diverged_feasible, completed_infeasible));
+  EXPECT_TRUE(tune_detail::better(completed_feasible, completed_infeasible));
 }
 
 }  // namespace

@@ -22,6 +22,8 @@ bool shared_design(const Problem& p, BoundsDesign& d, std::string& why_not) {
     return no("the plant has a bias or an unmatched term outside W(t)' sigma(x)");
   if (p.d0.size() > 0 && p.d0.cwiseAbs().maxCoeff() > 0.0)
     return no("plant.d0 is not 0: a constant offset outside W(t)' sigma(x) (Assumption 3)");
+  if (!p.design_states.empty())
+    return no("plant.design_states: the simulated plant has states the design model leaves out (unmodelled dynamics)");
   if (p.damage.on) return no("a damage switch changes (A, B) during the run (Theorem 1 assumes a fixed plant)");
   if (p.G.rows() != p.G.cols() || !p.G.isIdentity(0.0))
     return no("allocation.G is not I (Theorem 1 assumes u = u_n - u_ad reaches the plant through B)");

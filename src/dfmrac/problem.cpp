@@ -51,6 +51,13 @@ long whole_steps(double seconds, double step_s, const std::string& key) {
   return static_cast<long>(k);
 }
 
+std::vector<int> Problem::design_index() const {
+  if (!design_states.empty()) return design_states;
+  std::vector<int> all(static_cast<std::size_t>(n()));
+  for (int i = 0; i < n(); ++i) all[static_cast<std::size_t>(i)] = i;
+  return all;
+}
+
 long Problem::steps() const { return whole_steps(run.duration_s, run.step_s, "run.duration_s"); }
 long Problem::record_every_steps() const {
   return run.record_every_s > 0.0 ? whole_steps(run.record_every_s, run.step_s, "run.record_every_s") : 1;
@@ -274,21 +281,33 @@ void Problem::validate() {
   need_size(K2, q, rd, "nominal.K2");
 
   // Law
+  // With plant.design_states, law.Q, P and the matching conditions are the design model's (its
+  // states D); P is zero outside D.
+  const std::vector<int> D = design_index();
+  const auto nd = static_cast<Eigen::Index>(D.size());
+  auto on_design = [&](const Eigen::MatrixXd& M, bool rows, bool cols) {
+    Eigen::MatrixXd out(rows ? nd : M.rows(), cols ? nd : M.cols());
+    for (Eigen::Index i = 0; i < out.rows(); ++i)
+      for (Eigen::Index j = 0; j < out.cols(); ++j) out(i, j) = M(rows ? D[static_cast<std::size_t>(i)] : i, cols ? D[static_cast<std::size_t>(j)] : j);
+    return out;
+  };
   if (law.kind == LawOptions::Kind::kNone) {
-    if (law.Q.size() == 0) law.Q = Eigen::MatrixXd::Identity(n, n);
+    if (law.Q.size() == 0) law.Q = Eigen::MatrixXd::Identity(nd, nd);
   }
-  need_size(law.Q, n, n, "law.Q");
+  need_size(law.Q, nd, nd, design_states.empty() ? "law.Q" : "law.Q (on plant.design_states and the integrators)");
   {
-    const LyapunovSolution sol = solve_lyapunov(Am, law.Q, "reference.Am");
-    P = sol.P;
+    const LyapunovSolution sol = solve_lyapunov(on_design(Am, true, true), law.Q, "reference.Am");
+    P = Eigen::MatrixXd::Zero(n, n);
+    for (Eigen::Index i = 0; i < nd; ++i)
+      for (Eigen::Index j = 0; j < nd; ++j) P(D[static_cast<std::size_t>(i)], D[static_cast<std::size_t>(j)]) = sol.P(i, j);
     lyapunov_residual = sol.residual;
   }
   // The matching conditions are what makes (16) hold; check given gains against them.
   if (law.kind != LawOptions::Kind::kNone) {
-    const double e1 = (A + B * G * K1 - Am).norm();
+    const double e1 = on_design(A + B * G * K1 - Am, true, true).norm();
     if (e1 > 1e-9 * (1.0 + Am.norm()))
       throw InputError("nominal.K1 = " + format_matrix(K1) + ": violates Am = A + B G K1 (eq. 12), residual " + num(e1));
-    const double e2 = (B * G * K2 + Br - Bm).norm();
+    const double e2 = on_design(B * G * K2 + Br - Bm, true, false).norm();
     if (e2 > 1e-9 * (1.0 + Bm.norm()))
       throw InputError("nominal.K2 = " + format_matrix(K2) + ": violates Bm = B G K2 + Br (eq. 13), residual " + num(e2));
   }

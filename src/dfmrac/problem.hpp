@@ -105,6 +105,10 @@ struct Problem {
   Eigen::VectorXd d0;             ///< constant bias, n entries (default 0)
   Damage damage;
   Eigen::MatrixXd G;              ///< allocation, m x q (default I_m)
+  /// plant.design_states and the integrators, 0-based: the states the design model (LQR, reference
+  /// model, law.Q and P) is built on, the others simulated but left out of it (x_m = 0 and no weight
+  /// in P on them). Empty: the design model is the plant.
+  std::vector<int> design_states;
   std::vector<Actuator> actuators;  ///< empty: ideal actuators; else one per channel
   // Reference model
   Eigen::MatrixXd Am, Bm;         ///< n x n, n x rdim
@@ -126,6 +130,7 @@ struct Problem {
   int rdim() const { return static_cast<int>(r.size()); }
   int q() const { return static_cast<int>(G.cols()); }  ///< nominal (virtual) control dimension
   long steps() const;             ///< duration / step, rounded (validated to be whole)
+  std::vector<int> design_index() const;  ///< design_states, or every state when it is empty
   long record_every_steps() const;  ///< steps between recorded samples (1: every step)
   /// Samples a completed run records with `every` steps between them: t = 0, every multiple of
   /// `every`, and the last grid point.

@@ -109,7 +109,7 @@ void read_meta(const TableReader& top, Problem& p) {
 /// [plant]; returns plant.keep_states and plant.integrators (0-based), applied once the
 /// reference is known.
 struct PlantEdits {
-  std::vector<int> keep, integrators;
+  std::vector<int> keep, integrators, design;
 };
 
 // A label list of `key`: each a non-empty one-line text (units may be empty), `count` of them.
@@ -140,6 +140,8 @@ PlantEdits read_plant(const toml::table& root, const std::string& base, Problem&
   p.d0 = r.vector("d0");
   PlantEdits e;
   e.keep = r.indices("keep_states", static_cast<long>(p.A.rows()), "state index");
+  e.design = r.indices("design_states", e.keep.empty() ? static_cast<long>(p.A.rows()) : static_cast<long>(e.keep.size()),
+                       "state index (after plant.keep_states)");
   e.integrators = r.indices("integrators", e.keep.empty() ? static_cast<long>(p.A.rows()) : static_cast<long>(e.keep.size()),
                             "state index (after plant.keep_states)");
   p.state_names = labels(r, "state_names", static_cast<long>(p.A.rows()), false);
@@ -317,6 +319,22 @@ void add_integrators(const std::vector<int>& integrators, Problem& p) {
   }
 }
 
+/// plant.design_states (after the integrators, which the design always keeps): the design model's
+/// states. It needs the design's own gains and reference: nominal.lqr and reference.closed_loop.
+void set_design_states(const std::vector<int>& design, const std::vector<int>& integrators, const TableReader& top,
+                       bool closed_loop, Problem& p) {
+  if (design.empty()) return;
+  const toml::table* nominal = top.table("nominal");
+  if (!closed_loop || !nominal || !nominal->contains("lqr"))
+    throw InputError("plant.design_states: needs nominal.lqr and reference.closed_loop = true (the design model's gains and "
+                     "reference model)");
+  if (const toml::table* l = (*nominal)["lqr"].as_table(); l && l->contains("states"))
+    throw InputError("nominal.lqr.states: plant.design_states sets the LQR's states; give one");
+  p.design_states = design;
+  const int n0 = static_cast<int>(p.A.rows()) - static_cast<int>(integrators.size());
+  for (int i = 0; i < static_cast<int>(integrators.size()); ++i) p.design_states.push_back(n0 + i);
+}
+
 /// nominal.lqr: K1 from the CARE on the listed states of (A, B G), K2 = 0.
 void lqr_gains(const toml::table& l, Problem& p) {
   TableReader lq(l, "nominal.lqr", schema_keys("scenario", "nominal.lqr"));
@@ -324,6 +342,7 @@ void lqr_gains(const toml::table& l, Problem& p) {
   lq.require("R", "the control weight (a matrix, or the diagonal as a flat array)");
   const Eigen::Index n = p.A.rows();
   std::vector<int> states = lq.indices("states", static_cast<long>(n), "state index");
+  if (states.empty()) states = p.design_states;
   if (states.empty())
     for (int i = 0; i < n; ++i) states.push_back(i);
   const Eigen::Index nd = static_cast<Eigen::Index>(states.size());
@@ -368,6 +387,18 @@ void close_reference_loop(Problem& p) {
   if (p.K1.rows() != p.G.cols() || p.K1.cols() != p.A.rows()) throw InputError("nominal.K1: need q x n for reference.closed_loop");
   p.Am = p.A + p.B * p.G * p.K1;
   p.Bm = (p.Br.size() ? p.Br : Eigen::MatrixXd::Zero(p.A.rows(), p.rdim())) + p.B * p.G * p.K2;
+  if (p.design_states.empty()) return;
+  // The design model's closed loop on its states; a state it leaves out has x_m' = -x_m (x_m = 0
+  // from x_m(0) = 0) and no coupling, so that the reference model is the design's.
+  std::vector<bool> in(static_cast<std::size_t>(p.A.rows()), false);
+  for (int i : p.design_states) in[static_cast<std::size_t>(i)] = true;
+  for (Eigen::Index i = 0; i < p.A.rows(); ++i)
+    if (!in[static_cast<std::size_t>(i)]) {
+      p.Am.row(i).setZero();
+      p.Am.col(i).setZero();
+      p.Am(i, i) = -1.0;
+      p.Bm.row(i).setZero();
+    }
 }
 
 // Every law sub-table present is read and checked; the kind picks which one is used, so one file
@@ -486,6 +517,7 @@ Problem build_problem(const toml::table& root, const std::string& base) {
   const bool closed_loop = read_reference(root, base, p);
   keep_states(edits.keep, p);
   add_integrators(edits.integrators, p);
+  set_design_states(edits.design, edits.integrators, top, closed_loop, p);
   p.validate_plant_shapes();
   read_nominal(top, p);
   if (closed_loop) close_reference_loop(p);

@@ -73,6 +73,10 @@ std::vector<SchemaTable> scenario_tables() {
         {"d0", "n vector", "zero", "a constant bias (the trim offsets of a linearised model)"},
         {"keep_states", "1-based state indices, distinct", "all",
          "simulate and design on these states only (rows and columns of A, rows of B and d0, also of [damage])"},
+        {"design_states", "1-based state indices after keep_states, distinct", "all",
+         "design on these states (and the integrators) only, simulate all: nominal.lqr, the closed-loop reference "
+         "model, law.Q and P are the design model's; the other states have x_m = 0 and no weight in P "
+         "(docs/theory.md section 7); no theorem covers such a run"},
         {"integrators", "1-based state indices after keep_states, distinct", "none",
          "adds x_int,i' = x_{s_i} - r_i per listed state; needs as many reference signals"},
         {"state_names", "strings, one per state of A, at most 64 characters", "none",
@@ -267,12 +271,14 @@ std::vector<SchemaTable> tune_tables() {
         {"weight", "finite number > 0", "1", "its weight when combine = \"weighted\""}}},
       {"tune", "cost",
        "Per scenario: J = track_weight sum_i int e_i^2 dt + tv_weight TV(u) + udot_weight int |du/dt|^2 dt + "
-       "limit_weight (time on a limit); a run that diverges at t_end adds divergence_penalty (2 - t_end / duration_s).",
+       "limit_weight (time on a limit). Divergence ranks first: a point where any of the N scenarios diverges has no cost and the "
+       "objective divergence_floor (1 + sum over its diverged scenarios of (2 - t_end / duration_s) / N), so it ranks below every "
+       "completed point; a completed point whose objective reaches divergence_floor stops the run with an error.",
        {{"track_weight", "finite number >= 0", "1", "the tracking term's weight"},
         {"tv_weight", "finite number >= 0", "0", "total variation of u"},
         {"udot_weight", "finite number >= 0", "0", "the integral of |du/dt|^2"},
         {"limit_weight", "finite number >= 0", "0", "the time on an actuator limit"},
-        {"divergence_penalty", "finite number >= 0", "1000", "the weight of a divergence (above)"},
+        {"divergence_floor", "finite number > 0", "1e6", "the objective a diverged point starts from (above)"},
         {"constraint_penalty", "finite number >= 0", "1000", "the penalty per unit of violation (algorithms without constraints)"},
         {"states", "1-based state indices", "all", "the states of the tracking term"}}},
       {"tune", "constraint[]", "COBYLA and ISRES take constraints natively, the other algorithms through the penalty.",

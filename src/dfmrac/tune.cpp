@@ -106,14 +106,17 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
                                  {"fingerprint", nlohmann::ordered_json::parse(fp.json())}};
   files.stage((out / "metadata.json").string(), meta.dump(2) + "\n");
   if (!spec.plot_script.empty()) {
-    const TuneScenario& s0 = spec.scenarios[0];
+    // The start and best responses of every scenario, for the plot step (start/trajectory_K.csv).
+    files.stage((out / "scenarios.csv").string(), scenarios_csv(spec, res));
     for (const auto& [name, x] : {std::pair{"start", res.start_x}, std::pair{"best", res.best_x}}) {
-      std::vector<std::string> o = s0.overrides;
-      const auto t = tune_overrides(spec, 0, x);
-      o.insert(o.end(), t.begin(), t.end());
-      const Problem p = build_scenario(s0, o);
       ensure_writable_dir((out / name).string());
-      files.stage((out / name / "trajectory.csv").string(), trajectory_csv(p, simulate(p)));
+      for (std::size_t k = 0; k < spec.scenarios.size(); ++k) {
+        std::vector<std::string> o = spec.scenarios[k].overrides;
+        const auto t = tune_overrides(spec, k, x);
+        o.insert(o.end(), t.begin(), t.end());
+        const Problem p = build_scenario(spec.scenarios[k], o);
+        files.stage((out / name / ("trajectory_" + std::to_string(k + 1) + ".csv")).string(), trajectory_csv(p, simulate(p)));
+      }
     }
   }
   files.commit();

@@ -13,7 +13,7 @@
 //   [[scenario]] file (relative to the tuning file), set = [...], weight
 //   [cost]       track_weight, states (1-based; default all), tv_weight (total variation of u),
 //                udot_weight (integral of |du/dt|^2), limit_weight (time on an actuator limit),
-//                divergence_penalty, constraint_penalty
+//                divergence_floor, constraint_penalty
 //   [[constraint]] kind = "overshoot" | "settling_time" | "rigorous_bound" | "delay_margin", states
 //                (1-based; default the cost's), max, band (settling_time: |x_i - x_m,i| band, a number
 //                or one per listed state; rigorous_bound takes neither states nor band);
@@ -22,10 +22,14 @@
 //                point on the residual vector (below); needs combine = "mean" or "weighted"
 //
 // Per scenario: J = track_weight sum_{i in states} int e_i^2 dt + tv_weight TV(u)
-//                   + udot_weight int |du/dt|^2 dt + limit_weight t_limit
-//                   + [diverged] divergence_penalty (2 - t_end/T).
+//                   + udot_weight int |du/dt|^2 dt + limit_weight t_limit.
 // The scenario costs are combined by their weights (mean: normalised weighted mean; max: the worst;
-// weighted: the weighted sum).
+// weighted: the weighted sum). Divergence ranks lexicographically: a point where any scenario
+// diverges has no cost (NaN: its run never covered [0, T]) and the objective
+//   F (1 + sum_{diverged s} (2 - t_end,s / T_s) / N)   (F = divergence_floor, N scenarios),
+// which orders diverged points by how many scenarios diverge and how early, never by the error they
+// accumulate first; every completed point's objective must stay below F (checked at each
+// evaluation: an InputError names the key otherwise), so a completed point always ranks first.
 //
 // Constraints hold in every scenario: overshoot = max_i max(0, max_t|x_i| / max_t|x_m,i| - 1) (how
 // far the plant goes beyond the reference model's own peak; for a step command and a reference model
@@ -58,6 +62,7 @@
 // its columns computed in parallel. Variables with round = "steps" are held fixed. Every point it
 // evaluates is a history row (start = -1); the best-point rule above picks from all rows, so the
 // refinement can only improve the reported best.
+#include <algorithm>
 #include <memory>
 #include <string>
 #include <vector>
@@ -85,7 +90,7 @@ struct TuneScenario {
 };
 
 struct TuneCost {
-  double track_weight = 1.0, tv_weight = 0.0, udot_weight = 0.0, limit_weight = 0.0, divergence_penalty = 1e3,
+  double track_weight = 1.0, tv_weight = 0.0, udot_weight = 0.0, limit_weight = 0.0, divergence_floor = 1e6,
          constraint_penalty = 1e3;
   std::vector<int> states;  ///< 0-based; empty: all
 };
@@ -144,17 +149,24 @@ TuneSpec parse_tune(const std::string& text, const std::string& path);
 
 /// The cost of one scenario and its terms.
 struct ScenarioCost {
+  /// cost: NaN if the run diverged; the terms are then over [0, t_end) only.
   double cost = 0.0, track = 0.0, tv = 0.0, udot = 0.0, limit = 0.0;
   bool diverged = false;
+  double end_fraction = 1.0;        ///< t_end / T: when the run ended, as a fraction of its duration
   std::vector<double> constraints;  ///< the value of each constraint in this scenario
 };
 
 struct TuneEvaluation {
-  double cost = 0.0;                ///< the combined cost J
-  double objective = 0.0;           ///< what the search minimises: J, plus the constraint penalty where it applies
+  double cost = 0.0;                ///< the combined cost J (NaN if a scenario diverged)
+  /// What the search minimises: J, plus the constraint penalty where it applies; for a point where a
+  /// scenario diverged, the divergence rank F (1 + ...) above.
+  double objective = 0.0;
   std::vector<double> constraints;  ///< c_k = worst value / max - 1 (<= 0: satisfied)
   bool feasible = true;
   std::vector<ScenarioCost> scenarios;
+  bool diverged() const {
+    return std::any_of(scenarios.begin(), scenarios.end(), [](const ScenarioCost& c) { return c.diverged; });
+  }
 };
 
 /// The --set overrides that put the physical variable values `x` into scenario `s`.

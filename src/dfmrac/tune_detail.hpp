@@ -126,8 +126,8 @@ struct SearchOutcome {
 /// Evaluates the declared start, then runs the NLopt starts (in parallel when there are several).
 SearchOutcome run_search(const TuneSpec& spec, Shared& shared, ReplayCache& cache);
 
-/// a is better than b: feasible before infeasible, then the lower objective (for feasible points the
-/// objective is the cost).
+/// a is better than b: completed before diverged, then feasible before infeasible, then the lower
+/// objective (for feasible completed points the objective is the cost).
 bool better(const TuneEvaluation& a, const TuneEvaluation& b);
 /// Index of the best record.
 std::size_t best_record(const std::vector<Record>& records);
@@ -143,6 +143,9 @@ RefineOutcome refine(const TuneSpec& spec, Shared& shared, const Record& best, c
 
 // --- Outputs (tune_report.cpp) ---
 std::string report(const TuneSpec& spec, const TuneResult& r);
+/// scenarios.csv: per scenario its file, overrides, weight, and the cost and divergence at the
+/// start and best points (what the plot step labels its panels with).
+std::string scenarios_csv(const TuneSpec& spec, const TuneResult& r);
 /// The best gains as a scenario file of the first scenario (file references rebased to `out`).
 std::string best_toml(const TuneSpec& spec, const TuneResult& r, const std::filesystem::path& out);
 

@@ -101,9 +101,9 @@ ScenarioOutcome evaluate_scenario(const TuneSpec& spec, std::size_t k, const std
     c.udot = m.udot2;
     c.limit = m.limit_time_s;
     c.diverged = !r.completed();
-    c.cost = spec.cost.track_weight * c.track + spec.cost.tv_weight * c.tv + spec.cost.udot_weight * c.udot +
-             spec.cost.limit_weight * c.limit;
-    if (c.diverged) c.cost += spec.cost.divergence_penalty * (2.0 - r.t_end / p.run.duration_s);
+    c.end_fraction = r.t_end / p.run.duration_s;
+    c.cost = c.diverged ? std::nan("") : spec.cost.track_weight * c.track + spec.cost.tv_weight * c.tv +
+                                             spec.cost.udot_weight * c.udot + spec.cost.limit_weight * c.limit;
     for (const auto& con : spec.constraints) {
       if (con.kind == TuneConstraint::Kind::kRigorousBound) {
         const BoundReport br = bound_report(p);
@@ -133,6 +133,22 @@ ScenarioOutcome evaluate_scenario(const TuneSpec& spec, std::size_t k, const std
     out.error = e.what();
   }
   return out;
+}
+
+// The lexicographic divergence rank (tune.hpp): a point where a scenario diverged gets
+// F (1 + sum (2 - t_end/T) / N) and no cost; a completed point must stay below F.
+void rank_divergence(const TuneSpec& spec, TuneEvaluation& ev) {
+  const double floor = spec.cost.divergence_floor;
+  double late = 0.0;
+  for (const auto& c : ev.scenarios)
+    if (c.diverged) late += 2.0 - c.end_fraction;
+  if (ev.diverged()) {
+    ev.cost = std::nan("");
+    ev.objective = floor * (1.0 + late / static_cast<double>(ev.scenarios.size()));
+  } else if (!(ev.objective < floor)) {
+    throw InputError("cost.divergence_floor = " + num(floor) + ": a completed point has objective " + num(ev.objective) +
+                     ", so divergence would not rank below it; raise divergence_floor above every completed point's objective");
+  }
 }
 
 TuneEvaluation combine_scenarios(const TuneSpec& spec, std::vector<ScenarioOutcome>& outcomes,
@@ -169,6 +185,7 @@ TuneEvaluation combine_scenarios(const TuneSpec& spec, std::vector<ScenarioOutco
     }
   }
   if (!native_constraints(spec)) ev.objective += spec.cost.constraint_penalty * penalty;
+  rank_divergence(spec, ev);
   if (residuals) {
     residuals->clear();
     for (const auto& o : outcomes) residuals->insert(residuals->end(), o.residuals.begin(), o.residuals.end());

@@ -15,7 +15,7 @@ namespace fs = std::filesystem;
 namespace dfmrac::tune_detail {
 
 // History rows: evaluation, start, u_1..u_d, the variables, cost, objective, feasible, c_1..c_K, then
-// per scenario cost, track, tv, udot, limit, diverged and its K constraint values. Numbers are
+// per scenario cost, track, tv, udot, limit, diverged, end_fraction (t_end / T) and its K constraint values. Numbers are
 // written in their shortest exact form, so that --resume reads back the very values.
 std::string history_header(const TuneSpec& spec) {
   std::string h = "evaluation,start";
@@ -25,7 +25,7 @@ std::string history_header(const TuneSpec& spec) {
   for (std::size_t c = 0; c < spec.constraints.size(); ++c) h += ",c_" + std::to_string(c + 1) + "_" + spec.constraints[c].name();
   for (std::size_t s = 0; s < spec.scenarios.size(); ++s) {
     const std::string k = std::to_string(s + 1);
-    h += ",cost_" + k + ",track_" + k + ",tv_" + k + ",udot_" + k + ",limit_" + k + ",diverged_" + k;
+    h += ",cost_" + k + ",track_" + k + ",tv_" + k + ",udot_" + k + ",limit_" + k + ",diverged_" + k + ",end_fraction_" + k;
     for (std::size_t c = 0; c < spec.constraints.size(); ++c) h += "," + spec.constraints[c].name() + "_" + k;
   }
   return h + "\n";
@@ -40,7 +40,7 @@ std::string history_row(int eval, int start, const std::vector<double>& u, const
   for (double c : ev.constraints) row += "," + num(c);
   for (const auto& c : ev.scenarios) {
     row += "," + num(c.cost) + "," + num(c.track) + "," + num(c.tv) + "," + num(c.udot) + "," + num(c.limit) + "," +
-           (c.diverged ? "1" : "0");
+           (c.diverged ? "1" : "0") + "," + num(c.end_fraction);
     for (double v : c.constraints) row += "," + num(v);
   }
   return row + "\n";
@@ -69,7 +69,7 @@ bool parse_history_row(const TuneSpec& spec, const std::string& line, std::vecto
     pos = comma + 1;
   }
   const std::size_t d = spec.variables.size(), K = spec.constraints.size();
-  if (f.size() != 2 + 2 * d + 3 + K + spec.scenarios.size() * (6 + K)) return false;
+  if (f.size() != 2 + 2 * d + 3 + K + spec.scenarios.size() * (7 + K)) return false;
   double v = 0.0;
   bool ok = true;
   auto take = [&](std::size_t i) {
@@ -100,6 +100,7 @@ bool parse_history_row(const TuneSpec& spec, const std::string& line, std::vecto
     c.udot = take(i++);
     c.limit = take(i++);
     c.diverged = flag(i++);
+    c.end_fraction = take(i++);
     for (std::size_t k = 0; k < K; ++k) c.constraints.push_back(take(i++));
     ev.scenarios.push_back(c);
   }

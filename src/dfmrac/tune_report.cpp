@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "dfmrac/analysis.hpp"
+#include "dfmrac/io.hpp"
 #include "dfmrac/toml_reader.hpp"
 #include "dfmrac/tune_detail.hpp"
 #include "dfmrac/version.hpp"
@@ -79,7 +80,36 @@ std::string bound_note(const TuneSpec& spec, const TuneResult& r) {
   return list.empty() ? "" : "At a bound: " + list + "; the optimum may lie beyond it (widen the bound to know).";
 }
 
+// A scenario's cost cell: its cost, or where its run diverged "diverged at t = f T".
+std::string cost_cell(const ScenarioCost& c) {
+  return c.diverged ? "diverged at t = " + num(c.end_fraction) + " T" : num(c.cost);
+}
+
+// The combined cost of an evaluation, or how many scenarios diverged.
+std::string combined_cell(const TuneEvaluation& ev) {
+  if (!ev.diverged()) return num(ev.cost);
+  const auto d = std::count_if(ev.scenarios.begin(), ev.scenarios.end(), [](const ScenarioCost& c) { return c.diverged; });
+  return "none (" + std::to_string(d) + " of " + std::to_string(ev.scenarios.size()) + " scenarios diverged)";
+}
+
+std::string scenario_label(const TuneScenario& sc) {
+  std::string sets;
+  for (const auto& o : sc.overrides) sets += (sets.empty() ? " " : ", ") + o;
+  return fs::path(sc.path).filename().string() + sets;
+}
+
 }  // namespace
+
+std::string scenarios_csv(const TuneSpec& spec, const TuneResult& r) {
+  std::string csv = "scenario,label,weight,cost_start,cost_best,diverged_start,diverged_best\n";
+  for (std::size_t s = 0; s < spec.scenarios.size(); ++s) {
+    const ScenarioCost &a = r.start.scenarios[s], &b = r.best.scenarios[s];
+    csv += std::to_string(s + 1) + "," + csv_field(scenario_label(spec.scenarios[s])) + "," + num(spec.scenarios[s].weight) +
+           "," + (a.diverged ? "" : num(a.cost)) + "," + (b.diverged ? "" : num(b.cost)) + "," + (a.diverged ? "1" : "0") +
+           "," + (b.diverged ? "1" : "0") + "\n";
+  }
+  return csv;
+}
 
 std::string report(const TuneSpec& spec, const TuneResult& r) {
   std::ostringstream os;
@@ -94,7 +124,7 @@ std::string report(const TuneSpec& spec, const TuneResult& r) {
        << "]" << (spec.variables[i].log ? " log" : "") << (spec.variables[i].round_steps ? ", whole steps" : "") << " | "
        << on_bound(spec, r, i) << " |\n";
   if (const std::string note = bound_note(spec, r); !note.empty()) os << "\n" << note << "\n";
-  os << "\nCombined cost (" << spec.combine << "): start " << num(r.start.cost) << ", best " << num(r.best.cost) << ".\n";
+  os << "\nCombined cost (" << spec.combine << "): start " << combined_cell(r.start) << ", best " << combined_cell(r.best) << ".\n";
   if (!spec.constraints.empty()) {
     os << "\nConstraints (worst scenario; " << (native_constraints(spec) ? "NLopt inequality constraints" :
                                                  "penalty " + num(spec.cost.constraint_penalty) + " x sum max(0, c)^2")
@@ -110,21 +140,21 @@ std::string report(const TuneSpec& spec, const TuneResult& r) {
     }
   }
   if (spec.refine.enabled) os << "\nRefinement (Ceres Levenberg-Marquardt): " << r.refine_report << "\n";
-  os << "\n| scenario | weight | cost start | cost best | track start | track best | TV(u) start | TV(u) best | int udot^2 start | int udot^2 best | limit s start | limit s best | diverged start / best |\n"
-     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  os << "\n| scenario | weight | cost start | cost best | track start | track best | TV(u) start | TV(u) best | int udot^2 start | int udot^2 best | limit s start | limit s best |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (std::size_t s = 0; s < spec.scenarios.size(); ++s) {
     const ScenarioCost &a = r.start.scenarios[s], &b = r.best.scenarios[s];
-    std::string sets;
-    for (const auto& o : spec.scenarios[s].overrides) sets += (sets.empty() ? " " : ", ") + o;
-    os << "| " << fs::path(spec.scenarios[s].path).filename().string() << sets << " | " << num(spec.scenarios[s].weight)
-       << " | " << num(a.cost) << " | " << num(b.cost) << " | " << num(a.track) << " | " << num(b.track) << " | "
-       << num(a.tv) << " | " << num(b.tv) << " | " << num(a.udot) << " | " << num(b.udot) << " | " << num(a.limit) << " | "
-       << num(b.limit) << " | " << (a.diverged ? "yes" : "no") << " / " << (b.diverged ? "yes" : "no") << " |\n";
+    os << "| " << scenario_label(spec.scenarios[s]) << " | " << num(spec.scenarios[s].weight) << " | " << cost_cell(a) << " | "
+       << cost_cell(b) << " | " << num(a.track) << " | " << num(b.track) << " | " << num(a.tv) << " | " << num(b.tv) << " | "
+       << num(a.udot) << " | " << num(b.udot) << " | " << num(a.limit) << " | " << num(b.limit) << " |\n";
   }
   os << "\nCost per scenario: " << num(spec.cost.track_weight) << " x sum int e_i^2 dt"
      << (spec.cost.states.empty() ? " (all states)" : " (listed states)") << " + " << num(spec.cost.tv_weight) << " x TV(u) + "
-     << num(spec.cost.udot_weight) << " x int |du/dt|^2 dt + " << num(spec.cost.limit_weight) << " x time on a limit + "
-     << num(spec.cost.divergence_penalty) << " x (2 - t_end/T) if diverged.\n";
+     << num(spec.cost.udot_weight) << " x int |du/dt|^2 dt + " << num(spec.cost.limit_weight) << " x time on a limit"
+     << " (a diverged run's terms cover [0, t_end) only, and it has no cost).\n"
+     << "Divergence ranks first: a point where any scenario diverges ranks below every point where all complete, "
+     << "with objective " << num(spec.cost.divergence_floor) << " x (1 + sum over its diverged scenarios of (2 - t_end/T) / "
+     << spec.scenarios.size() << "), above every completed point's objective (checked at each evaluation).\n";
   return os.str();
 }
 
@@ -137,7 +167,7 @@ std::string best_toml(const TuneSpec& spec, const TuneResult& r, const fs::path&
   std::ostringstream bt;
   bt << "# Best gains from dfmrac tune " << spec.path << " (" << spec.algorithm << ", " << r.evaluations
      << " evaluations, seed " << spec.seed << "), dfmrac " << kVersion << ".\n"
-     << "# Combined cost " << num(r.best.cost) << "; this scenario's cost " << num(r.best.scenarios[0].cost) << ".\n";
+     << "# Combined cost " << combined_cell(r.best) << "; this scenario's cost " << cost_cell(r.best.scenarios[0]) << ".\n";
   if (const std::string note = bound_note(spec, r); !note.empty()) bt << "# " << note << "\n";
   bt << "\n"
      << toml::toml_formatter{best} << "\n";

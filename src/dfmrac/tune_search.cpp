@@ -33,9 +33,10 @@ std::string nlopt_algorithm_names() {
 std::atomic<bool> g_write_failed{false};
 bool stop_now() { return interrupted() || g_write_failed; }
 
-// a is better than b: feasible before infeasible, then the lower objective (for feasible points the
-// objective is the cost).
+// a is better than b: completed before diverged, then feasible before infeasible, then the lower
+// objective (for feasible completed points the objective is the cost).
 bool better(const TuneEvaluation& a, const TuneEvaluation& b) {
+  if (a.diverged() != b.diverged()) return !a.diverged();
   if (a.feasible != b.feasible) return a.feasible;
   return a.objective < b.objective;
 }

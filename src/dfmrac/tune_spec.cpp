@@ -205,12 +205,14 @@ TuneSpec parse_tune(const std::string& text, const std::string& path) {
       TuneCost& tc = spec.cost;
       for (auto [name, w] : {std::pair{"track_weight", &tc.track_weight}, std::pair{"tv_weight", &tc.tv_weight},
                              std::pair{"udot_weight", &tc.udot_weight}, std::pair{"limit_weight", &tc.limit_weight},
-                             std::pair{"divergence_penalty", &tc.divergence_penalty},
+                             std::pair{"divergence_floor", &tc.divergence_floor},
                              std::pair{"constraint_penalty", &tc.constraint_penalty}}) {
         *w = cr.number(name, *w);
         if (!(*w >= 0.0) || !std::isfinite(*w))
           throw InputError(std::string("cost.") + name + " = " + num(*w) + ": need a finite value >= 0");
       }
+      if (!(tc.divergence_floor > 0.0))
+        throw InputError("cost.divergence_floor = " + num(tc.divergence_floor) + ": need a finite value > 0 (above every completed point's objective)");
       tc.states = state_list(cr, "states");
     }
     if (const toml::node* cs = root.get("constraint")) {

@@ -9,9 +9,9 @@ set grid
 set key top right
 set xlabel "t (s)"
 r2d = 180/pi
-runs = "nominal_nominal lw_nominal lw_dfmrac lw_alr lw_alr_printed_gains lw_mrac lw_rud10ms_nominal lw_rud10ms_dfmrac lw_rud10ms_alr vt_nominal vt_dfmrac vt_alr vt_alr_printed_gains vt_mrac vt_ail70ms_nominal vt_ail70ms_dfmrac vt_ail70ms_alr"
+runs = "nominal_nominal lw_nominal lw_dfmrac lw_alr lw_alr_printed_gains lw_mrac lw_rud10ms_nominal lw_rud10ms_dfmrac lw_rud10ms_alr vt_nominal vt_dfmrac vt_alr vt_alr_printed_gains vt_mrac vt_ail70ms_nominal vt_ail70ms_dfmrac vt_ail70ms_alr nominal_realloc_nominal vt_realloc_nominal vt_realloc_dfmrac vt_realloc_alr"
 # The same runs in words (studies/gtm/gtm.toml: "scaled gains" are Gamma_Omega2 x (180/pi)^2).
-array titles[17] = [ \
+array titles[21] = [ \
   "undamaged, nominal controller", \
   "left wingtip off, nominal controller", \
   "left wingtip off, DF-MRAC (scaled gains)", \
@@ -28,7 +28,11 @@ array titles[17] = [ \
   "vertical tail off, MRAC", \
   "vertical tail off, 70 ms aileron delay, nominal controller", \
   "vertical tail off, 70 ms aileron delay, DF-MRAC (scaled gains)", \
-  "vertical tail off, 70 ms aileron delay, DF-MRAC + ALR (scaled gains)"]
+  "vertical tail off, 70 ms aileron delay, DF-MRAC + ALR (scaled gains)", \
+  "undamaged, yaw by spoilers and aileron, nominal controller", \
+  "vertical tail off, yaw by spoilers and aileron, nominal controller", \
+  "vertical tail off, yaw by spoilers and aileron, DF-MRAC (scaled gains)", \
+  "vertical tail off, yaw by spoilers and aileron, DF-MRAC + ALR (scaled gains)"]
 # One colour per channel, and a dash for the right spoiler.
 array channels[6] = ["elevator", "aileron", "rudder", "left spoiler", "right spoiler", "stabilizer"]
 colours = "#1f77b4 #ff7f0e #2ca02c #d62728 #9467bd #8c564b"

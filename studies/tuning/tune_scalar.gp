@@ -15,7 +15,7 @@ plot dir."/history.csv" using "evaluation":"cost" with points pt 7 ps 0.5 title 
 unset logscale y
 set xlabel "t (s)"
 set ylabel "x, x_m"
-plot dir."/start/trajectory.csv" using "t":"xm_1" with lines lc "black" dt 2 title "reference model", \
-     dir."/start/trajectory.csv" using "t":"x_1" with lines lw 1.5 title "start", \
-     dir."/best/trajectory.csv" using "t":"x_1" with lines lw 1.5 title "best"
+plot dir."/start/trajectory_1.csv" using "t":"xm_1" with lines lc "black" dt 2 title "reference model", \
+     dir."/start/trajectory_1.csv" using "t":"x_1" with lines lw 1.5 title "start", \
+     dir."/best/trajectory_1.csv" using "t":"x_1" with lines lw 1.5 title "best"
 unset multiplot
