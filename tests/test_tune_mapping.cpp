@@ -201,5 +201,25 @@ TEST(TuneMapping, ACompletedPointRanksAboveADivergedOneWhateverTheirFeasibility)
   EXPECT_TRUE(tune_detail::better(completed_feasible, completed_infeasible));
 }
 
+TEST(TuneMapping, TheReportGivesADivergedScenarioNoCostAndNoTerms) {
+  // K1 = 2 diverges, K1 = -1 completes: the report's start row says when the run diverged and leaves
+  // its terms empty (they would cover [0, t_end) only); the combined cost says how many diverged.
+  const std::string body = "[tune]\n[[variable]]\nkey = \"nominal.K1\"\nlower = -3.0\nupper = 3.0\nstart = 2.0\n" + kCost +
+                           "[[scenario]]\nfile = \"" + kScenario + "\"\nset = [\"law.kind=none\", \"run.duration_s=30.0\", \"nominal.K2=2.0\"]\n";
+  const TuneSpec spec = parse_tune(body, "t.toml");
+  TuneResult r;
+  r.start_x = {2.0};
+  r.best_x = {-1.0};
+  r.start = evaluate_tune(spec, r.start_x);
+  r.best = evaluate_tune(spec, r.best_x);
+  ASSERT_TRUE(r.start.diverged());
+  ASSERT_FALSE(r.best.diverged());
+  const std::string md = tune_detail::report(spec, r);
+  EXPECT_NE(md.find("start none (1 of 1 scenarios diverged), best " + tune_detail::num(r.best.cost)), std::string::npos) << md;
+  const std::string row = "| diverged at t = " + tune_detail::num(r.start.scenarios[0].end_fraction) + " T | " +
+                          tune_detail::num(r.best.cost) + " |  | " + tune_detail::num(r.best.scenarios[0].track) + " |  | ";
+  EXPECT_NE(md.find(row), std::string::npos) << md;
+}
+
 }  // namespace
 }  // namespace dfmrac

@@ -135,6 +135,8 @@ ScenarioOutcome evaluate_scenario(const TuneSpec& spec, std::size_t k, const std
   return out;
 }
 
+namespace {
+
 // The lexicographic divergence rank (tune.hpp): a point where a scenario diverged gets
 // F (1 + sum (2 - t_end/T) / N) and no cost; a completed point must stay below F.
 void rank_divergence(const TuneSpec& spec, TuneEvaluation& ev) {
@@ -150,6 +152,8 @@ void rank_divergence(const TuneSpec& spec, TuneEvaluation& ev) {
                      ", so divergence would not rank below it; raise divergence_floor above every completed point's objective");
   }
 }
+
+}  // namespace
 
 TuneEvaluation combine_scenarios(const TuneSpec& spec, std::vector<ScenarioOutcome>& outcomes,
                                  std::vector<double>* residuals) {

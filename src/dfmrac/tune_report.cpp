@@ -85,6 +85,9 @@ std::string cost_cell(const ScenarioCost& c) {
   return c.diverged ? "diverged at t = " + num(c.end_fraction) + " T" : num(c.cost);
 }
 
+// A cost term's cell: empty where the run diverged (the term would cover [0, t_end) only).
+std::string term_cell(const ScenarioCost& c, double v) { return c.diverged ? "" : num(v); }
+
 // The combined cost of an evaluation, or how many scenarios diverged.
 std::string combined_cell(const TuneEvaluation& ev) {
   if (!ev.diverged()) return num(ev.cost);
@@ -145,13 +148,14 @@ std::string report(const TuneSpec& spec, const TuneResult& r) {
   for (std::size_t s = 0; s < spec.scenarios.size(); ++s) {
     const ScenarioCost &a = r.start.scenarios[s], &b = r.best.scenarios[s];
     os << "| " << scenario_label(spec.scenarios[s]) << " | " << num(spec.scenarios[s].weight) << " | " << cost_cell(a) << " | "
-       << cost_cell(b) << " | " << num(a.track) << " | " << num(b.track) << " | " << num(a.tv) << " | " << num(b.tv) << " | "
-       << num(a.udot) << " | " << num(b.udot) << " | " << num(a.limit) << " | " << num(b.limit) << " |\n";
+       << cost_cell(b) << " | " << term_cell(a, a.track) << " | " << term_cell(b, b.track) << " | " << term_cell(a, a.tv) << " | "
+       << term_cell(b, b.tv) << " | " << term_cell(a, a.udot) << " | " << term_cell(b, b.udot) << " | " << term_cell(a, a.limit)
+       << " | " << term_cell(b, b.limit) << " |\n";
   }
   os << "\nCost per scenario: " << num(spec.cost.track_weight) << " x sum int e_i^2 dt"
      << (spec.cost.states.empty() ? " (all states)" : " (listed states)") << " + " << num(spec.cost.tv_weight) << " x TV(u) + "
      << num(spec.cost.udot_weight) << " x int |du/dt|^2 dt + " << num(spec.cost.limit_weight) << " x time on a limit"
-     << " (a diverged run's terms cover [0, t_end) only, and it has no cost).\n"
+     << " (a run that diverged has no cost and empty term cells: it never covered [0, T]).\n"
      << "Divergence ranks first: a point where any scenario diverges ranks below every point where all complete, "
      << "with objective " << num(spec.cost.divergence_floor) << " x (1 + sum over its diverged scenarios of (2 - t_end/T) / "
      << spec.scenarios.size() << "), above every completed point's objective (checked at each evaluation).\n";
