@@ -285,29 +285,22 @@ void Problem::validate() {
   // states D); P is zero outside D.
   const std::vector<int> D = design_index();
   const auto nd = static_cast<Eigen::Index>(D.size());
-  auto on_design = [&](const Eigen::MatrixXd& M, bool rows, bool cols) {
-    Eigen::MatrixXd out(rows ? nd : M.rows(), cols ? nd : M.cols());
-    for (Eigen::Index i = 0; i < out.rows(); ++i)
-      for (Eigen::Index j = 0; j < out.cols(); ++j) out(i, j) = M(rows ? D[static_cast<std::size_t>(i)] : i, cols ? D[static_cast<std::size_t>(j)] : j);
-    return out;
-  };
   if (law.kind == LawOptions::Kind::kNone) {
     if (law.Q.size() == 0) law.Q = Eigen::MatrixXd::Identity(nd, nd);
   }
   need_size(law.Q, nd, nd, design_states.empty() ? "law.Q" : "law.Q (on plant.design_states and the integrators)");
   {
-    const LyapunovSolution sol = solve_lyapunov(on_design(Am, true, true), law.Q, "reference.Am");
+    const LyapunovSolution sol = solve_lyapunov(Am(D, D), law.Q, "reference.Am");
     P = Eigen::MatrixXd::Zero(n, n);
-    for (Eigen::Index i = 0; i < nd; ++i)
-      for (Eigen::Index j = 0; j < nd; ++j) P(D[static_cast<std::size_t>(i)], D[static_cast<std::size_t>(j)]) = sol.P(i, j);
+    P(D, D) = sol.P;
     lyapunov_residual = sol.residual;
   }
   // The matching conditions are what makes (16) hold; check given gains against them.
   if (law.kind != LawOptions::Kind::kNone) {
-    const double e1 = on_design(A + B * G * K1 - Am, true, true).norm();
+    const double e1 = Eigen::MatrixXd(A + B * G * K1 - Am)(D, D).norm();
     if (e1 > 1e-9 * (1.0 + Am.norm()))
       throw InputError("nominal.K1 = " + format_matrix(K1) + ": violates Am = A + B G K1 (eq. 12), residual " + num(e1));
-    const double e2 = on_design(B * G * K2 + Br - Bm, true, false).norm();
+    const double e2 = Eigen::MatrixXd(B * G * K2 + Br - Bm)(D, Eigen::all).norm();
     if (e2 > 1e-9 * (1.0 + Bm.norm()))
       throw InputError("nominal.K2 = " + format_matrix(K2) + ": violates Bm = B G K2 + Br (eq. 13), residual " + num(e2));
   }

@@ -355,14 +355,10 @@ void lqr_gains(const toml::table& l, Problem& p) {
   };
   if (p.G.size() == 0) p.G = Eigen::MatrixXd::Identity(p.B.cols(), p.B.cols());
   const Eigen::MatrixXd BG = p.B * p.G;
-  Eigen::MatrixXd Ad(nd, nd), Bd(nd, BG.cols());
-  for (Eigen::Index i = 0; i < nd; ++i) {
-    Bd.row(i) = BG.row(states[static_cast<std::size_t>(i)]);
-    for (Eigen::Index j = 0; j < nd; ++j) Ad(i, j) = p.A(states[static_cast<std::size_t>(i)], states[static_cast<std::size_t>(j)]);
-  }
-  const RiccatiSolution care = solve_care(Ad, Bd, weight("Q", nd), weight("R", BG.cols()), "nominal.lqr");
+  const RiccatiSolution care =
+      solve_care(p.A(states, states), BG(states, Eigen::all), weight("Q", nd), weight("R", BG.cols()), "nominal.lqr");
   p.K1 = Eigen::MatrixXd::Zero(BG.cols(), n);
-  for (Eigen::Index j = 0; j < nd; ++j) p.K1.col(states[static_cast<std::size_t>(j)]) = -care.K.col(j);
+  p.K1(Eigen::all, states) = -care.K;
   p.K2 = Eigen::MatrixXd::Zero(BG.cols(), p.rdim());
 }
 

@@ -149,7 +149,7 @@ TuneSpec parse_tune(const std::string& text, const std::string& path);
 
 /// The cost of one scenario and its terms.
 struct ScenarioCost {
-  /// cost: NaN if the run diverged; the terms are then over [0, t_end) only.
+  /// NaN where the run diverged (it never covered [0, T]).
   double cost = 0.0, track = 0.0, tv = 0.0, udot = 0.0, limit = 0.0;
   bool diverged = false;
   double end_fraction = 1.0;        ///< t_end / T: when the run ended, as a fraction of its duration

@@ -102,8 +102,10 @@ ScenarioOutcome evaluate_scenario(const TuneSpec& spec, std::size_t k, const std
     c.limit = m.limit_time_s;
     c.diverged = !r.completed();
     c.end_fraction = r.t_end / p.run.duration_s;
-    c.cost = c.diverged ? std::nan("") : spec.cost.track_weight * c.track + spec.cost.tv_weight * c.tv +
-                                             spec.cost.udot_weight * c.udot + spec.cost.limit_weight * c.limit;
+    c.cost = spec.cost.track_weight * c.track + spec.cost.tv_weight * c.tv + spec.cost.udot_weight * c.udot +
+             spec.cost.limit_weight * c.limit;
+    // A run that diverged never covered [0, T]: its cost and terms are unknown, not their partial sums.
+    if (c.diverged) c.cost = c.track = c.tv = c.udot = c.limit = std::nan("");
     for (const auto& con : spec.constraints) {
       if (con.kind == TuneConstraint::Kind::kRigorousBound) {
         const BoundReport br = bound_report(p);

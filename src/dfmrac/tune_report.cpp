@@ -85,7 +85,7 @@ std::string cost_cell(const ScenarioCost& c) {
   return c.diverged ? "diverged at t = " + num(c.end_fraction) + " T" : num(c.cost);
 }
 
-// A cost term's cell: empty where the run diverged (the term would cover [0, t_end) only).
+// A cost term's cell: empty where the run diverged (the term is unknown, NaN).
 std::string term_cell(const ScenarioCost& c, double v) { return c.diverged ? "" : num(v); }
 
 // The combined cost of an evaluation, or how many scenarios diverged.
