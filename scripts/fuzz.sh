@@ -4,12 +4,12 @@
 # Seeds: tests/fuzz/corpus/<target> (not modified: new inputs go to a scratch folder). A crash, a
 # leak, a hang (> 10 s) or runaway memory fails the run and leaves the input in
 # build-fuzz/artifacts/; copy it to tests/fuzz/regressions/<target>/ once fixed. Prints the
-# executions of each target.
+# executions of each target. Debug information is line tables only (-g1), to keep the build small.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-60}
 bash scripts/deps.sh
-cmake -S . -B build-fuzz -DCMAKE_CXX_COMPILER=clang++-14 -DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-O1 -g" \
+cmake -S . -B build-fuzz -DCMAKE_CXX_COMPILER=clang++-14 -DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-O1 -g1" \
       -DDFMRAC_FUZZ=ON -DDFMRAC_BUILD_BENCH=OFF >/dev/null
 cmake --build build-fuzz -j"$(nproc)"
 mkdir -p build-fuzz/artifacts build-fuzz/logs

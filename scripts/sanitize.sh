@@ -1,13 +1,16 @@
 #!/usr/bin/env bash
-# The whole test suite in a Debug build (-O1 -g, no NDEBUG: Eigen's assertions and our own are on)
+# The whole test suite in a Debug build (-O1 -g1, no NDEBUG: Eigen's assertions and our own are on)
 # with AddressSanitizer and UndefinedBehaviorSanitizer (any report fails the run:
 # -fno-sanitize-recover=all, halt_on_error). One build serves both gates (issue 6). The Python module
 # is off here: an ASan library cannot be loaded into a python3 that was not started with ASan.
+# Disk: the library is shared and the debug information is line tables only (-g1: reports still
+# name file and line). Static with -g, each of the ~35 test programs carried its own 250 MB copy
+# of the instrumented library, 8.4 GB in all, and a CI machine ran out of disk linking them.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/deps.sh
-cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-O1 -g" -DDFMRAC_SANITIZE=ON \
-      -DDFMRAC_BUILD_BENCH=OFF -DDFMRAC_PYTHON=OFF >/dev/null
+cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-O1 -g1" -DDFMRAC_SANITIZE=ON \
+      -DBUILD_SHARED_LIBS=ON -DDFMRAC_BUILD_BENCH=OFF -DDFMRAC_PYTHON=OFF >/dev/null
 cmake --build build-asan -j"$(nproc)"
 cd build-asan
 export ASAN_OPTIONS=halt_on_error=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
