@@ -4,8 +4,8 @@
 # -fno-sanitize-recover=all, halt_on_error). One build serves both gates (issue 6). The Python module
 # is off here: an ASan library cannot be loaded into a python3 that was not started with ASan.
 # Disk: the library is shared and the debug information is line tables only (-g1: reports still
-# name file and line). Static with -g, each of the ~35 test programs carried its own 250 MB copy
-# of the instrumented library, 8.4 GB in all, and a CI machine ran out of disk linking them.
+# name file and line). Static with -g, each of the 34 programs linking it carried its own copy of
+# the instrumented library (67-299 MB each), 8.4 GB in all, and a CI machine ran out of disk.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/deps.sh

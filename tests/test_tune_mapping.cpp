@@ -129,7 +129,8 @@ TEST(TuneMapping, DivergenceRanksBelowEveryCompletedPoint) {
   EXPECT_TRUE(ev.diverged());
   EXPECT_TRUE(std::isnan(ev.cost));
   EXPECT_TRUE(std::isnan(ev.scenarios[0].cost));
-  EXPECT_TRUE(std::isnan(ev.scenarios[0].track) && std::isnan(ev.scenarios[0].tv) && std::isnan(ev.scenarios[0].limit));
+  EXPECT_TRUE(std::isnan(ev.scenarios[0].track) && std::isnan(ev.scenarios[0].tv) && std::isnan(ev.scenarios[0].udot) &&
+              std::isnan(ev.scenarios[0].limit));
   EXPECT_DOUBLE_EQ(ev.scenarios[0].end_fraction, r.t_end / 30.0);
   EXPECT_NEAR(ev.objective, 50.0 * (1.0 + 2.0 - r.t_end / 30.0), 1e-12 * ev.objective);
   // A diverging run ends later at K1 = 1.5: it ranks above the K1 = 2 point, below any completed one.
