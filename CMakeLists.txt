@@ -65,7 +65,7 @@ add_library(dfmrac_lib
   src/dfmrac/bounds.cpp
   src/dfmrac/analysis.cpp
   src/dfmrac/scenario.cpp
-  src/dfmrac/toml_reader.cpp
+  src/dfmrac/toml_reader.cpp src/dfmrac/input_files.cpp
   src/dfmrac/io.cpp
   src/dfmrac/batch.cpp
   src/dfmrac/study.cpp src/dfmrac/study_sampling.cpp src/dfmrac/study_worst.cpp src/dfmrac/sampling.cpp src/dfmrac/statistics.cpp
@@ -106,7 +106,7 @@ endif()
 # The installed package: the library, its public headers under include/dfmrac/, the program, and
 # dfmracConfig.cmake with the exported target dfmrac::dfmrac. The internal headers (the kernel,
 # recorder, delay line, integrator, law rows, TOML reader, tuning internals) are not installed.
-set(DFMRAC_PUBLIC_HEADERS analysis basis batch bounds check error executor fingerprint fit interrupt io linalg margin schema
+set(DFMRAC_PUBLIC_HEADERS analysis basis batch bounds check error executor fingerprint fit input_files interrupt io linalg margin schema
     plot problem sampling scenario signals simulator statistics study tune)
 list(TRANSFORM DFMRAC_PUBLIC_HEADERS PREPEND src/dfmrac/)
 list(TRANSFORM DFMRAC_PUBLIC_HEADERS APPEND .hpp)

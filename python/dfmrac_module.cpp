@@ -37,6 +37,7 @@
 
 #include "dfmrac/analysis.hpp"
 #include "dfmrac/error.hpp"
+#include "dfmrac/input_files.hpp"
 #include "dfmrac/interrupt.hpp"
 #include "dfmrac/io.hpp"
 #include "dfmrac/margin.hpp"
@@ -56,43 +57,95 @@ std::string key_path(const std::string& prefix, const std::string& key) {
   return prefix.empty() ? key : prefix + "." + key;
 }
 
-toml::table to_toml_table(const py::dict& d, const std::string& key);
-toml::array to_toml_array(const py::handle& seq, const std::string& key);
+toml::table to_toml_table(const py::dict& d, const std::string& key, int depth = 0);
+toml::array to_toml_array(const py::handle& seq, const std::string& key, int depth = 0);
 
-// A Python value as a TOML node, handed to `sink`: bool, int, float, str, list/tuple, dict.
-// Anything else is named in the error. (Nested values recurse through the two functions above.)
-template <class Sink>
-void emit(const py::handle& v, const std::string& key, Sink&& sink) {
-  if (py::isinstance<py::bool_>(v)) sink(v.cast<bool>());
-  else if (py::isinstance<py::int_>(v)) sink(v.cast<std::int64_t>());
-  else if (py::isinstance<py::float_>(v)) sink(v.cast<double>());
-  else if (py::isinstance<py::str>(v)) sink(v.cast<std::string>());
-  else if (py::isinstance<py::dict>(v)) sink(to_toml_table(v.cast<py::dict>(), key));
-  else if (py::isinstance<py::list>(v) || py::isinstance<py::tuple>(v)) sink(to_toml_array(v, key));
-  else
-    throw InputError((key.empty() ? std::string("scenario") : key) + " = " + std::string(py::str(py::repr(v))) +
-                     ": allowed values are bool, int, float, str, list and dict");
+// How deep a dict or list may nest (a scenario's deepest table is a few levels): deeper input is
+// refused with the key, never followed until the stack runs out.
+constexpr int kMaxDepth = 64;
+
+std::string shown(const py::handle& v) {
+  std::string r = py::str(py::repr(v));
+  return r.size() > 80 ? r.substr(0, 77) + "..." : r;
 }
 
-toml::table to_toml_table(const py::dict& d, const std::string& key) {
+// numpy's scalar types (numpy.bool_, numpy.integer, numpy.floating), when numpy is loaded.
+bool is_numpy(const py::handle& v, const char* type) {
+  const py::dict modules = py::module_::import("sys").attr("modules");
+  if (!modules.contains("numpy")) return false;
+  return py::isinstance(v, py::module_::import("numpy").attr(type));
+}
+
+// An int as a 64-bit TOML integer, or InputError naming the key (Python ints have no size limit).
+std::int64_t int64_of(const py::handle& v, const std::string& key) {
+  int overflow = 0;
+  const long long x = PyLong_AsLongLongAndOverflow(py::int_(py::reinterpret_borrow<py::object>(v)).ptr(), &overflow);
+  if (overflow != 0 || (x == -1 && PyErr_Occurred())) {
+    PyErr_Clear();
+    throw InputError(key + " = " + shown(v) + ": need an integer within 64 bits (-2^63 to 2^63 - 1)");
+  }
+  return x;
+}
+
+// A Python value as a TOML node, handed to `sink`: bool, int, float, str, list/tuple, dict, numpy
+// scalars and arrays (as their Python values). Anything else is named in the error.
+template <class Sink>
+void emit(const py::handle& v, const std::string& key, Sink&& sink, int depth = 0) {
+  const std::string name = key.empty() ? std::string("scenario") : key;
+  if (depth > kMaxDepth) throw InputError(name + ": nested more than " + std::to_string(kMaxDepth) + " levels deep");
+  if (py::isinstance<py::bool_>(v) || is_numpy(v, "bool_")) sink(v.cast<bool>());
+  else if (py::isinstance<py::int_>(v) || is_numpy(v, "integer")) sink(int64_of(v, name));
+  else if (py::isinstance<py::float_>(v) || is_numpy(v, "floating")) sink(py::float_(py::reinterpret_borrow<py::object>(v)).cast<double>());
+  else if (py::isinstance<py::str>(v)) sink(v.cast<std::string>());
+  else if (py::isinstance<py::dict>(v)) sink(to_toml_table(v.cast<py::dict>(), key, depth + 1));
+  else if (py::isinstance<py::list>(v) || py::isinstance<py::tuple>(v)) sink(to_toml_array(v, key, depth + 1));
+  else if (is_numpy(v, "ndarray")) emit(v.attr("tolist")(), key, sink, depth);
+  else
+    throw InputError(name + " = " + shown(v) + ": allowed values are bool, int, float, str, list, dict and numpy numbers or arrays");
+}
+
+toml::table to_toml_table(const py::dict& d, const std::string& key, int depth) {
   toml::table t;
   for (const auto& [k, x] : d) {
     const std::string name = py::str(k);
-    emit(x, key_path(key, name), [&](auto&& node) { t.insert_or_assign(name, std::move(node)); });
+    emit(x, key_path(key, name), [&](auto&& node) { t.insert_or_assign(name, std::move(node)); }, depth);
   }
   return t;
 }
 
-toml::array to_toml_array(const py::handle& seq, const std::string& key) {
+toml::array to_toml_array(const py::handle& seq, const std::string& key, int depth) {
   toml::array a;
   int i = 0;
   for (const auto& x : seq)
-    emit(x, key + "[" + std::to_string(i++) + "]", [&](auto&& node) { a.push_back(std::move(node)); });
+    emit(x, key + "[" + std::to_string(i++) + "]", [&](auto&& node) { a.push_back(std::move(node)); }, depth);
   return a;
 }
 
-// A scenario string is TOML text when it has a newline or an "=", else a path.
-bool is_toml_text(const std::string& s) { return s.find('\n') != std::string::npos || s.find('=') != std::string::npos; }
+// A path argument: str or os.PathLike (pathlib.Path), else InputError naming the argument.
+std::string path_arg(const py::handle& v, const std::string& arg) {
+  if (py::isinstance<py::str>(v)) return v.cast<std::string>();
+  if (py::hasattr(v, "__fspath__")) {
+    const py::object p = py::module_::import("os").attr("fspath")(v);
+    if (py::isinstance<py::str>(p)) return p.cast<std::string>();
+  }
+  throw InputError(arg + " = " + shown(v) + ": allowed are a path (str or pathlib.Path)");
+}
+
+// A scenario string is a path when a file of that name exists, else TOML text when it has a
+// newline or an "=" (so a file name with "=" in it is still a path), else a path.
+bool is_toml_text(const std::string& s) {
+  if (s.find('\n') == std::string::npos && py::module_::import("os.path").attr("isfile")(s).cast<bool>()) return false;
+  return s.find('\n') != std::string::npos || s.find('=') != std::string::npos;
+}
+
+// threads = 0 (the default: OMP_NUM_THREADS or every core) or 1 to 1024, as the program's --threads.
+int threads_arg(const py::handle& v) {
+  if (py::isinstance<py::bool_>(v) || !(py::isinstance<py::int_>(v) || is_numpy(v, "integer")))
+    throw InputError("threads = " + shown(v) + ": need an integer, 0 (the default) or 1 to 1024");
+  const std::int64_t t = int64_of(v, "threads");
+  if (t < 0 || t > 1024) throw InputError("threads = " + std::to_string(t) + ": need 0 (the default) or 1 to 1024");
+  return static_cast<int>(t);
+}
 
 // The scenario argument as a parsed scenario and the source name its messages use.
 dfmrac::Problem build(const py::object& scenario, const std::vector<std::string>& sets) {
@@ -101,9 +154,11 @@ dfmrac::Problem build(const py::object& scenario, const std::vector<std::string>
     text << to_toml_table(scenario.cast<py::dict>(), "");
     return dfmrac::parse_scenario(text.str(), "<dict>", sets);
   }
-  if (!py::isinstance<py::str>(scenario))
-    throw InputError("scenario = " + std::string(py::str(py::repr(scenario))) +
-                     ": allowed are a path, TOML text or a dict");
+  if (!py::isinstance<py::str>(scenario)) {
+    if (!py::hasattr(scenario, "__fspath__"))
+      throw InputError("scenario = " + shown(scenario) + ": allowed are a path (str or pathlib.Path), TOML text or a dict");
+    return dfmrac::load_scenario(path_arg(scenario, "scenario"), sets);
+  }
   const std::string s = scenario.cast<std::string>();
   if (is_toml_text(s)) return dfmrac::parse_scenario(s, "<string>", sets);
   return dfmrac::load_scenario(s, sets);
@@ -145,18 +200,23 @@ std::vector<std::string> overrides(const py::object& set) {
 
 std::string source_name(const py::object& scenario) {
   if (py::isinstance<py::dict>(scenario)) return "<dict>";
+  if (!py::isinstance<py::str>(scenario)) return path_arg(scenario, "scenario");
   const std::string s = py::str(scenario);
   return is_toml_text(s) ? "<string>" : s;
 }
 
+template <class F>
+void run_interruptible(F&& work);
+
 py::dict run(const py::object& scenario, const py::object& set) {
+  const dfmrac::InputScope inputs;
   const std::vector<std::string> sets = overrides(set);
   const dfmrac::Problem p = build(scenario, sets);
   dfmrac::SimulationResult res;
-  {
-    py::gil_scoped_release release;
+  run_interruptible([&] {
+    const dfmrac::AbortableRun abortable;  // Ctrl-C stops the run within a few thousand steps
     res = dfmrac::simulate(p);
-  }
+  });
   const py::object summary =
       py::module_::import("json").attr("loads")(dfmrac::summary_json(p, res, source_name(scenario), sets));
   py::dict out;
@@ -254,10 +314,12 @@ py::object read_csv(const std::string& path) {
   return std::move(out);
 }
 
-py::dict study(const std::string& file, const std::string& out, int threads, bool resume) {
-  const dfmrac::StudySpec spec = dfmrac::load_study(file);
+py::dict study(const py::object& file_arg, const py::object& out_arg, const py::object& threads, bool resume) {
+  const dfmrac::InputScope inputs;
+  const std::string file = path_arg(file_arg, "file"), out = path_arg(out_arg, "out");
   dfmrac::StudyRunOptions o;
-  o.threads = threads;
+  o.threads = threads_arg(threads);
+  const dfmrac::StudySpec spec = dfmrac::load_study(file);
   o.resume = resume;
   o.progress = false;
   long evaluated = 0;
@@ -273,10 +335,13 @@ py::dict study(const std::string& file, const std::string& out, int threads, boo
   return r;
 }
 
-py::dict tune(const std::string& file, const std::string& out, const py::object& set, int threads, bool resume) {
-  const dfmrac::TuneSpec spec = dfmrac::load_tune(file, overrides(set));
+py::dict tune(const py::object& file_arg, const py::object& out_arg, const py::object& set, const py::object& threads,
+             bool resume) {
+  const dfmrac::InputScope inputs;
+  const std::string file = path_arg(file_arg, "file"), out = path_arg(out_arg, "out");
   dfmrac::TuneRunOptions o;
-  o.threads = threads;
+  o.threads = threads_arg(threads);
+  const dfmrac::TuneSpec spec = dfmrac::load_tune(file, overrides(set));
   o.resume = resume;
   o.progress = false;
   dfmrac::TuneResult res;
@@ -299,7 +364,10 @@ py::dict tune(const std::string& file, const std::string& out, const py::object&
   return r;
 }
 
-py::object margin(const std::string& file, const std::string& out, int threads) {
+py::object margin(const py::object& file_arg, const py::object& out_arg, const py::object& threads_obj) {
+  const dfmrac::InputScope inputs;
+  const std::string file = path_arg(file_arg, "file"), out = path_arg(out_arg, "out");
+  const int threads = threads_arg(threads_obj);
   const dfmrac::MarginStudy ms = dfmrac::load_margin_study(file);
   run_interruptible([&] { dfmrac::run_margin_study(ms, out, threads); });
   return read_csv(out + "/margins.csv");
@@ -321,6 +389,7 @@ PYBIND11_MODULE(dfmrac, m) {
   m.def(
       "bounds",
       [](const py::object& scenario, const py::object& set) {
+        const dfmrac::InputScope inputs;
         const std::vector<std::string> sets = overrides(set);
         const dfmrac::Problem p = build(scenario, sets);
         const dfmrac::BoundReport b = dfmrac::bound_report(p);
@@ -344,17 +413,17 @@ PYBIND11_MODULE(dfmrac, m) {
       py::arg("scenario"), py::arg("set") = py::none(),
       "The Theorem 1 bound of a scenario where the theorem covers it (else applicable = False and the\n"
       "reason); the same numbers as summary.json's \"bounds\".");
-  m.def("study", &study, py::arg("file"), py::arg("out"), py::arg("threads") = 0, py::arg("resume") = false,
+  m.def("study", &study, py::arg("file"), py::arg("out"), py::arg("threads") = py::int_(0), py::arg("resume") = false,
         "Runs a study file (grid or sampled) as `dfmrac study FILE --out OUT` does, writing the same files;\n"
         "returns {rows, points, evaluated} and, for a sampled study, stats and probabilities (pandas\n"
         "DataFrames of OUT, OUT.stats.csv, OUT.probabilities.csv; without pandas, dicts of numpy arrays).\n"
         "Empty cells are NaN.");
-  m.def("tune", &tune, py::arg("file"), py::arg("out"), py::arg("set") = py::none(), py::arg("threads") = 0,
+  m.def("tune", &tune, py::arg("file"), py::arg("out"), py::arg("set") = py::none(), py::arg("threads") = py::int_(0),
         py::arg("resume") = false,
         "Runs a tuning file as `dfmrac tune FILE --out OUT [--set ...]` does (set: overrides of the\n"
         "tuning file's own keys, e.g. {\"tune.evaluations\": 300}); returns the best and start points\n"
         "({key: value}), their costs, the evaluation count, the stop reason, the history (DataFrame)\n"
         "and the paths of best.toml and report.md.");
-  m.def("margin", &margin, py::arg("file"), py::arg("out"), py::arg("threads") = 0,
+  m.def("margin", &margin, py::arg("file"), py::arg("out"), py::arg("threads") = py::int_(0),
         "Runs a margin study as `dfmrac margin FILE --out OUT` does; returns margins.csv as a DataFrame.");
 }

@@ -19,7 +19,8 @@ add_executable(test_no_alloc test_no_alloc.cpp
   ${PROJECT_SOURCE_DIR}/src/dfmrac/linalg.cpp ${PROJECT_SOURCE_DIR}/src/dfmrac/signals.cpp
   ${PROJECT_SOURCE_DIR}/src/dfmrac/basis.cpp ${PROJECT_SOURCE_DIR}/src/dfmrac/problem.cpp
   ${PROJECT_SOURCE_DIR}/src/dfmrac/scenario.cpp ${PROJECT_SOURCE_DIR}/src/dfmrac/toml_reader.cpp
-  ${PROJECT_SOURCE_DIR}/src/dfmrac/schema.cpp ${PROJECT_SOURCE_DIR}/src/dfmrac/kernel_terms.cpp)
+  ${PROJECT_SOURCE_DIR}/src/dfmrac/schema.cpp ${PROJECT_SOURCE_DIR}/src/dfmrac/kernel_terms.cpp
+  ${PROJECT_SOURCE_DIR}/src/dfmrac/input_files.cpp ${PROJECT_SOURCE_DIR}/src/dfmrac/interrupt.cpp)
 target_include_directories(test_no_alloc PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_BINARY_DIR}/generated)
 target_compile_definitions(test_no_alloc PRIVATE EIGEN_RUNTIME_NO_MALLOC DFMRAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # The guard is an eigen_assert: keep it armed in Release too (-UNDEBUG), else this test cannot fail there.

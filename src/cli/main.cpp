@@ -17,6 +17,7 @@
 #include "dfmrac/margin.hpp"
 #include "dfmrac/plot.hpp"
 #include "dfmrac/error.hpp"
+#include "dfmrac/input_files.hpp"
 #include "dfmrac/interrupt.hpp"
 #include "dfmrac/io.hpp"
 #include "dfmrac/scenario.hpp"
@@ -422,6 +423,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "dfmrac: %s\n", message.c_str());
     return code;
   };
+  const dfmrac::InputScope inputs;  // no output of this run replaces a file it reads
   try {
     if (*sim) return cmd_simulate(scenario, sets, out);
     if (*plt) {

@@ -222,6 +222,11 @@ BatchOutcome run_batch(const BatchFile& batch, const std::string& out_dir, int t
   ensure_writable_dir(out_dir);
   const OutputLock lock(out_dir);
   for (const char* f : {"metrics.csv", "metrics.md", "metadata.json"}) check_output_file((fs::path(out_dir) / f).string());
+  for (const BatchRun& run : batch.runs) {  // every run's folder and files, before the first run
+    const fs::path dir = fs::path(out_dir) / run.name;
+    check_output_subdir(dir.string());
+    for (const char* f : {"trajectory.csv", "summary.json"}) check_output_file((dir / f).string());
+  }
 
   BatchOutcome out;
   std::ostringstream csv, md, act_md;
@@ -236,7 +241,7 @@ BatchOutcome run_batch(const BatchFile& batch, const std::string& out_dir, int t
       if (error.empty()) {
         try {
           const std::string dir = (fs::path(out_dir) / batch.runs[k].name).string();
-          ensure_writable_dir(dir);
+          ensure_output_subdir(dir);
           AtomicFiles files;
           files.stage((fs::path(dir) / "trajectory.csv").string(), o.trajectory);
           files.stage((fs::path(dir) / "summary.json").string(), o.summary);
@@ -259,7 +264,7 @@ BatchOutcome run_batch(const BatchFile& batch, const std::string& out_dir, int t
   const long count = static_cast<long>(problems.size());
   const long done = run_items(count, emit);
   if (!first_error.empty()) throw IoError(first_error);
-  if (done < count)
+  if (done < count || interrupted())
     throw Interrupted("interrupted after " + std::to_string(done) + " of " + std::to_string(count) +
                       " runs; their folders are written, metrics.csv is not");
   nlohmann::ordered_json meta = {{"program", "dfmrac"},

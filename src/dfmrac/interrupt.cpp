@@ -49,6 +49,14 @@ bool interrupted() { return g_interrupted.load(); }
 void request_interrupt() { g_interrupted.store(true); }
 void clear_interrupt() { g_interrupted.store(false); }
 
+namespace {
+thread_local int t_abortable = 0;
+}  // namespace
+
+AbortableRun::AbortableRun() { ++t_abortable; }
+AbortableRun::~AbortableRun() { --t_abortable; }
+bool run_abort_requested() { return t_abortable > 0 && g_interrupted.load(); }
+
 CooperativeStop::CooperativeStop() { ++g_cooperative; }
 CooperativeStop::~CooperativeStop() { --g_cooperative; }
 

@@ -31,6 +31,20 @@ class CooperativeStop {
   CooperativeStop& operator=(const CooperativeStop&) = delete;
 };
 
+/// While one lives on this thread, a simulation run on it polls interrupted() every 4096 steps and
+/// ends with Interrupted once it is set: for one run that an embedding program may stop (the Python
+/// module's simulate). Runs inside a study, batch or tuning run have none: a run they started
+/// finishes, so that its row stays true.
+class AbortableRun {
+ public:
+  AbortableRun();
+  ~AbortableRun();
+  AbortableRun(const AbortableRun&) = delete;
+  AbortableRun& operator=(const AbortableRun&) = delete;
+};
+/// True inside an AbortableRun once interrupted() is.
+bool run_abort_requested();
+
 /// Temporary files to remove if the program is ended by a signal (async-signal-safe removal).
 /// Paths longer than 4095 bytes or beyond 256 at once are not tracked.
 void register_temporary(const std::string& path);

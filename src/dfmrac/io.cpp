@@ -21,6 +21,7 @@
 
 #include "dfmrac/bounds.hpp"
 #include "dfmrac/error.hpp"
+#include "dfmrac/input_files.hpp"
 #include "dfmrac/interrupt.hpp"
 #include "dfmrac/linalg.hpp"
 #include "dfmrac/version.hpp"
@@ -41,9 +42,27 @@ void ensure_writable_dir(const std::string& dir) {
 void check_output_file(const std::string& path) {
   struct stat st {};
   if (::lstat(path.c_str(), &st) != 0) return;  // absent
+  const std::string input = input_file_at(path);
+  if (!input.empty())
+    throw IoError("output '" + path + "' is the input '" + input + "' that this run reads: refusing to replace it (give another output path)");
   if (S_ISREG(st.st_mode)) return;
   const char* what = S_ISLNK(st.st_mode) ? "a symlink" : S_ISDIR(st.st_mode) ? "a folder" : "not a regular file";
   throw IoError("output '" + path + "' exists and is " + what + ": refusing to replace it (give a new path)");
+}
+
+void check_output_subdir(const std::string& dir) {
+  struct stat st {};
+  if (::lstat(dir.c_str(), &st) != 0) return;  // absent: created by ensure_output_subdir
+  if (S_ISDIR(st.st_mode)) return;
+  const char* what = S_ISLNK(st.st_mode) ? "a symlink" : "not a folder";
+  throw IoError("output folder '" + dir + "' exists and is " + what + ": refusing to write into it (remove it or give a new --out)");
+}
+
+void ensure_output_subdir(const std::string& dir) {
+  check_output_subdir(dir);
+  if (::mkdir(dir.c_str(), 0755) != 0 && errno != EEXIST)
+    throw IoError("output folder '" + dir + "': cannot create it (" + std::strerror(errno) + ")");
+  check_output_subdir(dir);  // a symlink put there in between is refused too
 }
 
 namespace {
@@ -78,6 +97,7 @@ OutputLock::~OutputLock() {
 }
 
 PartialStream::PartialStream(const std::string& path, bool keep) : path_(path) {
+  check_output_file(path);
   const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_NOFOLLOW | O_CLOEXEC | O_NONBLOCK, 0644);
   if (fd < 0) {
     if (errno == ELOOP) throw IoError("output '" + path + "' is a symlink: refusing to write through it");
@@ -136,6 +156,7 @@ void check_plot_step(const std::string& script) {
   struct stat st {};
   if (::stat(script.c_str(), &st) != 0 || !S_ISREG(st.st_mode) || ::access(script.c_str(), R_OK) != 0)
     throw IoError("plot script '" + script + "': not a readable file");
+  record_input_path(script);
   if (find_on_path("gnuplot").empty()) throw IoError("plot script '" + script + "': gnuplot is not on PATH (install gnuplot-nox)");
 }
 
@@ -340,7 +361,7 @@ std::string summary_json(const Problem& p, const SimulationResult& res, const st
     j["bounds"]["rigorous_lambda"] = br.rigorous_lambda;
     j["bounds"]["rigorous_e_bound"] = br.rigorous_e_bound;
     // A limsup bound says nothing about a run that ended early: no comparison is made then.
-    if (res.completed()) {
+    if (res.completed() && !std::isnan(res.metrics.max_e_last_half)) {
       j["bounds"]["max_e_last_half_within_rigorous"] = res.metrics.max_e_last_half <= br.rigorous_e_bound;
     } else {
       j["bounds"]["max_e_last_half_within_rigorous"] = nullptr;

@@ -15,8 +15,16 @@ namespace dfmrac {
 void ensure_writable_dir(const std::string& dir);
 
 /// Throws IoError when `path` exists and is not a regular file (a symlink, a device, a FIFO, a
-/// folder): an output is only ever created or replaced as a regular file.
+/// folder): an output is only ever created or replaced as a regular file. Also when `path` is a
+/// file that the run reads as an input (input_files.hpp): an output never replaces an input.
 void check_output_file(const std::string& path);
+
+/// A folder that the program creates inside an output folder (a batch's run folder, a tuning
+/// run's start/ and best/): IoError if it exists as anything but a folder, a symlink to a folder
+/// included (no output is written through a symlink). check_output_subdir checks only (before any
+/// work); ensure_output_subdir also creates it (its parent must exist).
+void check_output_subdir(const std::string& dir);
+void ensure_output_subdir(const std::string& dir);
 
 /// An exclusive lock (flock) on an output folder or stream, held while the object lives; a second
 /// dfmrac run on the same output fails at once with IoError.

@@ -57,6 +57,10 @@ void check_margin_inputs(const Problem& base, int channel, const std::vector<int
 // The bisection over whole steps of the delay on `channel`, with `ok` the test of a trial problem.
 template <class Ok>
 DelayMarginResult bisect_delay(const Problem& base, int channel, double max_delay_s, Ok test) {
+  // A delay the run is too short to show is no margin: the delayed loop acts over at least half the run.
+  if (!(max_delay_s <= 0.5 * base.run.duration_s))
+    throw InputError("margin.max_delay_s = " + format_number(max_delay_s) + ": need at most half of run.duration_s = " +
+                     format_number(base.run.duration_s) + " (a longer delay acts over too little of the run to show a margin)");
   const long max_steps = whole_steps(max_delay_s, base.run.step_s, "margin.max_delay_s");
   Problem p = base;
   if (p.actuators.empty()) p.actuators.assign(static_cast<std::size_t>(p.m()), Actuator{});
@@ -232,7 +236,7 @@ void run_margin_study(const MarginStudy& study, const std::string& out_dir, int 
   };
   const long done = run_items(total, emit);
   if (!first_error.empty()) throw InputError(first_error);
-  if (done < total)
+  if (done < total || interrupted())  // a signal while the last items ran still means "nothing written"
     throw Interrupted("interrupted after " + std::to_string(done) + " of " + std::to_string(total) +
                       " margins; nothing is written");
   AtomicFiles files;

@@ -15,6 +15,7 @@
 
 #include "dfmrac/error.hpp"
 #include "dfmrac/interrupt.hpp"
+#include "dfmrac/input_files.hpp"
 #include "dfmrac/io.hpp"
 #include "dfmrac/linalg.hpp"
 #include "dfmrac/scenario.hpp"
@@ -77,6 +78,7 @@ Run read_run(const std::string& folder) {
   } catch (const nlohmann::json::exception& e) {
     throw InputError("plot: '" + summary + "': not a dfmrac summary (" + e.what() + ")");
   }
+  record_input_path(r.trajectory);
   std::ifstream is(r.trajectory);
   std::string header;
   if (!std::getline(is, header) || header.rfind("t,", 0) != 0)

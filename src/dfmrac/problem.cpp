@@ -210,7 +210,8 @@ void Problem::validate() {
     throw InputError("run.step_s = " + num(run.step_s) + ": need a finite value > 0");
   if (!(run.duration_s > 0.0) || !std::isfinite(run.duration_s))
     throw InputError("run.duration_s = " + num(run.duration_s) + ": need a finite value > 0");
-  steps();
+  if (steps() < 1)
+    throw InputError("run.duration_s = " + num(run.duration_s) + ": need at least one step of run.step_s = " + num(run.step_s));
   if (damage.on) {
     whole_steps(damage.time_s, run.step_s, "damage.time_s");
     if (damage.time_s > run.duration_s)

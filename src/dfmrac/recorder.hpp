@@ -8,6 +8,8 @@
 #include <cstdio>
 #include <string>
 
+#include "dfmrac/error.hpp"
+#include "dfmrac/interrupt.hpp"
 #include "dfmrac/kernel.hpp"
 #include "dfmrac/simulator.hpp"
 
@@ -210,6 +212,8 @@ SimulationResult record_run(const Problem& p, bool every_step) {
   Activity since;  // over the interval being recorded
   for (long k = 0; k < K; ++k) {
     const double t1 = static_cast<double>(k + 1) * md.h;
+    if ((k & 4095) == 4095 && run_abort_requested())
+      throw Interrupted("interrupted at t = " + std::to_string(static_cast<double>(k) * md.h) + " s");
     if (!Kn::step(md, st)) {
       res.status = SimulationResult::Status::kDiverged;
       res.message = divergence_message(md, st, t1);

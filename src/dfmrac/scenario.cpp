@@ -569,6 +569,13 @@ Problem ParsedScenario::build(const std::vector<std::string>& overrides) const {
   return p;
 }
 
+Signal parse_signal_table(const std::string& inline_table, const std::string& key) {
+  const toml::table root = detail::parse_toml("v = " + inline_table, key);
+  Signal s = read_signal(*root.get("v"), key);
+  s.validate(key);
+  return s;
+}
+
 Problem parse_scenario(const std::string& text, const std::string& source, const std::vector<std::string>& overrides) {
   return ParsedScenario(text, source).build(overrides);
 }

@@ -55,6 +55,10 @@ class ParsedScenario {
   std::string source_;
 };
 
+/// A signal from its TOML inline table ("{kind = \"square\", amplitude = 1.0, period_s = 5.0}"),
+/// read and validated as a scenario's signal under `key` (InputError naming it otherwise).
+Signal parse_signal_table(const std::string& inline_table, const std::string& key);
+
 /// Parses scenario text (source names it in messages), applies `--set key=value` overrides,
 /// and returns the validated Problem: ParsedScenario(text, source).build(overrides).
 Problem parse_scenario(const std::string& text, const std::string& source,

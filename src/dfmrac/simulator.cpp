@@ -26,6 +26,9 @@ SimulationResult finish(const Problem& p, SimulationResult res) {
   if (last < half) m.max_e_last_half = NAN;
   if (last < tail) m.max_e_tail = m.max_w_tilde_tail = m.rms_w_tilde_tail = m.rms_w_tail = NAN;
   if (!res.completed()) m.settle_time_s.setConstant(NAN);  // it never settled for good
+  // Outside the band at the last grid point: it never settled within the run (not "at t = T").
+  for (Eigen::Index i = 0; i < m.settle_time_s.size(); ++i)
+    if (m.settle_time_s(i) >= res.t_end - 0.5 * h) m.settle_time_s(i) = NAN;
   return res;
 }
 }  // namespace

@@ -38,7 +38,8 @@ struct Metrics {
   Eigen::VectorXd max_abs_x;     ///< max_t |x_i(t)| per state
   Eigen::VectorXd max_abs_xm;    ///< max_t |x_m,i(t)| per state (the reference model's own peak)
   /// With run.settle_band: per state, the last grid time at which |e_i| > band_i (0 if never), i.e.
-  /// the time after which the plant stays within the band of the reference model. Else empty.
+  /// the time after which the plant stays within the band of the reference model; NaN ("never
+  /// settled") when |e_i| > band_i at the last grid point or the run diverged. Else empty.
   Eigen::VectorXd settle_time_s;
 };
 

@@ -177,6 +177,7 @@ StudySpec parse_study(const std::string& text, const std::string& path) {
       for (std::size_t i = 0; i < a->size(); ++i) {
         if (!(*a)[i].is_table()) throw InputError("study.weights[" + std::to_string(i) + "]: need a signal table");
         spec.weights.push_back(inline_toml(*(*a)[i].as_table()));
+        parse_signal_table(spec.weights.back(), "study.weights[" + std::to_string(i) + "]");  // a bad kind is a file error
       }
     }
     for (const auto& o : spec.outputs)
@@ -346,6 +347,7 @@ std::vector<std::string> bounds_row(const StudySpec& spec, const std::vector<dou
   else if (!(d.a < 1.0)) status = "need lambda_max(omega1' omega1) < 1 (eq. 20)";
   else if (!(d.tau_s > 0.0)) status = "need tau > 0 (eq. 19)";
   else if (!(d.lambda_min_q > 0.0)) status = "need lambda_min(Q) > 0 (eq. 9)";
+  else if (!(w_star >= 0.0) || !std::isfinite(w_star)) status = "need a finite w* >= 0 (a bound on ||W(t)||_F, eq. 22)";
   Theorem1Bounds b{};
   RigorousBound rb{};
   double p1inf = NAN;
@@ -523,7 +525,7 @@ namespace {
 // a damaged row; returns how many rows are good and the byte length they end at. A last line
 // without its newline (cut by a kill or a full disk) is dropped.
 long check_stream(const std::string& text, const std::string& stream_path, const Fingerprint& now,
-                  const std::string& header, std::size_t& keep_bytes) {
+                  const std::string& header, long total, std::size_t& keep_bytes) {
   const std::string cannot = "cannot resume '" + stream_path + "': ";
   std::size_t pos = check_stream_head(text, now, "cannot resume '" + stream_path + "'");
   if (text.compare(pos, header.size(), header) != 0) throw InputError(cannot + "its header differs from this study's");
@@ -536,11 +538,51 @@ long check_stream(const std::string& text, const std::string& stream_path, const
     const std::string index = std::to_string(rows);
     if (!unchecked_row(text.substr(pos, end - pos), row) || row.compare(0, index.size() + 1, index + ",") != 0)
       throw InputError(cannot + "row " + std::to_string(rows + 1) + " is damaged or out of order; rerun without --resume");
+    if (rows >= total)
+      throw InputError(cannot + "it has a row " + std::to_string(rows + 1) + " beyond the study's " + std::to_string(total) +
+                       " points; rerun without --resume");
     ++rows;
     pos = end + 1;
   }
   keep_bytes = pos;
   return rows;
+}
+
+// The last field of a CSV line, unquoted (a quoted field's doubled quotes undone).
+std::string last_field(const std::string& line) {
+  if (line.empty() || line.back() != '"') return line.substr(line.rfind(',') + 1);
+  std::size_t q = line.size() - 1;  // the closing quote; find its opening one, skipping "" pairs
+  while (q > 0) {
+    const std::size_t open = line.rfind('"', q - 1);
+    if (open == std::string::npos) return line;
+    if (open > 0 && line[open - 1] == '"') {
+      q = open - 1;
+      continue;
+    }
+    std::string out;
+    for (std::size_t i = open + 1; i + 1 < line.size(); ++i) {
+      out += line[i];
+      if (line[i] == '"') ++i;
+    }
+    return out;
+  }
+  return line;
+}
+
+// The status of the first row that computed nothing, if every row of the final CSV is one (a bounds
+// point outside a theorem's domain, a simulation point whose scenario was refused); else "". A
+// diverged run is a finding, not a failure.
+std::string all_failed(const std::string& csv) {
+  std::size_t pos = csv.find('\n') + 1;
+  std::string first;
+  while (pos < csv.size()) {
+    const std::size_t end = csv.find('\n', pos);
+    const std::string status = last_field(csv.substr(pos, end - pos));
+    if (status == "ok" || status == "completed" || status == "diverged") return "";
+    if (first.empty()) first = status;
+    pos = end + 1;
+  }
+  return first;
 }
 
 // The final CSV from the stream: the header and the rows without their checksums.
@@ -597,6 +639,10 @@ long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRu
   const std::string partial = csv_path + ".partial";
   const fs::path parent = fs::path(csv_path).parent_path();
   // Everything that can be checked is checked before the first point.
+  const std::string leaf = fs::path(csv_path).filename().string();
+  if (leaf.empty() || leaf == "." || leaf == "..")
+    throw IoError("output '" + csv_path + "' names a folder: a study writes one CSV file; give its file name (e.g. " +
+                  (fs::path(csv_path) / "study.csv").lexically_normal().string() + ")");
   check_output_file(csv_path);
   check_output_file(csv_path + ".json");
   if (spec.sampling) {
@@ -608,7 +654,7 @@ long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRu
   long start = 0;
   if (options.resume && !stream.previous().empty()) {
     std::size_t keep = 0;
-    start = check_stream(stream.previous(), partial, fp, header, keep);
+    start = check_stream(stream.previous(), partial, fp, header, spec.points(), keep);
     stream.truncate(keep);
   } else {
     stream.truncate(0);
@@ -659,6 +705,10 @@ long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRu
   if (spec.sampling) detail::stage_sample_statistics(spec, csv, csv_path, files);
   files.commit();
   stream.remove();
+  // Written whole (each row says why), but not a success: a study that computed nothing.
+  if (const std::string first = all_failed(csv); !first.empty())
+    throw InputError("study " + spec.name + ": every one of its " + std::to_string(total) + " points failed (first: " +
+                     one_line(first) + "); '" + csv_path + "' lists each reason");
   return total - start;
 }
 

@@ -4,6 +4,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -12,6 +13,7 @@
 #include <sstream>
 
 #include "dfmrac/error.hpp"
+#include "dfmrac/input_files.hpp"
 
 namespace dfmrac::detail {
 
@@ -150,6 +152,9 @@ const toml::table* TableReader::table(const std::string& k) const {
 
 Eigen::MatrixXd parse_matrix_csv(const std::string& text, const std::string& source, const std::string& key) {
   const std::string where = key + ".file = \"" + source + "\": ";
+  if (const std::size_t nul = text.find('\0'); nul != std::string::npos)
+    throw InputError(where + "line " + std::to_string(1 + std::count(text.begin(), text.begin() + static_cast<long>(nul), '\n')) +
+                     " holds a NUL byte: need a text CSV");
   std::istringstream is(text);
   std::string line;
   std::getline(is, line);  // header
@@ -186,7 +191,7 @@ Eigen::MatrixXd parse_matrix_csv(const std::string& text, const std::string& sou
   return M;
 }
 
-std::string read_input_file(const std::string& path, const std::string& prefix) {
+std::string read_input_file(const std::string& path, const std::string& prefix, bool record) {
   // O_NONBLOCK: opening a FIFO must not wait for a writer; it is refused below as not regular.
   const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
   if (fd < 0) throw InputError(prefix + ": cannot read it (" + std::strerror(errno) + ")");
@@ -198,6 +203,7 @@ std::string read_input_file(const std::string& path, const std::string& prefix) 
   if (::fstat(fd, &st) != 0) throw InputError(prefix + ": cannot read it (" + std::strerror(errno) + ")");
   if (S_ISDIR(st.st_mode)) throw InputError(prefix + ": cannot read it: is a directory");
   if (!S_ISREG(st.st_mode)) throw InputError(prefix + ": cannot read it: not a regular file (a device, FIFO or socket)");
+  if (record) record_input_file(st.st_dev, st.st_ino, path);
   if (st.st_size > kMaxInputBytes)
     throw InputError(prefix + ": cannot read it: " + std::to_string(st.st_size) + " bytes, need at most " +
                      std::to_string(kMaxInputBytes) + " (64 MiB)");

@@ -61,7 +61,9 @@ void apply_override(toml::table& root, const std::string& assignment);
 constexpr long long kMaxInputBytes = 64LL << 20;
 /// The bytes of a regular file of at most kMaxInputBytes. Anything else (missing, unreadable, a
 /// directory, a device, a FIFO, too large) is an InputError "PREFIX: why"; nothing blocks.
-std::string read_input_file(const std::string& path, const std::string& prefix);
+/// It is recorded as an input of the run (input_files.hpp) unless `record` is false (a run's own
+/// earlier output that it continues, a finished tuning history).
+std::string read_input_file(const std::string& path, const std::string& prefix, bool record = true);
 
 /// Reads a named-row CSV matrix (header row; first column the row name). InputError naming `key`.
 Eigen::MatrixXd read_matrix_csv(const std::string& path, const std::string& key);

@@ -41,6 +41,14 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
   ensure_writable_dir(out_dir);
   const OutputLock lock(out_dir);
   for (const char* f : {"best.toml", "report.md", "history.csv", "metadata.json"}) check_output_file((out / f).string());
+  if (!spec.plot_script.empty()) {  // the plot step's folders and files, before the first evaluation
+    check_output_file((out / "scenarios.csv").string());
+    for (const char* name : {"start", "best"}) {
+      check_output_subdir((out / name).string());
+      for (std::size_t k = 0; k < spec.scenarios.size(); ++k)
+        check_output_file((out / name / ("trajectory_" + std::to_string(k + 1) + ".csv")).string());
+    }
+  }
 
   // Resume: every evaluation already in the history is answered from it, so the deterministic
   // searches retrace their paths without simulating and then continue.
@@ -109,7 +117,7 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
     // The start and best responses of every scenario, for the plot step (start/trajectory_K.csv).
     files.stage((out / "scenarios.csv").string(), scenarios_csv(spec, res));
     for (const auto& [name, x] : {std::pair{"start", res.start_x}, std::pair{"best", res.best_x}}) {
-      ensure_writable_dir((out / name).string());
+      ensure_output_subdir((out / name).string());
       for (std::size_t k = 0; k < spec.scenarios.size(); ++k) {
         std::vector<std::string> o = spec.scenarios[k].overrides;
         const auto t = tune_overrides(spec, k, x);

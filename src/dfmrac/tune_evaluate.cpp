@@ -125,7 +125,9 @@ ScenarioOutcome evaluate_scenario(const TuneSpec& spec, std::size_t k, const std
           const double peak = m.max_abs_xm(i);
           v = std::max(v, std::max(0.0, m.max_abs_x(i) - peak) / std::max(peak, 1e-12));
         } else {
-          v = std::max(v, c.diverged ? p.run.duration_s : m.settle_time_s(i));
+          // Never settled (NaN) is no time: the constraint is violated (not covered), never met.
+          const double ts = c.diverged ? p.run.duration_s : m.settle_time_s(i);
+          v = std::isnan(ts) || std::isnan(v) ? std::nan("") : std::max(v, ts);
         }
       }
       c.constraints.push_back(v);

@@ -122,9 +122,9 @@ ReplayCache replay_cache(const TuneSpec& spec, const std::string& partial_text,
     const std::string fin = (out / "history.csv").string();
     if (!fs::exists(fin)) return cache;
     src = fin;
-    text = detail::read_input_file(fin, "'" + fin + "'");
+    text = detail::read_input_file(fin, "'" + fin + "'", false);  // the run's own output, continued
     const std::string meta_path = (out / "metadata.json").string();
-    nlohmann::json meta = nlohmann::json::parse(fs::exists(meta_path) ? detail::read_input_file(meta_path, meta_path) : "",
+    nlohmann::json meta = nlohmann::json::parse(fs::exists(meta_path) ? detail::read_input_file(meta_path, meta_path, false) : "",
                                                 nullptr, false);
     Fingerprint before;
     if (!meta.is_object() || !meta.contains("fingerprint") || !meta.contains("history_fnv1a") ||

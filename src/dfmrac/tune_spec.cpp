@@ -304,11 +304,22 @@ TuneSpec parse_tune(const std::string& text, const std::string& path) {
     const Problem p = build_scenario(spec.scenarios[s], o);
     for (int i : spec.cost.states)
       if (i >= p.n()) throw InputError(path + ": cost.states lists state " + std::to_string(i + 1) + ", beyond " + spec.scenarios[s].path);
-    for (std::size_t c = 0; c < spec.constraints.size(); ++c)
-      for (int i : spec.constraints[c].states)
-        if (i >= p.n())
-          throw InputError(path + ": constraint[" + std::to_string(c) + "].states lists state " + std::to_string(i + 1) + ", beyond " +
-                           spec.scenarios[s].path);
+    for (std::size_t c = 0; c < spec.constraints.size(); ++c) {
+      const TuneConstraint& con = spec.constraints[c];
+      const std::string key = path + ": constraint[" + std::to_string(c) + "]";
+      for (int i : con.states)
+        if (i >= p.n()) throw InputError(key + ".states lists state " + std::to_string(i + 1) + ", beyond " + spec.scenarios[s].path);
+      if (con.kind != TuneConstraint::Kind::kDelayMargin) continue;
+      // Found here, before any output exists, not at the first evaluation.
+      if (con.channel >= p.m())
+        throw InputError(key + ".channel = " + std::to_string(con.channel + 1) + ": " + spec.scenarios[s].path + " has " +
+                         std::to_string(p.m()) + " input channel" + (p.m() == 1 ? "" : "s"));
+      const double top = tune_detail::delay_margin_top(con, p);
+      if (!(top <= 0.5 * p.run.duration_s))
+        throw InputError(key + ".max_delay_s = " + num(top) + ": need at most half of run.duration_s = " +
+                         num(p.run.duration_s) + " of " + spec.scenarios[s].path +
+                         " (a longer delay acts over too little of the run to show a margin)");
+    }
   }
   return spec;
 }
