@@ -227,7 +227,7 @@ TEST(Schema, EveryStudyTuneBatchAndMarginKeyIsRead) {
        "key = \"law.dfmrac.gamma2\"\nlower = 10.0\nupper = 20.0\nscale = \"linear\"\nstart = 15.0\nmode = \"set\"\n"
        "round = \"none\"\n[[scenario]]\nfile = \"s.toml\"\nset = []\nweight = 1.0\n[cost]\ntrack_weight = 1.0\n"
        "tv_weight = 0.0\nudot_weight = 0.0\nlimit_weight = 0.0\ndivergence_floor = 1e6\nconstraint_penalty = 1e3\n"
-       "states = [1]\n[[constraint]]\nkind = \"settling_time\"\nstates = [1]\nmax = 1.0\nband = 0.1\n[refine]\n"
+       "states = [1]\n[[constraint]]\nkind = \"settling_time\"\nstates = [1]\nmax = 0.5\nband = 0.1\n[refine]\n"
        "iterations = 2\nfd_step = 1e-4\n",
        [](const std::string& p) { load_tune(p); }},
       {"batch",

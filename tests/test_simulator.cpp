@@ -122,10 +122,16 @@ TEST(Metrics, UdotOvershootAndSettlingMatchTheRecordingAndClosedForms) {
   EXPECT_EQ(m.max_abs_x(0), max_x);
   EXPECT_EQ(m.max_abs_xm(0), max_xm);
   EXPECT_NEAR(m.max_abs_x(0) / m.max_abs_xm(0) - 1.0, 0.5, 1e-9);
-  EXPECT_EQ(m.settle_time_s(0), last_exceed);
   // |e| = 0.5 |xm| > 0.25 exactly while |xm| > 0.5; xm = 1 - 2 exp(-2 (t - 10)) after the switch at
-  // t = 10 s, and |xm| stays above 0.5 from t = 10 + ln(4)/2 on: the last exceedance is the end.
-  EXPECT_NEAR(m.settle_time_s(0), 12.0, 1e-12);
+  // t = 10 s, and |xm| stays above 0.5 from t = 10 + ln(4)/2 on: the last exceedance is the end, so
+  // the state never settled within the run (NaN), not "settled at t = 12 s".
+  EXPECT_NEAR(last_exceed, 12.0, 1e-12);
+  EXPECT_TRUE(std::isnan(m.settle_time_s(0)));
+  // Matched gains, no uncertainty and x(0) = 1: e = exp(-2 t), so it leaves the band 0.1 for good at
+  // t = ln(10) / 2, well before the end: a settling time, to one step.
+  const SimulationResult settles = simulate(load("vi_a_square.toml", {"law.kind=none", "uncertainty.weights=[[0.0]]",
+                                                                      "plant.x0=[1.0]", "run.settle_band=0.1"}));
+  EXPECT_NEAR(settles.metrics.settle_time_s(0), std::log(10.0) / 2.0, 1e-3);
   const SimulationResult tight = simulate(load("vi_a_square.toml", {"law.kind=none", "uncertainty.weights=[[0.0]]",
                                                                     "run.settle_band=1e-9"}));
   EXPECT_EQ(tight.metrics.settle_time_s(0), 0.0);  // matched gains: x = xm, never outside any band

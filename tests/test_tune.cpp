@@ -489,16 +489,12 @@ TEST(Tune, BadDelayMarginConstraintsAreNamed) {
   std::string overshoot = certified_problem(0.05);
   overshoot.replace(overshoot.find("rigorous_bound"), 14, "overshoot");
   EXPECT_NE(tune_error(overshoot + "channel = 1\n").find("only a delay_margin constraint takes channel"), std::string::npos);
-  // A channel the scenario does not have: named when the point is evaluated.
-  const fs::path d = workdir("margin_bad");
-  const TuneSpec spec = load_tune(write_file(d, margin_problem("channel = 2\nmin_s = 0.02\ntolerance = 0.1\n")).string());
-  try {
-    evaluate_tune(spec, {100.0});
-    ADD_FAILURE() << "channel 2 of a 1-input plant was accepted";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("channel 2): the scenario has 1 input channel"), std::string::npos) << e.what();
-  }
-  fs::remove_all(d);
+  // A channel the scenario does not have: named when the file is loaded, before any output exists.
+  EXPECT_NE(tune_error(margin_problem("channel = 2\nmin_s = 0.02\ntolerance = 0.1\n")).find("constraint[0].channel = 2: "),
+            std::string::npos);
+  // A top delay over half the run cannot show a margin (run.duration_s = 20 s in the scenario).
+  EXPECT_NE(tune_error(margin_problem(kMargin + "max_delay_s = 10.5\n")).find("constraint[0].max_delay_s = 10.5: need at most half"),
+            std::string::npos);
 }
 
 }  // namespace

@@ -170,6 +170,20 @@ void run_margin_study(const MarginStudy& study, const std::string& out_dir, int 
   const Executor& ex = executor ? *executor : local_executor();
   std::vector<Problem> problems;
   for (const auto& run : study.runs) problems.push_back(load_scenario(run.scenario, run.overrides));
+  // What every item would find wrong, found before any output exists.
+  for (std::size_t i = 0; i < problems.size(); ++i) {
+    const Problem& p = problems[i];
+    const std::string where = "run '" + study.runs[i].name + "': ";
+    for (int c : study.channels)
+      if (c >= p.m())
+        throw InputError(where + "margin.channels lists channel " + std::to_string(c + 1) + ", beyond its " +
+                         std::to_string(p.m()) + " input channel" + (p.m() == 1 ? "" : "s"));
+    for (int s : study.states)
+      if (s >= p.n()) throw InputError(where + "margin.states lists state " + std::to_string(s + 1) + ", beyond its " + std::to_string(p.n()) + " states");
+    if (!(study.max_delay_s <= 0.5 * p.run.duration_s))
+      throw InputError(where + "margin.max_delay_s = " + format_number(study.max_delay_s) + ": need at most half of run.duration_s = " +
+                       format_number(p.run.duration_s) + " (a longer delay acts over too little of the run to show a margin)");
+  }
   const int nc = static_cast<int>(study.channels.size());
   const long total = static_cast<long>(problems.size()) * nc;
   // Item k: the bisection of run k / nc on channel k % nc, as its rows of margins.csv and

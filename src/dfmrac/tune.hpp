@@ -153,7 +153,10 @@ struct ScenarioCost {
   double cost = 0.0, track = 0.0, tv = 0.0, udot = 0.0, limit = 0.0;
   bool diverged = false;
   double end_fraction = 1.0;        ///< t_end / T: when the run ended, as a fraction of its duration
-  std::vector<double> constraints;  ///< the value of each constraint in this scenario
+  /// The value of each constraint in this scenario; NaN where there is none (a rigorous bound no
+  /// theorem gives, a state that never settled within the run).
+  std::vector<double> constraints;
+  double duration_s = 0.0;          ///< T (not in the history): ranks a scenario that never settled
 };
 
 struct TuneEvaluation {

@@ -102,6 +102,7 @@ ScenarioOutcome evaluate_scenario(const TuneSpec& spec, std::size_t k, const std
     c.limit = m.limit_time_s;
     c.diverged = !r.completed();
     c.end_fraction = r.t_end / p.run.duration_s;
+    c.duration_s = p.run.duration_s;
     c.cost = spec.cost.track_weight * c.track + spec.cost.tv_weight * c.tv + spec.cost.udot_weight * c.udot +
              spec.cost.limit_weight * c.limit;
     // A run that diverged never covered [0, T]: its cost and terms are unknown, not their partial sums.
@@ -182,8 +183,11 @@ TuneEvaluation combine_scenarios(const TuneSpec& spec, std::vector<ScenarioOutco
     double v = con.at_least() ? INFINITY : 0.0;
     bool covered = true;  // a rigorous bound that does not apply is NaN
     for (const auto& sc : ev.scenarios) {
-      covered = covered && !std::isnan(sc.constraints[c]);
-      if (covered) v = con.at_least() ? std::min(v, sc.constraints[c]) : std::max(v, sc.constraints[c]);
+      double x = sc.constraints[c];
+      // Never settled within T: ranked as settling at T, the least it can be (max < T, so violated).
+      if (std::isnan(x) && con.kind == TuneConstraint::Kind::kSettlingTime) x = sc.duration_s;
+      covered = covered && !std::isnan(x);
+      if (covered) v = con.at_least() ? std::min(v, x) : std::max(v, x);
     }
     const double viol = !covered ? TuneConstraint::kNotCovered : con.at_least() ? 1.0 - v / con.max : v / con.max - 1.0;
     ev.constraints.push_back(viol);

@@ -35,7 +35,7 @@ std::vector<double> from_bytes(const std::string& b) {
 
 std::string pack_outcome(const ScenarioOutcome& o) {
   const ScenarioCost& c = o.cost;
-  std::vector<double> terms = {c.cost, c.track, c.tv, c.udot, c.limit, c.diverged ? 1.0 : 0.0, c.end_fraction};
+  std::vector<double> terms = {c.cost, c.track, c.tv, c.udot, c.limit, c.diverged ? 1.0 : 0.0, c.end_fraction, c.duration_s};
   terms.insert(terms.end(), c.constraints.begin(), c.constraints.end());
   return pack_strings({o.error, to_bytes(terms), to_bytes(o.residuals)});
 }
@@ -46,8 +46,8 @@ ScenarioOutcome unpack_outcome(const std::string& bytes) {
   ScenarioOutcome o;
   o.error = f[0];
   const std::vector<double> t = from_bytes(f[1]);
-  if (t.size() < 7) throw std::invalid_argument("tune: a scenario's result with too few terms");
-  o.cost = {t[0], t[1], t[2], t[3], t[4], t[5] != 0.0, t[6], std::vector<double>(t.begin() + 7, t.end())};
+  if (t.size() < 8) throw std::invalid_argument("tune: a scenario's result with too few terms");
+  o.cost = {t[0], t[1], t[2], t[3], t[4], t[5] != 0.0, t[6], std::vector<double>(t.begin() + 8, t.end()), t[7]};
   o.residuals = from_bytes(f[2]);
   return o;
 }

@@ -30,6 +30,7 @@ std::string constraint_cell(const TuneSpec& spec, const TuneEvaluation& ev, cons
       worst = at_least ? std::min(worst, v) : std::max(worst, v);
       continue;
     }
+    if (con.kind == TuneConstraint::Kind::kSettlingTime) return "never settled (scenario " + std::to_string(s + 1) + ")";
     std::vector<std::string> o = spec.scenarios[s].overrides;
     const std::vector<std::string> t = tune_overrides(spec, s, x);
     o.insert(o.end(), t.begin(), t.end());

@@ -309,6 +309,9 @@ TuneSpec parse_tune(const std::string& text, const std::string& path) {
       const std::string key = path + ": constraint[" + std::to_string(c) + "]";
       for (int i : con.states)
         if (i >= p.n()) throw InputError(key + ".states lists state " + std::to_string(i + 1) + ", beyond " + spec.scenarios[s].path);
+      if (con.kind == TuneConstraint::Kind::kSettlingTime && !(con.max < p.run.duration_s))
+        throw InputError(key + ".max = " + num(con.max) + ": need < run.duration_s = " + num(p.run.duration_s) + " of " +
+                         spec.scenarios[s].path + " (a settling time beyond the run cannot be observed)");
       if (con.kind != TuneConstraint::Kind::kDelayMargin) continue;
       // Found here, before any output exists, not at the first evaluation.
       if (con.channel >= p.m())
