@@ -41,7 +41,7 @@ import time
 import tomllib
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-SLOW = ("trust_outputs|bad_input_catalogue|crash_resume|reproducible_outputs|mpi_two_ranks|python_examples|"
+SLOW = ("trust_outputs|no_false_results|bad_input_catalogue|crash_resume|reproducible_outputs|mpi_two_ranks|python_examples|"
         "cmake_subproject|install_consumer")
 
 

@@ -42,6 +42,8 @@ add_test(NAME reproducible_outputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/repr
 
 # Trustworthy outputs (issue 10): claims, plot step without a shell, CSV, interrupts, resumes.
 add_test(NAME trust_outputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/trust_outputs.sh $<TARGET_FILE:dfmrac> ${PROJECT_SOURCE_DIR})
+# Nothing lost, nothing false (issue 30): outputs never replace inputs, no symlinked folders, no number without a run.
+add_test(NAME no_false_results COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/no_false_results.sh $<TARGET_FILE:dfmrac> ${PROJECT_SOURCE_DIR})
 
 # dfmrac plot: PNG/SVG/PDF figures, legends, divergence marks, refusals (needs gnuplot).
 add_test(NAME plot_command COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/plot.sh $<TARGET_FILE:dfmrac> ${PROJECT_SOURCE_DIR})

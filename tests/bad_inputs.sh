@@ -256,5 +256,41 @@ sleep 0.3
 expect 3 "in use by another dfmrac run" "" -- simulate "$sc" --out "$work/locked"
 kill $lockpid 2>/dev/null; wait $lockpid 2>/dev/null
 
+# --- issue 30: no number that the run does not support; every file error before the first file -------
+expect 2 "run.duration_s = 1e-12: need at least one step" "$(o)" -- simulate "$sc" --set run.duration_s=1e-12 --out "$(o)"
+printf '[margin]\ntolerance = 0.5\nmax_delay_s = 15.0\nchannels = [1]\n[[run]]\nname = "a"\nscenario = "%s"\n' "$sc" >"$work/margin_long.toml"
+expect 2 "margin.max_delay_s = 15: need at most half of run.duration_s = 20" "$(o)" -- margin "$work/margin_long.toml" --out "$(o)"
+printf '[margin]\ntolerance = 0.5\nmax_delay_s = 1.0\nchannels = [2]\n[[run]]\nname = "a"\nscenario = "%s"\n' "$sc" >"$work/margin_ch.toml"
+expect 2 "margin.channels lists channel 2, beyond its 1 input channel" "$(o)" -- margin "$work/margin_ch.toml" --out "$(o)"
+expect 2 "study.weights[0].kind" "$(o).csv" -- study "$(simstudy 'weights = [{kind = "sawtooth"}]
+[[axis]]
+name = "gamma2"
+values = [100.0]')" --out "$(o).csv"
+printf 'row,c1\nr1,-1.0\0005\n' >"$work/nul.csv"
+expect 2 "line 2 holds a NUL byte" "$(o)" -- simulate "$sc" --set "plant.A={file=\"$work/nul.csv\"}" --out "$(o)"
+expect 2 "constraint[0].channel = 2: " "$(o)" -- tune "$(tune "$var
+lower = 100.0
+upper = 300.0
+[[constraint]]
+kind = \"delay_margin\"
+channel = 2
+min_s = 0.01
+tolerance = 0.1")" --out "$(o)"
+expect 2 "constraint[0].max = 30: need < run.duration_s = 20" "$(o)" -- tune "$(tune "$var
+lower = 100.0
+upper = 300.0
+[[constraint]]
+kind = \"settling_time\"
+band = 0.1
+max = 30.0")" --out "$(o)"
+# Nesting 50,000 levels deep (dotted keys, table headers, inline tables, arrays): one line, no crash.
+/usr/bin/python3 -c "print('a' + '.a' * 50000 + ' = 1')" >"$work/deep_key.toml"
+/usr/bin/python3 -c "print('[' + '.'.join(['a'] * 50000) + ']')" >"$work/deep_header.toml"
+/usr/bin/python3 -c "print('x = ' + '{a = ' * 50000 + '1' + '}' * 50000)" >"$work/deep_inline.toml"
+expect 2 "deep_key.toml:1: tables or arrays nested more than 64 levels deep" "" -- check "$work/deep_key.toml"
+expect 2 "deep_header.toml:1: tables or arrays nested more than 64 levels deep" "$(o)" -- simulate "$work/deep_header.toml" --out "$(o)"
+expect 2 "nested more than 64 levels deep" "$(o).csv" -- study "$work/deep_inline.toml" --out "$(o).csv"
+expect 2 "a key more than 64 levels deep" "$(o)" -- simulate "$sc" --set "$(/usr/bin/python3 -c "print('.'.join(['a'] * 50000))")=1" --out "$(o)"
+
 if [ $fail = 0 ]; then echo "bad_inputs: $n cases passed"; fi
 exit $fail

@@ -274,3 +274,77 @@ def test_summary_json_carries_the_design(tmp_path):
         assert np.array_equal(np.array(d[key]), got[key]), key
     assert d["K1"] == [[-1.0]] and d["K2"] == [[2.0]] and d["P"] == [[0.5]]  # VI.A's closed forms
     assert d["closed_loop_poles"] == [[-2.0, 0.0]]
+
+
+# --- Issue 30: nothing lost, nothing false, from Python too -----------------------------------------
+
+def test_an_output_never_replaces_an_input(tmp_path):
+    spec = tmp_path / "s.toml"
+    spec.write_text('[study]\nname = "b"\nkind = "bounds"\nscenario = "%s"\n'
+                    '[[axis]]\nname = "gamma2"\nvalues = [100.0, 200.0]\n' % VIA)
+    before = spec.read_bytes()
+    with pytest.raises(OSError, match="is the input"):
+        dfmrac.study(spec, spec)  # pathlib.Path for both arguments
+    assert spec.read_bytes() == before
+    assert not os.path.exists(str(spec) + ".partial")
+
+
+def test_paths_numpy_numbers_and_files_named_with_an_equals_sign(tmp_path):
+    odd = tmp_path / "gamma2=300.toml"
+    with open(VIA) as fh:
+        odd.write_text(fh.read())
+    by_str = dfmrac.simulate(str(odd), set={"run.duration_s": np.int64(2), "law.dfmrac.gamma2": np.float32(300.0)})
+    by_path = dfmrac.simulate(odd, set={"run.duration_s": 2, "law.dfmrac.gamma2": 300.0})
+    assert by_str["metrics"] == by_path["metrics"]
+    assert by_str["summary"]["provenance"]["overrides"] == ["run.duration_s=2", "law.dfmrac.gamma2=300.0"]
+    as_array = dfmrac.simulate(VIA, set={"plant.A": np.array([[-1.0]]), "run.duration_s": 2})
+    assert as_array["design"]["A"].tolist() == [[-1.0]]
+    # A Python bool stays a bool (law.input.enabled), an int stays an int.
+    vic = dfmrac.simulate(VIC, set={"law.input.enabled": np.bool_(False), "run.duration_s": 2})
+    assert "d_hat" not in vic
+
+
+@pytest.mark.parametrize("call, words", [
+    (lambda: dfmrac.simulate(VIA, set={"run.duration_s": 2 ** 70}), "set[run.duration_s] = 1180591620717411303424: need an integer within 64 bits"),
+    (lambda: dfmrac.study(VIA, "x.csv", threads=3000), "threads = 3000: need 0 (the default) or 1 to 1024"),
+    (lambda: dfmrac.margin(VIA, "x", threads=-1), "threads = -1"),
+    (lambda: dfmrac.study(3.5, "x.csv"), "file = 3.5: allowed are a path"),
+    (lambda: dfmrac.simulate(1.5), "scenario = 1.5: allowed are a path"),
+])
+def test_bad_arguments_are_value_errors_naming_them(call, words):
+    with pytest.raises(ValueError) as e:
+        call()
+    assert words in str(e.value)
+    assert "\n" not in str(e.value)
+
+
+def test_deep_nesting_is_refused_not_followed():
+    deep = {}
+    node = deep
+    for _ in range(100000):
+        node["a"] = {}
+        node = node["a"]
+    with pytest.raises(ValueError, match="nested more than 64 levels deep"):
+        dfmrac.simulate(deep)
+    nested = []
+    for _ in range(100000):
+        nested = [nested]
+    with pytest.raises(ValueError, match="nested more than 64 levels deep"):
+        dfmrac.simulate(VIA, set={"plant.A": nested})
+
+
+def test_ctrl_c_stops_a_long_simulate_inside_the_run():
+    import signal
+    import threading
+
+    import time
+
+    # 1e9 steps (more than a minute on this machine): a run that polled no interrupt would raise
+    # KeyboardInterrupt only once it ended, far beyond the 30 s allowed here.
+    timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    start = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        dfmrac.simulate(VIA, set={"run.duration_s": 1e6, "run.record_every_s": 100.0})
+    timer.join()
+    assert time.monotonic() - start < 30

@@ -163,9 +163,9 @@ void plot_runs(const std::vector<std::string>& folders, const std::string& out) 
   for (std::size_t k = 0; k < runs.size(); ++k) runs[k].label = labels[k];
   const int rows = n + 1;
   const std::string terminal = terminal_for(out, rows);
-  check_output_file(out);
   const fs::path parent = fs::path(out).parent_path();
   if (!parent.empty()) ensure_writable_dir(parent.string());
+  check_output_file(out);
 
   // gnuplot writes a temporary beside OUT, renamed over it only when gnuplot succeeded.
   std::string tmp = out + ".tmp.XXXXXX";

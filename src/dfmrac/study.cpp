@@ -643,13 +643,14 @@ long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRu
   if (leaf.empty() || leaf == "." || leaf == "..")
     throw IoError("output '" + csv_path + "' names a folder: a study writes one CSV file; give its file name (e.g. " +
                   (fs::path(csv_path) / "study.csv").lexically_normal().string() + ")");
+  // The folder first, so that a path through it ("new/../s.toml") names the file it will replace.
+  if (!parent.empty()) ensure_writable_dir(parent.string());
   check_output_file(csv_path);
   check_output_file(csv_path + ".json");
   if (spec.sampling) {
     check_output_file(sample_stats_path(csv_path));
     check_output_file(sample_probabilities_path(csv_path));
   }
-  if (!parent.empty()) ensure_writable_dir(parent.string());
   PartialStream stream(partial, options.resume);
   long start = 0;
   if (options.resume && !stream.previous().empty()) {

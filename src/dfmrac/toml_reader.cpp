@@ -273,7 +273,104 @@ Eigen::VectorXd TableReader::vector(const std::string& k) const {
   return M.size() ? Eigen::VectorXd(M.col(0)) : Eigen::VectorXd();
 }
 
+namespace {
+
+// The index just past the string that starts at text[i] (a quote): basic "..." with escapes,
+// literal '...', and their multi-line forms. An unterminated string runs to the end.
+std::size_t skip_string(const std::string& text, std::size_t i) {
+  const char q = text[i];
+  const bool multi = text.compare(i, 3, std::string(3, q)) == 0;
+  const std::string close = multi ? std::string(3, q) : std::string(1, q);
+  for (std::size_t j = i + close.size(); j < text.size(); ++j) {
+    if (q == '"' && text[j] == '\\') {
+      ++j;
+      continue;
+    }
+    if (!multi && text[j] == '\n') return j;  // a syntax error for toml++ to report
+    if (text.compare(j, close.size(), close) == 0) return j + close.size();
+  }
+  return text.size();
+}
+
+}  // namespace
+
+void check_nesting(const std::string& text, const std::string& source) {
+  // toml++ recurses once per table level, so text 50,000 levels deep would overflow the stack
+  // before any message: count the depth first. The depth of a key is the segments of its [table]
+  // header, of the dotted keys of the inline tables around it, and its own segments.
+  std::vector<char> open;      // '[' (array) or '{' (inline table), innermost last
+  std::vector<int> base = {0};  // per open inline table (and the top level): its keys' parent depth
+  bool expect_key = true, header_line = false;
+  int segments = 1, line = 1;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (c == '"' || c == '\'') {
+      line += static_cast<int>(std::count(text.begin() + static_cast<long>(i), text.begin() + static_cast<long>(skip_string(text, i)), '\n'));
+      i = skip_string(text, i) - 1;
+      continue;
+    }
+    if (c == '#') {
+      while (i + 1 < text.size() && text[i + 1] != '\n') ++i;
+      continue;
+    }
+    if (c == '\n') {
+      ++line;
+      if (open.empty()) expect_key = true, header_line = false, segments = 1;
+      continue;
+    }
+    if (c == ' ' || c == '\t' || c == '\r') continue;
+    if (expect_key && open.empty() && c == '[' && !header_line) {  // a [table] or [[array]] header
+      header_line = true;
+      segments = 1;
+      continue;
+    }
+    if (header_line && (c == '.' || c == ']')) {
+      if (c == '.') ++segments;
+      else base[0] = segments;
+      if (segments > kMaxNesting) break;
+      continue;
+    }
+    if (header_line) continue;
+    if (expect_key) {
+      if (c == '.') ++segments;
+      if (c == '=') {
+        expect_key = false;
+        segments += base.back();
+        if (segments > kMaxNesting) break;
+      }
+      if (c == '}' && !open.empty()) {  // an empty inline table
+        open.pop_back();
+        base.pop_back();
+        expect_key = false;
+      }
+      continue;
+    }
+    if (c == '{') {
+      open.push_back('{');
+      base.push_back(segments);
+      expect_key = true;
+      segments = 1;
+    } else if (c == '[') {
+      open.push_back('[');
+    } else if ((c == '}' || c == ']') && !open.empty()) {
+      if (open.back() == '{') base.pop_back();
+      open.pop_back();
+    } else if (c == ',' && !open.empty() && open.back() == '{') {
+      expect_key = true;
+      segments = 1;
+    }
+    if (open.size() > static_cast<std::size_t>(kMaxNesting)) {
+      segments = kMaxNesting + 1;
+      break;
+    }
+  }
+  if (segments > kMaxNesting)
+    throw InputError(source + ":" + std::to_string(line) + ": tables or arrays nested more than " + std::to_string(kMaxNesting) +
+                     " levels deep (a scenario needs a few)");
+}
+
 toml::table parse_toml(const std::string& text, const std::string& source) {
+  check_nesting(text, source);
   try {
     return toml::parse(text, source);
   } catch (const toml::parse_error& err) {
@@ -291,6 +388,9 @@ void apply_override(toml::table& root, const std::string& assignment) {
   // The value as TOML (numbers, arrays, booleans, quoted strings); otherwise a bare string.
   toml::table holder;
   bool parsed = true;
+  if (std::count(path.begin(), path.end(), '.') >= kMaxNesting)
+    throw InputError("--set '" + one_line(path.substr(0, 60)) + "...': a key more than " + std::to_string(kMaxNesting) + " levels deep");
+  check_nesting("v = " + text, "--set " + one_line(path.substr(0, 60)));
   try {
     holder = toml::parse("v = " + text);
   } catch (const toml::parse_error&) {

@@ -70,7 +70,13 @@ Eigen::MatrixXd read_matrix_csv(const std::string& path, const std::string& key)
 /// The same from text; `source` names the file in messages.
 Eigen::MatrixXd parse_matrix_csv(const std::string& text, const std::string& source, const std::string& key);
 
-/// Parses TOML text; throws InputError with the source, line and the parser's message.
+/// How deep tables and arrays may nest in an input (a scenario needs a few levels).
+constexpr int kMaxNesting = 64;
+/// InputError "SOURCE:LINE: ... nested more than 64 levels deep" for text nested deeper (table
+/// headers, dotted keys, inline tables, arrays), found without parsing it.
+void check_nesting(const std::string& text, const std::string& source);
+
+/// Parses TOML text (after check_nesting); throws InputError with the source, line and the parser's message.
 toml::table parse_toml(const std::string& text, const std::string& source);
 
 }  // namespace dfmrac::detail

@@ -1,0 +1,122 @@
+#!/usr/bin/env bash
+# Nothing lost, nothing false (issue 30), through the command line: an output never replaces an
+# input, no folder is written through a symlink, a study that computed nothing is not a success, a
+# window the run never reached and a state that never settled have no number, a signal while the
+# last items run still means "nothing written". Usage: no_false_results.sh DFMRAC SOURCE_DIR
+set -u
+bin=$(realpath "$1"); src=$(cd "$2" && pwd)
+work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
+cd "$work"
+sc=$src/studies/scenarios/vi_a_square.toml
+py=/usr/bin/python3
+pass=0; fail=0
+check() {  # check NAME CONDITION-EXIT-CODE
+  if [ "$2" = 0 ]; then pass=$((pass + 1)); else echo "FAIL: $1"; fail=$((fail + 1)); fi
+}
+# refused NAME WANT_CODE FILE -- ARGS: the command exits WANT_CODE with one line naming FILE twice
+# (as the output and as the input), and FILE keeps its bytes.
+refused() {
+  local name=$1 want=$2 file=$3; shift 4
+  cp "$file" "$work/before"
+  "$bin" "$@" >/dev/null 2>"$work/err"; local code=$?
+  check "$name: exit $code (want $want): $(cat "$work/err")" $([ $code = "$want" ] && [ "$(wc -l <"$work/err")" = 1 ]; echo $?)
+  check "$name: the input is unchanged" $(cmp -s "$file" "$work/before"; echo $?)
+  check "$name: the message names the input" $(grep -q "is the input" "$work/err"; echo $?)
+}
+
+# 1. Outputs that are, or would replace, a file the run reads.
+cp "$sc" s.toml
+printf '[study]\nname = "b"\nkind = "bounds"\nscenario = "s.toml"\n[[axis]]\nname = "gamma2"\nvalues = [100.0, 200.0]\n' >st.toml
+refused "study over its own file" 3 st.toml -- study st.toml --out st.toml
+refused "study over its scenario" 3 s.toml -- study st.toml --out s.toml
+refused "study over its scenario, by another path" 3 s.toml -- study st.toml --out ./sub/../s.toml
+mkdir -p sub run
+ln s.toml run/summary.json  # the same file under another name (a hard link)
+refused "simulate over its scenario (hard link)" 3 s.toml -- simulate run/summary.json --out run
+cp "$sc" run2.toml; mkdir -p r2; printf 'row,c1\nr1,-1.0\n' >r2/trajectory.csv
+refused "simulate over a data file it names" 3 r2/trajectory.csv -- simulate run2.toml --set "plant.A={file=\"$work/r2/trajectory.csv\"}" --out r2
+mkdir -p tdir
+printf '[tune]\nevaluations = 2\n[[variable]]\nkey = "law.dfmrac.gamma2"\nlower = 100.0\nupper = 300.0\n[[scenario]]\nfile = "%s"\nset = ["run.duration_s=1.0"]\n' "$sc" >tdir/best.toml
+refused "tune over its own file" 3 tdir/best.toml -- tune tdir/best.toml --out tdir --no-progress
+check "tune over its own file: no history stream left" $([ ! -e tdir/history.csv.partial ]; echo $?)
+printf '[[run]]\nname = "a"\nscenario = "s.toml"\n' >bat.toml
+mkdir -p bout/a; cp s.toml bout/a/summary.json
+printf '[[run]]\nname = "a"\nscenario = "bout/a/summary.json"\n' >bat2.toml
+refused "batch run folder over its scenario" 3 bout/a/summary.json -- batch bat2.toml --out bout
+check "batch over its scenario: no tables written" $([ ! -e bout/metrics.csv ]; echo $?)
+
+# 2. Folders the program creates inside --out are never followed through a symlink.
+mkdir -p victim bsym; ln -s "$work/victim" bsym/a
+"$bin" batch bat.toml --out bsym >/dev/null 2>err; code=$?
+check "batch: a run folder that is a symlink is refused (exit $code: $(cat err))" $([ $code = 3 ] && grep -q "is a symlink" err; echo $?)
+check "batch: nothing written through it" $([ -z "$(ls -A victim)" ] && [ ! -e bsym/metrics.csv ]; echo $?)
+printf 'set terminal dumb\nset output "p.txt"\nplot x\n' >p.gp
+sed 's/^evaluations = 2$/evaluations = 2\nplot = "p.gp"/' tdir/best.toml >tplot.toml
+mkdir -p tsym; ln -s "$work/victim" tsym/best
+"$bin" tune tplot.toml --out tsym --no-progress >/dev/null 2>err; code=$?
+check "tune: a best/ that is a symlink is refused before any work (exit $code: $(cat err))" \
+  $([ $code = 3 ] && grep -q "best' exists and is a symlink" err && [ ! -e tsym/history.csv.partial ]; echo $?)
+check "tune: nothing written through it" $([ -z "$(ls -A victim)" ]; echo $?)
+
+# 3. --out naming a folder: refused before any work, nothing created.
+"$bin" study st.toml --out newdir/ >/dev/null 2>err; code=$?
+check "study --out DIR/ refused before any work (exit $code)" $([ $code = 3 ] && grep -q "names a folder" err && [ ! -e newdir ]; echo $?)
+
+# 4. A tuning file error found before the first file: no history stream, no folder.
+sed 's/^set = \["run.duration_s=1.0"\]$/set = ["run.duration_s=1.0"]\n[[constraint]]\nkind = "delay_margin"\nchannel = 3\nmin_s = 0.01\ntolerance = 0.1/' \
+  tdir/best.toml >tchan.toml
+"$bin" tune tchan.toml --out tchan --no-progress >/dev/null 2>err; code=$?
+check "tune: a channel the plant lacks exits 2 ($(cat err))" $([ $code = 2 ] && grep -q "constraint\[0\].channel = 3" err; echo $?)
+check "tune: and leaves nothing behind" $([ ! -e tchan ]; echo $?)
+
+# 5. A study in which every point failed is not a success (its CSV says why, row by row).
+printf '[study]\nname = "w"\nkind = "bounds"\nscenario = "s.toml"\n[[axis]]\nname = "w_star"\nvalues = [-1.0, -2.0]\n' >w.toml
+"$bin" study w.toml --out w.csv --no-progress >/dev/null 2>err; code=$?
+check "a bounds study with w* < 0 everywhere exits 2 ($(cat err))" $([ $code = 2 ] && grep -q "every one of its 2 points failed" err; echo $?)
+check "each row names the domain it left" $([ "$(grep -c 'need a finite w\* >= 0' w.csv)" = 2 ]; echo $?)
+printf '[study]\nname = "w2"\nkind = "bounds"\nscenario = "s.toml"\n[[axis]]\nname = "w_star"\nvalues = [-1.0, 1.0]\n' >w2.toml
+"$bin" study w2.toml --out w2.csv --no-progress >/dev/null 2>&1
+check "one valid point makes it a study (exit 0)" $?
+
+# 6. A resume stream with a row beyond the study's points (correctly checksummed) is refused.
+"$bin" study st.toml --out full.csv --no-progress >/dev/null 2>&1
+$py - full.csv.json full.csv long.csv.partial <<'PY'
+import json, sys
+meta = json.load(open(sys.argv[1]))
+rows = open(sys.argv[2]).read().splitlines()
+def fnv(b):
+    h = 0xcbf29ce484222325
+    for c in b:
+        h = ((h ^ c) * 0x100000001b3) & 0xFFFFFFFFFFFFFFFF
+    return "%016x" % h
+extra = rows[-1].replace("1,", "2,", 1)  # a third row of a two-point study
+with open(sys.argv[3], "w") as out:
+    out.write("#dfmrac-fingerprint " + json.dumps(meta["fingerprint"], separators=(",", ":")) + "\n" + rows[0] + "\n")
+    for r in rows[1:] + [extra]:
+        out.write(r + ",#" + fnv(r.encode()) + "\n")
+PY
+"$bin" study st.toml --out long.csv --resume --no-progress >/dev/null 2>err; code=$?
+check "a resume with a row beyond the points is refused ($(cat err))" $([ $code = 2 ] && grep -q "beyond the study's 2 points" err && [ ! -e long.csv ]; echo $?)
+
+# 7. No number for what the run did not reach: a state that never settled.
+"$bin" simulate "$sc" --set law.kind=none --set 'nominal.K2=3.0' --set 'nominal.K1=-1.0' --set run.settle_band=0.1 \
+  --set 'uncertainty.weights=[[0.0]]' --out never >/dev/null 2>&1
+$py - never/summary.json <<'PY'
+import json, sys
+m = json.load(open(sys.argv[1]))["metrics"]
+assert m["settle_time_s_by_state"] == [None], m["settle_time_s_by_state"]
+PY
+check "a state outside its band at the end has settle time null" $?
+
+# 8. A signal while every margin item is already running (two items on two threads, each ~1.5 s): exit 130 and nothing written.
+gtm=$src/studies/gtm/gtm_left_wingtip.toml
+printf '[margin]\ntolerance = 0.3\nmax_delay_s = 0.5\nchannels = [1, 2]\nstates = [1]\n[[run]]\nname = "a"\nscenario = "%s"\n' "$gtm" >m.toml
+"$bin" margin m.toml --out mout --threads 2 >/dev/null 2>merr & pid=$!
+for _ in $(seq 500); do [ -d mout ] && break; sleep 0.01; done  # the output folder exists once the item runs
+sleep 0.2
+kill -INT $pid; wait $pid; code=$?
+check "margin interrupted while its only item runs: exit 130 ($(cat merr))" $([ $code = 130 ]; echo $?)
+check "and nothing written" $([ ! -e mout/margins.csv ] && [ ! -e mout/margins.md ]; echo $?)
+
+echo "$pass passed, $fail failed"
+[ $fail = 0 ]
