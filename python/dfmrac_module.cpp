@@ -395,7 +395,7 @@ PYBIND11_MODULE(dfmrac, m) {
         const dfmrac::BoundReport b = dfmrac::bound_report(p);
         py::dict out;
         out["theorem"] = b.theorem;
-        out["law_row"] = b.law_row;
+        out["law_row"] = b.applicable ? py::object(py::str(b.law_row)) : py::object(py::none());
         out["applicable"] = b.applicable;
         if (!b.applicable) {
           out["reason"] = b.reason;

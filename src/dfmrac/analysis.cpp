@@ -76,6 +76,11 @@ bool theorem4_design(const Problem& p, BoundsDesign& d, InputChannels& in, std::
   if (!(p.law.phi_d.cwiseAbs().maxCoeff() < 1.0))
     return fail(why_not, "law.input.phi = 1 (Remark 11): Theorem 4's bound needs |phi| < 1");
   if (!shared_design(p, d, why_not)) return false;
+  // Theorem 4's V weighs W~ by Lambda; the Frobenius ball's projection keeps its V' inequality only
+  // when Lambda is a multiple of I (one input included): docs/theory.md section 5.
+  if (std::isfinite(p.law.projection_radius) && (p.lambda.array() != p.lambda(0)).any())
+    return fail(why_not, "law.dfmrac.projection_radius with plant.lambda not uniform: the projection's term in "
+                         "Theorem 4's V' (Lambda-weighted) can be positive (docs/theory.md section 5)");
   in = InputChannels::constant_lambda(p.lambda, p.law.phi_d, p.law.gamma_d, p.law.tau_d_s);
   return true;
 }

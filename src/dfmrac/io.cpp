@@ -352,7 +352,10 @@ std::string summary_json(const Problem& p, const SimulationResult& res, const st
     j["metrics"]["settle_time_s_by_state"] = vec(res.metrics.settle_time_s);
   }
   const BoundReport br = bound_report(p);
-  j["bounds"] = {{"theorem", br.theorem}, {"law_row", br.law_row}, {"applicable", br.applicable}};
+  // The theorem whose assumptions were checked; a law row only where its bound is reported.
+  j["bounds"] = {{"theorem", br.theorem},
+                 {"law_row", br.applicable ? nlohmann::ordered_json(br.law_row) : nlohmann::ordered_json()},
+                 {"applicable", br.applicable}};
   if (br.applicable) {
     j["bounds"]["w_star"] = br.w_star;
     j["bounds"]["delta_star"] = br.delta_star;
