@@ -54,6 +54,7 @@ int cmd_simulate(const std::string& scenario, const std::vector<std::string>& se
   std::printf("%s: %s, %ld steps to t = %.6g s; max|e| = %.4g, RMS e = %.4g, max|e| last half = %s, max|u| = %.4g\n",
               p.name.empty() ? scenario.c_str() : p.name.c_str(), dfmrac::SimulationResult::status_name(res.status),
               res.steps, res.t_end, m.max_e, m.rms_e, last_half, m.max_u);
+  if (res.step_check) std::printf("step check: %s\n", res.step_check->summary().c_str());
   std::printf("wrote %s/trajectory.csv and %s/summary.json\n", out.c_str(), out.c_str());
   if (!res.completed()) {
     std::fprintf(stderr, "dfmrac: %s\n", res.message.c_str());
@@ -314,12 +315,15 @@ int main(int argc, char** argv) {
   sim->add_option("scenario", scenario, "Scenario file (TOML)")->required();
   sim->add_option("--set", sets, "Override a scenario key, e.g. --set law.dfmrac.gamma2=300 (repeatable)");
   sim->add_option("--out", out, "Output folder (created if missing)")->capture_default_str();
+  bool step_check = false;
+  sim->add_flag("--step-check", step_check, "Also run at half the step and report each metric's change (run.step_check)");
 
   CLI::App* bat = app.add_subcommand("batch", "Run a batch study of scenarios in parallel and tabulate the metrics");
   bat->add_option("file", batch_file, "Batch file (TOML)")->required();
   bat->add_option("--set", sets, "Override a key in every run's scenario (repeatable)");
   bat->add_option("--out", out, "Output folder (created if missing)")->capture_default_str();
   bat->add_option("--threads", threads, "OpenMP threads, 1..1024 (default: OMP_NUM_THREADS or all cores)")->check(kThreads);
+  bat->add_flag("--step-check", step_check, "Check every run at half the step (run.step_check)");
 
   std::string study_file, study_out;
   dfmrac::StudyRunOptions sopt;
@@ -399,6 +403,7 @@ int main(int argc, char** argv) {
   }
 
   sopt.progress = topt.progress = !no_progress;
+  if (step_check) sets.push_back("run.step_check=true");
   if (opt_gamma1->count() != opt_alpha->count()) {
     std::fprintf(stderr, "dfmrac: --gamma1 and --alpha: give both or neither\n");
     return kExitInput;

@@ -2,6 +2,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -87,8 +88,20 @@ struct RunOutputs {
   }
 };
 
-// Run k's rows of metrics.csv and metrics.md.
-void table_rows(const BatchFile& batch, std::size_t k, const Problem& p, const SimulationResult& r, RunOutputs& o) {
+// The step check's cell: "ok (0.31 %)", "NOT CONVERGED (tv_u 12 %)", or "" without a check.
+std::string step_cell(const SimulationResult& r) {
+  if (!r.step_check) return "";
+  const StepCheck& c = *r.step_check;
+  char buf[96];
+  if (c.converged) std::snprintf(buf, sizeof buf, "ok (%.2g %%)", 100.0 * c.max_change);
+  else if (!std::isfinite(c.max_change) || c.max_change <= c.tolerance) std::snprintf(buf, sizeof buf, "NOT CONVERGED (%s at h/2)", c.status_half.c_str());
+  else std::snprintf(buf, sizeof buf, "NOT CONVERGED (%s %.2g %%)", c.worst.c_str(), 100.0 * c.max_change);
+  return buf;
+}
+
+// Run k's rows of metrics.csv and metrics.md; `checked`: some run of the batch has a step check.
+void table_rows(const BatchFile& batch, std::size_t k, const Problem& p, const SimulationResult& r, bool checked,
+                RunOutputs& o) {
   const BoundReport br = bound_report(p);
   std::string law = LawOptions::kind_name(p.law.kind);
   if (p.law.modification != LawOptions::Modification::kNone)
@@ -99,7 +112,11 @@ void table_rows(const BatchFile& batch, std::size_t k, const Problem& p, const S
   csv << csv_field(batch.runs[k].name) << ',' << csv_field(batch.runs[k].caption) << ',' << LawOptions::kind_name(p.law.kind)
       << ',' << LawOptions::modification_name(p.law.modification) << ',' << SimulationResult::status_name(r.status) << ','
       << fmt(r.t_end) << ',' << fmt(r.metrics.max_e) << ',' << fmt(r.metrics.rms_e) << ','
-      << fmt(r.metrics.max_e_last_half) << ',' << fmt(r.metrics.max_u) << ',' << fmt(r.metrics.tv_u) << ',' << bound;
+      << fmt(r.metrics.max_e_last_half) << ',' << fmt(r.metrics.max_u) << ',' << fmt(r.metrics.tv_u) << ',' << bound << ','
+      << fmt(p.run.step_s);
+  if (checked)
+    csv << ',' << (r.step_check ? fmt(r.step_check->max_change) : "") << ','
+        << (r.step_check ? (r.step_check->converged ? "true" : "false") : "");
   // metrics.md: the listed states' errors right after the status, each in its own unit; the norms
   // over all states only without a list (with one they mix units); metrics.csv keeps every column.
   std::string per_state;
@@ -114,7 +131,8 @@ void table_rows(const BatchFile& batch, std::size_t k, const Problem& p, const S
   }
   csv << '\n';
   md << "| " << md_cell(batch.runs[k].name) << " | " << md_cell(batch.runs[k].caption) << " | " << law << " | "
-     << SimulationResult::status_name(r.status) << " |" << per_state;
+     << SimulationResult::status_name(r.status) << " | " << fmt(p.run.step_s) << " |" << (checked ? " " + step_cell(r) + " |" : "")
+     << per_state;
   if (batch.states.empty())
     md << " " << fmt(r.metrics.max_e) << " | " << fmt(r.metrics.rms_e) << " | " << fmt(r.metrics.max_e_last_half) << " |";
   md << " " << fmt(r.metrics.max_u) << " | " << fmt(r.metrics.tv_u) << " | " << bound << " |" << limit << "\n";
@@ -135,8 +153,8 @@ void table_rows(const BatchFile& batch, std::size_t k, const Problem& p, const S
 // The table headers of metrics.csv and metrics.md.
 // The table headers of metrics.csv and metrics.md; the per-state columns of metrics.md carry the
 // first run's state names and units (plant.state_names, plant.state_units) when it has them.
-void table_heads(const BatchFile& batch, const Problem& first, std::ostringstream& csv, std::ostringstream& md) {
-  std::string extra_csv, per_state_md, limit_md, extra_sep;
+void table_heads(const BatchFile& batch, const Problem& first, bool checked, std::ostringstream& csv, std::ostringstream& md) {
+  std::string extra_csv = checked ? ",step_max_change,step_converged" : "", per_state_md, limit_md, extra_sep;
   for (int i : batch.states) {
     const auto k = static_cast<std::size_t>(i);
     std::string label;
@@ -152,14 +170,18 @@ void table_heads(const BatchFile& batch, const Problem& first, std::ostringstrea
     limit_md = " time on a limit (s) |";
     extra_sep += "---|";
   }
-  csv << "name,caption,law,modification,status,t_end_s,max_e,rms_e,max_e_last_half,max_u,tv_u,rigorous_e_bound"
+  csv << "name,caption,law,modification,status,t_end_s,max_e,rms_e,max_e_last_half,max_u,tv_u,rigorous_e_bound,step_s"
       << extra_csv << "\n";
   md << "# " << (batch.name.empty() ? "batch" : batch.name) << " metrics\n\n";
   if (!batch.description.empty()) md << batch.description << "\n\n";
   const bool norms = batch.states.empty();
-  md << "| run | figure | law | status |" << per_state_md
+  if (checked)
+    md << "Step check: each run again at h/2; a run is converged when no metric (the errors, max|u|, TV(u), the time "
+          "on a limit) moves by more than run.step_tolerance (the largest relative change is shown). A run that is "
+          "NOT CONVERGED is no result at its step.\n\n";
+  md << "| run | figure | law | status | h (s) |" << (checked ? " step check |" : "") << per_state_md
      << (norms ? " max abs e | RMS e | max abs e, last half |" : "") << " max abs u | TV(u) | rigorous bound on e |"
-     << limit_md << "\n|---|---|---|---|" << (norms ? "---|---|---|" : "") << "---|---|---|" << extra_sep << "\n";
+     << limit_md << "\n|---|---|---|---|---|" << (checked ? "---|" : "") << (norms ? "---|---|---|" : "") << "---|---|---|" << extra_sep << "\n";
 }
 
 // What every rank must have read alike: each run's scenario with its overrides and data files.
@@ -192,6 +214,7 @@ BatchOutcome run_batch(const BatchFile& batch, const std::string& out_dir, int t
       if (s >= problems[k].n())
         throw InputError("batch.states: state " + std::to_string(s + 1) + " is beyond run '" + batch.runs[k].name + "' (" +
                          std::to_string(problems[k].n()) + " states)");
+  const bool checked = std::any_of(problems.begin(), problems.end(), [](const Problem& p) { return p.run.step_check; });
   const Executor::Item item = [&](long k) {
     if (interrupted()) return std::string();
     const auto i = static_cast<std::size_t>(k);
@@ -200,7 +223,7 @@ BatchOutcome run_batch(const BatchFile& batch, const std::string& out_dir, int t
       const SimulationResult r = simulate(problems[i]);
       o.trajectory = trajectory_csv(problems[i], r);
       o.summary = summary_json(problems[i], r, batch.runs[i].scenario, overrides[i]);
-      table_rows(batch, i, problems[i], r, o);
+      table_rows(batch, i, problems[i], r, checked, o);
     } catch (const std::exception& e) {  // never let an exception cross the OpenMP region
       o.error = e.what();
     }
@@ -230,7 +253,7 @@ BatchOutcome run_batch(const BatchFile& batch, const std::string& out_dir, int t
 
   BatchOutcome out;
   std::ostringstream csv, md, act_md;
-  table_heads(batch, problems.front(), csv, md);
+  table_heads(batch, problems.front(), checked, csv, md);
   std::string first_error;
   // Each run's folder is written as its outputs arrive, in run order.
   const Executor::Emit emit = [&](long first, std::vector<std::string>& items) {

@@ -351,6 +351,15 @@ std::string summary_json(const Problem& p, const SimulationResult& res, const st
     j["metrics"]["settle_band"] = vec(p.run.settle_band);
     j["metrics"]["settle_time_s_by_state"] = vec(res.metrics.settle_time_s);
   }
+  if (res.step_check) {
+    const StepCheck& c = *res.step_check;
+    ordered_json changes = ordered_json::object();
+    for (const auto& [name, v] : c.changes) changes[name] = std::isfinite(v) ? ordered_json(v) : ordered_json("a number at one step only");
+    j["step_check"] = {{"step_s", c.step_s},         {"half_step_s", c.step_s / 2.0}, {"tolerance", c.tolerance},
+                       {"converged", c.converged},   {"status_at_half_step", c.status_half},
+                       {"max_relative_change", std::isfinite(c.max_change) ? ordered_json(c.max_change) : ordered_json()},
+                       {"worst", c.worst},           {"relative_change", changes},     {"summary", c.summary()}};
+  }
   const BoundReport br = bound_report(p);
   // The theorem whose assumptions were checked; a law row only where its bound is reported.
   j["bounds"] = {{"theorem", br.theorem},

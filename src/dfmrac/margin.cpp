@@ -57,10 +57,7 @@ void check_margin_inputs(const Problem& base, int channel, const std::vector<int
 // The bisection over whole steps of the delay on `channel`, with `ok` the test of a trial problem.
 template <class Ok>
 DelayMarginResult bisect_delay(const Problem& base, int channel, double max_delay_s, Ok test) {
-  // A delay the run is too short to show is no margin: the delayed loop acts over at least half the run.
-  if (!(max_delay_s <= 0.5 * base.run.duration_s))
-    throw InputError("margin.max_delay_s = " + format_number(max_delay_s) + ": need at most half of run.duration_s = " +
-                     format_number(base.run.duration_s) + " (a longer delay acts over too little of the run to show a margin)");
+  check_max_delay(max_delay_s, base, "margin.max_delay_s");
   const long max_steps = whole_steps(max_delay_s, base.run.step_s, "margin.max_delay_s");
   Problem p = base;
   if (p.actuators.empty()) p.actuators.assign(static_cast<std::size_t>(p.m()), Actuator{});
@@ -90,6 +87,12 @@ DelayMarginResult bisect_delay(const Problem& base, int channel, double max_dela
   return res;
 }
 }  // namespace
+
+void check_max_delay(double max_delay_s, const Problem& p, const std::string& key) {
+  if (!(max_delay_s <= 0.5 * p.run.duration_s))
+    throw InputError(key + " = " + format_number(max_delay_s) + ": need at most half of run.duration_s = " +
+                     format_number(p.run.duration_s) + " (a longer delay acts over too little of the run to show a margin)");
+}
 
 DelayMarginResult delay_margin(const Problem& base, int channel, double max_delay_s, double tolerance,
                                const std::vector<int>& states) {
@@ -180,9 +183,7 @@ void run_margin_study(const MarginStudy& study, const std::string& out_dir, int 
                          std::to_string(p.m()) + " input channel" + (p.m() == 1 ? "" : "s"));
     for (int s : study.states)
       if (s >= p.n()) throw InputError(where + "margin.states lists state " + std::to_string(s + 1) + ", beyond its " + std::to_string(p.n()) + " states");
-    if (!(study.max_delay_s <= 0.5 * p.run.duration_s))
-      throw InputError(where + "margin.max_delay_s = " + format_number(study.max_delay_s) + ": need at most half of run.duration_s = " +
-                       format_number(p.run.duration_s) + " (a longer delay acts over too little of the run to show a margin)");
+    check_max_delay(study.max_delay_s, p, where + "margin.max_delay_s");
   }
   const int nc = static_cast<int>(study.channels.size());
   const long total = static_cast<long>(problems.size()) * nc;

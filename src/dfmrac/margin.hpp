@@ -30,6 +30,11 @@ struct DelayMarginResult {
   int simulations = 0;
 };
 
+/// InputError "KEY = D: need at most half of run.duration_s = T ..." unless max_delay_s <= T / 2: a
+/// longer delay acts over too little of the run to show a margin (a margin never exceeds what the
+/// run's length can show).
+void check_max_delay(double max_delay_s, const Problem& p, const std::string& key);
+
 /// `channel` 0-based. The problem's own delay on that channel is replaced by the trial delay;
 /// without an [actuators] table, ideal channels (no servo, no limits) are added.
 DelayMarginResult delay_margin(const Problem& base, int channel, double max_delay_s, double tolerance,

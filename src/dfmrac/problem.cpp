@@ -250,6 +250,8 @@ void Problem::validate() {
   if (!(run.divergence_limit > 0.0))
     throw InputError("run.divergence_limit = " + num(run.divergence_limit) + ": need > 0");
   need_nonnegative(run.record_every_s, "run.record_every_s");
+  if (!(run.step_tolerance > 0.0 && run.step_tolerance < 1.0))
+    throw InputError("run.step_tolerance = " + num(run.step_tolerance) + ": need a relative change in (0, 1)");
   if (run.tail_start_s < 0.0) run.tail_start_s = 0.5 * run.duration_s;
   if (!(run.tail_start_s <= run.duration_s))
     throw InputError("run.tail_start_s = " + num(run.tail_start_s) + ": need 0 <= tail_start_s <= run.duration_s = " +

@@ -497,6 +497,8 @@ void read_run(const TableReader& top, Problem& p) {
   if (r.has("tail_start_s") && p.run.tail_start_s < 0.0)
     throw InputError("run.tail_start_s = " + std::to_string(p.run.tail_start_s) + ": need >= 0");
   p.run.settle_band = r.vector("settle_band");  // a number: the same band for every state
+  p.run.step_check = r.boolean("step_check", p.run.step_check);
+  p.run.step_tolerance = r.number("step_tolerance", p.run.step_tolerance);
 }
 
 /// The tables in the order their dependencies need: the plant and reference before the state edits,

@@ -167,7 +167,11 @@ std::vector<SchemaTable> scenario_tables() {
          "the trajectory's sampling; metrics use every step whatever it is"},
         {"tail_start_s", "number in [0, duration_s]", "duration_s / 2",
          "the start of the tail window of max_e_tail, max_w_tilde_tail and rms_w_tilde_tail"},
-        {"settle_band", "number or n vector, > 0", "off", "reports settle_time_s: per state the last time |e_i| > band_i"}}},
+        {"settle_band", "number or n vector, > 0", "off", "reports settle_time_s: per state the last time |e_i| > band_i"},
+        {"step_check", "bool", "false",
+         "also run at step_s / 2 and report each metric's relative change; a run that moves by more than "
+         "step_tolerance is not converged (docs/scenarios.md, choosing the step)"},
+        {"step_tolerance", "number in (0, 1)", "0.01", "the largest relative change of a converged run"}}},
   };
   for (auto& s : signal_tables()) v.push_back(std::move(s));
   return v;

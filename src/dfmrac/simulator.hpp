@@ -7,7 +7,9 @@
 // A run that produces a non-finite value or ||x||_inf > run.divergence_limit ends with status
 // kDiverged and the time it happened; it is an outcome, not an exception.
 #include <Eigen/Dense>
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "dfmrac/problem.hpp"
@@ -43,6 +45,22 @@ struct Metrics {
   Eigen::VectorXd settle_time_s;
 };
 
+/// The step check (run.step_check): the same run at h / 2, and how far each metric moved. A
+/// result that changes when the step is halved is not converged in h, and is not a result.
+struct StepCheck {
+  double step_s = 0.0, tolerance = 0.0;  ///< h of the run checked; the largest change allowed
+  /// Per metric, |m(h/2) - m(h)| / max(|m(h)|, |m(h/2)|) (0 when both are 0); a time measured on the
+  /// grid (limit_time_s, settle_time_s) first loses one step h, its resolution.
+  std::vector<std::pair<std::string, double>> changes;
+  double max_change = 0.0;  ///< the largest change, or infinity when one run has a number and the other none
+  std::string worst;        ///< the metric of max_change
+  std::string status_half;  ///< the status of the run at h / 2
+  double t_end_half = 0.0;  ///< where the run at h / 2 ended
+  bool converged = false;   ///< both runs ended alike and max_change <= tolerance
+  /// "converged: max change 0.31 % (tv_u)" or "not converged in h = ...: ...".
+  std::string summary() const;
+};
+
 struct SimulationResult {
   enum class Status { kCompleted, kDiverged };
   Status status = Status::kCompleted;
@@ -61,12 +79,18 @@ struct SimulationResult {
   // t = 0): they sum to metrics.udot2, metrics.tv_u and metrics.limit_time_s.
   std::vector<double> udot2, tv_u, limit_s;
 
+  std::optional<StepCheck> step_check;  ///< with run.step_check
+
   bool completed() const { return status == Status::kCompleted; }
   static const char* status_name(Status s) { return s == Status::kCompleted ? "completed" : "diverged"; }
 };
 
-/// Runs the problem. `problem` must have been validated.
+/// Runs the problem. `problem` must have been validated. With run.step_check it runs it again at
+/// h / 2 (every whole-step quantity stays whole) and fills step_check.
 SimulationResult simulate(const Problem& problem);
+
+/// The step check of `at_h`, the result of simulate(problem) at the problem's own step.
+StepCheck check_step(const Problem& problem, const SimulationResult& at_h);
 
 /// The same with every grid point recorded, whatever run.record_every_s says (for checks that
 /// need each step, e.g. the Lyapunov identity along trajectories).

@@ -165,10 +165,12 @@ StudySpec parse_study(const std::string& text, const std::string& path) {
     const std::vector<std::string>& allowed_out = sim ? kSimulationOutputs : kBoundsOutputs;
     if (spec.outputs.empty()) spec.outputs = allowed_out;
     for (const auto& o : spec.outputs)
-      if (!contains(allowed_out, o) && !(sim && (state_output(o) > 0 || member_output(o) > 0)))
+      if (!contains(allowed_out, o) && !(sim && (state_output(o) > 0 || member_output(o) > 0 || o == "step_change")))
         throw InputError("study.outputs contains '" + o + "': unknown output for a " + spec.kind + " study (allowed: " +
                          join(allowed_out) +
-                         (sim ? ", max_abs_e_<i> for state i, member_max_e_tail_<i> for study.weights[i - 1]" : "") +
+                         (sim ? ", max_abs_e_<i> for state i, member_max_e_tail_<i> for study.weights[i - 1], step_change "
+                                "(with run.step_check)"
+                              : "") +
                          ")");
     if (const toml::node* n = r.node("weights")) {
       if (!sim) throw InputError("study.weights: only a simulation study takes weight families");
@@ -418,7 +420,7 @@ std::vector<std::string> simulation_row(const StudySpec& spec, const std::vector
   std::vector<std::string> sets = spec.overrides;
   for (std::size_t i = 0; i < spec.axes.size(); ++i) sets.push_back(sim_key(spec.axes[i].name) + "=" + num(pt[i]));
   std::map<std::string, double> v;
-  std::string status;
+  std::string status, not_converged;
   try {
     // The scenario's own W(t), or every member of the weight family: the family's worst case.
     Problem p;
@@ -428,6 +430,10 @@ std::vector<std::string> simulation_row(const StudySpec& spec, const std::vector
       Problem pw;
       SimulationResult rw = simulate_member(spec, sets, spec.weights.empty() ? -1 : w, pw);
       v["member_max_e_tail_" + std::to_string(w + 1)] = rw.metrics.max_e_tail;
+      if (rw.step_check) {  // the family's largest change; the first member that is not converged
+        v["step_change"] = std::max(w > 0 ? v["step_change"] : 0.0, rw.step_check->max_change);
+        if (!rw.step_check->converged && not_converged.empty()) not_converged = rw.step_check->summary();
+      }
       const bool worse = w == 0 || (!rw.completed() && res.completed()) ||
                          (rw.completed() == res.completed() && rw.metrics.max_e_tail > res.metrics.max_e_tail);
       if (worse) {
@@ -483,6 +489,8 @@ std::vector<std::string> simulation_row(const StudySpec& spec, const std::vector
       v["fit_e_inf"] = f.e_inf;
     }
     if ((spec.worst_segments > 0 || spec.worst_switches > 0) && res.completed()) worst_case(spec, p, v);
+    // Never a plain result: the row keeps its numbers, its status says they are not converged.
+    if (!not_converged.empty()) status = not_converged;
   } catch (const InputError& e) {
     status = e.what();
   }

@@ -100,7 +100,7 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
   res.start_x = all[0].x;
   std::string history = header;
   for (std::size_t i = 0; i < all.size(); ++i)
-    history += history_row(static_cast<int>(i + 1), all[i].start, all[i].u, all[i].x, all[i].ev);
+    history += history_row(spec, static_cast<int>(i + 1), all[i].start, all[i].u, all[i].x, all[i].ev);
 
   AtomicFiles files;
   files.stage((out / "best.toml").string(), best_toml(spec, res, out));

@@ -87,6 +87,7 @@ struct TuneScenario {
   /// table), and for each mode = "scale" variable the scenario's own value at its key.
   std::shared_ptr<const ParsedScenario> parsed;
   std::vector<std::vector<double>> scale_base;
+  bool step_check = false;  ///< the scenario (at the start point) has run.step_check
 };
 
 struct TuneCost {
@@ -157,6 +158,9 @@ struct ScenarioCost {
   /// theorem gives, a state that never settled within the run).
   std::vector<double> constraints;
   double duration_s = 0.0;          ///< T (not in the history): ranks a scenario that never settled
+  /// With run.step_check: the step check's largest relative change over its tolerance (> 1: not
+  /// converged in h, and the point is infeasible); NaN without a check.
+  double step_ratio = std::nan("");
 };
 
 struct TuneEvaluation {

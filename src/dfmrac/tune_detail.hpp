@@ -60,8 +60,8 @@ struct Record {
 
 // --- History (tune_history.cpp) ---
 std::string history_header(const TuneSpec& spec);
-std::string history_row(int eval, int start, const std::vector<double>& u, const std::vector<double>& x,
-                        const TuneEvaluation& ev);
+std::string history_row(const TuneSpec& spec, int eval, int start, const std::vector<double>& u,
+                        const std::vector<double>& x, const TuneEvaluation& ev);
 /// Reads a history row back (false: a field is missing or not a number); u and ev as written.
 bool parse_history_row(const TuneSpec& spec, const std::string& line, std::vector<double>& u, TuneEvaluation& ev);
 using ReplayCache = std::map<std::vector<double>, TuneEvaluation>;

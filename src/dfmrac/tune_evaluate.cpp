@@ -103,6 +103,15 @@ ScenarioOutcome evaluate_scenario(const TuneSpec& spec, std::size_t k, const std
     c.diverged = !r.completed();
     c.end_fraction = r.t_end / p.run.duration_s;
     c.duration_s = p.run.duration_s;
+    if (r.step_check) {
+      const StepCheck& sc = *r.step_check;
+      c.step_ratio = sc.max_change / sc.tolerance;
+      // Diverged at h / 2 only: the run at h is no evidence that the point completes.
+      if (sc.status_half != "completed" && r.completed()) {
+        c.diverged = true;
+        c.end_fraction = sc.t_end_half / p.run.duration_s;
+      }
+    }
     c.cost = spec.cost.track_weight * c.track + spec.cost.tv_weight * c.tv + spec.cost.udot_weight * c.udot +
              spec.cost.limit_weight * c.limit;
     // A run that diverged never covered [0, T]: its cost and terms are unknown, not their partial sums.
@@ -197,6 +206,10 @@ TuneEvaluation combine_scenarios(const TuneSpec& spec, std::vector<ScenarioOutco
     }
   }
   if (!native_constraints(spec)) ev.objective += spec.cost.constraint_penalty * penalty;
+  // Not converged in the step: never a plain result, so below every converged point (the search's
+  // objective is unchanged; the ranking of best points puts feasible ones first).
+  for (const auto& sc : ev.scenarios)
+    if (sc.step_ratio > 1.0) ev.feasible = false;
   rank_divergence(spec, ev);
   if (residuals) {
     residuals->clear();

@@ -27,21 +27,24 @@ std::string history_header(const TuneSpec& spec) {
     const std::string k = std::to_string(s + 1);
     h += ",cost_" + k + ",track_" + k + ",tv_" + k + ",udot_" + k + ",limit_" + k + ",diverged_" + k + ",end_fraction_" + k;
     for (std::size_t c = 0; c < spec.constraints.size(); ++c) h += "," + spec.constraints[c].name() + "_" + k;
+    if (spec.scenarios[s].step_check) h += ",step_ratio_" + k;
   }
   return h + "\n";
 }
 
-std::string history_row(int eval, int start, const std::vector<double>& u, const std::vector<double>& x,
-                        const TuneEvaluation& ev) {
+std::string history_row(const TuneSpec& spec, int eval, int start, const std::vector<double>& u,
+                        const std::vector<double>& x, const TuneEvaluation& ev) {
   std::string row = std::to_string(eval) + "," + std::to_string(start);
   for (double v : u) row += "," + num(v);
   for (double v : x) row += "," + num(v);
   row += "," + num(ev.cost) + "," + num(ev.objective) + "," + (ev.feasible ? "1" : "0");
   for (double c : ev.constraints) row += "," + num(c);
-  for (const auto& c : ev.scenarios) {
+  for (std::size_t s = 0; s < ev.scenarios.size(); ++s) {
+    const ScenarioCost& c = ev.scenarios[s];
     row += "," + num(c.cost) + "," + num(c.track) + "," + num(c.tv) + "," + num(c.udot) + "," + num(c.limit) + "," +
            (c.diverged ? "1" : "0") + "," + num(c.end_fraction);
     for (double v : c.constraints) row += "," + num(v);
+    if (spec.scenarios[s].step_check) row += "," + num(c.step_ratio);
   }
   return row + "\n";
 }
@@ -69,7 +72,9 @@ bool parse_history_row(const TuneSpec& spec, const std::string& line, std::vecto
     pos = comma + 1;
   }
   const std::size_t d = spec.variables.size(), K = spec.constraints.size();
-  if (f.size() != 2 + 2 * d + 3 + K + spec.scenarios.size() * (7 + K)) return false;
+  std::size_t checked = 0;
+  for (const TuneScenario& sc : spec.scenarios) checked += sc.step_check ? 1 : 0;
+  if (f.size() != 2 + 2 * d + 3 + K + spec.scenarios.size() * (7 + K) + checked) return false;
   double v = 0.0;
   bool ok = true;
   auto take = [&](std::size_t i) {
@@ -102,6 +107,7 @@ bool parse_history_row(const TuneSpec& spec, const std::string& line, std::vecto
     c.diverged = flag(i++);
     c.end_fraction = take(i++);
     for (std::size_t k = 0; k < K; ++k) c.constraints.push_back(take(i++));
+    if (spec.scenarios[s].step_check) c.step_ratio = take(i++);
     ev.scenarios.push_back(c);
   }
   return ok;

@@ -35,7 +35,8 @@ std::vector<double> from_bytes(const std::string& b) {
 
 std::string pack_outcome(const ScenarioOutcome& o) {
   const ScenarioCost& c = o.cost;
-  std::vector<double> terms = {c.cost, c.track, c.tv, c.udot, c.limit, c.diverged ? 1.0 : 0.0, c.end_fraction, c.duration_s};
+  std::vector<double> terms = {c.cost,         c.track,      c.tv,        c.udot,      c.limit,
+                               c.diverged ? 1.0 : 0.0, c.end_fraction, c.duration_s, c.step_ratio};
   terms.insert(terms.end(), c.constraints.begin(), c.constraints.end());
   return pack_strings({o.error, to_bytes(terms), to_bytes(o.residuals)});
 }
@@ -46,15 +47,15 @@ ScenarioOutcome unpack_outcome(const std::string& bytes) {
   ScenarioOutcome o;
   o.error = f[0];
   const std::vector<double> t = from_bytes(f[1]);
-  if (t.size() < 8) throw std::invalid_argument("tune: a scenario's result with too few terms");
-  o.cost = {t[0], t[1], t[2], t[3], t[4], t[5] != 0.0, t[6], std::vector<double>(t.begin() + 8, t.end()), t[7]};
+  if (t.size() < 9) throw std::invalid_argument("tune: a scenario's result with too few terms");
+  o.cost = {t[0], t[1], t[2], t[3], t[4], t[5] != 0.0, t[6], std::vector<double>(t.begin() + 9, t.end()), t[7], t[8]};
   o.residuals = from_bytes(f[2]);
   return o;
 }
 
-std::string pack_start(const StartOutcome& s, bool logged) {
+std::string pack_start(const TuneSpec& spec, const StartOutcome& s, bool logged) {
   std::vector<std::string> parts = {logged ? "1" : "0", std::to_string(s.cached), s.stop, s.error};
-  for (const Record& r : s.records) parts.push_back(history_row(0, r.start, r.u, r.x, r.ev));
+  for (const Record& r : s.records) parts.push_back(history_row(spec, 0, r.start, r.u, r.x, r.ev));
   return pack_strings(parts);
 }
 
@@ -78,7 +79,7 @@ StartOutcome unpack_start(const TuneSpec& spec, int k, const std::string& bytes,
 
 std::string pack_cache(const TuneSpec& spec, const ReplayCache& cache) {
   std::vector<std::string> parts = {"S"};
-  for (const auto& [u, ev] : cache) parts.push_back(history_row(0, 0, u, to_physical(spec, u), ev));
+  for (const auto& [u, ev] : cache) parts.push_back(history_row(spec, 0, 0, u, to_physical(spec, u), ev));
   return pack_strings(parts);
 }
 
@@ -105,7 +106,7 @@ std::string tune_item(const TuneSpec& spec, Shared& shared, const std::string& r
     return pack_outcome(evaluate_scenario(spec, static_cast<std::size_t>(i) % S, x, parts.at(1) == "1"));
   }
   const ReplayCache cache = unpack_cache(spec, parts);
-  return pack_start(run_start(spec, shared, cache, static_cast<int>(i), false), shared.hist != nullptr);
+  return pack_start(spec, run_start(spec, shared, cache, static_cast<int>(i), false), shared.hist != nullptr);
 }
 
 Executor::RequestItem item_of(const TuneSpec& spec, Shared& shared) {

@@ -153,6 +153,17 @@ std::string report(const TuneSpec& spec, const TuneResult& r) {
        << term_cell(b, b.tv) << " | " << term_cell(a, a.udot) << " | " << term_cell(b, b.udot) << " | " << term_cell(a, a.limit)
        << " | " << term_cell(b, b.limit) << " |\n";
   }
+  for (std::size_t s = 0; s < spec.scenarios.size(); ++s) {
+    if (!spec.scenarios[s].step_check) continue;
+    auto cell = [](const ScenarioCost& c) {
+      if (std::isnan(c.step_ratio)) return std::string("no check");
+      return (c.step_ratio > 1.0 ? "NOT CONVERGED in h, " : "converged, ") + num(c.step_ratio) + " x the tolerance";
+    };
+    os << (s == 0 || !spec.scenarios[s - 1].step_check ? "\nStep check (run.step_check: each run again at h/2; a point with a "
+                                                          "scenario not converged in h is infeasible):\n\n" : "")
+       << "- " << scenario_label(spec.scenarios[s]) << ": start " << cell(r.start.scenarios[s]) << "; best "
+       << cell(r.best.scenarios[s]) << "\n";
+  }
   os << "\nCost per scenario: " << num(spec.cost.track_weight) << " x sum int e_i^2 dt"
      << (spec.cost.states.empty() ? " (all states)" : " (listed states)") << " + " << num(spec.cost.tv_weight) << " x TV(u) + "
      << num(spec.cost.udot_weight) << " x int |du/dt|^2 dt + " << num(spec.cost.limit_weight) << " x time on a limit"

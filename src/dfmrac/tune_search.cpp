@@ -55,7 +55,7 @@ void Shared::log(const Record& r) {
     const int k = ++made;
     if (write_error.empty()) {
       try {
-        hist->write(checked_row(history_row(k, r.start, r.u, r.x, r.ev)));
+        hist->write(checked_row(history_row(*spec, k, r.start, r.u, r.x, r.ev)));
       } catch (const IoError& e) {  // never across the OpenMP region: every search stops instead
         write_error = e.what();
         g_write_failed = true;

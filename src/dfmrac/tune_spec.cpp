@@ -9,6 +9,7 @@
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/toml_reader.hpp"
 #include "dfmrac/tune.hpp"
+#include "dfmrac/margin.hpp"
 #include "dfmrac/tune_detail.hpp"
 #include "dfmrac/schema.hpp"
 
@@ -302,6 +303,7 @@ TuneSpec parse_tune(const std::string& text, const std::string& path) {
     const auto t = tune_overrides(spec, s, x0);
     o.insert(o.end(), t.begin(), t.end());
     const Problem p = build_scenario(spec.scenarios[s], o);
+    spec.scenarios[s].step_check = p.run.step_check;
     for (int i : spec.cost.states)
       if (i >= p.n()) throw InputError(path + ": cost.states lists state " + std::to_string(i + 1) + ", beyond " + spec.scenarios[s].path);
     for (std::size_t c = 0; c < spec.constraints.size(); ++c) {
@@ -317,11 +319,7 @@ TuneSpec parse_tune(const std::string& text, const std::string& path) {
       if (con.channel >= p.m())
         throw InputError(key + ".channel = " + std::to_string(con.channel + 1) + ": " + spec.scenarios[s].path + " has " +
                          std::to_string(p.m()) + " input channel" + (p.m() == 1 ? "" : "s"));
-      const double top = tune_detail::delay_margin_top(con, p);
-      if (!(top <= 0.5 * p.run.duration_s))
-        throw InputError(key + ".max_delay_s = " + num(top) + ": need at most half of run.duration_s = " +
-                         num(p.run.duration_s) + " of " + spec.scenarios[s].path +
-                         " (a longer delay acts over too little of the run to show a margin)");
+      check_max_delay(tune_detail::delay_margin_top(con, p), p, key + ".max_delay_s");
     }
   }
   return spec;
