@@ -5,10 +5,10 @@
 # loop with a closed-form margin. Needs a build (scripts/build.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-build/dfmrac batch studies/gtm/gtm.toml --out results/gtm
-build/dfmrac batch studies/gtm/gtm_full_plant.toml --out results/gtm/full_plant
+build/dfmrac batch studies/gtm/gtm.toml --step-check --out results/gtm
+build/dfmrac batch studies/gtm/gtm_full_plant.toml --step-check --out results/gtm/full_plant
 build/dfmrac margin studies/gtm/margins.toml --out results/gtm
-build/dfmrac batch studies/gtm/gamma_sweep.toml --out results/gtm/gamma_sweep
+build/dfmrac batch studies/gtm/gamma_sweep.toml --step-check --out results/gtm/gamma_sweep
 build/dfmrac margin studies/margins/delayed_first_order.toml --out results/margins
 # The chaotic scaled-gain runs as ensembles (studies/gtm/ensembles/: 64 members each), their table
 # (ensembles.md: median and 5-95 % range from each OUT.stats.csv, beside the single run of

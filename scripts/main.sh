@@ -6,7 +6,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/deps.sh
 bash scripts/build.sh
-build/dfmrac batch studies/paper/paper.toml --out results/paper
+build/dfmrac batch studies/paper/paper.toml --step-check --out results/paper
 # A short version of the damage-case auto-tuning (about 20 s): DF-MRAC + ALR gains for the left
 # wingtip case, then robustly over both damage cases with and without the paper's delays.
 build/dfmrac tune studies/tuning/gtm_left_wingtip.toml --out results/tuning/gtm_left_wingtip --no-progress

@@ -31,6 +31,10 @@ grid_count=60
 [ "${DFMRAC_SLOW_BUILD:-0}" = 1 ] && grid_count=8
 sed -e "s|^scenario = \"../../|scenario = \"$src/|" -e "s/^count = 60$/count = $grid_count/" \
   "$src/tests/data/study_long.toml" >study.toml
+# For SIGTERM to mpirun, three times as long: mpirun takes about a second to pass the signal on, and
+# the 1,200-point study can end before it arrives.
+sed -e "s|^scenario = \"../../|scenario = \"$src/|" -e "s/^count = 60$/count = $((3 * grid_count))/" \
+  "$src/tests/data/study_long.toml" >study_term.toml
 cat >mc.toml <<EOF
 [study]
 name = "mc"
@@ -149,15 +153,16 @@ check 'same_tuning long1 tcut' "the resumed tuning run differs from the uninterr
 
 # 3. SIGTERM to mpirun (what a batch scheduler sends at the time limit; a background job of a
 # script ignores SIGINT): exit non-zero, a resumable stream, no final file.
-ASAN_OPTIONS=$mpi_env "$mpiexec" --oversubscribe --allow-run-as-root -n 2 "$bin" study study.toml --out int.csv --threads 1 --no-progress \
+ASAN_OPTIONS=$mpi_env "$mpiexec" --oversubscribe --allow-run-as-root -n 2 "$bin" study study_term.toml --out int.csv --threads 1 --no-progress \
   >/dev/null 2>int.err &
 job=$!
 wait_rows int.csv.partial 20
 kill -TERM "$job"
 wait "$job"; rc=$?
 check '[ $rc != 0 ] && [ ! -e int.csv ] && [ -e int.csv.partial ]' "a job ended by SIGTERM: exit $rc, or a final CSV, or no .partial"
-"$bin" study study.toml --out int.csv --threads 2 --resume --no-progress >/dev/null
-check 'cmp -s one.csv int.csv' "the study resumed after SIGTERM differs"
+"$bin" study study_term.toml --out int.csv --threads 2 --resume --no-progress >/dev/null
+"$bin" study study_term.toml --out term_one.csv --threads 2 --no-progress >/dev/null
+check 'cmp -s term_one.csv int.csv' "the study resumed after SIGTERM differs"
 
 ASAN_OPTIONS=$mpi_env "$mpiexec" --oversubscribe --allow-run-as-root -n 2 "$bin" tune tune_long.toml --out tint --threads 1 \
   --no-progress >/dev/null 2>tint.err &

@@ -74,7 +74,9 @@ StepCheck check_step(const Problem& problem, const SimulationResult& at_h) {
   c.tolerance = problem.run.step_tolerance;
   c.status_half = SimulationResult::status_name(r2.status);
   c.t_end_half = r2.t_end;
-  const std::vector<Compared> a = compared_metrics(at_h), b = compared_metrics(r2);
+  std::vector<Compared> a = compared_metrics(at_h), b = compared_metrics(r2);
+  // Two runs that diverged have one number, the time they ended; their maxima are the blow-up's.
+  if (!at_h.completed() && !r2.completed()) a.resize(1), b.resize(1);
   for (std::size_t i = 0; i < a.size(); ++i) {
     double change = 0.0;
     if (std::isnan(a[i].value) != std::isnan(b[i].value)) change = INFINITY;  // a number at one step only
