@@ -175,6 +175,16 @@ check '[ $rc != 0 ]' "a tuning run ended by SIGTERM exited 0"
 check 'same_tuning long1 tint' "the tuning run resumed after SIGTERM differs"
 
 # 4. Errors: once, from rank 0, naming the rank when it is not rank 0.
+# A rank whose command line does not parse, or that runs another command: every rank ends within
+# the timeout (no rank waits for one that left), with rank 0's one line naming the rank.
+ASAN_OPTIONS=$mpi_env timeout 60 "$mpiexec" --oversubscribe --allow-run-as-root -n 1 "$bin" study study.toml --out p.csv --no-progress \
+  : -n 1 "$bin" study study.toml --out p.csv --bogus >/dev/null 2>parse.err; rc=$?
+check '[ $rc != 0 ] && [ $rc != 124 ] && grep -q "^dfmrac: rank 1: The following argument was not expected: --bogus" parse.err && [ ! -e p.csv.partial ]' \
+  "a rank that cannot parse its command line: exit $rc (124 is a hang), or not named (parse.err: $(head -c 300 parse.err))"
+ASAN_OPTIONS=$mpi_env timeout 60 "$mpiexec" --oversubscribe --allow-run-as-root -n 1 "$bin" study study.toml --out p.csv --no-progress \
+  : -n 1 "$bin" margin margin.toml --out pm >/dev/null 2>other.err; rc=$?
+check '[ $rc != 0 ] && [ $rc != 124 ] && grep -q "^dfmrac: rank 1 runs another command than rank 0" other.err' \
+  "a rank that runs another command: exit $rc (124 is a hang), or not named (other.err: $(head -c 300 other.err))"
 printf '[study]\nname = "x"\nkind = "simulation"\nscenario = "missing.toml"\n' >bad.toml
 mpi -n 2 "$bin" study bad.toml --out bad.csv >/dev/null 2>bad.err; rc=$?
 check '[ $rc = 2 ] && [ "$(grep -c "^dfmrac: " bad.err)" = 1 ] && grep -q "missing.toml" bad.err' \

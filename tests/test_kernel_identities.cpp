@@ -138,6 +138,18 @@ TEST(CompositeRow, ThePredictorGivesTheTrueWeightsTimesTheFilteredRegressor) {
   }
 }
 
+// With a reference feed-through that reaches the input space (B^+ Br != 0; VI.B's Br = [0; 1] does
+// not), the predictor must subtract Br r_f: without it c is off by B^+ Br r_f, of the size of r.
+TEST(CompositeRow, ThePredictorSubtractsTheFilteredReferenceFeedThrough) {
+  std::vector<std::string> sets = kComposite;
+  sets.push_back("plant.Br=[[0.5], [1.0]]");
+  const Problem p = test::load("vi_b.toml", sets);
+  ASSERT_GT((p.B.completeOrthogonalDecomposition().pseudoInverse() * p.Br).norm(), 0.4);
+  const CompositeRun r = run_composite(p);
+  EXPECT_LT(r.identity, 1e-11);
+  EXPECT_GT(r.max_wsf, 0.5);
+}
+
 TEST(CompositeRow, ThePredictorIdentityFailsForATimeVaryingWeightOrAnInitialState) {
   std::vector<std::string> square = kComposite;
   square.push_back("uncertainty.signal={kind=\"square\", amplitude=1.0, period_s=2.0}");

@@ -378,6 +378,10 @@ int main(int argc, char** argv) {
   bnd->add_flag("--json", bargs.json, "Print JSON instead of the table");
 
   dfmrac::install_interrupt_handlers();
+  // The command line parsed; an error is kept (not returned at once) so that under MPI every rank
+  // first learns whether every other one parsed the same command line.
+  int parse_code = 0;
+  std::string parse_error;
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;
     std::string names;
@@ -386,28 +390,36 @@ int main(int argc, char** argv) {
       names += (names.empty() ? "" : ", ") + sub->get_name();
     }
     if (!known) {
-      std::fprintf(stderr, "dfmrac: unknown command '%s' (allowed: %s)\n", dfmrac::one_line(argv[1]).c_str(), names.c_str());
-      return kExitInput;
+      parse_code = kExitInput;
+      parse_error = "unknown command '" + dfmrac::one_line(argv[1]) + "' (allowed: " + names + ")";
     }
   }
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    if (e.get_exit_code() == 0) return app.exit(e);  // --version
-    std::fprintf(stderr, "dfmrac: %s (see dfmrac --help)\n", dfmrac::one_line(e.what()).c_str());
-    return kExitInput;
+  if (parse_code == 0) try {
+      app.parse(argc, argv);
+    } catch (const CLI::CallForHelp& e) {
+      return app.exit(e);
+    } catch (const CLI::CallForAllHelp& e) {
+      return app.exit(e);
+    } catch (const CLI::ParseError& e) {
+      if (e.get_exit_code() == 0) return app.exit(e);  // --version
+      parse_code = kExitInput;
+      parse_error = dfmrac::one_line(e.what()) + " (see dfmrac --help)";
+    }
+  if (parse_code == 0 && opt_gamma1->count() != opt_alpha->count()) {
+    parse_code = kExitInput;
+    parse_error = "--gamma1 and --alpha: give both or neither";
+  }
+#ifdef DFMRAC_HAVE_MPI
+  // The command must be the same on every rank; its inputs are compared later, by fingerprint.
+  parse_error = mpi.agree(argc > 1 ? argv[1] : "", parse_code, parse_error);
+#endif
+  if (parse_code != 0) {
+    if (rank0) std::fprintf(stderr, "dfmrac: %s\n", parse_error.c_str());
+    return parse_code;
   }
 
   sopt.progress = topt.progress = !no_progress;
   if (step_check) sets.push_back("run.step_check=true");
-  if (opt_gamma1->count() != opt_alpha->count()) {
-    std::fprintf(stderr, "dfmrac: --gamma1 and --alpha: give both or neither\n");
-    return kExitInput;
-  }
   bargs.given_point = opt_gamma1->count() > 0;
   bargs.given_r_star = opt_r_star->count() > 0;
   sopt.executor = topt.executor = executor;

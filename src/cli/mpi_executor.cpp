@@ -4,6 +4,8 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <stdexcept>
 
@@ -66,6 +68,33 @@ MpiExecutor::~MpiExecutor() {
   if (!initialised_) return;
   finish();
   MPI_Finalize();
+}
+
+std::string MpiExecutor::agree(const std::string& command, int& code, const std::string& message) {
+  if (!initialised_ || size_ == 1) return code == 0 ? "" : message;
+  constexpr int kText = 240;  // a message's first characters, gathered to rank 0
+  const std::uint64_t hash = dfmrac::fnv1a64(command);
+  std::vector<int> codes(static_cast<std::size_t>(size_));
+  std::vector<std::uint64_t> hashes(static_cast<std::size_t>(size_));
+  MPI_Allgather(&code, 1, MPI_INT, codes.data(), 1, MPI_INT, MPI_COMM_WORLD);
+  MPI_Allgather(&hash, 1, MPI_UINT64_T, hashes.data(), 1, MPI_UINT64_T, MPI_COMM_WORLD);
+  char mine[kText] = {};
+  std::snprintf(mine, sizeof mine, "%s", one_line(message).c_str());
+  std::vector<char> texts(rank_ == 0 ? static_cast<std::size_t>(size_) * kText : 0);
+  MPI_Gather(mine, kText, MPI_CHAR, texts.data(), kText, MPI_CHAR, 0, MPI_COMM_WORLD);
+  for (int r = 0; r < size_; ++r) {
+    const auto k = static_cast<std::size_t>(r);
+    if (codes[k] != 0) {
+      code = codes[k];
+      return rank_ != 0 ? "failed" : r == 0 ? message : "rank " + std::to_string(r) + ": " + std::string(&texts[k * kText]);
+    }
+  }
+  for (int r = 1; r < size_; ++r)
+    if (hashes[static_cast<std::size_t>(r)] != hashes[0]) {
+      code = 2;
+      return "rank " + std::to_string(r) + " runs another command than rank 0: every rank must run the same command";
+    }
+  return "";
 }
 
 void MpiExecutor::fail(int code, const std::string& message) {

@@ -45,6 +45,14 @@ class MpiExecutor final : public Executor {
                const Emit& emit) const override;
   void serve(const std::string& inputs, const RequestItem& item) const override;
 
+  /// A collective that every rank calls once it has parsed its command line, before anything
+  /// else talks to another rank: `code` is 0 if it parsed, else the exit code its `message` maps
+  /// to. Returns "" when every rank parsed its command line and runs the same `command`; otherwise
+  /// the one line to print (the first rank that failed, with its message, or that runs another
+  /// command than rank 0), and sets `code` to the non-zero exit code every rank then returns. So no
+  /// rank waits for a rank that left. (Different inputs are found later, by their fingerprints.)
+  std::string agree(const std::string& command, int& code, const std::string& message);
+
   /// Called on every rank once the command is known to be one that is spread (study, batch,
   /// margin, tune): from then on rank 0's finish() waits for every worker.
   void distribute() { distributed_ = true; }

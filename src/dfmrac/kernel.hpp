@@ -47,7 +47,7 @@ namespace dfmrac::detail {
 /// ODE state: plant x, reference model xm, MRAC weights w (unused for DF-MRAC, whose weights are
 /// algebraic), servo positions act (unused without actuators) and the law's own states win: the
 /// window integrals of the q and k rows, [int sigma; int e; int u_ad; vec(int W_hat)], or the
-/// composite row's filter states [x_f; u_f; sigma_f] (empty unless one of those rows is used).
+/// composite row's filter states [x_f; u_f; sigma_f; r_f] (empty unless one of those rows is used).
 /// Members whose part the kernel leaves out (Parts, kernel_terms.hpp) stay as they start; at
 /// dynamic size a member the problem does not use is empty.
 template <int N, int M, int S, unsigned Parts>
@@ -136,7 +136,7 @@ class Kernel {
     long steps, record_every;
     int tau_steps, tau_d_steps, win_steps;
     double lambda_f, radius;
-    int win_size() const { return has_window ? s + n + m + s * m : has_filter ? n + m + s : 0; }
+    int win_size() const { return has_window ? s + n + m + s * m : has_filter ? n + m + s + rd : 0; }
 
     explicit Model(const Problem& p)
         : KernelTerms(kernel_terms(p)), n(p.n()), m(p.m()), s(p.s()), rd(p.rdim()), q(p.q()), A(p.A), Am(p.Am),
@@ -281,7 +281,7 @@ class Kernel {
       uad -= u;
     }
     plant_rates(md, st, c, t0, z, sigma, r, u, dz);
-    law_rates(md, z, e, sigma, pbe, uad, u, what, dz);
+    law_rates(md, z, r, e, sigma, pbe, uad, u, what, dz);
     if constexpr (kFixed) {  // what record() and push_grid() read
       st.e = e;
       st.u = u;
@@ -379,8 +379,8 @@ class Kernel {
   /// integrands [sigma; e; u_ad; vec W_hat]; the composite row's filters, v_f' = lambda_f (v - v_f)
   /// for v = [x; u; sigma].
   template <class E, class Sg, class Pb, class Ua, class U, class W>
-  static void law_rates(const Model& md, const Z& z, const E& e, const Sg& sigma, const Pb& pbe, const Ua& uad,
-                        const U& u, const W& what, Z& dz) {
+  static void law_rates(const Model& md, const Z& z, const VecR& r, const E& e, const Sg& sigma, const Pb& pbe,
+                        const Ua& uad, const U& u, const W& what, Z& dz) {
     if (compiled(part::kOtherLaws) && md.mrac) {
       const double leak = md.mod == Mod::kSigma ? md.kappa : md.mod == Mod::kE ? md.kappa * e.norm() : 0.0;
       laws::mrac_rate(md.gamma, sigma, pbe, leak, z.w, dz.w);
@@ -399,6 +399,7 @@ class Kernel {
       dz.win.segment(0, n) = md.lambda_f * (z.x - z.win.segment(0, n));
       dz.win.segment(n, m) = md.lambda_f * (u - z.win.segment(n, m));
       dz.win.segment(n + m, s) = md.lambda_f * (sigma - z.win.segment(n + m, s));
+      dz.win.segment(n + m + s, md.rd) = md.lambda_f * (r - z.win.segment(n + m + s, md.rd));
     }
   }
 
@@ -478,12 +479,13 @@ class Kernel {
         break;
       }
       case Mod::kComposite: {
-        // The predictor of the filtered plant x_f' = A x_f + B (u_f + W' sigma_f), x_f' = lambda_f (x - x_f):
-        // c = B^+ [lambda_f (x - x_f) - A x_f] - u_f = W' sigma_f, and M = -k sigma_f (W_hat' sigma_f - c)'
+        // The predictor of the filtered plant x_f' = A x_f + B (u_f + W' sigma_f) + Br r_f, x_f' = lambda_f (x - x_f):
+        // c = B^+ [lambda_f (x - x_f) - A x_f - Br r_f] - u_f = W' sigma_f, and M = -k sigma_f (W_hat' sigma_f - c)'
         // (docs/theory.md section 5): the Q row's solve with q = sigma_f.
         const int n = md.n, m = md.m;
         st.vn1 = md.lambda_f * (z.x - z.win.segment(0, n));
         st.vn1.noalias() -= md.A.lazyProduct(z.win.segment(0, n));
+        if (md.has_br) st.vn1.noalias() -= md.Br.lazyProduct(z.win.segment(n + m + md.s, md.rd));
         st.c.noalias() = md.Bplus.lazyProduct(st.vn1);
         st.c -= z.win.segment(n, m);
         st.q = z.win.segment(n + m, md.s);
