@@ -21,7 +21,8 @@
 //                  modification = "none" | "sigma" | "e" | "alr" | "optimal" | "q" | "composite" | "k",
 //                  kappa, window_s, filter_rad_s, projection_radius, w_hat_history (s x m)
 //   [law.input]    enabled (default true), phi, gamma (scalar or m), tau_s, kappa
-//   [run]          duration_s, step_s, divergence_limit, record_every_s, tail_start_s, settle_band
+//   [run]          duration_s, step_s, divergence_limit, record_every_s, tail_start_s, settle_band,
+//                  step_check, step_tolerance
 // Signals: kind = constant | step | square | sine | chirp | noise | doublet | piecewise | bang_bang |
 // feedback (uncertainty.signal only) with the
 // fields of signals.hpp; a field that the kind does not use is rejected. A matrix or vector may be
