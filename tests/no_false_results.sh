@@ -3,16 +3,7 @@
 # input, no folder is written through a symlink, a study that computed nothing is not a success, a
 # window the run never reached and a state that never settled have no number, a signal while the
 # last items run still means "nothing written". Usage: no_false_results.sh DFMRAC SOURCE_DIR
-set -u
-bin=$(realpath "$1"); src=$(cd "$2" && pwd)
-work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
-cd "$work"
-sc=$src/studies/scenarios/vi_a_square.toml
-py=/usr/bin/python3
-pass=0; fail=0
-check() {  # check NAME CONDITION-EXIT-CODE
-  if [ "$2" = 0 ]; then pass=$((pass + 1)); else echo "FAIL: $1"; fail=$((fail + 1)); fi
-}
+source "$(dirname "$0")/cli_checks.sh"
 # refused NAME WANT_CODE FILE -- ARGS: the command exits WANT_CODE with one line naming FILE twice
 # (as the output and as the input), and FILE keeps its bytes.
 refused() {

@@ -2,16 +2,7 @@
 # Trustworthy outputs (issue 10), through the command line: no claim for a run that did not
 # complete, no shell in the plot step, RFC 4180 CSV, exit 130 on an interrupt with a resumable
 # stream, resumes tied to their inputs. Usage: trust_outputs.sh DFMRAC SOURCE_DIR
-set -u
-bin=$(realpath "$1"); src=$(cd "$2" && pwd)
-work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
-cd "$work"
-sc=$src/studies/scenarios/vi_a_square.toml
-py=/usr/bin/python3
-pass=0; fail=0
-check() {  # check NAME CONDITION-EXIT-CODE
-  if [ "$2" = 0 ]; then pass=$((pass + 1)); else echo "FAIL: $1"; fail=$((fail + 1)); fi
-}
+source "$(dirname "$0")/cli_checks.sh"
 
 # 1. A diverged run: window metrics null, no "within" flag, and the bound named with its reason.
 "$bin" simulate "$sc" --set 'actuators.channels=[{name="u", delay_s=0.05}]' --out d1 >/dev/null 2>&1
