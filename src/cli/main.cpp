@@ -379,7 +379,7 @@ int main(int argc, char** argv) {
 
   dfmrac::install_interrupt_handlers();
   // The command line parsed; an error is kept (not returned at once) so that under MPI every rank
-  // first learns whether every other one parsed the same command line.
+  // first learns whether every other one parsed its command line and runs the same command.
   int parse_code = 0;
   std::string parse_error;
   if (argc > 1 && argv[1][0] != '-') {
