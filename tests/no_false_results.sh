@@ -109,5 +109,39 @@ kill -INT $pid; wait $pid; code=$?
 check "margin interrupted while its only item runs: exit 130 ($(cat merr))" $([ $code = 130 ]; echo $?)
 check "and nothing written" $([ ! -e mout/margins.csv ] && [ ! -e mout/margins.md ]; echo $?)
 
+# 9. A resume continues the same work or refuses (issue 37: the fingerprint covers every input):
+# a {file = ...} matrix edited since, and a tuning seed changed since, are refused; unchanged, the
+# same stream resumes.
+printf 'row,c1\nr1,-1.0\n' >A.csv
+sed 's|^A = \[\[-1.0\]\]$|A = { file = "A.csv" }|' "$sc" >sa.toml
+printf '[study]\nname = "f"\nkind = "bounds"\nscenario = "sa.toml"\n[[axis]]\nname = "gamma2"\nvalues = [100.0, 200.0]\n' >sf.toml
+"$bin" study sf.toml --out f.csv --no-progress >/dev/null 2>&1
+head_stream() {  # a stream of f.csv's fingerprint, header and first row, as an interrupted run leaves
+  $py - f.csv.json f.csv "$1" <<'PY'
+import json, sys
+meta = json.load(open(sys.argv[1]))
+rows = open(sys.argv[2]).read().splitlines()
+def fnv(b):
+    h = 0xcbf29ce484222325
+    for c in b:
+        h = ((h ^ c) * 0x100000001b3) & 0xFFFFFFFFFFFFFFFF
+    return "%016x" % h
+open(sys.argv[3], "w").write("#dfmrac-fingerprint " + json.dumps(meta["fingerprint"], separators=(",", ":")) + "\n" +
+                             rows[0] + "\n" + rows[1] + ",#" + fnv(rows[1].encode()) + "\n")
+PY
+}
+head_stream g.csv.partial
+"$bin" study sf.toml --out g.csv --resume --no-progress >/dev/null 2>err
+check "an unchanged stream resumes to the same bytes ($(cat err))" $(cmp -s f.csv g.csv; echo $?)
+head_stream h.csv.partial
+printf 'row,c1\nr1,-1.5\n' >A.csv
+"$bin" study sf.toml --out h.csv --resume --no-progress >/dev/null 2>err; code=$?
+check "a data file edited since is refused (exit $code: $(cat err))" $([ $code = 2 ] && grep -q "data file 'A.csv'" err && [ ! -e h.csv ]; echo $?)
+printf '[tune]\nevaluations = 3\nseed = 1\n[[variable]]\nkey = "law.dfmrac.gamma2"\nlower = 100.0\nupper = 300.0\n[[scenario]]\nfile = "%s"\nset = ["run.duration_s=1.0"]\n' "$sc" >ts.toml
+"$bin" tune ts.toml --out ts --no-progress >/dev/null 2>&1
+sed -i 's/^seed = 1$/seed = 2/' ts.toml
+"$bin" tune ts.toml --out ts --no-progress --resume >/dev/null 2>err; code=$?
+check "a tuning seed changed since is refused (exit $code: $(cat err))" $([ $code = 2 ] && grep -q "the tuning file" err; echo $?)
+
 echo "$pass passed, $fail failed"
 [ $fail = 0 ]
