@@ -143,5 +143,24 @@ sed -i 's/^seed = 1$/seed = 2/' ts.toml
 "$bin" tune ts.toml --out ts --no-progress --resume >/dev/null 2>err; code=$?
 check "a tuning seed changed since is refused (exit $code: $(cat err))" $([ $code = 2 ] && grep -q "the tuning file" err; echo $?)
 
+# 10. The inputs of a bound against closed forms (issue 37): the Omega1 axis of a bounds study gives
+# lambda_max(Omega1' Omega1) = omega^2 and delta* = w* (1 + |omega|), the same constants as `bounds`
+# on the scenario with that Omega1; w* of a piecewise W(t) is the amplitude times the largest |value|.
+"$bin" bounds "$sc" --set law.dfmrac.omega1=0.6 --gamma1 0.5 --alpha 1.4142135623730951 --json >b06.json 2>/dev/null
+printf '[study]\nname = "o"\nkind = "bounds"\nscenario = "%s"\noutputs = ["psi1", "r", "delta_star"]\n[[axis]]\nname = "gamma1"\nvalues = [0.5]\n[[axis]]\nname = "alpha"\nvalues = [1.4142135623730951]\n[[axis]]\nname = "omega1"\nvalues = [0.6]\n' "$sc" >o.toml
+"$bin" study o.toml --out o.csv --no-progress >/dev/null 2>&1
+$py - b06.json o.csv <<'PY'
+import csv, json, math, sys
+b = json.load(open(sys.argv[1]))
+row = list(csv.DictReader(open(sys.argv[2])))[0]
+assert b["lambda_max_omega1"] == 0.36 and math.isclose(b["delta_star"], 1.6, rel_tol=1e-15), b
+for k in ("psi1", "r", "delta_star"):
+    assert math.isclose(float(row[k]), b[k], rel_tol=1e-12), (k, row[k], b[k])
+PY
+check "the omega1 axis gives the bounds of the scenario with that Omega1" $?
+"$bin" bounds "$sc" --set 'uncertainty.signal={kind="piecewise", amplitude=1.5, hold_s=5.0, values=[0.5, -2.0]}' --json >bp.json 2>/dev/null
+$py -c "import json, sys; b = json.load(open('bp.json')); assert b['w_star'] == 3.0 and abs(b['delta_star'] - 4.5) < 1e-12, b"
+check "w* of a piecewise W(t) is 1.5 x 2 = 3, delta* = 3 x 1.5" $?
+
 echo "$pass passed, $fail failed"
 [ $fail = 0 ]
