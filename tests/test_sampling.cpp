@@ -10,6 +10,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -51,6 +52,69 @@ TEST(Sampling, LatinHypercubePutsOnePointInEveryStratumOfEveryCoordinate) {
   }
   // The coordinates are permuted independently: not the same order in two coordinates.
   EXPECT_NE(std::floor(u[0] * n), std::floor(u[1] * n));
+}
+
+// The defining properties hold for every seed, not one example (issue 37): each stratum exactly once
+// per coordinate, for many seeds and sizes; the pairing of strata across coordinates uniform over
+// all n! permutations (not, say, the cyclic ones only); the offsets within strata uncorrelated with
+// the strata the shuffle chose.
+TEST(Sampling, LatinHypercubeStrataHoldForEverySeedAndSize) {
+  for (long n : {1L, 2L, 7L, 50L})
+    for (std::uint64_t seed = 0; seed < 200; ++seed) {
+      const std::size_t k = 3;
+      const std::vector<double> u = design(SamplingDesign::Method::kLatinHypercube, n, k, seed).unit_points();
+      for (std::size_t j = 0; j < k; ++j) {
+        std::vector<int> used(static_cast<std::size_t>(n), 0);
+        for (long i = 0; i < n; ++i) {
+          const double x = u[static_cast<std::size_t>(i) * k + j];
+          ASSERT_TRUE(x > 0.0 && x < 1.0) << x;
+          ++used[static_cast<std::size_t>(std::floor(x * static_cast<double>(n)))];
+        }
+        for (int c : used) ASSERT_EQ(c, 1) << "n = " << n << ", seed " << seed << ", coordinate " << j;
+      }
+    }
+}
+
+TEST(Sampling, LatinHypercubePairingIsUniformOverPermutations) {
+  // n = 3, k = 2: the stratum of coordinate 1 for the points in strata 0, 1, 2 of coordinate 0 is
+  // one of the 3! = 6 permutations. Over 6,000 seeds each should come 1,000 times; chi-square with 5
+  // degrees of freedom stays below 20.5 with probability 0.999 (a fixed set of seeds: the verdict is
+  // deterministic, and a design that makes only the cyclic permutations scores about 3,000).
+  const long n = 3;
+  std::map<std::vector<int>, int> seen;
+  const int seeds = 6000;
+  for (int seed = 0; seed < seeds; ++seed) {
+    const std::vector<double> u = design(SamplingDesign::Method::kLatinHypercube, n, 2, static_cast<std::uint64_t>(seed)).unit_points();
+    std::vector<int> perm(3);
+    for (long i = 0; i < n; ++i)
+      perm[static_cast<std::size_t>(std::floor(u[static_cast<std::size_t>(i) * 2] * 3.0))] =
+          static_cast<int>(std::floor(u[static_cast<std::size_t>(i) * 2 + 1] * 3.0));
+    ++seen[perm];
+  }
+  ASSERT_EQ(seen.size(), 6u);
+  double chi2 = 0.0;
+  for (const auto& [perm, count] : seen) chi2 += std::pow(count - seeds / 6.0, 2) / (seeds / 6.0);
+  EXPECT_LT(chi2, 20.5);
+}
+
+TEST(Sampling, LatinHypercubeOffsetsAreUncorrelatedWithTheStrata) {
+  // v = n u - floor(n u) against the stratum floor(n u) / (n - 1), over 2,000 seeds of n = 4, k = 2:
+  // 16,000 pairs, so a correlation of independent draws is below 0.04 except with probability 1e-6.
+  const long n = 4;
+  double sv = 0, ss = 0, svv = 0, sss = 0, svs = 0;
+  long count = 0;
+  for (std::uint64_t seed = 0; seed < 2000; ++seed) {
+    const std::vector<double> u = design(SamplingDesign::Method::kLatinHypercube, n, 2, seed).unit_points();
+    for (double x : u) {
+      const double stratum = std::floor(x * n), v = x * n - stratum, st = stratum / (n - 1);
+      sv += v, ss += st, svv += v * v, sss += st * st, svs += v * st, ++count;
+    }
+  }
+  const double c = static_cast<double>(count);
+  const double cov = svs / c - (sv / c) * (ss / c);
+  const double corr = cov / std::sqrt((svv / c - std::pow(sv / c, 2)) * (sss / c - std::pow(ss / c, 2)));
+  EXPECT_LT(std::fabs(corr), 0.04);
+  EXPECT_NEAR(sv / c, 0.5, 0.01);  // the offsets are uniform within their strata
 }
 
 TEST(Sampling, SobolFirstPointsAreTheDyadicGridWithoutTheOrigin) {
