@@ -322,6 +322,32 @@ std::vector<std::vector<std::string>> rows_of(const std::string& csv) {
   return rows;
 }
 
+// A sample that was never simulated (its scenario refused: gamma2 <= 0) is not a trial of an event
+// about the runs (issue 37): their trials are the simulated samples, and only "evaluated" counts it.
+TEST(SampledStudy, ASampleNeverSimulatedIsNotAFailedTrial) {
+  const std::string body =
+      "[study]\nkind = \"simulation\"\nscenario = \"" + kScenario +
+      "\"\nset = [\"run.duration_s=2.0\"]\noutputs = [\"max_e_tail\"]\n[sampling]\nmethod = \"latin_hypercube\"\ncount = 20\n"
+      "seed = 3\nat_most = { max_e_tail = 1.0 }\n[[variable]]\nname = \"gamma2\"\ndistribution = \"uniform\"\nlow = -100.0\nhigh = 300.0\n";
+  const StudySpec spec = load_study(write("never.toml", body));
+  const std::string out = (g_folder.dir / "never.csv").string();
+  StudyRunOptions o;
+  o.progress = false;
+  run_study(spec, out, o);
+  long runs = 0, refused = 0;
+  const auto rows = rows_of(slurp(out));
+  for (std::size_t i = 1; i < rows.size(); ++i) (rows[i].back() == "completed" || rows[i].back() == "diverged" ? runs : refused) += 1;
+  ASSERT_GT(refused, 0);  // a quarter of the strata have gamma2 <= 0
+  ASSERT_GT(runs, 0);
+  std::map<std::string, std::vector<std::string>> events;
+  for (const auto& r : rows_of(slurp((g_folder.dir / "never.probabilities.csv").string()))) events[r[0]] = r;
+  EXPECT_EQ(events.at("evaluated")[1], "20");
+  EXPECT_EQ(events.at("evaluated")[2], std::to_string(runs));
+  EXPECT_EQ(events.at("completed")[1], std::to_string(runs));
+  EXPECT_EQ(events.at("max_e_tail<=1")[1], std::to_string(runs));
+  EXPECT_EQ(events.at("max_e_tail<=1")[2], std::to_string(runs));  // every run tracks within 1
+}
+
 TEST(SampledStudy, RowsAreTheSamplesAndTheRigorousBoundHoldsWhereTheoremOneCovers) {
   const std::string path = write("lhs.toml", sim_study("latin_hypercube", 24, "seed = 5\nat_most = { max_e_tail = 0.05, max_e = 2.0 }\n"));
   const StudySpec spec = load_study(path);
