@@ -175,5 +175,32 @@ TEST(CompositeRow, WithTheIntegratorTheEstimateConvergesToW) {
   EXPECT_LT(rel("0.1"), 0.02);
 }
 
+// A matrix Omega1 with distinct entries, pinned against a second run of the same system (issue 37):
+// relabelling the basis (uncertainty.states [2, 1] for [1, 2], with W0's rows and Omega1's diagonal
+// permuted alike) is the same closed loop, so x and u agree to rounding. A kernel that took Omega1 as
+// the scalar omega1(0, 0) would use 0.3 in one run and 0.8 in the other.
+TEST(KernelIdentities, RelabellingTheBasisWithItsMatrixOmega1IsTheSameRun) {
+  const std::string plant =
+      "[plant]\nA = [[-1.0, 0.2], [0.0, -1.5]]\nB = [[1.0, 0.0], [0.0, 1.0]]\n[uncertainty]\nbasis = \"linear\"\n"
+      "signal = {kind = \"square\", amplitude = 1.0, period_s = 3.0}\n[reference]\nAm = [[-2.0, 0.0], [0.0, -3.0]]\n"
+      "Bm = [[2.0, 0.0], [0.0, 3.0]]\nsignals = [{kind = \"square\", amplitude = 1.0, period_s = 4.0}, "
+      "{kind = \"sine\", amplitude = 0.5, freq_rad_s = 2.0}]\n[law]\nkind = \"dfmrac\"\nQ = [[2.0, 0.0], [0.0, 1.0]]\n"
+      "[law.dfmrac]\ngamma2 = 100.0\ntau_s = 0.01\n[run]\nduration_s = 6.0\nstep_s = 1e-3\n";
+  const SimulationResult a = simulate(parse_scenario(
+      plant, "<a>", {"uncertainty.states=[1, 2]", "uncertainty.weights=[[0.8, -0.3], [0.4, 0.6]]",
+                     "law.dfmrac.omega1=[[0.3, 0.0], [0.0, 0.8]]"}));
+  const SimulationResult b = simulate(parse_scenario(
+      plant, "<b>", {"uncertainty.states=[2, 1]", "uncertainty.weights=[[0.4, 0.6], [0.8, -0.3]]",
+                     "law.dfmrac.omega1=[[0.8, 0.0], [0.0, 0.3]]"}));
+  ASSERT_TRUE(a.completed() && b.completed());
+  EXPECT_LT((a.x - b.x).cwiseAbs().maxCoeff(), 1e-12 * a.x.cwiseAbs().maxCoeff());
+  EXPECT_LT((a.u - b.u).cwiseAbs().maxCoeff(), 1e-12 * a.u.cwiseAbs().maxCoeff());
+  // And Omega1's entries matter: both 0.3 is another run.
+  const SimulationResult c = simulate(parse_scenario(
+      plant, "<c>", {"uncertainty.states=[1, 2]", "uncertainty.weights=[[0.8, -0.3], [0.4, 0.6]]",
+                     "law.dfmrac.omega1=[[0.3, 0.0], [0.0, 0.3]]"}));
+  EXPECT_GT((a.x - c.x).cwiseAbs().maxCoeff(), 1e-4);
+}
+
 }  // namespace
 }  // namespace dfmrac
