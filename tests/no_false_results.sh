@@ -71,7 +71,11 @@ check "one valid point makes it a study (exit 0)" $?
 
 # 6. A resume stream with a row beyond the study's points (correctly checksummed) is refused.
 "$bin" study st.toml --out full.csv --no-progress >/dev/null 2>&1
-$py - full.csv.json full.csv long.csv.partial <<'PY'
+# stream_from CSV PARTIAL N [EXTRA]: the stream an interrupted run of CSV's study leaves after its
+# first N rows (its fingerprint from CSV.json, the header, each row with its FNV-1a checksum), plus
+# EXTRA as one more checked row.
+stream_from() {
+  $py - "$1.json" "$1" "$2" "$3" "${4:-}" <<'PY'
 import json, sys
 meta = json.load(open(sys.argv[1]))
 rows = open(sys.argv[2]).read().splitlines()
@@ -80,12 +84,14 @@ def fnv(b):
     for c in b:
         h = ((h ^ c) * 0x100000001b3) & 0xFFFFFFFFFFFFFFFF
     return "%016x" % h
-extra = rows[-1].replace("1,", "2,", 1)  # a third row of a two-point study
+body = rows[1:1 + int(sys.argv[4])] + ([sys.argv[5]] if sys.argv[5] else [])
 with open(sys.argv[3], "w") as out:
     out.write("#dfmrac-fingerprint " + json.dumps(meta["fingerprint"], separators=(",", ":")) + "\n" + rows[0] + "\n")
-    for r in rows[1:] + [extra]:
+    for r in body:
         out.write(r + ",#" + fnv(r.encode()) + "\n")
 PY
+}
+stream_from full.csv long.csv.partial 2 "$(tail -1 full.csv | sed 's/^1,/2,/')"  # a third row of a two-point study
 "$bin" study st.toml --out long.csv --resume --no-progress >/dev/null 2>err; code=$?
 check "a resume with a row beyond the points is refused ($(cat err))" $([ $code = 2 ] && grep -q "beyond the study's 2 points" err && [ ! -e long.csv ]; echo $?)
 
@@ -116,24 +122,10 @@ printf 'row,c1\nr1,-1.0\n' >A.csv
 sed 's|^A = \[\[-1.0\]\]$|A = { file = "A.csv" }|' "$sc" >sa.toml
 printf '[study]\nname = "f"\nkind = "bounds"\nscenario = "sa.toml"\n[[axis]]\nname = "gamma2"\nvalues = [100.0, 200.0]\n' >sf.toml
 "$bin" study sf.toml --out f.csv --no-progress >/dev/null 2>&1
-head_stream() {  # a stream of f.csv's fingerprint, header and first row, as an interrupted run leaves
-  $py - f.csv.json f.csv "$1" <<'PY'
-import json, sys
-meta = json.load(open(sys.argv[1]))
-rows = open(sys.argv[2]).read().splitlines()
-def fnv(b):
-    h = 0xcbf29ce484222325
-    for c in b:
-        h = ((h ^ c) * 0x100000001b3) & 0xFFFFFFFFFFFFFFFF
-    return "%016x" % h
-open(sys.argv[3], "w").write("#dfmrac-fingerprint " + json.dumps(meta["fingerprint"], separators=(",", ":")) + "\n" +
-                             rows[0] + "\n" + rows[1] + ",#" + fnv(rows[1].encode()) + "\n")
-PY
-}
-head_stream g.csv.partial
+stream_from f.csv g.csv.partial 1
 "$bin" study sf.toml --out g.csv --resume --no-progress >/dev/null 2>err
 check "an unchanged stream resumes to the same bytes ($(cat err))" $(cmp -s f.csv g.csv; echo $?)
-head_stream h.csv.partial
+stream_from f.csv h.csv.partial 1
 printf 'row,c1\nr1,-1.5\n' >A.csv
 "$bin" study sf.toml --out h.csv --resume --no-progress >/dev/null 2>err; code=$?
 check "a data file edited since is refused (exit $code: $(cat err))" $([ $code = 2 ] && grep -q "data file 'A.csv'" err && [ ! -e h.csv ]; echo $?)
