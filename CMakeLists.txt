@@ -53,51 +53,47 @@ execute_process(COMMAND git rev-parse --short HEAD WORKING_DIRECTORY ${PROJECT_S
 if(NOT DFMRAC_GIT_COMMIT)
   set(DFMRAC_GIT_COMMIT "unknown")
 endif()
-configure_file(src/dfmrac/version.hpp.in ${PROJECT_BINARY_DIR}/generated/dfmrac/version.hpp @ONLY)
+configure_file(include/dfmrac/version.hpp.in ${PROJECT_BINARY_DIR}/generated/dfmrac/version.hpp @ONLY)
 
-add_library(dfmrac_lib
-  src/dfmrac/linalg.cpp
-  src/dfmrac/signals.cpp
-  src/dfmrac/basis.cpp
-  src/dfmrac/expressions.cpp
-  src/dfmrac/controller.cpp src/dfmrac/sampled.cpp
-  src/dfmrac/problem.cpp
-  src/dfmrac/simulator.cpp
-  src/dfmrac/kernel_size_0.cpp src/dfmrac/kernel_size_1.cpp src/dfmrac/kernel_size_2.cpp src/dfmrac/kernel_size_3.cpp
-  src/dfmrac/kernel_size_dynamic.cpp src/dfmrac/kernel_terms.cpp
-  src/dfmrac/bounds.cpp
-  src/dfmrac/analysis.cpp
-  src/dfmrac/scenario.cpp
-  src/dfmrac/toml_reader.cpp src/dfmrac/input_files.cpp
-  src/dfmrac/io.cpp
-  src/dfmrac/batch.cpp
-  src/dfmrac/study.cpp src/dfmrac/study_sampling.cpp src/dfmrac/study_worst.cpp src/dfmrac/sampling.cpp src/dfmrac/statistics.cpp
-  src/dfmrac/fit.cpp
-  src/dfmrac/margin.cpp
-  src/dfmrac/tune.cpp src/dfmrac/tune_spec.cpp src/dfmrac/tune_evaluate.cpp src/dfmrac/tune_history.cpp
-  src/dfmrac/tune_search.cpp src/dfmrac/tune_refine.cpp src/dfmrac/tune_report.cpp src/dfmrac/tune_parallel.cpp
-  src/dfmrac/fingerprint.cpp
-  src/dfmrac/check.cpp src/dfmrac/schema.cpp
-  src/dfmrac/executor.cpp
-  src/dfmrac/plot.cpp
-  src/dfmrac/interrupt.cpp
-)
-target_include_directories(dfmrac_lib PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
-                           $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/generated> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# The library, by layer (docs/architecture.md): each layer includes only the layers above it.
+set(DFMRAC_CORE linalg statistics sampling fit executor interrupt)
+set(DFMRAC_MODEL signals basis expressions problem)
+set(DFMRAC_SIM simulator sampled controller kernel_terms instances/kernel_size_0 instances/kernel_size_1
+    instances/kernel_size_2 instances/kernel_size_3 instances/kernel_size_dynamic)
+set(DFMRAC_ANALYSIS bounds analysis)
+set(DFMRAC_CONFIG toml_reader input_files schema scenario)
+set(DFMRAC_OUTPUT io fingerprint plot)
+set(DFMRAC_WORKFLOWS batch margin study study_sampling study_worst check tune/tune tune/tune_spec
+    tune/tune_evaluate tune/tune_history tune/tune_search tune/tune_refine tune/tune_report tune/tune_parallel)
+set(DFMRAC_SOURCES)
+foreach(layer CORE MODEL SIM ANALYSIS CONFIG OUTPUT WORKFLOWS)
+  string(TOLOWER ${layer} dir)
+  foreach(unit ${DFMRAC_${layer}})
+    list(APPEND DFMRAC_SOURCES src/dfmrac/${dir}/${unit}.cpp)
+  endforeach()
+endforeach()
+add_library(dfmrac_lib ${DFMRAC_SOURCES})
+# Public headers (include/dfmrac/, installed whole) are the API; src/ holds the internal headers,
+# which the library, the program, the tests and the benchmarks reach through dfmrac_internals.
+target_include_directories(dfmrac_lib PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+                           $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/generated> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+                           PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(dfmrac_lib PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX NLopt::nlopt Ceres::ceres
                       PRIVATE tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json GSL::gsl muparser::muparser)
 set_target_properties(dfmrac_lib PROPERTIES OUTPUT_NAME dfmrac EXPORT_NAME dfmrac)
 add_library(dfmrac::dfmrac ALIAS dfmrac_lib)
+add_library(dfmrac_internals INTERFACE)  # in-tree users of the internal headers; not installed
+target_include_directories(dfmrac_internals INTERFACE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(dfmrac_internals INTERFACE dfmrac_lib)
 
-add_executable(dfmrac src/cli/main.cpp)
-target_link_libraries(dfmrac PRIVATE dfmrac_lib CLI11::CLI11 nlohmann_json::nlohmann_json)
+add_executable(dfmrac apps/cli/main.cpp)
+target_link_libraries(dfmrac PRIVATE dfmrac_internals CLI11::CLI11 nlohmann_json::nlohmann_json)
 # MPI is the program's, not the library's: the library and its users never need it (docs/cluster.md).
 if(DFMRAC_MPI AND NOT DFMRAC_FUZZ)
   set(MPI_CXX_SKIP_MPICXX ON)  # the C API, called from C++: not the deprecated C++ bindings
   find_package(MPI COMPONENTS CXX)
   if(MPI_CXX_FOUND)
-    target_sources(dfmrac PRIVATE src/cli/mpi_executor.cpp)
-    target_include_directories(dfmrac PRIVATE ${PROJECT_SOURCE_DIR}/src)
+    target_sources(dfmrac PRIVATE apps/cli/mpi_executor.cpp)
     target_link_libraries(dfmrac PRIVATE MPI::MPI_CXX)
     target_compile_definitions(dfmrac PRIVATE DFMRAC_HAVE_MPI)
   else()
@@ -106,15 +102,11 @@ if(DFMRAC_MPI AND NOT DFMRAC_FUZZ)
   endif()
 endif()
 
-# The installed package: the library, its public headers under include/dfmrac/, the program, and
-# dfmracConfig.cmake with the exported target dfmrac::dfmrac. The internal headers (the kernel,
-# recorder, delay line, integrator, law rows, TOML reader, tuning internals) are not installed.
-set(DFMRAC_PUBLIC_HEADERS analysis basis batch controller dynamics expressions bounds check error executor fingerprint fit input_files interrupt io linalg margin schema
-    plot problem sampling scenario signals simulator statistics study tune)
-list(TRANSFORM DFMRAC_PUBLIC_HEADERS PREPEND src/dfmrac/)
-list(TRANSFORM DFMRAC_PUBLIC_HEADERS APPEND .hpp)
-install(FILES ${DFMRAC_PUBLIC_HEADERS} ${PROJECT_BINARY_DIR}/generated/dfmrac/version.hpp
-        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/dfmrac)
+# The installed package: the library, include/dfmrac/ (the public headers) and the generated
+# version.hpp, the program, and dfmracConfig.cmake with the exported target dfmrac::dfmrac. The
+# internal headers under src/ are not installed.
+install(DIRECTORY include/dfmrac DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.hpp")
+install(FILES ${PROJECT_BINARY_DIR}/generated/dfmrac/version.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/dfmrac)
 install(TARGETS dfmrac_lib EXPORT dfmracTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS dfmrac RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
@@ -138,7 +130,7 @@ if(DFMRAC_PYTHON AND NOT DFMRAC_FUZZ)
     set_target_properties(dfmrac_lib PROPERTIES POSITION_INDEPENDENT_CODE ON)
     pybind11_add_module(dfmrac_python python/dfmrac_module.cpp)
     set_target_properties(dfmrac_python PROPERTIES OUTPUT_NAME dfmrac LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)
-    target_link_libraries(dfmrac_python PRIVATE dfmrac_lib tomlplusplus::tomlplusplus)
+    target_link_libraries(dfmrac_python PRIVATE dfmrac_internals tomlplusplus::tomlplusplus)
     # Installed where Debian's python3 looks under the prefix (/usr/local/lib/python3.X/dist-packages).
     set(DFMRAC_PYTHON_INSTALL_DIR "lib/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/dist-packages"
         CACHE STRING "Where cmake --install puts the Python module, relative to the prefix")

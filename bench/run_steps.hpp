@@ -3,7 +3,7 @@
 // problem without recording (the cost of the kernel alone).
 #include <cstdlib>
 
-#include "dfmrac/kernel.hpp"
+#include "dfmrac/sim/kernel.hpp"
 #include "dfmrac/linalg.hpp"
 
 namespace dfmrac::bench {

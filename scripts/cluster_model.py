@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Expected MPI efficiency of a study at many ranks (docs/cluster.md, issue 12).
 
-A discrete-event simulation of the scheme in src/cli/mpi_executor.cpp: rank 0 hands out guided
+A discrete-event simulation of the scheme in apps/cli/mpi_executor.cpp: rank 0 hands out guided
 chunks (at most CAP items, about remaining / (2 P), at least 1), at most 3 per worker at a time,
 one more per returned chunk; between messages it computes one item itself. Each message costs
 rank 0 a fixed overhead plus the measured per-row cost for every row it receives, and takes a

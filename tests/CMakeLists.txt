@@ -7,7 +7,7 @@ set(DFMRAC_TESTS
   test_reference test_law_rows test_kernel_identities test_adversaries test_metrics test_closed_forms test_tune_mapping test_sampling test_check test_executor test_schema test_remarks test_design_states test_own_plant test_controller)
 foreach(t ${DFMRAC_TESTS})
   add_executable(${t} ${t}.cpp)
-  target_link_libraries(${t} PRIVATE dfmrac_lib tomlplusplus::tomlplusplus GTest::gtest_main)
+  target_link_libraries(${t} PRIVATE dfmrac_internals tomlplusplus::tomlplusplus GTest::gtest_main)
   target_compile_definitions(${t} PRIVATE DFMRAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60)
 endforeach()
@@ -16,13 +16,13 @@ target_link_libraries(test_sampling PRIVATE GSL::gsl)  # the tests check quantil
 # No heap allocation per step: the kernel is compiled here with Eigen's runtime allocation
 # guard on (a separate build of the sources, so no ODR clash with the library's instantiation).
 add_executable(test_no_alloc test_no_alloc.cpp
-  ${PROJECT_SOURCE_DIR}/src/dfmrac/linalg.cpp ${PROJECT_SOURCE_DIR}/src/dfmrac/signals.cpp
-  ${PROJECT_SOURCE_DIR}/src/dfmrac/basis.cpp ${PROJECT_SOURCE_DIR}/src/dfmrac/problem.cpp
-  ${PROJECT_SOURCE_DIR}/src/dfmrac/expressions.cpp ${PROJECT_SOURCE_DIR}/src/dfmrac/controller.cpp
-  ${PROJECT_SOURCE_DIR}/src/dfmrac/scenario.cpp ${PROJECT_SOURCE_DIR}/src/dfmrac/toml_reader.cpp
-  ${PROJECT_SOURCE_DIR}/src/dfmrac/schema.cpp ${PROJECT_SOURCE_DIR}/src/dfmrac/kernel_terms.cpp
-  ${PROJECT_SOURCE_DIR}/src/dfmrac/input_files.cpp ${PROJECT_SOURCE_DIR}/src/dfmrac/interrupt.cpp)
-target_include_directories(test_no_alloc PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_BINARY_DIR}/generated)
+  ${PROJECT_SOURCE_DIR}/src/dfmrac/core/linalg.cpp ${PROJECT_SOURCE_DIR}/src/dfmrac/model/signals.cpp
+  ${PROJECT_SOURCE_DIR}/src/dfmrac/model/basis.cpp ${PROJECT_SOURCE_DIR}/src/dfmrac/model/problem.cpp
+  ${PROJECT_SOURCE_DIR}/src/dfmrac/model/expressions.cpp ${PROJECT_SOURCE_DIR}/src/dfmrac/sim/controller.cpp
+  ${PROJECT_SOURCE_DIR}/src/dfmrac/config/scenario.cpp ${PROJECT_SOURCE_DIR}/src/dfmrac/config/toml_reader.cpp
+  ${PROJECT_SOURCE_DIR}/src/dfmrac/config/schema.cpp ${PROJECT_SOURCE_DIR}/src/dfmrac/sim/kernel_terms.cpp
+  ${PROJECT_SOURCE_DIR}/src/dfmrac/config/input_files.cpp ${PROJECT_SOURCE_DIR}/src/dfmrac/core/interrupt.cpp)
+target_include_directories(test_no_alloc PRIVATE ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/src ${PROJECT_BINARY_DIR}/generated)
 target_compile_definitions(test_no_alloc PRIVATE EIGEN_RUNTIME_NO_MALLOC DFMRAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # The guard is an eigen_assert: keep it armed in Release too (-UNDEBUG), else this test cannot fail there.
 target_compile_options(test_no_alloc PRIVATE -UNDEBUG)

@@ -6,7 +6,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "dfmrac/check.hpp"
+#include "dfmrac/workflows/check.hpp"
 #include "dfmrac/error.hpp"
 
 namespace fs = std::filesystem;

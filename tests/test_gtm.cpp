@@ -10,7 +10,7 @@
 #include "dfmrac/margin.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
-#include "dfmrac/toml_reader.hpp"
+#include "dfmrac/config/toml_reader.hpp"
 
 namespace dfmrac {
 namespace {

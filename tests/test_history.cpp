@@ -2,7 +2,7 @@
 // RK stage fractions.
 #include <gtest/gtest.h>
 
-#include "dfmrac/history.hpp"
+#include "dfmrac/sim/history.hpp"
 
 namespace dfmrac {
 namespace {

@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "dfmrac/integrator.hpp"
+#include "dfmrac/sim/integrator.hpp"
 
 namespace dfmrac {
 namespace {

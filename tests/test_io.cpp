@@ -6,7 +6,7 @@
 #include <fstream>
 
 #include "dfmrac/error.hpp"
-#include "dfmrac/io.hpp"
+#include "dfmrac/output/io.hpp"
 #include "dfmrac/simulator.hpp"
 #include "test_util.hpp"
 

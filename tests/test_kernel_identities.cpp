@@ -21,7 +21,7 @@
 #include <string>
 #include <vector>
 
-#include "dfmrac/kernel.hpp"
+#include "dfmrac/sim/kernel.hpp"
 #include "dfmrac/simulator.hpp"
 #include "test_util.hpp"
 

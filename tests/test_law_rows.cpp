@@ -11,7 +11,7 @@
 #include <cmath>
 
 #include "dfmrac/basis.hpp"
-#include "dfmrac/laws.hpp"
+#include "dfmrac/sim/laws.hpp"
 #include "dfmrac/simulator.hpp"
 #include "test_util.hpp"
 

@@ -5,8 +5,8 @@
 #include <cmath>
 
 #include "dfmrac/basis.hpp"
-#include "dfmrac/history.hpp"
-#include "dfmrac/laws.hpp"
+#include "dfmrac/sim/history.hpp"
+#include "dfmrac/sim/laws.hpp"
 
 namespace dfmrac {
 namespace {

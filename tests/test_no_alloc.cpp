@@ -11,7 +11,7 @@
 #include <new>
 
 #include "dfmrac/controller.hpp"
-#include "dfmrac/kernel.hpp"
+#include "dfmrac/sim/kernel.hpp"
 #include "test_util.hpp"
 
 namespace {

@@ -21,8 +21,8 @@
 #include <utility>
 #include <vector>
 
-#include "dfmrac/kernel_sizes.hpp"
-#include "dfmrac/recorder.hpp"
+#include "dfmrac/sim/kernel_sizes.hpp"
+#include "dfmrac/sim/recorder.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
 #include "test_util.hpp"

@@ -15,12 +15,13 @@
 #include <sstream>
 
 #include "dfmrac/error.hpp"
-#include "dfmrac/fingerprint.hpp"
+#include "dfmrac/output/fingerprint.hpp"
 #include "dfmrac/sampling.hpp"
 #include "dfmrac/statistics.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
 #include "dfmrac/study.hpp"
+#include "dfmrac/workflows/study_detail.hpp"
 
 namespace fs = std::filesystem;
 

@@ -5,7 +5,7 @@
 #include "dfmrac/error.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
-#include "dfmrac/toml_reader.hpp"
+#include "dfmrac/config/toml_reader.hpp"
 #include "test_util.hpp"
 
 namespace dfmrac {

@@ -1,4 +1,4 @@
-// The schema of the input files (src/dfmrac/schema.cpp): docs/schema.md is the program's output,
+// The schema of the input files (src/dfmrac/config/schema.cpp): docs/schema.md is the program's output,
 // and every key it lists is read. The readers take their allowed keys from the schema, so a key
 // it lacks is refused by construction; what could still go wrong is a listed key that no reader
 // reads (accepted, then silently ignored). Each test below sets one listed key to a value of the
@@ -20,9 +20,9 @@
 #include "dfmrac/error.hpp"
 #include "dfmrac/margin.hpp"
 #include "dfmrac/scenario.hpp"
-#include "dfmrac/schema.hpp"
+#include "dfmrac/config/schema.hpp"
 #include "dfmrac/study.hpp"
-#include "dfmrac/toml_reader.hpp"
+#include "dfmrac/config/toml_reader.hpp"
 #include "dfmrac/tune.hpp"
 
 namespace fs = std::filesystem;

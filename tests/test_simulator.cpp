@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "dfmrac/analysis.hpp"
-#include "dfmrac/io.hpp"
+#include "dfmrac/output/io.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
 #include "test_util.hpp"

@@ -10,6 +10,7 @@
 #include "dfmrac/error.hpp"
 #include "dfmrac/simulator.hpp"
 #include "dfmrac/study.hpp"
+#include "dfmrac/workflows/study_detail.hpp"
 #include "test_util.hpp"
 
 namespace fs = std::filesystem;

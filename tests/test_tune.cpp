@@ -14,6 +14,7 @@
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
 #include "dfmrac/tune.hpp"
+#include "dfmrac/workflows/tune/tune_detail.hpp"
 
 namespace fs = std::filesystem;
 

@@ -3,7 +3,7 @@
 #include <cstdint>
 #include <string>
 
-#include "dfmrac/toml_reader.hpp"
+#include "dfmrac/config/toml_reader.hpp"
 #include "fuzz_check.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

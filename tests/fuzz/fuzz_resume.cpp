@@ -15,9 +15,11 @@
 #include <iterator>
 #include <string>
 
-#include "dfmrac/fingerprint.hpp"
+#include "dfmrac/output/fingerprint.hpp"
 #include "dfmrac/study.hpp"
+#include "dfmrac/workflows/study_detail.hpp"
 #include "dfmrac/tune.hpp"
+#include "dfmrac/workflows/tune/tune_detail.hpp"
 #include "fuzz_check.hpp"
 
 namespace {

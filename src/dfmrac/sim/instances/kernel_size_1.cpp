@@ -1,0 +1,5 @@
+// Row 1 of the fixed-size table (kernel_sizes.hpp), compiled on its own.
+#include "dfmrac/sim/kernel_size.hpp"
+
+template dfmrac::SimulationResult dfmrac::detail::run_sized<std::tuple_element_t<1, dfmrac::detail::FixedSizes>>(
+    const dfmrac::Problem&, bool);

@@ -1,0 +1,130 @@
+#include "dfmrac/simulator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include <cmath>
+
+#include "dfmrac/sim/kernel_sizes.hpp"
+
+namespace dfmrac {
+
+namespace {
+SimulationResult dispatch(const Problem& p, bool every_step) {
+  if (p.run.sample_hold) return detail::record_sampled(p, every_step);
+  SimulationResult res;
+  auto fixed = [&](auto d) { res = detail::run_sized<decltype(d)>(p, every_step); };
+  const unsigned parts = detail::kernel_terms(p).parts();
+  if (detail::with_fixed_size(p.n(), p.m(), p.s(), p.rdim(), p.q(), parts, fixed)) return res;
+  return detail::run_sized<detail::DynamicSize>(p, every_step);
+}
+
+// A window the run never reached has no maximum: NaN (null in JSON, empty in CSV), never 0. A
+// diverged run observed grid points 0 .. steps - 1 (the failing step is not measured).
+SimulationResult finish(const Problem& p, SimulationResult res) {
+  const long last = res.completed() ? res.steps : res.steps - 1;
+  const double h = p.run.step_s;
+  const long half = (p.steps() + 1) / 2;
+  const long tail = static_cast<long>(std::ceil(p.run.tail_start_s / h - 1e-9));
+  Metrics& m = res.metrics;
+  if (last < half) m.max_e_last_half = NAN;
+  if (last < tail)
+    m.max_e_tail = m.max_w_tilde_tail = m.rms_w_tilde_tail = m.rms_w_tail = m.max_residual_tail = m.rms_residual_tail = NAN;
+  if (!res.completed()) m.settle_time_s.setConstant(NAN);  // it never settled for good
+  // Outside the band at the last grid point: it never settled within the run (not "at t = T").
+  for (Eigen::Index i = 0; i < m.settle_time_s.size(); ++i)
+    if (m.settle_time_s(i) >= res.t_end - 0.5 * h) m.settle_time_s(i) = NAN;
+  return res;
+}
+
+// The metrics the step check compares, by name; `grid_time` marks a time measured on the grid.
+struct Compared {
+  std::string name;
+  double value;
+  bool grid_time;
+};
+
+// The residual |Delta - W_hat' sigma| enters the verdict where it is the estimation measure (Delta
+// outside the basis: no W~) or where the output tabulates it (RunOptions::check_residual). Elsewhere
+// it is not compared: at a jump of W(t) it has a one-grid-point spike whose share of the tail's RMS
+// halves with h (VI.A at 1 ms: 2.3 %), which would fail runs whose outputs do not show it.
+std::vector<Compared> compared_metrics(const SimulationResult& r, bool residual) {
+  const Metrics& m = r.metrics;
+  std::vector<Compared> out = {{"t_end_s", r.t_end, true},  // when a diverged run ended
+                               {"max_e", m.max_e, false},
+                               {"rms_e", m.rms_e, false},
+                               {"max_e_last_half", m.max_e_last_half, false},
+                               {"max_e_tail", m.max_e_tail, false},
+                               {"max_u", m.max_u, false},
+                               {"tv_u", m.tv_u, false},
+                               {"max_w_tilde_tail", m.max_w_tilde_tail, false},
+                               {"rms_w_tilde_tail", m.rms_w_tilde_tail, false},
+                               {"limit_time_s", m.limit_time_s, true}};
+  if (residual) {
+    out.push_back({"max_residual_tail", m.max_residual_tail, false});
+    out.push_back({"rms_residual_tail", m.rms_residual_tail, false});
+  }
+  for (Eigen::Index i = 0; i < m.max_abs_e.size(); ++i)
+    out.push_back({"max_abs_e_" + std::to_string(i + 1), m.max_abs_e(i), false});
+  for (Eigen::Index i = 0; i < m.settle_time_s.size(); ++i)
+    out.push_back({"settle_time_s_" + std::to_string(i + 1), m.settle_time_s(i), true});
+  return out;
+}
+
+}  // namespace
+
+StepCheck check_step(const Problem& problem, const SimulationResult& at_h) {
+  Problem half = problem;
+  half.run.step_check = false;
+  half.run.step_s = problem.run.step_s / 2.0;  // tau, windows, delays, records: twice the steps, still whole
+  const SimulationResult r2 = finish(half, dispatch(half, false));
+  StepCheck c;
+  c.step_s = problem.run.step_s;
+  c.tolerance = problem.run.step_tolerance;
+  c.status_half = SimulationResult::status_name(r2.status);
+  c.t_end_half = r2.t_end;
+  const bool residual = problem.has_delta() || problem.run.check_residual;
+  std::vector<Compared> a = compared_metrics(at_h, residual), b = compared_metrics(r2, residual);
+  // Two runs that diverged have one number, the time they ended; their maxima are the blow-up's.
+  if (!at_h.completed() && !r2.completed()) a.resize(1), b.resize(1);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    double change = 0.0;
+    if (std::isnan(a[i].value) != std::isnan(b[i].value)) change = INFINITY;  // a number at one step only
+    else if (!std::isnan(a[i].value)) {
+      const double scale = std::max(std::fabs(a[i].value), std::fabs(b[i].value));
+      const double diff = std::max(0.0, std::fabs(b[i].value - a[i].value) - (a[i].grid_time ? c.step_s : 0.0));
+      change = scale > 0.0 ? diff / scale : 0.0;
+    }
+    c.changes.emplace_back(a[i].name, change);
+    if (c.worst.empty() || change > c.max_change) {
+      c.max_change = change;
+      c.worst = a[i].name;
+    }
+  }
+  c.converged = at_h.status == r2.status && c.max_change <= c.tolerance;
+  return c;
+}
+
+std::string StepCheck::summary() const {
+  char buf[160];
+  if (converged) {
+    std::snprintf(buf, sizeof buf, "converged in h = %g: max change %.3g %% (%s) at h/2", step_s, 100.0 * max_change, worst.c_str());
+    return buf;
+  }
+  if (status_half != "completed" && max_change <= tolerance)
+    std::snprintf(buf, sizeof buf, "not converged in h = %g: at h/2 the run %s", step_s, status_half.c_str());
+  else
+    std::snprintf(buf, sizeof buf, "not converged in h = %g: %s moves by %.3g %% at h/2 (tolerance %g %%)", step_s,
+                  worst.c_str(), 100.0 * max_change, 100.0 * tolerance);
+  return buf;
+}
+
+SimulationResult simulate(const Problem& problem) {
+  SimulationResult r = finish(problem, dispatch(problem, false));
+  if (problem.run.step_check) r.step_check = check_step(problem, r);
+  return r;
+}
+SimulationResult simulate_every_step(const Problem& problem) { return finish(problem, dispatch(problem, true)); }
+
+}  // namespace dfmrac

@@ -1,0 +1,81 @@
+#include "dfmrac/workflows/check.hpp"
+
+#include "dfmrac/analysis.hpp"
+#include "dfmrac/batch.hpp"
+#include "dfmrac/error.hpp"
+#include "dfmrac/linalg.hpp"
+#include "dfmrac/margin.hpp"
+#include "dfmrac/scenario.hpp"
+#include "dfmrac/study.hpp"
+#include "dfmrac/config/toml_reader.hpp"
+#include "dfmrac/tune.hpp"
+
+namespace dfmrac {
+
+namespace {
+
+std::string plural(std::size_t n, const std::string& what) {
+  if (n == 1) return "1 " + what;
+  return std::to_string(n) + " " + (what == "axis" ? std::string("axes") : what + "s");
+}
+
+CheckReport check_scenario(const std::string& path, const std::vector<std::string>& overrides) {
+  const Problem p = load_scenario(path, overrides);
+  const BoundReport b = bound_report(p);
+  std::string s = plural(static_cast<std::size_t>(p.A.rows()), "state") + ", " +
+                  plural(static_cast<std::size_t>(p.B.cols()), "input") + ", law " + LawOptions::kind_name(p.law.kind);
+  if (p.law.kind == LawOptions::Kind::kDfmrac)  // "(none)" read as "no law" (issue 31): name the row
+    s += p.law.modification == LawOptions::Modification::kNone
+             ? std::string(", original row")
+             : std::string(", ") + LawOptions::modification_name(p.law.modification) + " row";
+  s += ", " + plural(static_cast<std::size_t>(p.steps()), "step") + "; ";
+  s += b.applicable ? b.theorem.substr(0, b.theorem.find(",")) + " covers it" : "no bound applies: " + b.reason;
+  return {"scenario", s};
+}
+
+void no_overrides(const std::vector<std::string>& overrides, const std::string& kind) {
+  if (!overrides.empty())
+    throw InputError("--set: a " + kind + " file takes no overrides here (they apply to a scenario or a batch)");
+}
+
+}  // namespace
+
+CheckReport check_file(const std::string& path, const std::vector<std::string>& overrides) {
+  const toml::table root = detail::parse_toml(read_text_file(path), path);
+  const toml::node* run = root.get("run");
+  if (root.contains("study")) {
+    no_overrides(overrides, "study");
+    const StudySpec s = load_study(path);
+    const std::string design =
+        s.sampling ? plural(static_cast<std::size_t>(s.points()), "sample") + " (" +
+                         SamplingDesign::method_name(s.sampling->method) + ") of " + plural(s.axes.size(), "variable")
+                   : "a grid of " + plural(static_cast<std::size_t>(s.points()), "point") + " over " + plural(s.axes.size(), "axis");
+    return {"study", "a " + s.kind + " study, " + design + ", " + plural(s.outputs.size(), "output")};
+  }
+  if (root.contains("tune")) {
+    no_overrides(overrides, "tuning");
+    const TuneSpec t = load_tune(path);
+    return {"tune", t.algorithm + ", " + plural(static_cast<std::size_t>(t.evaluations), "evaluation") + ", " +
+                        plural(t.variables.size(), "variable") + ", " + plural(t.scenarios.size(), "scenario") + ", " +
+                        plural(t.constraints.size(), "constraint")};
+  }
+  if (root.contains("margin")) {
+    no_overrides(overrides, "margin study");
+    const MarginStudy m = load_margin_study(path);
+    for (const auto& r : m.runs) (void)load_scenario(r.scenario, r.overrides);
+    return {"margin", plural(m.runs.size(), "run") + " x " + plural(m.channels.size(), "channel") + ", delays up to " +
+                          format_number(m.max_delay_s) + " s"};
+  }
+  if (root.contains("batch") || (run && run->is_array())) {
+    const BatchFile b = load_batch(path);
+    for (const auto& r : b.runs) {
+      std::vector<std::string> o = r.overrides;
+      o.insert(o.end(), overrides.begin(), overrides.end());
+      (void)load_scenario(r.scenario, o);
+    }
+    return {"batch", plural(b.runs.size(), "run") + (b.plot_script.empty() ? "" : ", a plot step")};
+  }
+  return check_scenario(path, overrides);
+}
+
+}  // namespace dfmrac

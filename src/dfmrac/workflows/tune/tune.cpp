@@ -1,0 +1,136 @@
+// run_tune (tune.hpp): the output folder and its lock, the resume, the search, the refinement and
+// the outputs, written whole at the end. The rooms it joins are in tune_*.cpp (tune_detail.hpp).
+#include <omp.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "dfmrac/error.hpp"
+#include "dfmrac/output/fingerprint.hpp"
+#include "dfmrac/core/interrupt.hpp"
+#include "dfmrac/output/io.hpp"
+#include "dfmrac/simulator.hpp"
+#include "dfmrac/tune.hpp"
+#include "dfmrac/workflows/tune/tune_detail.hpp"
+#include "dfmrac/version.hpp"
+
+namespace fs = std::filesystem;
+
+namespace dfmrac {
+
+using namespace tune_detail;
+
+TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const TuneRunOptions& options) {
+  const fs::path out(out_dir);
+  const std::string hist_final = (out / "history.csv").string(), hist_partial = hist_final + ".partial";
+  const std::string header = history_header(spec);
+  const Executor& executor = options.executor ? *options.executor : local_executor();
+  if (options.threads > 0) omp_set_num_threads(options.threads);
+  const Fingerprint fp = tune_fingerprint(spec);
+  if (!executor.writer()) {  // an MPI worker: computes what rank 0's requests hand it, writes nothing
+    const CooperativeStop cooperative;
+    Shared shared;
+    shared.spec = &spec;
+    shared.executor = &executor;
+    shared.inputs = fp.json();
+    shared.t0 = std::chrono::steady_clock::now();
+    serve_tune(spec, shared);
+    return {};
+  }
+  if (!spec.plot_script.empty()) check_plot_step(spec.plot_script);
+  ensure_writable_dir(out_dir);
+  const OutputLock lock(out_dir);
+  for (const char* f : {"best.toml", "report.md", "history.csv", "metadata.json"}) check_output_file((out / f).string());
+  if (!spec.plot_script.empty()) {  // the plot step's folders and files, before the first evaluation
+    check_output_file((out / "scenarios.csv").string());
+    for (const char* name : {"start", "best"}) {
+      check_output_subdir((out / name).string());
+      for (std::size_t k = 0; k < spec.scenarios.size(); ++k)
+        check_output_file((out / name / ("trajectory_" + std::to_string(k + 1) + ".csv")).string());
+    }
+  }
+
+  // Resume: every evaluation already in the history is answered from it, so the deterministic
+  // searches retrace their paths without simulating and then continue.
+  const bool existed = fs::exists(fs::symlink_status(hist_partial));
+  PartialStream hist(hist_partial, options.resume);
+  ReplayCache cache;
+  try {
+    if (options.resume) cache = replay_cache(spec, hist.previous(), hist_partial, out, fp, header);
+  } catch (...) {
+    if (!existed) hist.remove();  // a refused resume leaves nothing new behind
+    throw;
+  }
+  hist.truncate(0);
+  hist.write(stream_head(fp) + header);
+
+  g_write_failed = false;
+  const CooperativeStop cooperative;
+  Shared shared;
+  shared.spec = &spec;
+  shared.hist = &hist;
+  shared.executor = &executor;
+  shared.inputs = fp.json();
+  shared.t0 = std::chrono::steady_clock::now();
+  shared.progress = options.progress;
+  TuneResult res;
+
+  SearchOutcome search = run_search(spec, shared, cache);
+  std::vector<Record>& all = search.records;
+  res.stop_reason = search.stop_reason;
+
+  // Levenberg-Marquardt from the best point.
+  if (spec.refine.enabled && !stop_now() && res.stop_reason != "time limit") {
+    const RefineOutcome ref = refine(spec, shared, all[best_record(all)], all);
+    res.refine_from = ref.from;
+    res.refine_evaluations = static_cast<int>(ref.records.size());
+    res.refine_report = ref.report;
+    all.insert(all.end(), ref.records.begin(), ref.records.end());
+    if (stop_now()) res.stop_reason = "interrupted";
+    else if (shared.elapsed() >= spec.time_limit_s) res.stop_reason = "time limit";
+  }
+  if (!shared.write_error.empty()) throw IoError(shared.write_error);
+
+  res.evaluations = static_cast<int>(all.size());
+  res.cached = search.cached;
+  const std::size_t b = best_record(all);
+  res.best = all[b].ev;
+  res.best_x = all[b].x;
+  res.start = all[0].ev;
+  res.start_x = all[0].x;
+  std::string history = header;
+  for (std::size_t i = 0; i < all.size(); ++i)
+    history += history_row(spec, static_cast<int>(i + 1), all[i].start, all[i].u, all[i].x, all[i].ev);
+
+  AtomicFiles files;
+  files.stage((out / "best.toml").string(), best_toml(spec, res, out));
+  files.stage((out / "report.md").string(), report(spec, res));
+  files.stage(hist_final, history);
+  nlohmann::ordered_json meta = {{"program", "dfmrac"}, {"version", kVersion}, {"git_commit", kGitCommit},
+                                 {"tuning_file", spec.path}, {"algorithm", spec.algorithm}, {"seed", spec.seed},
+                                 {"starts", spec.starts}, {"evaluations", res.evaluations},
+                                 {"refine_evaluations", res.refine_evaluations}, {"stop", res.stop_reason},
+                                 {"history_fnv1a", hex64(fnv1a64(history))},
+                                 {"fingerprint", nlohmann::ordered_json::parse(fp.json())}};
+  files.stage((out / "metadata.json").string(), meta.dump(2) + "\n");
+  if (!spec.plot_script.empty()) {
+    // The start and best responses of every scenario, for the plot step (start/trajectory_K.csv).
+    files.stage((out / "scenarios.csv").string(), scenarios_csv(spec, res));
+    for (const auto& [name, x] : {std::pair{"start", res.start_x}, std::pair{"best", res.best_x}}) {
+      ensure_output_subdir((out / name).string());
+      for (std::size_t k = 0; k < spec.scenarios.size(); ++k) {
+        std::vector<std::string> o = spec.scenarios[k].overrides;
+        const auto t = tune_overrides(spec, k, x);
+        o.insert(o.end(), t.begin(), t.end());
+        const Problem p = build_scenario(spec.scenarios[k], o);
+        files.stage((out / name / ("trajectory_" + std::to_string(k + 1) + ".csv")).string(), trajectory_csv(p, simulate(p)));
+      }
+    }
+  }
+  files.commit();
+  hist.remove();
+  if (!spec.plot_script.empty()) run_plot_step(spec.plot_script, out_dir);
+  return res;
+}
+
+}  // namespace dfmrac
