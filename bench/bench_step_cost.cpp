@@ -1,6 +1,6 @@
 // Step cost of the kernels against the number of states (issue 15): fixed-size and dynamic-size
 // kernels for n = 1 to 32 with each Table 1 row. Run: build/bench/bench_step_cost; docs/testing.md "Tests and benchmarks"
-// gives the table and scripts/bench_kernel.sh the command that makes it.
+// gives the table and scripts/bench/bench_kernel.sh the command that makes it.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>

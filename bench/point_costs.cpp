@@ -1,4 +1,4 @@
-// Inputs of the cluster model (docs/cluster.md, scripts/cluster_model.py): the cost of every
+// Inputs of the cluster model (docs/cluster.md, scripts/bench/cluster_model.py): the cost of every
 // point of a study on one thread, and the writer's (rank 0's) cost per row: unpacking a chunk of
 // rows as they arrive and appending them to the stream.
 // Run: build/bench/point_costs STUDY.toml COSTS.csv   (prints a summary; COSTS.csv: index,seconds)

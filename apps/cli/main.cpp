@@ -1,5 +1,5 @@
 // dfmrac: the command-line front end. Thin: parse arguments, call the library, map outcomes
-// to exit codes (see README, "Exit codes"):
+// to exit codes (see docs/cli.md, "Exit codes"):
 //   0 success, 1 internal error, 2 bad input, 3 output could not be written, 4 diverged run,
 //   130 interrupted (Ctrl-C / SIGTERM; a study or tuning run resumes with --resume).
 #include <CLI/CLI.hpp>

@@ -15,7 +15,7 @@
 // weights are the controller's own samples (tau a whole number of T). docs/embedding.md has the
 // loop in C++ and Python and how it converges to the continuous law (at first order in T).
 //
-// A step allocates nothing (tests/test_no_alloc.cpp). A Controller is not shared between threads.
+// A step allocates nothing (tests/unit/test_no_alloc.cpp). A Controller is not shared between threads.
 #include <Eigen/Dense>
 #include <memory>
 

@@ -12,7 +12,7 @@
 // Threads: the Problem holds one Dynamics, shared by every run; each run asks it for its own
 // Evaluator (which may keep scratch state), so evaluate() is never called on one Evaluator from two
 // threads. The kernel calls drift() and uncertainty() at every RK4 stage; they must not allocate
-// if the step is to stay allocation-free (tests/test_no_alloc.cpp checks the expression plant).
+// if the step is to stay allocation-free (tests/unit/test_no_alloc.cpp checks the expression plant).
 #include <functional>
 #include <memory>
 #include <string>

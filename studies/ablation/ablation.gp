@@ -1,4 +1,4 @@
-# Ablation figure from the CSVs of studies/ablation/ (scripts/ablation.sh). Call:
+# Ablation figure from the CSVs of studies/ablation/ (scripts/results/ablation.sh). Call:
 #   gnuplot -e "dir='results/ablation'" studies/ablation/ablation.gp
 if (!exists("dir")) dir = "results/ablation"
 set datafile separator ","

@@ -1,4 +1,4 @@
-# Robustness figures from the sampled studies' CSVs (scripts/robustness.sh). Call:
+# Robustness figures from the sampled studies' CSVs (scripts/results/robustness.sh). Call:
 #   gnuplot -e "dir='results/robustness'" studies/robustness/robustness.gp
 if (!exists("dir")) dir = "results/robustness"
 set datafile separator ","

@@ -1,4 +1,4 @@
-# Tradeoff figures from the study CSVs (scripts/tradeoff.sh). Call:
+# Tradeoff figures from the study CSVs (scripts/results/tradeoff.sh). Call:
 #   gnuplot -e "dir='results/tradeoff'" studies/tradeoff/tradeoff.gp
 if (!exists("dir")) dir = "results/tradeoff"
 set datafile separator ","

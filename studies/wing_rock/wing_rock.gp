@@ -1,4 +1,4 @@
-# Wing-rock figure from results/wing_rock/ (scripts/wing_rock.sh). Call:
+# Wing-rock figure from results/wing_rock/ (scripts/results/wing_rock.sh). Call:
 #   gnuplot -e "dir='results/wing_rock'" studies/wing_rock/wing_rock.gp
 if (!exists("dir")) dir = "results/wing_rock"
 set datafile separator ","

@@ -1,5 +1,5 @@
 # Fuzz targets for the input readers. With DFMRAC_FUZZ=ON (clang), each is a libFuzzer binary
-# fuzz_<name> (scripts/fuzz.sh runs them); otherwise each is built with a small replay driver and
+# fuzz_<name> (scripts/dev/fuzz.sh runs them); otherwise each is built with a small replay driver and
 # the seed corpus plus the regressions run as ordinary tests under every build.
 set(DFMRAC_FUZZ_TARGETS scenario set study tune matrix_csv resume expressions)
 foreach(t ${DFMRAC_FUZZ_TARGETS})

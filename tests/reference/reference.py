@@ -47,7 +47,7 @@ def sine(amplitude, freq):
 
 
 # Each case: the scenario it starts from (studies/scenarios), its --set overrides, and the
-# parameters this file needs. The C++ test (tests/test_reference.cpp) reads the same overrides
+# parameters this file needs. The C++ test (tests/unit/test_reference.cpp) reads the same overrides
 # from the CSV's first line, so the two cannot drift apart.
 VI_A = dict(scenario="vi_a_square.toml", a=-1.0, b=1.0, lam=1.0, am=-2.0, bm=2.0, q=2.0,
             w=square(1.0, 5.0), r=square(1.0, 10.0))

@@ -1,6 +1,6 @@
 #pragma once
 // Ctrl-C and SIGTERM. A long command (study, tune) stops at the next point it can, keeps what is
-// resumable and exits 130 (README, "Exit codes"); at any other time the program removes the
+// resumable and exits 130 (docs/cli.md, "Exit codes"); at any other time the program removes the
 // temporary files it was writing and exits 130 at once. Nothing here is active until the program
 // calls install_interrupt_handlers(), so a library user's own signal handling is left alone.
 #include <string>

@@ -1,7 +1,7 @@
 // The sample-and-hold mode (run.sample_hold): the scenario's law as the sampled controller of
 // controller.hpp, at the sample time run.step_s, closing the loop around the scenario's plant, whose
 // input is held over each step. It is what a loop of one's own around dfmrac::Controller computes
-// (tests/test_controller.cpp checks it to 1e-12 against such a loop), and it converges to the
+// (tests/unit/test_controller.cpp checks it to 1e-12 against such a loop), and it converges to the
 // continuous run at first order in the step (docs/embedding.md).
 #include <cmath>
 

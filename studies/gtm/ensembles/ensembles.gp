@@ -1,6 +1,6 @@
 # The GTM ensembles (studies/gtm/ensembles/*.toml) from their statistics files: per run, the median
 # and 5-95 % range over 64 members of max |e_p| and TV(u), with the single run of results/gtm/
-# (metrics.csv) beside them. Call (scripts/gtm.sh):
+# (metrics.csv) beside them. Call (scripts/results/gtm.sh):
 #   gnuplot -e "dir='results/gtm/ensembles'" studies/gtm/ensembles/ensembles.gp
 if (!exists("dir")) dir = "results/gtm/ensembles"
 set datafile separator ","

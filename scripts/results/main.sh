@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# The main job on its default case: install dependencies, build, regenerate the paper's
+# Section VI reproduction (results/paper/: figures, metrics table, one folder per run) and run a
+# short damage-case auto-tuning (results/tuning/).
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+bash scripts/dev/deps.sh
+bash scripts/dev/build.sh
+build/dfmrac batch studies/paper/paper.toml --step-check --out results/paper
+# A short version of the damage-case auto-tuning (about 20 s): DF-MRAC + ALR gains for the left
+# wingtip case, then robustly over both damage cases with and without the paper's delays.
+build/dfmrac tune studies/tuning/gtm_left_wingtip.toml --out results/tuning/gtm_left_wingtip --no-progress
+build/dfmrac tune studies/tuning/gtm_robust.toml --out results/tuning/gtm_robust --no-progress
+echo "main: results in $(pwd)/results/paper (metrics.md, fig*.png) and $(pwd)/results/tuning (report.md, best.toml)"

@@ -1,8 +1,0 @@
-# An outside project that uses the installed package (tests/install_consumer.sh builds it against
-# a temporary prefix): find_package, link dfmrac::dfmrac, include the public headers.
-cmake_minimum_required(VERSION 3.22)
-project(dfmrac_consumer LANGUAGES CXX)
-set(CMAKE_CXX_STANDARD 17)
-find_package(dfmrac 0.1 REQUIRED)
-add_executable(consumer main.cpp)
-target_link_libraries(consumer PRIVATE dfmrac::dfmrac)

@@ -1,0 +1,220 @@
+// Sweep studies: rows equal direct evaluations, domain points flagged, identical bytes for 1 and
+// 2 threads, an interrupted run resumes to the same file, bad study files rejected by name.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "dfmrac/bounds.hpp"
+#include "dfmrac/error.hpp"
+#include "dfmrac/simulator.hpp"
+#include "dfmrac/study.hpp"
+#include "dfmrac/workflows/study_detail.hpp"
+#include "support/test_util.hpp"
+
+namespace fs = std::filesystem;
+
+namespace dfmrac {
+namespace {
+
+std::string data(const std::string& name) { return std::string(DFMRAC_SOURCE_DIR) + "/tests/data/" + name; }
+
+std::string slurp(const std::string& path) {
+  std::ifstream is(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(is)), std::istreambuf_iterator<char>());
+}
+
+// Every output of these tests goes into one folder of their own, removed when the program ends
+// (a study writes X.csv and X.csv.json beside it).
+struct TestFolder {
+  fs::path dir = fs::temp_directory_path() / ("dfmrac_study_tests_" + std::to_string(::getpid()));
+  TestFolder() { fs::create_directories(dir); }
+  ~TestFolder() {
+    std::error_code ec;
+    fs::remove_all(dir, ec);
+  }
+};
+const TestFolder g_folder;
+
+std::string tmp(const std::string& tag) { return (g_folder.dir / (tag + ".csv")).string(); }
+
+StudyRunOptions quiet(int threads) {
+  StudyRunOptions o;
+  o.threads = threads;
+  o.progress = false;
+  return o;
+}
+
+TEST(Study, GridOrderAndRowsEqualDirectEvaluation) {
+  const StudySpec spec = load_study(data("study_bounds.toml"));
+  EXPECT_EQ(spec.points(), 7 * 2 * 9);
+  const std::vector<double> pt = spec.point(9 * 2 * 3 + 9 + 4);  // gamma2 index 3, gamma1 = 0.5, frac 0.5
+  EXPECT_NEAR(pt[0], 100.0, 1e-9);
+  EXPECT_EQ(pt[1], 0.5);
+  EXPECT_EQ(pt[2], 0.5);
+  const std::vector<std::string> row = evaluate_point(spec, pt);
+  const auto& h = spec.header();
+  auto col = [&](const std::string& n) {
+    const auto i = std::find(h.begin(), h.end(), n) - h.begin() - 1 - static_cast<long>(spec.axes.size());
+    return row[static_cast<std::size_t>(i)];
+  };
+  EXPECT_EQ(row.back(), "ok");
+  BoundsDesign d = spec.base;
+  d.gamma2 = pt[0];
+  const Theorem1Bounds b = theorem1_bounds(d, 0.5, 1.5);
+  EXPECT_NEAR(std::stod(col("psi1")), b.psi1, 1e-14 * b.psi1);
+  EXPECT_NEAR(std::stod(col("r")), b.r, 1e-14 * b.r);
+  // gamma1 = 0.1 <= lambda_max(omega1' omega1) = 0.25 is outside the domain: flagged, not thrown.
+  const std::vector<std::string> bad = evaluate_point(spec, spec.point(0));
+  EXPECT_NE(bad.back().find("gamma1"), std::string::npos) << bad.back();
+}
+
+TEST(Study, OneAndTwoThreadsWriteIdenticalFiles) {
+  for (const char* f : {"study_bounds.toml", "study_sim.toml"}) {
+    const StudySpec spec = load_study(data(f));
+    const std::string a = tmp("t1"), b = tmp("t2");
+    run_study(spec, a, quiet(1));
+    run_study(spec, b, quiet(2));
+    EXPECT_EQ(slurp(a), slurp(b)) << f;
+    EXPECT_FALSE(fs::exists(a + ".partial"));
+    fs::remove(a);
+    fs::remove(b);
+  }
+}
+
+TEST(Study, InterruptedRunResumesToTheSameFile) {
+  const StudySpec spec = load_study(data("study_bounds.toml"));
+  const std::string full = tmp("full"), cut = tmp("cut");
+  run_study(spec, full, quiet(2));
+  const std::string text = slurp(full);
+  // An interruption part-way: 40 whole rows and half of the next one in the .partial file.
+  std::size_t pos = 0;
+  for (int i = 0; i < 41; ++i) pos = text.find('\n', pos) + 1;
+  const std::size_t half = pos + (text.find('\n', pos) - pos) / 2;
+  // As the stream holds them: the fingerprint line, the header, checked rows, the 41st cut.
+  std::string stream = stream_head(study_fingerprint(spec)) + text.substr(0, text.find('\n') + 1);
+  for (std::size_t p = text.find('\n') + 1; p < pos; p = text.find('\n', p) + 1)
+    stream += checked_row(text.substr(p, text.find('\n', p) - p + 1));
+  std::ofstream(cut + ".partial", std::ios::binary) << stream << text.substr(pos, half - pos);
+  StudyRunOptions o = quiet(2);
+  o.resume = true;
+  EXPECT_EQ(run_study(spec, cut, o), spec.points() - 40);
+  EXPECT_EQ(slurp(cut), text);
+  fs::remove(full);
+  fs::remove(cut);
+}
+
+TEST(Study, SimulationStudyReportsTheFamilyWorstAndTheBound) {
+  const StudySpec spec = load_study(data("study_sim.toml"));
+  const std::vector<std::string> row = evaluate_point(spec, spec.point(0));
+  EXPECT_EQ(row.back(), "completed");
+  const double e = std::stod(row[0]), bound = std::stod(row[2]);
+  EXPECT_GT(e, 0.0);
+  EXPECT_LT(e, bound);
+  EXPECT_NEAR(std::stod(row[3]), e / bound, 1e-12);
+}
+
+// The control-activity outputs are the worst member's run metrics: TV(u) and int |du/dt|^2 dt
+// (the rectangle rule of the recorder), equal to a direct simulate() of that member.
+TEST(Study, ControlActivityOutputsEqualTheWorstMembersRun) {
+  const std::string text =
+      "[study]\nname = \"activity\"\nkind = \"simulation\"\nscenario = \"" + std::string(DFMRAC_SOURCE_DIR) +
+      "/studies/scenarios/vi_a_square.toml\"\nset = [\"run.duration_s=4.0\"]\n"
+      "outputs = [\"tv_u\", \"udot2\", \"worst_family_member\"]\n"
+      "weights = [{ kind = \"constant\", amplitude = 0.5 }, { kind = \"square\", amplitude = 1.0, period_s = 1.0 }]\n"
+      "[[axis]]\nname = \"law.dfmrac.omega1\"\nvalues = [0.0, 0.5]\n";
+  const StudySpec spec = parse_study(text, tmp("activity"));
+  for (std::size_t i = 0; i < 2; ++i) {
+    const std::vector<std::string> row = evaluate_point(spec, spec.point(i));
+    ASSERT_EQ(row.back(), "completed");
+    EXPECT_EQ(row[2], "1");  // the square wave is the worse member
+    const double omega1 = i == 0 ? 0.0 : 0.5;
+    const SimulationResult r = simulate(test::load(
+        "vi_a_square.toml", {"run.duration_s=4.0", "law.dfmrac.omega1=" + std::to_string(omega1),
+                             "uncertainty.signal={kind=\"square\", amplitude=1.0, period_s=1.0}"}));
+    EXPECT_NEAR(std::stod(row[0]), r.metrics.tv_u, 1e-9 * r.metrics.tv_u);
+    EXPECT_NEAR(std::stod(row[1]), r.metrics.udot2, 1e-9 * r.metrics.udot2);
+    EXPECT_GT(r.metrics.udot2, 0.0);
+  }
+}
+
+// The estimation outputs are the run's RMS of W - W_hat over the tail and its ratio to the RMS of
+// W; with W = 0 over the tail the ratio is undefined: an empty cell, not 0 or inf.
+TEST(Study, RelativeWeightErrorIsTheRatioOfTheTailRms) {
+  const std::string text =
+      "[study]\nname = \"estimation\"\nkind = \"simulation\"\nscenario = \"" + std::string(DFMRAC_SOURCE_DIR) +
+      "/studies/scenarios/vi_a_square.toml\"\nset = [\"run.duration_s=4.0\", \"run.tail_start_s=2.0\"]\n"
+      "outputs = [\"rms_w_tilde_tail\", \"rel_rms_w_tilde_tail\"]\n"
+      "[[axis]]\nname = \"uncertainty.signal.amplitude\"\nvalues = [0.0, 1.0]\n";
+  const StudySpec spec = parse_study(text, tmp("estimation"));
+  const std::vector<std::string> zero = evaluate_point(spec, spec.point(0));
+  ASSERT_EQ(zero.back(), "completed");
+  EXPECT_EQ(zero[1], "");
+  const std::vector<std::string> row = evaluate_point(spec, spec.point(1));
+  ASSERT_EQ(row.back(), "completed");
+  const SimulationResult r = simulate(test::load("vi_a_square.toml", {"run.duration_s=4.0", "run.tail_start_s=2.0"}));
+  ASSERT_GT(r.metrics.rms_w_tail, 0.0);
+  EXPECT_NEAR(std::stod(row[0]), r.metrics.rms_w_tilde_tail, 1e-12 * r.metrics.rms_w_tilde_tail);
+  EXPECT_NEAR(std::stod(row[1]), r.metrics.rms_w_tilde_tail / r.metrics.rms_w_tail, 1e-12);
+  EXPECT_GT(std::stod(row[1]), 0.0);
+  EXPECT_LT(std::stod(row[1]), 1.0);  // W_hat tracks W: better than W_hat = 0
+}
+
+std::string study_error(const std::string& body) {
+  const std::string path = tmp("bad");
+  std::ofstream(path) << body;
+  try {
+    load_study(path);
+  } catch (const InputError& e) {
+    fs::remove(path);
+    return e.what();
+  }
+  fs::remove(path);
+  return "";
+}
+
+TEST(Study, BadStudyFilesNameTheProblem) {
+  const std::string head = "[study]\nkind = \"bounds\"\nscenario = \"" + std::string(DFMRAC_SOURCE_DIR) +
+                           "/studies/scenarios/vi_a_square.toml\"\n";
+  // An absolute scenario path is joined as given (fs::path / absolute = absolute).
+  EXPECT_NE(study_error(head + "[[axis]]\nname = \"gama2\"\nvalues = [1.0]\n").find("gama2"), std::string::npos);
+  EXPECT_NE(study_error(head + "[[axis]]\nname = \"gamma2\"\nfrom = -1.0\nto = 10.0\ncount = 3\nscale = \"log\"\n")
+                .find("log scale"),
+            std::string::npos);
+  EXPECT_NE(study_error(head + "[[axis]]\nname = \"gamma2\"\nfrom = 1.0\nto = 10.0\ncount = 0\n").find("count"),
+            std::string::npos);
+  EXPECT_NE(study_error(head + "outputs = [\"psi9\"]\n[[axis]]\nname = \"gamma2\"\nvalues = [1.0]\n").find("psi9"),
+            std::string::npos);
+  EXPECT_NE(study_error("[study]\nkind = \"sweep\"\nscenario = \"x\"\n").find("study.kind"), std::string::npos);
+  EXPECT_NE(study_error(head).find("axis"), std::string::npos);
+  EXPECT_NE(study_error(head + "[[axis]]\nname = \"alpha\"\nvalues = [1.2]\n[[axis]]\nname = \"mu\"\nvalues = [0.1]\n")
+                .find("at most one"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace dfmrac
+
+namespace dfmrac {
+namespace {
+TEST(Study, AxisValuesAndPointOrderAgainstHandValues) {
+  // log: 1, 10, 100 (from 1 to 100, 3 points); linear: 0, 0.25, 0.5; the first axis is slowest.
+  const std::string text = "[study]\nkind = \"bounds\"\nscenario = \"" + std::string(DFMRAC_SOURCE_DIR) +
+                           "/studies/scenarios/vi_a_square.toml\"\n"
+                           "[[axis]]\nname = \"gamma2\"\nfrom = 1.0\nto = 100.0\ncount = 3\nscale = \"log\"\n"
+                           "[[axis]]\nname = \"omega1\"\nfrom = 0.0\nto = 0.5\ncount = 3\n";
+  const StudySpec s = parse_study(text, "s.toml");
+  ASSERT_EQ(s.axes.size(), 2u);
+  const std::vector<double> g = {1.0, 10.0, 100.0}, o = {0.0, 0.25, 0.5};
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(s.axes[0].values[static_cast<std::size_t>(i)], g[static_cast<std::size_t>(i)], 1e-12 * g[static_cast<std::size_t>(i)]);
+    EXPECT_NEAR(s.axes[1].values[static_cast<std::size_t>(i)], o[static_cast<std::size_t>(i)], 1e-15);
+  }
+  EXPECT_EQ(s.points(), 9);
+  const std::vector<double> p5 = s.point(5);  // (gamma2 index 1, omega1 index 2)
+  EXPECT_NEAR(p5[0], 10.0, 1e-12);
+  EXPECT_NEAR(p5[1], 0.5, 1e-15);
+}
+}  // namespace
+}  // namespace dfmrac
