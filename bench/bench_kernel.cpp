@@ -19,7 +19,6 @@ Problem via(const std::vector<std::string>& sets = {}) {
   return load_scenario(std::string(DFMRAC_SOURCE_DIR) + "/studies/scenarios/vi_a_square.toml", sets);
 }
 
-
 // The fixed-size kernel that simulate() runs VI.A on: the lean row of kernel_sizes.hpp, with the
 // optional parts (kernel_terms.hpp) compiled out.
 void BM_ViaKernelFixed(benchmark::State& state) {
@@ -68,8 +67,14 @@ double hand_loop(long steps) {
   std::vector<double> ring(N + 1, 0.0);
   long count = 0;
   auto push = [&](double v) { ring[static_cast<std::size_t>(count++ % (N + 1))] = v; };
-  auto lag = [&](int l) { const long i = count - 1 - l; return i < 0 ? 0.0 : ring[static_cast<std::size_t>(i % (N + 1))]; };
-  auto sq = [](double t, double P) { const double ph = t / P - std::floor(t / P); return ph < 0.5 ? 1.0 : -1.0; };
+  auto lag = [&](int l) {
+    const long i = count - 1 - l;
+    return i < 0 ? 0.0 : ring[static_cast<std::size_t>(i % (N + 1))];
+  };
+  auto sq = [](double t, double P) {
+    const double ph = t / P - std::floor(t / P);
+    return ph < 0.5 ? 1.0 : -1.0;
+  };
   double w_hat = 0.0;
   auto f = [&](double t, double c, double x, double xm, double& dx, double& dxm) {
     const double wd = c == 0.0 ? lag(N) : c == 1.0 ? lag(N - 1) : (1 - c) * lag(N) + c * lag(N - 1);
@@ -150,7 +155,8 @@ BENCHMARK(BM_StepCostVsDelay)->Arg(1)->Arg(10)->Arg(100)->Arg(1000)->Arg(10000)-
 Problem vib(bool expressions) {
   std::vector<std::string> sets;
   if (expressions)
-    sets = {"plant.drift=[\"-x1\", \"-x1\"]", "uncertainty.weights=[[0.0], [0.0], [0.0]]", "uncertainty.delta=[\"1 + 5 * x1\"]"};
+    sets = {"plant.drift=[\"-x1\", \"-x1\"]", "uncertainty.weights=[[0.0], [0.0], [0.0]]",
+            "uncertainty.delta=[\"1 + 5 * x1\"]"};
   return load_scenario(std::string(DFMRAC_SOURCE_DIR) + "/studies/scenarios/vi_b.toml", sets);
 }
 void BM_VibFixed(benchmark::State& state) {

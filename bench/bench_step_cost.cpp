@@ -1,6 +1,6 @@
 // Step cost of the kernels against the number of states (issue 15): fixed-size and dynamic-size
-// kernels for n = 1 to 32 with each Table 1 row. Run: build/bench/bench_step_cost; docs/testing.md "Tests and benchmarks"
-// gives the table and scripts/bench/bench_kernel.sh the command that makes it.
+// kernels for n = 1 to 32 with each Table 1 row. Run: build/bench/bench_step_cost; docs/testing.md "Tests and
+// benchmarks" gives the table and scripts/bench/bench_kernel.sh the command that makes it.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -39,22 +39,25 @@ void BM_StepCostVsStates(benchmark::State& state, Mod mod, bool fixed) {
   const Problem p = sized(N, mod);
   constexpr int M = N < 2 ? N : 2, D = Eigen::Dynamic;
   for (auto _ : state) {
-    if (fixed) benchmark::DoNotOptimize(run_steps<N, M, N + 1, M, M>(p, kSizedSteps));
-    else benchmark::DoNotOptimize(run_steps<D, D, D, D, D>(p, kSizedSteps));
+    if (fixed)
+      benchmark::DoNotOptimize(run_steps<N, M, N + 1, M, M>(p, kSizedSteps));
+    else
+      benchmark::DoNotOptimize(run_steps<D, D, D, D, D>(p, kSizedSteps));
   }
   state.SetItemsProcessed(state.iterations() * kSizedSteps);
 }
 
 template <int N>
 void register_sized() {
-  const std::pair<const char*, Mod> rows[] = {{"original", Mod::kNone}, {"sigma", Mod::kSigma}, {"e", Mod::kE},
-                                              {"alr", Mod::kAlr},       {"optimal", Mod::kOptimal},
-                                              {"q", Mod::kQ},           {"k", Mod::kK}};
+  const std::pair<const char*, Mod> rows[] = {
+      {"original", Mod::kNone},   {"sigma", Mod::kSigma}, {"e", Mod::kE}, {"alr", Mod::kAlr},
+      {"optimal", Mod::kOptimal}, {"q", Mod::kQ},         {"k", Mod::kK}};
   for (const auto& [name, mod] : rows)
     for (const bool fixed : {true, false})
-      benchmark::RegisterBenchmark(("BM_StepCostVsStates/" + std::string(name) + "/n=" + std::to_string(N) +
-                                    (fixed ? "/fixed" : "/dynamic")).c_str(),
-                                   BM_StepCostVsStates<N>, mod, fixed)
+      benchmark::RegisterBenchmark(
+          ("BM_StepCostVsStates/" + std::string(name) + "/n=" + std::to_string(N) + (fixed ? "/fixed" : "/dynamic"))
+              .c_str(),
+          BM_StepCostVsStates<N>, mod, fixed)
           ->Unit(benchmark::kMicrosecond);
 }
 

@@ -54,7 +54,8 @@ void BM_SimulationSweep(benchmark::State& state) {
   StudyRunOptions o;
   o.threads = static_cast<int>(state.range(0));
   o.progress = false;
-  const std::string out = (std::filesystem::temp_directory_path() / ("bench_sweep_" + std::to_string(::getpid()) + ".csv")).string();
+  const std::string out =
+      (std::filesystem::temp_directory_path() / ("bench_sweep_" + std::to_string(::getpid()) + ".csv")).string();
   for (auto _ : state) run_study(spec, out, o);
   std::filesystem::remove(out);
   state.SetItemsProcessed(state.iterations() * spec.points());

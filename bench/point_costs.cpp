@@ -46,8 +46,8 @@ int main(int argc, char** argv) {
   const std::size_t chunk = 16;
   std::vector<std::string> packed;
   for (std::size_t b = 0; b < rows.size(); b += chunk)
-    packed.push_back(dfmrac::pack_strings({rows.begin() + static_cast<long>(b),
-                                           rows.begin() + static_cast<long>(std::min(rows.size(), b + chunk))}));
+    packed.push_back(dfmrac::pack_strings(
+        {rows.begin() + static_cast<long>(b), rows.begin() + static_cast<long>(std::min(rows.size(), b + chunk))}));
   const std::string sink = std::string(argv[2]) + ".sink";
   const auto t0 = std::chrono::steady_clock::now();
   for (int rep = 0; rep < 20; ++rep) {

@@ -3,8 +3,8 @@
 // problem without recording (the cost of the kernel alone).
 #include <cstdlib>
 
-#include "dfmrac/sim/kernel.hpp"
 #include "dfmrac/linalg.hpp"
+#include "dfmrac/sim/kernel.hpp"
 
 namespace dfmrac::bench {
 

@@ -9,9 +9,9 @@
 #include <cstdlib>
 #include <stdexcept>
 
+#include "dfmrac/core/interrupt.hpp"
 #include "dfmrac/error.hpp"
 #include "dfmrac/output/fingerprint.hpp"
-#include "dfmrac/core/interrupt.hpp"
 
 namespace dfmrac::cli {
 namespace {
@@ -86,7 +86,9 @@ std::string MpiExecutor::agree(const std::string& command, int& code, const std:
     const auto k = static_cast<std::size_t>(r);
     if (codes[k] != 0) {
       code = codes[k];
-      return rank_ != 0 ? "failed" : r == 0 ? message : "rank " + std::to_string(r) + ": " + std::string(&texts[k * kText]);
+      return rank_ != 0 ? "failed"
+             : r == 0   ? message
+                        : "rank " + std::to_string(r) + ": " + std::string(&texts[k * kText]);
     }
   }
   for (int r = 1; r < size_; ++r)
@@ -165,8 +167,9 @@ void MpiExecutor::serve(const std::string& inputs, const RequestItem& item) cons
       result = pack(first, compute_chunk(first, n, [&](long i) { return item(req, i); }));
     } catch (const std::exception& e) {
       MPI_Wait(&pending, MPI_STATUS_IGNORE);
-      send(0, kFail, fail_message(1, "rank " + std::to_string(rank_) + " failed at items " + std::to_string(first) +
-                                         ".." + std::to_string(first + n - 1) + ": " + one_line(e.what())));
+      send(0, kFail,
+           fail_message(1, "rank " + std::to_string(rank_) + " failed at items " + std::to_string(first) + ".." +
+                               std::to_string(first + n - 1) + ": " + one_line(e.what())));
       wait_for_stop();
       return;
     }

@@ -14,8 +14,8 @@
 //                               RESULT and each worker's HELLO or FAIL has arrived
 // so no message is left unmatched and no rank waits for one that never comes. A command is one
 // run() (study, batch, margin) or many requests (tune: one per evaluation or set of starts), all
-// between the one HELLO and the one STOP. Rank 0 computes chunks itself between messages. A killed rank ends the whole job (mpirun's default); rows that
-// rank 0 had written stay in the .partial stream, which resumes.
+// between the one HELLO and the one STOP. Rank 0 computes chunks itself between messages. A killed rank ends the whole
+// job (mpirun's default); rows that rank 0 had written stay in the .partial stream, which resumes.
 #include <map>
 #include <string>
 #include <vector>
@@ -65,8 +65,8 @@ class MpiExecutor final : public Executor {
 
  private:
   struct Peer {
-    bool heard = false;  // its HELLO or FAIL arrived
-    bool ready = false;  // its HELLO matched rank 0's inputs
+    bool heard = false;   // its HELLO or FAIL arrived
+    bool ready = false;   // its HELLO matched rank 0's inputs
     int outstanding = 0;  // chunks handed out, not yet returned
   };
   // `requests`: one of many requests (every worker is heard before the first chunk, and the ready

@@ -45,20 +45,28 @@ struct Basis {
   /// Number of basis functions s.
   int size() const {
     switch (kind) {
-      case Kind::kLinear: return static_cast<int>(states.size());
-      case Kind::kRbf: return static_cast<int>(centres.rows()) + (bias ? 1 : 0);
-      case Kind::kPolynomial: return static_cast<int>(exponents.rows());
-      case Kind::kExpressions: return functions ? functions->size() : 0;
-      default: return static_cast<int>(states.size()) + 1;
+      case Kind::kLinear:
+        return static_cast<int>(states.size());
+      case Kind::kRbf:
+        return static_cast<int>(centres.rows()) + (bias ? 1 : 0);
+      case Kind::kPolynomial:
+        return static_cast<int>(exponents.rows());
+      case Kind::kExpressions:
+        return functions ? functions->size() : 0;
+      default:
+        return static_cast<int>(states.size()) + 1;
     }
   }
   /// sup_x ||sigma_x(x)||_2^2, or NaN where it is not known here (rbf, polynomial).
   double jacobian_bound() const {
     switch (kind) {
       case Kind::kLinear:
-      case Kind::kBiasLinear: return 1.0;
-      case Kind::kSigmoid: return 0.25;
-      default: return NAN;
+      case Kind::kBiasLinear:
+        return 1.0;
+      case Kind::kSigmoid:
+        return 0.25;
+      default:
+        return NAN;
     }
   }
   /// sigma_x sigma_x' is diagonal: each function depends on at most one state (the ALR row's solve).
@@ -73,7 +81,8 @@ struct Basis {
 
   template <class X, class S>
   void eval(const X& x, S& sigma) const {
-    if (kind == Kind::kExpressions) throw std::logic_error("Basis::eval: an expressions basis is evaluated by its evaluator");
+    if (kind == Kind::kExpressions)
+      throw std::logic_error("Basis::eval: an expressions basis is evaluated by its evaluator");
     if (kind == Kind::kRbf) return eval_rbf(x, sigma);
     if (kind == Kind::kPolynomial) {
       for (Eigen::Index k = 0; k < exponents.rows(); ++k) sigma(k) = monomial(x, k, -1);
@@ -170,8 +179,7 @@ struct Basis {
     for (std::size_t j = 0; j < states.size(); ++j) {
       const auto jj = static_cast<Eigen::Index>(j);
       double mean = 0.0;
-      for (Eigen::Index i = 0; i < centres.rows(); ++i)
-        mean += sigma(off + i) * -(x(states[j]) - centres(i, jj)) / w2;
+      for (Eigen::Index i = 0; i < centres.rows(); ++i) mean += sigma(off + i) * -(x(states[j]) - centres(i, jj)) / w2;
       for (Eigen::Index i = 0; i < centres.rows(); ++i) {
         const double g = -(x(states[j]) - centres(i, jj)) / w2;
         jac(off + i, states[j]) = sigma(off + i) * (normalized ? g - mean : g);

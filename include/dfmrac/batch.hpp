@@ -35,7 +35,7 @@ struct BatchFile {
   /// A truth from code for every run (C++ users; attach_dynamics, scenario.hpp); null: none. Not in
   /// the batch's fingerprint.
   std::shared_ptr<const Dynamics> dynamics;
-  std::vector<BatchRun> runs;                  ///< scenario paths resolved
+  std::vector<BatchRun> runs;  ///< scenario paths resolved
 };
 
 BatchFile load_batch(const std::string& path);

@@ -23,8 +23,8 @@ struct BoundsDesign {
   Eigen::MatrixXd omega1;  ///< s x s
   double gamma2 = 0.0;     ///< scalar gamma2 > 0
   double tau_s = 0.0;
-  Eigen::MatrixXd Q, P;    ///< P from (9)
-  double delta_star = 0.0; ///< bound on ||W(t) - Omega1 W(t - tau)||
+  Eigen::MatrixXd Q, P;     ///< P from (9)
+  double delta_star = 0.0;  ///< bound on ||W(t) - Omega1 W(t - tau)||
 
   /// delta* = w* (1 + ||Omega1||_2).
   static double delta_star_spectral(const Eigen::MatrixXd& omega1, double w_star);
@@ -68,14 +68,14 @@ RigorousBound rigorous_bound_at(const DesignScalars& d, double lambda);
 
 /// Remark 5 (docs/theory.md, section 2): how large the ball B_{r*} inside D_q must be.
 struct Remark5 {
-  double r_star_min_printed = 0.0;     ///< "D_q sufficiently large": sqrt(gamma2 lmax(P) Psi1^2 + tau Psi2^2)
-  double r_star_min_sufficient = 0.0;  ///< corrected [E]: sqrt(alpha gamma2 lmax(P) Psi1^2 + tau Psi2^2)
-  double beta_lower_printed = 0.0;     ///< (42) at r* = r_star: lmax(P) Psi1^2 / (r*^2 - tau Psi2^2)
-  double gamma2_upper_printed = 0.0;   ///< (43) at r* = r_star: (r*^2 - tau Psi2^2) / (lmax(P) Psi1^2)
+  double r_star_min_printed = 0.0;         ///< "D_q sufficiently large": sqrt(gamma2 lmax(P) Psi1^2 + tau Psi2^2)
+  double r_star_min_sufficient = 0.0;      ///< corrected [E]: sqrt(alpha gamma2 lmax(P) Psi1^2 + tau Psi2^2)
+  double beta_lower_printed = 0.0;         ///< (42) at r* = r_star: lmax(P) Psi1^2 / (r*^2 - tau Psi2^2)
+  double gamma2_upper_printed = 0.0;       ///< (43) at r* = r_star: (r*^2 - tau Psi2^2) / (lmax(P) Psi1^2)
   bool beta_at_most_lambda_min_p = false;  ///< "lambda_min(P~) = beta" requires beta <= lambda_min(P)
-  double r = 0.0;           ///< the radius (39) at (gamma1, alpha)
-  bool satisfied = false;   ///< r* > r: the condition Remark 5 reduces to ([E] (i)); r_star_min_sufficient
-                            ///< equals r only when beta <= lambda_min(P)
+  double r = 0.0;                          ///< the radius (39) at (gamma1, alpha)
+  bool satisfied = false;  ///< r* > r: the condition Remark 5 reduces to ([E] (i)); r_star_min_sufficient
+                           ///< equals r only when beta <= lambda_min(P)
 };
 /// Remark 5 for a design at (gamma1, alpha) and a given r* (the largest ball in D_q; > 0).
 Remark5 remark5(const BoundsDesign& d, const Theorem1Bounds& b, double r_star);

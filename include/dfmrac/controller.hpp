@@ -38,7 +38,7 @@ class Controller {
   int inputs() const;      ///< m, the size of u
   int references() const;  ///< rdim, the size of r
   double sample_time() const;
-  long samples() const;    ///< steps since reset()
+  long samples() const;  ///< steps since reset()
 
   /// Back to t = 0: the reference model at reference.xm0, the weights' history as the scenario's.
   void reset();

@@ -3,8 +3,8 @@
 // nominal controller, adaptive law and run options. Built from a scenario file (scenario.hpp) or
 // in code, then `validate()`d, which also derives P from (9) and checks the matching conditions.
 //
-// Plant (1), (55) (or a nonlinear one: `dynamics` below), with an optional known reference feed-through Br (VI.B, eq. 63), a constant
-// bias d0, and a damage switch that replaces (A, B, d0) at damage.time_s (Section VII):
+// Plant (1), (55) (or a nonlinear one: `dynamics` below), with an optional known reference feed-through Br (VI.B, eq.
+// 63), a constant bias d0, and a damage switch that replaces (A, B, d0) at damage.time_s (Section VII):
 //   xdot = A x + B Lambda (u_act + Delta(t, x)) + Br r + d0 + f_u(t),
 //   Delta(t, x) = W(t)' sigma(x) + b,   W(t) = W0 * w(t)   (s x m; w a scalar signal),
 //   f_u(t) = d_u * g(t)                                   (unmatched disturbance, n)
@@ -36,45 +36,45 @@ struct LawOptions {
   enum class Modification { kNone, kSigma, kE, kAlr, kOptimal, kQ, kK, kComposite };
 
   Kind kind = Kind::kNone;
-  Eigen::MatrixXd Q;                 ///< (9); n x n, symmetric positive definite
+  Eigen::MatrixXd Q;  ///< (9); n x n, symmetric positive definite
   Modification modification = Modification::kNone;
-  double kappa = 0.0;                ///< sigma_0 in (10)-(11), kappa_m in Table 1; >= 0
-  double window_s = 0.0;             ///< td of the Q and K rows; a whole number of steps
-  double filter_rad_s = 0.0;         ///< lambda_f of the composite row's filters lambda_f / (s + lambda_f); > 0
+  double kappa = 0.0;         ///< sigma_0 in (10)-(11), kappa_m in Table 1; >= 0
+  double window_s = 0.0;      ///< td of the Q and K rows; a whole number of steps
+  double filter_rad_s = 0.0;  ///< lambda_f of the composite row's filters lambda_f / (s + lambda_f); > 0
 
   // MRAC (7)
-  Eigen::VectorXd gamma;             ///< Gamma = diag(gamma), s entries > 0
+  Eigen::VectorXd gamma;  ///< Gamma = diag(gamma), s entries > 0
 
   // DF-MRAC (19)-(21), (68)
-  Eigen::MatrixXd omega1;            ///< s x s, ||omega1||_2 < 1, or exactly I (Theorem 2)
-  Eigen::VectorXd gamma2;            ///< right factor diag(gamma2), m entries > 0
-  double tau_s = 0.0;                ///< > 0, a whole number of steps
-  Eigen::MatrixXd w_hat_history;     ///< W_hat(theta), theta in [-tau, 0); s x m (default 0)
+  Eigen::MatrixXd omega1;         ///< s x s, ||omega1||_2 < 1, or exactly I (Theorem 2)
+  Eigen::VectorXd gamma2;         ///< right factor diag(gamma2), m entries > 0
+  double tau_s = 0.0;             ///< > 0, a whole number of steps
+  Eigen::MatrixXd w_hat_history;  ///< W_hat(theta), theta in [-tau, 0); s x m (default 0)
   /// Remark 9: after the row's solve W_hat is projected onto the ball |W_hat|_F <= radius
   /// (scaled back radially); infinity (the default) turns the projection off.
   double projection_radius = INFINITY;
 
   // Input-uncertainty law (58)-(59), with the sigma-type leakage of (69) when kappa_d > 0.
   bool input_law = false;
-  Eigen::VectorXd phi_d;             ///< q entries, |phi| < 1 or exactly 1 (Remark 11)
-  Eigen::VectorXd gamma_d;           ///< q entries > 0 (B_i is the i-th column of B G)
-  double tau_d_s = 0.0;              ///< > 0, a whole number of steps
-  double kappa_d = 0.0;              ///< >= 0
+  Eigen::VectorXd phi_d;    ///< q entries, |phi| < 1 or exactly 1 (Remark 11)
+  Eigen::VectorXd gamma_d;  ///< q entries > 0 (B_i is the i-th column of B G)
+  double tau_d_s = 0.0;     ///< > 0, a whole number of steps
+  double kappa_d = 0.0;     ///< >= 0
 
   static const char* kind_name(Kind k);
   static const char* modification_name(Modification m);
 };
 
 struct Actuator {
-  double bandwidth_rad_s = 0.0;  ///< first-order servo bandwidth; 0: no servo (u_act = limited command)
-  double rate_limit = INFINITY;  ///< |delta'| limit (units of u per second); needs a servo
+  double bandwidth_rad_s = 0.0;            ///< first-order servo bandwidth; 0: no servo (u_act = limited command)
+  double rate_limit = INFINITY;            ///< |delta'| limit (units of u per second); needs a servo
   double min = -INFINITY, max = INFINITY;  ///< position limits
-  double delay_s = 0.0;          ///< pure delay of the command, a whole number of steps
+  double delay_s = 0.0;                    ///< pure delay of the command, a whole number of steps
 };
 
 struct Damage {
   bool on = false;
-  double time_s = 0.0;           ///< from this grid time on, (A, B, d0) are the damaged ones
+  double time_s = 0.0;  ///< from this grid time on, (A, B, d0) are the damaged ones
   Eigen::MatrixXd A, B;
   Eigen::VectorXd d0;
 };
@@ -103,18 +103,18 @@ struct Problem {
   /// "int <name>"); empty: unnamed (x_1, ..., u_1, ...). The CSV columns keep x_i, u_i.
   std::vector<std::string> state_names, state_units, input_names;
   // Plant
-  Eigen::MatrixXd A, B, Br;       ///< n x n, n x m, n x rdim (Br may be all zero)
-  Eigen::VectorXd lambda;         ///< diag(Lambda), m entries > 0
+  Eigen::MatrixXd A, B, Br;  ///< n x n, n x m, n x rdim (Br may be all zero)
+  Eigen::VectorXd lambda;    ///< diag(Lambda), m entries > 0
   Basis basis;
-  Eigen::MatrixXd W0;             ///< s x m
-  Signal w_signal;                ///< W(t) = W0 * w_signal(t)
-  Eigen::VectorXd bias;           ///< b, m entries (matched constant)
-  Eigen::VectorXd unmatched;      ///< d_u, n entries
+  Eigen::MatrixXd W0;         ///< s x m
+  Signal w_signal;            ///< W(t) = W0 * w_signal(t)
+  Eigen::VectorXd bias;       ///< b, m entries (matched constant)
+  Eigen::VectorXd unmatched;  ///< d_u, n entries
   Signal unmatched_signal;
   Eigen::VectorXd x0;
-  Eigen::VectorXd d0;             ///< constant bias, n entries (default 0)
+  Eigen::VectorXd d0;  ///< constant bias, n entries (default 0)
   Damage damage;
-  Eigen::MatrixXd G;              ///< allocation, m x q (default I_m)
+  Eigen::MatrixXd G;  ///< allocation, m x q (default I_m)
   /// A truth model of one's own (dynamics.hpp): its drift f(x, t) replaces A x and its Delta(x, t)
   /// replaces W(t)' sigma(x) + b, each when it has one; A and B stay the design model. Null: none.
   std::shared_ptr<const Dynamics> dynamics;
@@ -128,17 +128,17 @@ struct Problem {
   std::vector<int> design_states;
   std::vector<Actuator> actuators;  ///< empty: ideal actuators; else one per channel
   // Reference model
-  Eigen::MatrixXd Am, Bm;         ///< n x n, n x rdim
-  std::vector<Signal> r;          ///< rdim signals
+  Eigen::MatrixXd Am, Bm;  ///< n x n, n x rdim
+  std::vector<Signal> r;   ///< rdim signals
   Eigen::VectorXd xm0;
   // Nominal controller
-  Eigen::MatrixXd K1, K2;         ///< q x n, q x rdim
+  Eigen::MatrixXd K1, K2;  ///< q x n, q x rdim
   // Law and run
   LawOptions law;
   RunOptions run;
 
   // Derived by validate()
-  Eigen::MatrixXd P;              ///< from (9)
+  Eigen::MatrixXd P;  ///< from (9)
   double lyapunov_residual = 0.0;
 
   int n() const { return static_cast<int>(A.rows()); }
@@ -146,13 +146,13 @@ struct Problem {
   int s() const { return basis.size(); }
   int rdim() const { return static_cast<int>(r.size()); }
   int q() const { return static_cast<int>(G.cols()); }  ///< nominal (virtual) control dimension
-  long steps() const;             ///< duration / step, rounded (validated to be whole)
-  std::vector<int> design_index() const;  ///< design_states, or every state when it is empty
-  long record_every_steps() const;  ///< steps between recorded samples (1: every step)
+  long steps() const;                                   ///< duration / step, rounded (validated to be whole)
+  std::vector<int> design_index() const;                ///< design_states, or every state when it is empty
+  long record_every_steps() const;                      ///< steps between recorded samples (1: every step)
   /// Samples a completed run records with `every` steps between them: t = 0, every multiple of
   /// `every`, and the last grid point.
   long recorded_samples(long every) const { return steps() / every + 1 + (steps() % every ? 1 : 0); }
-  int tau_steps() const;          ///< tau / step
+  int tau_steps() const;  ///< tau / step
   int tau_d_steps() const;
   int window_steps() const;
 

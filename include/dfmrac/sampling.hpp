@@ -21,10 +21,10 @@ namespace dfmrac {
 struct Distribution {
   enum class Kind { kUniform, kNormal, kLognormal, kTruncatedNormal, kDiscrete };
   Kind kind = Kind::kUniform;
-  double low = 0.0, high = 1.0;           ///< uniform; bounds of the truncated normal
-  double mean = 0.0, sd = 1.0;            ///< normal, truncated normal (before truncation)
-  double log_mean = 0.0, log_sd = 1.0;    ///< lognormal: ln X ~ N(log_mean, log_sd^2)
-  std::vector<double> values, weights;    ///< discrete: the values, and their weights (default equal)
+  double low = 0.0, high = 1.0;         ///< uniform; bounds of the truncated normal
+  double mean = 0.0, sd = 1.0;          ///< normal, truncated normal (before truncation)
+  double log_mean = 0.0, log_sd = 1.0;  ///< lognormal: ln X ~ N(log_mean, log_sd^2)
+  std::vector<double> values, weights;  ///< discrete: the values, and their weights (default equal)
 
   /// The quantile function at u in (0, 1).
   double quantile(double u) const;
@@ -45,8 +45,8 @@ struct SampledVariable {
 
 struct SamplingDesign {
   enum class Method { kMonteCarlo, kLatinHypercube, kSobol };
-  static constexpr long kMaxCount = 10000000;    ///< at most 1e7 samples
-  static constexpr long kMaxValues = 20000000;   ///< count * variables at most 2e7 (160 MB)
+  static constexpr long kMaxCount = 10000000;   ///< at most 1e7 samples
+  static constexpr long kMaxValues = 20000000;  ///< count * variables at most 2e7 (160 MB)
   Method method = Method::kMonteCarlo;
   long count = 0;
   std::uint64_t seed = 1;

@@ -34,17 +34,17 @@ struct Signal {
   Kind kind = Kind::kConstant;
   Policy policy = Policy::kDriveError;  ///< feedback
   double amplitude = 1.0;
-  double time_s = 0.0;      ///< step time, doublet start
-  double period_s = 1.0;    ///< square
-  double freq_rad_s = 1.0;  ///< sine
-  double phase_rad = 0.0;   ///< sine
-  double f0_rad_s = 0.5;    ///< chirp start frequency
-  double f1_rad_s = 50.0;   ///< chirp end frequency
-  double sweep_s = 20.0;    ///< chirp sweep duration T
-  double hold_s = 0.05;     ///< noise, piecewise: sample-and-hold interval; feedback: decision interval
-  double width_s = 1.0;     ///< doublet half-width
-  std::uint64_t seed = 1;   ///< noise seed
-  std::vector<double> values;  ///< piecewise values v_k (hold_s each)
+  double time_s = 0.0;           ///< step time, doublet start
+  double period_s = 1.0;         ///< square
+  double freq_rad_s = 1.0;       ///< sine
+  double phase_rad = 0.0;        ///< sine
+  double f0_rad_s = 0.5;         ///< chirp start frequency
+  double f1_rad_s = 50.0;        ///< chirp end frequency
+  double sweep_s = 20.0;         ///< chirp sweep duration T
+  double hold_s = 0.05;          ///< noise, piecewise: sample-and-hold interval; feedback: decision interval
+  double width_s = 1.0;          ///< doublet half-width
+  std::uint64_t seed = 1;        ///< noise seed
+  std::vector<double> values;    ///< piecewise values v_k (hold_s each)
   std::vector<double> switch_s;  ///< bang_bang switching times, non-decreasing
 
   double operator()(double t) const;
@@ -103,6 +103,5 @@ inline double Signal::operator()(double t) const {
   }
   return 0.0;
 }
-
 
 }  // namespace dfmrac

@@ -20,29 +20,29 @@ namespace dfmrac {
 /// (a run that diverged earlier); writers print them as null (JSON) or an empty cell (CSV). A
 /// diverged run's settling times are NaN too.
 struct Metrics {
-  double max_e = 0.0;            ///< max_t |e(t)| (Euclidean)
-  double rms_e = 0.0;            ///< sqrt(mean_k |e_k|^2) over the grid
-  double max_e_last_half = 0.0;  ///< max |e(t)| for t >= duration / 2
-  double max_u = 0.0;            ///< max_t ||u(t)||_inf
-  double tv_u = 0.0;             ///< sum_k ||u_{k+1} - u_k||_1 over the grid
-  double udot2 = 0.0;            ///< sum_k ||u_{k+1} - u_k||_2^2 / h, the rectangle rule for int ||du/dt||^2 dt
-  double max_e_tail = 0.0;       ///< max |e(t)| for t >= run.tail_start_s
-  double max_w_tilde_tail = 0.0; ///< max ||W(t) - W_hat(t)||_F for t >= run.tail_start_s
-  double rms_w_tilde_tail = 0.0; ///< sqrt(mean_k ||W_k - W_hat_k||_F^2) over the grid points of the tail
-  double rms_w_tail = 0.0;       ///< sqrt(mean_k ||W_k||_F^2) over the same points (the scale of W_tilde)
+  double max_e = 0.0;             ///< max_t |e(t)| (Euclidean)
+  double rms_e = 0.0;             ///< sqrt(mean_k |e_k|^2) over the grid
+  double max_e_last_half = 0.0;   ///< max |e(t)| for t >= duration / 2
+  double max_u = 0.0;             ///< max_t ||u(t)||_inf
+  double tv_u = 0.0;              ///< sum_k ||u_{k+1} - u_k||_1 over the grid
+  double udot2 = 0.0;             ///< sum_k ||u_{k+1} - u_k||_2^2 / h, the rectangle rule for int ||du/dt||^2 dt
+  double max_e_tail = 0.0;        ///< max |e(t)| for t >= run.tail_start_s
+  double max_w_tilde_tail = 0.0;  ///< max ||W(t) - W_hat(t)||_F for t >= run.tail_start_s
+  double rms_w_tilde_tail = 0.0;  ///< sqrt(mean_k ||W_k - W_hat_k||_F^2) over the grid points of the tail
+  double rms_w_tail = 0.0;        ///< sqrt(mean_k ||W_k||_F^2) over the same points (the scale of W_tilde)
   /// What the adaptive term leaves of the matched uncertainty, |Delta(x, t) - W_hat' sigma(x)| (Euclidean,
   /// over the m channels) at the grid points of the tail: its maximum and RMS. Defined for every plant,
   /// also when Delta is not in the estimator's basis (uncertainty.delta), where W~ is not.
   double max_residual_tail = 0.0, rms_residual_tail = 0.0;
-  double limit_time_s = 0.0;     ///< time with some actuator channel on a position or rate limit (below)
+  double limit_time_s = 0.0;  ///< time with some actuator channel on a position or rate limit (below)
   /// Per actuator channel (empty without actuators): the time on a position or rate limit, where a
   /// one-sided channel (min or max = 0, a spoiler) held at its rest position 0 does not count; the
   /// largest |command| (u) and the largest |deflection| (the position the plant sees).
   Eigen::VectorXd limit_time_by_channel_s, max_abs_command, max_abs_deflection;
-  Eigen::VectorXd max_abs_e;     ///< max_t |e_i(t)| per state (for states in different units)
-  Eigen::VectorXd ise;           ///< integral of e_i(t)^2 dt per state (rectangle rule on the grid)
-  Eigen::VectorXd max_abs_x;     ///< max_t |x_i(t)| per state
-  Eigen::VectorXd max_abs_xm;    ///< max_t |x_m,i(t)| per state (the reference model's own peak)
+  Eigen::VectorXd max_abs_e;   ///< max_t |e_i(t)| per state (for states in different units)
+  Eigen::VectorXd ise;         ///< integral of e_i(t)^2 dt per state (rectangle rule on the grid)
+  Eigen::VectorXd max_abs_x;   ///< max_t |x_i(t)| per state
+  Eigen::VectorXd max_abs_xm;  ///< max_t |x_m,i(t)| per state (the reference model's own peak)
   /// With run.settle_band: per state, the last grid time at which |e_i| > band_i (0 if never), i.e.
   /// the time after which the plant stays within the band of the reference model; NaN ("never
   /// settled") when |e_i| > band_i at the last grid point or the run diverged. Else empty.
@@ -68,17 +68,17 @@ struct StepCheck {
 struct SimulationResult {
   enum class Status { kCompleted, kDiverged };
   Status status = Status::kCompleted;
-  std::string message;           ///< empty when completed
-  double t_end = 0.0;            ///< last grid time reached
-  long steps = 0;                ///< steps taken
+  std::string message;  ///< empty when completed
+  double t_end = 0.0;   ///< last grid time reached
+  long steps = 0;       ///< steps taken
   Metrics metrics;
 
   // Recorded samples, one row per sample (every run.record_every_s, and the last grid point).
   std::vector<double> t;
-  Eigen::MatrixXd r, x, xm, u;   ///< samples x rdim, n, n, m (u: the commanded input)
-  Eigen::MatrixXd act;           ///< samples x m: the actuator positions (empty without actuators)
-  Eigen::MatrixXd w_hat, w_true; ///< samples x (s m), column-major vec of the s x m matrices
-  Eigen::MatrixXd d_hat;         ///< samples x q (zero unless the input law is on)
+  Eigen::MatrixXd r, x, xm, u;    ///< samples x rdim, n, n, m (u: the commanded input)
+  Eigen::MatrixXd act;            ///< samples x m: the actuator positions (empty without actuators)
+  Eigen::MatrixXd w_hat, w_true;  ///< samples x (s m), column-major vec of the s x m matrices
+  Eigen::MatrixXd d_hat;          ///< samples x q (zero unless the input law is on)
   // Per sample, the control-activity metrics over the recorded interval that ends there (0 at
   // t = 0): they sum to metrics.udot2, metrics.tv_u and metrics.limit_time_s.
   std::vector<double> udot2, tv_u, limit_s;

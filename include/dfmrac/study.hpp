@@ -48,10 +48,10 @@ struct StudySpec {
   static constexpr long kMaxPoints = 1000000000;  ///< at most 1e9 grid points
   std::string name, description, kind, scenario_path, scenario_text;
   std::shared_ptr<const ParsedScenario> scenario;  ///< scenario_text parsed once (load_study)
-  std::string path, text;            ///< the study file and its text (for the resume fingerprint)
+  std::string path, text;                          ///< the study file and its text (for the resume fingerprint)
   std::vector<std::string> overrides;
-  std::vector<StudyAxis> axes;       ///< a grid's axes, or a sampled study's variables (one value per sample)
-  std::shared_ptr<const SamplingDesign> sampling;  ///< null for a grid
+  std::vector<StudyAxis> axes;  ///< a grid's axes, or a sampled study's variables (one value per sample)
+  std::shared_ptr<const SamplingDesign> sampling;       ///< null for a grid
   std::vector<std::pair<std::string, double>> at_most;  ///< sampling.at_most: pass/fail thresholds on outputs
   std::vector<std::string> outputs;
   std::vector<int> output_index;     ///< bounds: position of each output in the evaluator's list
@@ -78,9 +78,9 @@ StudySpec parse_study(const std::string& text, const std::string& path);
 std::vector<std::string> evaluate_point(const StudySpec& spec, const std::vector<double>& point);
 
 struct StudyRunOptions {
-  int threads = 0;      ///< <= 0: OpenMP default
-  bool resume = false;  ///< continue OUT.partial if it exists
-  bool progress = true; ///< progress lines on stderr
+  int threads = 0;       ///< <= 0: OpenMP default
+  bool resume = false;   ///< continue OUT.partial if it exists
+  bool progress = true;  ///< progress lines on stderr
   /// Where the points are computed (executor.hpp); null: this process's threads.
   const Executor* executor = nullptr;
 };
@@ -96,6 +96,5 @@ long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRu
 /// The statistics files a sampled study writes beside OUT.csv: OUT.stats.csv, OUT.probabilities.csv.
 std::string sample_stats_path(const std::string& csv_path);
 std::string sample_probabilities_path(const std::string& csv_path);
-
 
 }  // namespace dfmrac

@@ -4,7 +4,6 @@ PYTHONPATH=build/python DFMRAC_PROGRAM=build/dfmrac /usr/bin/python3 -m pytest -
 Each test compares the module with something it could get wrong: the program's own summary.json,
 the other ways of passing the same scenario, VI.A's closed-form design, the paper's identities."""
 import json
-import math
 import os
 import subprocess
 import tomllib

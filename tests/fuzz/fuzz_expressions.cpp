@@ -39,15 +39,22 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   while (lines.size() < 3) lines.push_back("x1");
   std::string functions;
   for (std::size_t i = 2; i < lines.size(); ++i) functions += (i > 2 ? ", " : "") + toml_string(lines[i]);
-  const std::string text = "[parameters]\nk = 2.0\n[plant]\nA = [[0.0, 1.0], [0.0, 0.0]]\nB = [[0.0], [1.0]]\n"
-                           "drift = [\"x2\", " + toml_string(lines[0]) + "]\n"
-                           "[uncertainty]\nbasis = \"expressions\"\ndelta = [" + toml_string(lines[1]) + "]\n"
-                           "functions = [" + functions + "]\n"
-                           "[reference]\nAm = [[0.0, 1.0], [-1.0, -1.4]]\nBm = [[0.0], [1.0]]\n"
-                           "signals = {kind = \"sine\", amplitude = 0.5}\n"
-                           "[law]\nkind = \"dfmrac\"\nQ = [[1.0, 0.0], [0.0, 1.0]]\n"
-                           "[law.dfmrac]\nomega1 = 0.5\ngamma2 = 10.0\ntau_s = 0.01\n"
-                           "[run]\nduration_s = 0.05\nstep_s = 0.001\n";
+  const std::string text =
+      "[parameters]\nk = 2.0\n[plant]\nA = [[0.0, 1.0], [0.0, 0.0]]\nB = [[0.0], [1.0]]\n"
+      "drift = [\"x2\", " +
+      toml_string(lines[0]) +
+      "]\n"
+      "[uncertainty]\nbasis = \"expressions\"\ndelta = [" +
+      toml_string(lines[1]) +
+      "]\n"
+      "functions = [" +
+      functions +
+      "]\n"
+      "[reference]\nAm = [[0.0, 1.0], [-1.0, -1.4]]\nBm = [[0.0], [1.0]]\n"
+      "signals = {kind = \"sine\", amplitude = 0.5}\n"
+      "[law]\nkind = \"dfmrac\"\nQ = [[1.0, 0.0], [0.0, 1.0]]\n"
+      "[law.dfmrac]\nomega1 = 0.5\ngamma2 = 10.0\ntau_s = 0.01\n"
+      "[run]\nduration_s = 0.05\nstep_s = 0.001\n";
   dfmrac::fuzz::expect_clean([&] {
     const dfmrac::Problem p = dfmrac::parse_scenario(text, "fuzz.toml");
     const dfmrac::SimulationResult r = dfmrac::simulate(p);

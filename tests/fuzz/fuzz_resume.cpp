@@ -17,8 +17,8 @@
 
 #include "dfmrac/output/fingerprint.hpp"
 #include "dfmrac/study.hpp"
-#include "dfmrac/workflows/study_detail.hpp"
 #include "dfmrac/tune.hpp"
+#include "dfmrac/workflows/study_detail.hpp"
 #include "dfmrac/workflows/tune/tune_detail.hpp"
 #include "fuzz_check.hpp"
 
@@ -48,9 +48,11 @@ struct Fixture {
   Fixture() {
     fs::create_directories(dir);
     const std::string scenario = std::string(DFMRAC_SOURCE_DIR) + "/studies/scenarios/vi_a_square.toml";
-    tune = dfmrac::parse_tune("[tune]\nevaluations = 6\n[[variable]]\nkey = \"law.dfmrac.gamma2\"\nlower = 50.0\n"
-                              "upper = 400.0\n[[scenario]]\nfile = \"" + scenario + "\"\nset = [\"run.duration_s=0.2\"]\n",
-                              (dir / "t.toml").string());
+    tune = dfmrac::parse_tune(
+        "[tune]\nevaluations = 6\n[[variable]]\nkey = \"law.dfmrac.gamma2\"\nlower = 50.0\n"
+        "upper = 400.0\n[[scenario]]\nfile = \"" +
+            scenario + "\"\nset = [\"run.duration_s=0.2\"]\n",
+        (dir / "t.toml").string());
     dfmrac::TuneRunOptions to;
     to.threads = 1;
     to.progress = false;
@@ -58,9 +60,10 @@ struct Fixture {
     full_history = slurp(dir / "tfull" / "history.csv");
     full_best = slurp(dir / "tfull" / "best.toml");
     tune_stream = stream_of(dfmrac::tune_fingerprint(tune), full_history);  // one start: stream order
-    const std::string text = "[study]\nkind = \"bounds\"\nscenario = \"" + std::string(DFMRAC_SOURCE_DIR) +
-                             "/studies/scenarios/vi_a_square.toml\"\n[[axis]]\nname = \"gamma1\"\nvalues = [0.3, 0.5, 0.7]\n"
-                             "[[axis]]\nname = \"alpha_frac\"\nvalues = [0.2, 0.5, 0.8]\n";
+    const std::string text =
+        "[study]\nkind = \"bounds\"\nscenario = \"" + std::string(DFMRAC_SOURCE_DIR) +
+        "/studies/scenarios/vi_a_square.toml\"\n[[axis]]\nname = \"gamma1\"\nvalues = [0.3, 0.5, 0.7]\n"
+        "[[axis]]\nname = \"alpha_frac\"\nvalues = [0.2, 0.5, 0.8]\n";
     spec = dfmrac::parse_study(text, (dir / "s.toml").string());
     dfmrac::StudyRunOptions o;
     o.threads = 1;
@@ -79,8 +82,12 @@ std::string edited(std::string s, const std::uint8_t* data, std::size_t size) {
   for (std::size_t i = 0; i + 4 <= size && !s.empty(); i += 4) {
     const std::size_t at = ((static_cast<std::size_t>(data[i + 1]) << 8) | data[i + 2]) % s.size();
     switch (data[i] % 3) {
-      case 0: s.resize(at); break;
-      case 1: s[at] = static_cast<char>(s[at] ^ (1 << (data[i + 3] % 8))); break;
+      case 0:
+        s.resize(at);
+        break;
+      case 1:
+        s[at] = static_cast<char>(s[at] ^ (1 << (data[i + 3] % 8)));
+        break;
       default: {  // swap the line holding `at` with the next one
         const std::size_t b = s.rfind('\n', at) == std::string::npos ? 0 : s.rfind('\n', at) + 1;
         const std::size_t e = s.find('\n', at);
@@ -133,7 +140,8 @@ void resume_tune(Fixture& fx, const std::uint8_t* data, std::size_t size) {
     dfmrac::run_tune(fx.tune, out.string(), o);
     refused = false;
   });
-  if (!refused && (slurp(out / "history.csv") != fx.full_history || slurp(out / "best.toml") != fx.full_best)) fail("tuning run");
+  if (!refused && (slurp(out / "history.csv") != fx.full_history || slurp(out / "best.toml") != fx.full_best))
+    fail("tuning run");
 }
 }  // namespace
 

@@ -13,6 +13,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   std::vector<std::string> sets;
   std::istringstream is(std::string(reinterpret_cast<const char*>(data), size));
   for (std::string line; std::getline(is, line);) sets.push_back(line);
-  dfmrac::fuzz::expect_clean([&] { (void)dfmrac::parse_scenario(base, dfmrac::fuzz::data_dir() + "/vi_a.toml", sets); });
+  dfmrac::fuzz::expect_clean(
+      [&] { (void)dfmrac::parse_scenario(base, dfmrac::fuzz::data_dir() + "/vi_a.toml", sets); });
   return 0;
 }

@@ -19,8 +19,8 @@ namespace dfmrac {
 namespace {
 
 std::string feedback(const std::string& policy, double hold_s = 0.0) {
-  return "uncertainty.signal={kind=\"feedback\", policy=\"" + policy + "\", amplitude=1.0, hold_s=" +
-         std::to_string(hold_s) + "}";
+  return "uncertainty.signal={kind=\"feedback\", policy=\"" + policy +
+         "\", amplitude=1.0, hold_s=" + std::to_string(hold_s) + "}";
 }
 
 // The switching function of signals.hpp from a recorded grid point (row k), computed here from
@@ -35,9 +35,12 @@ double switching_function(const Problem& p, const SimulationResult& r, Eigen::In
   const double drive = sigma.dot(p.W0 * pbe);
   const Eigen::VectorXd per_channel = (p.W0.array() * what.array()).colwise().sum().transpose();
   switch (p.w_signal.policy) {
-    case Signal::Policy::kDriveError: return drive;
-    case Signal::Policy::kOpposeEstimate: return -per_channel.sum();
-    case Signal::Policy::kLyapunov: return drive - per_channel.cwiseQuotient(p.law.gamma2).sum();
+    case Signal::Policy::kDriveError:
+      return drive;
+    case Signal::Policy::kOpposeEstimate:
+      return -per_channel.sum();
+    case Signal::Policy::kLyapunov:
+      return drive - per_channel.cwiseQuotient(p.law.gamma2).sum();
   }
   return NAN;
 }
@@ -102,8 +105,10 @@ TEST(FeedbackAdversary, DriveErrorFollowsItsSwitchingFunctionForEitherSignOfW0) 
     EXPECT_EQ(f.not_admissible, 0);
     EXPECT_EQ(f.wrong, 0);
     EXPECT_GT(f.checked, p.steps() / 2);
-    if (p.W0(0, 0) > 0.0) EXPECT_LT(f.negative, f.checked / 10);
-    else EXPECT_GT(f.negative, f.checked * 9 / 10);
+    if (p.W0(0, 0) > 0.0)
+      EXPECT_LT(f.negative, f.checked / 10);
+    else
+      EXPECT_GT(f.negative, f.checked * 9 / 10);
   }
   const Problem p = test::load("vi_b.toml", {feedback("drive_error"), "run.duration_s=5.0"});
   const Followed f = follow(p);
@@ -128,8 +133,9 @@ TEST(FeedbackAdversary, NeverBeatsTheRigorousBoundOnViA) {
     for (const char* policy : {"drive_error", "oppose_estimate", "lyapunov"})
       for (double hold : {0.0, 0.01, 0.1, 1.0}) {
         SCOPED_TRACE(std::string(policy) + ", gamma2 " + gamma2 + ", hold " + std::to_string(hold));
-        const Problem p = test::load("vi_a_square.toml", {feedback(policy, hold), std::string("law.dfmrac.gamma2=") + gamma2,
-                                                          "run.tail_start_s=10.0"});
+        const Problem p =
+            test::load("vi_a_square.toml",
+                       {feedback(policy, hold), std::string("law.dfmrac.gamma2=") + gamma2, "run.tail_start_s=10.0"});
         const BoundReport b = bound_report(p);
         ASSERT_TRUE(b.applicable) << b.reason;
         const SimulationResult r = simulate(p);
@@ -161,10 +167,12 @@ TEST(FeedbackAdversary, BadKeysAreNamed) {
             std::string::npos);
   EXPECT_NE(error_of({feedback("drive_error", 0.0015)}).find("uncertainty.signal.hold_s = 0.0015"), std::string::npos);
   EXPECT_NE(error_of({feedback("drive_error", -1.0)}).find("uncertainty.signal.hold_s = -1"), std::string::npos);
-  EXPECT_NE(error_of({feedback("greedy")}).find("uncertainty.signal.policy = \"greedy\": unknown policy (allowed: "
-                                                "drive_error, oppose_estimate, lyapunov)"),
+  EXPECT_NE(error_of({feedback("greedy")})
+                .find("uncertainty.signal.policy = \"greedy\": unknown policy (allowed: "
+                      "drive_error, oppose_estimate, lyapunov)"),
             std::string::npos);
-  EXPECT_NE(error_of({feedback("lyapunov"), "law.kind=\"mrac\""}).find("needs law.kind = \"dfmrac\""), std::string::npos);
+  EXPECT_NE(error_of({feedback("lyapunov"), "law.kind=\"mrac\""}).find("needs law.kind = \"dfmrac\""),
+            std::string::npos);
 }
 
 TEST(BangBang, StartsPositiveAndFlipsAtEachTime) {
@@ -190,7 +198,8 @@ std::string study_text(const std::string& worst) {
          "\"\nset = [\"run.tail_start_s=10.0\", \"run.record_every_s=0.0\"]\n"
          "outputs = [\"max_e_tail\", \"member_max_e_tail_1\", \"member_max_e_tail_2\", \"worst_max_e_tail\", "
          "\"bang_bang_max_e_tail\", \"adversary_max_e_tail\", \"rigorous_e_bound\", \"adversary_ratio_rigorous\"]\n"
-         "weights = [{kind = \"square\", amplitude = 1.0, period_s = 5.0}, {kind = \"feedback\", policy = \"drive_error\"}]\n"
+         "weights = [{kind = \"square\", amplitude = 1.0, period_s = 5.0}, {kind = \"feedback\", policy = "
+         "\"drive_error\"}]\n"
          "[[axis]]\nname = \"gamma2\"\nvalues = [200.0]\n" +
          worst;
 }
@@ -198,16 +207,17 @@ std::string study_text(const std::string& worst) {
 // The bang-bang search's first start is the square wave of period 2T/(K+1); its result is at least
 // that run's, the adversary column is the largest of all, and the member columns are the members'.
 TEST(WorstCaseStudy, ReportsTheWorstOfTheFamilyAndTheSearches) {
-  const StudySpec spec =
-      parse_study(study_text("[worst_case]\nsegments = 0\nswitches = 3\nstarts = 2\nswitch_evaluations = 20\n"), "s.toml");
+  const StudySpec spec = parse_study(
+      study_text("[worst_case]\nsegments = 0\nswitches = 3\nstarts = 2\nswitch_evaluations = 20\n"), "s.toml");
   const std::vector<std::string> row = evaluate_point(spec, spec.point(0));
   ASSERT_EQ(row.size(), 9u);
   EXPECT_EQ(row.back(), "completed");
   const std::string tail = "run.tail_start_s=10.0";
   const double square = simulate(test::load("vi_a_square.toml", {tail})).metrics.max_e_tail;
   const double drive = simulate(test::load("vi_a_square.toml", {feedback("drive_error"), tail})).metrics.max_e_tail;
-  const double start0 = simulate(test::load("vi_a_square.toml", {tail, "uncertainty.signal={kind=\"square\", period_s=10.0}"}))
-                            .metrics.max_e_tail;
+  const double start0 =
+      simulate(test::load("vi_a_square.toml", {tail, "uncertainty.signal={kind=\"square\", period_s=10.0}"}))
+          .metrics.max_e_tail;
   EXPECT_DOUBLE_EQ(std::stod(row[1]), square);
   EXPECT_DOUBLE_EQ(std::stod(row[2]), drive);
   EXPECT_DOUBLE_EQ(std::stod(row[0]), std::max(square, drive));
@@ -229,7 +239,8 @@ TEST(WorstCaseStudy, BadTablesAndOutputsAreNamed) {
     return std::string();
   };
   EXPECT_NE(error_of(study_text("[worst_case]\nsegments = 0\n")).find("need at least one search"), std::string::npos);
-  EXPECT_NE(error_of(study_text("[worst_case]\nswitches = 201\n")).find("worst_case.switches = 201"), std::string::npos);
+  EXPECT_NE(error_of(study_text("[worst_case]\nswitches = 201\n")).find("worst_case.switches = 201"),
+            std::string::npos);
   std::string three = study_text("");
   three.replace(three.find("\"member_max_e_tail_2\""), 21, "\"member_max_e_tail_3\"");
   EXPECT_NE(error_of(three).find("'member_max_e_tail_3': study.weights has 2 members (1..2)"), std::string::npos);

@@ -27,10 +27,12 @@ std::string plant_text(int m) {
     return s + "]";
   };
   std::string signals = "[";
-  for (int i = 0; i < m; ++i) signals += std::string(i ? ", " : "") + "{kind = \"square\", amplitude = 1.0, period_s = 10.0}";
+  for (int i = 0; i < m; ++i)
+    signals += std::string(i ? ", " : "") + "{kind = \"square\", amplitude = 1.0, period_s = 10.0}";
   signals += "]";
-  return "[plant]\nA = " + diag(-1.0) + "\nB = " + diag(1.0) + "\n[uncertainty]\nbasis = \"linear\"\nweights = " +
-         diag(0.5) + "\nsignal = {kind = \"square\", amplitude = 1.0, period_s = 5.0}\n[reference]\nAm = " + diag(-2.0) +
+  return "[plant]\nA = " + diag(-1.0) + "\nB = " + diag(1.0) +
+         "\n[uncertainty]\nbasis = \"linear\"\nweights = " + diag(0.5) +
+         "\nsignal = {kind = \"square\", amplitude = 1.0, period_s = 5.0}\n[reference]\nAm = " + diag(-2.0) +
          "\nBm = " + diag(2.0) + "\nsignals = " + signals + "\n[law]\nkind = \"dfmrac\"\nQ = " + diag(2.0) +
          "\n[law.dfmrac]\nomega1 = 0.5\ngamma2 = 200.0\ntau_s = 0.01\n[run]\nduration_s = 2.0\nstep_s = 1e-3\n";
 }
@@ -95,11 +97,13 @@ TEST(Applicability, EachChannelAloneBreakingTheorem4WithdrawsTheBound) {
     ASSERT_TRUE(report(m, with("plant.lambda=" + one_channel(m, 0, "0.8", "0.8"))).applicable);
     // A uniform Lambda keeps the projection's bound; one channel apart withdraws it.
     ASSERT_TRUE(report(m, {input[0], input[1], input[2], input[3], "plant.lambda=" + one_channel(m, 0, "0.8", "0.8"),
-                           "law.dfmrac.projection_radius=10.0"}).applicable);
+                           "law.dfmrac.projection_radius=10.0"})
+                    .applicable);
     for (int k = 0; k < m; ++k) {
       expect_withdrawn(m, k, with("law.input.phi=" + one_channel(m, k, "0.5", "1.0")), "|phi| < 1");
-      expect_withdrawn(m, k, {input[0], input[1], input[2], input[3], "plant.lambda=" + one_channel(m, k, "0.8", "0.4"),
-                              "law.dfmrac.projection_radius=10.0"},
+      expect_withdrawn(m, k,
+                       {input[0], input[1], input[2], input[3], "plant.lambda=" + one_channel(m, k, "0.8", "0.4"),
+                        "law.dfmrac.projection_radius=10.0"},
                        "plant.lambda not uniform");
       expect_withdrawn(m, k, with(actuators(m, k, "delay_s = 0.002")), "actuators.channels[" + std::to_string(k) + "]");
     }
@@ -118,7 +122,8 @@ TEST(Applicability, InputLawPhiOutsideRemark11IsRefusedOnEveryChannel) {
           parse_scenario(plant_text(m), "<plant>", sets);
           ADD_FAILURE() << "phi = " << bad << " on channel " << k + 1 << " of " << m << " was accepted";
         } catch (const InputError& e) {
-          EXPECT_NE(std::string(e.what()).find("law.input.phi[" + std::to_string(k) + "]"), std::string::npos) << e.what();
+          EXPECT_NE(std::string(e.what()).find("law.input.phi[" + std::to_string(k) + "]"), std::string::npos)
+              << e.what();
         }
       }
 }

@@ -68,9 +68,9 @@ TEST(Bounds, DomainViolationsNameTheCondition) {
     }
     return std::string();
   };
-  EXPECT_NE(msg(0.2, 1.5).find("gamma1 = 0.2"), std::string::npos);   // gamma1 <= lambda_max = 0.25
-  EXPECT_NE(msg(0.5, 2.5).find("alpha = 2.5"), std::string::npos);    // alpha >= 1/gamma1
-  EXPECT_NE(msg(0.5, 1.0).find("alpha = 1"), std::string::npos);      // alpha <= 1
+  EXPECT_NE(msg(0.2, 1.5).find("gamma1 = 0.2"), std::string::npos);  // gamma1 <= lambda_max = 0.25
+  EXPECT_NE(msg(0.5, 2.5).find("alpha = 2.5"), std::string::npos);   // alpha >= 1/gamma1
+  EXPECT_NE(msg(0.5, 1.0).find("alpha = 1"), std::string::npos);     // alpha <= 1
   BoundsDesign bad = via();
   bad.gamma2 = -1.0;
   EXPECT_THROW(theorem1_bounds(bad, 0.5, 1.4), InputError);

@@ -46,11 +46,10 @@ TEST(BoundsProperties, PrintedFormsEqualSqrtDOverC) {
     const Theorem1Bounds b = theorem1_bounds(d, g1, al);
     const double dl = d.delta_star, lq = d.Q(0, 0), mu = 1 / g1 - al;
     const double lmin = lambda_min_sym(g1 * Eigen::MatrixXd::Identity(s, s) - O.transpose() * O);
-    EXPECT_NEAR(b.psi1, dl / std::sqrt(g1 * d.gamma2 * mu * lq), 1e-12 * b.psi1);                // (35)
-    EXPECT_NEAR(b.psi2, dl * std::sqrt(al / ((al - 1) * (1 - al * g1))), 1e-12 * b.psi2);      // (36)
-    EXPECT_NEAR(b.psi3, dl * std::sqrt(al / (mu * lmin)), 1e-10 * b.psi3);                     // (37)
-    EXPECT_NEAR(b.beta * (al + al * al / mu), 1.0 / (d.gamma2 * (1 - al * g1)),
-                1e-12 / (d.gamma2 * (1 - al * g1)));
+    EXPECT_NEAR(b.psi1, dl / std::sqrt(g1 * d.gamma2 * mu * lq), 1e-12 * b.psi1);          // (35)
+    EXPECT_NEAR(b.psi2, dl * std::sqrt(al / ((al - 1) * (1 - al * g1))), 1e-12 * b.psi2);  // (36)
+    EXPECT_NEAR(b.psi3, dl * std::sqrt(al / (mu * lmin)), 1e-10 * b.psi3);                 // (37)
+    EXPECT_NEAR(b.beta * (al + al * al / mu), 1.0 / (d.gamma2 * (1 - al * g1)), 1e-12 / (d.gamma2 * (1 - al * g1)));
     EXPECT_NEAR(b.psi1, std::sqrt(b.d / b.c1), 1e-14 * b.psi1);
   }
 }
@@ -76,7 +75,7 @@ TEST(BoundsProperties, LimitsAtTheEndsOfTheDomain) {
   EXPECT_GT(near_hi.psi2, 1e3 * mid.psi2);
   EXPECT_GT(near_hi.psi3, 1e3 * mid.psi3);
   EXPECT_GT(near_lo.psi2, 1e3 * mid.psi2);
-  EXPECT_LT(near_lo.psi1, mid.psi1);  // Psi1 stays finite as alpha -> 1
+  EXPECT_LT(near_lo.psi1, mid.psi1);                                      // Psi1 stays finite as alpha -> 1
   EXPECT_GT(theorem1_bounds(d, 0.25 + 1e-10, 1.5).psi3, 1e3 * mid.psi3);  // gamma1 -> lambda_max
 }
 
@@ -153,7 +152,7 @@ TEST(BoundsProperties, TightestSearchLandsOnTheAnalyticInfima) {
     p2.w_psi2 = 1;
     const TightestBound t2 = tightest_bound(d, p2);
     const double inf2 = d.delta_star / (1 - std::fabs(omega));  // gamma1 -> a, alpha = 1/sqrt(gamma1)
-    EXPECT_NEAR(t2.value, inf2, 1e-5 * inf2) << omega;  // the margin 1e-12 costs sqrt(1e-12) at omega = 0
+    EXPECT_NEAR(t2.value, inf2, 1e-5 * inf2) << omega;          // the margin 1e-12 costs sqrt(1e-12) at omega = 0
   }
 }
 
@@ -186,11 +185,12 @@ TEST(BoundsAgainstSimulation, RandomDesignsAndWeights) {
       sig += "]";
     }
     sig += "}";
-    const Problem p = test::load("vi_a_square.toml",
-                                 {"plant.A=[[" + std::to_string(Lp) + "]]", "reference.Am=[[" + std::to_string(Am) + "]]",
-                                  "reference.Bm=[[" + std::to_string(-Am) + "]]", "law.Q=[[" + std::to_string(q) + "]]",
-                                  "law.dfmrac.omega1=" + std::to_string(omega), "law.dfmrac.gamma2=" + std::to_string(gamma2),
-                                  "law.dfmrac.tau_s=" + std::to_string(N * 1e-3), sig, "run.tail_start_s=10.0"});
+    const Problem p =
+        test::load("vi_a_square.toml",
+                   {"plant.A=[[" + std::to_string(Lp) + "]]", "reference.Am=[[" + std::to_string(Am) + "]]",
+                    "reference.Bm=[[" + std::to_string(-Am) + "]]", "law.Q=[[" + std::to_string(q) + "]]",
+                    "law.dfmrac.omega1=" + std::to_string(omega), "law.dfmrac.gamma2=" + std::to_string(gamma2),
+                    "law.dfmrac.tau_s=" + std::to_string(N * 1e-3), sig, "run.tail_start_s=10.0"});
     BoundsDesign d;
     std::string why;
     ASSERT_TRUE(theorem1_design(p, d, why)) << why;

@@ -6,8 +6,8 @@
 #include <filesystem>
 #include <fstream>
 
-#include "dfmrac/workflows/check.hpp"
 #include "dfmrac/error.hpp"
+#include "dfmrac/workflows/check.hpp"
 
 namespace fs = std::filesystem;
 
@@ -29,7 +29,8 @@ TEST(Check, EveryKindIsRecognisedAndSummarised) {
   const CheckReport s = check_file(src("studies/scenarios/vi_a_square.toml"));
   EXPECT_EQ(s.kind, "scenario");
   EXPECT_EQ(s.summary, "1 state, 1 input, law dfmrac, original row, 20000 steps; Theorem 1 covers it");
-  EXPECT_NE(check_file(src("studies/scenarios/vi_a_square.toml"), {"plant.lambda=0.5"}).summary.find("no bound applies: plant.lambda"),
+  EXPECT_NE(check_file(src("studies/scenarios/vi_a_square.toml"), {"plant.lambda=0.5"})
+                .summary.find("no bound applies: plant.lambda"),
             std::string::npos);
   EXPECT_EQ(check_file(src("studies/tradeoff/psi_vs_alpha.toml")).summary,
             "a bounds study, a grid of 4491 points over 3 axes, 20 outputs");
@@ -46,7 +47,8 @@ TEST(Check, TheTutorialsFilesAreValid) {
             "2 states, 1 input, law dfmrac, original row, 24000 steps; Theorem 1 covers it");
   EXPECT_EQ(check_file(src("examples/pitch_lqr.toml")).summary,
             "3 states, 1 input, law dfmrac, original row, 24000 steps; Theorem 1 covers it");
-  EXPECT_EQ(check_file(src("examples/pitch_sweep.toml")).summary, "a simulation study, a grid of 15 points over 2 axes, 4 outputs");
+  EXPECT_EQ(check_file(src("examples/pitch_sweep.toml")).summary,
+            "a simulation study, a grid of 15 points over 2 axes, 4 outputs");
   EXPECT_EQ(check_file(src("examples/pitch_tune.toml")).kind, "tune");
 }
 
@@ -58,8 +60,10 @@ TEST(Check, ABadRunOfABatchOrAnOverrideIsFoundWithoutRunning) {
                        << "\"\n[[run]]\nname = \"b\"\nscenario = \"" << src("studies/scenarios/vi_a_square.toml")
                        << "\"\nset = [\"law.dfmrac.tau_s=0.0105\"]\n";
   EXPECT_NE(error_of(batch).find("law.dfmrac.tau_s = 0.0105"), std::string::npos) << error_of(batch);
-  EXPECT_NE(error_of(src("studies/scenarios/vi_a_square.toml"), {"law.dfmrac.omega1=2"}).find("omega1"), std::string::npos);
-  EXPECT_NE(error_of(src("studies/tradeoff/psi_vs_alpha.toml"), {"law.dfmrac.gamma2=1"}).find("a study file takes no overrides"),
+  EXPECT_NE(error_of(src("studies/scenarios/vi_a_square.toml"), {"law.dfmrac.omega1=2"}).find("omega1"),
+            std::string::npos);
+  EXPECT_NE(error_of(src("studies/tradeoff/psi_vs_alpha.toml"), {"law.dfmrac.gamma2=1"})
+                .find("a study file takes no overrides"),
             std::string::npos);
   fs::remove_all(dir);
 }

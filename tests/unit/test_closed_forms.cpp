@@ -39,10 +39,10 @@ TEST(Care, ScalarClosedFormWithRNotOne) {
 
 TEST(Care, TwoStatesAgainstTheHamiltonianEigenvectors) {
   MatrixXd A(2, 2), B(2, 2), Q(2, 2), R(2, 2);
-  A << 0.0, 1.0, 2.0, -0.5;   // unstable
+  A << 0.0, 1.0, 2.0, -0.5;  // unstable
   B << 1.0, 0.0, 0.5, 2.0;
-  Q << 3.0, 1.0, 1.0, 2.0;    // not diagonal, positive definite
-  R << 2.0, 0.5, 0.5, 1.0;    // not I, positive definite
+  Q << 3.0, 1.0, 1.0, 2.0;  // not diagonal, positive definite
+  R << 2.0, 0.5, 0.5, 1.0;  // not I, positive definite
   const MatrixXd Ri = R.inverse();
   MatrixXd H(4, 4);
   H << A, -B * Ri * B.transpose(), -Q, -A.transpose();
@@ -110,15 +110,15 @@ TEST(Theorem1Pinned, BetaBelowLambdaMinP) {
   expect_rel(b.mu, 0.5);
   expect_rel(b.beta, 1.0 / 300.0);
   expect_rel(b.c1, 2.0);
-  expect_rel(b.c2, 1.0 / 600.0);                  // beta rho
-  expect_rel(b.c3, 0.25 / 150.0);                 // (0.5 - 0.25) / (0.5 200 1.5)
-  expect_rel(b.d, 0.045);                         // 2.25 / (0.5 200 0.5)
-  expect_rel(b.psi1, 0.15);                       // sqrt(0.045 / 2)
-  expect_rel(b.psi2, std::sqrt(27.0));            // sqrt(0.045 600)
+  expect_rel(b.c2, 1.0 / 600.0);        // beta rho
+  expect_rel(b.c3, 0.25 / 150.0);       // (0.5 - 0.25) / (0.5 200 1.5)
+  expect_rel(b.d, 0.045);               // 2.25 / (0.5 200 0.5)
+  expect_rel(b.psi1, 0.15);             // sqrt(0.045 / 2)
+  expect_rel(b.psi2, std::sqrt(27.0));  // sqrt(0.045 600)
   expect_rel(b.psi3, std::sqrt(27.0));
   // r = sqrt((0.5 0.0225 + (1/300) 0.01 27) / min(0.5, 1/300)) = sqrt(0.01215 300) = sqrt(3.645)
   expect_rel(b.r, std::sqrt(3.645));
-  expect_rel(b.r_printed, std::sqrt(30.375));     // without tau: (0.01125 + 0.09) 300
+  expect_rel(b.r_printed, std::sqrt(30.375));  // without tau: (0.01125 + 0.09) 300
   // eta = beta rho / lambda_min(Q) = 1/1200; max(lambda_max(P), beta) = 0.5
   expect_rel(b.eta, 1.0 / 1200.0);
   expect_rel(b.cr_printed, 1.0 / (1201.0 * 0.0225));
@@ -133,9 +133,9 @@ TEST(Theorem1Pinned, BetaAboveLambdaMinP) {
   expect_rel(b.beta, 1.6);
   expect_rel(b.c1, 3.0);
   expect_rel(b.c2, 0.4);
-  expect_rel(b.c3, 0.14 / 0.3125);                // (0.5 - 0.36) / (0.5 0.5 1.25)
-  expect_rel(b.d, 10.24 / 0.1875);                // 3.2^2 / (0.5 0.5 0.75)
-  expect_rel(b.psi1, 3.2 / 0.75);                 // sqrt(10.24 / 0.5625)
+  expect_rel(b.c3, 0.14 / 0.3125);  // (0.5 - 0.36) / (0.5 0.5 1.25)
+  expect_rel(b.d, 10.24 / 0.1875);  // 3.2^2 / (0.5 0.5 0.75)
+  expect_rel(b.psi1, 3.2 / 0.75);   // sqrt(10.24 / 0.5625)
   expect_rel(b.psi2, std::sqrt(10.24 / 0.075));
   expect_rel(b.psi3, std::sqrt(10.24 / 0.084));
   const double p1 = 10.24 / 0.5625, p2 = 10.24 / 0.075;
@@ -144,8 +144,8 @@ TEST(Theorem1Pinned, BetaAboveLambdaMinP) {
   expect_rel(b.r_printed, std::sqrt((2.0 * p1 + 1.6 * p2) / 0.4));
   expect_rel(b.eta, 0.4 / 3.0);
   expect_rel(b.cr_printed, (0.4 / 3.0) / (2.0 * (1.0 + 0.4 / 3.0) * 2.0 * p1));
-  expect_rel(b.cr_ecr1, 3.0 / 34.0);              // 3 (0.4/3) / (2 (1 + 0.4/3) 2)
-  expect_rel(b.cr_ecr2, 45.0 / 68.0);             // 3 / (2 (1 + 0.4/3) 2)
+  expect_rel(b.cr_ecr1, 3.0 / 34.0);   // 3 (0.4/3) / (2 (1 + 0.4/3) 2)
+  expect_rel(b.cr_ecr2, 45.0 / 68.0);  // 3 / (2 (1 + 0.4/3) 2)
 }
 
 TEST(RigorousPinned, KappaIsCappedAtLambdaMinQOverLambdaMaxP) {
@@ -189,7 +189,7 @@ TEST(Remark5Pinned, BothDesigns) {
   expect_rel(a.beta_lower_printed, 0.01125 / (4.0 - 0.27));
   expect_rel(a.gamma2_upper_printed, (4.0 - 0.27) / 0.01125);
   EXPECT_TRUE(a.beta_at_most_lambda_min_p);
-  EXPECT_TRUE(a.satisfied);                   // 2 > sqrt(3.645) = 1.909
+  EXPECT_TRUE(a.satisfied);  // 2 > sqrt(3.645) = 1.909
   EXPECT_FALSE(remark5(da, ba, 1.9).satisfied);
   // Design B: lambda_max(P) Psi1^2 = 2 p1, tau Psi2^2 = 0.1 p2; r = 12.068.
   const BoundsDesign db = design_b();
@@ -198,7 +198,7 @@ TEST(Remark5Pinned, BothDesigns) {
   const Remark5 b = remark5(db, bb, 13.0);
   expect_rel(b.r_star_min_printed, std::sqrt(0.5 * 2.0 * p1 + 0.1 * p2));
   expect_rel(b.r_star_min_sufficient, std::sqrt(1.25 * 0.5 * 2.0 * p1 + 0.1 * p2));
-  EXPECT_LT(b.r_star_min_sufficient, bb.r);   // beta > lambda_min(P): the printed radius is not r
+  EXPECT_LT(b.r_star_min_sufficient, bb.r);  // beta > lambda_min(P): the printed radius is not r
   EXPECT_FALSE(b.beta_at_most_lambda_min_p);
   EXPECT_TRUE(b.satisfied);
   EXPECT_FALSE(remark5(db, bb, 12.0).satisfied);

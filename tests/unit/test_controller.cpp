@@ -75,7 +75,8 @@ void expect_first_order(const std::string& scenario, const std::vector<std::stri
   const SimulationResult ref = simulate(test::load(scenario, cont));
   ASSERT_EQ(ref.status, SimulationResult::Status::kCompleted);
   const Problem p = test::load(scenario, sets);
-  const double e1 = distance(sampled_run(p, 2e-3, every, until), ref), e2 = distance(sampled_run(p, 1e-3, every, until), ref),
+  const double e1 = distance(sampled_run(p, 2e-3, every, until), ref),
+               e2 = distance(sampled_run(p, 1e-3, every, until), ref),
                e3 = distance(sampled_run(p, 5e-4, every, until), ref);
   // Halving T halves the distance (first order: the held input and the held measurement).
   EXPECT_GT(e1 / e2, 1.5) << scenario << ": " << e1 << " " << e2 << " " << e3;
@@ -87,18 +88,20 @@ void expect_first_order(const std::string& scenario, const std::vector<std::stri
 }
 
 TEST(Controller, ConvergesAtFirstOrderToTheContinuousLaw) {
-  expect_first_order("vi_a_square.toml", {});                                    // DF-MRAC, original row
-  expect_first_order("vi_a_square.toml", {"law.kind=mrac"});                     // MRAC (7)
-  expect_first_order("vi_c.toml", {});                                           // the input law (58)
+  expect_first_order("vi_a_square.toml", {});                 // DF-MRAC, original row
+  expect_first_order("vi_a_square.toml", {"law.kind=mrac"});  // MRAC (7)
+  expect_first_order("vi_c.toml", {});                        // the input law (58)
   expect_first_order("vi_b.toml", {"law.dfmrac.modification=q", "law.dfmrac.kappa=0.05",
-                                   "law.dfmrac.window_s=0.1"});                  // a window row, Br r
+                                   "law.dfmrac.window_s=0.1"});  // a window row, Br r
 }
 
 TEST(Controller, TheSampleAndHoldModeIsTheLoopAroundTheController) {
   // run.sample_hold: the kernel's plant with the input held, the sampled controller inside, equals
   // this file's own loop (one RK4 step of the plant per sample) to round-off, for each law kind.
   for (const auto& [scenario, sets] : std::vector<std::pair<std::string, std::vector<std::string>>>{
-           {"vi_a_square.toml", {}}, {"vi_a_square.toml", {"law.kind=mrac"}}, {"vi_c.toml", {}},
+           {"vi_a_square.toml", {}},
+           {"vi_a_square.toml", {"law.kind=mrac"}},
+           {"vi_c.toml", {}},
            {"vi_b.toml", {"law.dfmrac.modification=q", "law.dfmrac.kappa=0.05", "law.dfmrac.window_s=0.1"}}}) {
     std::vector<std::string> all = sets;
     all.insert(all.end(), {"run.sample_hold=true", "run.duration_s=6.0", "run.record_every_s=0.02"});
@@ -188,7 +191,8 @@ TEST(Controller, RefusesWhatItCannotStep) {
   EXPECT_NE(message_of(c, 0.5, one, one).find("need the next sample time k T = 0"), std::string::npos);
   EXPECT_NE(message_of(c, 0.0, Eigen::VectorXd::Ones(2), one).find("x has 2 entries: need 1"), std::string::npos);
   EXPECT_NE(message_of(c, 0.0, one, Eigen::VectorXd::Ones(3)).find("r has 3 entries: need 1"), std::string::npos);
-  EXPECT_NE(message_of(c, 0.0, Eigen::VectorXd::Constant(1, NAN), one).find("x at t = 0 is not finite"), std::string::npos);
+  EXPECT_NE(message_of(c, 0.0, Eigen::VectorXd::Constant(1, NAN), one).find("x at t = 0 is not finite"),
+            std::string::npos);
   EXPECT_EQ(c.samples(), 0);  // nothing was stepped
   EXPECT_EQ(message_of(c, 0.0, one, one), "");
   EXPECT_EQ(c.samples(), 1);

@@ -80,7 +80,8 @@ TEST(DesignStates, NeedsTheDesignsOwnGainsAndReference) {
   t = scenario(0.0, "design_states = [1, 2, 4]");
   EXPECT_NE(message(t).find("plant.design_states"), std::string::npos) << message(t);
   t = scenario(0.0, "design_states = [1, 2]");
-  EXPECT_NE(message(t.replace(t.find("Q = [1.0, 1.0, 1.0]"), 19, "Q = [1.0, 1.0, 1.0, 1.0]")).find("law.Q (on plant.design_states"),
+  EXPECT_NE(message(t.replace(t.find("Q = [1.0, 1.0, 1.0]"), 19, "Q = [1.0, 1.0, 1.0, 1.0]"))
+                .find("law.Q (on plant.design_states"),
             std::string::npos);
 }
 

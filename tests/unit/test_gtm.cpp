@@ -5,12 +5,12 @@
 #include <cmath>
 #include <complex>
 
-#include "dfmrac/linalg.hpp"
+#include "dfmrac/config/toml_reader.hpp"
 #include "dfmrac/error.hpp"
+#include "dfmrac/linalg.hpp"
 #include "dfmrac/margin.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
-#include "dfmrac/config/toml_reader.hpp"
 
 namespace dfmrac {
 namespace {
@@ -33,8 +33,8 @@ bool has_eigenvalue(const Eigen::MatrixXd& A, std::complex<double> want, double 
 TEST(GtmData, NominalModesMatchTheDataReadme) {
   const Eigen::MatrixXd A = detail::read_matrix_csv(data("nominal_A.csv"), "A");
   ASSERT_EQ(A.rows(), 8);
-  EXPECT_TRUE(has_eigenvalue(A, -9.64, 0.01));   // roll
-  EXPECT_TRUE(has_eigenvalue(A, -0.050, 0.002)); // spiral
+  EXPECT_TRUE(has_eigenvalue(A, -9.64, 0.01));    // roll
+  EXPECT_TRUE(has_eigenvalue(A, -0.050, 0.002));  // spiral
   // short period 9.88 rad/s, zeta 0.45; Dutch roll 8.40 rad/s, zeta 0.13; phugoid 0.187 rad/s, zeta 0.19
   for (auto [wn, z] : {std::pair{9.88, 0.45}, std::pair{8.40, 0.13}, std::pair{0.187, 0.19}})
     EXPECT_TRUE(has_eigenvalue(A, {-z * wn, wn * std::sqrt(1 - z * z)}, 0.02 * wn)) << wn;
@@ -69,7 +69,8 @@ TEST(GtmDesign, CareMatchesTheScalarClosedForm) {
 }
 
 TEST(GtmDesign, IntegratorsRemoveTheSteadyRateErrorForSteps) {
-  const std::vector<std::string> steps = {"law.kind=none", "reference.signals[0]={kind=\"step\", amplitude=0.05, time_s=1.0}",
+  const std::vector<std::string> steps = {"law.kind=none",
+                                          "reference.signals[0]={kind=\"step\", amplitude=0.05, time_s=1.0}",
                                           "reference.signals[1]={kind=\"step\", amplitude=0.02, time_s=1.0}"};
   const Problem p = load_scenario(gtm("gtm_nominal.toml"), steps);
   // The equilibrium of the nominal closed loop for constant commands has p = p_cmd, q = q_cmd,
@@ -95,7 +96,8 @@ TEST(GtmDesign, IntegratorsRemoveTheSteadyRateErrorForSteps) {
 
 TEST(GtmActuators, PositionAndRateLimitsAreNeverExceeded) {
   // The high-gain run saturates hard: commands reach thousands of degrees.
-  const Problem p = load_scenario(gtm("gtm_left_wingtip.toml"), {kScaled, "run.record_every_s=0.0", "run.duration_s=10.0"});
+  const Problem p =
+      load_scenario(gtm("gtm_left_wingtip.toml"), {kScaled, "run.record_every_s=0.0", "run.duration_s=10.0"});
   const SimulationResult r = simulate(p);
   ASSERT_TRUE(r.completed());
   EXPECT_GT(r.metrics.max_u, 100.0);
@@ -104,7 +106,8 @@ TEST(GtmActuators, PositionAndRateLimitsAreNeverExceeded) {
     EXPECT_GE(r.act.col(i).minCoeff(), a.min) << i;
     EXPECT_LE(r.act.col(i).maxCoeff(), a.max) << i;
     double fastest = 0.0;
-    for (Eigen::Index k = 1; k < r.act.rows(); ++k) fastest = std::max(fastest, std::fabs(r.act(k, i) - r.act(k - 1, i)));
+    for (Eigen::Index k = 1; k < r.act.rows(); ++k)
+      fastest = std::max(fastest, std::fabs(r.act(k, i) - r.act(k - 1, i)));
     EXPECT_LE(fastest, a.rate_limit * p.run.step_s * (1 + 1e-9)) << i;
   }
 }
@@ -124,10 +127,10 @@ TEST(GtmActuators, APureDelayOfKStepsShiftsTheInputByExactlyKSteps) {
 
 TEST(DelayMargin, BracketsTheClosedFormMarginOfADelayedFirstOrderLoop) {
   // x' = u, u = -2 x(t - d): stable iff d < pi/4 (s = -2 e^{-s d} crosses at w = 2).
-  Problem p = load_scenario(std::string(DFMRAC_SOURCE_DIR) + "/studies/scenarios/vi_a_square.toml",
-                            {"law.kind=none", "plant.A=[[0.0]]", "uncertainty.weights=[[0.0]]", "plant.x0=[1.0]",
-                             "reference.xm0=[1.0]", "reference.signals={kind=\"constant\", amplitude=0.0}",
-                             "run.duration_s=60.0"});
+  Problem p = load_scenario(
+      std::string(DFMRAC_SOURCE_DIR) + "/studies/scenarios/vi_a_square.toml",
+      {"law.kind=none", "plant.A=[[0.0]]", "uncertainty.weights=[[0.0]]", "plant.x0=[1.0]", "reference.xm0=[1.0]",
+       "reference.signals={kind=\"constant\", amplitude=0.0}", "run.duration_s=60.0"});
   ASSERT_NEAR(p.K1(0, 0), -2.0, 1e-12);
   const DelayMarginResult m = delay_margin(p, 0, 1.5, 2.0, {});
   EXPECT_TRUE(m.bracketed) << m.note;
@@ -152,10 +155,10 @@ TEST(DelayMargin, BracketsTheClosedFormMarginOfADelayedFirstOrderLoop) {
 // 60 s run (15 s) grows by kGrowth = 1.1 at d* + 0.0055 s: the margin lies in [d* - h, d* + 0.01].
 // The tolerance margin of the same loop is set by its 2.0 error bound instead.
 TEST(DelayMargin, TheStabilityMarginIsTheClosedFormCrossing) {
-  const Problem p = load_scenario(std::string(DFMRAC_SOURCE_DIR) + "/studies/scenarios/vi_a_square.toml",
-                                  {"law.kind=none", "plant.A=[[0.0]]", "uncertainty.weights=[[0.0]]", "plant.x0=[1.0]",
-                                   "reference.xm0=[1.0]", "reference.signals={kind=\"constant\", amplitude=0.0}",
-                                   "run.duration_s=60.0"});
+  const Problem p = load_scenario(
+      std::string(DFMRAC_SOURCE_DIR) + "/studies/scenarios/vi_a_square.toml",
+      {"law.kind=none", "plant.A=[[0.0]]", "uncertainty.weights=[[0.0]]", "plant.x0=[1.0]", "reference.xm0=[1.0]",
+       "reference.signals={kind=\"constant\", amplitude=0.0}", "run.duration_s=60.0"});
   const double d_star = std::acos(0.0) / 2.0;
   const DelayMarginResult s = stability_delay_margin(p, 0, 1.5, {});
   EXPECT_TRUE(s.bracketed) << s.note;
@@ -186,7 +189,8 @@ TEST(GtmDesignStates, WithoutTheGravityTermsTheFullAircraftRunsAsTheReducedOne) 
   // pitch attitude feed back only through the gravity terms of u', v', w'. With those zeroed, the
   // designed states follow the reduced plant's run (printed gains: not a chaotic run) to rounding;
   // with them, the spiral and phugoid change the run.
-  const std::vector<std::string> full = {"plant.keep_states=[1, 2, 3, 4, 5, 6, 7, 8]", "plant.design_states=[1, 2, 3, 4, 5, 6]"};
+  const std::vector<std::string> full = {"plant.keep_states=[1, 2, 3, 4, 5, 6, 7, 8]",
+                                         "plant.design_states=[1, 2, 3, 4, 5, 6]"};
   const SimulationResult reduced = simulate(load_scenario(gtm("gtm_left_wingtip.toml")));
   Problem p = load_scenario(gtm("gtm_left_wingtip.toml"), full);
   ASSERT_EQ(p.n(), 11);
@@ -196,12 +200,12 @@ TEST(GtmDesignStates, WithoutTheGravityTermsTheFullAircraftRunsAsTheReducedOne) 
   const SimulationResult without = simulate(p);
   ASSERT_TRUE(reduced.completed() && without.completed() && with_gravity.completed());
   double gap = 0.0;
-  for (auto [a, b] : {std::pair{0, 0}, std::pair{1, 1}, std::pair{2, 2}, std::pair{3, 3}, std::pair{4, 4}, std::pair{5, 5},
-                      std::pair{6, 8}, std::pair{7, 9}, std::pair{8, 10}})
+  for (auto [a, b] : {std::pair{0, 0}, std::pair{1, 1}, std::pair{2, 2}, std::pair{3, 3}, std::pair{4, 4},
+                      std::pair{5, 5}, std::pair{6, 8}, std::pair{7, 9}, std::pair{8, 10}})
     gap = std::max(gap, (reduced.x.col(a) - without.x.col(b)).cwiseAbs().maxCoeff());
   EXPECT_LT(gap, 1e-12);
   EXPECT_GT((reduced.x.col(1) - with_gravity.x.col(1)).cwiseAbs().maxCoeff(), 1.0);  // v, ft/s
-  EXPECT_GT(with_gravity.x.col(6).cwiseAbs().maxCoeff(), 0.5);                        // phi, rad
+  EXPECT_GT(with_gravity.x.col(6).cwiseAbs().maxCoeff(), 0.5);                       // phi, rad
 }
 
 }  // namespace

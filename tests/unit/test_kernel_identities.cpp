@@ -32,10 +32,10 @@ constexpr int D = Eigen::Dynamic;
 using K = detail::Kernel<D, D, D, D, D>;
 
 struct QRowRun {
-  double worst = 0.0;      // max_k |c_k - W' q_k| / max(1, |W' q_k|) over t_k >= t_d
-  double max_wq = 0.0;     // max |W' q|: the identity is not checked on zeros
-  double max_de = 0.0;     // max |B^+ (e(t) - e(t - t_d))|: the delayed error matters
-  double max_uad = 0.0;    // max |int u_ad|: the adaptive term matters
+  double worst = 0.0;    // max_k |c_k - W' q_k| / max(1, |W' q_k|) over t_k >= t_d
+  double max_wq = 0.0;   // max |W' q|: the identity is not checked on zeros
+  double max_de = 0.0;   // max |B^+ (e(t) - e(t - t_d))|: the delayed error matters
+  double max_uad = 0.0;  // max |int u_ad|: the adaptive term matters
   long checked = 0;
 };
 
@@ -80,9 +80,9 @@ TEST(QRow, CEqualsTheTrueWeightsTimesQAlongAConstantWeightRun) {
 TEST(QRow, TheIdentityFailsWhenTheTrueWeightsChangeWithinTheWindow) {
   // With W(t) = W0 w(t) a square wave the identity holds only while W is constant over the whole
   // window: here the check is expected to fail, so it is not vacuous.
-  const Problem p = test::load("vi_b.toml", {"law.dfmrac.modification=q", "law.dfmrac.kappa=0.5",
-                                             "law.dfmrac.window_s=0.2",
-                                             "uncertainty.signal={kind=\"square\", amplitude=1.0, period_s=2.0}"});
+  const Problem p =
+      test::load("vi_b.toml", {"law.dfmrac.modification=q", "law.dfmrac.kappa=0.5", "law.dfmrac.window_s=0.2",
+                               "uncertainty.signal={kind=\"square\", amplitude=1.0, period_s=2.0}"});
   EXPECT_GT(run_q_row(p).worst, 1e-3);
 }
 
@@ -112,8 +112,8 @@ CompositeRun run_composite(const Problem& p) {
     if (st.k < N) continue;
     Eigen::VectorXd sigma(p.s());
     p.basis.eval(st.z.x, sigma);
-    const Eigen::MatrixXd R = p.law.omega1 * what[static_cast<std::size_t>(st.k - N)] +
-                              g * sigma * (PB.transpose() * st.e).transpose();
+    const Eigen::MatrixXd R =
+        p.law.omega1 * what[static_cast<std::size_t>(st.k - N)] + g * sigma * (PB.transpose() * st.e).transpose();
     const Eigen::MatrixXd rhs = R - k * g * st.q * (st.what.transpose() * st.q - st.c).transpose();
     out.solve = std::max(out.solve, (st.what - rhs).norm() / std::max(1.0, st.what.norm()));
   }
@@ -122,8 +122,8 @@ CompositeRun run_composite(const Problem& p) {
 
 // W = [1, 5, 2]' so that every entry of sigma_f = [1, x, x_i]_f enters W' sigma_f.
 const std::vector<std::string> kComposite = {"law.dfmrac.modification=composite", "law.dfmrac.kappa=0.1",
-                                              "law.dfmrac.filter_rad_s=10.0", "uncertainty.weights=[[1.0], [5.0], [2.0]]",
-                                              "run.duration_s=10.0"};
+                                             "law.dfmrac.filter_rad_s=10.0",
+                                             "uncertainty.weights=[[1.0], [5.0], [2.0]]", "run.duration_s=10.0"};
 
 TEST(CompositeRow, ThePredictorGivesTheTrueWeightsTimesTheFilteredRegressor) {
   for (const char* omega1 : {"0.5", "1.0"}) {
@@ -186,19 +186,22 @@ TEST(KernelIdentities, RelabellingTheBasisWithItsMatrixOmega1IsTheSameRun) {
       "Bm = [[2.0, 0.0], [0.0, 3.0]]\nsignals = [{kind = \"square\", amplitude = 1.0, period_s = 4.0}, "
       "{kind = \"sine\", amplitude = 0.5, freq_rad_s = 2.0}]\n[law]\nkind = \"dfmrac\"\nQ = [[2.0, 0.0], [0.0, 1.0]]\n"
       "[law.dfmrac]\ngamma2 = 100.0\ntau_s = 0.01\n[run]\nduration_s = 6.0\nstep_s = 1e-3\n";
-  const SimulationResult a = simulate(parse_scenario(
-      plant, "<a>", {"uncertainty.states=[1, 2]", "uncertainty.weights=[[0.8, -0.3], [0.4, 0.6]]",
-                     "law.dfmrac.omega1=[[0.3, 0.0], [0.0, 0.8]]"}));
-  const SimulationResult b = simulate(parse_scenario(
-      plant, "<b>", {"uncertainty.states=[2, 1]", "uncertainty.weights=[[0.4, 0.6], [0.8, -0.3]]",
-                     "law.dfmrac.omega1=[[0.8, 0.0], [0.0, 0.3]]"}));
+  const SimulationResult a =
+      simulate(parse_scenario(plant, "<a>",
+                              {"uncertainty.states=[1, 2]", "uncertainty.weights=[[0.8, -0.3], [0.4, 0.6]]",
+                               "law.dfmrac.omega1=[[0.3, 0.0], [0.0, 0.8]]"}));
+  const SimulationResult b =
+      simulate(parse_scenario(plant, "<b>",
+                              {"uncertainty.states=[2, 1]", "uncertainty.weights=[[0.4, 0.6], [0.8, -0.3]]",
+                               "law.dfmrac.omega1=[[0.8, 0.0], [0.0, 0.3]]"}));
   ASSERT_TRUE(a.completed() && b.completed());
   EXPECT_LT((a.x - b.x).cwiseAbs().maxCoeff(), 1e-12 * a.x.cwiseAbs().maxCoeff());
   EXPECT_LT((a.u - b.u).cwiseAbs().maxCoeff(), 1e-12 * a.u.cwiseAbs().maxCoeff());
   // And Omega1's entries matter: both 0.3 is another run.
-  const SimulationResult c = simulate(parse_scenario(
-      plant, "<c>", {"uncertainty.states=[1, 2]", "uncertainty.weights=[[0.8, -0.3], [0.4, 0.6]]",
-                     "law.dfmrac.omega1=[[0.3, 0.0], [0.0, 0.3]]"}));
+  const SimulationResult c =
+      simulate(parse_scenario(plant, "<c>",
+                              {"uncertainty.states=[1, 2]", "uncertainty.weights=[[0.8, -0.3], [0.4, 0.6]]",
+                               "law.dfmrac.omega1=[[0.3, 0.0], [0.0, 0.3]]"}));
   EXPECT_GT((a.x - c.x).cwiseAbs().maxCoeff(), 1e-4);
 }
 

@@ -160,8 +160,9 @@ TEST(LawRows, KernelSigmaAndERowsAtEveryGridPoint) {
                                   [&](MatrixXd& R, const VectorXd&, const VectorXd&) { R /= 1.0 + k * 200.0; });
   EXPECT_LT(gs.worst, 1e-12);
   EXPECT_GT(gs.moved, 0.5);
-  const GridCheck ge = check_grid(vi_b_with({"law.dfmrac.modification=e", "law.dfmrac.kappa=0.03"}),
-                                  [&](MatrixXd& R, const VectorXd&, const VectorXd& e) { R /= 1.0 + 0.03 * e.norm() * 200.0; });
+  const GridCheck ge =
+      check_grid(vi_b_with({"law.dfmrac.modification=e", "law.dfmrac.kappa=0.03"}),
+                 [&](MatrixXd& R, const VectorXd&, const VectorXd& e) { R /= 1.0 + 0.03 * e.norm() * 200.0; });
   EXPECT_LT(ge.worst, 1e-12);
   EXPECT_GT(ge.moved, 0.5);
 }
@@ -169,24 +170,26 @@ TEST(LawRows, KernelSigmaAndERowsAtEveryGridPoint) {
 // Remark 9's projection after the e row's solve: W_hat = R / (1 + k |e| gamma2), then scaled back
 // onto |W_hat|_F <= 2 where it is outside (VI.B's W_hat reaches 5 without it).
 TEST(LawRows, KernelERowWithTheProjectionAtEveryGridPoint) {
-  const GridCheck g = check_grid(
-      vi_b_with({"law.dfmrac.modification=e", "law.dfmrac.kappa=0.03", "law.dfmrac.projection_radius=2.0"}),
-      [&](MatrixXd& R, const VectorXd&, const VectorXd& e) {
-        R /= 1.0 + 0.03 * e.norm() * 200.0;
-        if (R.norm() > 2.0) R *= 2.0 / R.norm();
-      });
+  const GridCheck g =
+      check_grid(vi_b_with({"law.dfmrac.modification=e", "law.dfmrac.kappa=0.03", "law.dfmrac.projection_radius=2.0"}),
+                 [&](MatrixXd& R, const VectorXd&, const VectorXd& e) {
+                   R /= 1.0 + 0.03 * e.norm() * 200.0;
+                   if (R.norm() > 2.0) R *= 2.0 / R.norm();
+                 });
   EXPECT_LT(g.worst, 1e-12);
   EXPECT_GT(g.moved, 1.9);
   EXPECT_LE(g.moved, 2.0 + 1e-12);
   EXPECT_GT(check_grid(vi_b_with({"law.dfmrac.modification=e", "law.dfmrac.kappa=0.03"}),
-                       [](MatrixXd&, const VectorXd&, const VectorXd&) {}).moved,
+                       [](MatrixXd&, const VectorXd&, const VectorXd&) {})
+                .moved,
             3.0);
 }
 
 TEST(LawRows, KernelAlrAndOptimalRowsAtEveryGridPoint) {
   // bias_linear: S = diag(0, 1, 1), so the bias row is not leaked and the others are.
-  const GridCheck ga = check_grid(vi_b_with({"law.dfmrac.modification=alr", "law.dfmrac.kappa=0.004"}),
-                                  [](MatrixXd& R, const VectorXd&, const VectorXd&) { R.bottomRows(2) /= 1.0 + 0.004 * 200.0; });
+  const GridCheck ga =
+      check_grid(vi_b_with({"law.dfmrac.modification=alr", "law.dfmrac.kappa=0.004"}),
+                 [](MatrixXd& R, const VectorXd&, const VectorXd&) { R.bottomRows(2) /= 1.0 + 0.004 * 200.0; });
   EXPECT_LT(ga.worst, 1e-12);
   EXPECT_GT(ga.moved, 0.5);
   const Problem po = vi_b_with({"law.dfmrac.modification=optimal", "law.dfmrac.kappa=0.002"});

@@ -66,7 +66,7 @@ TEST(ImplicitSolve, AlrWithTheSigmoidBasisJacobian) {
   b.eval(x, sig);
   b.jacobian_gram_diagonal(sig, sd);
   EXPECT_LT((MatrixXd(sd.asDiagonal()) - S).norm(), 1e-15);  // it is diagonal
-  EXPECT_LE(sd.maxCoeff(), 0.25);                             // s* = 1/4 (Remark 10)
+  EXPECT_LE(sd.maxCoeff(), 0.25);                            // s* = 1/4 (Remark 10)
   MatrixXd W = d.R;
   laws::solve_alr(W, sd, d.k, d.gamma2);
   EXPECT_LT((W - (d.R - d.k * S * W * d.gamma2.asDiagonal())).norm(), 1e-14);

@@ -100,7 +100,8 @@ double rigorous_margin(const std::string& file, double d_scale, const std::vecto
       integral += wgt * wt2(k - static_cast<std::size_t>(j)) * h;
     }
     const double V = e * P * e + beta * integral;
-    const double Vdot = 2.0 * e * P * edot + beta * (wt2(k) - std::exp(-lam * tau) * wt2(k - static_cast<std::size_t>(N))) -
+    const double Vdot = 2.0 * e * P * edot +
+                        beta * (wt2(k) - std::exp(-lam * tau) * wt2(k - static_cast<std::size_t>(N))) -
                         lam * beta * integral;
     worst = std::min(worst, (d_scale * d_l - (Vdot + rb.kappa * V)) / d_l);
   }
@@ -182,12 +183,15 @@ double theorem4_margin(const std::vector<std::string>& sets, double d_scale) {
                          (1.0 - phi * phi * std::exp(lam * p.law.tau_d_s));
   EXPECT_NEAR(rb.d, d_l, 1e-12 * d_l);
   const int N = p.tau_steps(), Nd = static_cast<int>(std::lround(p.law.tau_d_s / h));
-  auto wt = [&](std::size_t k) { return r.w_true(static_cast<Eigen::Index>(k), 0) - r.w_hat(static_cast<Eigen::Index>(k), 0); };
+  auto wt = [&](std::size_t k) {
+    return r.w_true(static_cast<Eigen::Index>(k), 0) - r.w_hat(static_cast<Eigen::Index>(k), 0);
+  };
   auto dt = [&](std::size_t k) { return dd - r.d_hat(static_cast<Eigen::Index>(k), 0); };
   auto window = [&](std::size_t k, int n, auto&& f) {  // trapezoid, weight e^{-l (t - s)}
     double sum = 0.0;
     for (int j = 0; j <= n; ++j)
-      sum += std::exp(-lam * j * h) * ((j == 0 || j == n) ? 0.5 : 1.0) * std::pow(f(k - static_cast<std::size_t>(j)), 2) * h;
+      sum += std::exp(-lam * j * h) * ((j == 0 || j == n) ? 0.5 : 1.0) *
+             std::pow(f(k - static_cast<std::size_t>(j)), 2) * h;
     return sum;
   };
   double worst = INFINITY;
@@ -198,7 +202,8 @@ double theorem4_margin(const std::vector<std::string>& sets, double d_scale) {
     const double edot = Am * e + B * L * (wt(k) * x + dt(k) * un);
     const double IW = window(k, N, wt), ID = window(k, Nd, dt);
     const double V = e * P * e + beta * L * IW + beta_d * L * ID;
-    const double Vdot = 2.0 * e * P * edot + beta * L * (std::pow(wt(k), 2) - std::exp(-lam * p.law.tau_s) * std::pow(wt(k - N), 2)) +
+    const double Vdot = 2.0 * e * P * edot +
+                        beta * L * (std::pow(wt(k), 2) - std::exp(-lam * p.law.tau_s) * std::pow(wt(k - N), 2)) +
                         beta_d * L * (std::pow(dt(k), 2) - std::exp(-lam * p.law.tau_d_s) * std::pow(dt(k - Nd), 2)) -
                         lam * (beta * L * IW + beta_d * L * ID);
     worst = std::min(worst, (d_scale * d_l - (Vdot + rb.kappa * V)) / d_l);
@@ -302,7 +307,8 @@ TEST(Theorem3AlongRuns, SigmaRowHoldsWithDSAndNeedsItsExtraTerm) {
   // (d_S = 0.538) the margin is 0.287, and with plain d it is -0.213: the run uses 0.25 of the
   // kappa s* w*^2 = 0.5 that Theorem 3 adds (at kappa = 0.05 plain d still holds, by 0.011).
   for (const char* kappa : {"0.05", "0.5"}) {
-    const Theorem3Case c = theorem3_case({"law.dfmrac.modification=sigma", std::string("law.dfmrac.kappa=") + kappa}, 1.0);
+    const Theorem3Case c =
+        theorem3_case({"law.dfmrac.modification=sigma", std::string("law.dfmrac.kappa=") + kappa}, 1.0);
     EXPECT_GE(margin30(c.p, c.tb, c.d_s, c.tb.c1), 0.0) << "kappa = " << kappa;
   }
   const Theorem3Case c = theorem3_case({"law.dfmrac.modification=sigma", "law.dfmrac.kappa=0.5"}, 1.0);
@@ -327,8 +333,9 @@ TEST(Theorem3AlongRuns, AlrRowWithTheSigmoidBasisHoldsWithDS) {
 // (which only adds a term <= 0); plain (c1, d) fails at kappa = 2, where the row shrinks W_hat.
 TEST(Theorem3AlongRuns, ERowHoldsWithHalfC1AndDE) {
   for (const char* radius : {"inf", "1.0"}) {
-    const Theorem3Case c = theorem3_case({"law.dfmrac.modification=e", "law.dfmrac.kappa=2.0",
-                                          std::string("law.dfmrac.projection_radius=") + radius}, 0.0);
+    const Theorem3Case c = theorem3_case(
+        {"law.dfmrac.modification=e", "law.dfmrac.kappa=2.0", std::string("law.dfmrac.projection_radius=") + radius},
+        0.0);
     const double w_star = 1.0, d_e = c.tb.d + std::pow(2.0 * w_star * w_star, 2) / (2.0 * c.tb.c1);
     EXPECT_GE(margin30(c.p, c.tb, d_e, 0.5 * c.tb.c1), 0.0) << "radius " << radius;
     EXPECT_LT(margin30(c.p, c.tb, c.tb.d, c.tb.c1), 0.0) << "radius " << radius << ": plain d should not suffice";

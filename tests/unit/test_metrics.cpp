@@ -70,8 +70,10 @@ Brute brute_force(const Problem& p, const SimulationResult& r) {
     const double en = e.norm();
     b.max_e = std::max(b.max_e, en);
     b.sum_e2 += en * en;
-    if (k >= half) b.max_half = std::max(b.max_half, en);
-    else b.first_half_max = std::max(b.first_half_max, en);
+    if (k >= half)
+      b.max_half = std::max(b.max_half, en);
+    else
+      b.first_half_max = std::max(b.first_half_max, en);
     if (k >= tail) {
       b.max_tail = std::max(b.max_tail, en);
       const double wt = (r.w_true.row(i) - r.w_hat.row(i)).norm();
@@ -197,7 +199,7 @@ TEST(MetricsBruteForce, PerChannelLimitsAndAOneSidedSurfaceAtRest) {
     union_steps += k > 0 && any;
   }
   const double h = p.run.step_s;
-  EXPECT_GT(at_rest, 500);   // the exclusion matters
+  EXPECT_GT(at_rest, 500);     // the exclusion matters
   EXPECT_GT(on_limit[0], 50);  // and the upper limit still counts
   for (int j = 0; j < 2; ++j) {
     EXPECT_NEAR(m.limit_time_by_channel_s(j), h * static_cast<double>(on_limit[j]), 1e-9) << "channel " << j;
@@ -234,8 +236,9 @@ TEST(MetricsBruteForce, TheTailWindowStartsAtItsFirstGridPoint) {
   const SimulationResult rq = simulate(q);
   EXPECT_EQ(rq.metrics.max_e_tail, r.metrics.max_e);
   // One step later the peak is outside the window.
-  const Problem q1 = parse_scenario(kTwoChannels, "two_channels.toml",
-                                    {"run.tail_start_s=" + std::to_string(static_cast<double>(peak + 1) * p.run.step_s)});
+  const Problem q1 =
+      parse_scenario(kTwoChannels, "two_channels.toml",
+                     {"run.tail_start_s=" + std::to_string(static_cast<double>(peak + 1) * p.run.step_s)});
   EXPECT_LT(simulate(q1).metrics.max_e_tail, r.metrics.max_e);
 }
 
@@ -259,7 +262,8 @@ TEST(Damage, SwitchesAtTheStepStartNotAtAStageTime) {
   };
   const SimulationResult healthy = with({});
   const SimulationResult damaged = with({"damage={time_s=1.0, A=[[-4.0]], B=[[0.5]]}"});
-  const SimulationResult from_start = with({"plant.A=[[-4.0]]", "plant.B=[[0.5]]", "nominal.K1=-1.0", "nominal.K2=2.0"});
+  const SimulationResult from_start =
+      with({"plant.A=[[-4.0]]", "plant.B=[[0.5]]", "nominal.K1=-1.0", "nominal.K2=2.0"});
   const SimulationResult damaged_at_0 = with({"damage={time_s=0.0, A=[[-4.0]], B=[[0.5]]}"});
   const Index k1 = 1000;  // t = 1 s
   for (Index k = 0; k <= k1; ++k) ASSERT_EQ(damaged.x(k, 0), healthy.x(k, 0)) << "k = " << k;

@@ -2,7 +2,6 @@
 // the rbf and polynomial bases. Each identity below would fail if the new path differed from the
 // matrix plant it is written to equal, or if a basis differed from its closed form.
 #include <gtest/gtest.h>
-
 #include <unistd.h>
 
 #include <cmath>
@@ -147,7 +146,8 @@ kind = "none"
 [run]
 duration_s = 1.0
 record_every_s = 0.5
-)", "drift.toml");
+)",
+                                   "drift.toml");
   const SimulationResult r = simulate(p);
   ASSERT_EQ(r.t.size(), 3u);
   EXPECT_NEAR(r.x(1, 0), std::exp(-1.0), 1e-12);
@@ -376,7 +376,8 @@ TEST(Bases, RbfGridAndPolynomialDegreeFromTheScenario) {
 [uncertainty]
 basis = "rbf"
 rbf = { grid_min = [-1.0, -2.0], grid_max = [1.0, 2.0], grid_points = [2, 3], width = 0.5, bias = true }
-)", "grid.toml");
+)",
+                                   "grid.toml");
   ASSERT_EQ(g.s(), 7);
   Eigen::MatrixXd want(6, 2);
   want << -1, -2, -1, 0, -1, 2, 1, -2, 1, 0, 1, 2;
@@ -385,7 +386,8 @@ rbf = { grid_min = [-1.0, -2.0], grid_max = [1.0, 2.0], grid_points = [2, 3], wi
 [uncertainty]
 basis = "polynomial"
 polynomial = { degree = 2 }
-)", "poly.toml");
+)",
+                                   "poly.toml");
   Eigen::MatrixXi exps(6, 2);
   exps << 0, 0, 1, 0, 0, 1, 2, 0, 1, 1, 0, 2;
   EXPECT_EQ(p.basis.exponents, exps);
@@ -420,9 +422,11 @@ TEST(OwnPlant, BadExpressionsAreRefusedNamingTheKey) {
   expect_refused("\n[parameters]\nk = \"a\"", "parameters.k: need a number");
   expect_refused("\n[parameters]\nk = nan", "parameters.k = nan: need a finite number");
   expect_refused(unc + "basis = \"rbf\"\nrbf = { centres = [[0.0, 0.0]], width = 0.0 }", "uncertainty.rbf.width");
-  expect_refused(unc + "basis = \"rbf\"\nrbf = { centres = [[0.0]], width = 1.0 }", "uncertainty.rbf.centres: 1 columns");
-  expect_refused(unc + "basis = \"rbf\"\nrbf = { grid_min = [0, 0], grid_max = [1, 1], grid_points = [100, 100], width = 1.0 }",
-                 "at most 1024");
+  expect_refused(unc + "basis = \"rbf\"\nrbf = { centres = [[0.0]], width = 1.0 }",
+                 "uncertainty.rbf.centres: 1 columns");
+  expect_refused(
+      unc + "basis = \"rbf\"\nrbf = { grid_min = [0, 0], grid_max = [1, 1], grid_points = [100, 100], width = 1.0 }",
+      "at most 1024");
   expect_refused(unc + "basis = \"polynomial\"\npolynomial = { degree = 17 }", "uncertainty.polynomial.degree");
   expect_refused(unc + "basis = \"polynomial\"\npolynomial = { exponents = [[1, 0], [1, 0]] }", "the same monomial");
   expect_refused(unc + "basis = \"polynomial\"\npolynomial = { exponents = [[1.5, 0]] }", "whole numbers");
@@ -433,7 +437,8 @@ TEST(OwnPlant, TheAlrRowIsRefusedWithANonDiagonalBasis) {
   std::string t = std::string(kTwoState);
   t = replaced(t, "tau_s = 0.01", "tau_s = 0.01\nmodification = \"alr\"\nkappa = 0.1");
   try {
-    (void)parse_scenario(t + "\n[uncertainty]\nbasis = \"rbf\"\nrbf = { centres = [[0.0, 0.0]], width = 1.0 }", "alr.toml");
+    (void)parse_scenario(t + "\n[uncertainty]\nbasis = \"rbf\"\nrbf = { centres = [[0.0, 0.0]], width = 1.0 }",
+                         "alr.toml");
     ADD_FAILURE() << "accepted";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("sigma_x sigma_x' is diagonal"), std::string::npos) << e.what();
@@ -444,7 +449,7 @@ TEST(OwnPlant, TheDesignModelIsTheDriftsJacobianAtTheTrimState) {
   // A pendulum: f = (x2, -g sin(x1) - c x2); at theta = 0 and at theta = pi (upright).
   const std::string plant =
       "[parameters]\ng = 9.81\n" + replaced(kTwoState, "A = [[0.0, 1.0], [0.0, 0.0]]",
-                                             "trim_state = [TRIM, 0.0]\ndrift = [\"x2\", \"-g * sin(x1) - 0.1 * x2\"]");
+                                            "trim_state = [TRIM, 0.0]\ndrift = [\"x2\", \"-g * sin(x1) - 0.1 * x2\"]");
   for (double trim : {0.0, M_PI}) {
     const Problem p = parse_scenario(replaced(plant, "TRIM", std::to_string(trim)), "trim.toml");
     Eigen::Matrix2d want;
@@ -454,8 +459,8 @@ TEST(OwnPlant, TheDesignModelIsTheDriftsJacobianAtTheTrimState) {
     EXPECT_LT((p.A + p.B * p.K1 - p.Am).cwiseAbs().maxCoeff(), 1e-8);
   }
   try {
-    (void)parse_scenario(replaced(replaced(plant, "TRIM", "0.0"), "B = [[0.0], [1.0]]", "B = [[0.0], [1.0]]\nA = [[0.0]]"),
-                         "both.toml");
+    (void)parse_scenario(
+        replaced(replaced(plant, "TRIM", "0.0"), "B = [[0.0], [1.0]]", "B = [[0.0], [1.0]]\nA = [[0.0]]"), "both.toml");
     ADD_FAILURE() << "accepted";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("give one of A and trim_state"), std::string::npos) << e.what();
@@ -463,7 +468,8 @@ TEST(OwnPlant, TheDesignModelIsTheDriftsJacobianAtTheTrimState) {
 }
 
 TEST(OwnPlant, DriftIsRefusedWithDamageAndStateEdits) {
-  std::string t = replaced(kTwoState, "B = [[0.0], [1.0]]", "B = [[0.0], [1.0]]\ndrift = [\"x2\", \"0\"]\nkeep_states = [1, 2]");
+  std::string t =
+      replaced(kTwoState, "B = [[0.0], [1.0]]", "B = [[0.0], [1.0]]\ndrift = [\"x2\", \"0\"]\nkeep_states = [1, 2]");
   try {
     (void)parse_scenario(t, "keep.toml");
     ADD_FAILURE() << "accepted";

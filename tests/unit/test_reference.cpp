@@ -21,9 +21,9 @@
 #include <utility>
 #include <vector>
 
+#include "dfmrac/scenario.hpp"
 #include "dfmrac/sim/kernel_sizes.hpp"
 #include "dfmrac/sim/recorder.hpp"
-#include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
 #include "support/test_util.hpp"
 
@@ -73,7 +73,8 @@ double worst_difference(const SimulationResult& res, const Reference& ref, std::
   const char* names[] = {"t", "r", "x", "xm", "u", "w_hat", "d_hat"};
   for (std::size_t i = 0; i < std::min(res.t.size(), ref.rows.size()); ++i) {
     const auto k = static_cast<Eigen::Index>(i);
-    const double got[] = {res.t[i], res.r(k, 0), res.x(k, 0), res.xm(k, 0), res.u(k, 0), res.w_hat(k, 0), res.d_hat(k, 0)};
+    const double got[] = {res.t[i],    res.r(k, 0),     res.x(k, 0),    res.xm(k, 0),
+                          res.u(k, 0), res.w_hat(k, 0), res.d_hat(k, 0)};
     for (int c = 0; c < 7; ++c) {
       const double want = ref.rows[i][static_cast<std::size_t>(c)];
       const double d = std::abs(got[c] - want) / std::max(1.0, std::abs(want));
@@ -159,8 +160,8 @@ TEST(Reference, EveryFixedSizeOfTheTableMatchesTheDynamicKernel) {
   std::apply(
       [](auto... d) {
         for (const auto& [n, m, s, r, q, parts] :
-             {std::array<unsigned, 6>{decltype(d)::n, decltype(d)::m, decltype(d)::s, decltype(d)::rdim,
-                                      decltype(d)::q, decltype(d)::parts}...}) {
+             {std::array<unsigned, 6>{decltype(d)::n, decltype(d)::m, decltype(d)::s, decltype(d)::rdim, decltype(d)::q,
+                                      decltype(d)::parts}...}) {
           const int n1 = static_cast<int>(n), m1 = static_cast<int>(m), s1 = static_cast<int>(s),
                     r1 = static_cast<int>(r), q1 = static_cast<int>(q);
           EXPECT_TRUE(detail::with_fixed_size(n1, m1, s1, r1, q1, parts, [](auto) {}));

@@ -79,7 +79,8 @@ TEST(Remark6, PersistentExcitationMakesTheWeightErrorVanish) {
     s.push_back("run.tail_start_s=" + std::to_string(from));
     return rel_w_tilde(s);
   };
-  const std::string sine = "{kind=\"sine\", amplitude=1.0, freq_rad_s=1.0}", constant = "{kind=\"constant\", amplitude=1.0}";
+  const std::string sine = "{kind=\"sine\", amplitude=1.0, freq_rad_s=1.0}",
+                    constant = "{kind=\"constant\", amplitude=1.0}";
   const double pe10 = windowed(sine, 10.0), pe70 = windowed(sine, 70.0);
   EXPECT_LT(pe70, pe10 / 5.0);
   EXPECT_LT(pe70, 0.01);

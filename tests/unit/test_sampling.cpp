@@ -17,9 +17,9 @@
 #include "dfmrac/error.hpp"
 #include "dfmrac/output/fingerprint.hpp"
 #include "dfmrac/sampling.hpp"
-#include "dfmrac/statistics.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
+#include "dfmrac/statistics.hpp"
 #include "dfmrac/study.hpp"
 #include "dfmrac/workflows/study_detail.hpp"
 
@@ -85,7 +85,8 @@ TEST(Sampling, LatinHypercubePairingIsUniformOverPermutations) {
   std::map<std::vector<int>, int> seen;
   const int seeds = 6000;
   for (int seed = 0; seed < seeds; ++seed) {
-    const std::vector<double> u = design(SamplingDesign::Method::kLatinHypercube, n, 2, static_cast<std::uint64_t>(seed)).unit_points();
+    const std::vector<double> u =
+        design(SamplingDesign::Method::kLatinHypercube, n, 2, static_cast<std::uint64_t>(seed)).unit_points();
     std::vector<int> perm(3);
     for (long i = 0; i < n; ++i)
       perm[static_cast<std::size_t>(std::floor(u[static_cast<std::size_t>(i) * 2] * 3.0))] =
@@ -125,7 +126,7 @@ TEST(Sampling, SobolFirstPointsAreTheDyadicGridWithoutTheOrigin) {
   const std::size_t k = 5;
   const std::vector<double> u = design(SamplingDesign::Method::kSobol, n, k).unit_points();
   EXPECT_EQ(u[0], 0.5);
-  EXPECT_EQ(u[k], 0.75);      // the second point: (3/4, 1/4, ...)
+  EXPECT_EQ(u[k], 0.75);  // the second point: (3/4, 1/4, ...)
   EXPECT_EQ(u[k + 1], 0.25);
   for (std::size_t j = 0; j < k; ++j) {
     std::set<double> seen;
@@ -193,7 +194,8 @@ TEST(Sampling, QuantileFunctionsInvertTheirCdfs) {
       ASSERT_GE(q, lo);
       ASSERT_LE(q, hi);
       const double z = (q - t.mean) / t.sd;
-      const double F = (gsl_cdf_ugaussian_Q(a) - gsl_cdf_ugaussian_Q(z)) / (gsl_cdf_ugaussian_Q(a) - gsl_cdf_ugaussian_Q(b));
+      const double F =
+          (gsl_cdf_ugaussian_Q(a) - gsl_cdf_ugaussian_Q(z)) / (gsl_cdf_ugaussian_Q(a) - gsl_cdf_ugaussian_Q(b));
       EXPECT_NEAR(F, p, 1e-9) << "[" << lo << ", " << hi << "] at " << p;
     }
   }
@@ -302,7 +304,8 @@ std::string sim_study(const std::string& method, long count, const std::string& 
   return "[study]\nkind = \"simulation\"\nscenario = \"" + kScenario +
          "\"\nset = [\"run.duration_s=3.0\", \"run.tail_start_s=1.5\"]\n"
          "outputs = [\"max_e_tail\", \"rigorous_e_bound\", \"max_e\", \"max_abs_e_1\"]\n"
-         "[sampling]\nmethod = \"" + method + "\"\ncount = " + std::to_string(count) + "\n" + extra +
+         "[sampling]\nmethod = \"" +
+         method + "\"\ncount = " + std::to_string(count) + "\n" + extra +
          "[[variable]]\nname = \"gamma2\"\ndistribution = \"lognormal\"\nlog_mean = 5.3\nlog_sd = 0.5\n"
          "[[variable]]\nname = \"tau_s\"\ndistribution = \"discrete\"\nvalues = [0.002, 0.005, 0.01]\n"
          "[[variable]]\nname = \"uncertainty.signal.amplitude\"\ndistribution = \"uniform\"\nlow = 0.5\nhigh = 1.5\n";
@@ -326,10 +329,11 @@ std::vector<std::vector<std::string>> rows_of(const std::string& csv) {
 // A sample that was never simulated (its scenario refused: gamma2 <= 0) is not a trial of an event
 // about the runs (issue 37): their trials are the simulated samples, and only "evaluated" counts it.
 TEST(SampledStudy, ASampleNeverSimulatedIsNotAFailedTrial) {
-  const std::string body =
-      "[study]\nkind = \"simulation\"\nscenario = \"" + kScenario +
-      "\"\nset = [\"run.duration_s=2.0\"]\noutputs = [\"max_e_tail\"]\n[sampling]\nmethod = \"latin_hypercube\"\ncount = 20\n"
-      "seed = 3\nat_most = { max_e_tail = 1.0 }\n[[variable]]\nname = \"gamma2\"\ndistribution = \"uniform\"\nlow = -100.0\nhigh = 300.0\n";
+  const std::string body = "[study]\nkind = \"simulation\"\nscenario = \"" + kScenario +
+                           "\"\nset = [\"run.duration_s=2.0\"]\noutputs = [\"max_e_tail\"]\n[sampling]\nmethod = "
+                           "\"latin_hypercube\"\ncount = 20\n"
+                           "seed = 3\nat_most = { max_e_tail = 1.0 }\n[[variable]]\nname = \"gamma2\"\ndistribution = "
+                           "\"uniform\"\nlow = -100.0\nhigh = 300.0\n";
   const StudySpec spec = load_study(write("never.toml", body));
   const std::string out = (g_folder.dir / "never.csv").string();
   StudyRunOptions o;
@@ -337,7 +341,8 @@ TEST(SampledStudy, ASampleNeverSimulatedIsNotAFailedTrial) {
   run_study(spec, out, o);
   long runs = 0, refused = 0;
   const auto rows = rows_of(slurp(out));
-  for (std::size_t i = 1; i < rows.size(); ++i) (rows[i].back() == "completed" || rows[i].back() == "diverged" ? runs : refused) += 1;
+  for (std::size_t i = 1; i < rows.size(); ++i)
+    (rows[i].back() == "completed" || rows[i].back() == "diverged" ? runs : refused) += 1;
   ASSERT_GT(refused, 0);  // a quarter of the strata have gamma2 <= 0
   ASSERT_GT(runs, 0);
   std::map<std::string, std::vector<std::string>> events;
@@ -350,7 +355,8 @@ TEST(SampledStudy, ASampleNeverSimulatedIsNotAFailedTrial) {
 }
 
 TEST(SampledStudy, RowsAreTheSamplesAndTheRigorousBoundHoldsWhereTheoremOneCovers) {
-  const std::string path = write("lhs.toml", sim_study("latin_hypercube", 24, "seed = 5\nat_most = { max_e_tail = 0.05, max_e = 2.0 }\n"));
+  const std::string path =
+      write("lhs.toml", sim_study("latin_hypercube", 24, "seed = 5\nat_most = { max_e_tail = 0.05, max_e = 2.0 }\n"));
   const StudySpec spec = load_study(path);
   ASSERT_EQ(spec.points(), 24);
   const std::vector<std::vector<double>> values = spec.sampling->values();
@@ -415,10 +421,11 @@ TEST(SampledStudy, ADivergedRunTheTheoremCoversFailsTheBoundEvent) {
 // simulator's per-state metric, and they differ.
 TEST(SampledStudy, PerStateErrorsAreEachStatesOwn) {
   const std::string vib = std::string(DFMRAC_SOURCE_DIR) + "/studies/scenarios/vi_b.toml";
-  const std::string path = write("vib.toml", "[study]\nkind = \"simulation\"\nscenario = \"" + vib +
-                                                 "\"\nset = [\"run.duration_s=4.0\"]\noutputs = [\"max_abs_e_1\", \"max_abs_e_2\"]\n"
-                                                 "[sampling]\nmethod = \"sobol\"\ncount = 2\n"
-                                                 "[[variable]]\nname = \"gamma2\"\ndistribution = \"uniform\"\nlow = 50.0\nhigh = 150.0\n");
+  const std::string path =
+      write("vib.toml", "[study]\nkind = \"simulation\"\nscenario = \"" + vib +
+                            "\"\nset = [\"run.duration_s=4.0\"]\noutputs = [\"max_abs_e_1\", \"max_abs_e_2\"]\n"
+                            "[sampling]\nmethod = \"sobol\"\ncount = 2\n"
+                            "[[variable]]\nname = \"gamma2\"\ndistribution = \"uniform\"\nlow = 50.0\nhigh = 150.0\n");
   const StudySpec spec = load_study(path);
   const std::vector<std::string> row = evaluate_point(spec, spec.point(0));
   const SimulationResult r = simulate(load_scenario(vib, {"run.duration_s=4.0", "law.dfmrac.gamma2=100"}));
@@ -462,19 +469,25 @@ TEST(SampledStudy, ADifferentSeedRefusesToResumeAndBadTablesAreRefusedByName) {
   };
   EXPECT_TRUE(refused(sim_study("sobol", 4, "seed = 3\n"), "sampling.seed: the Sobol sequence"));
   EXPECT_TRUE(refused(sim_study("grid", 4), "sampling.method = \"grid\": unknown method"));
-  EXPECT_TRUE(refused(sim_study("sobol", 4, "at_most = { rms_e = 1.0 }\n"), "sampling.at_most.rms_e: 'rms_e' is not an output"));
-  EXPECT_TRUE(refused(sim_study("sobol", 4, "at_most = { max_e = \"low\" }\n"), "sampling.at_most.max_e: need a finite number"));
+  EXPECT_TRUE(refused(sim_study("sobol", 4, "at_most = { rms_e = 1.0 }\n"),
+                      "sampling.at_most.rms_e: 'rms_e' is not an output"));
+  EXPECT_TRUE(refused(sim_study("sobol", 4, "at_most = { max_e = \"low\" }\n"),
+                      "sampling.at_most.max_e: need a finite number"));
   std::string two_states = sim_study("sobol", 4);
   two_states.replace(two_states.find("max_abs_e_1"), 11, "max_abs_e_2");
   EXPECT_TRUE(refused(two_states, "'max_abs_e_2': the scenario has 1 states"));
   EXPECT_TRUE(refused(sim_study("sobol", 0), "sampling.count = 0"));
   EXPECT_TRUE(refused(sim_study("sobol", 4) + "[[axis]]\nname = \"gamma2\"\nvalues = [1.0]\n", "not both"));
-  EXPECT_TRUE(refused(sim_study("sobol", 4) + "[[variable]]\nname = \"gamma2\"\ndistribution = \"normal\"\nmean = 1.0\nsd = 1.0\n",
-                      "variable given twice"));
-  EXPECT_TRUE(refused(sim_study("sobol", 4) + "[[variable]]\nname = \"law.dfmrac.omega1\"\ndistribution = \"normal\"\nmean = 0.5\nsd = 0.1\nlow = 0.0\n",
-                      "variable[3]"));
-  EXPECT_TRUE(refused(sim_study("sobol", 4) + "[[variable]]\nname = \"Lp\"\ndistribution = \"uniform\"\nlow = 0\nhigh = 1\n",
-                      "variable[3].name = \"Lp\""));
+  EXPECT_TRUE(refused(
+      sim_study("sobol", 4) + "[[variable]]\nname = \"gamma2\"\ndistribution = \"normal\"\nmean = 1.0\nsd = 1.0\n",
+      "variable given twice"));
+  EXPECT_TRUE(refused(
+      sim_study("sobol", 4) +
+          "[[variable]]\nname = \"law.dfmrac.omega1\"\ndistribution = \"normal\"\nmean = 0.5\nsd = 0.1\nlow = 0.0\n",
+      "variable[3]"));
+  EXPECT_TRUE(
+      refused(sim_study("sobol", 4) + "[[variable]]\nname = \"Lp\"\ndistribution = \"uniform\"\nlow = 0\nhigh = 1\n",
+              "variable[3].name = \"Lp\""));
 }
 
 }  // namespace

@@ -2,10 +2,10 @@
 // family; overrides reach every key.
 #include <gtest/gtest.h>
 
+#include "dfmrac/config/toml_reader.hpp"
 #include "dfmrac/error.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
-#include "dfmrac/config/toml_reader.hpp"
 #include "support/test_util.hpp"
 
 namespace dfmrac {
@@ -65,8 +65,8 @@ TEST(Scenario, PlantFamily) {
 }
 
 TEST(Scenario, StateAndInputNames) {
-  const Problem p = test::load("vi_b.toml", {"plant.state_names=[\"theta\", \"omega\"]", "plant.state_units=[\"rad\", \"\"]",
-                                             "plant.input_names=[\"torque\"]"});
+  const Problem p = test::load("vi_b.toml", {"plant.state_names=[\"theta\", \"omega\"]",
+                                             "plant.state_units=[\"rad\", \"\"]", "plant.input_names=[\"torque\"]"});
   EXPECT_EQ(p.state_names, (std::vector<std::string>{"theta", "omega"}));
   EXPECT_EQ(p.state_units, (std::vector<std::string>{"rad", ""}));
   EXPECT_EQ(p.input_names, (std::vector<std::string>{"torque"}));
@@ -79,12 +79,14 @@ TEST(Scenario, StateAndInputNames) {
 
 TEST(Scenario, NamesFollowKeptStatesAndIntegrators) {
   // The GTM: 8 states, keep 1-6, integrators on p, q, r (the 4th to 6th kept states).
-  const Problem p = load_scenario(std::string(DFMRAC_SOURCE_DIR) + "/studies/gtm/gtm_left_wingtip.toml",
-                                  {"plant.state_names=[\"u\", \"v\", \"w\", \"p\", \"q\", \"r\", \"phi\", \"theta\"]",
-                                   "plant.state_units=[\"ft/s\", \"ft/s\", \"ft/s\", \"rad/s\", \"rad/s\", \"rad/s\", \"rad\", \"rad\"]"});
+  const Problem p = load_scenario(
+      std::string(DFMRAC_SOURCE_DIR) + "/studies/gtm/gtm_left_wingtip.toml",
+      {"plant.state_names=[\"u\", \"v\", \"w\", \"p\", \"q\", \"r\", \"phi\", \"theta\"]",
+       "plant.state_units=[\"ft/s\", \"ft/s\", \"ft/s\", \"rad/s\", \"rad/s\", \"rad/s\", \"rad\", \"rad\"]"});
   ASSERT_EQ(p.n(), 9);
   EXPECT_EQ(p.state_names, (std::vector<std::string>{"u", "v", "w", "p", "q", "r", "int p", "int q", "int r"}));
-  EXPECT_EQ(p.state_units, (std::vector<std::string>{"ft/s", "ft/s", "ft/s", "rad/s", "rad/s", "rad/s", "rad", "rad", "rad"}));
+  EXPECT_EQ(p.state_units,
+            (std::vector<std::string>{"ft/s", "ft/s", "ft/s", "rad/s", "rad/s", "rad/s", "rad", "rad", "rad"}));
 }
 
 TEST(Scenario, UncertaintyFamily) {
@@ -102,7 +104,7 @@ TEST(Scenario, ReferenceFamily) {
 }
 
 TEST(Scenario, NominalFamily) {
-  expect_rejected({"nominal.K1=[[-1.0]]"}, "nominal");  // K2 missing
+  expect_rejected({"nominal.K1=[[-1.0]]"}, "nominal");                           // K2 missing
   expect_rejected({"nominal.K1=[[-3.0]]", "nominal.K2=[[2.0]]"}, "nominal.K1");  // violates (12)
 }
 
@@ -234,7 +236,8 @@ TEST(Scenario, DamageSeverityScalesTheIncrements) {
     load_scenario(sc, {damage, "damage.severity=11"});
     ADD_FAILURE() << "severity 11 accepted";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("damage.severity = 11: need 0 <= severity <= 10"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("damage.severity = 11: need 0 <= severity <= 10"), std::string::npos)
+        << e.what();
   }
 }
 

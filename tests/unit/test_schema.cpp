@@ -5,7 +5,6 @@
 // wrong type, {probe = 1}, in an otherwise valid file, and requires an InputError that names that
 // key: a key that is accepted but never read gives no error and fails the test.
 #include <gtest/gtest.h>
-
 #include <unistd.h>
 
 #include <filesystem>
@@ -17,12 +16,12 @@
 #include <string>
 
 #include "dfmrac/batch.hpp"
+#include "dfmrac/config/schema.hpp"
+#include "dfmrac/config/toml_reader.hpp"
 #include "dfmrac/error.hpp"
 #include "dfmrac/margin.hpp"
 #include "dfmrac/scenario.hpp"
-#include "dfmrac/config/schema.hpp"
 #include "dfmrac/study.hpp"
-#include "dfmrac/config/toml_reader.hpp"
 #include "dfmrac/tune.hpp"
 
 namespace fs = std::filesystem;
@@ -157,7 +156,8 @@ TEST(Schema, DocsSchemaMdIsTheProgramsOutput) {
   ASSERT_TRUE(in) << "docs/schema.md is missing: build/dfmrac schema > docs/schema.md";
   std::stringstream doc;
   doc << in.rdbuf();
-  EXPECT_TRUE(doc.str() == schema_markdown()) << "docs/schema.md differs from the program: build/dfmrac schema > docs/schema.md";
+  EXPECT_TRUE(doc.str() == schema_markdown())
+      << "docs/schema.md differs from the program: build/dfmrac schema > docs/schema.md";
 }
 
 TEST(Schema, EachKindIsItsOwnSectionAndAnUnknownKindIsAnInputError) {
@@ -192,7 +192,8 @@ TEST(Schema, TheFullScenarioIsValidAndEveryScenarioKeyIsRead) {
       if (t.table.rfind("signal: ", 0) == 0) {
         const std::string kind = t.table.substr(8);
         const std::string values = kind == "piecewise" && k.key != "values" ? ", values = [1.0]" : "";
-        const std::string field = k.key == "kind" ? "kind = {probe = 1}" : "kind = \"" + kind + "\", " + k.key + " = {probe = 1}";
+        const std::string field =
+            k.key == "kind" ? "kind = {probe = 1}" : "kind = \"" + kind + "\", " + k.key + " = {probe = 1}";
         text = with(kFullScenario, "reference.signals={" + field + values + "}");
         key = "reference.signals." + k.key;
       } else if (t.table == "nominal.lqr") {
@@ -202,8 +203,12 @@ TEST(Schema, TheFullScenarioIsValidAndEveryScenarioKeyIsRead) {
         const bool rbf = t.table == "uncertainty.rbf";
         std::string base = with(kFullScenario, rbf ? "uncertainty.basis=\"rbf\"" : "uncertainty.basis=\"polynomial\"");
         base = with(base, "uncertainty.weights=[[0.0]]");
-        base = with(base, rbf ? "uncertainty.rbf={centres = [[0.0, 0.0]], width = 1.0}" : "uncertainty.polynomial={degree = 1, constant = false}");
-        if (rbf && k.key.rfind("grid_", 0) == 0) base = with(base, "uncertainty.rbf={grid_min = [0.0, 0.0], grid_max = [1.0, 1.0], grid_points = [2, 2], width = 1.0}");
+        base = with(base, rbf ? "uncertainty.rbf={centres = [[0.0, 0.0]], width = 1.0}"
+                              : "uncertainty.polynomial={degree = 1, constant = false}");
+        if (rbf && k.key.rfind("grid_", 0) == 0)
+          base =
+              with(base,
+                   "uncertainty.rbf={grid_min = [0.0, 0.0], grid_max = [1.0, 1.0], grid_points = [2, 2], width = 1.0}");
         if (!rbf && k.key == "exponents") base = with(base, "uncertainty.polynomial={exponents = [[1, 0]]}");
         text = with(base, key + kProbe);
       } else if (t.table.empty() && k.key == "parameters") {
@@ -282,8 +287,9 @@ TEST(Schema, EverySampledDistributionKeyIsRead) {
       {"lognormal", "log_mean = 2.7; log_sd = 0.1"},
       {"truncated_normal", "mean = 15.0; sd = 1.0; low = 10.0; high = 20.0"},
       {"discrete", "values = [10.0, 20.0]; weights = [1.0, 1.0]"}};
-  const std::string head = "[study]\nkind = \"simulation\"\nscenario = \"s.toml\"\noutputs = [\"max_e\"]\n"
-                           "[sampling]\nmethod = \"monte_carlo\"\ncount = 2\nseed = 1\nat_most = {max_e = 1.0}\n";
+  const std::string head =
+      "[study]\nkind = \"simulation\"\nscenario = \"s.toml\"\noutputs = [\"max_e\"]\n"
+      "[sampling]\nmethod = \"monte_carlo\"\ncount = 2\nseed = 1\nat_most = {max_e = 1.0}\n";
   int probed = 0;
   for (const auto& [name, p] : params) {
     const std::string base = head + "[[variable]]\nname = \"law.dfmrac.gamma2\"\ndistribution = \"" + name + "\"\n" +
@@ -296,8 +302,9 @@ TEST(Schema, EverySampledDistributionKeyIsRead) {
     }
   }
   for (const std::string& k : schema_keys("study", "sampling")) {
-    const std::string base = head + "[[variable]]\nname = \"law.dfmrac.gamma2\"\ndistribution = \"uniform\"\n"
-                                    "low = 10.0\nhigh = 20.0\n";
+    const std::string base = head +
+                             "[[variable]]\nname = \"law.dfmrac.gamma2\"\ndistribution = \"uniform\"\n"
+                             "low = 10.0\nhigh = 20.0\n";
     const std::string path = dir.write("v_probe.toml", with(base, "sampling." + k + kProbe));
     expect_probe_named(error_of([&] { load_study(path); }), "sampling." + k, "sampling");
     ++probed;

@@ -61,8 +61,8 @@ TEST(Numerics, HalvingTheStepConverges) {
 
 TEST(Divergence, IsAnOutcomeWithTheTime) {
   // An unstable plant with no adaptation and a large weight leaves the limit quickly.
-  const SimulationResult r = simulate(load("vi_a_square.toml", {"law.kind=none", "uncertainty.weights=[[30.0]]",
-                                                                "run.divergence_limit=100.0"}));
+  const SimulationResult r = simulate(
+      load("vi_a_square.toml", {"law.kind=none", "uncertainty.weights=[[30.0]]", "run.divergence_limit=100.0"}));
   EXPECT_EQ(r.status, SimulationResult::Status::kDiverged);
   EXPECT_GT(r.t_end, 0.0);
   EXPECT_LT(r.t_end, 2.0);
@@ -81,8 +81,8 @@ TEST(Laws, EveryTableOneRowRunsOnVIBAndTracks) {
 
 TEST(Laws, MracWithModificationsTracks) {
   for (const char* mod : {"none", "sigma", "e"}) {
-    const SimulationResult r = simulate(load("vi_a_square.toml", {"law.kind=mrac", std::string("law.mrac.modification=") + mod,
-                                                                  "law.mrac.kappa=0.1"}));
+    const SimulationResult r = simulate(
+        load("vi_a_square.toml", {"law.kind=mrac", std::string("law.mrac.modification=") + mod, "law.mrac.kappa=0.1"}));
     ASSERT_TRUE(r.completed()) << mod;
     EXPECT_LT(r.metrics.max_e_last_half, 0.3) << mod;
   }
@@ -108,7 +108,9 @@ TEST(Metrics, UdotOvershootAndSettlingMatchTheRecordingAndClosedForms) {
   const Metrics& m = r.metrics;
   double udot2 = 0.0, sum_intervals = 0.0, last_exceed = 0.0, max_x = 0.0, max_xm = 0.0;
   for (std::size_t k = 0; k < r.t.size(); ++k) {
-    if (k > 0) udot2 += std::pow(r.u(static_cast<Eigen::Index>(k), 0) - r.u(static_cast<Eigen::Index>(k) - 1, 0), 2) / p.run.step_s;
+    if (k > 0)
+      udot2 +=
+          std::pow(r.u(static_cast<Eigen::Index>(k), 0) - r.u(static_cast<Eigen::Index>(k) - 1, 0), 2) / p.run.step_s;
     sum_intervals += r.udot2[k];
     const auto i = static_cast<Eigen::Index>(k);
     if (std::abs(r.x(i, 0) - r.xm(i, 0)) > 0.25) last_exceed = r.t[k];
@@ -129,11 +131,11 @@ TEST(Metrics, UdotOvershootAndSettlingMatchTheRecordingAndClosedForms) {
   EXPECT_TRUE(std::isnan(m.settle_time_s(0)));
   // Matched gains, no uncertainty and x(0) = 1: e = exp(-2 t), so it leaves the band 0.1 for good at
   // t = ln(10) / 2, well before the end: a settling time, to one step.
-  const SimulationResult settles = simulate(load("vi_a_square.toml", {"law.kind=none", "uncertainty.weights=[[0.0]]",
-                                                                      "plant.x0=[1.0]", "run.settle_band=0.1"}));
+  const SimulationResult settles = simulate(load(
+      "vi_a_square.toml", {"law.kind=none", "uncertainty.weights=[[0.0]]", "plant.x0=[1.0]", "run.settle_band=0.1"}));
   EXPECT_NEAR(settles.metrics.settle_time_s(0), std::log(10.0) / 2.0, 1e-3);
-  const SimulationResult tight = simulate(load("vi_a_square.toml", {"law.kind=none", "uncertainty.weights=[[0.0]]",
-                                                                    "run.settle_band=1e-9"}));
+  const SimulationResult tight =
+      simulate(load("vi_a_square.toml", {"law.kind=none", "uncertainty.weights=[[0.0]]", "run.settle_band=1e-9"}));
   EXPECT_EQ(tight.metrics.settle_time_s(0), 0.0);  // matched gains: x = xm, never outside any band
   EXPECT_EQ(tight.metrics.max_abs_x(0), tight.metrics.max_abs_xm(0));
 }

@@ -84,9 +84,10 @@ std::string slurp(const fs::path& p) {
 
 TEST(StepCheck, AStudyRowThatIsNotConvergedSaysSo) {
   TempDir dir;
-  std::ofstream(dir.path / "s.toml") << "[study]\nname = \"g\"\nkind = \"simulation\"\nscenario = \"" << test::scenario_path("vi_a_square.toml")
-                                     << "\"\nset = [\"law.kind=mrac\", \"run.step_check=true\", \"run.duration_s=10.0\"]\n"
-                                        "outputs = [\"max_e\", \"step_change\"]\n[[axis]]\nname = \"law.mrac.gamma\"\nvalues = [1e4, 1e6]\n";
+  std::ofstream(dir.path / "s.toml")
+      << "[study]\nname = \"g\"\nkind = \"simulation\"\nscenario = \"" << test::scenario_path("vi_a_square.toml")
+      << "\"\nset = [\"law.kind=mrac\", \"run.step_check=true\", \"run.duration_s=10.0\"]\n"
+         "outputs = [\"max_e\", \"step_change\"]\n[[axis]]\nname = \"law.mrac.gamma\"\nvalues = [1e4, 1e6]\n";
   StudyRunOptions o;
   o.progress = false;
   run_study(load_study((dir.path / "s.toml").string()), (dir.path / "g.csv").string(), o);
@@ -102,10 +103,11 @@ TEST(StepCheck, AStudyRowThatIsNotConvergedSaysSo) {
 
 TEST(StepCheck, ATuningPointNotConvergedIsInfeasible) {
   TempDir dir;
-  std::ofstream(dir.path / "t.toml") << "[tune]\nevaluations = 2\n[[variable]]\nkey = \"law.mrac.gamma\"\nlower = 1e3\nupper = 1e7\n"
-                                        "scale = \"log\"\nstart = 1e4\n[[scenario]]\nfile = \""
-                                     << test::scenario_path("vi_a_square.toml")
-                                     << "\"\nset = [\"law.kind=mrac\", \"run.step_check=true\", \"run.duration_s=10.0\"]\n";
+  std::ofstream(dir.path / "t.toml")
+      << "[tune]\nevaluations = 2\n[[variable]]\nkey = \"law.mrac.gamma\"\nlower = 1e3\nupper = 1e7\n"
+         "scale = \"log\"\nstart = 1e4\n[[scenario]]\nfile = \""
+      << test::scenario_path("vi_a_square.toml")
+      << "\"\nset = [\"law.kind=mrac\", \"run.step_check=true\", \"run.duration_s=10.0\"]\n";
   const TuneSpec spec = load_tune((dir.path / "t.toml").string());
   ASSERT_TRUE(spec.scenarios[0].step_check);
   const TuneEvaluation low = evaluate_tune(spec, {1e4}), high = evaluate_tune(spec, {1e6});

@@ -130,9 +130,9 @@ TEST(Study, ControlActivityOutputsEqualTheWorstMembersRun) {
     ASSERT_EQ(row.back(), "completed");
     EXPECT_EQ(row[2], "1");  // the square wave is the worse member
     const double omega1 = i == 0 ? 0.0 : 0.5;
-    const SimulationResult r = simulate(test::load(
-        "vi_a_square.toml", {"run.duration_s=4.0", "law.dfmrac.omega1=" + std::to_string(omega1),
-                             "uncertainty.signal={kind=\"square\", amplitude=1.0, period_s=1.0}"}));
+    const SimulationResult r =
+        simulate(test::load("vi_a_square.toml", {"run.duration_s=4.0", "law.dfmrac.omega1=" + std::to_string(omega1),
+                                                 "uncertainty.signal={kind=\"square\", amplitude=1.0, period_s=1.0}"}));
     EXPECT_NEAR(std::stod(row[0]), r.metrics.tv_u, 1e-9 * r.metrics.tv_u);
     EXPECT_NEAR(std::stod(row[1]), r.metrics.udot2, 1e-9 * r.metrics.udot2);
     EXPECT_GT(r.metrics.udot2, 0.0);
@@ -208,7 +208,8 @@ TEST(Study, AxisValuesAndPointOrderAgainstHandValues) {
   ASSERT_EQ(s.axes.size(), 2u);
   const std::vector<double> g = {1.0, 10.0, 100.0}, o = {0.0, 0.25, 0.5};
   for (int i = 0; i < 3; ++i) {
-    EXPECT_NEAR(s.axes[0].values[static_cast<std::size_t>(i)], g[static_cast<std::size_t>(i)], 1e-12 * g[static_cast<std::size_t>(i)]);
+    EXPECT_NEAR(s.axes[0].values[static_cast<std::size_t>(i)], g[static_cast<std::size_t>(i)],
+                1e-12 * g[static_cast<std::size_t>(i)]);
     EXPECT_NEAR(s.axes[1].values[static_cast<std::size_t>(i)], o[static_cast<std::size_t>(i)], 1e-15);
   }
   EXPECT_EQ(s.points(), 9);

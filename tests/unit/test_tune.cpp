@@ -55,14 +55,17 @@ std::string known_minimum(const std::string& algorithm, int evaluations) {
          "\nseed = 3\n"
          "[[variable]]\nkey = \"nominal.K1\"\nlower = -3.0\nupper = 1.0\nstart = 0.5\n"
          "[[variable]]\nkey = \"nominal.K2\"\nlower = 0.0\nupper = 4.0\nstart = 3.5\n"
-         "[[scenario]]\nfile = \"" + kScenario + "\"\n"
-         "set = [\"law.kind=none\", \"uncertainty.weights=[[0.0]]\", \"run.duration_s=5.0\", \"run.record_every_s=0.0\"]\n";
+         "[[scenario]]\nfile = \"" +
+         kScenario +
+         "\"\n"
+         "set = [\"law.kind=none\", \"uncertainty.weights=[[0.0]]\", \"run.duration_s=5.0\", "
+         "\"run.record_every_s=0.0\"]\n";
 }
 
 TEST(Tune, EveryAlgorithmFamilyReachesAKnownMinimum) {
-  const std::vector<std::pair<std::string, int>> algos = {{"LN_BOBYQA", 150},  {"LN_SBPLX", 300},  {"LN_COBYLA", 1000},
-                                                          {"LN_NELDERMEAD", 300}, {"GN_DIRECT_L", 400}, {"GN_CRS2_LM", 600},
-                                                          {"GN_ISRES", 1500}, {"GN_MLSL_LDS", 800}};
+  const std::vector<std::pair<std::string, int>> algos = {
+      {"LN_BOBYQA", 150},   {"LN_SBPLX", 300},   {"LN_COBYLA", 1000}, {"LN_NELDERMEAD", 300},
+      {"GN_DIRECT_L", 400}, {"GN_CRS2_LM", 600}, {"GN_ISRES", 1500},  {"GN_MLSL_LDS", 800}};
   for (const auto& [algo, evals] : algos) {
     const fs::path d = workdir(algo);
     const TuneSpec spec = load_tune(write_file(d, known_minimum(algo, evals)).string());
@@ -76,10 +79,13 @@ TEST(Tune, EveryAlgorithmFamilyReachesAKnownMinimum) {
 }
 
 std::string via_tuning(int evaluations, bool two_scenarios) {
-  std::string s = "[tune]\nalgorithm = \"LN_BOBYQA\"\nevaluations = " + std::to_string(evaluations) +
-                  "\n[[variable]]\nkey = \"law.dfmrac.gamma2\"\nlower = 5.0\nupper = 5000.0\nscale = \"log\"\nstart = 10.0\n"
-                  "[[variable]]\nkey = \"law.dfmrac.tau_s\"\nlower = 0.001\nupper = 0.1\nscale = \"log\"\nstart = 0.05\nround = \"steps\"\n"
-                  "[[scenario]]\nfile = \"" + kScenario + "\"\nset = [\"run.duration_s=10.0\"]\n";
+  std::string s =
+      "[tune]\nalgorithm = \"LN_BOBYQA\"\nevaluations = " + std::to_string(evaluations) +
+      "\n[[variable]]\nkey = \"law.dfmrac.gamma2\"\nlower = 5.0\nupper = 5000.0\nscale = \"log\"\nstart = 10.0\n"
+      "[[variable]]\nkey = \"law.dfmrac.tau_s\"\nlower = 0.001\nupper = 0.1\nscale = \"log\"\nstart = 0.05\nround = "
+      "\"steps\"\n"
+      "[[scenario]]\nfile = \"" +
+      kScenario + "\"\nset = [\"run.duration_s=10.0\"]\n";
   if (two_scenarios)
     s += "[[scenario]]\nfile = \"" + std::string(DFMRAC_SOURCE_DIR) +
          "/studies/scenarios/vi_a_chirp.toml\"\nset = [\"run.duration_s=10.0\"]\nweight = 2.0\n";
@@ -142,7 +148,9 @@ TEST(Tune, AnInterruptedRunResumesToTheSameResult) {
 std::string settling_problem(const std::string& algorithm, int evaluations) {
   return "[tune]\nalgorithm = \"" + algorithm + "\"\nevaluations = " + std::to_string(evaluations) +
          "\n[[variable]]\nkey = \"nominal.K2\"\nlower = 0.2\nupper = 4.0\nstart = 3.5\n"
-         "[[scenario]]\nfile = \"" + kScenario + "\"\n"
+         "[[scenario]]\nfile = \"" +
+         kScenario +
+         "\"\n"
          "set = [\"law.kind=none\", \"uncertainty.weights=[[0.0]]\", \"nominal.K1=-1.0\", \"run.duration_s=12.0\"]\n"
          "[cost]\ntrack_weight = 0.0\nudot_weight = 1.0\n"
          "[[constraint]]\nkind = \"settling_time\"\nband = 0.5\nmax = 2.0\n";
@@ -229,7 +237,8 @@ TEST(Tune, ParallelStartsAndRefinementGiveIdenticalHistoriesOnOneAndTwoThreads) 
   const std::string h = slurp(d / "t1" / "history.csv");
   std::vector<std::string> rows;
   std::size_t pos = h.find('\n') + 1;
-  for (std::size_t next; (next = h.find('\n', pos)) != std::string::npos; pos = next + 1) rows.push_back(h.substr(pos, next - pos + 1));
+  for (std::size_t next; (next = h.find('\n', pos)) != std::string::npos; pos = next + 1)
+    rows.push_back(h.substr(pos, next - pos + 1));
   std::string shuffled = stream_head(tune_fingerprint(spec)) + h.substr(0, h.find('\n') + 1);
   for (std::size_t i = rows.size() / 2; i-- > 0;) shuffled += checked_row(rows[i]);  // the first half, reversed
   fs::create_directories(d / "cut");
@@ -256,22 +265,29 @@ std::string tune_error(const std::string& body) {
 TEST(Tune, BadTuningFilesNameTheProblem) {
   const std::string var = "[[variable]]\nkey = \"law.dfmrac.gamma2\"\n";
   const std::string sc = "[[scenario]]\nfile = \"" + kScenario + "\"\n";
-  EXPECT_NE(tune_error("[tune]\nalgoritm = \"LN_BOBYQA\"\n" + var + "lower = 1.0\nupper = 2.0\n" + sc).find("algoritm"), std::string::npos);
+  EXPECT_NE(tune_error("[tune]\nalgoritm = \"LN_BOBYQA\"\n" + var + "lower = 1.0\nupper = 2.0\n" + sc).find("algoritm"),
+            std::string::npos);
   EXPECT_NE(tune_error("[tune]\n" + var + "lower = 2.0\nupper = 2.0\n" + sc).find("lower < upper"), std::string::npos);
   EXPECT_NE(tune_error("[tune]\n" + var + "lower = 3.0\nupper = 2.0\n" + sc).find("lower < upper"), std::string::npos);
-  EXPECT_NE(tune_error("[tune]\n" + var + "lower = 0.0\nupper = 2.0\nscale = \"log\"\n" + sc).find("log scale"), std::string::npos);
-  EXPECT_NE(tune_error("[tune]\nalgorithm = \"LN_NEWUOA2\"\n" + var + "lower = 1.0\nupper = 2.0\n" + sc).find("LN_NEWUOA2"),
+  EXPECT_NE(tune_error("[tune]\n" + var + "lower = 0.0\nupper = 2.0\nscale = \"log\"\n" + sc).find("log scale"),
             std::string::npos);
+  EXPECT_NE(
+      tune_error("[tune]\nalgorithm = \"LN_NEWUOA2\"\n" + var + "lower = 1.0\nupper = 2.0\n" + sc).find("LN_NEWUOA2"),
+      std::string::npos);
   EXPECT_NE(tune_error("[tune]\n" + var + "lower = 1.0\nupper = 2.0\n").find("[[scenario]]"), std::string::npos);
-  EXPECT_NE(tune_error("[tune]\ncombine = \"max\"\n" + var + "lower = 1.0\nupper = 2.0\n" + sc + "[refine]\n").find("sum of squares"),
+  EXPECT_NE(tune_error("[tune]\ncombine = \"max\"\n" + var + "lower = 1.0\nupper = 2.0\n" + sc + "[refine]\n")
+                .find("sum of squares"),
             std::string::npos);
-  EXPECT_NE(tune_error("[tune]\n" + var + "lower = 1.0\nupper = 2.0\n" + sc + "[[constraint]]\nkind = \"overshot\"\nmax = 1.0\n")
+  EXPECT_NE(tune_error("[tune]\n" + var + "lower = 1.0\nupper = 2.0\n" + sc +
+                       "[[constraint]]\nkind = \"overshot\"\nmax = 1.0\n")
                 .find("overshot"),
             std::string::npos);
-  EXPECT_NE(tune_error("[tune]\n" + var + "lower = 1.0\nupper = 2.0\n" + sc + "[[constraint]]\nkind = \"overshoot\"\nmax = -1.0\n")
+  EXPECT_NE(tune_error("[tune]\n" + var + "lower = 1.0\nupper = 2.0\n" + sc +
+                       "[[constraint]]\nkind = \"overshoot\"\nmax = -1.0\n")
                 .find("constraint[0].max = -1"),
             std::string::npos);
-  EXPECT_NE(tune_error("[tune]\n" + var + "lower = 1.0\nupper = 2.0\n" + sc + "[[constraint]]\nkind = \"settling_time\"\nmax = 1.0\n")
+  EXPECT_NE(tune_error("[tune]\n" + var + "lower = 1.0\nupper = 2.0\n" + sc +
+                       "[[constraint]]\nkind = \"settling_time\"\nmax = 1.0\n")
                 .find("needs the band"),
             std::string::npos);
   const std::string settle = "[[constraint]]\nkind = \"settling_time\"\nmax = 1.0\n";
@@ -280,8 +296,9 @@ TEST(Tune, BadTuningFilesNameTheProblem) {
                 .find("state 1 already has band 0.1 from constraint[0]"),
             std::string::npos);
   // A variable whose start the scenario rejects (omega1 = 1.5 violates eq. 20).
-  EXPECT_NE(tune_error("[tune]\n[[variable]]\nkey = \"law.dfmrac.omega1\"\nlower = 1.2\nupper = 2.0\n" + sc).find("omega1"),
-            std::string::npos);
+  EXPECT_NE(
+      tune_error("[tune]\n[[variable]]\nkey = \"law.dfmrac.omega1\"\nlower = 1.2\nupper = 2.0\n" + sc).find("omega1"),
+      std::string::npos);
 }
 
 }  // namespace
@@ -295,9 +312,10 @@ namespace {
 // is the start rounded to 15 steps.
 TEST(Tune, ADefaultStartIsRoundedToWholeSteps) {
   const fs::path d = workdir("round_start");
-  const std::string body = "[tune]\nevaluations = 2\n[[variable]]\nkey = \"law.dfmrac.tau_s\"\nlower = 0.0101\n"
-                           "upper = 0.0202\nround = \"steps\"\n[[scenario]]\nfile = \"" + kScenario +
-                           "\"\nset = [\"run.duration_s=1.0\"]\n";
+  const std::string body =
+      "[tune]\nevaluations = 2\n[[variable]]\nkey = \"law.dfmrac.tau_s\"\nlower = 0.0101\n"
+      "upper = 0.0202\nround = \"steps\"\n[[scenario]]\nfile = \"" +
+      kScenario + "\"\nset = [\"run.duration_s=1.0\"]\n";
   const TuneSpec spec = load_tune(write_file(d, body).string());
   EXPECT_DOUBLE_EQ(spec.variables[0].start, 0.01515);
   EXPECT_NEAR(to_physical(spec, start_on_cube(spec))[0], 0.015, 1e-15);
@@ -321,7 +339,8 @@ TEST(Tune, OverridesChangeTheTuningFilesOwnKeys) {
   std::ofstream(f) << "[tune]\nalgorithm = \"LN_BOBYQA\"\nevaluations = 5\n"
                       "[[variable]]\nkey = \"law.dfmrac.gamma2\"\nlower = 10.0\nupper = 1000.0\n"
                       "[[scenario]]\nfile = \"sc.toml\"\n";
-  const TuneSpec t = load_tune(f.string(), {"tune.algorithm=\"LN_SBPLX\"", "tune.evaluations=17", "variable[0].upper=500.0"});
+  const TuneSpec t =
+      load_tune(f.string(), {"tune.algorithm=\"LN_SBPLX\"", "tune.evaluations=17", "variable[0].upper=500.0"});
   EXPECT_EQ(t.algorithm, "LN_SBPLX");
   EXPECT_EQ(t.evaluations, 17);
   EXPECT_EQ(t.variables[0].upper, 500.0);
@@ -340,7 +359,8 @@ TEST(Tune, OverridesChangeTheTuningFilesOwnKeys) {
 TEST(Tune, ABestValueOnABoundIsFlagged) {
   const fs::path d = workdir("bound");
   const fs::path f = write_file(d, known_minimum("LN_BOBYQA", 60));
-  const TuneResult r = run_tune(load_tune(f.string(), {"variable[0].upper=-1.5", "variable[0].start=-2.5"}), (d / "out").string(), quiet());
+  const TuneResult r = run_tune(load_tune(f.string(), {"variable[0].upper=-1.5", "variable[0].start=-2.5"}),
+                                (d / "out").string(), quiet());
   ASSERT_EQ(r.best_x[0], -1.5);
   const std::string note = "At a bound: nominal.K1 = -1.5 (upper)";
   EXPECT_NE(slurp(d / "out" / "report.md").find(note), std::string::npos);
@@ -361,9 +381,12 @@ namespace {
 std::string certified_problem(double max_bound, const std::string& scenario_sets = "") {
   return "[tune]\nalgorithm = \"LN_COBYLA\"\nevaluations = 80\nseed = 1\n"
          "[[variable]]\nkey = \"law.dfmrac.gamma2\"\nlower = 5.0\nupper = 5000.0\nscale = \"log\"\nstart = 200.0\n"
-         "[[scenario]]\nfile = \"" + kScenario + "\"\nset = [\"run.duration_s=10.0\"" + scenario_sets + "]\n"
+         "[[scenario]]\nfile = \"" +
+         kScenario + "\"\nset = [\"run.duration_s=10.0\"" + scenario_sets +
+         "]\n"
          "[cost]\ntrack_weight = 1.0\ntv_weight = 1e-2\n"
-         "[[constraint]]\nkind = \"rigorous_bound\"\nmax = " + std::to_string(max_bound) + "\n";
+         "[[constraint]]\nkind = \"rigorous_bound\"\nmax = " +
+         std::to_string(max_bound) + "\n";
 }
 
 TEST(Tune, RigorousBoundConstraintIsTheoremOnesBound) {
@@ -384,7 +407,8 @@ TEST(Tune, RigorousBoundConstraintIsTheoremOnesBound) {
 
 TEST(Tune, CertifiedTuningMeetsTheBoundThatTheFreeOptimumMisses) {
   const fs::path d = workdir("certified");
-  const TuneResult c = run_tune(load_tune(write_file(d, certified_problem(0.05)).string()), (d / "c").string(), quiet());
+  const TuneResult c =
+      run_tune(load_tune(write_file(d, certified_problem(0.05)).string()), (d / "c").string(), quiet());
   const TuneResult f = run_tune(load_tune(write_file(d, certified_problem(1e6)).string()), (d / "f").string(), quiet());
   const double bound_c = c.best.scenarios[0].constraints[0], bound_f = f.best.scenarios[0].constraints[0];
   EXPECT_TRUE(c.best.feasible);
@@ -430,8 +454,11 @@ namespace {
 std::string margin_problem(const std::string& constraint) {
   return "[tune]\nalgorithm = \"LN_COBYLA\"\nevaluations = 60\nseed = 1\n"
          "[[variable]]\nkey = \"law.dfmrac.gamma2\"\nlower = 5.0\nupper = 5000.0\nscale = \"log\"\nstart = 100.0\n"
-         "[[scenario]]\nfile = \"" + kScenario + "\"\nset = [\"run.duration_s=10.0\", \"run.record_every_s=0.0\"]\n"
-         "[[constraint]]\nkind = \"delay_margin\"\n" + constraint;
+         "[[scenario]]\nfile = \"" +
+         kScenario +
+         "\"\nset = [\"run.duration_s=10.0\", \"run.record_every_s=0.0\"]\n"
+         "[[constraint]]\nkind = \"delay_margin\"\n" +
+         constraint;
 }
 
 // Measured with `dfmrac margin` (tolerance 0.1, 10 s runs): 0.022, 0.018, 0.015, 0.009, 0 s at
@@ -444,8 +471,8 @@ TEST(Tune, DelayMarginConstraintIsTheMarginBisection) {
   for (double gamma2 : {50.0, 2000.0}) {
     SCOPED_TRACE(gamma2);
     const TuneEvaluation ev = evaluate_tune(spec, {gamma2});
-    const Problem p = load_scenario(kScenario, {"run.duration_s=10.0", "run.record_every_s=0.0",
-                                                "law.dfmrac.gamma2=" + std::to_string(gamma2)});
+    const Problem p = load_scenario(
+        kScenario, {"run.duration_s=10.0", "run.record_every_s=0.0", "law.dfmrac.gamma2=" + std::to_string(gamma2)});
     const DelayMarginResult m = delay_margin(p, 0, 0.03, 0.1, {});  // max_delay_s: 2 min_s
     EXPECT_EQ(ev.scenarios[0].constraints[0], m.margin_s);
     EXPECT_DOUBLE_EQ(ev.constraints[0], 1.0 - m.margin_s / 0.015);
@@ -461,7 +488,8 @@ TEST(Tune, DelayMarginConstraintIsTheMarginBisection) {
 TEST(Tune, DelayMarginTuningStopsAtTheSmallestMarginAllowed) {
   const fs::path d = workdir("margin_run");
   // A second constraint whose bisection stops at 0.01 s, below the margin: the report gives a lower bound.
-  const std::string capped = "[[constraint]]\nkind = \"delay_margin\"\nchannel = 1\nmin_s = 0.005\nmax_delay_s = 0.01\ntolerance = 0.1\n";
+  const std::string capped =
+      "[[constraint]]\nkind = \"delay_margin\"\nchannel = 1\nmin_s = 0.005\nmax_delay_s = 0.01\ntolerance = 0.1\n";
   const TuneResult r =
       run_tune(load_tune(write_file(d, margin_problem(kMargin) + capped).string()), (d / "out").string(), quiet());
   EXPECT_TRUE(r.best.feasible);
@@ -480,21 +508,27 @@ TEST(Tune, DelayMarginTuningStopsAtTheSmallestMarginAllowed) {
 }
 
 TEST(Tune, BadDelayMarginConstraintsAreNamed) {
-  EXPECT_NE(tune_error(margin_problem(kMargin + "max = 1.0\n")).find("constraint[0].max: a delay_margin constraint takes min_s"),
+  EXPECT_NE(tune_error(margin_problem(kMargin + "max = 1.0\n"))
+                .find("constraint[0].max: a delay_margin constraint takes min_s"),
             std::string::npos);
-  EXPECT_NE(tune_error(margin_problem("min_s = 0.02\ntolerance = 0.1\n")).find("constraint[0].channel"), std::string::npos);
-  EXPECT_NE(tune_error(margin_problem("channel = 1\nmin_s = 0.02\ntolerance = 0.0\n")).find("constraint[0].tolerance = 0"),
+  EXPECT_NE(tune_error(margin_problem("min_s = 0.02\ntolerance = 0.1\n")).find("constraint[0].channel"),
             std::string::npos);
+  EXPECT_NE(
+      tune_error(margin_problem("channel = 1\nmin_s = 0.02\ntolerance = 0.0\n")).find("constraint[0].tolerance = 0"),
+      std::string::npos);
   EXPECT_NE(tune_error(margin_problem(kMargin + "max_delay_s = 0.01\n")).find("need a finite value >= min_s"),
             std::string::npos);
   std::string overshoot = certified_problem(0.05);
   overshoot.replace(overshoot.find("rigorous_bound"), 14, "overshoot");
-  EXPECT_NE(tune_error(overshoot + "channel = 1\n").find("only a delay_margin constraint takes channel"), std::string::npos);
-  // A channel the scenario does not have: named when the file is loaded, before any output exists.
-  EXPECT_NE(tune_error(margin_problem("channel = 2\nmin_s = 0.02\ntolerance = 0.1\n")).find("constraint[0].channel = 2: "),
+  EXPECT_NE(tune_error(overshoot + "channel = 1\n").find("only a delay_margin constraint takes channel"),
             std::string::npos);
+  // A channel the scenario does not have: named when the file is loaded, before any output exists.
+  EXPECT_NE(
+      tune_error(margin_problem("channel = 2\nmin_s = 0.02\ntolerance = 0.1\n")).find("constraint[0].channel = 2: "),
+      std::string::npos);
   // A top delay over half the run cannot show a margin (run.duration_s = 20 s in the scenario).
-  EXPECT_NE(tune_error(margin_problem(kMargin + "max_delay_s = 10.5\n")).find("constraint[0].max_delay_s = 10.5: need at most half"),
+  EXPECT_NE(tune_error(margin_problem(kMargin + "max_delay_s = 10.5\n"))
+                .find("constraint[0].max_delay_s = 10.5: need at most half"),
             std::string::npos);
 }
 

@@ -25,9 +25,11 @@ const std::string kScenario = std::string(DFMRAC_SOURCE_DIR) + "/studies/scenari
 
 // gamma2 by scale (log), omega1 set (linear), tau_s set (log, whole steps), kappa set (linear).
 const std::string kVariables =
-    "[[variable]]\nkey = \"law.dfmrac.gamma2\"\nmode = \"scale\"\nscale = \"log\"\nlower = 0.1\nupper = 100.0\nstart = 3.0\n"
+    "[[variable]]\nkey = \"law.dfmrac.gamma2\"\nmode = \"scale\"\nscale = \"log\"\nlower = 0.1\nupper = 100.0\nstart = "
+    "3.0\n"
     "[[variable]]\nkey = \"law.dfmrac.omega1\"\nlower = 0.0\nupper = 0.9\nstart = 0.3\n"
-    "[[variable]]\nkey = \"law.dfmrac.tau_s\"\nscale = \"log\"\nround = \"steps\"\nlower = 0.002\nupper = 0.05\nstart = 0.012\n"
+    "[[variable]]\nkey = \"law.dfmrac.tau_s\"\nscale = \"log\"\nround = \"steps\"\nlower = 0.002\nupper = 0.05\nstart "
+    "= 0.012\n"
     "[[variable]]\nkey = \"law.dfmrac.kappa\"\nlower = 0.0\nupper = 0.01\nstart = 0.004\n";
 const std::string kSets = "\"run.duration_s=3.0\", \"law.dfmrac.modification=sigma\"";
 
@@ -65,7 +67,8 @@ TEST(TuneMapping, TheFirstEvaluatedPointIsTheDeclaredStartInTheScenariosUnits) {
   // (12 steps), kappa 0.004.
   const std::vector<double> want = {3.0, 0.3, 0.012, 0.004};
   for (std::size_t i = 0; i < want.size(); ++i) EXPECT_NEAR(r.start_x[i], want[i], 1e-12 * want[i]) << i;
-  const std::vector<std::string> head = row_of(d / "out" / "history.csv", 0), first = row_of(d / "out" / "history.csv", 1);
+  const std::vector<std::string> head = row_of(d / "out" / "history.csv", 0),
+                                 first = row_of(d / "out" / "history.csv", 1);
   ASSERT_EQ(head[2], "u_1");
   // On the cube: the log variables at ln(start/lower)/ln(upper/lower), the linear ones proportionally.
   EXPECT_NEAR(std::stod(first[2]), std::log(30.0) / std::log(1000.0), 1e-12);
@@ -89,9 +92,10 @@ TEST(TuneMapping, TheFirstEvaluatedPointIsTheDeclaredStartInTheScenariosUnits) {
 
 TEST(TuneMapping, CombineRulesAgainstHandSums) {
   // Two scenarios, weights 1 and 3, differing in the reference's period.
-  const std::string scen = "[[scenario]]\nfile = \"" + kScenario + "\"\nset = [" + kSets + "]\nweight = 1.0\n"
-                           "[[scenario]]\nfile = \"" + kScenario + "\"\nset = [" + kSets +
-                           ", \"reference.signals.period_s=4.0\"]\nweight = 3.0\n";
+  const std::string scen = "[[scenario]]\nfile = \"" + kScenario + "\"\nset = [" + kSets +
+                           "]\nweight = 1.0\n"
+                           "[[scenario]]\nfile = \"" +
+                           kScenario + "\"\nset = [" + kSets + ", \"reference.signals.period_s=4.0\"]\nweight = 3.0\n";
   const std::vector<double> x = {3.0, 0.3, 0.012, 0.004};
   const std::vector<std::string> gains = {"law.dfmrac.gamma2=600", "law.dfmrac.omega1=0.3", "law.dfmrac.tau_s=0.012",
                                           "law.dfmrac.kappa=0.004"};
@@ -104,7 +108,8 @@ TEST(TuneMapping, CombineRulesAgainstHandSums) {
   const std::pair<const char*, double> rules[] = {
       {"mean", (1.0 * c1 + 3.0 * c2) / 4.0}, {"max", std::max(c1, c2)}, {"weighted", 1.0 * c1 + 3.0 * c2}};
   for (const auto& [rule, want] : rules) {
-    const TuneSpec spec = parse_tune("[tune]\ncombine = \"" + std::string(rule) + "\"\n" + kVariables + kCost + scen, "t.toml");
+    const TuneSpec spec =
+        parse_tune("[tune]\ncombine = \"" + std::string(rule) + "\"\n" + kVariables + kCost + scen, "t.toml");
     const TuneEvaluation ev = evaluate_tune(spec, x);
     ASSERT_EQ(ev.scenarios.size(), 2u);
     EXPECT_NEAR(ev.scenarios[0].cost, c1, 1e-12 * c1) << rule;
@@ -113,15 +118,15 @@ TEST(TuneMapping, CombineRulesAgainstHandSums) {
   }
 }
 
-
 TEST(TuneMapping, DivergenceRanksBelowEveryCompletedPoint) {
   // K1 = +2 makes x' = x + ...: the run diverges at t_end < T. The point has no cost (its run never
   // covered [0, T]) and the objective F (1 + (2 - t_end / T)), whatever error it gathered first.
-  const std::string body = "[tune]\n[[variable]]\nkey = \"nominal.K1\"\nlower = -3.0\nupper = 3.0\nstart = 2.0\n" + kCost +
-                           "divergence_floor = 50.0\n[[scenario]]\nfile = \"" + kScenario +
+  const std::string body = "[tune]\n[[variable]]\nkey = \"nominal.K1\"\nlower = -3.0\nupper = 3.0\nstart = 2.0\n" +
+                           kCost + "divergence_floor = 50.0\n[[scenario]]\nfile = \"" + kScenario +
                            "\"\nset = [\"law.kind=none\", \"run.duration_s=30.0\", \"nominal.K2=2.0\"]\n";
   const TuneSpec spec = parse_tune(body, "t.toml");
-  const SimulationResult r = simulate(load_scenario(kScenario, {"law.kind=none", "run.duration_s=30.0", "nominal.K2=2.0", "nominal.K1=2.0"}));
+  const SimulationResult r =
+      simulate(load_scenario(kScenario, {"law.kind=none", "run.duration_s=30.0", "nominal.K2=2.0", "nominal.K1=2.0"}));
   ASSERT_FALSE(r.completed());
   ASSERT_LT(r.t_end, 25.0);
   const TuneEvaluation ev = evaluate_tune(spec, {2.0});
@@ -148,8 +153,8 @@ TEST(TuneMapping, DivergenceRanksBelowEveryCompletedPoint) {
 
 TEST(TuneMapping, ACompletedPointAtTheDivergenceFloorIsRefused) {
   // With the floor below a completed point's cost, divergence would not rank last: an error names the key.
-  const std::string body = "[tune]\n[[variable]]\nkey = \"nominal.K1\"\nlower = -3.0\nupper = 3.0\nstart = -1.0\n" + kCost +
-                           "divergence_floor = 1e-9\n[[scenario]]\nfile = \"" + kScenario +
+  const std::string body = "[tune]\n[[variable]]\nkey = \"nominal.K1\"\nlower = -3.0\nupper = 3.0\nstart = -1.0\n" +
+                           kCost + "divergence_floor = 1e-9\n[[scenario]]\nfile = \"" + kScenario +
                            "\"\nset = [\"law.kind=none\", \"nominal.K2=2.0\"]\n";
   const TuneSpec spec = parse_tune(body, "t.toml");
   try {
@@ -159,28 +164,32 @@ TEST(TuneMapping, ACompletedPointAtTheDivergenceFloorIsRefused) {
     EXPECT_NE(std::string(e.what()).find("cost.divergence_floor = 1e-09"), std::string::npos) << e.what();
   }
   EXPECT_THROW(parse_tune("[tune]\n[[variable]]\nkey = \"nominal.K1\"\nlower = -3.0\nupper = 3.0\n" + kCost +
-                              "divergence_floor = 0.0\n[[scenario]]\nfile = \"" + kScenario + "\"\n", "t.toml"),
+                              "divergence_floor = 0.0\n[[scenario]]\nfile = \"" + kScenario + "\"\n",
+                          "t.toml"),
                InputError);
 }
 
 TEST(TuneMapping, OvershootIsRelativeToTheReferenceModelsPeak) {
   // K2 = 3 with a reference of amplitude 2: x = 1.5 xm, the peak of xm is about 2, and the overshoot
   // (max|x| - max|xm|) / max|xm| is 0.5, not the absolute 1.
-  const std::string body = "[tune]\n[[variable]]\nkey = \"nominal.K2\"\nlower = 0.0\nupper = 4.0\nstart = 3.0\n"
-                           "[[constraint]]\nkind = \"overshoot\"\nmax = 0.25\n[[scenario]]\nfile = \"" + kScenario +
-                           "\"\nset = [\"law.kind=none\", \"uncertainty.weights=[[0.0]]\", \"nominal.K1=-1.0\", "
-                           "\"reference.signals.amplitude=2.0\", \"run.duration_s=12.0\"]\n";
+  const std::string body =
+      "[tune]\n[[variable]]\nkey = \"nominal.K2\"\nlower = 0.0\nupper = 4.0\nstart = 3.0\n"
+      "[[constraint]]\nkind = \"overshoot\"\nmax = 0.25\n[[scenario]]\nfile = \"" +
+      kScenario +
+      "\"\nset = [\"law.kind=none\", \"uncertainty.weights=[[0.0]]\", \"nominal.K1=-1.0\", "
+      "\"reference.signals.amplitude=2.0\", \"run.duration_s=12.0\"]\n";
   const TuneEvaluation ev = evaluate_tune(parse_tune(body, "t.toml"), {3.0});
   ASSERT_EQ(ev.constraints.size(), 1u);
   EXPECT_NEAR(ev.constraints[0], 0.5 / 0.25 - 1.0, 1e-9);
 }
 
-
 TEST(TuneMapping, TheTrackingTermSumsOnlyTheListedStates) {
   // VI.B has two states; cost.states = [2] tracks the second only: track = int e_2^2 dt.
   const std::string vib = std::string(DFMRAC_SOURCE_DIR) + "/studies/scenarios/vi_b.toml";
-  const std::string body = "[tune]\n[[variable]]\nkey = \"law.dfmrac.gamma2\"\nlower = 1.0\nupper = 400.0\nstart = 50.0\n"
-                           "[cost]\nstates = [2]\n[[scenario]]\nfile = \"" + vib + "\"\nset = [\"run.duration_s=4.0\"]\n";
+  const std::string body =
+      "[tune]\n[[variable]]\nkey = \"law.dfmrac.gamma2\"\nlower = 1.0\nupper = 400.0\nstart = 50.0\n"
+      "[cost]\nstates = [2]\n[[scenario]]\nfile = \"" +
+      vib + "\"\nset = [\"run.duration_s=4.0\"]\n";
   const TuneEvaluation ev = evaluate_tune(parse_tune(body, "t.toml"), {50.0});
   const SimulationResult r = simulate(load_scenario(vib, {"run.duration_s=4.0", "law.dfmrac.gamma2=50"}));
   ASSERT_GT(r.metrics.ise(0), 0.1 * r.metrics.ise(1));  // the first state's term is not negligible
@@ -206,8 +215,9 @@ TEST(TuneMapping, ACompletedPointRanksAboveADivergedOneWhateverTheirFeasibility)
 TEST(TuneMapping, TheReportGivesADivergedScenarioNoCostAndNoTerms) {
   // K1 = 2 diverges, K1 = -1 completes: the report's start row says when the run diverged and leaves
   // its terms empty (they would cover [0, t_end) only); the combined cost says how many diverged.
-  const std::string body = "[tune]\n[[variable]]\nkey = \"nominal.K1\"\nlower = -3.0\nupper = 3.0\nstart = 2.0\n" + kCost +
-                           "[[scenario]]\nfile = \"" + kScenario + "\"\nset = [\"law.kind=none\", \"run.duration_s=30.0\", \"nominal.K2=2.0\"]\n";
+  const std::string body = "[tune]\n[[variable]]\nkey = \"nominal.K1\"\nlower = -3.0\nupper = 3.0\nstart = 2.0\n" +
+                           kCost + "[[scenario]]\nfile = \"" + kScenario +
+                           "\"\nset = [\"law.kind=none\", \"run.duration_s=30.0\", \"nominal.K2=2.0\"]\n";
   const TuneSpec spec = parse_tune(body, "t.toml");
   TuneResult r;
   r.start_x = {2.0};
@@ -217,9 +227,11 @@ TEST(TuneMapping, TheReportGivesADivergedScenarioNoCostAndNoTerms) {
   ASSERT_TRUE(r.start.diverged());
   ASSERT_FALSE(r.best.diverged());
   const std::string md = tune_detail::report(spec, r);
-  EXPECT_NE(md.find("start none (1 of 1 scenarios diverged), best " + tune_detail::num(r.best.cost)), std::string::npos) << md;
+  EXPECT_NE(md.find("start none (1 of 1 scenarios diverged), best " + tune_detail::num(r.best.cost)), std::string::npos)
+      << md;
   const std::string row = "| diverged at t = " + tune_detail::num(r.start.scenarios[0].end_fraction) + " T | " +
-                          tune_detail::num(r.best.cost) + " |  | " + tune_detail::num(r.best.scenarios[0].track) + " |  | ";
+                          tune_detail::num(r.best.cost) + " |  | " + tune_detail::num(r.best.scenarios[0].track) +
+                          " |  | ";
   EXPECT_NE(md.find(row), std::string::npos) << md;
 }
 

@@ -21,11 +21,13 @@ bool shared_design(const Problem& p, BoundsDesign& d, std::string& why_not) {
   if (p.run.sample_hold)
     return no("run.sample_hold: the law is sampled and its input held (Theorem 1 is about the continuous law (19))");
   if (p.has_drift())
-    return no("plant.drift: the plant's drift f(x, t) is nonlinear or not A x (Theorem 1 assumes the linear plant (1); "
-              "docs/theory.md section 10)");
+    return no(
+        "plant.drift: the plant's drift f(x, t) is nonlinear or not A x (Theorem 1 assumes the linear plant (1); "
+        "docs/theory.md section 10)");
   if (p.has_delta())
-    return no("uncertainty.delta: the true Delta(x, t) is a function, not W' sigma(x) in the estimator's basis "
-              "(Assumption 3); no theorem here covers an approximation residual (docs/theory.md section 10)");
+    return no(
+        "uncertainty.delta: the true Delta(x, t) is a function, not W' sigma(x) in the estimator's basis "
+        "(Assumption 3); no theorem here covers an approximation residual (docs/theory.md section 10)");
   if (p.unmatched.cwiseAbs().maxCoeff() > 0.0 || p.bias.cwiseAbs().maxCoeff() > 0.0)
     return no("the plant has a bias or an unmatched term outside W(t)' sigma(x)");
   if (p.d0.size() > 0 && p.d0.cwiseAbs().maxCoeff() > 0.0)
@@ -47,8 +49,8 @@ bool shared_design(const Problem& p, BoundsDesign& d, std::string& why_not) {
   if (!(norm2(O) < 1.0)) return no("omega1 = I (Theorem 2 mode): the Theorem 1 bounds need ||omega1|| < 1");
   // The projection adds a term <= 0 to V' only if the ball holds every W(t) (docs/theory.md section 5).
   if (p.law.projection_radius < weight_bound(p))
-    return no("law.dfmrac.projection_radius = " + format_number(p.law.projection_radius) + " is below w* = " +
-              format_number(weight_bound(p)) + ": the projection's ball must contain W(t)");
+    return no("law.dfmrac.projection_radius = " + format_number(p.law.projection_radius) +
+              " is below w* = " + format_number(weight_bound(p)) + ": the projection's ball must contain W(t)");
   d.omega1 = O;
   d.gamma2 = p.law.gamma2(0);
   d.tau_s = p.law.tau_s;
@@ -73,7 +75,8 @@ bool theorem1_design(const Problem& p, BoundsDesign& d, std::string& why_not) {
   if (!original_dfmrac(p, why_not)) return false;
   if (p.law.input_law) return fail(why_not, "the input-uncertainty law is on (Theorem 4, not Theorem 1)");
   if ((p.lambda.array() != 1.0).any())
-    return fail(why_not, "plant.lambda is not 1 and the input-uncertainty law is off (neither Theorem 1 nor 4 covers it)");
+    return fail(why_not,
+                "plant.lambda is not 1 and the input-uncertainty law is off (neither Theorem 1 nor 4 covers it)");
   return shared_design(p, d, why_not);
 }
 
@@ -87,8 +90,9 @@ bool theorem4_design(const Problem& p, BoundsDesign& d, InputChannels& in, std::
   // Theorem 4's V weighs W~ by Lambda; the Frobenius ball's projection keeps its V' inequality only
   // when Lambda is a multiple of I (one input included): docs/theory.md section 5.
   if (std::isfinite(p.law.projection_radius) && (p.lambda.array() != p.lambda(0)).any())
-    return fail(why_not, "law.dfmrac.projection_radius with plant.lambda not uniform: the projection's term in "
-                         "Theorem 4's V' (Lambda-weighted) can be positive (docs/theory.md section 5)");
+    return fail(why_not,
+                "law.dfmrac.projection_radius with plant.lambda not uniform: the projection's term in "
+                "Theorem 4's V' (Lambda-weighted) can be positive (docs/theory.md section 5)");
   in = InputChannels::constant_lambda(p.lambda, p.law.phi_d, p.law.gamma_d, p.law.tau_d_s);
   return true;
 }

@@ -28,8 +28,8 @@ void check_design(const BoundsDesign& d) {
 }  // namespace
 
 DesignScalars DesignScalars::of(const BoundsDesign& d) {
-  return {lambda_min_sym(d.Q), lambda_min_sym(d.P), lambda_max_sym(d.P), lambda_max_oo(d),
-          d.gamma2, d.tau_s, d.delta_star};
+  return {lambda_min_sym(d.Q), lambda_min_sym(d.P), lambda_max_sym(d.P), lambda_max_oo(d), d.gamma2, d.tau_s,
+          d.delta_star};
 }
 
 const char* theorem1_domain_error(const DesignScalars& d, double gamma1, double alpha) {
@@ -46,8 +46,10 @@ Theorem1Bounds theorem1_bounds(const DesignScalars& d, double gamma1, double alp
     std::ostringstream os;
     os << "(gamma1, alpha) = (" << gamma1 << ", " << alpha << ") with gamma2 = " << d.gamma2
        << ", lambda_max(omega1' omega1) = " << d.a << ": " << err;
-    if (!(gamma1 > d.a && gamma1 < 1.0)) os << " (gamma1 = " << gamma1 << ")";
-    else if (!(alpha > 1.0 && alpha < 1.0 / gamma1)) os << " (alpha = " << alpha << ", 1/gamma1 = " << 1.0 / gamma1 << ")";
+    if (!(gamma1 > d.a && gamma1 < 1.0))
+      os << " (gamma1 = " << gamma1 << ")";
+    else if (!(alpha > 1.0 && alpha < 1.0 / gamma1))
+      os << " (alpha = " << alpha << ", 1/gamma1 = " << 1.0 / gamma1 << ")";
     throw InputError(os.str());
   }
   Theorem1Bounds b{};
@@ -179,11 +181,16 @@ void check_channels(const InputChannels& in) {
     throw InputError("Theorem 4: lambda, phi, gamma_d, tau_d and delta_d* need one entry per channel");
   for (Eigen::Index i = 0; i < m; ++i) {
     std::ostringstream os;
-    if (!(in.lambda(i) > 0.0)) os << "lambda[" << i << "] = " << in.lambda(i) << ": need > 0 (eq. 55)";
-    else if (!(std::fabs(in.phi(i)) < 1.0)) os << "phi[" << i << "] = " << in.phi(i) << ": need |phi| < 1 (eq. 58)";
-    else if (!(in.gamma_d(i) > 0.0)) os << "gamma_d[" << i << "] = " << in.gamma_d(i) << ": need > 0 (eq. 59)";
-    else if (!(in.tau_s(i) > 0.0)) os << "tau_d[" << i << "] = " << in.tau_s(i) << ": need > 0 (eq. 58)";
-    else if (!(in.delta_star(i) >= 0.0)) os << "delta_d*[" << i << "] = " << in.delta_star(i) << ": need >= 0";
+    if (!(in.lambda(i) > 0.0))
+      os << "lambda[" << i << "] = " << in.lambda(i) << ": need > 0 (eq. 55)";
+    else if (!(std::fabs(in.phi(i)) < 1.0))
+      os << "phi[" << i << "] = " << in.phi(i) << ": need |phi| < 1 (eq. 58)";
+    else if (!(in.gamma_d(i) > 0.0))
+      os << "gamma_d[" << i << "] = " << in.gamma_d(i) << ": need > 0 (eq. 59)";
+    else if (!(in.tau_s(i) > 0.0))
+      os << "tau_d[" << i << "] = " << in.tau_s(i) << ": need > 0 (eq. 58)";
+    else if (!(in.delta_star(i) >= 0.0))
+      os << "delta_d*[" << i << "] = " << in.delta_star(i) << ": need >= 0";
     if (!os.str().empty()) throw InputError("Theorem 4: " + os.str());
   }
 }
@@ -218,8 +225,10 @@ Theorem4Bounds theorem4_bounds(const BoundsDesign& d, const InputChannels& in, d
   for (Eigen::Index i = 0; i < m; ++i) {
     const double g1 = gamma1_i(i), a = alpha_i(i), p2 = in.phi(i) * in.phi(i);
     std::ostringstream os;
-    if (!(g1 > p2 && g1 < 1.0)) os << "gamma1_i[" << i << "] = " << g1 << ": need phi^2 = " << p2 << " < gamma1_i < 1";
-    else if (!(a > 1.0 && a < 1.0 / g1)) os << "alpha_i[" << i << "] = " << a << ": need 1 < alpha_i < 1/gamma1_i = " << 1.0 / g1;
+    if (!(g1 > p2 && g1 < 1.0))
+      os << "gamma1_i[" << i << "] = " << g1 << ": need phi^2 = " << p2 << " < gamma1_i < 1";
+    else if (!(a > 1.0 && a < 1.0 / g1))
+      os << "alpha_i[" << i << "] = " << a << ": need 1 < alpha_i < 1/gamma1_i = " << 1.0 / g1;
     if (!os.str().empty()) throw InputError("Theorem 4: " + os.str());
     const double mu = 1.0 / g1 - a, beta = 1.0 / (in.gamma_d(i) * a), lam = in.lambda(i), dd = in.delta_star(i);
     t.c2_i(i) = beta * (a - 1.0) * lam;

@@ -6,8 +6,9 @@
 // check_output_file (io.hpp) then refuses an output path that is the same file as one of them,
 // whatever the path says (a relative path, a symlink, a hard link). The program opens one scope
 // for its whole run; the Python module one per call; a library user may open one around a run.
-#include <string>
 #include <sys/types.h>
+
+#include <string>
 
 namespace dfmrac {
 

@@ -3,15 +3,15 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <memory>
 #include <fstream>
+#include <memory>
 #include <sstream>
 
+#include "dfmrac/config/schema.hpp"
+#include "dfmrac/config/toml_reader.hpp"
 #include "dfmrac/error.hpp"
 #include "dfmrac/expressions.hpp"
 #include "dfmrac/linalg.hpp"
-#include "dfmrac/config/toml_reader.hpp"
-#include "dfmrac/config/schema.hpp"
 
 namespace dfmrac {
 
@@ -114,7 +114,7 @@ struct PlantEdits {
   std::vector<int> keep, integrators, design;
   ExpressionSpec expressions;
   std::vector<std::string> functions;  ///< uncertainty.functions (an expressions basis)
-  Eigen::VectorXd trim;                 ///< plant.trim_state: A is the drift's Jacobian there
+  Eigen::VectorXd trim;                ///< plant.trim_state: A is the drift's Jacobian there
 };
 
 // An array of one-line strings of `key` (plant.drift, uncertainty.delta); empty if absent.
@@ -140,10 +140,14 @@ void read_parameters(const TableReader& top, ExpressionSpec& spec) {
     const std::string name(k.str());
     check_parameter_name(name);
     double value = 0.0;
-    if (v.is_integer()) value = static_cast<double>(v.as_integer()->get());
-    else if (v.is_floating_point()) value = v.as_floating_point()->get();
-    else throw InputError("parameters." + name + ": need a number");
-    if (!std::isfinite(value)) throw InputError("parameters." + name + " = " + format_number(value) + ": need a finite number");
+    if (v.is_integer())
+      value = static_cast<double>(v.as_integer()->get());
+    else if (v.is_floating_point())
+      value = v.as_floating_point()->get();
+    else
+      throw InputError("parameters." + name + ": need a number");
+    if (!std::isfinite(value))
+      throw InputError("parameters." + name + " = " + format_number(value) + ": need a finite number");
     spec.parameters.emplace_back(name, value);
   }
 }
@@ -166,7 +170,8 @@ Eigen::MatrixXd drift_jacobian(const Dynamics& d, const Eigen::VectorXd& trim) {
     xp(j) = xm(j) = trim(j);
   }
   if (!A.allFinite())
-    throw InputError("plant.trim_state = " + format_matrix(trim.transpose()) + ": the drift's Jacobian there is not finite");
+    throw InputError("plant.trim_state = " + format_matrix(trim.transpose()) +
+                     ": the drift's Jacobian there is not finite");
   return A;
 }
 
@@ -192,7 +197,8 @@ std::vector<std::string> labels(const TableReader& r, const std::string& key, lo
     if (s.empty() && !may_be_empty) throw InputError(r.key(key) + ": an empty name: give every entry a name");
     if (std::any_of(s.begin(), s.end(), [](char c) { return static_cast<unsigned char>(c) < 0x20 || c == 0x7f; }))
       throw InputError(r.key(key) + " = \"" + one_line(s) + "\": a name holds a control character");
-    if (s.size() > 64) throw InputError(r.key(key) + ": \"" + one_line(s.substr(0, 64)) + "...\": at most 64 characters");
+    if (s.size() > 64)
+      throw InputError(r.key(key) + ": \"" + one_line(s.substr(0, 64)) + "...\": at most 64 characters");
   }
   return v;
 }
@@ -203,8 +209,10 @@ PlantEdits read_plant(const toml::table& root, const std::string& base, Problem&
   e.expressions.drift = expression_list(r, "drift");
   e.trim = r.vector("trim_state");
   if (r.has("trim_state")) {
-    if (e.expressions.drift.empty()) throw InputError("plant.trim_state: needs plant.drift (A is the drift's Jacobian there)");
-    if (r.has("A")) throw InputError("plant.trim_state: A is the drift's Jacobian at the trim state; give one of A and trim_state");
+    if (e.expressions.drift.empty())
+      throw InputError("plant.trim_state: needs plant.drift (A is the drift's Jacobian there)");
+    if (r.has("A"))
+      throw InputError("plant.trim_state: A is the drift's Jacobian at the trim state; give one of A and trim_state");
     if (static_cast<std::size_t>(e.trim.size()) != e.expressions.drift.size())
       throw InputError("plant.trim_state: " + std::to_string(e.trim.size()) + " entries: need one per state (" +
                        std::to_string(e.expressions.drift.size()) + ", as plant.drift)");
@@ -221,10 +229,12 @@ PlantEdits read_plant(const toml::table& root, const std::string& base, Problem&
   p.x0 = r.vector("x0");
   p.d0 = r.vector("d0");
   e.keep = r.indices("keep_states", static_cast<long>(p.A.rows()), "state index");
-  e.design = r.indices("design_states", e.keep.empty() ? static_cast<long>(p.A.rows()) : static_cast<long>(e.keep.size()),
-                       "state index (after plant.keep_states)");
-  e.integrators = r.indices("integrators", e.keep.empty() ? static_cast<long>(p.A.rows()) : static_cast<long>(e.keep.size()),
-                            "state index (after plant.keep_states)");
+  e.design =
+      r.indices("design_states", e.keep.empty() ? static_cast<long>(p.A.rows()) : static_cast<long>(e.keep.size()),
+                "state index (after plant.keep_states)");
+  e.integrators =
+      r.indices("integrators", e.keep.empty() ? static_cast<long>(p.A.rows()) : static_cast<long>(e.keep.size()),
+                "state index (after plant.keep_states)");
   p.state_names = labels(r, "state_names", static_cast<long>(p.A.rows()), false);
   p.state_units = labels(r, "state_units", static_cast<long>(p.A.rows()), true);
   p.input_names = labels(r, "input_names", static_cast<long>(p.B.cols()), false);
@@ -246,7 +256,8 @@ void read_damage(const TableReader& top, const std::string& base, Problem& p) {
   p.damage.d0 = r.vector("d0");
   // severity s scales the damage's increments: (A, B, d0) + s (damaged - nominal).
   const double s = r.number("severity", 1.0);
-  if (!(s >= 0.0 && s <= 10.0)) throw InputError("damage.severity = " + format_number(s) + ": need 0 <= severity <= 10 (1: the data's damage)");
+  if (!(s >= 0.0 && s <= 10.0))
+    throw InputError("damage.severity = " + format_number(s) + ": need 0 <= severity <= 10 (1: the data's damage)");
   if (s != 1.0) {
     if (p.damage.A.rows() != p.A.rows() || p.damage.A.cols() != p.A.cols() || p.damage.B.rows() != p.B.rows() ||
         p.damage.B.cols() != p.B.cols())
@@ -335,14 +346,17 @@ Eigen::MatrixXi monomials(int k, int lo, int hi) {
 // [uncertainty.rbf]: centres listed, or on a grid over a box (per basis state: min, max, points).
 void read_rbf(const TableReader& u, Basis& b) {
   const toml::table* t = u.table("rbf");
-  if (!t) throw InputError("uncertainty.basis = \"rbf\": needs [uncertainty.rbf] (centres or grid_min/grid_max/grid_points, width)");
+  if (!t)
+    throw InputError(
+        "uncertainty.basis = \"rbf\": needs [uncertainty.rbf] (centres or grid_min/grid_max/grid_points, width)");
   TableReader r(*t, "uncertainty.rbf", schema_keys("scenario", "uncertainty.rbf"));
   r.require("width", "the Gaussians' width w > 0");
   b.width = r.number("width", 1.0);
   b.bias = r.boolean("bias", false);
   b.normalized = r.boolean("normalized", false);
   const bool grid = r.has("grid_min") || r.has("grid_max") || r.has("grid_points");
-  if (grid == r.has("centres")) throw InputError("uncertainty.rbf: give centres, or grid_min, grid_max and grid_points");
+  if (grid == r.has("centres"))
+    throw InputError("uncertainty.rbf: give centres, or grid_min, grid_max and grid_points");
   if (!grid) {
     b.centres = r.matrix("centres");  // a flat array is a column: one centre per entry of a one-state basis
     return;
@@ -358,8 +372,8 @@ void read_rbf(const TableReader& u, Basis& b) {
   double total = 1.0;
   for (Eigen::Index j = 0; j < k; ++j) {
     if (!(lo(j) <= hi(j)) || !std::isfinite(lo(j)) || !std::isfinite(hi(j)))
-      throw InputError("uncertainty.rbf.grid_min[" + std::to_string(j) + "] = " + format_number(lo(j)) + ", grid_max = " +
-                       format_number(hi(j)) + ": need finite min <= max");
+      throw InputError("uncertainty.rbf.grid_min[" + std::to_string(j) + "] = " + format_number(lo(j)) +
+                       ", grid_max = " + format_number(hi(j)) + ": need finite min <= max");
     if (pts.data()[j] == 1 && lo(j) != hi(j))
       throw InputError("uncertainty.rbf.grid_points[" + std::to_string(j) + "] = 1: needs grid_min = grid_max there");
     total *= pts.data()[j];
@@ -385,7 +399,8 @@ void read_polynomial(const TableReader& u, Basis& b) {
   TableReader r(*t, "uncertainty.polynomial", schema_keys("scenario", "uncertainty.polynomial"));
   if (r.has("degree") == r.has("exponents")) throw InputError("uncertainty.polynomial: give degree or exponents");
   if (r.has("exponents")) {
-    if (r.has("constant")) throw InputError("uncertainty.polynomial.constant: with exponents, write the constant as a row of zeros");
+    if (r.has("constant"))
+      throw InputError("uncertainty.polynomial.constant: with exponents, write the constant as a row of zeros");
     b.exponents = whole_matrix(r, "exponents", 0, Problem::kMaxDegree);
     return;
   }
@@ -403,9 +418,10 @@ void read_uncertainty(const TableReader& top, Problem& p, PlantEdits& e) {
   e.expressions.uncertainty = expression_list(r, "delta");
   e.functions = expression_list(r, "functions");
   if (!e.functions.empty() != (p.basis.kind == Basis::Kind::kExpressions))
-    throw InputError(e.functions.empty() ? "uncertainty.basis = \"expressions\": needs uncertainty.functions (one expression per "
-                                           "basis function)"
-                                         : "uncertainty.functions: needs uncertainty.basis = \"expressions\"");
+    throw InputError(e.functions.empty()
+                         ? "uncertainty.basis = \"expressions\": needs uncertainty.functions (one expression per "
+                           "basis function)"
+                         : "uncertainty.functions: needs uncertainty.basis = \"expressions\"");
   if (!e.functions.empty() && !p.basis.states.empty())
     throw InputError("uncertainty.states: an expressions basis names its states in uncertainty.functions");
   for (const char* k : {"rbf", "polynomial"})
@@ -415,20 +431,24 @@ void read_uncertainty(const TableReader& top, Problem& p, PlantEdits& e) {
   if (const toml::node* n = r.node("signal")) p.w_signal = read_signal(*n, "uncertainty.signal");
   p.bias = r.vector("bias");
   p.unmatched = r.vector("unmatched");
-  if (const toml::node* n = r.node("unmatched_signal")) p.unmatched_signal = read_signal(*n, "uncertainty.unmatched_signal");
+  if (const toml::node* n = r.node("unmatched_signal"))
+    p.unmatched_signal = read_signal(*n, "uncertainty.unmatched_signal");
 }
 
 // The rbf and polynomial bases need the basis states, which default to all of the plant's.
 void finish_basis(const TableReader& top, const PlantEdits& e, Problem& p) {
   if (p.basis.kind == Basis::Kind::kExpressions)
-    p.basis.functions = std::make_shared<ExpressionBasis>(e.functions, e.expressions.parameters, static_cast<int>(p.A.rows()));
+    p.basis.functions =
+        std::make_shared<ExpressionBasis>(e.functions, e.expressions.parameters, static_cast<int>(p.A.rows()));
   if (p.basis.kind != Basis::Kind::kRbf && p.basis.kind != Basis::Kind::kPolynomial) return;
   const toml::table* t = top.table("uncertainty");
   TableReader r(t ? *t : kEmpty, "uncertainty", schema_keys("scenario", "uncertainty"));
   if (p.basis.states.empty())
     for (int i = 0; i < p.A.rows(); ++i) p.basis.states.push_back(i);
-  if (p.basis.kind == Basis::Kind::kRbf) read_rbf(r, p.basis);
-  else read_polynomial(r, p.basis);
+  if (p.basis.kind == Basis::Kind::kRbf)
+    read_rbf(r, p.basis);
+  else
+    read_polynomial(r, p.basis);
 }
 
 /// [reference]; returns reference.closed_loop (Am, Bm computed after the nominal design).
@@ -447,7 +467,8 @@ bool read_reference(const toml::table& root, const std::string& base, Problem& p
   p.Bm = r.matrix("Bm");
   const toml::node* sig = r.node("signals");
   if (const toml::array* a = sig->as_array()) {
-    for (std::size_t i = 0; i < a->size(); ++i) p.r.push_back(read_signal((*a)[i], "reference.signals[" + std::to_string(i) + "]"));
+    for (std::size_t i = 0; i < a->size(); ++i)
+      p.r.push_back(read_signal((*a)[i], "reference.signals[" + std::to_string(i) + "]"));
   } else {
     p.r.push_back(read_signal(*sig, "reference.signals"));
   }
@@ -464,7 +485,8 @@ void keep_states(const std::vector<int>& keep, Problem& p) {
       throw InputError(what + ".A, " + what + ".B: need " + std::to_string(n0) + " x " + std::to_string(n0) + " and " +
                        std::to_string(n0) + " rows (the full model, before plant.keep_states)");
     if (d0.size() != 0 && d0.size() != n0)
-      throw InputError(what + ".d0: need " + std::to_string(n0) + " entries (the full model, before plant.keep_states)");
+      throw InputError(what + ".d0: need " + std::to_string(n0) +
+                       " entries (the full model, before plant.keep_states)");
     Eigen::MatrixXd Ak(nk, nk), Bk(nk, B.cols());
     Eigen::VectorXd dk(d0.size() ? nk : 0);
     for (Eigen::Index i = 0; i < nk; ++i) {
@@ -493,8 +515,8 @@ void add_integrators(const std::vector<int>& integrators, Problem& p) {
   if (integrators.empty()) return;
   const Eigen::Index n = p.A.rows(), k = static_cast<Eigen::Index>(integrators.size()), rd = p.rdim();
   if (rd < k)
-    throw InputError("plant.integrators: " + std::to_string(k) + " integrators need at least as many reference signals (have " +
-                     std::to_string(rd) + ")");
+    throw InputError("plant.integrators: " + std::to_string(k) +
+                     " integrators need at least as many reference signals (have " + std::to_string(rd) + ")");
   if (p.B.rows() != n) throw InputError("plant.B: need as many rows as plant.A");
   Eigen::MatrixXd Br = Eigen::MatrixXd::Zero(n + k, rd);
   if (p.Br.size()) {
@@ -531,8 +553,9 @@ void set_design_states(const std::vector<int>& design, const std::vector<int>& i
   if (design.empty()) return;
   const toml::table* nominal = top.table("nominal");
   if (!closed_loop || !nominal || !nominal->contains("lqr"))
-    throw InputError("plant.design_states: needs nominal.lqr and reference.closed_loop = true (the design model's gains and "
-                     "reference model)");
+    throw InputError(
+        "plant.design_states: needs nominal.lqr and reference.closed_loop = true (the design model's gains and "
+        "reference model)");
   if (const toml::table* l = (*nominal)["lqr"].as_table(); l && l->contains("states"))
     throw InputError("nominal.lqr.states: plant.design_states sets the LQR's states; give one");
   p.design_states = design;
@@ -555,7 +578,8 @@ void lqr_gains(const toml::table& l, Problem& p) {
     Eigen::MatrixXd W = lq.matrix(key);
     if (W.cols() == 1 && W.rows() == size && size > 1) W = Eigen::MatrixXd(W.col(0).asDiagonal());
     if (W.rows() != size || W.cols() != size)
-      throw InputError(lq.key(key) + ": need " + std::to_string(size) + " x " + std::to_string(size) + " (or its diagonal)");
+      throw InputError(lq.key(key) + ": need " + std::to_string(size) + " x " + std::to_string(size) +
+                       " (or its diagonal)");
     return W;
   };
   if (p.G.size() == 0) p.G = Eigen::MatrixXd::Identity(p.B.cols(), p.B.cols());
@@ -583,16 +607,19 @@ void read_nominal(const TableReader& top, Problem& p) {
 
 /// reference.closed_loop = true: Am = A + B G K1, Bm = Br + B G K2.
 void close_reference_loop(Problem& p) {
-  if (p.K1.size() == 0) throw InputError("reference.closed_loop = true: needs nominal gains (nominal.K1/K2 or nominal.lqr)");
+  if (p.K1.size() == 0)
+    throw InputError("reference.closed_loop = true: needs nominal gains (nominal.K1/K2 or nominal.lqr)");
   if (p.G.size() == 0) p.G = Eigen::MatrixXd::Identity(p.B.cols(), p.B.cols());
-  if (p.K1.rows() != p.G.cols() || p.K1.cols() != p.A.rows()) throw InputError("nominal.K1: need q x n for reference.closed_loop");
+  if (p.K1.rows() != p.G.cols() || p.K1.cols() != p.A.rows())
+    throw InputError("nominal.K1: need q x n for reference.closed_loop");
   p.Am = p.A + p.B * p.G * p.K1;
   p.Bm = (p.Br.size() ? p.Br : Eigen::MatrixXd::Zero(p.A.rows(), p.rdim())) + p.B * p.G * p.K2;
   // nominal.lqr gives K2 = 0: without integrators (Br) the reference model would never move (issue 31).
   if (p.Bm.size() && p.Bm.cwiseAbs().maxCoeff() == 0.0)
-    throw InputError("reference.closed_loop = true: Bm = Br + B G K2 is zero (nominal.lqr gives K2 = 0 and there are no "
-                     "plant.integrators), so x_m would never follow r; add plant.integrators, give nominal.K2, or give "
-                     "reference.Am and Bm");
+    throw InputError(
+        "reference.closed_loop = true: Bm = Br + B G K2 is zero (nominal.lqr gives K2 = 0 and there are no "
+        "plant.integrators), so x_m would never follow r; add plant.integrators, give nominal.K2, or give "
+        "reference.Am and Bm");
   if (p.design_states.empty()) return;
   // The design model's closed loop on its states; a state it leaves out has x_m' = -x_m (x_m = 0
   // from x_m(0) = 0) and no coupling, so that the reference model is the design's.
@@ -672,7 +699,8 @@ void read_input_law(const TableReader& r, Problem& p) {
   }
   p.law.input_law = enabled && p.law.kind == LawOptions::Kind::kDfmrac;
   if (enabled && p.law.kind == LawOptions::Kind::kMrac)
-    throw InputError("law.input: the input-uncertainty law (58) needs law.kind = \"dfmrac\" (or law.input.enabled = false)");
+    throw InputError(
+        "law.input: the input-uncertainty law (58) needs law.kind = \"dfmrac\" (or law.input.enabled = false)");
   p.law.phi_d = in.vector("phi");
   p.law.gamma_d = in.vector("gamma");
   p.law.tau_d_s = in.number("tau_s", 0.0);
@@ -683,10 +711,14 @@ void read_law(const toml::table& root, Problem& p) {
   TableReader r(need_table(root, "law"), "law", schema_keys("scenario", "law"));
   r.require("kind", "\"none\", \"mrac\" or \"dfmrac\"");
   const std::string kind = r.string("kind", "none");
-  if (kind == "none") p.law.kind = LawOptions::Kind::kNone;
-  else if (kind == "mrac") p.law.kind = LawOptions::Kind::kMrac;
-  else if (kind == "dfmrac") p.law.kind = LawOptions::Kind::kDfmrac;
-  else throw InputError("law.kind = \"" + kind + "\": unknown law (allowed: none, mrac, dfmrac)");
+  if (kind == "none")
+    p.law.kind = LawOptions::Kind::kNone;
+  else if (kind == "mrac")
+    p.law.kind = LawOptions::Kind::kMrac;
+  else if (kind == "dfmrac")
+    p.law.kind = LawOptions::Kind::kDfmrac;
+  else
+    throw InputError("law.kind = \"" + kind + "\": unknown law (allowed: none, mrac, dfmrac)");
   if (p.law.kind != LawOptions::Kind::kNone) r.require("Q", "a symmetric positive definite n x n matrix (eq. 9)");
   p.law.Q = r.matrix("Q");
   if (p.law.Q.cols() == 1 && p.law.Q.rows() > 1) p.law.Q = Eigen::MatrixXd(p.law.Q.col(0).asDiagonal());  // a diagonal
@@ -778,8 +810,8 @@ Problem ParsedScenario::build(const std::vector<std::string>& overrides) const {
     try {
       (void)build_problem(alt, base);
     } catch (const InputError& e) {
-      throw InputError(source_ + ": " + e.what() + " (checked with law.kind = \"" + other + "\", although law.kind = \"" +
-                       LawOptions::kind_name(p.law.kind) + "\")");
+      throw InputError(source_ + ": " + e.what() + " (checked with law.kind = \"" + other +
+                       "\", although law.kind = \"" + LawOptions::kind_name(p.law.kind) + "\")");
     }
   }
   attach_dynamics(p, dynamics_);
@@ -789,7 +821,8 @@ Problem ParsedScenario::build(const std::vector<std::string>& overrides) const {
 void attach_dynamics(Problem& p, std::shared_ptr<const Dynamics> d) {
   if (!d) return;
   if (p.dynamics)
-    throw InputError("dynamics (" + d->description() + "): the scenario already gives plant.drift or uncertainty.delta");
+    throw InputError("dynamics (" + d->description() +
+                     "): the scenario already gives plant.drift or uncertainty.delta");
   if (d->has_uncertainty()) {
     p.W0.setZero();
     p.bias.setZero();

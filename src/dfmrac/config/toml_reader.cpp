@@ -7,26 +7,33 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
-#include <cstring>
 #include <cstdint>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 
-#include "dfmrac/error.hpp"
 #include "dfmrac/config/input_files.hpp"
+#include "dfmrac/error.hpp"
 
 namespace dfmrac::detail {
 
 namespace {
 std::string type_name(const toml::node& n) {
   switch (n.type()) {
-    case toml::node_type::table: return "a table";
-    case toml::node_type::array: return "an array";
-    case toml::node_type::string: return "a string";
-    case toml::node_type::integer: return "an integer";
-    case toml::node_type::floating_point: return "a number";
-    case toml::node_type::boolean: return "a boolean";
-    default: return "a date/time";
+    case toml::node_type::table:
+      return "a table";
+    case toml::node_type::array:
+      return "an array";
+    case toml::node_type::string:
+      return "a string";
+    case toml::node_type::integer:
+      return "an integer";
+    case toml::node_type::floating_point:
+      return "a number";
+    case toml::node_type::boolean:
+      return "a boolean";
+    default:
+      return "a date/time";
   }
 }
 
@@ -55,8 +62,9 @@ TableReader::TableReader(const toml::table& table, std::string path, std::vector
   for (const auto& [k, v] : table) {
     const std::string name(k.str());
     if (!ok.count(name))
-      throw InputError("unknown key '" + key(name) + "'" + (allowed.empty() ? std::string(" (this table takes no keys)")
-                                                                            : " (allowed here: " + join(allowed) + ")"));
+      throw InputError(
+          "unknown key '" + key(name) + "'" +
+          (allowed.empty() ? std::string(" (this table takes no keys)") : " (allowed here: " + join(allowed) + ")"));
   }
 }
 
@@ -102,7 +110,8 @@ std::vector<int> TableReader::indices(const std::string& k, long max, const std:
     if (x < 1 || x > max)
       throw InputError(ki + " = " + std::to_string(x) + ": need a " + what + " in [1, " + std::to_string(max) + "]");
     for (std::size_t j = 0; j < i; ++j)
-      if (out[j] == x - 1) throw InputError(ki + " = " + std::to_string(x) + ": listed twice (also at [" + std::to_string(j) + "])");
+      if (out[j] == x - 1)
+        throw InputError(ki + " = " + std::to_string(x) + ": listed twice (also at [" + std::to_string(j) + "])");
     out.push_back(static_cast<int>(x - 1));
   }
   return out;
@@ -154,7 +163,8 @@ const toml::table* TableReader::table(const std::string& k) const {
 Eigen::MatrixXd parse_matrix_csv(const std::string& text, const std::string& source, const std::string& key) {
   const std::string where = key + ".file = \"" + source + "\": ";
   if (const std::size_t nul = text.find('\0'); nul != std::string::npos)
-    throw InputError(where + "line " + std::to_string(1 + std::count(text.begin(), text.begin() + static_cast<long>(nul), '\n')) +
+    throw InputError(where + "line " +
+                     std::to_string(1 + std::count(text.begin(), text.begin() + static_cast<long>(nul), '\n')) +
                      " holds a NUL byte: need a text CSV");
   std::istringstream is(text);
   std::string line;
@@ -181,14 +191,15 @@ Eigen::MatrixXd parse_matrix_csv(const std::string& text, const std::string& sou
       row.push_back(v);
     }
     if (!rows.empty() && row.size() != rows[0].size())
-      throw InputError(where + "line " + std::to_string(lineno) + " has " + std::to_string(row.size()) + " values, need " +
-                       std::to_string(rows[0].size()));
+      throw InputError(where + "line " + std::to_string(lineno) + " has " + std::to_string(row.size()) +
+                       " values, need " + std::to_string(rows[0].size()));
     rows.push_back(std::move(row));
   }
   if (rows.empty() || rows[0].empty()) throw InputError(where + "no matrix rows");
   Eigen::MatrixXd M(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(rows[0].size()));
   for (std::size_t i = 0; i < rows.size(); ++i)
-    for (std::size_t j = 0; j < rows[i].size(); ++j) M(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = rows[i][j];
+    for (std::size_t j = 0; j < rows[i].size(); ++j)
+      M(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = rows[i][j];
   return M;
 }
 
@@ -203,7 +214,8 @@ std::string read_input_file(const std::string& path, const std::string& prefix, 
   struct stat st {};
   if (::fstat(fd, &st) != 0) throw InputError(prefix + ": cannot read it (" + std::strerror(errno) + ")");
   if (S_ISDIR(st.st_mode)) throw InputError(prefix + ": cannot read it: is a directory");
-  if (!S_ISREG(st.st_mode)) throw InputError(prefix + ": cannot read it: not a regular file (a device, FIFO or socket)");
+  if (!S_ISREG(st.st_mode))
+    throw InputError(prefix + ": cannot read it: not a regular file (a device, FIFO or socket)");
   if (record) record_input_file(st.st_dev, st.st_ino, path);
   if (st.st_size > kMaxInputBytes)
     throw InputError(prefix + ": cannot read it: " + std::to_string(st.st_size) + " bytes, need at most " +
@@ -254,7 +266,8 @@ Eigen::MatrixXd TableReader::matrix(const std::string& k) const {
   Eigen::MatrixXd M(static_cast<Eigen::Index>(rows->size()), static_cast<Eigen::Index>(cols));
   for (std::size_t i = 0; i < rows->size(); ++i) {
     const toml::array* row = (*rows)[i].as_array();
-    if (!row) throw InputError(key(k) + "[" + std::to_string(i) + "]: need a row (array), got " + type_name((*rows)[i]));
+    if (!row)
+      throw InputError(key(k) + "[" + std::to_string(i) + "]: need a row (array), got " + type_name((*rows)[i]));
     if (row->size() != cols) {
       std::ostringstream os;
       os << key(k) << "[" << i << "] has " << row->size() << " entries: need " << cols << " like row 0";
@@ -299,14 +312,15 @@ void check_nesting(const std::string& text, const std::string& source) {
   // toml++ recurses once per table level, so text 50,000 levels deep would overflow the stack
   // before any message: count the depth first. The depth of a key is the segments of its [table]
   // header, of the dotted keys of the inline tables around it, and its own segments.
-  std::vector<char> open;      // '[' (array) or '{' (inline table), innermost last
+  std::vector<char> open;       // '[' (array) or '{' (inline table), innermost last
   std::vector<int> base = {0};  // per open inline table (and the top level): its keys' parent depth
   bool expect_key = true, header_line = false;
   int segments = 1, line = 1;
   for (std::size_t i = 0; i < text.size(); ++i) {
     const char c = text[i];
     if (c == '"' || c == '\'') {
-      line += static_cast<int>(std::count(text.begin() + static_cast<long>(i), text.begin() + static_cast<long>(skip_string(text, i)), '\n'));
+      line += static_cast<int>(std::count(text.begin() + static_cast<long>(i),
+                                          text.begin() + static_cast<long>(skip_string(text, i)), '\n'));
       i = skip_string(text, i) - 1;
       continue;
     }
@@ -326,8 +340,10 @@ void check_nesting(const std::string& text, const std::string& source) {
       continue;
     }
     if (header_line && (c == '.' || c == ']')) {
-      if (c == '.') ++segments;
-      else base[0] = segments;
+      if (c == '.')
+        ++segments;
+      else
+        base[0] = segments;
       if (segments > kMaxNesting) break;
       continue;
     }
@@ -366,8 +382,8 @@ void check_nesting(const std::string& text, const std::string& source) {
     }
   }
   if (segments > kMaxNesting)
-    throw InputError(source + ":" + std::to_string(line) + ": tables or arrays nested more than " + std::to_string(kMaxNesting) +
-                     " levels deep (a scenario needs a few)");
+    throw InputError(source + ":" + std::to_string(line) + ": tables or arrays nested more than " +
+                     std::to_string(kMaxNesting) + " levels deep (a scenario needs a few)");
 }
 
 toml::table parse_toml(const std::string& text, const std::string& source) {
@@ -390,7 +406,8 @@ void apply_override(toml::table& root, const std::string& assignment) {
   toml::table holder;
   bool parsed = true;
   if (std::count(path.begin(), path.end(), '.') >= kMaxNesting)
-    throw InputError("--set '" + one_line(path.substr(0, 60)) + "...': a key more than " + std::to_string(kMaxNesting) + " levels deep");
+    throw InputError("--set '" + one_line(path.substr(0, 60)) + "...': a key more than " + std::to_string(kMaxNesting) +
+                     " levels deep");
   check_nesting("v = " + text, "--set " + one_line(path.substr(0, 60)));
   try {
     holder = toml::parse("v = " + text);

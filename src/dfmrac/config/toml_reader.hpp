@@ -1,10 +1,11 @@
 #pragma once
 // Strict reading of toml++ tables (internal): every key must be known, every value of the
 // expected type, and every message names the full dotted key.
+#include <toml++/toml.h>
+
 #include <Eigen/Dense>
 #include <set>
 #include <string>
-#include <toml++/toml.h>
 #include <vector>
 
 namespace dfmrac::detail {

@@ -56,7 +56,8 @@ long Executor::run(const std::string& /*inputs: one process reads them once*/, l
 
 long Executor::request(const std::string& inputs, const std::string& request, long n, long chunk,
                        const RequestItem& item, const Emit& emit) const {
-  return run(inputs, 0, n, chunk, [&](long i) { return item(request, i); }, emit);
+  return run(
+      inputs, 0, n, chunk, [&](long i) { return item(request, i); }, emit);
 }
 
 const Executor& local_executor() {

@@ -21,7 +21,8 @@ struct EnvelopeResidual {
 }  // namespace
 
 EnvelopeFit fit_envelope(const std::vector<double>& t, const std::vector<double>& abs_e, double window_s) {
-  if (t.size() != abs_e.size() || t.size() < 2) throw InputError("envelope fit: need at least two samples of t and |e|");
+  if (t.size() != abs_e.size() || t.size() < 2)
+    throw InputError("envelope fit: need at least two samples of t and |e|");
   if (!(window_s > 0.0)) throw InputError("fit.window_s: need > 0");
   std::vector<double> te, ye;
   double start = t.front(), peak = 0.0, t_peak = t.front();
@@ -48,8 +49,8 @@ EnvelopeFit fit_envelope(const std::vector<double>& t, const std::vector<double>
     }
   ceres::Problem problem;
   for (std::size_t i = 0; i < te.size(); ++i)
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<EnvelopeResidual, 1, 3>(new EnvelopeResidual{te[i], ye[i]}),
-                             nullptr, p);
+    problem.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<EnvelopeResidual, 1, 3>(new EnvelopeResidual{te[i], ye[i]}), nullptr, p);
   for (int i = 0; i < 3; ++i) problem.SetParameterLowerBound(p, i, 0.0);
   ceres::Solver::Options options;
   options.linear_solver_type = ceres::DENSE_QR;

@@ -16,15 +16,11 @@ double spectral_abscissa(const Eigen::MatrixXd& A) {
 }
 
 double lambda_min_sym(const Eigen::MatrixXd& S) {
-  return Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(S, Eigen::EigenvaluesOnly)
-      .eigenvalues()
-      .minCoeff();
+  return Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(S, Eigen::EigenvaluesOnly).eigenvalues().minCoeff();
 }
 
 double lambda_max_sym(const Eigen::MatrixXd& S) {
-  return Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(S, Eigen::EigenvaluesOnly)
-      .eigenvalues()
-      .maxCoeff();
+  return Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(S, Eigen::EigenvaluesOnly).eigenvalues().maxCoeff();
 }
 
 double norm2(const Eigen::MatrixXd& A) {
@@ -91,8 +87,7 @@ Eigen::MatrixXd lyapunov_schur(const Eigen::MatrixXd& A, const Eigen::MatrixXd& 
 
 }  // namespace
 
-LyapunovSolution solve_lyapunov(const Eigen::MatrixXd& Am, const Eigen::MatrixXd& Q,
-                                const std::string& what) {
+LyapunovSolution solve_lyapunov(const Eigen::MatrixXd& Am, const Eigen::MatrixXd& Q, const std::string& what) {
   const Eigen::Index n = Am.rows();
   if (Am.cols() != n || Q.rows() != n || Q.cols() != n)
     throw InputError("Lyapunov equation: " + what + " and Q must both be square of the same size");
@@ -102,8 +97,8 @@ LyapunovSolution solve_lyapunov(const Eigen::MatrixXd& Am, const Eigen::MatrixXd
   const double abscissa = es.eigenvalues().real().maxCoeff();
   if (!(abscissa < 0.0)) {
     std::ostringstream os;
-    os << what << " = " << format_matrix(Am) << ": not Hurwitz (an eigenvalue has real part "
-       << abscissa << "; need all < 0 for eq. 9)";
+    os << what << " = " << format_matrix(Am) << ": not Hurwitz (an eigenvalue has real part " << abscissa
+       << "; need all < 0 for eq. 9)";
     throw InputError(os.str());
   }
   if ((Q - Q.transpose()).norm() > 1e-12 * (1.0 + Q.norm()) || !(lambda_min_sym(Q) > 0.0))
@@ -148,7 +143,8 @@ RiccatiSolution solve_care(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, c
     if (!Z.allFinite()) break;
     if (change < 1e-13) break;
   }
-  if (!Z.allFinite()) throw InputError(what + ": the Hamiltonian has eigenvalues on the imaginary axis (not stabilisable/detectable)");
+  if (!Z.allFinite())
+    throw InputError(what + ": the Hamiltonian has eigenvalues on the imaginary axis (not stabilisable/detectable)");
   // X solves [W12; W22 + I] X = -[W11 + I; W21], W = sign(H).
   const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(n, n);
   Eigen::MatrixXd M(2 * n, n), N(2 * n, n);

@@ -118,7 +118,9 @@ void Distribution::validate(const std::string& key) const {
     case Kind::kUniform:
       finite(low, "low");
       finite(high, "high");
-      if (!(low < high)) throw InputError(key + ": uniform needs low < high (low = " + format_number(low) + ", high = " + format_number(high) + ")");
+      if (!(low < high))
+        throw InputError(key + ": uniform needs low < high (low = " + format_number(low) +
+                         ", high = " + format_number(high) + ")");
       break;
     case Kind::kNormal:
       finite(mean, "mean");
@@ -137,10 +139,12 @@ void Distribution::validate(const std::string& key) const {
       finite(high, "high");
       if (!(sd > 0.0)) throw InputError(key + ".sd = " + format_number(sd) + ": need sd > 0");
       if (!(low < high))
-        throw InputError(key + ": truncated_normal needs low < high (low = " + format_number(low) + ", high = " + format_number(high) + ")");
+        throw InputError(key + ": truncated_normal needs low < high (low = " + format_number(low) +
+                         ", high = " + format_number(high) + ")");
       const double mass = standard_normal_mass((low - mean) / sd, (high - mean) / sd);
       if (!(mass > 1e-12))
-        throw InputError(key + ": [low, high] = [" + format_number(low) + ", " + format_number(high) + "] holds probability " + format_number(mass) +
+        throw InputError(key + ": [low, high] = [" + format_number(low) + ", " + format_number(high) +
+                         "] holds probability " + format_number(mass) +
                          " of N(mean, sd^2); need > 1e-12 (move the bounds towards the mean)");
       break;
     }
@@ -152,7 +156,8 @@ void Distribution::validate(const std::string& key) const {
                          std::to_string(values.size()) + " values; need one per value");
       double total = 0.0;
       for (double w : weights) {
-        if (!(w >= 0.0) || !std::isfinite(w)) throw InputError(key + ".weights contains " + format_number(w) + ": need finite weights >= 0");
+        if (!(w >= 0.0) || !std::isfinite(w))
+          throw InputError(key + ".weights contains " + format_number(w) + ": need finite weights >= 0");
         total += w;
       }
       if (!(total > 0.0) || !std::isfinite(total)) throw InputError(key + ".weights: need a finite, positive sum");
@@ -173,11 +178,16 @@ Distribution::Kind Distribution::kind_from_string(const std::string& name, const
 
 const char* Distribution::kind_name(Kind k) {
   switch (k) {
-    case Kind::kUniform: return "uniform";
-    case Kind::kNormal: return "normal";
-    case Kind::kLognormal: return "lognormal";
-    case Kind::kTruncatedNormal: return "truncated_normal";
-    case Kind::kDiscrete: return "discrete";
+    case Kind::kUniform:
+      return "uniform";
+    case Kind::kNormal:
+      return "normal";
+    case Kind::kLognormal:
+      return "lognormal";
+    case Kind::kTruncatedNormal:
+      return "truncated_normal";
+    case Kind::kDiscrete:
+      return "discrete";
   }
   return "?";
 }
@@ -185,9 +195,12 @@ const char* Distribution::kind_name(Kind k) {
 std::vector<double> SamplingDesign::unit_points() const {
   const std::size_t k = variables.size();
   switch (method) {
-    case Method::kMonteCarlo: return monte_carlo(count, k, seed);
-    case Method::kLatinHypercube: return latin_hypercube(count, k, seed);
-    case Method::kSobol: return sobol(count, k);
+    case Method::kMonteCarlo:
+      return monte_carlo(count, k, seed);
+    case Method::kLatinHypercube:
+      return latin_hypercube(count, k, seed);
+    case Method::kSobol:
+      return sobol(count, k);
   }
   return {};
 }
@@ -206,12 +219,14 @@ void SamplingDesign::validate(const std::string& key) const {
     throw InputError(key + ".count = " + std::to_string(count) + ": need 1 <= count <= " + std::to_string(kMaxCount));
   if (variables.empty()) throw InputError(key + ": a sampling study needs at least one [[variable]]");
   if (method == Method::kSobol && variables.size() > gsl_qrng_sobol->max_dimension)
-    throw InputError(key + ".method = \"sobol\": " + std::to_string(variables.size()) + " variables; GSL's Sobol generator takes at most " +
+    throw InputError(key + ".method = \"sobol\": " + std::to_string(variables.size()) +
+                     " variables; GSL's Sobol generator takes at most " +
                      std::to_string(gsl_qrng_sobol->max_dimension));
   if (count > kMaxValues / static_cast<long>(variables.size()))
-    throw InputError(key + ".count = " + std::to_string(count) + ": count times the " + std::to_string(variables.size()) +
-                     " variables exceeds " + std::to_string(kMaxValues));
-  for (std::size_t j = 0; j < variables.size(); ++j) variables[j].distribution.validate("variable[" + std::to_string(j) + "]");
+    throw InputError(key + ".count = " + std::to_string(count) + ": count times the " +
+                     std::to_string(variables.size()) + " variables exceeds " + std::to_string(kMaxValues));
+  for (std::size_t j = 0; j < variables.size(); ++j)
+    variables[j].distribution.validate("variable[" + std::to_string(j) + "]");
 }
 
 SamplingDesign::Method SamplingDesign::method_from_string(const std::string& name, const std::string& key) {
@@ -223,9 +238,12 @@ SamplingDesign::Method SamplingDesign::method_from_string(const std::string& nam
 
 const char* SamplingDesign::method_name(Method m) {
   switch (m) {
-    case Method::kMonteCarlo: return "monte_carlo";
-    case Method::kLatinHypercube: return "latin_hypercube";
-    case Method::kSobol: return "sobol";
+    case Method::kMonteCarlo:
+      return "monte_carlo";
+    case Method::kLatinHypercube:
+      return "latin_hypercube";
+    case Method::kSobol:
+      return "sobol";
   }
   return "?";
 }

@@ -30,7 +30,8 @@ class CompiledList {
   CompiledList(const std::vector<std::string>& texts, const std::string& key, const Parameters& parameters, int n,
                bool with_t)
       : vars_(static_cast<std::size_t>(n) + 1, 0.0), n_(n), parsers_(texts.size()) {
-    const std::string names = "x1 .. x" + std::to_string(n) + (with_t ? ", t" : "") + ", the [parameters] and muparser's functions";
+    const std::string names =
+        "x1 .. x" + std::to_string(n) + (with_t ? ", t" : "") + ", the [parameters] and muparser's functions";
     for (std::size_t i = 0; i < texts.size(); ++i) {
       const std::string where = key + "[" + std::to_string(i) + "] = \"" + texts[i] + "\"";
       mu::Parser& p = parsers_[i];
@@ -108,8 +109,8 @@ class BasisEvaluator final : public ExpressionBasis::Evaluator {
 void check_texts(const std::vector<std::string>& texts, std::size_t count, const std::string& key, const char* per) {
   if (texts.empty()) return;
   if (texts.size() != count)
-    throw InputError(key + ": " + std::to_string(texts.size()) + " expressions: need " + std::to_string(count) + " (one per " +
-                     per + ")");
+    throw InputError(key + ": " + std::to_string(texts.size()) + " expressions: need " + std::to_string(count) +
+                     " (one per " + per + ")");
   for (std::size_t i = 0; i < texts.size(); ++i) {
     const std::string k = key + "[" + std::to_string(i) + "]";
     if (texts[i].size() > kMaxExpressionLength)
@@ -129,16 +130,18 @@ void check_parameter_name(const std::string& name) {
   for (const char c : name)
     if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_')) bad("a name holds letters, digits and '_' only");
   if (name == "t" || state_variable(name)) bad("t and x1, x2, ... are the time and the states, not parameters");
-  static const std::set<std::string> reserved = {
-      "_pi", "_e", "sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh", "tanh", "asinh", "acosh", "atanh",
-      "log2", "log10", "log", "ln", "exp", "sqrt", "sign", "rint", "abs", "min", "max", "sum", "avg", "floor", "atan2"};
+  static const std::set<std::string> reserved = {"_pi",  "_e",   "sin",  "cos",   "tan",   "asin",  "acos", "atan",
+                                                 "sinh", "cosh", "tanh", "asinh", "acosh", "atanh", "log2", "log10",
+                                                 "log",  "ln",   "exp",  "sqrt",  "sign",  "rint",  "abs",  "min",
+                                                 "max",  "sum",  "avg",  "floor", "atan2"};
   if (reserved.count(name)) bad("a muparser function or constant's name");
 }
 
-ExpressionBasis::ExpressionBasis(std::vector<std::string> functions, std::vector<std::pair<std::string, double>> parameters,
-                                 int n)
+ExpressionBasis::ExpressionBasis(std::vector<std::string> functions,
+                                 std::vector<std::pair<std::string, double>> parameters, int n)
     : functions_(std::move(functions)), parameters_(std::move(parameters)), n_(n) {
-  if (functions_.empty()) throw InputError("uncertainty.functions: need at least one function (uncertainty.basis = \"expressions\")");
+  if (functions_.empty())
+    throw InputError("uncertainty.functions: need at least one function (uncertainty.basis = \"expressions\")");
   check_texts(functions_, functions_.size(), "uncertainty.functions", "basis function");
   evaluator();  // parses every function once, so that an error is found at load
 }

@@ -10,23 +10,34 @@ namespace dfmrac {
 
 const char* LawOptions::kind_name(Kind k) {
   switch (k) {
-    case Kind::kNone: return "none";
-    case Kind::kMrac: return "mrac";
-    case Kind::kDfmrac: return "dfmrac";
+    case Kind::kNone:
+      return "none";
+    case Kind::kMrac:
+      return "mrac";
+    case Kind::kDfmrac:
+      return "dfmrac";
   }
   return "?";
 }
 
 const char* LawOptions::modification_name(Modification m) {
   switch (m) {
-    case Modification::kNone: return "none";
-    case Modification::kSigma: return "sigma";
-    case Modification::kE: return "e";
-    case Modification::kAlr: return "alr";
-    case Modification::kOptimal: return "optimal";
-    case Modification::kQ: return "q";
-    case Modification::kComposite: return "composite";
-    case Modification::kK: return "k";
+    case Modification::kNone:
+      return "none";
+    case Modification::kSigma:
+      return "sigma";
+    case Modification::kE:
+      return "e";
+    case Modification::kAlr:
+      return "alr";
+    case Modification::kOptimal:
+      return "optimal";
+    case Modification::kQ:
+      return "q";
+    case Modification::kComposite:
+      return "composite";
+    case Modification::kK:
+      return "k";
   }
   return "?";
 }
@@ -37,8 +48,8 @@ long whole_steps(double seconds, double step_s, const std::string& key) {
   if (!std::isfinite(ratio) || std::fabs(ratio - k) > 1e-9 * std::max(1.0, k)) {
     std::ostringstream os;
     os.precision(12);
-    os << key << " = " << seconds << ": need a whole number of steps of run.step_s = " << step_s
-       << " (ratio is " << ratio << ")";
+    os << key << " = " << seconds << ": need a whole number of steps of run.step_s = " << step_s << " (ratio is "
+       << ratio << ")";
     throw InputError(os.str());
   }
   // A run, a delay line or a window of more than 1e9 steps would not fit in memory or time.
@@ -63,9 +74,7 @@ long Problem::record_every_steps() const {
   return run.record_every_s > 0.0 ? whole_steps(run.record_every_s, run.step_s, "run.record_every_s") : 1;
 }
 int Problem::tau_steps() const { return static_cast<int>(whole_steps(law.tau_s, run.step_s, "law.dfmrac.tau_s")); }
-int Problem::tau_d_steps() const {
-  return static_cast<int>(whole_steps(law.tau_d_s, run.step_s, "law.input.tau_s"));
-}
+int Problem::tau_d_steps() const { return static_cast<int>(whole_steps(law.tau_d_s, run.step_s, "law.input.tau_s")); }
 int Problem::window_steps() const {
   return static_cast<int>(whole_steps(law.window_s, run.step_s, "law.dfmrac.window_s"));
 }
@@ -155,8 +164,8 @@ void Problem::validate_basis() {
   if (basis.kind == Basis::Kind::kRbf) {
     if (basis.centres.rows() < 1) throw InputError(k + ".centres: need at least one centre (or a grid)");
     if (static_cast<std::size_t>(basis.centres.cols()) != ns)
-      throw InputError(k + ".centres: " + std::to_string(basis.centres.cols()) + " columns: need one per state of the basis (" +
-                       std::to_string(ns) + ", uncertainty.states)");
+      throw InputError(k + ".centres: " + std::to_string(basis.centres.cols()) +
+                       " columns: need one per state of the basis (" + std::to_string(ns) + ", uncertainty.states)");
     if (!basis.centres.allFinite()) throw InputError(k + ".centres: need finite entries");
     if (!(basis.width > 0.0) || !std::isfinite(basis.width))
       throw InputError(k + ".width = " + num(basis.width) + ": need a finite width > 0");
@@ -175,7 +184,8 @@ void Problem::validate_basis() {
                            " are the same monomial: need distinct ones");
   }
   if (basis.size() > kMaxBasis)
-    throw InputError("uncertainty.basis: " + std::to_string(basis.size()) + " functions: at most " + std::to_string(kMaxBasis));
+    throw InputError("uncertainty.basis: " + std::to_string(basis.size()) + " functions: at most " +
+                     std::to_string(kMaxBasis));
 }
 
 void Problem::validate() {
@@ -200,19 +210,22 @@ void Problem::validate() {
   validate_basis();
   const Eigen::Index s = basis.size();
   if (has_delta() && (W0.size() != 0 || bias.size() != 0) && (W0.cwiseAbs().sum() > 0.0 || bias.cwiseAbs().sum() > 0.0))
-    throw InputError("uncertainty.weights, uncertainty.bias: the truth's Delta(x, t) is given as a function "
-                     "(uncertainty.delta); give one or the other");
+    throw InputError(
+        "uncertainty.weights, uncertainty.bias: the truth's Delta(x, t) is given as a function "
+        "(uncertainty.delta); give one or the other");
   if (has_delta() && w_signal.kind != Signal::Kind::kConstant)
-    throw InputError(std::string("uncertainty.signal.kind = \"") + Signal::kind_name(w_signal.kind) +
-                     "\": W(t)'s signal scales uncertainty.weights, which uncertainty.delta replaces (write t into it)");
+    throw InputError(
+        std::string("uncertainty.signal.kind = \"") + Signal::kind_name(w_signal.kind) +
+        "\": W(t)'s signal scales uncertainty.weights, which uncertainty.delta replaces (write t into it)");
   if (dynamics) {
     if (dynamics->states() != n || dynamics->inputs() != m)
       throw InputError("dynamics (" + dynamics->description() + "): written for " + std::to_string(dynamics->states()) +
-                       " states and " + std::to_string(dynamics->inputs()) + " inputs, the plant has " + std::to_string(n) +
-                       " and " + std::to_string(m));
+                       " states and " + std::to_string(dynamics->inputs()) + " inputs, the plant has " +
+                       std::to_string(n) + " and " + std::to_string(m));
     if (has_drift() && damage.on)
-      throw InputError("damage: plant.drift replaces A x, so damage.A has nothing to replace (write the change into the "
-                       "drift with t)");
+      throw InputError(
+          "damage: plant.drift replaces A x, so damage.A has nothing to replace (write the change into the "
+          "drift with t)");
   }
   if (W0.size() == 0) W0 = Eigen::MatrixXd::Zero(s, m);
   need_size(W0, s, m, "uncertainty.weights");
@@ -262,7 +275,8 @@ void Problem::validate() {
   if (!(run.duration_s > 0.0) || !std::isfinite(run.duration_s))
     throw InputError("run.duration_s = " + num(run.duration_s) + ": need a finite value > 0");
   if (steps() < 1)
-    throw InputError("run.duration_s = " + num(run.duration_s) + ": need at least one step of run.step_s = " + num(run.step_s));
+    throw InputError("run.duration_s = " + num(run.duration_s) +
+                     ": need at least one step of run.step_s = " + num(run.step_s));
   if (damage.on) {
     whole_steps(damage.time_s, run.step_s, "damage.time_s");
     if (damage.time_s > run.duration_s)
@@ -272,7 +286,8 @@ void Problem::validate() {
   // A sample-and-hold signal indexes its samples by t / hold_s: at most 1e15 samples in a run.
   auto check_hold = [&](const Signal& sg, const std::string& key) {
     if ((sg.kind == Signal::Kind::kNoise || sg.kind == Signal::Kind::kPiecewise) && run.duration_s / sg.hold_s > 1e15)
-      throw InputError(key + ".hold_s = " + num(sg.hold_s) + ": need >= run.duration_s / 1e15 = " + num(run.duration_s / 1e15));
+      throw InputError(key + ".hold_s = " + num(sg.hold_s) +
+                       ": need >= run.duration_s / 1e15 = " + num(run.duration_s / 1e15));
   };
   check_hold(w_signal, "uncertainty.signal");
   // The feedback adversary decides W(t) from the state at grid points: only for W(t), every whole
@@ -280,13 +295,16 @@ void Problem::validate() {
   if (w_signal.kind == Signal::Kind::kFeedback) {
     whole_steps(w_signal.hold_s, run.step_s, "uncertainty.signal.hold_s");
     if (w_signal.policy == Signal::Policy::kLyapunov && law.kind != LawOptions::Kind::kDfmrac)
-      throw InputError(std::string("uncertainty.signal.policy = \"lyapunov\": needs law.kind = \"dfmrac\" (its gamma2), "
-                                   "not \"") + LawOptions::kind_name(law.kind) + "\"");
+      throw InputError(
+          std::string("uncertainty.signal.policy = \"lyapunov\": needs law.kind = \"dfmrac\" (its gamma2), "
+                      "not \"") +
+          LawOptions::kind_name(law.kind) + "\"");
   }
   auto no_feedback = [](const Signal& sg, const std::string& key) {
     if (sg.kind == Signal::Kind::kFeedback)
-      throw InputError(key + ".kind = \"feedback\": a state-feedback signal is allowed only as uncertainty.signal "
-                             "(the adversary for W(t))");
+      throw InputError(key +
+                       ".kind = \"feedback\": a state-feedback signal is allowed only as uncertainty.signal "
+                       "(the adversary for W(t))");
   };
   no_feedback(unmatched_signal, "uncertainty.unmatched_signal");
   for (std::size_t i = 0; i < r.size(); ++i) no_feedback(r[i], "reference.signals[" + std::to_string(i) + "]");
@@ -299,11 +317,13 @@ void Problem::validate() {
       throw InputError(key + " = " + num(actuators[i].delay_s) + ": need <= run.duration_s = " + num(run.duration_s));
   }
   if (run.sample_hold && run.step_check)
-    throw InputError("run.step_check with run.sample_hold: the step is the controller's sample time, a design choice "
-                     "(halving it changes the controller); compare sample times in a study instead");
+    throw InputError(
+        "run.step_check with run.sample_hold: the step is the controller's sample time, a design choice "
+        "(halving it changes the controller); compare sample times in a study instead");
   if (run.sample_hold && w_signal.kind == Signal::Kind::kFeedback)
-    throw InputError("run.sample_hold with uncertainty.signal.kind = \"feedback\": the adversary reads the law's "
-                     "weights inside the kernel, which the sampled controller keeps apart");
+    throw InputError(
+        "run.sample_hold with uncertainty.signal.kind = \"feedback\": the adversary reads the law's "
+        "weights inside the kernel, which the sampled controller keeps apart");
   if (!(run.divergence_limit > 0.0))
     throw InputError("run.divergence_limit = " + num(run.divergence_limit) + ": need > 0");
   need_nonnegative(run.record_every_s, "run.record_every_s");
@@ -311,12 +331,13 @@ void Problem::validate() {
     throw InputError("run.step_tolerance = " + num(run.step_tolerance) + ": need a relative change in (0, 1)");
   if (run.tail_start_s < 0.0) run.tail_start_s = 0.5 * run.duration_s;
   if (!(run.tail_start_s <= run.duration_s))
-    throw InputError("run.tail_start_s = " + num(run.tail_start_s) + ": need 0 <= tail_start_s <= run.duration_s = " +
-                     num(run.duration_s));
+    throw InputError("run.tail_start_s = " + num(run.tail_start_s) +
+                     ": need 0 <= tail_start_s <= run.duration_s = " + num(run.duration_s));
   {
     // The recorded trajectory must fit in memory: at most 1.25e8 numbers (1 GB).
     const long every = record_every_steps();
-    if (every < 1) throw InputError("run.record_every_s = " + num(run.record_every_s) + ": need 0 or at least run.step_s");
+    if (every < 1)
+      throw InputError("run.record_every_s = " + num(run.record_every_s) + ": need 0 or at least run.step_s");
     const auto rows = static_cast<double>(recorded_samples(every));
     const double cols = static_cast<double>(rd + 2 * n + 2 * m + 2 * basis.size() * m + G.cols() + 2);
     if (rows * cols > 1.25e8) {
@@ -332,7 +353,8 @@ void Problem::validate() {
     need_size(run.settle_band, n, 1, "run.settle_band");
     for (Eigen::Index i = 0; i < run.settle_band.size(); ++i)
       if (!(run.settle_band(i) > 0.0) || !std::isfinite(run.settle_band(i)))
-        throw InputError("run.settle_band[" + std::to_string(i) + "] = " + num(run.settle_band(i)) + ": need a finite value > 0");
+        throw InputError("run.settle_band[" + std::to_string(i) + "] = " + num(run.settle_band(i)) +
+                         ": need a finite value > 0");
   }
 
   // Nominal controller
@@ -359,10 +381,12 @@ void Problem::validate() {
   if (law.kind != LawOptions::Kind::kNone) {
     const double e1 = Eigen::MatrixXd(A + B * G * K1 - Am)(D, D).norm();
     if (e1 > 1e-9 * (1.0 + Am.norm()))
-      throw InputError("nominal.K1 = " + format_matrix(K1) + ": violates Am = A + B G K1 (eq. 12), residual " + num(e1));
+      throw InputError("nominal.K1 = " + format_matrix(K1) + ": violates Am = A + B G K1 (eq. 12), residual " +
+                       num(e1));
     const double e2 = Eigen::MatrixXd(B * G * K2 + Br - Bm)(D, Eigen::all).norm();
     if (e2 > 1e-9 * (1.0 + Bm.norm()))
-      throw InputError("nominal.K2 = " + format_matrix(K2) + ": violates Bm = B G K2 + Br (eq. 13), residual " + num(e2));
+      throw InputError("nominal.K2 = " + format_matrix(K2) + ": violates Bm = B G K2 + Br (eq. 13), residual " +
+                       num(e2));
   }
   need_nonnegative(law.kappa, law.kind == LawOptions::Kind::kMrac ? "law.mrac.kappa" : "law.dfmrac.kappa");
   using Mod = LawOptions::Modification;
@@ -388,8 +412,8 @@ void Problem::validate() {
     need_size(law.gamma2, m, 1, "law.dfmrac.gamma2");
     need_positive_entries(law.gamma2, "law.dfmrac.gamma2");
     if (!(law.tau_s > 0.0 && law.tau_s <= run.duration_s))
-      throw InputError("law.dfmrac.tau_s = " + num(law.tau_s) + ": need 0 < tau_s <= run.duration_s = " + num(run.duration_s) +
-                       " (eq. 19)");
+      throw InputError("law.dfmrac.tau_s = " + num(law.tau_s) +
+                       ": need 0 < tau_s <= run.duration_s = " + num(run.duration_s) + " (eq. 19)");
     tau_steps();
     if (law.w_hat_history.size() == 0) law.w_hat_history = Eigen::MatrixXd::Zero(s, m);
     need_size(law.w_hat_history, s, m, "law.dfmrac.w_hat_history");
@@ -400,8 +424,9 @@ void Problem::validate() {
       window_steps();
     }
     if (law.modification == Mod::kAlr && !basis.diagonal_gram())
-      throw InputError(std::string("law.dfmrac.modification = \"alr\" with uncertainty.basis = \"") + Basis::kind_name(basis.kind) +
-                       "\": the ALR row needs a basis whose sigma_x sigma_x' is diagonal (linear, bias_linear, sigmoid)");
+      throw InputError(
+          std::string("law.dfmrac.modification = \"alr\" with uncertainty.basis = \"") + Basis::kind_name(basis.kind) +
+          "\": the ALR row needs a basis whose sigma_x sigma_x' is diagonal (linear, bias_linear, sigmoid)");
     const bool composite = law.modification == Mod::kComposite;
     if ((law.modification == Mod::kQ || composite) && (B.transpose() * B).fullPivLu().rank() < m)
       throw InputError(std::string("law.dfmrac.modification = \"") + LawOptions::modification_name(law.modification) +
@@ -423,8 +448,8 @@ void Problem::validate() {
                            ": need |phi| < 1 (eq. 58), or exactly 1 (Remark 11)");
       need_positive_entries(law.gamma_d, "law.input.gamma");
       if (!(law.tau_d_s > 0.0 && law.tau_d_s <= run.duration_s))
-        throw InputError("law.input.tau_s = " + num(law.tau_d_s) + ": need 0 < tau_s <= run.duration_s = " + num(run.duration_s) +
-                         " (eq. 58)");
+        throw InputError("law.input.tau_s = " + num(law.tau_d_s) +
+                         ": need 0 < tau_s <= run.duration_s = " + num(run.duration_s) + " (eq. 58)");
       tau_d_steps();
       need_nonnegative(law.kappa_d, "law.input.kappa");
     }

@@ -44,15 +44,23 @@ void Signal::validate(const std::string& key) const {
   need_finite(time_s, key, "time_s");
   need_finite(phase_rad, key, "phase_rad");
   switch (kind) {
-    case Kind::kSquare: need_positive(period_s, key, "period_s"); break;
-    case Kind::kSine: need_finite(freq_rad_s, key, "freq_rad_s"); break;
+    case Kind::kSquare:
+      need_positive(period_s, key, "period_s");
+      break;
+    case Kind::kSine:
+      need_finite(freq_rad_s, key, "freq_rad_s");
+      break;
     case Kind::kChirp:
       need_finite(f0_rad_s, key, "f0_rad_s");
       need_finite(f1_rad_s, key, "f1_rad_s");
       need_positive(sweep_s, key, "sweep_s");
       break;
-    case Kind::kNoise: need_positive(hold_s, key, "hold_s"); break;
-    case Kind::kDoublet: need_positive(width_s, key, "width_s"); break;
+    case Kind::kNoise:
+      need_positive(hold_s, key, "hold_s");
+      break;
+    case Kind::kDoublet:
+      need_positive(width_s, key, "width_s");
+      break;
     case Kind::kPiecewise:
       need_positive(hold_s, key, "hold_s");
       if (values.empty()) throw InputError(key + ".values: need at least one value");
@@ -79,7 +87,8 @@ void Signal::validate(const std::string& key) const {
         throw InputError(os.str());
       }
       break;
-    default: break;
+    default:
+      break;
   }
 }
 
@@ -101,16 +110,26 @@ Signal::Kind Signal::kind_from_string(const std::string& name, const std::string
 
 const char* Signal::kind_name(Kind k) {
   switch (k) {
-    case Kind::kConstant: return "constant";
-    case Kind::kStep: return "step";
-    case Kind::kSquare: return "square";
-    case Kind::kSine: return "sine";
-    case Kind::kChirp: return "chirp";
-    case Kind::kNoise: return "noise";
-    case Kind::kDoublet: return "doublet";
-    case Kind::kPiecewise: return "piecewise";
-    case Kind::kBangBang: return "bang_bang";
-    case Kind::kFeedback: return "feedback";
+    case Kind::kConstant:
+      return "constant";
+    case Kind::kStep:
+      return "step";
+    case Kind::kSquare:
+      return "square";
+    case Kind::kSine:
+      return "sine";
+    case Kind::kChirp:
+      return "chirp";
+    case Kind::kNoise:
+      return "noise";
+    case Kind::kDoublet:
+      return "doublet";
+    case Kind::kPiecewise:
+      return "piecewise";
+    case Kind::kBangBang:
+      return "bang_bang";
+    case Kind::kFeedback:
+      return "feedback";
   }
   return "?";
 }
@@ -119,7 +138,8 @@ Signal::Policy Signal::policy_from_string(const std::string& name, const std::st
   if (name == "drive_error") return Policy::kDriveError;
   if (name == "oppose_estimate") return Policy::kOpposeEstimate;
   if (name == "lyapunov") return Policy::kLyapunov;
-  throw InputError(key + ".policy = \"" + name + "\": unknown policy (allowed: drive_error, oppose_estimate, lyapunov)");
+  throw InputError(key + ".policy = \"" + name +
+                   "\": unknown policy (allowed: drive_error, oppose_estimate, lyapunov)");
 }
 
 }  // namespace dfmrac

@@ -6,8 +6,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "dfmrac/error.hpp"
 #include "dfmrac/config/toml_reader.hpp"
+#include "dfmrac/error.hpp"
 #include "dfmrac/version.hpp"
 
 namespace fs = std::filesystem;
@@ -30,7 +30,9 @@ std::string hex64(std::uint64_t v) {
   return s;
 }
 
-void Fingerprint::add(const std::string& what, const std::string& bytes) { parts_.emplace_back(what, hex64(fnv1a64(bytes))); }
+void Fingerprint::add(const std::string& what, const std::string& bytes) {
+  parts_.emplace_back(what, hex64(fnv1a64(bytes)));
+}
 
 namespace {
 // Every {file = "..."} table under `n`, resolved against `base`.
@@ -90,7 +92,8 @@ std::string Fingerprint::difference(const Fingerprint& before) const {
     const auto it = find(before.parts_, part.first);
     if (it == before.parts_.end()) return part.first + " is new";
     if (it->second != part.second)
-      return part.first == "program" ? "the program changed (" + it->second + " -> " + part.second + ")" : part.first + " changed";
+      return part.first == "program" ? "the program changed (" + it->second + " -> " + part.second + ")"
+                                     : part.first + " changed";
   }
   for (const auto& part : before.parts_)
     if (find(parts_, part.first) == parts_.end()) return part.first + " is no longer used";
@@ -116,7 +119,8 @@ void require_same_inputs(const Fingerprint& now, const Fingerprint& before, cons
 std::size_t check_stream_head(const std::string& text, const Fingerprint& now, const std::string& prefix) {
   const std::size_t tag = std::strlen(kStreamTag), eol = text.find('\n');
   Fingerprint before;
-  if (text.rfind(kStreamTag, 0) != 0 || eol == std::string::npos || !Fingerprint::parse(text.substr(tag, eol - tag), before))
+  if (text.rfind(kStreamTag, 0) != 0 || eol == std::string::npos ||
+      !Fingerprint::parse(text.substr(tag, eol - tag), before))
     throw InputError(prefix + ": its first line is not a dfmrac fingerprint (not a resumable stream, or damaged)");
   require_same_inputs(now, before, prefix);
   return eol + 1;
@@ -124,7 +128,8 @@ std::size_t check_stream_head(const std::string& text, const Fingerprint& now, c
 
 bool unchecked_row(const std::string& stream_line, std::string& row) {
   const std::size_t mark = stream_line.rfind(",#");
-  if (mark == std::string::npos || stream_line.compare(mark + 2, std::string::npos, hex64(fnv1a64(stream_line.substr(0, mark)))) != 0)
+  if (mark == std::string::npos ||
+      stream_line.compare(mark + 2, std::string::npos, hex64(fnv1a64(stream_line.substr(0, mark)))) != 0)
     return false;
   row = stream_line.substr(0, mark);
   return true;

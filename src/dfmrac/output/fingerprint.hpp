@@ -21,8 +21,8 @@ class Fingerprint {
  public:
   void add(const std::string& what, const std::string& bytes);
   /// `what` names the part by its role ("the study file"), not its path, so that a resume from
-  /// another working folder matches. TOML text as parsed and written back by toml++ (so comments and layout do not count), after
-  /// `overrides`; for a scenario, every {file = ...} table in it adds that file's bytes.
+  /// another working folder matches. TOML text as parsed and written back by toml++ (so comments and layout do not
+  /// count), after `overrides`; for a scenario, every {file = ...} table in it adds that file's bytes.
   void add_toml(const std::string& what, const std::string& text, const std::string& source,
                 const std::vector<std::string>& overrides = {}, bool data_files = false);
   void add_program();

@@ -9,20 +9,19 @@
 
 #include <Eigen/Eigenvalues>
 #include <cerrno>
-#include <cstdlib>
-#include <cstring>
-
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "dfmrac/bounds.hpp"
-#include "dfmrac/error.hpp"
 #include "dfmrac/config/input_files.hpp"
 #include "dfmrac/core/interrupt.hpp"
+#include "dfmrac/error.hpp"
 #include "dfmrac/linalg.hpp"
 #include "dfmrac/version.hpp"
 
@@ -35,7 +34,8 @@ namespace dfmrac {
 void ensure_writable_dir(const std::string& dir) {
   std::error_code ec;
   fs::create_directories(dir, ec);
-  if (ec || !fs::is_directory(dir)) throw IoError("output folder '" + dir + "': cannot create it (" + ec.message() + ")");
+  if (ec || !fs::is_directory(dir))
+    throw IoError("output folder '" + dir + "': cannot create it (" + ec.message() + ")");
   if (::access(dir.c_str(), W_OK) != 0) throw IoError("output folder '" + dir + "': not writable");
 }
 
@@ -44,7 +44,8 @@ void check_output_file(const std::string& path) {
   if (::lstat(path.c_str(), &st) != 0) return;  // absent
   const std::string input = input_file_at(path);
   if (!input.empty())
-    throw IoError("output '" + path + "' is the input '" + input + "' that this run reads: refusing to replace it (give another output path)");
+    throw IoError("output '" + path + "' is the input '" + input +
+                  "' that this run reads: refusing to replace it (give another output path)");
   if (S_ISREG(st.st_mode)) return;
   const char* what = S_ISLNK(st.st_mode) ? "a symlink" : S_ISDIR(st.st_mode) ? "a folder" : "not a regular file";
   throw IoError("output '" + path + "' exists and is " + what + ": refusing to replace it (give a new path)");
@@ -55,7 +56,8 @@ void check_output_subdir(const std::string& dir) {
   if (::lstat(dir.c_str(), &st) != 0) return;  // absent: created by ensure_output_subdir
   if (S_ISDIR(st.st_mode)) return;
   const char* what = S_ISLNK(st.st_mode) ? "a symlink" : "not a folder";
-  throw IoError("output folder '" + dir + "' exists and is " + what + ": refusing to write into it (remove it or give a new --out)");
+  throw IoError("output folder '" + dir + "' exists and is " + what +
+                ": refusing to write into it (remove it or give a new --out)");
 }
 
 void ensure_output_subdir(const std::string& dir) {
@@ -157,7 +159,8 @@ void check_plot_step(const std::string& script) {
   if (::stat(script.c_str(), &st) != 0 || !S_ISREG(st.st_mode) || ::access(script.c_str(), R_OK) != 0)
     throw IoError("plot script '" + script + "': not a readable file");
   record_input_path(script);
-  if (find_on_path("gnuplot").empty()) throw IoError("plot script '" + script + "': gnuplot is not on PATH (install gnuplot-nox)");
+  if (find_on_path("gnuplot").empty())
+    throw IoError("plot script '" + script + "': gnuplot is not on PATH (install gnuplot-nox)");
 }
 
 void run_plot_step(const std::string& script, const std::string& dir) {
@@ -194,7 +197,9 @@ void run_plot_step(const std::string& script, const std::string& dir) {
   }
   ::unlink(log);
   unregister_temporary(log);
-  if (rc != 0) throw IoError("plot step: cannot start gnuplot (" + std::string(std::strerror(rc)) + "); the data outputs in '" + dir + "' are complete");
+  if (rc != 0)
+    throw IoError("plot step: cannot start gnuplot (" + std::string(std::strerror(rc)) + "); the data outputs in '" +
+                  dir + "' are complete");
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
     throw IoError("plot step: gnuplot " + abs_script + " failed (" + first_error + "); the data outputs in '" + dir +
                   "' are complete");
@@ -209,7 +214,8 @@ std::string csv_field(const std::string& text) {
 
 std::string md_cell(const std::string& text) {
   std::string out;
-  for (char c : text) out += c == '|' ? std::string("\\|") : c == '\n' || c == '\r' ? std::string(" ") : std::string(1, c);
+  for (char c : text)
+    out += c == '|' ? std::string("\\|") : c == '\n' || c == '\r' ? std::string(" ") : std::string(1, c);
   return out;
 }
 
@@ -225,7 +231,8 @@ void AtomicFiles::stage(const std::string& path, const std::string& contents) {
   const std::string tmp = path + ".tmp." + std::to_string(::getpid());
   ::unlink(tmp.c_str());  // a stale one of a process with our pid (never a symlink's target: unlink removes the link)
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
-  if (fd < 0) throw IoError("cannot write '" + path + "': cannot create a temporary file there (" + std::strerror(errno) + ")");
+  if (fd < 0)
+    throw IoError("cannot write '" + path + "': cannot create a temporary file there (" + std::strerror(errno) + ")");
   register_temporary(tmp);
   staged_.emplace_back(tmp, path);
   try {
@@ -326,22 +333,23 @@ std::string summary_json(const Problem& p, const SimulationResult& res, const st
     j["states"] = states;
   }
   if (!p.input_names.empty()) j["inputs"] = p.input_names;
-  j["metrics"] = {{"max_e", res.metrics.max_e},
-                  {"rms_e", res.metrics.rms_e},
-                  {"max_e_last_half", res.metrics.max_e_last_half},
-                  {"max_u", res.metrics.max_u},
-                  {"tv_u", res.metrics.tv_u},
-                  {"udot2", res.metrics.udot2},
-                  {"tail_start_s", p.run.tail_start_s},
-                  {"max_e_tail", res.metrics.max_e_tail},
-                  {"max_w_tilde_tail", res.metrics.max_w_tilde_tail},
-                  {"rms_w_tilde_tail", res.metrics.rms_w_tilde_tail},
-                  {"rms_w_tail", res.metrics.rms_w_tail},
-                  {"max_residual_tail", res.metrics.max_residual_tail},
-                  {"rms_residual_tail", res.metrics.rms_residual_tail},
-                  {"limit_time_s", res.metrics.limit_time_s},
-                  {"max_abs_e_by_state", std::vector<double>(res.metrics.max_abs_e.data(),
-                                                             res.metrics.max_abs_e.data() + res.metrics.max_abs_e.size())}};
+  j["metrics"] = {
+      {"max_e", res.metrics.max_e},
+      {"rms_e", res.metrics.rms_e},
+      {"max_e_last_half", res.metrics.max_e_last_half},
+      {"max_u", res.metrics.max_u},
+      {"tv_u", res.metrics.tv_u},
+      {"udot2", res.metrics.udot2},
+      {"tail_start_s", p.run.tail_start_s},
+      {"max_e_tail", res.metrics.max_e_tail},
+      {"max_w_tilde_tail", res.metrics.max_w_tilde_tail},
+      {"rms_w_tilde_tail", res.metrics.rms_w_tilde_tail},
+      {"rms_w_tail", res.metrics.rms_w_tail},
+      {"max_residual_tail", res.metrics.max_residual_tail},
+      {"rms_residual_tail", res.metrics.rms_residual_tail},
+      {"limit_time_s", res.metrics.limit_time_s},
+      {"max_abs_e_by_state",
+       std::vector<double>(res.metrics.max_abs_e.data(), res.metrics.max_abs_e.data() + res.metrics.max_abs_e.size())}};
   auto vec = [](const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
   j["metrics"]["max_abs_x_by_state"] = vec(res.metrics.max_abs_x);
   j["metrics"]["max_abs_xm_by_state"] = vec(res.metrics.max_abs_xm);
@@ -357,11 +365,18 @@ std::string summary_json(const Problem& p, const SimulationResult& res, const st
   if (res.step_check) {
     const StepCheck& c = *res.step_check;
     ordered_json changes = ordered_json::object();
-    for (const auto& [name, v] : c.changes) changes[name] = std::isfinite(v) ? ordered_json(v) : ordered_json("a number at one step only");
-    j["step_check"] = {{"step_s", c.step_s},         {"half_step_s", c.step_s / 2.0}, {"tolerance", c.tolerance},
-                       {"converged", c.converged},   {"status_at_half_step", c.status_half},
-                       {"max_relative_change", std::isfinite(c.max_change) ? ordered_json(c.max_change) : ordered_json()},
-                       {"worst", c.worst},           {"relative_change", changes},     {"summary", c.summary()}};
+    for (const auto& [name, v] : c.changes)
+      changes[name] = std::isfinite(v) ? ordered_json(v) : ordered_json("a number at one step only");
+    j["step_check"] = {
+        {"step_s", c.step_s},
+        {"half_step_s", c.step_s / 2.0},
+        {"tolerance", c.tolerance},
+        {"converged", c.converged},
+        {"status_at_half_step", c.status_half},
+        {"max_relative_change", std::isfinite(c.max_change) ? ordered_json(c.max_change) : ordered_json()},
+        {"worst", c.worst},
+        {"relative_change", changes},
+        {"summary", c.summary()}};
   }
   const BoundReport br = bound_report(p);
   // The theorem whose assumptions were checked; a law row only where its bound is reported.
@@ -399,8 +414,8 @@ std::string summary_json(const Problem& p, const SimulationResult& res, const st
   ordered_json poles = ordered_json::array();
   const Eigen::VectorXcd eig = Eigen::EigenSolver<Eigen::MatrixXd>(p.Am, false).eigenvalues();
   for (Eigen::Index i = 0; i < eig.size(); ++i) poles.push_back({eig(i).real(), eig(i).imag()});
-  j["design"] = {{"K1", rows(p.K1)}, {"K2", rows(p.K2)}, {"Am", rows(p.Am)}, {"Bm", rows(p.Bm)}, {"P", rows(p.P)},
-                 {"closed_loop_poles", poles}};
+  j["design"] = {{"K1", rows(p.K1)}, {"K2", rows(p.K2)}, {"Am", rows(p.Am)},
+                 {"Bm", rows(p.Bm)}, {"P", rows(p.P)},   {"closed_loop_poles", poles}};
   ordered_json seeds = ordered_json::array();
   auto seed_of = [&](const Signal& sg) {
     if (sg.kind == Signal::Kind::kNoise) seeds.push_back(sg.seed);
@@ -408,17 +423,13 @@ std::string summary_json(const Problem& p, const SimulationResult& res, const st
   seed_of(p.w_signal);
   seed_of(p.unmatched_signal);
   for (const auto& sg : p.r) seed_of(sg);
-  j["provenance"] = {{"program", "dfmrac"},
-                     {"version", kVersion},
-                     {"git_commit", kGitCommit},
-                     {"scenario", source},
-                     {"overrides", overrides},
-                     {"seeds", seeds}};
+  j["provenance"] = {{"program", "dfmrac"}, {"version", kVersion},    {"git_commit", kGitCommit},
+                     {"scenario", source},  {"overrides", overrides}, {"seeds", seeds}};
   return j.dump(2) + "\n";
 }
 
-void write_simulation(const std::string& dir, const Problem& p, const SimulationResult& res,
-                      const std::string& source, const std::vector<std::string>& overrides) {
+void write_simulation(const std::string& dir, const Problem& p, const SimulationResult& res, const std::string& source,
+                      const std::vector<std::string>& overrides) {
   ensure_writable_dir(dir);
   AtomicFiles files;
   files.stage((fs::path(dir) / "trajectory.csv").string(), trajectory_csv(p, res));

@@ -4,9 +4,9 @@
 #include <string>
 #include <vector>
 
+#include "dfmrac/analysis.hpp"
 #include "dfmrac/problem.hpp"
 #include "dfmrac/simulator.hpp"
-#include "dfmrac/analysis.hpp"
 
 namespace dfmrac {
 
@@ -103,7 +103,7 @@ std::string summary_json(const Problem& p, const SimulationResult& res, const st
                          const std::vector<std::string>& overrides);
 
 /// Writes DIR/trajectory.csv and DIR/summary.json together.
-void write_simulation(const std::string& dir, const Problem& p, const SimulationResult& res,
-                      const std::string& source, const std::vector<std::string>& overrides);
+void write_simulation(const std::string& dir, const Problem& p, const SimulationResult& res, const std::string& source,
+                      const std::vector<std::string>& overrides);
 
 }  // namespace dfmrac

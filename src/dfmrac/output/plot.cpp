@@ -13,11 +13,11 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "dfmrac/error.hpp"
-#include "dfmrac/core/interrupt.hpp"
 #include "dfmrac/config/input_files.hpp"
-#include "dfmrac/output/io.hpp"
+#include "dfmrac/core/interrupt.hpp"
+#include "dfmrac/error.hpp"
 #include "dfmrac/linalg.hpp"
+#include "dfmrac/output/io.hpp"
 #include "dfmrac/scenario.hpp"
 
 namespace fs = std::filesystem;
@@ -36,8 +36,8 @@ struct Run {
   std::string scenario;
   double t_end = 0.0, duration = 0.0;
   int count(const std::string& prefix) const {
-    return static_cast<int>(std::count_if(columns.begin(), columns.end(),
-                                          [&](const std::string& c) { return c.rfind(prefix, 0) == 0; }));
+    return static_cast<int>(
+        std::count_if(columns.begin(), columns.end(), [&](const std::string& c) { return c.rfind(prefix, 0) == 0; }));
   }
 };
 
@@ -59,7 +59,8 @@ Run read_run(const std::string& folder) {
   const std::string summary = (fs::path(folder) / "summary.json").string();
   r.trajectory = fs::absolute(fs::path(folder) / "trajectory.csv").string();
   if (!fs::is_regular_file(summary) || !fs::is_regular_file(r.trajectory))
-    throw InputError("plot: '" + folder + "' is not a run folder (need summary.json and trajectory.csv, as simulate and batch write)");
+    throw InputError("plot: '" + folder +
+                     "' is not a run folder (need summary.json and trajectory.csv, as simulate and batch write)");
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(read_text_file(summary));
@@ -71,7 +72,8 @@ Run read_run(const std::string& folder) {
     if (j.contains("states"))
       for (const auto& st : j.at("states")) {
         std::string t = st.value("name", "");
-        if (st.contains("unit") && !st.at("unit").get<std::string>().empty()) t += " (" + st.at("unit").get<std::string>() + ")";
+        if (st.contains("unit") && !st.at("unit").get<std::string>().empty())
+          t += " (" + st.at("unit").get<std::string>() + ")";
         r.state_titles.push_back(t);
       }
     if (j.contains("inputs")) r.input_titles = j.at("inputs").get<std::vector<std::string>>();
@@ -92,7 +94,8 @@ std::string terminal_for(const std::string& out, int rows) {
   const std::string ext = fs::path(out).extension().string();
   const int height = 230 * rows;
   if (ext == ".png") return "pngcairo noenhanced size 1200," + std::to_string(height) + " font ',10'";
-  if (ext == ".svg") return "svg noenhanced size 1200," + std::to_string(height) + " font 'sans,10' background '#ffffff'";
+  if (ext == ".svg")
+    return "svg noenhanced size 1200," + std::to_string(height) + " font 'sans,10' background '#ffffff'";
   if (ext == ".pdf") return "pdfcairo noenhanced size 8in," + format_number(2.3 * rows) + "in font ',8'";
   throw InputError("plot: --out = '" + one_line(out) + "': need a .png, .svg or .pdf file");
 }
@@ -144,15 +147,16 @@ std::vector<std::string> plot_labels(const std::vector<std::string>& folders,
 void plot_runs(const std::vector<std::string>& folders, const std::string& out) {
   if (folders.empty()) throw InputError("plot: name at least one run folder");
   if (static_cast<int>(folders.size()) > kMaxPlotRuns)
-    throw InputError("plot: " + std::to_string(folders.size()) + " runs: at most " + std::to_string(kMaxPlotRuns) + " in one figure");
+    throw InputError("plot: " + std::to_string(folders.size()) + " runs: at most " + std::to_string(kMaxPlotRuns) +
+                     " in one figure");
   std::vector<Run> runs;
   for (const auto& f : folders) runs.push_back(read_run(f));
   const int n = runs[0].count("x_"), m = runs[0].count("u_");
   for (const Run& r : runs)
     if (r.count("x_") != n || r.count("u_") != m)
       throw InputError("plot: '" + r.folder + "' has " + std::to_string(r.count("x_")) + " states and " +
-                       std::to_string(r.count("u_")) + " inputs, '" + runs[0].folder + "' " + std::to_string(n) + " and " +
-                       std::to_string(m) + ": only runs of one size share panels");
+                       std::to_string(r.count("u_")) + " inputs, '" + runs[0].folder + "' " + std::to_string(n) +
+                       " and " + std::to_string(m) + ": only runs of one size share panels");
   std::vector<std::vector<std::string>> overrides;
   std::vector<std::string> scenarios;
   for (const Run& r : runs) {
@@ -189,19 +193,24 @@ void plot_runs(const std::vector<std::string>& folders, const std::string& out) 
   for (std::size_t k = 0; k < runs.size(); ++k)
     if (runs[k].status != "completed")
       gp << "set label " << k + 1 << " "
-         << quoted(runs[k].label + ": " + runs[k].status + " at t = " + format_number(runs[k].t_end) + " s (dotted line)", "a note")
+         << quoted(
+                runs[k].label + ": " + runs[k].status + " at t = " + format_number(runs[k].t_end) + " s (dotted line)",
+                "a note")
          << " at screen 0.01, screen " << format_number(1.0 - 0.1 / rows * (0.4 + static_cast<double>(k)))
          << " tc rgb '" << kColours[k] << "'\n";
   // The first run's labels name the panels (runs of one scenario share them).
   const Run& first = runs.front();
   auto named = [&](int i) {
     const std::size_t k = static_cast<std::size_t>(i - 1);
-    return k < first.state_titles.size() && !first.state_titles[k].empty() ? ": " + first.state_titles[k] : std::string();
+    return k < first.state_titles.size() && !first.state_titles[k].empty() ? ": " + first.state_titles[k]
+                                                                           : std::string();
   };
   for (int i = 1; i <= n; ++i) {
     const std::string s = std::to_string(i);
-    panel(gp, runs, "x_" + s + named(i) + " (solid) and x_m," + s + " (dashed)",
-          per_run([&](const Run&) { return std::vector<std::string>{"x_" + s, "xm_" + s}; }), i == 1);
+    panel(gp, runs, "x_" + s + named(i) + " (solid) and x_m," + s + " (dashed)", per_run([&](const Run&) {
+            return std::vector<std::string>{"x_" + s, "xm_" + s};
+          }),
+          i == 1);
     if (i == 1) gp << "unset label\n";
     panel(gp, runs, "e_" + s + " = x_" + s + " - x_m," + s + named(i),
           per_run([&](const Run&) { return std::vector<std::string>{"e_" + s}; }), false);

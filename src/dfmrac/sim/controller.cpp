@@ -5,8 +5,8 @@
 #include <string>
 
 #include "dfmrac/error.hpp"
-#include "dfmrac/sim/kernel.hpp"
 #include "dfmrac/linalg.hpp"
+#include "dfmrac/sim/kernel.hpp"
 
 namespace dfmrac {
 
@@ -16,7 +16,8 @@ using K = detail::Kernel<Eigen::Dynamic, Eigen::Dynamic, Eigen::Dynamic, Eigen::
 // The law's problem at sample time T, without the plant's side: actuators (the controller's
 // output is the command), damage, and the truth model are the plant's, not the controller's.
 Problem controller_problem(Problem p, double T) {
-  if (!(T > 0.0) || !std::isfinite(T)) throw InputError("sample_time_s = " + format_number(T) + ": need a finite T > 0");
+  if (!(T > 0.0) || !std::isfinite(T))
+    throw InputError("sample_time_s = " + format_number(T) + ": need a finite T > 0");
   p.run.step_s = T;
   p.run.step_check = false;
   p.run.record_every_s = 0.0;
@@ -43,7 +44,11 @@ struct Controller::Impl {
   Eigen::VectorXd u, dhat;
   Eigen::MatrixXd what;
   explicit Impl(Problem q)
-      : p(std::move(q)), md(p), st(md, p), u(Eigen::VectorXd::Zero(p.m())), dhat(Eigen::VectorXd::Zero(p.q())),
+      : p(std::move(q)),
+        md(p),
+        st(md, p),
+        u(Eigen::VectorXd::Zero(p.m())),
+        dhat(Eigen::VectorXd::Zero(p.q())),
         what(Eigen::MatrixXd::Zero(p.s(), p.m())) {
     md.hold_x = md.external_r = true;
   }
@@ -78,14 +83,17 @@ const Eigen::VectorXd& Controller::step(double t, const Eigen::Ref<const Eigen::
   if (!(std::fabs(t - tk) <= 1e-9 * std::max(1.0, std::fabs(tk))))
     throw InputError("step: t = " + format_number(t) + ": need the next sample time k T = " + format_number(tk) +
                      " (k = " + std::to_string(m.st.k) + ", T = " + format_number(m.md.h) + ")");
-  if (x.size() != m.md.n) throw InputError("step: x has " + std::to_string(x.size()) + " entries: need " + std::to_string(m.md.n));
-  if (r.size() != m.md.rd) throw InputError("step: r has " + std::to_string(r.size()) + " entries: need " + std::to_string(m.md.rd));
+  if (x.size() != m.md.n)
+    throw InputError("step: x has " + std::to_string(x.size()) + " entries: need " + std::to_string(m.md.n));
+  if (r.size() != m.md.rd)
+    throw InputError("step: r has " + std::to_string(r.size()) + " entries: need " + std::to_string(m.md.rd));
   if (!x.allFinite()) throw InputError("step: x at t = " + format_number(t) + " is not finite");
   if (!r.allFinite()) throw InputError("step: r at t = " + format_number(t) + " is not finite");
   m.st.z.x = x;
   m.st.r = r;
   if (!K::controller_step(m.md, m.st, m.u, m.what, m.dhat))
-    throw std::runtime_error("step: u or W_hat became non-finite at t = " + format_number(t) + "; reset() before stepping again");
+    throw std::runtime_error("step: u or W_hat became non-finite at t = " + format_number(t) +
+                             "; reset() before stepping again");
   return m.u;
 }
 

@@ -25,7 +25,10 @@ class DelayLineOf {
   /// `width` doubles per sample (equal to Width unless that is kRuntimeWidth); `initial` (size
   /// width) is the history before t = 0.
   DelayLineOf(int delay_steps, int width, const double* initial)
-      : n_(delay_steps), w_(width), head_(delay_steps), ring_(static_cast<std::size_t>(delay_steps + 1) * width),
+      : n_(delay_steps),
+        w_(width),
+        head_(delay_steps),
+        ring_(static_cast<std::size_t>(delay_steps + 1) * width),
         init_(initial, initial + width) {
     if (Width != kRuntimeWidth && width != Width) throw std::logic_error("DelayLineOf: width differs from Width");
   }

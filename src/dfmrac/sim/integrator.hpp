@@ -12,8 +12,7 @@
 namespace dfmrac {
 
 template <class V>
-void lincomb(Eigen::MatrixBase<V>& out, const Eigen::MatrixBase<V>& a, double s,
-             const Eigen::MatrixBase<V>& b) {
+void lincomb(Eigen::MatrixBase<V>& out, const Eigen::MatrixBase<V>& a, double s, const Eigen::MatrixBase<V>& b) {
   out.derived().noalias() = a + s * b;
 }
 inline void lincomb(double& out, double a, double s, double b) { out = a + s * b; }

@@ -31,18 +31,18 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <stdexcept>
 #include <string>
-#include <memory>
 #include <type_traits>
 #include <vector>
 
 #include "dfmrac/dynamics.hpp"
+#include "dfmrac/problem.hpp"
 #include "dfmrac/sim/history.hpp"
 #include "dfmrac/sim/integrator.hpp"
 #include "dfmrac/sim/kernel_terms.hpp"
 #include "dfmrac/sim/laws.hpp"
-#include "dfmrac/problem.hpp"
 
 namespace dfmrac::detail {
 
@@ -148,12 +148,39 @@ class Kernel {
     int win_size() const { return has_window ? s + n + m + s * m : has_filter ? n + m + s + rd : 0; }
 
     explicit Model(const Problem& p)
-        : KernelTerms(kernel_terms(p)), n(p.n()), m(p.m()), s(p.s()), rd(p.rdim()), q(p.q()), A(p.A), Am(p.Am),
-          B(p.B), PB(p.P * p.B), PBG(p.P * p.B * p.G), G(p.G), Br(p.Br), Bm(p.Bm), K1(p.K1), K2(p.K2),
-          lambda(p.lambda), bias(p.bias), W0(p.W0), unmatched(p.unmatched), d0(p.d0), basis(p.basis), dynamics(p.dynamics),
-          w_signal(p.w_signal), unmatched_signal(p.unmatched_signal), r(p.r), kind(p.law.kind),
-          mod(p.law.modification), kappa(p.law.kappa), kappa_d(p.law.kappa_d), h(p.run.step_s),
-          div_limit(p.run.divergence_limit), lambda_f(p.law.filter_rad_s),
+        : KernelTerms(kernel_terms(p)),
+          n(p.n()),
+          m(p.m()),
+          s(p.s()),
+          rd(p.rdim()),
+          q(p.q()),
+          A(p.A),
+          Am(p.Am),
+          B(p.B),
+          PB(p.P * p.B),
+          PBG(p.P * p.B * p.G),
+          G(p.G),
+          Br(p.Br),
+          Bm(p.Bm),
+          K1(p.K1),
+          K2(p.K2),
+          lambda(p.lambda),
+          bias(p.bias),
+          W0(p.W0),
+          unmatched(p.unmatched),
+          d0(p.d0),
+          basis(p.basis),
+          dynamics(p.dynamics),
+          w_signal(p.w_signal),
+          unmatched_signal(p.unmatched_signal),
+          r(p.r),
+          kind(p.law.kind),
+          mod(p.law.modification),
+          kappa(p.law.kappa),
+          kappa_d(p.law.kappa_d),
+          h(p.run.step_s),
+          div_limit(p.run.divergence_limit),
+          lambda_f(p.law.filter_rad_s),
           radius(p.law.projection_radius) {
       if ((parts() & ~Parts) != 0)
         throw std::logic_error("kernel: the problem needs parts " + std::to_string(parts()) +
@@ -220,7 +247,7 @@ class Kernel {
     VecN e, vn1, vn2;
     VecM pbe, u, uad, c, zm1, zm2, uact, saturated;
     VecQ un, pbg, dhat, dd, v;
-    VecR r;                        // r(t) at sig_t
+    VecR r;                                    // r(t) at sig_t
     double sig_t = NAN, w_t = 0.0, g_t = 0.0;  // the time of r, W(t)'s signal and g(t)
     double w_hold = 0.0;                       // a feedback signal's current value
     MatSM what, wd, wtrue, wwin;
@@ -230,21 +257,50 @@ class Kernel {
     VecS fb_sigma;  // feedback_weight's sigma(x) and B'Pe
     VecM fb_pbe;
     std::unique_ptr<ExpressionBasis::Evaluator> sigma_eval;  // an expressions basis's, this run's (or null)
-    std::unique_ptr<Dynamics::Evaluator> dyn;  // this run's evaluator of md.dynamics (or null)
-    VecN fx;                                   // its drift f(x, t)
-    VecM delta;                                // its Delta(x, t)
-    VecM residual;                             // the recorder's Delta - W_hat' sigma at a grid point
-    VecM u_ext;                                // Model::external_u: the held input
+    std::unique_ptr<Dynamics::Evaluator> dyn;                // this run's evaluator of md.dynamics (or null)
+    VecN fx;                                                 // its drift f(x, t)
+    VecM delta;                                              // its Delta(x, t)
+    VecM residual;                                           // the recorder's Delta - W_hat' sigma at a grid point
+    VecM u_ext;                                              // Model::external_u: the held input
 
     State(const Model& md, const Problem& p)
-        : z(make_z(md, p)), rk(z), sigma(VecS::Zero(md.s)), q(VecS::Zero(md.s)), e(VecN::Zero(md.n)),
-          vn1(e), vn2(e), pbe(VecM::Zero(md.m)), u(pbe), uad(pbe), c(pbe), zm1(pbe), zm2(pbe), uact(pbe),
-          saturated(pbe), un(VecQ::Zero(md.q)), pbg(un), dhat(un), dd(un), v(un), r(VecR::Zero(md.rd)),
-          what(MatSM::Zero(md.s, md.m)), wd(what), wtrue(what), wwin(what), mm(MatMM::Zero(md.m, md.m)),
-          lu(md.m), win_read(Eigen::VectorXd::Zero(md.has_window ? md.win_size() + md.n : 0)),
-          win_push(win_read), fb_sigma(sigma), fb_pbe(pbe),
+        : z(make_z(md, p)),
+          rk(z),
+          sigma(VecS::Zero(md.s)),
+          q(VecS::Zero(md.s)),
+          e(VecN::Zero(md.n)),
+          vn1(e),
+          vn2(e),
+          pbe(VecM::Zero(md.m)),
+          u(pbe),
+          uad(pbe),
+          c(pbe),
+          zm1(pbe),
+          zm2(pbe),
+          uact(pbe),
+          saturated(pbe),
+          un(VecQ::Zero(md.q)),
+          pbg(un),
+          dhat(un),
+          dd(un),
+          v(un),
+          r(VecR::Zero(md.rd)),
+          what(MatSM::Zero(md.s, md.m)),
+          wd(what),
+          wtrue(what),
+          wwin(what),
+          mm(MatMM::Zero(md.m, md.m)),
+          lu(md.m),
+          win_read(Eigen::VectorXd::Zero(md.has_window ? md.win_size() + md.n : 0)),
+          win_push(win_read),
+          fb_sigma(sigma),
+          fb_pbe(pbe),
           sigma_eval(md.basis.kind == Basis::Kind::kExpressions ? md.basis.functions->evaluator() : nullptr),
-          dyn(md.dynamics && (md.has_drift || md.has_delta) ? md.dynamics->evaluator() : nullptr), fx(e), delta(pbe), residual(pbe), u_ext(pbe) {
+          dyn(md.dynamics && (md.has_drift || md.has_delta) ? md.dynamics->evaluator() : nullptr),
+          fx(e),
+          delta(pbe),
+          residual(pbe),
+          u_ext(pbe) {
       w_line = DelayLineOf<SM>(md.tau_steps, md.s * md.m, md.w_hist0.data());
       const Eigen::VectorXd zero_q = Eigen::VectorXd::Zero(md.q);
       d_line = DelayLineOf<Qd>(md.tau_d_steps, md.q, zero_q.data());
@@ -323,8 +379,10 @@ class Kernel {
   template <class Rv, class E, class Sg, class Pb, class Un>
   static void inputs(const Model& md, State& st, const Z& z, const Rv& r, E& e, Sg& sigma, Pb& pbe, Un& un) {
     e = z.x - z.xm;
-    if constexpr (!compiled(part::kBasis) && S == N) sigma = z.x;
-    else basis_at(md, st, z.x, sigma);
+    if constexpr (!compiled(part::kBasis) && S == N)
+      sigma = z.x;
+    else
+      basis_at(md, st, z.x, sigma);
     pbe.noalias() = md.PB.transpose().lazyProduct(e);
     un.noalias() = md.K1.lazyProduct(z.x);
     un.noalias() += md.K2.lazyProduct(r);
@@ -333,8 +391,10 @@ class Kernel {
   /// sigma(x): the basis's closed form, or an expressions basis through this run's evaluator.
   template <class X, class Sg>
   static void basis_at(const Model& md, State& st, const X& x, Sg& sigma) {
-    if (compiled(part::kBasis) && st.sigma_eval) st.sigma_eval->eval(x.data(), sigma.data());
-    else md.basis.eval(x, sigma);
+    if (compiled(part::kBasis) && st.sigma_eval)
+      st.sigma_eval->eval(x.data(), sigma.data());
+    else
+      md.basis.eval(x, sigma);
   }
 
   /// W_hat at this stage: zero without a law, MRAC's ODE state, or DF-MRAC's algebraic law.
@@ -373,8 +433,10 @@ class Kernel {
     }
     const VecQ& v = input_law ? st.v : un;
     if constexpr (M == Qd) {
-      if (md.unit_g) u = v;
-      else u.noalias() = md.G.lazyProduct(v);
+      if (md.unit_g)
+        u = v;
+      else
+        u.noalias() = md.G.lazyProduct(v);
     } else {
       u.noalias() = md.G.lazyProduct(v);
     }
@@ -487,8 +549,8 @@ class Kernel {
   }
 
   template <class E, class Sg, class Pb, class W>
-  static void row_solve(const Model& md, State& st, double c, const Z& z, const E& e, const Sg& sigma,
-                        const Pb& pbe, W& what) {
+  static void row_solve(const Model& md, State& st, double c, const Z& z, const E& e, const Sg& sigma, const Pb& pbe,
+                        W& what) {
     st.w_line.read(c, st.wd.data());
     if (md.scalar_omega1) {
       what = md.omega1(0, 0) * st.wd;
@@ -557,11 +619,16 @@ class Kernel {
   static void optimal_solve(const Model& md, State& st, const Sg& sigma, W& what) {
     if constexpr (M == D) {
       switch (md.m) {
-        case 1: return optimal_solve_fixed<1>(md, sigma, what);
-        case 2: return optimal_solve_fixed<2>(md, sigma, what);
-        case 3: return optimal_solve_fixed<3>(md, sigma, what);
-        case 4: return optimal_solve_fixed<4>(md, sigma, what);
-        default: break;
+        case 1:
+          return optimal_solve_fixed<1>(md, sigma, what);
+        case 2:
+          return optimal_solve_fixed<2>(md, sigma, what);
+        case 3:
+          return optimal_solve_fixed<3>(md, sigma, what);
+        case 4:
+          return optimal_solve_fixed<4>(md, sigma, what);
+        default:
+          break;
       }
     }
     laws::solve_optimal(what, sigma, md.M0, md.kappa, md.gamma2, st.lu, st.mm, st.zm1, st.zm2);
@@ -586,7 +653,8 @@ class Kernel {
     }
     if (compiled(part::kActuators) && md.has_act)
       for (int i = 0; i < md.m; ++i)
-        if (md.act_delay_steps[static_cast<std::size_t>(i)] > 0) st.cmd_lines[static_cast<std::size_t>(i)].push(&st.u(i));
+        if (md.act_delay_steps[static_cast<std::size_t>(i)] > 0)
+          st.cmd_lines[static_cast<std::size_t>(i)].push(&st.u(i));
   }
 
   /// The feedback adversary's W(t) signal from the grid point's state (eval at the point done):
@@ -633,8 +701,10 @@ class Kernel {
   /// first stage) and the history push. Returns false, leaving the history as it was, if the
   /// new point is non-finite or beyond the divergence limit. Allocates nothing.
   static bool step(const Model& md, State& st) {
-    if constexpr (kFixed && N <= 4) return step_inlined(md, st);
-    else return step_impl(md, st);
+    if constexpr (kFixed && N <= 4)
+      return step_inlined(md, st);
+    else
+      return step_impl(md, st);
   }
 
  private:
@@ -644,7 +714,10 @@ class Kernel {
 #if defined(NDEBUG) && !defined(__SANITIZE_ADDRESS__)
   [[gnu::flatten]]
 #endif
-  static bool step_inlined(const Model& md, State& st) { return step_impl(md, st); }
+  static bool
+  step_inlined(const Model& md, State& st) {
+    return step_impl(md, st);
+  }
 
   static bool step_impl(const Model& md, State& st) {
     const double t = static_cast<double>(st.k) * md.h;

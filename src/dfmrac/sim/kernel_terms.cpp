@@ -8,7 +8,9 @@ namespace dfmrac::detail {
 
 namespace {
 template <class T>
-bool nonzero(const Eigen::MatrixBase<T>& a) { return a.size() && a.cwiseAbs().maxCoeff() > 0.0; }
+bool nonzero(const Eigen::MatrixBase<T>& a) {
+  return a.size() && a.cwiseAbs().maxCoeff() > 0.0;
+}
 }  // namespace
 
 unsigned KernelTerms::parts() const {
@@ -18,7 +20,8 @@ unsigned KernelTerms::parts() const {
   if (input_law) p |= part::kInputLaw;
   if (has_window || has_filter) p |= part::kWindow;
   if (has_act) p |= part::kActuators;
-  if (!unit_lambda || has_bias || has_br || has_unmatched || has_d0 || damage || has_drift || has_delta) p |= part::kPlantTerms;
+  if (!unit_lambda || has_bias || has_br || has_unmatched || has_d0 || damage || has_drift || has_delta)
+    p |= part::kPlantTerms;
   if (feedback_w) p |= part::kFeedback;
   if (!identity_basis) p |= part::kBasis;
   return p;

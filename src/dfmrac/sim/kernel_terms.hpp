@@ -25,26 +25,26 @@ constexpr unsigned kAll = (1u << 8) - 1;
 }  // namespace part
 
 struct KernelTerms {
-  bool mrac = false;           ///< law.kind = "mrac"
-  bool dfmrac = false;         ///< law.kind = "dfmrac"
-  bool modified = false;       ///< law.modification is not "none"
-  bool projected = false;      ///< DF-MRAC with a finite law.dfmrac.projection_radius (Remark 9)
+  bool mrac = false;       ///< law.kind = "mrac"
+  bool dfmrac = false;     ///< law.kind = "dfmrac"
+  bool modified = false;   ///< law.modification is not "none"
+  bool projected = false;  ///< DF-MRAC with a finite law.dfmrac.projection_radius (Remark 9)
   bool input_law = false;
-  bool has_window = false;     ///< DF-MRAC with the q or k row
-  bool has_filter = false;     ///< DF-MRAC with the composite row
+  bool has_window = false;  ///< DF-MRAC with the q or k row
+  bool has_filter = false;  ///< DF-MRAC with the composite row
   bool has_act = false;
-  bool unit_lambda = true;     ///< Lambda = I
+  bool unit_lambda = true;  ///< Lambda = I
   bool has_bias = false;
   bool has_br = false;
   bool has_unmatched = false;
-  bool has_d0 = false;         ///< d0 non-zero before or after the damage
+  bool has_d0 = false;  ///< d0 non-zero before or after the damage
   bool damage = false;
-  bool unit_g = true;          ///< the allocation G is the identity
-  bool scalar_omega1 = false;  ///< DF-MRAC's Omega1 = omega I: skip the s x s product
-  bool feedback_w = false;     ///< W(t)'s signal is the feedback adversary (signals.hpp)
-  bool identity_basis = false; ///< sigma(x) = x: the linear basis over every state, in order
-  bool has_drift = false;      ///< Problem::dynamics gives f(x, t) in place of A x
-  bool has_delta = false;      ///< Problem::dynamics gives Delta(x, t) in place of W(t)' sigma(x) + b
+  bool unit_g = true;           ///< the allocation G is the identity
+  bool scalar_omega1 = false;   ///< DF-MRAC's Omega1 = omega I: skip the s x s product
+  bool feedback_w = false;      ///< W(t)'s signal is the feedback adversary (signals.hpp)
+  bool identity_basis = false;  ///< sigma(x) = x: the linear basis over every state, in order
+  bool has_drift = false;       ///< Problem::dynamics gives f(x, t) in place of A x
+  bool has_delta = false;       ///< Problem::dynamics gives Delta(x, t) in place of W(t)' sigma(x) + b
 
   /// The part::k* bits these terms need.
   unsigned parts() const;

@@ -41,9 +41,8 @@ void dfmrac_original(const Eigen::MatrixBase<O>& omega1, const Eigen::MatrixBase
 
 /// MRAC (7) weight rate Gamma [sigma (B'Pe)' - leak W], leak = sigma_0 (10) or sigma_0 |e| (11).
 template <class Gm, class Sg, class Pb, class Wc, class D>
-void mrac_rate(const Eigen::MatrixBase<Gm>& gamma, const Eigen::MatrixBase<Sg>& sigma,
-               const Eigen::MatrixBase<Pb>& pbe, double leak, const Eigen::MatrixBase<Wc>& w,
-               Eigen::MatrixBase<D>& dw) {
+void mrac_rate(const Eigen::MatrixBase<Gm>& gamma, const Eigen::MatrixBase<Sg>& sigma, const Eigen::MatrixBase<Pb>& pbe,
+               double leak, const Eigen::MatrixBase<Wc>& w, Eigen::MatrixBase<D>& dw) {
   dw.noalias() = sigma * pbe.transpose();
   if (leak != 0.0) dw -= leak * w;
   dw = gamma.asDiagonal() * dw;
@@ -68,31 +67,30 @@ void solve_alr(Eigen::MatrixBase<W>& w, const Eigen::MatrixBase<Sd>& s_diag, dou
 /// Optimal row. `w` holds R on entry. M0 = B' P Am^{-1} B (m x m). `lu` and `mm` are m x m
 /// scratch, `z` and `zt` vectors of m.
 template <class W, class Sg, class M0t, class G, class LU, class MM, class Z>
-void solve_optimal(Eigen::MatrixBase<W>& w, const Eigen::MatrixBase<Sg>& sigma,
-                   const Eigen::MatrixBase<M0t>& M0, double k, const Eigen::MatrixBase<G>& gamma2,
-                   LU& lu, MM& mm, Z& z, Z& zt) {
+void solve_optimal(Eigen::MatrixBase<W>& w, const Eigen::MatrixBase<Sg>& sigma, const Eigen::MatrixBase<M0t>& M0,
+                   double k, const Eigen::MatrixBase<G>& gamma2, LU& lu, MM& mm, Z& z, Z& zt) {
   const double s2 = sigma.squaredNorm();
   mm = -(k * s2) * (M0 * gamma2.asDiagonal());
   mm.diagonal().array() += 1.0;
   lu.compute(mm.transpose());
   z.noalias() = w.transpose().lazyProduct(sigma);  // (sigma' R)'
-  zt = lu.solve(z);                     // z' = sigma' R (I - k |s|^2 M0 G)^{-1}
+  zt = lu.solve(z);                                // z' = sigma' R (I - k |s|^2 M0 G)^{-1}
   mm.noalias() = M0 * gamma2.asDiagonal();
-  z.noalias() = mm.transpose().lazyProduct(zt);    // (z M0 G)'
+  z.noalias() = mm.transpose().lazyProduct(zt);  // (z M0 G)'
   w.noalias() += k * sigma * z.transpose();
 }
 
 /// Q row, per column by Sherman-Morrison. `w` holds R on entry; q in R^s, c in R^m.
 template <class W, class Qv, class Cv, class G>
-void solve_q(Eigen::MatrixBase<W>& w, const Eigen::MatrixBase<Qv>& q, const Eigen::MatrixBase<Cv>& c,
-             double k, const Eigen::MatrixBase<G>& gamma2) {
+void solve_q(Eigen::MatrixBase<W>& w, const Eigen::MatrixBase<Qv>& q, const Eigen::MatrixBase<Cv>& c, double k,
+             const Eigen::MatrixBase<G>& gamma2) {
   const double q2 = q.squaredNorm();
   for (Eigen::Index j = 0; j < w.cols(); ++j) {
     const double a = k * gamma2(j);
     auto col = w.col(j);
-    col += (a * c(j)) * q;                                 // b = R_:j + a q c_j
+    col += (a * c(j)) * q;  // b = R_:j + a q c_j
     const double qb = q.dot(col);
-    col -= (a * qb / (1.0 + a * q2)) * q;                  // (I + a q q')^{-1} b
+    col -= (a * qb / (1.0 + a * q2)) * q;  // (I + a q q')^{-1} b
   }
 }
 

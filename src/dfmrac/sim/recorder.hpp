@@ -8,8 +8,8 @@
 #include <cstdio>
 #include <string>
 
-#include "dfmrac/error.hpp"
 #include "dfmrac/core/interrupt.hpp"
+#include "dfmrac/error.hpp"
 #include "dfmrac/sim/kernel.hpp"
 #include "dfmrac/simulator.hpp"
 
@@ -29,7 +29,8 @@ std::string divergence_message(const Md& md, const St& st, double t1) {
              ? "diverged at t = " + format_g(t1) + " s: ||x||_inf = " + format_g(xinf) +
                    " exceeds run.divergence_limit = " + format_g(md.div_limit)
              : "diverged at t = " + format_g(t1) + " s: a state, weight or input became non-finite" +
-                   (md.dynamics ? std::string(" (the plant's ") + md.dynamics->description() + " can give NaN or inf)" : "");
+                   (md.dynamics ? std::string(" (the plant's ") + md.dynamics->description() + " can give NaN or inf)"
+                                : "");
 }
 
 /// The control activity of one step or of a recorded interval: total variation of u, the
@@ -70,7 +71,7 @@ class SampleRecorder {
     res_.u.row(row_) = st_.u.transpose();
     if (md_.has_act) res_.act.row(row_) = st_.uact.transpose();
     res_.w_hat.row(row_) = Eigen::Map<const Eigen::RowVectorXd>(st_.what.data(), md_.s * md_.m);
-    st_.wtrue = md_.W0 * st_.w_t;  // W(t)'s signal at the grid point (also a feedback one's)
+    st_.wtrue = md_.W0 * st_.w_t;                   // W(t)'s signal at the grid point (also a feedback one's)
     if (md_.has_delta) st_.wtrue.setConstant(NAN);  // no W(t): Delta(x, t) is a function
     res_.w_true.row(row_) = Eigen::Map<const Eigen::RowVectorXd>(st_.wtrue.data(), md_.s * md_.m);
     if (md_.input_law)

@@ -63,7 +63,8 @@ SimulationResult record_sampled(const Problem& p, bool every_step) {
     }
     return true;
   };
-  return record_steps<K>(p, md, st, every_step, [&] { sample(0.0); }, step);
+  return record_steps<K>(
+      p, md, st, every_step, [&] { sample(0.0); }, step);
 }
 
 }  // namespace dfmrac::detail

@@ -4,8 +4,6 @@
 #include <cmath>
 #include <cstdio>
 
-#include <cmath>
-
 #include "dfmrac/sim/kernel_sizes.hpp"
 
 namespace dfmrac {
@@ -30,7 +28,8 @@ SimulationResult finish(const Problem& p, SimulationResult res) {
   Metrics& m = res.metrics;
   if (last < half) m.max_e_last_half = NAN;
   if (last < tail)
-    m.max_e_tail = m.max_w_tilde_tail = m.rms_w_tilde_tail = m.rms_w_tail = m.max_residual_tail = m.rms_residual_tail = NAN;
+    m.max_e_tail = m.max_w_tilde_tail = m.rms_w_tilde_tail = m.rms_w_tail = m.max_residual_tail = m.rms_residual_tail =
+        NAN;
   if (!res.completed()) m.settle_time_s.setConstant(NAN);  // it never settled for good
   // Outside the band at the last grid point: it never settled within the run (not "at t = T").
   for (Eigen::Index i = 0; i < m.settle_time_s.size(); ++i)
@@ -90,7 +89,8 @@ StepCheck check_step(const Problem& problem, const SimulationResult& at_h) {
   if (!at_h.completed() && !r2.completed()) a.resize(1), b.resize(1);
   for (std::size_t i = 0; i < a.size(); ++i) {
     double change = 0.0;
-    if (std::isnan(a[i].value) != std::isnan(b[i].value)) change = INFINITY;  // a number at one step only
+    if (std::isnan(a[i].value) != std::isnan(b[i].value))
+      change = INFINITY;  // a number at one step only
     else if (!std::isnan(a[i].value)) {
       const double scale = std::max(std::fabs(a[i].value), std::fabs(b[i].value));
       const double diff = std::max(0.0, std::fabs(b[i].value - a[i].value) - (a[i].grid_time ? c.step_s : 0.0));
@@ -109,7 +109,8 @@ StepCheck check_step(const Problem& problem, const SimulationResult& at_h) {
 std::string StepCheck::summary() const {
   char buf[160];
   if (converged) {
-    std::snprintf(buf, sizeof buf, "converged in h = %g: max change %.3g %% (%s) at h/2", step_s, 100.0 * max_change, worst.c_str());
+    std::snprintf(buf, sizeof buf, "converged in h = %g: max change %.3g %% (%s) at h/2", step_s, 100.0 * max_change,
+                  worst.c_str());
     return buf;
   }
   if (status_half != "completed" && max_change <= tolerance)

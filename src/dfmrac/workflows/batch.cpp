@@ -10,15 +10,15 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "dfmrac/config/schema.hpp"
+#include "dfmrac/config/toml_reader.hpp"
+#include "dfmrac/core/interrupt.hpp"
 #include "dfmrac/error.hpp"
 #include "dfmrac/output/fingerprint.hpp"
-#include "dfmrac/core/interrupt.hpp"
 #include "dfmrac/output/io.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
-#include "dfmrac/config/toml_reader.hpp"
 #include "dfmrac/version.hpp"
-#include "dfmrac/config/schema.hpp"
 
 namespace fs = std::filesystem;
 
@@ -94,9 +94,12 @@ std::string step_cell(const SimulationResult& r) {
   if (!r.step_check) return "";
   const StepCheck& c = *r.step_check;
   char buf[96];
-  if (c.converged) std::snprintf(buf, sizeof buf, "ok (%.2g %%)", 100.0 * c.max_change);
-  else if (!std::isfinite(c.max_change) || c.max_change <= c.tolerance) std::snprintf(buf, sizeof buf, "NOT CONVERGED (%s at h/2)", c.status_half.c_str());
-  else std::snprintf(buf, sizeof buf, "NOT CONVERGED (%s %.2g %%)", c.worst.c_str(), 100.0 * c.max_change);
+  if (c.converged)
+    std::snprintf(buf, sizeof buf, "ok (%.2g %%)", 100.0 * c.max_change);
+  else if (!std::isfinite(c.max_change) || c.max_change <= c.tolerance)
+    std::snprintf(buf, sizeof buf, "NOT CONVERGED (%s at h/2)", c.status_half.c_str());
+  else
+    std::snprintf(buf, sizeof buf, "NOT CONVERGED (%s %.2g %%)", c.worst.c_str(), 100.0 * c.max_change);
   return buf;
 }
 
@@ -110,11 +113,11 @@ void table_rows(const BatchFile& batch, std::size_t k, const Problem& p, const S
   if (p.law.input_law) law += "+input";
   const std::string bound = br.applicable ? fmt(br.rigorous_e_bound) : "";
   std::ostringstream csv, md;
-  csv << csv_field(batch.runs[k].name) << ',' << csv_field(batch.runs[k].caption) << ',' << LawOptions::kind_name(p.law.kind)
-      << ',' << LawOptions::modification_name(p.law.modification) << ',' << SimulationResult::status_name(r.status) << ','
-      << fmt(r.t_end) << ',' << fmt(r.metrics.max_e) << ',' << fmt(r.metrics.rms_e) << ','
-      << fmt(r.metrics.max_e_last_half) << ',' << fmt(r.metrics.max_u) << ',' << fmt(r.metrics.tv_u) << ',' << bound << ','
-      << fmt(p.run.step_s);
+  csv << csv_field(batch.runs[k].name) << ',' << csv_field(batch.runs[k].caption) << ','
+      << LawOptions::kind_name(p.law.kind) << ',' << LawOptions::modification_name(p.law.modification) << ','
+      << SimulationResult::status_name(r.status) << ',' << fmt(r.t_end) << ',' << fmt(r.metrics.max_e) << ','
+      << fmt(r.metrics.rms_e) << ',' << fmt(r.metrics.max_e_last_half) << ',' << fmt(r.metrics.max_u) << ','
+      << fmt(r.metrics.tv_u) << ',' << bound << ',' << fmt(p.run.step_s);
   if (checked)
     csv << ',' << (r.step_check ? fmt(r.step_check->max_change) : "") << ','
         << (r.step_check ? (r.step_check->converged ? "true" : "false") : "");
@@ -136,10 +139,11 @@ void table_rows(const BatchFile& batch, std::size_t k, const Problem& p, const S
   }
   csv << '\n';
   md << "| " << md_cell(batch.runs[k].name) << " | " << md_cell(batch.runs[k].caption) << " | " << law << " | "
-     << SimulationResult::status_name(r.status) << " | " << fmt(p.run.step_s) << " |" << (checked ? " " + step_cell(r) + " |" : "")
-     << per_state;
+     << SimulationResult::status_name(r.status) << " | " << fmt(p.run.step_s) << " |"
+     << (checked ? " " + step_cell(r) + " |" : "") << per_state;
   if (batch.states.empty())
-    md << " " << fmt(r.metrics.max_e) << " | " << fmt(r.metrics.rms_e) << " | " << fmt(r.metrics.max_e_last_half) << " |";
+    md << " " << fmt(r.metrics.max_e) << " | " << fmt(r.metrics.rms_e) << " | " << fmt(r.metrics.max_e_last_half)
+       << " |";
   md << " " << fmt(r.metrics.max_u) << " | " << fmt(r.metrics.tv_u) << " | " << bound << " |" << limit << "\n";
   o.csv_row = csv.str();
   o.md_row = md.str();
@@ -148,8 +152,8 @@ void table_rows(const BatchFile& batch, std::size_t k, const Problem& p, const S
     const auto j = static_cast<std::size_t>(i);
     const std::string channel = j < p.input_names.size() ? p.input_names[j] : "u_" + std::to_string(i + 1);
     const Actuator& a = p.actuators[j];
-    o.act_md += "| " + md_cell(batch.runs[k].name) + " | " + md_cell(channel) + " | " + fmt(a.min) + " to " + fmt(a.max) +
-                " | " + fmt(m.max_abs_command(i)) + " | " + fmt(m.max_abs_deflection(i)) + " | " +
+    o.act_md += "| " + md_cell(batch.runs[k].name) + " | " + md_cell(channel) + " | " + fmt(a.min) + " to " +
+                fmt(a.max) + " | " + fmt(m.max_abs_command(i)) + " | " + fmt(m.max_abs_deflection(i)) + " | " +
                 fmt(m.limit_time_by_channel_s(i)) + " |\n";
   }
   o.diverged = r.completed() ? "" : batch.runs[k].name + " (" + r.message + ")";
@@ -158,7 +162,8 @@ void table_rows(const BatchFile& batch, std::size_t k, const Problem& p, const S
 // The table headers of metrics.csv and metrics.md.
 // The table headers of metrics.csv and metrics.md; the per-state columns of metrics.md carry the
 // first run's state names and units (plant.state_names, plant.state_units) when it has them.
-void table_heads(const BatchFile& batch, const Problem& first, bool checked, std::ostringstream& csv, std::ostringstream& md) {
+void table_heads(const BatchFile& batch, const Problem& first, bool checked, std::ostringstream& csv,
+                 std::ostringstream& md) {
   std::string extra_csv = checked ? ",step_max_change,step_converged" : "", per_state_md, limit_md, extra_sep;
   for (int i : batch.states) {
     const auto k = static_cast<std::size_t>(i);
@@ -191,7 +196,8 @@ void table_heads(const BatchFile& batch, const Problem& first, bool checked, std
           "NOT CONVERGED is no result at its step.\n\n";
   md << "| run | figure | law | status | h (s) |" << (checked ? " step check |" : "") << per_state_md
      << (norms ? " max abs e | RMS e | max abs e, last half |" : "") << " max abs u | TV(u) | rigorous bound on e |"
-     << limit_md << "\n|---|---|---|---|---|" << (checked ? "---|" : "") << (norms ? "---|---|---|" : "") << "---|---|---|" << extra_sep << "\n";
+     << limit_md << "\n|---|---|---|---|---|" << (checked ? "---|" : "") << (norms ? "---|---|---|" : "")
+     << "---|---|---|" << extra_sep << "\n";
 }
 
 // What every rank must have read alike: each run's scenario with its overrides and data files.
@@ -224,8 +230,8 @@ BatchOutcome run_batch(const BatchFile& batch, const std::string& out_dir, int t
   for (std::size_t k = 0; k < problems.size(); ++k)
     for (int s : batch.states)
       if (s >= problems[k].n())
-        throw InputError("batch.states: state " + std::to_string(s + 1) + " is beyond run '" + batch.runs[k].name + "' (" +
-                         std::to_string(problems[k].n()) + " states)");
+        throw InputError("batch.states: state " + std::to_string(s + 1) + " is beyond run '" + batch.runs[k].name +
+                         "' (" + std::to_string(problems[k].n()) + " states)");
   const bool checked = std::any_of(problems.begin(), problems.end(), [](const Problem& p) { return p.run.step_check; });
   const Executor::Item item = [&](long k) {
     if (interrupted()) return std::string();
@@ -256,7 +262,8 @@ BatchOutcome run_batch(const BatchFile& batch, const std::string& out_dir, int t
   if (!batch.plot_script.empty()) check_plot_step(batch.plot_script);
   ensure_writable_dir(out_dir);
   const OutputLock lock(out_dir);
-  for (const char* f : {"metrics.csv", "metrics.md", "metadata.json"}) check_output_file((fs::path(out_dir) / f).string());
+  for (const char* f : {"metrics.csv", "metrics.md", "metadata.json"})
+    check_output_file((fs::path(out_dir) / f).string());
   for (const BatchRun& run : batch.runs) {  // every run's folder and files, before the first run
     const fs::path dir = fs::path(out_dir) / run.name;
     check_output_subdir(dir.string());
@@ -289,7 +296,8 @@ BatchOutcome run_batch(const BatchFile& batch, const std::string& out_dir, int t
       csv << o.csv_row;
       md << o.md_row;
       act_md << o.act_md;
-      if (o.diverged.empty()) ++out.completed;
+      if (o.diverged.empty())
+        ++out.completed;
       else {
         ++out.diverged;
         out.diverged_names.push_back(o.diverged);
@@ -302,12 +310,8 @@ BatchOutcome run_batch(const BatchFile& batch, const std::string& out_dir, int t
   if (done < count || interrupted())
     throw Interrupted("interrupted after " + std::to_string(done) + " of " + std::to_string(count) +
                       " runs; their folders are written, metrics.csv is not");
-  nlohmann::ordered_json meta = {{"program", "dfmrac"},
-                                 {"version", kVersion},
-                                 {"git_commit", kGitCommit},
-                                 {"command", command_line},
-                                 {"batch", batch.name},
-                                 {"runs", count}};
+  nlohmann::ordered_json meta = {{"program", "dfmrac"},     {"version", kVersion}, {"git_commit", kGitCommit},
+                                 {"command", command_line}, {"batch", batch.name}, {"runs", count}};
   AtomicFiles files;
   files.stage((fs::path(out_dir) / "metrics.csv").string(), csv.str());
   if (batch.limits)

@@ -2,12 +2,12 @@
 
 #include "dfmrac/analysis.hpp"
 #include "dfmrac/batch.hpp"
+#include "dfmrac/config/toml_reader.hpp"
 #include "dfmrac/error.hpp"
 #include "dfmrac/linalg.hpp"
 #include "dfmrac/margin.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/study.hpp"
-#include "dfmrac/config/toml_reader.hpp"
 #include "dfmrac/tune.hpp"
 
 namespace dfmrac {
@@ -46,10 +46,11 @@ CheckReport check_file(const std::string& path, const std::vector<std::string>& 
   if (root.contains("study")) {
     no_overrides(overrides, "study");
     const StudySpec s = load_study(path);
-    const std::string design =
-        s.sampling ? plural(static_cast<std::size_t>(s.points()), "sample") + " (" +
-                         SamplingDesign::method_name(s.sampling->method) + ") of " + plural(s.axes.size(), "variable")
-                   : "a grid of " + plural(static_cast<std::size_t>(s.points()), "point") + " over " + plural(s.axes.size(), "axis");
+    const std::string design = s.sampling ? plural(static_cast<std::size_t>(s.points()), "sample") + " (" +
+                                                SamplingDesign::method_name(s.sampling->method) + ") of " +
+                                                plural(s.axes.size(), "variable")
+                                          : "a grid of " + plural(static_cast<std::size_t>(s.points()), "point") +
+                                                " over " + plural(s.axes.size(), "axis");
     return {"study", "a " + s.kind + " study, " + design + ", " + plural(s.outputs.size(), "output")};
   }
   if (root.contains("tune")) {

@@ -8,15 +8,15 @@
 #include <filesystem>
 #include <sstream>
 
-#include "dfmrac/error.hpp"
-#include "dfmrac/output/fingerprint.hpp"
+#include "dfmrac/config/schema.hpp"
+#include "dfmrac/config/toml_reader.hpp"
 #include "dfmrac/core/interrupt.hpp"
+#include "dfmrac/error.hpp"
 #include "dfmrac/linalg.hpp"
+#include "dfmrac/output/fingerprint.hpp"
 #include "dfmrac/output/io.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
-#include "dfmrac/config/toml_reader.hpp"
-#include "dfmrac/config/schema.hpp"
 
 namespace fs = std::filesystem;
 
@@ -49,9 +49,11 @@ bool stable(const Problem& p, const std::vector<int>& states) {
 
 void check_margin_inputs(const Problem& base, int channel, const std::vector<int>& states) {
   if (channel < 0 || channel >= base.m())
-    throw InputError("delay margin: channel " + std::to_string(channel + 1) + " outside [1, " + std::to_string(base.m()) + "]");
+    throw InputError("delay margin: channel " + std::to_string(channel + 1) + " outside [1, " +
+                     std::to_string(base.m()) + "]");
   for (int i : states)
-    if (i < 0 || i >= base.n()) throw InputError("margin.states: state " + std::to_string(i + 1) + " outside the plant");
+    if (i < 0 || i >= base.n())
+      throw InputError("margin.states: state " + std::to_string(i + 1) + " outside the plant");
 }
 
 // The bisection over whole steps of the delay on `channel`, with `ok` the test of a trial problem.
@@ -90,8 +92,9 @@ DelayMarginResult bisect_delay(const Problem& base, int channel, double max_dela
 
 void check_max_delay(double max_delay_s, const Problem& p, const std::string& key) {
   if (!(max_delay_s <= 0.5 * p.run.duration_s))
-    throw InputError(key + " = " + format_number(max_delay_s) + ": need at most half of run.duration_s = " +
-                     format_number(p.run.duration_s) + " (a longer delay acts over too little of the run to show a margin)");
+    throw InputError(key + " = " + format_number(max_delay_s) +
+                     ": need at most half of run.duration_s = " + format_number(p.run.duration_s) +
+                     " (a longer delay acts over too little of the run to show a margin)");
 }
 
 DelayMarginResult delay_margin(const Problem& base, int channel, double max_delay_s, double tolerance,
@@ -106,8 +109,8 @@ DelayMarginResult stability_delay_margin(const Problem& base, int channel, doubl
   check_margin_inputs(base, channel, states);
   if (base.recorded_samples(base.record_every_steps()) < 8)
     throw InputError("stability margin: need at least 8 recorded samples (run.record_every_s = " +
-                     format_number(base.run.record_every_s) + " over run.duration_s = " +
-                     format_number(base.run.duration_s) + ")");
+                     format_number(base.run.record_every_s) +
+                     " over run.duration_s = " + format_number(base.run.duration_s) + ")");
   return bisect_delay(base, channel, max_delay_s, [&](const Problem& p) { return stable(p, states); });
 }
 
@@ -182,7 +185,9 @@ void run_margin_study(const MarginStudy& study, const std::string& out_dir, int 
         throw InputError(where + "margin.channels lists channel " + std::to_string(c + 1) + ", beyond its " +
                          std::to_string(p.m()) + " input channel" + (p.m() == 1 ? "" : "s"));
     for (int s : study.states)
-      if (s >= p.n()) throw InputError(where + "margin.states lists state " + std::to_string(s + 1) + ", beyond its " + std::to_string(p.n()) + " states");
+      if (s >= p.n())
+        throw InputError(where + "margin.states lists state " + std::to_string(s + 1) + ", beyond its " +
+                         std::to_string(p.n()) + " states");
     check_max_delay(study.max_delay_s, p, where + "margin.max_delay_s");
   }
   const int nc = static_cast<int>(study.channels.size());
@@ -234,7 +239,8 @@ void run_margin_study(const MarginStudy& study, const std::string& out_dir, int 
   std::ostringstream csv, md;
   csv << "run,caption,channel,margin_s,bracketed,note,simulations,stability_margin_s,stability_bracketed,"
          "stability_note,stability_simulations\n";
-  md << "# " << study.name << " delay margins\n\nLargest pure delay (s) on each channel for which the run completes with max|e_i| <= "
+  md << "# " << study.name
+     << " delay margins\n\nLargest pure delay (s) on each channel for which the run completes with max|e_i| <= "
      << study.tolerance << " on the listed states (bisection over whole steps, up to " << study.max_delay_s
      << " s), and the stability margin: the largest delay at which the run completes and the error envelope of "
         "each listed state does not grow (max |e_i| over the recorded samples of the last quarter of the run at most "

@@ -1,10 +1,9 @@
 #include "dfmrac/study.hpp"
 
-#include <algorithm>
-
 #include <omp.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <charconv>
 #include <chrono>
 #include <cmath>
@@ -17,18 +16,18 @@
 #include <sstream>
 
 #include "dfmrac/analysis.hpp"
-#include "dfmrac/error.hpp"
-#include "dfmrac/output/fingerprint.hpp"
+#include "dfmrac/config/schema.hpp"
+#include "dfmrac/config/toml_reader.hpp"
 #include "dfmrac/core/fit.hpp"
 #include "dfmrac/core/interrupt.hpp"
-#include "dfmrac/output/io.hpp"
+#include "dfmrac/error.hpp"
 #include "dfmrac/linalg.hpp"
+#include "dfmrac/output/fingerprint.hpp"
+#include "dfmrac/output/io.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
-#include "dfmrac/workflows/study_detail.hpp"
-#include "dfmrac/config/toml_reader.hpp"
 #include "dfmrac/version.hpp"
-#include "dfmrac/config/schema.hpp"
+#include "dfmrac/workflows/study_detail.hpp"
 
 namespace fs = std::filesystem;
 
@@ -36,17 +35,57 @@ namespace dfmrac {
 
 namespace {
 
-const std::vector<std::string> kBoundsAxes = {"gamma1", "alpha", "alpha_frac", "mu", "gamma2",
-                                              "tau_s", "omega1", "lambda_min_q", "w_star"};
-const std::vector<std::string> kBoundsOutputs = {
-    "gamma1", "alpha", "mu", "beta", "c1", "c2", "c3", "d", "psi1", "psi2", "psi3", "r", "r_printed", "eta",
-    "cr_printed", "cr_ecr1", "cr_ecr2", "delta_star", "psi1_inf", "rigorous_e_bound", "rigorous_lambda"};
-const std::vector<std::string> kSimulationOutputs = {
-    "status_time_s", "max_e", "rms_e", "max_e_tail", "max_w_tilde_tail", "rms_w_tilde_tail",
-    "rel_rms_w_tilde_tail", "max_residual_tail", "rms_residual_tail", "worst_family_member", "max_u", "tv_u", "udot2", "limit_time_s",
-    "psi1_inf", "psi1_at_r",
-    "rigorous_e_bound", "ratio_rigorous", "cr_printed", "cr_ecr1", "cr_ecr2", "worst_max_e_tail", "worst_ratio_rigorous",
-    "bang_bang_max_e_tail", "adversary_max_e_tail", "adversary_ratio_rigorous", "fit_rate", "fit_e_inf"};
+const std::vector<std::string> kBoundsAxes = {"gamma1", "alpha",  "alpha_frac",   "mu",    "gamma2",
+                                              "tau_s",  "omega1", "lambda_min_q", "w_star"};
+const std::vector<std::string> kBoundsOutputs = {"gamma1",
+                                                 "alpha",
+                                                 "mu",
+                                                 "beta",
+                                                 "c1",
+                                                 "c2",
+                                                 "c3",
+                                                 "d",
+                                                 "psi1",
+                                                 "psi2",
+                                                 "psi3",
+                                                 "r",
+                                                 "r_printed",
+                                                 "eta",
+                                                 "cr_printed",
+                                                 "cr_ecr1",
+                                                 "cr_ecr2",
+                                                 "delta_star",
+                                                 "psi1_inf",
+                                                 "rigorous_e_bound",
+                                                 "rigorous_lambda"};
+const std::vector<std::string> kSimulationOutputs = {"status_time_s",
+                                                     "max_e",
+                                                     "rms_e",
+                                                     "max_e_tail",
+                                                     "max_w_tilde_tail",
+                                                     "rms_w_tilde_tail",
+                                                     "rel_rms_w_tilde_tail",
+                                                     "max_residual_tail",
+                                                     "rms_residual_tail",
+                                                     "worst_family_member",
+                                                     "max_u",
+                                                     "tv_u",
+                                                     "udot2",
+                                                     "limit_time_s",
+                                                     "psi1_inf",
+                                                     "psi1_at_r",
+                                                     "rigorous_e_bound",
+                                                     "ratio_rigorous",
+                                                     "cr_printed",
+                                                     "cr_ecr1",
+                                                     "cr_ecr2",
+                                                     "worst_max_e_tail",
+                                                     "worst_ratio_rigorous",
+                                                     "bang_bang_max_e_tail",
+                                                     "adversary_max_e_tail",
+                                                     "adversary_ratio_rigorous",
+                                                     "fit_rate",
+                                                     "fit_e_inf"};
 
 std::string join(const std::vector<std::string>& v) {
   std::string out;
@@ -168,12 +207,13 @@ StudySpec parse_study(const std::string& text, const std::string& path) {
     if (spec.outputs.empty()) spec.outputs = allowed_out;
     for (const auto& o : spec.outputs)
       if (!contains(allowed_out, o) && !(sim && (state_output(o) > 0 || member_output(o) > 0 || o == "step_change")))
-        throw InputError("study.outputs contains '" + o + "': unknown output for a " + spec.kind + " study (allowed: " +
-                         join(allowed_out) +
-                         (sim ? ", max_abs_e_<i> for state i, member_max_e_tail_<i> for study.weights[i - 1], step_change "
-                                "(with run.step_check)"
-                              : "") +
-                         ")");
+        throw InputError(
+            "study.outputs contains '" + o + "': unknown output for a " + spec.kind +
+            " study (allowed: " + join(allowed_out) +
+            (sim ? ", max_abs_e_<i> for state i, member_max_e_tail_<i> for study.weights[i - 1], step_change "
+                   "(with run.step_check)"
+                 : "") +
+            ")");
     if (const toml::node* n = r.node("weights")) {
       if (!sim) throw InputError("study.weights: only a simulation study takes weight families");
       const toml::array* a = n->as_array();
@@ -181,14 +221,15 @@ StudySpec parse_study(const std::string& text, const std::string& path) {
       for (std::size_t i = 0; i < a->size(); ++i) {
         if (!(*a)[i].is_table()) throw InputError("study.weights[" + std::to_string(i) + "]: need a signal table");
         spec.weights.push_back(inline_toml(*(*a)[i].as_table()));
-        parse_signal_table(spec.weights.back(), "study.weights[" + std::to_string(i) + "]");  // a bad kind is a file error
+        parse_signal_table(spec.weights.back(),
+                           "study.weights[" + std::to_string(i) + "]");  // a bad kind is a file error
       }
     }
     for (const auto& o : spec.outputs)
       if (const long i = member_output(o); i > static_cast<long>(spec.weights.size()))
-        throw InputError("study.outputs contains '" + o + "': study.weights has " + std::to_string(spec.weights.size()) +
-                         " members (" + (spec.weights.empty() ? "none" : "1.." + std::to_string(spec.weights.size())) +
-                         ")");
+        throw InputError("study.outputs contains '" + o + "': study.weights has " +
+                         std::to_string(spec.weights.size()) + " members (" +
+                         (spec.weights.empty() ? "none" : "1.." + std::to_string(spec.weights.size())) + ")");
 
     detail::parse_sampling(root, spec);
     const toml::node* axes = root.get("axis");
@@ -228,7 +269,8 @@ StudySpec parse_study(const std::string& text, const std::string& path) {
         if (scale != "linear" && scale != "log")
           throw InputError(a.key("scale") + " = \"" + scale + "\": need \"linear\" or \"log\"");
         if (scale == "log" && !(from > 0.0 && to > 0.0))
-          throw InputError(key + ": a log scale needs from > 0 and to > 0 (from = " + num(from) + ", to = " + num(to) + ")");
+          throw InputError(key + ": a log scale needs from > 0 and to > 0 (from = " + num(from) + ", to = " + num(to) +
+                           ")");
         for (long k = 0; k < count; ++k) {
           const double f = count == 1 ? 0.0 : static_cast<double>(k) / static_cast<double>(count - 1);
           ax.values.push_back(scale == "log" ? std::exp(std::log(from) + f * (std::log(to) - std::log(from)))
@@ -264,7 +306,8 @@ StudySpec parse_study(const std::string& text, const std::string& path) {
       spec.worst_starts = static_cast<int>(wr.integer_in("starts", 4, 1, 1000));
       spec.worst_switch_evaluations = static_cast<int>(wr.integer_in("switch_evaluations", 100, 10, 10000000));
       if (spec.worst_segments == 0 && spec.worst_switches == 0)
-        throw InputError("worst_case: segments = 0 and switches = 0: need at least one search (segments or switches > 0)");
+        throw InputError(
+            "worst_case: segments = 0 and switches = 0: need at least one search (segments or switches > 0)");
     }
     if (const toml::table* f = top.table("fit")) {
       if (!sim) throw InputError("fit: only a simulation study fits envelopes");
@@ -278,8 +321,8 @@ StudySpec parse_study(const std::string& text, const std::string& path) {
 
   if (spec.kind == "bounds")
     for (const auto& o : spec.outputs)
-      spec.output_index.push_back(static_cast<int>(std::find(kBoundsOutputs.begin(), kBoundsOutputs.end(), o) -
-                                                   kBoundsOutputs.begin()));
+      spec.output_index.push_back(
+          static_cast<int>(std::find(kBoundsOutputs.begin(), kBoundsOutputs.end(), o) - kBoundsOutputs.begin()));
   // A simulation axis must name a scenario key: try the first point (an unknown key is an error of
   // the study file; a value the scenario rejects stays a finding in that point's status).
   if (spec.kind == "simulation") {
@@ -302,7 +345,8 @@ StudySpec parse_study(const std::string& text, const std::string& path) {
   if (spec.kind == "bounds") {
     const Problem p = spec.scenario->build(spec.overrides);
     std::string why;
-    if (!theorem1_design(p, spec.base, why)) throw InputError(path + ": the bounds do not apply to the scenario: " + why);
+    if (!theorem1_design(p, spec.base, why))
+      throw InputError(path + ": the bounds do not apply to the scenario: " + why);
     spec.base_w_star = weight_bound(p);
     if (p.w_signal.kind == Signal::Kind::kConstant) spec.constant_weight_norm = spec.base_w_star;
   }
@@ -318,14 +362,22 @@ std::vector<std::string> bounds_row(const StudySpec& spec, const std::vector<dou
   for (std::size_t i = 0; i < spec.axes.size(); ++i) {
     const std::string& n = spec.axes[i].name;
     const double v = pt[i];
-    if (n == "gamma1") gamma1 = v;
-    else if (n == "alpha") alpha = v;
-    else if (n == "alpha_frac") alpha_frac = v;
-    else if (n == "mu") mu = v;
-    else if (n == "gamma2") d.gamma2 = v;
-    else if (n == "tau_s") d.tau_s = v;
-    else if (n == "omega1") omega = v;
-    else if (n == "w_star") w_star = v;
+    if (n == "gamma1")
+      gamma1 = v;
+    else if (n == "alpha")
+      alpha = v;
+    else if (n == "alpha_frac")
+      alpha_frac = v;
+    else if (n == "mu")
+      mu = v;
+    else if (n == "gamma2")
+      d.gamma2 = v;
+    else if (n == "tau_s")
+      d.tau_s = v;
+    else if (n == "omega1")
+      omega = v;
+    else if (n == "w_star")
+      w_star = v;
     else if (n == "lambda_min_q") {
       // Q -> f Q scales P -> f P (eq. 9 is linear in (P, Q)).
       const double f = v / d.lambda_min_q;
@@ -347,11 +399,16 @@ std::vector<std::string> bounds_row(const StudySpec& spec, const std::vector<dou
 
   std::vector<std::string> out;
   std::string status = "ok";
-  if (!(d.gamma2 > 0.0)) status = "need gamma2 > 0 (eq. 21)";
-  else if (!(d.a < 1.0)) status = "need lambda_max(omega1' omega1) < 1 (eq. 20)";
-  else if (!(d.tau_s > 0.0)) status = "need tau > 0 (eq. 19)";
-  else if (!(d.lambda_min_q > 0.0)) status = "need lambda_min(Q) > 0 (eq. 9)";
-  else if (!(w_star >= 0.0) || !std::isfinite(w_star)) status = "need a finite w* >= 0 (a bound on ||W(t)||_F, eq. 22)";
+  if (!(d.gamma2 > 0.0))
+    status = "need gamma2 > 0 (eq. 21)";
+  else if (!(d.a < 1.0))
+    status = "need lambda_max(omega1' omega1) < 1 (eq. 20)";
+  else if (!(d.tau_s > 0.0))
+    status = "need tau > 0 (eq. 19)";
+  else if (!(d.lambda_min_q > 0.0))
+    status = "need lambda_min(Q) > 0 (eq. 9)";
+  else if (!(w_star >= 0.0) || !std::isfinite(w_star))
+    status = "need a finite w* >= 0 (a bound on ||W(t)||_F, eq. 22)";
   Theorem1Bounds b{};
   RigorousBound rb{};
   double p1inf = NAN;
@@ -369,7 +426,8 @@ std::vector<std::string> bounds_row(const StudySpec& spec, const std::vector<dou
       if (alpha_frac >= 0) alpha = 1.0 + alpha_frac * (1.0 / gamma1 - 1.0);
       if (mu >= 0) alpha = 1.0 / gamma1 - mu;
       if (alpha < 0) alpha = 1.0 / std::sqrt(gamma1);  // argmin Psi2 when alpha is not swept
-      if (const char* err = theorem1_domain_error(d, gamma1, alpha)) status = err;
+      if (const char* err = theorem1_domain_error(d, gamma1, alpha))
+        status = err;
       else {
         b = theorem1_bounds(d, gamma1, alpha);
         have_b = true;
@@ -377,9 +435,9 @@ std::vector<std::string> bounds_row(const StudySpec& spec, const std::vector<dou
     }
   }
   // In the order of kBoundsOutputs; the last four are design-level (no analysis point needed).
-  const double v[] = {b.gamma1, b.alpha,   b.mu,        b.beta,  b.c1,         b.c2,         b.c3,
-                      b.d,      b.psi1,    b.psi2,      b.psi3,  b.r,          b.r_printed,  b.eta,
-                      b.cr_printed, b.cr_ecr1, b.cr_ecr2, d.delta_star, p1inf, rb.e_bound, rb.lambda};
+  const double v[] = {b.gamma1,     b.alpha,   b.mu,      b.beta,       b.c1,  b.c2,        b.c3,
+                      b.d,          b.psi1,    b.psi2,    b.psi3,       b.r,   b.r_printed, b.eta,
+                      b.cr_printed, b.cr_ecr1, b.cr_ecr2, d.delta_star, p1inf, rb.e_bound,  rb.lambda};
   static_assert(sizeof v / sizeof v[0] == 21, "one value per bounds output");
   for (int i : spec.output_index) {
     const bool design_level = i >= 17;
@@ -468,7 +526,8 @@ std::vector<std::string> simulation_row(const StudySpec& spec, const std::vector
     const double rms_w = res.metrics.rms_w_tail;
     v["rel_rms_w_tilde_tail"] = rms_w > 0.0 ? res.metrics.rms_w_tilde_tail / rms_w : NAN;
     for (const auto& o : spec.outputs)
-      if (const long i = state_output(o); i > 0 && i <= res.metrics.max_abs_e.size()) v[o] = res.metrics.max_abs_e(i - 1);
+      if (const long i = state_output(o); i > 0 && i <= res.metrics.max_abs_e.size())
+        v[o] = res.metrics.max_abs_e(i - 1);
     // The rigorous bound where Theorem 1 or 4 covers the run; the Corollary 1-2 columns for Theorem 1.
     if (const BoundReport br = bound_report(p); br.applicable) {
       v["psi1_inf"] = br.psi1_inf;
@@ -509,7 +568,6 @@ std::vector<std::string> simulation_row(const StudySpec& spec, const std::vector
   return out;
 }
 
-
 std::string csv_line(const std::vector<std::string>& fields) {
   std::string line;
   for (std::size_t i = 0; i < fields.size(); ++i) line += (i ? "," : "") + csv_field(fields[i]);
@@ -522,9 +580,7 @@ std::vector<std::string> evaluate_point(const StudySpec& spec, const std::vector
   return spec.kind == "bounds" ? bounds_row(spec, point) : simulation_row(spec, point);
 }
 
-namespace {
-
-}  // namespace
+namespace {}  // namespace
 
 Fingerprint study_fingerprint(const StudySpec& spec) {
   Fingerprint f;
@@ -553,10 +609,11 @@ long check_stream(const std::string& text, const std::string& stream_path, const
     std::string row;
     const std::string index = std::to_string(rows);
     if (!unchecked_row(text.substr(pos, end - pos), row) || row.compare(0, index.size() + 1, index + ",") != 0)
-      throw InputError(cannot + "row " + std::to_string(rows + 1) + " is damaged or out of order; rerun without --resume");
+      throw InputError(cannot + "row " + std::to_string(rows + 1) +
+                       " is damaged or out of order; rerun without --resume");
     if (rows >= total)
-      throw InputError(cannot + "it has a row " + std::to_string(rows + 1) + " beyond the study's " + std::to_string(total) +
-                       " points; rerun without --resume");
+      throw InputError(cannot + "it has a row " + std::to_string(rows + 1) + " beyond the study's " +
+                       std::to_string(total) + " points; rerun without --resume");
     ++rows;
     pos = end + 1;
   }
@@ -703,18 +760,18 @@ long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRu
     std::ifstream is(partial, std::ios::binary);
     text.assign(std::istreambuf_iterator<char>(is), std::istreambuf_iterator<char>());
   }
-  nlohmann::ordered_json meta = {{"program", "dfmrac"}, {"version", kVersion}, {"git_commit", kGitCommit},
-                                 {"study", spec.name}, {"kind", spec.kind}, {"scenario", spec.scenario_path},
-                                 {"overrides", spec.overrides}, {"points", total},
-                                 {"fingerprint", nlohmann::ordered_json::parse(fp.json())}};
+  nlohmann::ordered_json meta = {
+      {"program", "dfmrac"},         {"version", kVersion}, {"git_commit", kGitCommit},
+      {"study", spec.name},          {"kind", spec.kind},   {"scenario", spec.scenario_path},
+      {"overrides", spec.overrides}, {"points", total},     {"fingerprint", nlohmann::ordered_json::parse(fp.json())}};
   if (spec.sampling)
-    meta["sampling"] = {{"method", SamplingDesign::method_name(spec.sampling->method)},
-                        {"count", spec.sampling->count},
-                        {"seed", spec.sampling->method == SamplingDesign::Method::kSobol
-                                     ? nlohmann::ordered_json()
-                                     : nlohmann::ordered_json(spec.sampling->seed)},
-                        {"statistics", fs::path(sample_stats_path(csv_path)).filename().string()},
-                        {"probabilities", fs::path(sample_probabilities_path(csv_path)).filename().string()}};
+    meta["sampling"] = {
+        {"method", SamplingDesign::method_name(spec.sampling->method)},
+        {"count", spec.sampling->count},
+        {"seed", spec.sampling->method == SamplingDesign::Method::kSobol ? nlohmann::ordered_json()
+                                                                         : nlohmann::ordered_json(spec.sampling->seed)},
+        {"statistics", fs::path(sample_stats_path(csv_path)).filename().string()},
+        {"probabilities", fs::path(sample_probabilities_path(csv_path)).filename().string()}};
   AtomicFiles files;
   const std::string csv = final_csv(text);
   files.stage(csv_path, csv);
@@ -724,8 +781,8 @@ long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRu
   stream.remove();
   // Written whole (each row says why), but not a success: a study that computed nothing.
   if (const std::string first = all_failed(csv); !first.empty())
-    throw InputError("study " + spec.name + ": every one of its " + std::to_string(total) + " points failed (first: " +
-                     one_line(first) + "); '" + csv_path + "' lists each reason");
+    throw InputError("study " + spec.name + ": every one of its " + std::to_string(total) +
+                     " points failed (first: " + one_line(first) + "); '" + csv_path + "' lists each reason");
   return total - start;
 }
 

@@ -1,7 +1,8 @@
 #pragma once
 // Internal to the study engine (study.cpp, study_sampling.cpp, study_worst.cpp); not installed.
-#include <string>
 #include <toml++/toml.h>
+
+#include <string>
 #include <vector>
 
 #include "dfmrac/output/fingerprint.hpp"

@@ -1,19 +1,19 @@
 // Sampled studies: reading [sampling] and [[variable]], and the statistics written beside the rows.
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <limits>
 #include <map>
 #include <optional>
-#include <algorithm>
 
+#include "dfmrac/config/schema.hpp"
+#include "dfmrac/config/toml_reader.hpp"
 #include "dfmrac/error.hpp"
 #include "dfmrac/linalg.hpp"
 #include "dfmrac/sampling.hpp"
 #include "dfmrac/statistics.hpp"
 #include "dfmrac/workflows/study_detail.hpp"
-#include "dfmrac/config/toml_reader.hpp"
-#include "dfmrac/config/schema.hpp"
 
 namespace dfmrac::detail {
 
@@ -68,9 +68,12 @@ std::vector<std::string> split_csv_line(const std::string& line) {
   for (std::size_t i = 0; i < line.size(); ++i) {
     const char c = line[i];
     if (quoted) {
-      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') out.back() += line[++i];
-      else if (c == '"') quoted = false;
-      else out.back() += c;
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"')
+        out.back() += line[++i];
+      else if (c == '"')
+        quoted = false;
+      else
+        out.back() += c;
     } else if (c == '"') {
       quoted = true;
     } else if (c == ',') {
@@ -116,8 +119,9 @@ std::vector<Event> events(const StudySpec& spec, const std::vector<std::string>&
     }
     std::vector<Event> out = {ok};
     for (const auto& [name, threshold] : spec.at_most) {
-      Event below{name + "<=" + format_number(threshold),
-                  "status ok with " + name + " at most " + format_number(threshold) + " (sampling.at_most); trials: every sample"};
+      Event below{name + "<=" + format_number(threshold), "status ok with " + name + " at most " +
+                                                              format_number(threshold) +
+                                                              " (sampling.at_most); trials: every sample"};
       for (const auto& r : rows) {
         ++below.trials;
         below.successes += r[status] == "ok" && cell_value(r[col[name]]) <= threshold;
@@ -127,7 +131,8 @@ std::vector<Event> events(const StudySpec& spec, const std::vector<std::string>&
     return out;
   }
   auto is_run = [&](const std::vector<std::string>& r) { return r[status] == "completed" || r[status] == "diverged"; };
-  Event evaluated{"evaluated", "the sample gave a valid scenario and was simulated (else its status names the problem)"};
+  Event evaluated{"evaluated",
+                  "the sample gave a valid scenario and was simulated (else its status names the problem)"};
   Event completed{"completed", "the run reached run.duration_s without diverging; trials: the simulated samples"};
   for (const auto& r : rows) {
     ++evaluated.trials;
@@ -139,8 +144,9 @@ std::vector<Event> events(const StudySpec& spec, const std::vector<std::string>&
   std::vector<Event> out = {evaluated, completed};
   const bool tail = col.count("max_e_tail") > 0;
   for (const auto& [name, threshold] : spec.at_most) {
-    Event below{name + "<=" + format_number(threshold),
-                "completed with " + name + " at most " + format_number(threshold) + " (sampling.at_most); trials: the simulated samples"};
+    Event below{name + "<=" + format_number(threshold), "completed with " + name + " at most " +
+                                                            format_number(threshold) +
+                                                            " (sampling.at_most); trials: the simulated samples"};
     for (const auto& r : rows) {
       if (!is_run(r)) continue;
       ++below.trials;
@@ -149,7 +155,8 @@ std::vector<Event> events(const StudySpec& spec, const std::vector<std::string>&
     out.push_back(below);
   }
   if (spec.at_most.size() > 1) {
-    Event all{"all_at_most", "completed with every output of sampling.at_most at most its threshold; trials: the simulated samples"};
+    Event all{"all_at_most",
+              "completed with every output of sampling.at_most at most its threshold; trials: the simulated samples"};
     for (const auto& r : rows) {
       if (!is_run(r)) continue;
       ++all.trials;
@@ -220,7 +227,6 @@ void parse_sampling(const toml::table& root, StudySpec& spec) {
   spec.sampling = std::move(design);
 }
 
-
 void stage_sample_statistics(const StudySpec& spec, const std::string& csv_text, const std::string& csv_path,
                              AtomicFiles& files) {
   std::vector<std::vector<std::string>> rows;
@@ -228,8 +234,10 @@ void stage_sample_statistics(const StudySpec& spec, const std::string& csv_text,
   for (std::size_t pos = 0; pos < csv_text.size();) {
     const std::size_t end = csv_text.find('\n', pos);
     std::vector<std::string> f = split_csv_line(csv_text.substr(pos, end - pos));
-    if (header.empty()) header = std::move(f);
-    else rows.push_back(std::move(f));
+    if (header.empty())
+      header = std::move(f);
+    else
+      rows.push_back(std::move(f));
     pos = end + 1;
   }
   std::string stats = "quantity,n,missing,mean,sd,min,q05,q50,q95,max\n";
@@ -238,9 +246,9 @@ void stage_sample_statistics(const StudySpec& spec, const std::string& csv_text,
     for (const auto& r : rows)
       if (const double x = cell_value(r[c]); !std::isnan(x)) v.push_back(x);
     const SummaryStatistics s = summarize(v);
-    stats += csv_field(header[c]) + "," + std::to_string(s.n) + "," + std::to_string(static_cast<long>(rows.size()) - s.n) +
-             "," + cell(s.mean) + "," + cell(s.sd) + "," + cell(s.min) + "," + cell(s.q05) + "," + cell(s.q50) + "," +
-             cell(s.q95) + "," + cell(s.max) + "\n";
+    stats += csv_field(header[c]) + "," + std::to_string(s.n) + "," +
+             std::to_string(static_cast<long>(rows.size()) - s.n) + "," + cell(s.mean) + "," + cell(s.sd) + "," +
+             cell(s.min) + "," + cell(s.q05) + "," + cell(s.q50) + "," + cell(s.q95) + "," + cell(s.max) + "\n";
   }
   std::string prob = "event,trials,successes,p,wilson95_lo,wilson95_hi,definition\n";
   for (const Event& e : events(spec, header, rows)) {

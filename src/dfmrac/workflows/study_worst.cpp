@@ -41,7 +41,9 @@ struct Search {
   }
 };
 
-double objective(unsigned n, const double* x, double*, void* data) { return static_cast<Search*>(data)->objective(n, x); }
+double objective(unsigned n, const double* x, double*, void* data) {
+  return static_cast<Search*>(data)->objective(n, x);
+}
 
 // Maximises from x with `evaluations` calls; NLopt's round-off stop keeps the best point found.
 void maximise(nlopt::algorithm algorithm, Search& s, std::vector<double>& x, double lo, double hi, int evaluations) {

@@ -1,11 +1,10 @@
 // Runs a scenario through the installed library: consumer SCENARIO. Prints the status and max|e|
 // with 17 digits, so the test can compare them with the installed program's summary.json.
 #include <cstdio>
-#include <exception>
-
 #include <dfmrac/scenario.hpp>
 #include <dfmrac/simulator.hpp>
 #include <dfmrac/version.hpp>
+#include <exception>
 
 int main(int argc, char** argv) {
   if (argc != 2) {

@@ -41,11 +41,13 @@ void scenario_residuals(const TuneSpec& spec, std::size_t s, const Problem& p, c
     for (int i : states) out.push_back(k < have ? ct * (r.x(k, i) - r.xm(k, i)) : ct * p.run.divergence_limit);
   // The control terms: per recorded interval, sqrt(w weight x the interval's TV(u), int |du/dt|^2 dt
   // or time on a limit), so that their squares sum to exactly the cost's terms.
-  for (const auto& [weight, per_sample] : {std::pair{spec.cost.tv_weight, &r.tv_u}, std::pair{spec.cost.udot_weight, &r.udot2},
-                                           std::pair{spec.cost.limit_weight, &r.limit_s}}) {
+  for (const auto& [weight, per_sample] :
+       {std::pair{spec.cost.tv_weight, &r.tv_u}, std::pair{spec.cost.udot_weight, &r.udot2},
+        std::pair{spec.cost.limit_weight, &r.limit_s}}) {
     if (!(weight > 0.0)) continue;
     const double c = std::sqrt(w * weight);
-    for (long k = 1; k < rows; ++k) out.push_back(k < have ? c * std::sqrt((*per_sample)[static_cast<std::size_t>(k)]) : 0.0);
+    for (long k = 1; k < rows; ++k)
+      out.push_back(k < have ? c * std::sqrt((*per_sample)[static_cast<std::size_t>(k)]) : 0.0);
   }
 }
 
@@ -71,7 +73,9 @@ double scenario_delay_margin(const TuneConstraint& con, const Problem& p) {
   if (con.channel >= p.m())
     throw InputError(key + ": the scenario has " + std::to_string(p.m()) + " input channel" + (p.m() == 1 ? "" : "s"));
   for (int i : con.states)
-    if (i >= p.n()) throw InputError(key + ": state " + std::to_string(i + 1) + " outside the plant (" + std::to_string(p.n()) + " states)");
+    if (i >= p.n())
+      throw InputError(key + ": state " + std::to_string(i + 1) + " outside the plant (" + std::to_string(p.n()) +
+                       " states)");
   return delay_margin(p, con.channel, delay_margin_top(con, p), con.tolerance, con.states).margin_s;
 }
 
@@ -94,7 +98,8 @@ ScenarioOutcome evaluate_scenario(const TuneSpec& spec, std::size_t k, const std
     const SimulationResult r = simulate(p);
     const Metrics& m = r.metrics;
     ScenarioCost& c = out.cost;
-    if (spec.cost.states.empty()) c.track = m.ise.sum();
+    if (spec.cost.states.empty())
+      c.track = m.ise.sum();
     else
       for (int i : spec.cost.states) c.track += m.ise(i);
     c.tv = m.tv_u;
@@ -162,8 +167,9 @@ void rank_divergence(const TuneSpec& spec, TuneEvaluation& ev) {
     ev.cost = std::nan("");
     ev.objective = floor * (1.0 + late / static_cast<double>(ev.scenarios.size()));
   } else if (!(ev.objective < floor)) {
-    throw InputError("cost.divergence_floor = " + num(floor) + ": a completed point has objective " + num(ev.objective) +
-                     ", so divergence would not rank below it; raise divergence_floor above every completed point's objective");
+    throw InputError(
+        "cost.divergence_floor = " + num(floor) + ": a completed point has objective " + num(ev.objective) +
+        ", so divergence would not rank below it; raise divergence_floor above every completed point's objective");
   }
 }
 
@@ -224,7 +230,8 @@ TuneEvaluation evaluate_tune(const TuneSpec& spec, const std::vector<double>& x,
   const int n = static_cast<int>(spec.scenarios.size());
   std::vector<tune_detail::ScenarioOutcome> outcomes(static_cast<std::size_t>(n));
   auto one = [&](int s) {
-    outcomes[static_cast<std::size_t>(s)] = tune_detail::evaluate_scenario(spec, static_cast<std::size_t>(s), x, residuals);
+    outcomes[static_cast<std::size_t>(s)] =
+        tune_detail::evaluate_scenario(spec, static_cast<std::size_t>(s), x, residuals);
   };
   if (omp_in_parallel()) {
     // Inside a start's task (several starts at once) or a Jacobian column: the scenarios become

@@ -4,10 +4,10 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "dfmrac/config/toml_reader.hpp"
 #include "dfmrac/error.hpp"
 #include "dfmrac/output/fingerprint.hpp"
 #include "dfmrac/output/io.hpp"
-#include "dfmrac/config/toml_reader.hpp"
 #include "dfmrac/workflows/tune/tune_detail.hpp"
 
 namespace fs = std::filesystem;
@@ -15,17 +15,19 @@ namespace fs = std::filesystem;
 namespace dfmrac::tune_detail {
 
 // History rows: evaluation, start, u_1..u_d, the variables, cost, objective, feasible, c_1..c_K, then
-// per scenario cost, track, tv, udot, limit, diverged, end_fraction (t_end / T) and its K constraint values. Numbers are
-// written in their shortest exact form, so that --resume reads back the very values.
+// per scenario cost, track, tv, udot, limit, diverged, end_fraction (t_end / T) and its K constraint values. Numbers
+// are written in their shortest exact form, so that --resume reads back the very values.
 std::string history_header(const TuneSpec& spec) {
   std::string h = "evaluation,start";
   for (std::size_t i = 0; i < spec.variables.size(); ++i) h += ",u_" + std::to_string(i + 1);
   for (const auto& v : spec.variables) h += "," + v.key;
   h += ",cost,objective,feasible";
-  for (std::size_t c = 0; c < spec.constraints.size(); ++c) h += ",c_" + std::to_string(c + 1) + "_" + spec.constraints[c].name();
+  for (std::size_t c = 0; c < spec.constraints.size(); ++c)
+    h += ",c_" + std::to_string(c + 1) + "_" + spec.constraints[c].name();
   for (std::size_t s = 0; s < spec.scenarios.size(); ++s) {
     const std::string k = std::to_string(s + 1);
-    h += ",cost_" + k + ",track_" + k + ",tv_" + k + ",udot_" + k + ",limit_" + k + ",diverged_" + k + ",end_fraction_" + k;
+    h += ",cost_" + k + ",track_" + k + ",tv_" + k + ",udot_" + k + ",limit_" + k + ",diverged_" + k +
+         ",end_fraction_" + k;
     for (std::size_t c = 0; c < spec.constraints.size(); ++c) h += "," + spec.constraints[c].name() + "_" + k;
     if (spec.scenarios[s].step_check) h += ",step_ratio_" + k;
   }
@@ -116,9 +118,8 @@ bool parse_history_row(const TuneSpec& spec, const std::string& line, std::vecto
 // The evaluations of an earlier run of the same inputs, from OUT/history.csv.partial (checked row
 // by row) or from a finished OUT/history.csv (checked whole against metadata.json). Refuses
 // (InputError) a history of other inputs or a damaged one; a last row cut short is dropped.
-ReplayCache replay_cache(const TuneSpec& spec, const std::string& partial_text,
-                                                           const std::string& partial, const fs::path& out,
-                                                           const Fingerprint& now, const std::string& header) {
+ReplayCache replay_cache(const TuneSpec& spec, const std::string& partial_text, const std::string& partial,
+                         const fs::path& out, const Fingerprint& now, const std::string& header) {
   ReplayCache cache;
   std::vector<double> u;
   TuneEvaluation ev;
@@ -130,15 +131,16 @@ ReplayCache replay_cache(const TuneSpec& spec, const std::string& partial_text,
     src = fin;
     text = detail::read_input_file(fin, "'" + fin + "'", false);  // the run's own output, continued
     const std::string meta_path = (out / "metadata.json").string();
-    nlohmann::json meta = nlohmann::json::parse(fs::exists(meta_path) ? detail::read_input_file(meta_path, meta_path, false) : "",
-                                                nullptr, false);
+    nlohmann::json meta = nlohmann::json::parse(
+        fs::exists(meta_path) ? detail::read_input_file(meta_path, meta_path, false) : "", nullptr, false);
     Fingerprint before;
     if (!meta.is_object() || !meta.contains("fingerprint") || !meta.contains("history_fnv1a") ||
         !Fingerprint::parse(meta["fingerprint"].dump(), before))
       throw InputError("cannot resume from '" + src + "': " + meta_path + " has no fingerprint of its inputs");
     require_same_inputs(now, before, "cannot resume from '" + src + "'");
     if (meta["history_fnv1a"] != hex64(fnv1a64(text)))
-      throw InputError("cannot resume from '" + src + "': it differs from the history " + meta_path + " describes (edited or damaged)");
+      throw InputError("cannot resume from '" + src + "': it differs from the history " + meta_path +
+                       " describes (edited or damaged)");
   }
   const std::string cannot = "cannot resume from '" + src + "': ";
   std::size_t pos = 0;

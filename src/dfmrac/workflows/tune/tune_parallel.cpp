@@ -35,15 +35,16 @@ std::vector<double> from_bytes(const std::string& b) {
 
 std::string pack_outcome(const ScenarioOutcome& o) {
   const ScenarioCost& c = o.cost;
-  std::vector<double> terms = {c.cost,         c.track,      c.tv,        c.udot,      c.limit,
-                               c.diverged ? 1.0 : 0.0, c.end_fraction, c.duration_s, c.step_ratio};
+  std::vector<double> terms = {c.cost,         c.track,      c.tv,        c.udot, c.limit, c.diverged ? 1.0 : 0.0,
+                               c.end_fraction, c.duration_s, c.step_ratio};
   terms.insert(terms.end(), c.constraints.begin(), c.constraints.end());
   return pack_strings({o.error, to_bytes(terms), to_bytes(o.residuals)});
 }
 
 ScenarioOutcome unpack_outcome(const std::string& bytes) {
   const std::vector<std::string> f = unpack_strings(bytes);
-  if (f.size() != 3) throw std::invalid_argument("tune: a scenario's result with " + std::to_string(f.size()) + " parts");
+  if (f.size() != 3)
+    throw std::invalid_argument("tune: a scenario's result with " + std::to_string(f.size()) + " parts");
   ScenarioOutcome o;
   o.error = f[0];
   const std::vector<double> t = from_bytes(f[1]);
@@ -130,7 +131,8 @@ std::vector<TuneEvaluation> evaluate_points(Shared& shared, const std::vector<st
   const std::string request = pack_strings({"E", residuals ? "1" : "0", to_bytes(flat)});
   std::vector<ScenarioOutcome> outcomes(static_cast<std::size_t>(n));
   const Executor::Emit emit = [&](long first, std::vector<std::string>& items) {
-    for (std::size_t k = 0; k < items.size(); ++k) outcomes[static_cast<std::size_t>(first) + k] = unpack_outcome(items[k]);
+    for (std::size_t k = 0; k < items.size(); ++k)
+      outcomes[static_cast<std::size_t>(first) + k] = unpack_outcome(items[k]);
   };
   // Evaluations never return an empty item, so a request is always whole.
   if (shared.executor->request(shared.inputs, request, n, chunk_of(shared, n), item_of(spec, shared), emit) != n)
@@ -159,7 +161,8 @@ std::vector<StartOutcome> run_starts(const TuneSpec& spec, Shared& shared, const
     }
   };
   const long n = spec.starts;
-  if (shared.executor->request(shared.inputs, pack_cache(spec, cache), n, chunk_of(shared, n), item_of(spec, shared), emit) != n)
+  if (shared.executor->request(shared.inputs, pack_cache(spec, cache), n, chunk_of(shared, n), item_of(spec, shared),
+                               emit) != n)
     throw std::logic_error("tune: the starts came back incomplete");
   return outcomes;
 }

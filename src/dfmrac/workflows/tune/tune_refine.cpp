@@ -1,8 +1,9 @@
 // The refinement of a tuning run (tune.hpp): Ceres Levenberg-Marquardt from the search's best
 // point on the residual vector, the cube mapped by u = (1 + sin p) / 2, the Jacobian by central
 // differences with its columns evaluated at once (their scenarios spread over the threads and ranks).
-#include <algorithm>
 #include <ceres/ceres.h>
+
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -103,7 +104,8 @@ class RefineCost : public ceres::CostFunction {
       recs[k].ev = std::move(evs[k]);
       if (rs[k].size() != static_cast<std::size_t>(num_residuals()))
         return "refine: the number of residuals changed from " + std::to_string(num_residuals()) + " to " +
-               std::to_string(rs[k].size()) + " (does a variable change run.step_s, run.duration_s or run.record_every_s?)";
+               std::to_string(rs[k].size()) +
+               " (does a variable change run.step_s, run.duration_s or run.record_every_s?)";
     }
     return "";
   }
@@ -115,7 +117,6 @@ class RefineCost : public ceres::CostFunction {
   std::vector<std::size_t> free_;
   mutable std::vector<double> last_u_, last_r_;
 };
-
 
 }  // namespace
 
@@ -154,9 +155,10 @@ RefineOutcome refine(const TuneSpec& spec, Shared& shared, const Record& best, c
   all.insert(all.end(), out.records.begin(), out.records.end());
   std::ostringstream os;
   os << (summary.iterations.empty() ? 0 : summary.iterations.size() - 1) << " iterations, " << out.records.size()
-     << " evaluations; least-squares part " << num(2.0 * summary.initial_cost) << " -> " << num(2.0 * summary.final_cost) << " ("
-     << ceres::TerminationTypeToString(summary.termination_type) << "); objective at the search's best " << num(out.from)
-     << ", best after refinement " << num(all[best_record(all)].ev.objective) << ".";
+     << " evaluations; least-squares part " << num(2.0 * summary.initial_cost) << " -> "
+     << num(2.0 * summary.final_cost) << " (" << ceres::TerminationTypeToString(summary.termination_type)
+     << "); objective at the search's best " << num(out.from) << ", best after refinement "
+     << num(all[best_record(all)].ev.objective) << ".";
   out.report = os.str();
   return out;
 }

@@ -5,13 +5,13 @@
 #include <filesystem>
 #include <sstream>
 
-#include "dfmrac/error.hpp"
-#include "dfmrac/scenario.hpp"
-#include "dfmrac/config/toml_reader.hpp"
-#include "dfmrac/tune.hpp"
-#include "dfmrac/margin.hpp"
-#include "dfmrac/workflows/tune/tune_detail.hpp"
 #include "dfmrac/config/schema.hpp"
+#include "dfmrac/config/toml_reader.hpp"
+#include "dfmrac/error.hpp"
+#include "dfmrac/margin.hpp"
+#include "dfmrac/scenario.hpp"
+#include "dfmrac/tune.hpp"
+#include "dfmrac/workflows/tune/tune_detail.hpp"
 
 namespace fs = std::filesystem;
 
@@ -51,9 +51,13 @@ std::vector<double> base_value(const TuneScenario& sc, const std::string& key) {
   if (!n) throw InputError("variable " + key + " (mode = \"scale\"): the scenario " + sc.path + " has no such key");
   std::vector<double> out;
   auto take = [&](const toml::node& v) {
-    if (auto f = v.as_floating_point()) out.push_back(f->get());
-    else if (auto i = v.as_integer()) out.push_back(static_cast<double>(i->get()));
-    else throw InputError("variable " + key + " (mode = \"scale\"): the scenario's value is not a number or an array of numbers");
+    if (auto f = v.as_floating_point())
+      out.push_back(f->get());
+    else if (auto i = v.as_integer())
+      out.push_back(static_cast<double>(i->get()));
+    else
+      throw InputError("variable " + key +
+                       " (mode = \"scale\"): the scenario's value is not a number or an array of numbers");
   };
   if (const toml::array* a = n->as_array())
     for (const auto& e : *a) take(e);
@@ -62,18 +66,17 @@ std::vector<double> base_value(const TuneScenario& sc, const std::string& key) {
   return out;
 }
 
-
 // 1-based state indices -> 0-based; empty if absent.
 std::vector<int> state_list(const detail::TableReader& r, const std::string& k) {
   return r.indices(k, 1L << 20, "state index");
 }
 
-
 // [[constraint]] kind = "delay_margin": channel, min_s, tolerance, and optionally states and
 // max_delay_s (whole steps are checked per scenario, where run.step_s is known).
 TuneConstraint read_delay_margin(const detail::TableReader& c) {
   for (const char* k : {"max", "band"})
-    if (c.has(k)) throw InputError(c.key(k) + ": a delay_margin constraint takes min_s (the smallest margin allowed), not " + k);
+    if (c.has(k))
+      throw InputError(c.key(k) + ": a delay_margin constraint takes min_s (the smallest margin allowed), not " + k);
   c.require("channel", "the 1-based input channel whose delay margin is bounded");
   c.require("min_s", "the smallest delay margin allowed, in seconds");
   c.require("tolerance", "the largest max_t |e_i| of a run that counts as OK");
@@ -81,13 +84,15 @@ TuneConstraint read_delay_margin(const detail::TableReader& c) {
   tc.kind = TuneConstraint::Kind::kDelayMargin;
   tc.channel = static_cast<int>(c.integer_in("channel", 1, 1, 1000)) - 1;
   tc.max = c.number("min_s", 0.0);
-  if (!(tc.max > 0.0) || !std::isfinite(tc.max)) throw InputError(c.key("min_s") + " = " + num(tc.max) + ": need a finite value > 0");
+  if (!(tc.max > 0.0) || !std::isfinite(tc.max))
+    throw InputError(c.key("min_s") + " = " + num(tc.max) + ": need a finite value > 0");
   tc.tolerance = c.number("tolerance", 0.0);
   if (!(tc.tolerance > 0.0) || !std::isfinite(tc.tolerance))
     throw InputError(c.key("tolerance") + " = " + num(tc.tolerance) + ": need a finite value > 0");
   tc.max_delay_s = c.number("max_delay_s", 0.0);
   if (c.has("max_delay_s") && !(tc.max_delay_s >= tc.max && std::isfinite(tc.max_delay_s)))
-    throw InputError(c.key("max_delay_s") + " = " + num(tc.max_delay_s) + ": need a finite value >= min_s = " + num(tc.max));
+    throw InputError(c.key("max_delay_s") + " = " + num(tc.max_delay_s) +
+                     ": need a finite value >= min_s = " + num(tc.max));
   tc.states = state_list(c, "states");
   return tc;
 }
@@ -141,7 +146,8 @@ TuneSpec parse_tune(const std::string& text, const std::string& path) {
     if (seed < 0) throw InputError("tune.seed = " + std::to_string(seed) + ": need >= 0");
     spec.seed = static_cast<unsigned long>(seed);
     const long starts = r.integer("starts", 1);
-    if (starts < 1 || starts > ev) throw InputError("tune.starts = " + std::to_string(starts) + ": need 1 <= starts <= evaluations");
+    if (starts < 1 || starts > ev)
+      throw InputError("tune.starts = " + std::to_string(starts) + ": need 1 <= starts <= evaluations");
     spec.starts = static_cast<int>(starts);
     spec.combine = r.string("combine", spec.combine);
     if (spec.combine != "mean" && spec.combine != "max" && spec.combine != "weighted")
@@ -150,7 +156,8 @@ TuneSpec parse_tune(const std::string& text, const std::string& path) {
     if (!plot.empty()) spec.plot_script = (base / plot).string();
 
     const toml::node* vars = root.get("variable");
-    if (!vars || !vars->is_array() || vars->as_array()->empty()) throw InputError("missing [[variable]]: need at least one");
+    if (!vars || !vars->is_array() || vars->as_array()->empty())
+      throw InputError("missing [[variable]]: need at least one");
     for (std::size_t i = 0; i < vars->as_array()->size(); ++i) {
       const std::string key = "variable[" + std::to_string(i) + "]";
       const toml::node& vn = (*vars->as_array())[i];
@@ -163,16 +170,20 @@ TuneSpec parse_tune(const std::string& text, const std::string& path) {
       tv.key = v.string("key", "");
       tv.lower = v.number("lower", 0);
       tv.upper = v.number("upper", 0);
-      const std::string scale = v.string("scale", "linear"), mode = v.string("mode", "set"), round = v.string("round", "none");
+      const std::string scale = v.string("scale", "linear"), mode = v.string("mode", "set"),
+                        round = v.string("round", "none");
       if (!std::isfinite(tv.lower) || !std::isfinite(tv.upper) || !(tv.lower < tv.upper))
-        throw InputError(key + ": lower = " + num(tv.lower) + ", upper = " + num(tv.upper) + ": need finite lower < upper");
-      if (scale != "linear" && scale != "log") throw InputError(v.key("scale") + " = \"" + scale + "\": need linear or log");
+        throw InputError(key + ": lower = " + num(tv.lower) + ", upper = " + num(tv.upper) +
+                         ": need finite lower < upper");
+      if (scale != "linear" && scale != "log")
+        throw InputError(v.key("scale") + " = \"" + scale + "\": need linear or log");
       tv.log = scale == "log";
       if (tv.log && !(tv.lower > 0.0))
         throw InputError(key + ": a log scale needs lower > 0 (lower = " + num(tv.lower) + ")");
       if (mode != "set" && mode != "scale") throw InputError(v.key("mode") + " = \"" + mode + "\": need set or scale");
       tv.scale_mode = mode == "scale";
-      if (round != "none" && round != "steps") throw InputError(v.key("round") + " = \"" + round + "\": need none or steps");
+      if (round != "none" && round != "steps")
+        throw InputError(v.key("round") + " = \"" + round + "\": need none or steps");
       tv.round_steps = round == "steps";
       if (tv.round_steps && tv.scale_mode)
         throw InputError(v.key("round") + " = \"steps\": needs mode = \"set\" (a scale factor is not a time)");
@@ -184,7 +195,8 @@ TuneSpec parse_tune(const std::string& text, const std::string& path) {
       spec.variables.push_back(tv);
     }
     const toml::node* scs = root.get("scenario");
-    if (!scs || !scs->is_array() || scs->as_array()->empty()) throw InputError("missing [[scenario]]: need at least one");
+    if (!scs || !scs->is_array() || scs->as_array()->empty())
+      throw InputError("missing [[scenario]]: need at least one");
     for (std::size_t i = 0; i < scs->as_array()->size(); ++i) {
       const std::string key = "scenario[" + std::to_string(i) + "]";
       const toml::node& sn = (*scs->as_array())[i];
@@ -213,7 +225,8 @@ TuneSpec parse_tune(const std::string& text, const std::string& path) {
           throw InputError(std::string("cost.") + name + " = " + num(*w) + ": need a finite value >= 0");
       }
       if (!(tc.divergence_floor > 0.0))
-        throw InputError("cost.divergence_floor = " + num(tc.divergence_floor) + ": need a finite value > 0 (above every completed point's objective)");
+        throw InputError("cost.divergence_floor = " + num(tc.divergence_floor) +
+                         ": need a finite value > 0 (above every completed point's objective)");
       tc.states = state_list(cr, "states");
     }
     if (const toml::node* cs = root.get("constraint")) {
@@ -238,12 +251,15 @@ TuneSpec parse_tune(const std::string& text, const std::string& path) {
                   : kind == "settling_time" ? TuneConstraint::Kind::kSettlingTime
                                             : TuneConstraint::Kind::kRigorousBound;
         tc.max = c.number("max", 0.0);
-        if (!(tc.max > 0.0) || !std::isfinite(tc.max)) throw InputError(c.key("max") + " = " + num(tc.max) + ": need a finite value > 0");
+        if (!(tc.max > 0.0) || !std::isfinite(tc.max))
+          throw InputError(c.key("max") + " = " + num(tc.max) + ": need a finite value > 0");
         tc.states = state_list(c, "states");
         const Eigen::VectorXd band = c.vector("band");
         if (tc.kind == TuneConstraint::Kind::kRigorousBound) {
           // The bound is on |e|, the whole error vector: states and bands have no meaning here.
-          if (!tc.states.empty()) throw InputError(c.key("states") + ": a rigorous_bound constraint bounds |e| over every state; give no states");
+          if (!tc.states.empty())
+            throw InputError(c.key("states") +
+                             ": a rigorous_bound constraint bounds |e| over every state; give no states");
           if (band.size()) throw InputError(c.key("band") + ": only a settling_time constraint takes a band");
           spec.constraints.push_back(tc);
           continue;
@@ -252,13 +268,16 @@ TuneSpec parse_tune(const std::string& text, const std::string& path) {
         if (tc.kind == TuneConstraint::Kind::kOvershoot) {
           if (band.size()) throw InputError(c.key("band") + ": only a settling_time constraint takes a band");
         } else {
-          if (band.size() == 0) throw InputError(c.key("band") + ": a settling_time constraint needs the band |x_i - x_m,i| <= band");
+          if (band.size() == 0)
+            throw InputError(c.key("band") + ": a settling_time constraint needs the band |x_i - x_m,i| <= band");
           if (tc.states.empty() && band.size() != 1)
             throw InputError(c.key("band") + ": with no states listed (all states) the band must be one number");
           if (band.size() != 1 && band.size() != static_cast<Eigen::Index>(tc.states.size()))
-            throw InputError(c.key("band") + ": need one number or one per listed state (" + std::to_string(tc.states.size()) + ")");
+            throw InputError(c.key("band") + ": need one number or one per listed state (" +
+                             std::to_string(tc.states.size()) + ")");
           for (Eigen::Index k = 0; k < band.size(); ++k) {
-            if (!(band(k) > 0.0) || !std::isfinite(band(k))) throw InputError(c.key("band") + " = " + num(band(k)) + ": need finite values > 0");
+            if (!(band(k) > 0.0) || !std::isfinite(band(k)))
+              throw InputError(c.key("band") + " = " + num(band(k)) + ": need finite values > 0");
             tc.band.push_back(band(k));
           }
           // The kernel watches one band per state: another settling constraint on a state must agree.
@@ -267,8 +286,8 @@ TuneSpec parse_tune(const std::string& text, const std::string& path) {
               for (int state = 0; state < max_state(tc, spec.constraints[j]); ++state) {
                 const double a = settle_band_of(tc, state), b = settle_band_of(spec.constraints[j], state);
                 if (a > 0.0 && b > 0.0 && a != b)
-                  throw InputError(c.key("band") + ": state " + std::to_string(state + 1) + " already has band " + num(b) +
-                                   " from constraint[" + std::to_string(j) + "]");
+                  throw InputError(c.key("band") + ": state " + std::to_string(state + 1) + " already has band " +
+                                   num(b) + " from constraint[" + std::to_string(j) + "]");
               }
         }
         spec.constraints.push_back(tc);
@@ -282,10 +301,13 @@ TuneSpec parse_tune(const std::string& text, const std::string& path) {
       spec.refine.iterations = static_cast<int>(it);
       spec.refine.fd_step = rr.number("fd_step", spec.refine.fd_step);
       if (!(spec.refine.fd_step > 0.0 && spec.refine.fd_step <= 0.1))
-        throw InputError("refine.fd_step = " + num(spec.refine.fd_step) + ": need 0 < fd_step <= 0.1 (a step on the unit cube)");
+        throw InputError("refine.fd_step = " + num(spec.refine.fd_step) +
+                         ": need 0 < fd_step <= 0.1 (a step on the unit cube)");
       if (spec.combine == "max")
-        throw InputError("refine: Levenberg-Marquardt needs a sum of squares: combine = \"mean\" or \"weighted\", not \"max\"");
-      if (std::all_of(spec.variables.begin(), spec.variables.end(), [](const TuneVariable& v) { return v.round_steps; }))
+        throw InputError(
+            "refine: Levenberg-Marquardt needs a sum of squares: combine = \"mean\" or \"weighted\", not \"max\"");
+      if (std::all_of(spec.variables.begin(), spec.variables.end(),
+                      [](const TuneVariable& v) { return v.round_steps; }))
         throw InputError("refine: every variable has round = \"steps\"; there is nothing continuous to refine");
     }
   } catch (const InputError& e) {
@@ -293,7 +315,8 @@ TuneSpec parse_tune(const std::string& text, const std::string& path) {
   }
   // What every evaluation needs from the scenarios, read once: the scale-mode bases and the step.
   for (TuneScenario& sc : spec.scenarios)
-    for (const TuneVariable& v : spec.variables) sc.scale_base.push_back(v.scale_mode ? base_value(sc, v.key) : std::vector<double>{});
+    for (const TuneVariable& v : spec.variables)
+      sc.scale_base.push_back(v.scale_mode ? base_value(sc, v.key) : std::vector<double>{});
   for (const TuneVariable& v : spec.variables)
     if (v.round_steps) spec.round_step_s = build_scenario(spec.scenarios[0], spec.scenarios[0].overrides).run.step_s;
   // Every scenario must accept the start point, as it is evaluated (rounded where round = "steps").
@@ -305,20 +328,23 @@ TuneSpec parse_tune(const std::string& text, const std::string& path) {
     const Problem p = build_scenario(spec.scenarios[s], o);
     spec.scenarios[s].step_check = p.run.step_check;
     for (int i : spec.cost.states)
-      if (i >= p.n()) throw InputError(path + ": cost.states lists state " + std::to_string(i + 1) + ", beyond " + spec.scenarios[s].path);
+      if (i >= p.n())
+        throw InputError(path + ": cost.states lists state " + std::to_string(i + 1) + ", beyond " +
+                         spec.scenarios[s].path);
     for (std::size_t c = 0; c < spec.constraints.size(); ++c) {
       const TuneConstraint& con = spec.constraints[c];
       const std::string key = path + ": constraint[" + std::to_string(c) + "]";
       for (int i : con.states)
-        if (i >= p.n()) throw InputError(key + ".states lists state " + std::to_string(i + 1) + ", beyond " + spec.scenarios[s].path);
+        if (i >= p.n())
+          throw InputError(key + ".states lists state " + std::to_string(i + 1) + ", beyond " + spec.scenarios[s].path);
       if (con.kind == TuneConstraint::Kind::kSettlingTime && !(con.max < p.run.duration_s))
-        throw InputError(key + ".max = " + num(con.max) + ": need < run.duration_s = " + num(p.run.duration_s) + " of " +
-                         spec.scenarios[s].path + " (a settling time beyond the run cannot be observed)");
+        throw InputError(key + ".max = " + num(con.max) + ": need < run.duration_s = " + num(p.run.duration_s) +
+                         " of " + spec.scenarios[s].path + " (a settling time beyond the run cannot be observed)");
       if (con.kind != TuneConstraint::Kind::kDelayMargin) continue;
       // Found here, before any output exists, not at the first evaluation.
       if (con.channel >= p.m())
-        throw InputError(key + ".channel = " + std::to_string(con.channel + 1) + ": " + spec.scenarios[s].path + " has " +
-                         std::to_string(p.m()) + " input channel" + (p.m() == 1 ? "" : "s"));
+        throw InputError(key + ".channel = " + std::to_string(con.channel + 1) + ": " + spec.scenarios[s].path +
+                         " has " + std::to_string(p.m()) + " input channel" + (p.m() == 1 ? "" : "s"));
       check_max_delay(tune_detail::delay_margin_top(con, p), p, key + ".max_delay_s");
     }
   }
@@ -361,8 +387,9 @@ std::vector<double> to_physical(const TuneSpec& spec, const std::vector<double>&
   // round = "steps": to a whole number of run.step_s (read from the first scenario), at least one.
   for (std::size_t i = 0; i < u.size(); ++i)
     if (spec.variables[i].round_steps) {
-      const double h = spec.round_step_s > 0.0 ? spec.round_step_s
-                                                : build_scenario(spec.scenarios[0], spec.scenarios[0].overrides).run.step_s;
+      const double h = spec.round_step_s > 0.0
+                           ? spec.round_step_s
+                           : build_scenario(spec.scenarios[0], spec.scenarios[0].overrides).run.step_s;
       x[i] = std::max(1.0, std::round(x[i] / h)) * h;
     }
   return x;
