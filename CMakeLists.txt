@@ -33,7 +33,11 @@ if(BUILD_SHARED_LIBS)
   set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 endif()
 
-add_compile_options(-Wall -Wextra -Wpedantic)
+option(DFMRAC_WERROR "Treat the project's warnings as errors (CI)" OFF)
+# The project's warnings, on its own targets only (not on what it is built into as a subproject).
+function(dfmrac_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow $<$<BOOL:${DFMRAC_WERROR}>:-Werror>)
+endfunction()
 if(DFMRAC_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
@@ -60,7 +64,7 @@ set(DFMRAC_CORE linalg statistics sampling fit executor interrupt)
 set(DFMRAC_MODEL signals basis expressions problem)
 set(DFMRAC_SIM simulator sampled controller kernel_terms instances/kernel_size_0 instances/kernel_size_1
     instances/kernel_size_2 instances/kernel_size_3 instances/kernel_size_dynamic)
-set(DFMRAC_ANALYSIS bounds analysis)
+set(DFMRAC_ANALYSIS bounds analysis bounds_analysis)
 set(DFMRAC_CONFIG toml_reader input_files schema scenario)
 set(DFMRAC_OUTPUT io fingerprint plot)
 set(DFMRAC_WORKFLOWS batch margin study study_sampling study_worst check tune/tune tune/tune_spec
@@ -80,6 +84,7 @@ target_include_directories(dfmrac_lib PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_
                            PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(dfmrac_lib PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX NLopt::nlopt Ceres::ceres
                       PRIVATE tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json GSL::gsl muparser::muparser)
+dfmrac_warnings(dfmrac_lib)
 set_target_properties(dfmrac_lib PROPERTIES OUTPUT_NAME dfmrac EXPORT_NAME dfmrac)
 add_library(dfmrac::dfmrac ALIAS dfmrac_lib)
 add_library(dfmrac_internals INTERFACE)  # in-tree users of the internal headers; not installed
@@ -87,6 +92,7 @@ target_include_directories(dfmrac_internals INTERFACE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(dfmrac_internals INTERFACE dfmrac_lib)
 
 add_executable(dfmrac apps/cli/main.cpp)
+dfmrac_warnings(dfmrac)
 target_link_libraries(dfmrac PRIVATE dfmrac_internals CLI11::CLI11 nlohmann_json::nlohmann_json)
 # MPI is the program's, not the library's: the library and its users never need it (docs/cluster.md).
 if(DFMRAC_MPI AND NOT DFMRAC_FUZZ)
@@ -129,6 +135,7 @@ if(DFMRAC_PYTHON AND NOT DFMRAC_FUZZ)
   if(pybind11_FOUND AND Python_FOUND)
     set_target_properties(dfmrac_lib PROPERTIES POSITION_INDEPENDENT_CODE ON)
     pybind11_add_module(dfmrac_python python/dfmrac_module.cpp)
+    dfmrac_warnings(dfmrac_python)
     set_target_properties(dfmrac_python PROPERTIES OUTPUT_NAME dfmrac LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)
     target_link_libraries(dfmrac_python PRIVATE dfmrac_internals tomlplusplus::tomlplusplus)
     # Installed where Debian's python3 looks under the prefix (/usr/local/lib/python3.X/dist-packages).

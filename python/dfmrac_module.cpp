@@ -20,32 +20,31 @@
 #include <pybind11/eigen.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
+#include <toml++/toml.h>
 
 #include <Eigen/Eigenvalues>
 #include <atomic>
 #include <chrono>
-#include <condition_variable>
-#include <mutex>
 #include <cmath>
+#include <condition_variable>
 #include <cstdint>
 #include <cstdlib>
 #include <exception>
-#include <thread>
+#include <mutex>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
-#include <toml++/toml.h>
-
 #include "dfmrac/analysis.hpp"
+#include "dfmrac/config/input_files.hpp"
 #include "dfmrac/controller.hpp"
+#include "dfmrac/core/interrupt.hpp"
 #include "dfmrac/dynamics.hpp"
 #include "dfmrac/error.hpp"
-#include "dfmrac/config/input_files.hpp"
 #include "dfmrac/linalg.hpp"
-#include "dfmrac/core/interrupt.hpp"
-#include "dfmrac/output/io.hpp"
 #include "dfmrac/margin.hpp"
+#include "dfmrac/output/io.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
 #include "dfmrac/study.hpp"
@@ -98,22 +97,31 @@ template <class Sink>
 void emit(const py::handle& v, const std::string& key, Sink&& sink, int depth = 0) {
   const std::string name = key.empty() ? std::string("scenario") : key;
   if (depth > kMaxDepth) throw InputError(name + ": nested more than " + std::to_string(kMaxDepth) + " levels deep");
-  if (py::isinstance<py::bool_>(v) || is_numpy(v, "bool_")) sink(v.cast<bool>());
-  else if (py::isinstance<py::int_>(v) || is_numpy(v, "integer")) sink(int64_of(v, name));
-  else if (py::isinstance<py::float_>(v) || is_numpy(v, "floating")) sink(py::float_(py::reinterpret_borrow<py::object>(v)).cast<double>());
-  else if (py::isinstance<py::str>(v)) sink(v.cast<std::string>());
-  else if (py::isinstance<py::dict>(v)) sink(to_toml_table(v.cast<py::dict>(), key, depth + 1));
-  else if (py::isinstance<py::list>(v) || py::isinstance<py::tuple>(v)) sink(to_toml_array(v, key, depth + 1));
-  else if (is_numpy(v, "ndarray")) emit(v.attr("tolist")(), key, sink, depth);
+  if (py::isinstance<py::bool_>(v) || is_numpy(v, "bool_"))
+    sink(v.cast<bool>());
+  else if (py::isinstance<py::int_>(v) || is_numpy(v, "integer"))
+    sink(int64_of(v, name));
+  else if (py::isinstance<py::float_>(v) || is_numpy(v, "floating"))
+    sink(py::float_(py::reinterpret_borrow<py::object>(v)).cast<double>());
+  else if (py::isinstance<py::str>(v))
+    sink(v.cast<std::string>());
+  else if (py::isinstance<py::dict>(v))
+    sink(to_toml_table(v.cast<py::dict>(), key, depth + 1));
+  else if (py::isinstance<py::list>(v) || py::isinstance<py::tuple>(v))
+    sink(to_toml_array(v, key, depth + 1));
+  else if (is_numpy(v, "ndarray"))
+    emit(v.attr("tolist")(), key, sink, depth);
   else
-    throw InputError(name + " = " + shown(v) + ": allowed values are bool, int, float, str, list, dict and numpy numbers or arrays");
+    throw InputError(name + " = " + shown(v) +
+                     ": allowed values are bool, int, float, str, list, dict and numpy numbers or arrays");
 }
 
 toml::table to_toml_table(const py::dict& d, const std::string& key, int depth) {
   toml::table t;
   for (const auto& [k, x] : d) {
     const std::string name = py::str(k);
-    emit(x, key_path(key, name), [&](auto&& node) { t.insert_or_assign(name, std::move(node)); }, depth);
+    emit(
+        x, key_path(key, name), [&](auto&& node) { t.insert_or_assign(name, std::move(node)); }, depth);
   }
   return t;
 }
@@ -122,7 +130,8 @@ toml::array to_toml_array(const py::handle& seq, const std::string& key, int dep
   toml::array a;
   int i = 0;
   for (const auto& x : seq)
-    emit(x, key + "[" + std::to_string(i++) + "]", [&](auto&& node) { a.push_back(std::move(node)); }, depth);
+    emit(
+        x, key + "[" + std::to_string(i++) + "]", [&](auto&& node) { a.push_back(std::move(node)); }, depth);
   return a;
 }
 
@@ -154,8 +163,8 @@ int threads_arg(const py::handle& v) {
 
 // A number argument (a Python or numpy int or float, not a bool), or InputError naming it.
 double number_arg(const py::object& v, const char* name) {
-  if (py::isinstance<py::bool_>(v) || !(py::isinstance<py::float_>(v) || py::isinstance<py::int_>(v) || PyFloat_Check(v.ptr()) ||
-                                         py::hasattr(v, "__float__")))
+  if (py::isinstance<py::bool_>(v) || !(py::isinstance<py::float_>(v) || py::isinstance<py::int_>(v) ||
+                                        PyFloat_Check(v.ptr()) || py::hasattr(v, "__float__")))
     throw InputError(std::string(name) + " = " + shown(v) + ": need a number");
   return py::cast<double>(py::float_(v));
 }
@@ -169,7 +178,8 @@ dfmrac::Problem build(const py::object& scenario, const std::vector<std::string>
   }
   if (!py::isinstance<py::str>(scenario)) {
     if (!py::hasattr(scenario, "__fspath__"))
-      throw InputError("scenario = " + shown(scenario) + ": allowed are a path (str or pathlib.Path), TOML text or a dict");
+      throw InputError("scenario = " + shown(scenario) +
+                       ": allowed are a path (str or pathlib.Path), TOML text or a dict");
     return dfmrac::load_scenario(path_arg(scenario, "scenario"), sets);
   }
   const std::string s = scenario.cast<std::string>();
@@ -226,7 +236,8 @@ void run_interruptible(F&& work);
 // an InputError naming the argument (nothing of Python crosses the kernel).
 dfmrac::FunctionDynamics::Fn py_function(const py::object& fn, const char* name, int n, int count) {
   if (fn.is_none()) return nullptr;
-  if (!PyCallable_Check(fn.ptr())) throw InputError(std::string(name) + " = " + shown(fn) + ": need a callable f(t, x)");
+  if (!PyCallable_Check(fn.ptr()))
+    throw InputError(std::string(name) + " = " + shown(fn) + ": need a callable f(t, x)");
   auto held = std::make_shared<py::object>(fn);
   return [held, name, n, count](double t, const double* x, double* out) {
     py::gil_scoped_acquire gil;
@@ -235,7 +246,8 @@ dfmrac::FunctionDynamics::Fn py_function(const py::object& fn, const char* name,
       const py::object r = (*held)(t, xa);
       const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(r);
       if (!a || a.ndim() > 1 || a.size() != count)
-        throw InputError(std::string(name) + "(t, x) returned " + shown(r) + ": need " + std::to_string(count) + " numbers");
+        throw InputError(std::string(name) + "(t, x) returned " + shown(r) + ": need " + std::to_string(count) +
+                         " numbers");
       std::copy(a.data(), a.data() + count, out);
     } catch (py::error_already_set& e) {
       throw InputError(std::string(name) + "(t, x) at t = " + dfmrac::format_number(t) + " raised " + e.what());
@@ -245,7 +257,8 @@ dfmrac::FunctionDynamics::Fn py_function(const py::object& fn, const char* name,
 
 // simulate(..., dynamics=f, uncertainty=delta): the truth's f(x, t) replacing A x and Delta(x, t)
 // replacing W(t)' sigma(x) + b (dynamics.hpp), as Python callables f(t, x).
-std::shared_ptr<const dfmrac::Dynamics> callables(const py::object& dynamics, const py::object& uncertainty, int n, int m) {
+std::shared_ptr<const dfmrac::Dynamics> callables(const py::object& dynamics, const py::object& uncertainty, int n,
+                                                  int m) {
   if (dynamics.is_none() && uncertainty.is_none()) return nullptr;
   auto f = py_function(dynamics, "dynamics", n, n);
   auto d = py_function(uncertainty, "uncertainty", n, m);
@@ -258,20 +271,22 @@ void attach_callables(dfmrac::Problem& p, const py::object& dynamics, const py::
 
 // The same callables for every Problem a study or tuning builds from `parsed` (sizes from its first
 // build). A resume cannot check that the callables are the same, so it is refused with them.
-std::shared_ptr<const dfmrac::ParsedScenario> with_callables(const std::shared_ptr<const dfmrac::ParsedScenario>& parsed,
-                                                             const py::object& dynamics, const py::object& uncertainty,
-                                                             bool resume) {
+std::shared_ptr<const dfmrac::ParsedScenario> with_callables(
+    const std::shared_ptr<const dfmrac::ParsedScenario>& parsed, const py::object& dynamics,
+    const py::object& uncertainty, bool resume) {
   if (dynamics.is_none() && uncertainty.is_none()) return parsed;
   if (resume)
-    throw InputError("resume: with Python callables (dynamics, uncertainty) a resume cannot show that it continues the same "
-                     "work; rerun without resume");
+    throw InputError(
+        "resume: with Python callables (dynamics, uncertainty) a resume cannot show that it continues the same "
+        "work; rerun without resume");
   const dfmrac::Problem p = parsed->build();
   auto copy = std::make_shared<dfmrac::ParsedScenario>(*parsed);
   copy->set_dynamics(callables(dynamics, uncertainty, p.n(), p.m()));
   return copy;
 }
 
-py::dict run(const py::object& scenario, const py::object& set, const py::object& dynamics, const py::object& uncertainty) {
+py::dict run(const py::object& scenario, const py::object& set, const py::object& dynamics,
+             const py::object& uncertainty) {
   const dfmrac::InputScope inputs;
   const std::vector<std::string> sets = overrides(set);
   dfmrac::Problem p = build(scenario, sets);
@@ -412,7 +427,7 @@ py::dict study(const py::object& file_arg, const py::object& out_arg, const py::
 }
 
 py::dict tune(const py::object& file_arg, const py::object& out_arg, const py::object& set, const py::object& threads,
-             bool resume, const py::object& dynamics, const py::object& uncertainty) {
+              bool resume, const py::object& dynamics, const py::object& uncertainty) {
   const dfmrac::InputScope inputs;
   const std::string file = path_arg(file_arg, "file"), out = path_arg(out_arg, "out");
   dfmrac::TuneRunOptions o;
@@ -434,7 +449,7 @@ py::dict tune(const py::object& file_arg, const py::object& out_arg, const py::o
   r["best_cost"] = res.best.cost;
   r["start_cost"] = res.start.cost;
   r["evaluations"] = res.evaluations;
-  r["stop_reason"] = res.stop_reason;
+  r["stop_reason"] = dfmrac::stop_name(res.stop);
   r["history"] = read_csv(out + "/history.csv");
   r["best_toml"] = out + "/best.toml";
   r["report"] = out + "/report.md";
@@ -484,7 +499,8 @@ PYBIND11_MODULE(dfmrac, m) {
         out["w_star"] = b.w_star;
         out["delta_star"] = b.delta_star;
         if (b.delta_d_star.size() > 0)
-          out["delta_d_star"] = std::vector<double>(b.delta_d_star.data(), b.delta_d_star.data() + b.delta_d_star.size());
+          out["delta_d_star"] =
+              std::vector<double>(b.delta_d_star.data(), b.delta_d_star.data() + b.delta_d_star.size());
         out["psi1_inf"] = b.psi1_inf;
         out["rigorous_lambda"] = b.rigorous_lambda;
         out["rigorous_e_bound"] = b.rigorous_e_bound;
@@ -493,9 +509,35 @@ PYBIND11_MODULE(dfmrac, m) {
       py::arg("scenario"), py::arg("set") = py::none(),
       "The Theorem 1 bound of a scenario where the theorem covers it (else applicable = False and the\n"
       "reason); the same numbers as summary.json's \"bounds\".");
-  py::class_<dfmrac::Controller>(m, "Controller",
-                                 "The scenario's adaptive law as a sampled controller (docs/embedding.md): reset(), then\n"
-                                 "u = step(t, x, r) at t = 0, T, 2T, ...; hold u over each sample.")
+  m.def(
+      "bounds_analysis",
+      [](const py::object& scenario, const py::object& set, const py::object& gamma1, const py::object& alpha,
+         const py::object& r_star) {
+        const dfmrac::InputScope inputs;
+        dfmrac::BoundsQuery q;
+        if (gamma1.is_none() != alpha.is_none()) throw InputError("gamma1 and alpha: give both or neither");
+        if (!gamma1.is_none()) {
+          q.given_point = true;
+          q.gamma1 = number_arg(gamma1, "gamma1");
+          q.alpha = number_arg(alpha, "alpha");
+        }
+        if (!r_star.is_none()) {
+          q.given_r_star = true;
+          q.r_star = number_arg(r_star, "r_star");
+        }
+        const dfmrac::BoundsAnalysis a =
+            dfmrac::bounds_analysis(build(scenario, overrides(set)), source_name(scenario), q);
+        return py::module_::import("json").attr("loads")(a.json);
+      },
+      py::arg("scenario"), py::arg("set") = py::none(), py::arg("gamma1") = py::none(), py::arg("alpha") = py::none(),
+      py::arg("r_star") = py::none(),
+      "What `dfmrac bounds --json` prints, as a dict: every constant of Theorem 1 and Corollaries 1-2 (or\n"
+      "Theorem 4 with the input law) at (gamma1, alpha), else at the point that minimises r; Remark 5's\n"
+      "conditions when r_star is given. ValueError where no theorem covers the scenario, with the reason.");
+  py::class_<dfmrac::Controller>(
+      m, "Controller",
+      "The scenario's adaptive law as a sampled controller (docs/embedding.md): reset(), then\n"
+      "u = step(t, x, r) at t = 0, T, 2T, ...; hold u over each sample.")
       .def(py::init([](const py::object& scenario, const py::object& set, const py::object& sample_time) {
              const dfmrac::InputScope inputs;
              const dfmrac::Problem p = build(scenario, overrides(set));

@@ -7,6 +7,7 @@ set(DFMRAC_TESTS
   test_reference test_law_rows test_kernel_identities test_adversaries test_metrics test_closed_forms test_tune_mapping test_sampling test_check test_executor test_schema test_remarks test_design_states test_own_plant test_controller)
 foreach(t ${DFMRAC_TESTS})
   add_executable(${t} unit/${t}.cpp)
+  dfmrac_warnings(${t})
   target_include_directories(${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(${t} PRIVATE dfmrac_internals tomlplusplus::tomlplusplus GTest::gtest_main)
   target_compile_definitions(${t} PRIVATE DFMRAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -28,6 +29,7 @@ target_compile_definitions(test_no_alloc PRIVATE EIGEN_RUNTIME_NO_MALLOC DFMRAC_
 # The guard is an eigen_assert: keep it armed in Release too (-UNDEBUG), else this test cannot fail there.
 target_compile_options(test_no_alloc PRIVATE -UNDEBUG)
 target_link_libraries(test_no_alloc PRIVATE Eigen3::Eigen tomlplusplus::tomlplusplus muparser::muparser GTest::gtest_main)
+dfmrac_warnings(test_no_alloc)
 gtest_discover_tests(test_no_alloc DISCOVERY_TIMEOUT 60)
 
 # The bad-input catalogue: exit codes, one-line messages, no files left behind.

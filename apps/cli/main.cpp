@@ -6,27 +6,26 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
 #include "dfmrac/analysis.hpp"
 #include "dfmrac/batch.hpp"
+#include "dfmrac/config/input_files.hpp"
+#include "dfmrac/config/schema.hpp"
+#include "dfmrac/core/interrupt.hpp"
+#include "dfmrac/error.hpp"
 #include "dfmrac/linalg.hpp"
 #include "dfmrac/margin.hpp"
-#include "dfmrac/output/plot.hpp"
-#include "dfmrac/error.hpp"
-#include "dfmrac/config/input_files.hpp"
-#include "dfmrac/core/interrupt.hpp"
 #include "dfmrac/output/io.hpp"
+#include "dfmrac/output/plot.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
-#include "dfmrac/workflows/check.hpp"
-#include "dfmrac/config/schema.hpp"
 #include "dfmrac/study.hpp"
 #include "dfmrac/tune.hpp"
 #include "dfmrac/version.hpp"
+#include "dfmrac/workflows/check.hpp"
 #ifdef DFMRAC_HAVE_MPI
 #include "mpi_executor.hpp"
 #endif
@@ -74,218 +73,13 @@ int cmd_batch(const std::string& file, const std::vector<std::string>& sets, con
 }
 
 struct BoundsArgs {
-  double gamma1 = 0.0, alpha = 0.0, r_star = 0.0;
-  bool given_point = false, given_r_star = false;  // set from the options' counts
+  dfmrac::BoundsQuery query;  // given_point and given_r_star are set from the options' counts
   bool json = false;
 };
 
-std::string g(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.10g", v);
-  return buf;
-}
-
-// A number given on the command line must be finite; `rule` says what is allowed.
-void need_finite(const char* option, double v, const char* rule) {
-  if (!std::isfinite(v)) throw dfmrac::InputError(std::string(option) + " = " + g(v) + ": need a finite number " + rule);
-}
-
-// Theorem 4 (input law on): the printed constants at (gamma1, alpha) for W and, per channel, at
-// gamma1_i = (1 + phi_i^2)/2 (the middle of its interval) and alpha_i = gamma1_i^(-1/2) (the alpha that
-// minimises Theorem 1's Psi2); the bound on limsup |e| is the rigorous one (docs/theory.md, section 5).
-int cmd_bounds_theorem4(const dfmrac::Problem& p, const std::string& scenario, const BoundsArgs& a) {
-  using dfmrac::InputError;
-  dfmrac::BoundsDesign d;
-  dfmrac::InputChannels in;
-  std::string why;
-  if (!dfmrac::theorem4_design(p, d, in, why)) throw InputError(scenario + ": the bounds do not apply: " + why);
-  if (a.given_r_star) throw InputError("--r-star: Remark 5 is stated for Theorem 1, not for a scenario with the input law");
-  dfmrac::BoundObjective by_r;
-  by_r.w_psi1 = 0.0;
-  by_r.w_r = 1.0;
-  double gamma1 = 0.0, alpha = 0.0;
-  if (a.given_point) {
-    need_finite("--gamma1", a.gamma1, "in (lambda_max(omega1' omega1), 1)");
-    need_finite("--alpha", a.alpha, "in (1, 1/gamma1)");
-    gamma1 = a.gamma1, alpha = a.alpha;
-  } else {
-    const dfmrac::TightestBound tr = dfmrac::tightest_bound(d, by_r);
-    gamma1 = tr.at.gamma1, alpha = tr.at.alpha;
-  }
-  const Eigen::VectorXd g1i = (1.0 + in.phi.array().square()) / 2.0, ali = g1i.array().rsqrt();
-  dfmrac::Theorem4Bounds t;
-  try {
-    t = dfmrac::theorem4_bounds(d, in, gamma1, alpha, g1i, ali);
-  } catch (const InputError& e) {
-    throw InputError(std::string("--gamma1, --alpha: ") + e.what());
-  }
-  const dfmrac::RigorousBound rb = dfmrac::rigorous_bound(d, in);
-  const double inf1 = dfmrac::psi1_infimum(d, in);
-  auto v = [](const Eigen::VectorXd& x) { return std::vector<double>(x.data(), x.data() + x.size()); };
-  nlohmann::ordered_json j;
-  j["scenario"] = scenario;
-  j["theorem"] = dfmrac::BoundReport::kTheorem4;
-  j["law_row"] = dfmrac::BoundReport::kLawRowInput;
-  j["analysis_point"] = a.given_point ? "given" : "argmin r of the W part";
-  j["gamma1"] = gamma1;
-  j["alpha"] = alpha;
-  j["gamma2"] = d.gamma2;
-  j["tau_s"] = d.tau_s;
-  j["w_star"] = dfmrac::weight_bound(p);
-  j["delta_star"] = d.delta_star;
-  j["channels"] = {{"lambda", v(in.lambda)}, {"phi", v(in.phi)}, {"gamma_d", v(in.gamma_d)}, {"tau_d_s", v(in.tau_s)},
-                   {"delta_d_star", v(in.delta_star)}, {"gamma1_i", v(g1i)}, {"alpha_i", v(ali)}};
-  j["c1"] = t.c1;
-  j["c2"] = t.c2;
-  j["c3"] = t.c3;
-  j["d_w"] = t.d_w;
-  j["c2_i"] = v(t.c2_i);
-  j["c3_i"] = v(t.c3_i);
-  j["d_i"] = v(t.d_i);
-  j["psi1"] = t.psi1;
-  j["psi1_inf"] = inf1;
-  j["rigorous_e_bound"] = rb.e_bound;
-  j["rigorous_lambda"] = rb.lambda;
-  j["rigorous_kappa"] = rb.kappa;
-  if (a.json) {
-    std::printf("%s\n", j.dump(2).c_str());
-    return 0;
-  }
-  std::printf("Theorem 4 bounds for %s at (gamma1, alpha) = (%.6g, %.6g) [%s]\n", scenario.c_str(), gamma1, alpha,
-              a.given_point ? "given" : "argmin r of the W part");
-  std::printf("  delta* = %.6g (w* = %.6g), gamma2 = %.6g, tau = %.6g s\n", d.delta_star, j["w_star"].get<double>(),
-              d.gamma2, d.tau_s);
-  for (Eigen::Index i = 0; i < in.lambda.size(); ++i)
-    std::printf("  channel %ld: lambda = %.6g, phi = %.6g, gamma_d = %.6g, tau_d = %.6g s, delta_d* = %.6g; at (%.4g, %.4g): "
-                "c2_i = %.6g, c3_i = %.6g, d_i = %.6g\n",
-                static_cast<long>(i + 1), in.lambda(i), in.phi(i), in.gamma_d(i), in.tau_s(i), in.delta_star(i), g1i(i),
-                ali(i), t.c2_i(i), t.c3_i(i), t.d_i(i));
-  std::printf("  c1 = %.6g, c2 = %.6g, c3 = %.6g, d_W = %.6g; Psi1 = %.6g (inf %.6g)\n", t.c1, t.c2, t.c3, t.d_w, t.psi1, inf1);
-  std::printf("  rigorous limsup|e| <= %.6g (lambda = %.6g, kappa = %.6g)\n", rb.e_bound, rb.lambda, rb.kappa);
-  return 0;
-}
-
 int cmd_bounds(const std::string& scenario, const std::vector<std::string>& sets, const BoundsArgs& a) {
-  using dfmrac::InputError;
-  dfmrac::Problem p = dfmrac::load_scenario(scenario, sets);
-  if (p.law.input_law) return cmd_bounds_theorem4(p, scenario, a);
-  // Theorem 3 covers the sigma and ALR rows with the Theorem 1 constants and d_S = d + kappa s* w*^2.
-  const auto mod = p.law.modification;
-  const bool theorem3 = p.law.kind == dfmrac::LawOptions::Kind::kDfmrac &&
-                        (mod == dfmrac::LawOptions::Modification::kSigma || mod == dfmrac::LawOptions::Modification::kAlr);
-  if (theorem3) p.law.modification = dfmrac::LawOptions::Modification::kNone;
-  dfmrac::BoundsDesign d;
-  std::string why;
-  if (!dfmrac::theorem1_design(p, d, why)) throw InputError(scenario + ": the bounds do not apply: " + why);
-  if (a.given_point) {
-    need_finite("--gamma1", a.gamma1, "in (lambda_max(omega1' omega1), 1)");
-    need_finite("--alpha", a.alpha, "in (1, 1/gamma1)");
-  }
-  if (a.given_r_star) {
-    need_finite("--r-star", a.r_star, "> 0");
-    if (!(a.r_star > 0.0)) throw InputError("--r-star = " + g(a.r_star) + ": need a radius > 0");
-  }
-
-  dfmrac::BoundObjective by_r;
-  by_r.w_psi1 = 0.0;
-  by_r.w_r = 1.0;
-  dfmrac::BoundObjective by_psi2 = by_r;
-  by_psi2.w_r = 0.0;
-  by_psi2.w_psi2 = 1.0;
-  const dfmrac::TightestBound t1 = dfmrac::tightest_bound(d, dfmrac::BoundObjective{});
-  const dfmrac::TightestBound t2 = dfmrac::tightest_bound(d, by_psi2);
-  const dfmrac::TightestBound tr = dfmrac::tightest_bound(d, by_r);
-  dfmrac::Theorem1Bounds b = tr.at;
-  if (a.given_point) {
-    try {
-      b = dfmrac::theorem1_bounds(d, a.gamma1, a.alpha);
-    } catch (const InputError& e) {
-      throw InputError(std::string("--gamma1, --alpha: ") + e.what());
-    }
-  }
-  const dfmrac::RigorousBound rb = dfmrac::rigorous_bound(d);
-  const double w_star = dfmrac::weight_bound(p);
-
-  nlohmann::ordered_json j;
-  j["scenario"] = scenario;
-  j["theorem"] = "Theorem 1 and Corollaries 1-2 (docs/theory.md, sections 2-4)";
-  // For the sigma and ALR rows the Theorem 1 constants are those of the original row; only the
-  // theorem3 block below (d_S) speaks for the scenario's own row.
-  j["law_row"] = theorem3 ? std::string(dfmrac::BoundReport::kLawRow) + "; the scenario's " +
-                                dfmrac::LawOptions::modification_name(mod) + " row: see theorem3"
-                          : std::string(dfmrac::BoundReport::kLawRow);
-  j["analysis_point"] = a.given_point ? "given" : "argmin r";
-  j["gamma1"] = b.gamma1;
-  j["alpha"] = b.alpha;
-  j["mu"] = b.mu;
-  j["beta"] = b.beta;
-  j["gamma2"] = d.gamma2;
-  j["tau_s"] = d.tau_s;
-  j["lambda_max_omega1"] = dfmrac::lambda_max_sym(d.omega1.transpose() * d.omega1);
-  j["lambda_min_q"] = dfmrac::lambda_min_sym(d.Q);
-  j["lambda_min_p"] = dfmrac::lambda_min_sym(d.P);
-  j["lambda_max_p"] = dfmrac::lambda_max_sym(d.P);
-  j["w_star"] = w_star;
-  j["delta_star"] = d.delta_star;
-  j["c1"] = b.c1;
-  j["c2"] = b.c2;
-  j["c3"] = b.c3;
-  j["d"] = b.d;
-  j["psi1"] = b.psi1;
-  j["psi2"] = b.psi2;
-  j["psi3"] = b.psi3;
-  j["r"] = b.r;
-  j["r_printed"] = b.r_printed;
-  j["eta"] = b.eta;
-  j["cr_printed"] = b.cr_printed;
-  j["cr_ecr1"] = b.cr_ecr1;
-  j["cr_ecr2"] = b.cr_ecr2;
-  j["psi1_inf"] = dfmrac::psi1_infimum(d);
-  j["rigorous_e_bound"] = rb.e_bound;
-  j["rigorous_lambda"] = rb.lambda;
-  j["rigorous_kappa"] = rb.kappa;
-  auto tight = [](const dfmrac::TightestBound& t) {
-    return nlohmann::ordered_json{{"value", t.value}, {"gamma1", t.at.gamma1}, {"alpha", t.at.alpha}, {"evaluations", t.evaluations}};
-  };
-  j["tightest"] = {{"psi1", tight(t1)}, {"psi2", tight(t2)}, {"r", tight(tr)}};
-  if (a.given_r_star) {
-    const dfmrac::Remark5 r5 = dfmrac::remark5(d, b, a.r_star);
-    j["remark5"] = {{"r_star", a.r_star},
-                    {"r_star_min_printed", r5.r_star_min_printed},
-                    {"r_star_min_sufficient", r5.r_star_min_sufficient},
-                    {"beta_lower_printed", r5.beta_lower_printed},
-                    {"gamma2_upper_printed", r5.gamma2_upper_printed},
-                    {"beta_at_most_lambda_min_p", r5.beta_at_most_lambda_min_p},
-                    {"r", r5.r},
-                    {"satisfied", r5.satisfied},
-                    {"condition", "r_star > r"}};
-  }
-  if (theorem3) {
-    const double s_star = mod == dfmrac::LawOptions::Modification::kSigma ? 1.0 : p.basis.jacobian_bound();
-    const double dS = dfmrac::theorem3_d(b.d, p.law.kappa, s_star, w_star);
-    j["theorem3"] = {{"theorem", "Theorem 3, re-derived (docs/theory.md, section 5)"},
-                     {"modification", dfmrac::LawOptions::modification_name(mod)},
-                     {"s_star", s_star},
-                     {"kappa", p.law.kappa},
-                     {"d_s", dS},
-                     {"psi1_s", std::sqrt(dS / b.c1)}};
-  }
-  if (a.json) {
-    std::printf("%s\n", j.dump(2).c_str());
-    return 0;
-  }
-  std::printf("bounds for %s at (gamma1, alpha) = (%.6g, %.6g) [%s]\n", scenario.c_str(), b.gamma1, b.alpha,
-              a.given_point ? "given" : "argmin r");
-  std::printf("  delta* = %.6g (w* = %.6g), gamma2 = %.6g, tau = %.6g s\n", d.delta_star, w_star, d.gamma2, d.tau_s);
-  std::printf("  Psi1 = %.6g   Psi2 = %.6g   Psi3 = %.6g   r = %.6g (without tau: %.6g)\n", b.psi1, b.psi2, b.psi3, b.r,
-              b.r_printed);
-  std::printf("  eta = %.6g   c_r: printed %.6g, E-CR1 %.6g, E-CR2 %.6g\n", b.eta, b.cr_printed, b.cr_ecr1, b.cr_ecr2);
-  std::printf("  inf Psi1 = %.6g; rigorous limsup|e| <= %.6g (lambda = %.6g)\n", dfmrac::psi1_infimum(d), rb.e_bound,
-              rb.lambda);
-  std::printf("  tightest: Psi1 %.6g at (%.4g, %.4g); Psi2 %.6g at (%.4g, %.4g); r %.6g at (%.4g, %.4g)\n", t1.value,
-              t1.at.gamma1, t1.at.alpha, t2.value, t2.at.gamma1, t2.at.alpha, tr.value, tr.at.gamma1, tr.at.alpha);
-  if (theorem3) std::printf("  Theorem 3 (%s): d_S = %.6g, Psi1_S = %.6g\n", dfmrac::LawOptions::modification_name(mod),
-                            j["theorem3"]["d_s"].get<double>(), j["theorem3"]["psi1_s"].get<double>());
+  const dfmrac::BoundsAnalysis r = dfmrac::bounds_analysis(dfmrac::load_scenario(scenario, sets), scenario, a.query);
+  std::fputs((a.json ? r.json : r.text).c_str(), stdout);
   return 0;
 }
 
@@ -316,13 +110,15 @@ int main(int argc, char** argv) {
   sim->add_option("--set", sets, "Override a scenario key, e.g. --set law.dfmrac.gamma2=300 (repeatable)");
   sim->add_option("--out", out, "Output folder (created if missing)")->capture_default_str();
   bool step_check = false;
-  sim->add_flag("--step-check", step_check, "Also run at half the step and report each metric's change (run.step_check)");
+  sim->add_flag("--step-check", step_check,
+                "Also run at half the step and report each metric's change (run.step_check)");
 
   CLI::App* bat = app.add_subcommand("batch", "Run a batch study of scenarios in parallel and tabulate the metrics");
   bat->add_option("file", batch_file, "Batch file (TOML)")->required();
   bat->add_option("--set", sets, "Override a key in every run's scenario (repeatable)");
   bat->add_option("--out", out, "Output folder (created if missing)")->capture_default_str();
-  bat->add_option("--threads", threads, "OpenMP threads, 1..1024 (default: OMP_NUM_THREADS or all cores)")->check(kThreads);
+  bat->add_option("--threads", threads, "OpenMP threads, 1..1024 (default: OMP_NUM_THREADS or all cores)")
+      ->check(kThreads);
   bat->add_flag("--step-check", step_check, "Check every run at half the step (run.step_check)");
 
   std::string study_file, study_out;
@@ -330,7 +126,8 @@ int main(int argc, char** argv) {
   CLI::App* stu = app.add_subcommand("study", "Evaluate a sweep study over a grid, in parallel, streamed to CSV");
   stu->add_option("file", study_file, "Study file (TOML)")->required();
   stu->add_option("--out", study_out, "CSV to write (default: out/<study name>.csv)");
-  stu->add_option("--threads", sopt.threads, "OpenMP threads, 1..1024 (default: OMP_NUM_THREADS or all cores)")->check(kThreads);
+  stu->add_option("--threads", sopt.threads, "OpenMP threads, 1..1024 (default: OMP_NUM_THREADS or all cores)")
+      ->check(kThreads);
   stu->add_flag("--resume", sopt.resume, "Continue an interrupted run from its .partial file");
   bool no_progress = false;
   stu->add_flag("--no-progress", no_progress, "Do not print progress on stderr");
@@ -358,7 +155,8 @@ int main(int argc, char** argv) {
   plt->add_option("--out", plot_out, "Figure to write: .png, .svg or .pdf (default: RUN/plot.png for one run)");
 
   std::string check_path;
-  CLI::App* chk = app.add_subcommand("check", "Validate a scenario, study, tuning, batch or margin file without running it");
+  CLI::App* chk =
+      app.add_subcommand("check", "Validate a scenario, study, tuning, batch or margin file without running it");
   chk->add_option("file", check_path, "Any input file (TOML); its kind is found from its tables")->required();
   chk->add_option("--set", sets, "Override a scenario key (a scenario, or every run of a batch; repeatable)");
 
@@ -367,14 +165,15 @@ int main(int argc, char** argv) {
   sch->add_option("kind", schema_file, "Only this kind: scenario, study, tune, batch or margin");
 
   BoundsArgs bargs;
-  CLI::App* bnd = app.add_subcommand("bounds", "Theorem 1 / Corollary 1-2 bounds (Theorem 4 with the input law) of a DF-MRAC scenario");
+  CLI::App* bnd = app.add_subcommand(
+      "bounds", "Theorem 1 / Corollary 1-2 bounds (Theorem 4 with the input law) of a DF-MRAC scenario");
   bnd->add_option("scenario", scenario, "Scenario file (TOML)")->required();
   bnd->add_option("--set", sets, "Override a scenario key (repeatable)");
-  CLI::Option* opt_gamma1 =
-      bnd->add_option("--gamma1", bargs.gamma1, "Analysis parameter gamma1 in (lambda_max(omega1'omega1), 1); default: argmin r");
-  CLI::Option* opt_alpha = bnd->add_option("--alpha", bargs.alpha, "Analysis parameter alpha in (1, 1/gamma1)");
+  CLI::Option* opt_gamma1 = bnd->add_option(
+      "--gamma1", bargs.query.gamma1, "Analysis parameter gamma1 in (lambda_max(omega1'omega1), 1); default: argmin r");
+  CLI::Option* opt_alpha = bnd->add_option("--alpha", bargs.query.alpha, "Analysis parameter alpha in (1, 1/gamma1)");
   CLI::Option* opt_r_star =
-      bnd->add_option("--r-star", bargs.r_star, "Radius of the largest ball in D_q, for the Remark 5 conditions");
+      bnd->add_option("--r-star", bargs.query.r_star, "Radius of the largest ball in D_q, for the Remark 5 conditions");
   bnd->add_flag("--json", bargs.json, "Print JSON instead of the table");
 
   dfmrac::install_interrupt_handlers();
@@ -420,8 +219,8 @@ int main(int argc, char** argv) {
 
   sopt.progress = topt.progress = !no_progress;
   if (step_check) sets.push_back("run.step_check=true");
-  bargs.given_point = opt_gamma1->count() > 0;
-  bargs.given_r_star = opt_r_star->count() > 0;
+  bargs.query.given_point = opt_gamma1->count() > 0;
+  bargs.query.given_r_star = opt_r_star->count() > 0;
   sopt.executor = topt.executor = executor;
   // Only study, batch, margin and tune are spread over MPI ranks; any other command runs on rank 0 alone.
   const bool spread = *stu || *bat || *mar || *tun;
@@ -444,7 +243,8 @@ int main(int argc, char** argv) {
   try {
     if (*sim) return cmd_simulate(scenario, sets, out);
     if (*plt) {
-      if (plot_out.empty() && plot_runs.size() > 1) throw dfmrac::InputError("plot: several runs: name the figure with --out");
+      if (plot_out.empty() && plot_runs.size() > 1)
+        throw dfmrac::InputError("plot: several runs: name the figure with --out");
       const std::string figure = plot_out.empty() ? plot_runs[0] + "/plot.png" : plot_out;
       dfmrac::plot_runs(plot_runs, figure);
       std::printf("wrote %s (%zu run%s)\n", figure.c_str(), plot_runs.size(), plot_runs.size() == 1 ? "" : "s");
@@ -464,10 +264,13 @@ int main(int argc, char** argv) {
       const dfmrac::TuneSpec ts = dfmrac::load_tune(tune_file, sets);
       const dfmrac::TuneResult r = dfmrac::run_tune(ts, out, topt);
       if (!rank0) return 0;
-      std::printf("%s: %d evaluations (%d replayed), stopped on %s; cost %.6g -> %.6g; wrote %s/best.toml, history.csv, report.md\n",
-                  ts.name.c_str(), r.evaluations, r.cached, r.stop_reason.c_str(), r.start.cost, r.best.cost, out.c_str());
-      if (r.stop_reason == "interrupted") {
-        std::fprintf(stderr, "dfmrac: interrupted after %d evaluations; the best so far is written, and --resume continues\n",
+      std::printf(
+          "%s: %d evaluations (%d replayed), stopped on %s; cost %.6g -> %.6g; wrote %s/best.toml, history.csv, "
+          "report.md\n",
+          ts.name.c_str(), r.evaluations, r.cached, dfmrac::stop_name(r.stop), r.start.cost, r.best.cost, out.c_str());
+      if (r.stop == dfmrac::TuneStop::kInterrupted) {
+        std::fprintf(stderr,
+                     "dfmrac: interrupted after %d evaluations; the best so far is written, and --resume continues\n",
                      r.evaluations);
         return kExitInterrupted;
       }

@@ -41,4 +41,24 @@ struct BoundReport {
 };
 BoundReport bound_report(const Problem& p);
 
+/// Where `dfmrac bounds` evaluates: the analysis point (gamma1, alpha), else the one that
+/// minimises r; and the radius r* of Remark 5's conditions, if given.
+struct BoundsQuery {
+  bool given_point = false;
+  double gamma1 = 0.0, alpha = 0.0;
+  bool given_r_star = false;
+  double r_star = 0.0;
+};
+
+/// Every constant of the theorem that covers `p` at the query's point: Theorem 1 and Corollaries
+/// 1-2 (with Theorem 3's d_S for the sigma and ALR rows), or Theorem 4 with the input law; the
+/// tightest Psi1, Psi2 and r; the rigorous bound; Remark 5 when r* is given. `json` is the object
+/// `dfmrac bounds --json` prints, `text` the table it prints otherwise; `scenario` names the file in
+/// both. Throws InputError where no theorem covers `p` (naming the first assumption that fails) or
+/// the query is out of range.
+struct BoundsAnalysis {
+  std::string json, text;
+};
+BoundsAnalysis bounds_analysis(const Problem& p, const std::string& scenario, const BoundsQuery& query);
+
 }  // namespace dfmrac

@@ -88,6 +88,26 @@ def test_bounds_where_theorem_1_covers_the_run_and_not_elsewhere():
     assert not nb["applicable"] and "rigorous_e_bound" not in nb and nb["reason"]
 
 
+@pytest.mark.parametrize("scenario, args, kwargs", [
+    (VIA, [], {}),
+    (VIA, ["--gamma1", "0.5", "--alpha", "1.2", "--r-star", "3"], {"gamma1": 0.5, "alpha": 1.2, "r_star": 3}),
+    (VIC, [], {}),
+])
+def test_bounds_analysis_is_what_the_bounds_command_prints(scenario, args, kwargs):
+    printed = subprocess.run([PROGRAM, "bounds", scenario, "--json", *args], check=True, capture_output=True, text=True)
+    want = json.loads(printed.stdout)
+    got = dfmrac.bounds_analysis(scenario, **kwargs)
+    assert got == want and list(got) == list(want)
+    assert got["theorem"].startswith("Theorem 4" if scenario == VIC else "Theorem 1")
+
+
+def test_bounds_analysis_refuses_what_no_theorem_covers():
+    with pytest.raises(ValueError, match="the bounds do not apply"):
+        dfmrac.bounds_analysis(VIA, set={"law.kind": "mrac"})
+    with pytest.raises(ValueError, match="gamma1 and alpha"):
+        dfmrac.bounds_analysis(VIA, gamma1=0.5)
+
+
 @pytest.mark.parametrize("scenario, sets, words", [
     (VIA, {"law.dfmrac.gamma2": -1}, ["law.dfmrac.gamma2", "-1"]),
     (VIA, {"law.dfmrac.tau_s": "soon"}, ["law.dfmrac.tau_s"]),

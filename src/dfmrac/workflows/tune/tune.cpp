@@ -1,24 +1,41 @@
 // run_tune (tune.hpp): the output folder and its lock, the resume, the search, the refinement and
 // the outputs, written whole at the end. The rooms it joins are in tune_*.cpp (tune_detail.hpp).
+#include "dfmrac/tune.hpp"
+
 #include <omp.h>
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "dfmrac/core/interrupt.hpp"
 #include "dfmrac/error.hpp"
 #include "dfmrac/output/fingerprint.hpp"
-#include "dfmrac/core/interrupt.hpp"
 #include "dfmrac/output/io.hpp"
 #include "dfmrac/simulator.hpp"
-#include "dfmrac/tune.hpp"
-#include "dfmrac/workflows/tune/tune_detail.hpp"
 #include "dfmrac/version.hpp"
+#include "dfmrac/workflows/tune/tune_detail.hpp"
 
 namespace fs = std::filesystem;
 
 namespace dfmrac {
 
 using namespace tune_detail;
+
+const char* stop_name(TuneStop stop) {
+  switch (stop) {
+    case TuneStop::kEvaluationBudget:
+      return "evaluation budget";
+    case TuneStop::kConverged:
+      return "converged";
+    case TuneStop::kTimeLimit:
+      return "time limit";
+    case TuneStop::kInterrupted:
+      return "interrupted";
+    case TuneStop::kError:
+      return "error";
+  }
+  return "unknown";
+}
 
 TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const TuneRunOptions& options) {
   const fs::path out(out_dir);
@@ -40,7 +57,8 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
   if (!spec.plot_script.empty()) check_plot_step(spec.plot_script);
   ensure_writable_dir(out_dir);
   const OutputLock lock(out_dir);
-  for (const char* f : {"best.toml", "report.md", "history.csv", "metadata.json"}) check_output_file((out / f).string());
+  for (const char* f : {"best.toml", "report.md", "history.csv", "metadata.json"})
+    check_output_file((out / f).string());
   if (!spec.plot_script.empty()) {  // the plot step's folders and files, before the first evaluation
     check_output_file((out / "scenarios.csv").string());
     for (const char* name : {"start", "best"}) {
@@ -77,17 +95,19 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
 
   SearchOutcome search = run_search(spec, shared, cache);
   std::vector<Record>& all = search.records;
-  res.stop_reason = search.stop_reason;
+  res.stop = search.stop;
 
   // Levenberg-Marquardt from the best point.
-  if (spec.refine.enabled && !stop_now() && res.stop_reason != "time limit") {
+  if (spec.refine.enabled && !stop_now() && res.stop != TuneStop::kTimeLimit) {
     const RefineOutcome ref = refine(spec, shared, all[best_record(all)], all);
     res.refine_from = ref.from;
     res.refine_evaluations = static_cast<int>(ref.records.size());
     res.refine_report = ref.report;
     all.insert(all.end(), ref.records.begin(), ref.records.end());
-    if (stop_now()) res.stop_reason = "interrupted";
-    else if (shared.elapsed() >= spec.time_limit_s) res.stop_reason = "time limit";
+    if (stop_now())
+      res.stop = TuneStop::kInterrupted;
+    else if (shared.elapsed() >= spec.time_limit_s)
+      res.stop = TuneStop::kTimeLimit;
   }
   if (!shared.write_error.empty()) throw IoError(shared.write_error);
 
@@ -106,10 +126,16 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
   files.stage((out / "best.toml").string(), best_toml(spec, res, out));
   files.stage((out / "report.md").string(), report(spec, res));
   files.stage(hist_final, history);
-  nlohmann::ordered_json meta = {{"program", "dfmrac"}, {"version", kVersion}, {"git_commit", kGitCommit},
-                                 {"tuning_file", spec.path}, {"algorithm", spec.algorithm}, {"seed", spec.seed},
-                                 {"starts", spec.starts}, {"evaluations", res.evaluations},
-                                 {"refine_evaluations", res.refine_evaluations}, {"stop", res.stop_reason},
+  nlohmann::ordered_json meta = {{"program", "dfmrac"},
+                                 {"version", kVersion},
+                                 {"git_commit", kGitCommit},
+                                 {"tuning_file", spec.path},
+                                 {"algorithm", spec.algorithm},
+                                 {"seed", spec.seed},
+                                 {"starts", spec.starts},
+                                 {"evaluations", res.evaluations},
+                                 {"refine_evaluations", res.refine_evaluations},
+                                 {"stop", stop_name(res.stop)},
                                  {"history_fnv1a", hex64(fnv1a64(history))},
                                  {"fingerprint", nlohmann::ordered_json::parse(fp.json())}};
   files.stage((out / "metadata.json").string(), meta.dump(2) + "\n");
@@ -123,7 +149,8 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
         const auto t = tune_overrides(spec, k, x);
         o.insert(o.end(), t.begin(), t.end());
         const Problem p = build_scenario(spec.scenarios[k], o);
-        files.stage((out / name / ("trajectory_" + std::to_string(k + 1) + ".csv")).string(), trajectory_csv(p, simulate(p)));
+        files.stage((out / name / ("trajectory_" + std::to_string(k + 1) + ".csv")).string(),
+                    trajectory_csv(p, simulate(p)));
       }
     }
   }

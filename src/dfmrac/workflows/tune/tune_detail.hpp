@@ -77,7 +77,7 @@ ReplayCache replay_cache(const TuneSpec& spec, const std::string& partial_text, 
 /// history.csv is rewritten in start order), where the work is computed.
 struct Shared {
   const TuneSpec* spec = nullptr;
-  PartialStream* hist = nullptr;  ///< null on a process that does not write (an MPI worker)
+  PartialStream* hist = nullptr;       ///< null on a process that does not write (an MPI worker)
   const Executor* executor = nullptr;  ///< where evaluations and starts are computed
   std::string inputs;                  ///< the run's fingerprint, for the executor's other processes
   std::string write_error;
@@ -122,7 +122,7 @@ void serve_tune(const TuneSpec& spec, Shared& shared);
 struct SearchOutcome {
   std::vector<Record> records;  ///< the declared start first, then each start's records in start order
   int cached = 0;               ///< answered from the replay cache
-  std::string stop_reason;
+  TuneStop stop = TuneStop::kEvaluationBudget;
 };
 /// Evaluates the declared start, then runs the NLopt starts (in parallel when there are several).
 SearchOutcome run_search(const TuneSpec& spec, Shared& shared, ReplayCache& cache);

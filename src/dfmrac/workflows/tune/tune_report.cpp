@@ -5,10 +5,10 @@
 #include <sstream>
 
 #include "dfmrac/analysis.hpp"
-#include "dfmrac/output/io.hpp"
 #include "dfmrac/config/toml_reader.hpp"
-#include "dfmrac/workflows/tune/tune_detail.hpp"
+#include "dfmrac/output/io.hpp"
 #include "dfmrac/version.hpp"
+#include "dfmrac/workflows/tune/tune_detail.hpp"
 
 namespace fs = std::filesystem;
 
@@ -19,7 +19,8 @@ namespace {
 // Constraint c at an evaluation of point x, as the report shows it: the worst scenario's value, or,
 // for a rigorous bound no theorem gives (Theorem 1, or 4 with the input law), "not covered" with the first
 // such scenario's reason.
-std::string constraint_cell(const TuneSpec& spec, const TuneEvaluation& ev, const std::vector<double>& x, std::size_t c) {
+std::string constraint_cell(const TuneSpec& spec, const TuneEvaluation& ev, const std::vector<double>& x,
+                            std::size_t c) {
   const TuneConstraint& con = spec.constraints[c];
   const bool at_least = con.at_least();  // the worst is the smallest (a delay margin)
   double worst = at_least ? INFINITY : 0.0;
@@ -30,11 +31,13 @@ std::string constraint_cell(const TuneSpec& spec, const TuneEvaluation& ev, cons
       worst = at_least ? std::min(worst, v) : std::max(worst, v);
       continue;
     }
-    if (con.kind == TuneConstraint::Kind::kSettlingTime) return "never settled (scenario " + std::to_string(s + 1) + ")";
+    if (con.kind == TuneConstraint::Kind::kSettlingTime)
+      return "never settled (scenario " + std::to_string(s + 1) + ")";
     std::vector<std::string> o = spec.scenarios[s].overrides;
     const std::vector<std::string> t = tune_overrides(spec, s, x);
     o.insert(o.end(), t.begin(), t.end());
-    return "not covered (scenario " + std::to_string(s + 1) + ": " + bound_report(build_scenario(spec.scenarios[s], o)).reason + ")";
+    return "not covered (scenario " + std::to_string(s + 1) + ": " +
+           bound_report(build_scenario(spec.scenarios[s], o)).reason + ")";
   }
   if (at_least) {  // a margin at the bisection's upper end is a lower bound on the margin
     std::vector<std::string> o = spec.scenarios[worst_s].overrides;
@@ -92,7 +95,8 @@ std::string term_cell(const ScenarioCost& c, double v) { return c.diverged ? "" 
 // The combined cost of an evaluation, or how many scenarios diverged.
 std::string combined_cell(const TuneEvaluation& ev) {
   if (!ev.diverged()) return num(ev.cost);
-  const auto d = std::count_if(ev.scenarios.begin(), ev.scenarios.end(), [](const ScenarioCost& c) { return c.diverged; });
+  const auto d =
+      std::count_if(ev.scenarios.begin(), ev.scenarios.end(), [](const ScenarioCost& c) { return c.diverged; });
   return "none (" + std::to_string(d) + " of " + std::to_string(ev.scenarios.size()) + " scenarios diverged)";
 }
 
@@ -108,9 +112,9 @@ std::string scenarios_csv(const TuneSpec& spec, const TuneResult& r) {
   std::string csv = "scenario,label,weight,cost_start,cost_best,diverged_start,diverged_best\n";
   for (std::size_t s = 0; s < spec.scenarios.size(); ++s) {
     const ScenarioCost &a = r.start.scenarios[s], &b = r.best.scenarios[s];
-    csv += std::to_string(s + 1) + "," + csv_field(scenario_label(spec.scenarios[s])) + "," + num(spec.scenarios[s].weight) +
-           "," + (a.diverged ? "" : num(a.cost)) + "," + (b.diverged ? "" : num(b.cost)) + "," + (a.diverged ? "1" : "0") +
-           "," + (b.diverged ? "1" : "0") + "\n";
+    csv += std::to_string(s + 1) + "," + csv_field(scenario_label(spec.scenarios[s])) + "," +
+           num(spec.scenarios[s].weight) + "," + (a.diverged ? "" : num(a.cost)) + "," +
+           (b.diverged ? "" : num(b.cost)) + "," + (a.diverged ? "1" : "0") + "," + (b.diverged ? "1" : "0") + "\n";
   }
   return csv;
 }
@@ -119,39 +123,44 @@ std::string report(const TuneSpec& spec, const TuneResult& r) {
   std::ostringstream os;
   os << "# Tuning report: " << spec.name << "\n\n"
      << "Algorithm " << spec.algorithm << (spec.algorithm == "GN_MLSL_LDS" ? " with " + spec.local_algorithm : "")
-     << ", " << r.evaluations << " evaluations (" << r.cached << " answered from the history or repeated), " << spec.starts
-     << " start(s), seed " << spec.seed << "; stopped: " << r.stop_reason
-     << ". \"start\" is the point the file declares (evaluated first).\n\n| variable | start | best | bounds | best on a bound |\n|---|---|---|---|---|\n";
+     << ", " << r.evaluations << " evaluations (" << r.cached << " answered from the history or repeated), "
+     << spec.starts << " start(s), seed " << spec.seed << "; stopped: " << stop_name(r.stop)
+     << ". \"start\" is the point the file declares (evaluated first).\n\n| variable | start | best | bounds | best on "
+        "a bound |\n|---|---|---|---|---|\n";
   for (std::size_t i = 0; i < spec.variables.size(); ++i)
-    os << "| " << spec.variables[i].key << (spec.variables[i].scale_mode ? " (scale)" : "") << " | " << num(r.start_x[i])
-       << " | " << num(r.best_x[i]) << " | [" << num(spec.variables[i].lower) << ", " << num(spec.variables[i].upper)
-       << "]" << (spec.variables[i].log ? " log" : "") << (spec.variables[i].round_steps ? ", whole steps" : "") << " | "
-       << on_bound(spec, r, i) << " |\n";
+    os << "| " << spec.variables[i].key << (spec.variables[i].scale_mode ? " (scale)" : "") << " | "
+       << num(r.start_x[i]) << " | " << num(r.best_x[i]) << " | [" << num(spec.variables[i].lower) << ", "
+       << num(spec.variables[i].upper) << "]" << (spec.variables[i].log ? " log" : "")
+       << (spec.variables[i].round_steps ? ", whole steps" : "") << " | " << on_bound(spec, r, i) << " |\n";
   if (const std::string note = bound_note(spec, r); !note.empty()) os << "\n" << note << "\n";
-  os << "\nCombined cost (" << spec.combine << "): start " << combined_cell(r.start) << ", best " << combined_cell(r.best) << ".\n";
+  os << "\nCombined cost (" << spec.combine << "): start " << combined_cell(r.start) << ", best "
+     << combined_cell(r.best) << ".\n";
   if (!spec.constraints.empty()) {
-    os << "\nConstraints (worst scenario; " << (native_constraints(spec) ? "NLopt inequality constraints" :
-                                                 "penalty " + num(spec.cost.constraint_penalty) + " x sum max(0, c)^2")
+    os << "\nConstraints (worst scenario; "
+       << (native_constraints(spec) ? "NLopt inequality constraints"
+                                    : "penalty " + num(spec.cost.constraint_penalty) + " x sum max(0, c)^2")
        << "):\n\n| constraint | states | max | start | best | satisfied at best |\n|---|---|---|---|---|---|\n";
     for (std::size_t c = 0; c < spec.constraints.size(); ++c) {
       const TuneConstraint& k = spec.constraints[c];
       std::string st;
       for (int i : k.states) st += (st.empty() ? "" : ", ") + std::to_string(i + 1);
       if (k.at_least()) st = "channel " + std::to_string(k.channel + 1) + (st.empty() ? "" : "; states " + st);
-      os << "| " << k.name() << " | " << (st.empty() ? "all" : st) << " | " << (k.at_least() ? "at least " : "") << num(k.max) << " | "
-         << constraint_cell(spec, r.start, r.start_x, c) << " | " << constraint_cell(spec, r.best, r.best_x, c) << " | "
-         << (r.best.constraints[c] <= 0.0 ? "yes" : "no") << " |\n";
+      os << "| " << k.name() << " | " << (st.empty() ? "all" : st) << " | " << (k.at_least() ? "at least " : "")
+         << num(k.max) << " | " << constraint_cell(spec, r.start, r.start_x, c) << " | "
+         << constraint_cell(spec, r.best, r.best_x, c) << " | " << (r.best.constraints[c] <= 0.0 ? "yes" : "no")
+         << " |\n";
     }
   }
   if (spec.refine.enabled) os << "\nRefinement (Ceres Levenberg-Marquardt): " << r.refine_report << "\n";
-  os << "\n| scenario | weight | cost start | cost best | track start | track best | TV(u) start | TV(u) best | int udot^2 start | int udot^2 best | limit s start | limit s best |\n"
+  os << "\n| scenario | weight | cost start | cost best | track start | track best | TV(u) start | TV(u) best | int "
+        "udot^2 start | int udot^2 best | limit s start | limit s best |\n"
      << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (std::size_t s = 0; s < spec.scenarios.size(); ++s) {
     const ScenarioCost &a = r.start.scenarios[s], &b = r.best.scenarios[s];
-    os << "| " << scenario_label(spec.scenarios[s]) << " | " << num(spec.scenarios[s].weight) << " | " << cost_cell(a) << " | "
-       << cost_cell(b) << " | " << term_cell(a, a.track) << " | " << term_cell(b, b.track) << " | " << term_cell(a, a.tv) << " | "
-       << term_cell(b, b.tv) << " | " << term_cell(a, a.udot) << " | " << term_cell(b, b.udot) << " | " << term_cell(a, a.limit)
-       << " | " << term_cell(b, b.limit) << " |\n";
+    os << "| " << scenario_label(spec.scenarios[s]) << " | " << num(spec.scenarios[s].weight) << " | " << cost_cell(a)
+       << " | " << cost_cell(b) << " | " << term_cell(a, a.track) << " | " << term_cell(b, b.track) << " | "
+       << term_cell(a, a.tv) << " | " << term_cell(b, b.tv) << " | " << term_cell(a, a.udot) << " | "
+       << term_cell(b, b.udot) << " | " << term_cell(a, a.limit) << " | " << term_cell(b, b.limit) << " |\n";
   }
   for (std::size_t s = 0; s < spec.scenarios.size(); ++s) {
     if (!spec.scenarios[s].step_check) continue;
@@ -159,18 +168,22 @@ std::string report(const TuneSpec& spec, const TuneResult& r) {
       if (std::isnan(c.step_ratio)) return std::string("no check");
       return (c.step_ratio > 1.0 ? "NOT CONVERGED in h, " : "converged, ") + num(c.step_ratio) + " x the tolerance";
     };
-    os << (s == 0 || !spec.scenarios[s - 1].step_check ? "\nStep check (run.step_check: each run again at h/2; a point with a "
-                                                          "scenario not converged in h is infeasible):\n\n" : "")
+    os << (s == 0 || !spec.scenarios[s - 1].step_check
+               ? "\nStep check (run.step_check: each run again at h/2; a point with a "
+                 "scenario not converged in h is infeasible):\n\n"
+               : "")
        << "- " << scenario_label(spec.scenarios[s]) << ": start " << cell(r.start.scenarios[s]) << "; best "
        << cell(r.best.scenarios[s]) << "\n";
   }
   os << "\nCost per scenario: " << num(spec.cost.track_weight) << " x sum int e_i^2 dt"
-     << (spec.cost.states.empty() ? " (all states)" : " (listed states)") << " + " << num(spec.cost.tv_weight) << " x TV(u) + "
-     << num(spec.cost.udot_weight) << " x int |du/dt|^2 dt + " << num(spec.cost.limit_weight) << " x time on a limit"
+     << (spec.cost.states.empty() ? " (all states)" : " (listed states)") << " + " << num(spec.cost.tv_weight)
+     << " x TV(u) + " << num(spec.cost.udot_weight) << " x int |du/dt|^2 dt + " << num(spec.cost.limit_weight)
+     << " x time on a limit"
      << " (a run that diverged has no cost and empty term cells: it never covered [0, T]).\n"
      << "Divergence ranks first: a point where any scenario diverges ranks below every point where all complete, "
-     << "with objective " << num(spec.cost.divergence_floor) << " x (1 + sum over its diverged scenarios of (2 - t_end/T) / "
-     << spec.scenarios.size() << "), above every completed point's objective (checked at each evaluation).\n";
+     << "with objective " << num(spec.cost.divergence_floor)
+     << " x (1 + sum over its diverged scenarios of (2 - t_end/T) / " << spec.scenarios.size()
+     << "), above every completed point's objective (checked at each evaluation).\n";
   return os.str();
 }
 
@@ -183,10 +196,10 @@ std::string best_toml(const TuneSpec& spec, const TuneResult& r, const fs::path&
   std::ostringstream bt;
   bt << "# Best gains from dfmrac tune " << spec.path << " (" << spec.algorithm << ", " << r.evaluations
      << " evaluations, seed " << spec.seed << "), dfmrac " << kVersion << ".\n"
-     << "# Combined cost " << combined_cell(r.best) << "; this scenario's cost " << cost_cell(r.best.scenarios[0]) << ".\n";
+     << "# Combined cost " << combined_cell(r.best) << "; this scenario's cost " << cost_cell(r.best.scenarios[0])
+     << ".\n";
   if (const std::string note = bound_note(spec, r); !note.empty()) bt << "# " << note << "\n";
-  bt << "\n"
-     << toml::toml_formatter{best} << "\n";
+  bt << "\n" << toml::toml_formatter{best} << "\n";
   return bt.str();
 }
 

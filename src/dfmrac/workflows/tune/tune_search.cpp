@@ -5,9 +5,9 @@
 #include <map>
 #include <nlopt.hpp>
 
+#include "dfmrac/core/interrupt.hpp"
 #include "dfmrac/error.hpp"
 #include "dfmrac/output/fingerprint.hpp"
-#include "dfmrac/core/interrupt.hpp"
 #include "dfmrac/signals.hpp"
 #include "dfmrac/workflows/tune/tune_detail.hpp"
 
@@ -16,8 +16,8 @@ namespace dfmrac::tune_detail {
 namespace {
 
 const std::map<std::string, nlopt::algorithm> kAlgorithms = {
-    {"GN_DIRECT_L", nlopt::GN_DIRECT_L}, {"GN_CRS2_LM", nlopt::GN_CRS2_LM},   {"GN_ISRES", nlopt::GN_ISRES},
-    {"GN_MLSL_LDS", nlopt::GN_MLSL_LDS}, {"LN_BOBYQA", nlopt::LN_BOBYQA},     {"LN_SBPLX", nlopt::LN_SBPLX},
+    {"GN_DIRECT_L", nlopt::GN_DIRECT_L}, {"GN_CRS2_LM", nlopt::GN_CRS2_LM},      {"GN_ISRES", nlopt::GN_ISRES},
+    {"GN_MLSL_LDS", nlopt::GN_MLSL_LDS}, {"LN_BOBYQA", nlopt::LN_BOBYQA},        {"LN_SBPLX", nlopt::LN_SBPLX},
     {"LN_COBYLA", nlopt::LN_COBYLA},     {"LN_NELDERMEAD", nlopt::LN_NELDERMEAD}};
 
 }  // namespace
@@ -64,7 +64,8 @@ void Shared::log(const Record& r) {
     best_cost = std::min(best_cost, r.ev.objective);
     const double el = elapsed();
     if (progress && el - last_report >= 2.0) {
-      std::fprintf(stderr, "tune %s: %d evaluations, best objective %.6g, %.1f s\n", spec->name.c_str(), k, best_cost, el);
+      std::fprintf(stderr, "tune %s: %d evaluations, best objective %.6g, %.1f s\n", spec->name.c_str(), k, best_cost,
+                   el);
       last_report = el;
     }
   }
@@ -150,8 +151,10 @@ struct StartRun {
     double f = 0.0;
     try {
       const nlopt::result rc = opt.optimize(u, f);
-      if (rc == nlopt::MAXTIME_REACHED) stop = "time limit";
-      else if (rc != nlopt::MAXEVAL_REACHED) stop = "converged";
+      if (rc == nlopt::MAXTIME_REACHED)
+        stop = "time limit";
+      else if (rc != nlopt::MAXEVAL_REACHED)
+        stop = "converged";
     } catch (const nlopt::forced_stop&) {
       stop = error.empty() ? "interrupted" : "error";
     } catch (const nlopt::roundoff_limited&) {
@@ -206,20 +209,25 @@ SearchOutcome run_search(const TuneSpec& spec, Shared& shared, ReplayCache& cach
 
   // One start spreads each evaluation's scenarios; several starts run at once (on the threads, and
   // under MPI on the ranks), each evaluating on the threads of its process.
-  const std::vector<StartOutcome> runs =
-      spec.starts == 1 ? std::vector<StartOutcome>{run_start(spec, shared, cache, 0, true)} : run_starts(spec, shared, cache);
+  const std::vector<StartOutcome> runs = spec.starts == 1
+                                             ? std::vector<StartOutcome>{run_start(spec, shared, cache, 0, true)}
+                                             : run_starts(spec, shared, cache);
   std::string error;
-  out.stop_reason = "evaluation budget";
+  out.stop = TuneStop::kEvaluationBudget;
   bool all_converged = true;
   for (const StartOutcome& r : runs) {
     out.records.insert(out.records.end(), r.records.begin(), r.records.end());
     out.cached += r.cached;
     if (error.empty() && !r.error.empty()) error = r.error;
-    if (r.stop == "interrupted" || r.stop == "error") out.stop_reason = r.stop;
-    else if (r.stop == "time limit" && out.stop_reason != "interrupted") out.stop_reason = "time limit";
+    if (r.stop == "interrupted")
+      out.stop = TuneStop::kInterrupted;
+    else if (r.stop == "error")
+      out.stop = TuneStop::kError;
+    else if (r.stop == "time limit" && out.stop != TuneStop::kInterrupted)
+      out.stop = TuneStop::kTimeLimit;
     all_converged = all_converged && (r.stop == "converged" || r.stop == "round-off limited");
   }
-  if (all_converged && out.stop_reason == "evaluation budget") out.stop_reason = "converged";
+  if (all_converged && out.stop == TuneStop::kEvaluationBudget) out.stop = TuneStop::kConverged;
   if (!error.empty()) throw InputError(error);
   return out;
 }
