@@ -169,6 +169,20 @@ struct Problem {
   static constexpr int kMaxDegree = 16;
   /// K1 = (B G)^+ (Am - A), K2 = (B G)^+ (Bm - Br); throws if (12)-(13) cannot hold.
   void set_matching_gains();
+
+ private:
+  /// The steps of validate(), one per table, in the order validate() calls them (each assumes the
+  /// earlier ones have run: they fill in the defaults the later ones read).
+  void validate_uncertainty();
+  void validate_initial_state_and_damage();
+  void validate_actuators();
+  void validate_reference();
+  void validate_run();
+  void validate_run_outputs();
+  void validate_nominal();
+  void validate_mrac();
+  void validate_dfmrac();
+  void validate_input_law();
 };
 
 /// Whole number of steps in `seconds`, or InputError naming `key`.

@@ -188,14 +188,10 @@ void Problem::validate_basis() {
                      std::to_string(kMaxBasis));
 }
 
-void Problem::validate() {
-  validate_plant_shapes();
-  const Eigen::Index n = A.rows(), m = B.cols(), rd = static_cast<Eigen::Index>(r.size());
-  if (lambda.size() == 0) lambda = Eigen::VectorXd::Ones(m);
-  need_size(lambda, m, 1, "plant.lambda");
-  need_positive_entries(lambda, "plant.lambda");
-
-  // Basis and uncertainty
+// The [uncertainty] table: the basis states, the basis, the truth (weights, signal, bias, unmatched
+// term, or Delta and the drift from code).
+void Problem::validate_uncertainty() {
+  const Eigen::Index n = A.rows(), m = B.cols();
   if (basis.states.empty())
     for (int i = 0; i < n; ++i) basis.states.push_back(i);
   for (std::size_t a = 0; a < basis.states.size(); ++a)
@@ -235,11 +231,15 @@ void Problem::validate() {
   if (unmatched.size() == 0) unmatched = Eigen::VectorXd::Zero(n);
   need_size(unmatched, n, 1, "uncertainty.unmatched");
   unmatched_signal.validate("uncertainty.unmatched_signal");
+}
+
+// plant.x0, plant.d0 and the [damage] table.
+void Problem::validate_initial_state_and_damage() {
+  const Eigen::Index n = A.rows(), m = B.cols();
   if (x0.size() == 0) x0 = Eigen::VectorXd::Zero(n);
   need_size(x0, n, 1, "plant.x0");
   if (d0.size() == 0) d0 = Eigen::VectorXd::Zero(n);
   need_size(d0, n, 1, "plant.d0");
-  const Eigen::Index q = G.cols();
   if (damage.on) {
     need_size(damage.A, n, n, "damage.A");
     need_size(damage.B, n, m, "damage.B");
@@ -247,6 +247,11 @@ void Problem::validate() {
     need_size(damage.d0, n, 1, "damage.d0");
     if (!(damage.time_s >= 0.0)) throw InputError("damage.time_s = " + num(damage.time_s) + ": need >= 0");
   }
+}
+
+// The [actuators] table: one channel per input.
+void Problem::validate_actuators() {
+  const Eigen::Index m = B.cols();
   if (!actuators.empty() && static_cast<Eigen::Index>(actuators.size()) != m)
     throw InputError("actuators.channels has " + std::to_string(actuators.size()) + " entries: need one per input (" +
                      std::to_string(m) + ")");
@@ -261,15 +266,21 @@ void Problem::validate() {
     if (!(a.min < a.max)) throw InputError(k + ": min = " + num(a.min) + ", max = " + num(a.max) + ": need min < max");
     if (!(a.delay_s >= 0.0)) throw InputError(k + ".delay_s = " + num(a.delay_s) + ": need >= 0");
   }
+}
 
-  // Reference model
+// The [reference] table.
+void Problem::validate_reference() {
+  const Eigen::Index n = A.rows(), rd = static_cast<Eigen::Index>(r.size());
   need_size(Am, n, n, "reference.Am");
   need_size(Bm, n, rd, "reference.Bm");
   for (std::size_t i = 0; i < r.size(); ++i) r[i].validate("reference.signals[" + std::to_string(i) + "]");
   if (xm0.size() == 0) xm0 = Eigen::VectorXd::Zero(n);
   need_size(xm0, n, 1, "reference.xm0");
+}
 
-  // Run options
+// The [run] table's step and duration, and the step-grid conditions other tables put on them
+// (the damage time, hold times, delays, the sample-and-hold mode).
+void Problem::validate_run() {
   if (!(run.step_s > 0.0) || !std::isfinite(run.step_s))
     throw InputError("run.step_s = " + num(run.step_s) + ": need a finite value > 0");
   if (!(run.duration_s > 0.0) || !std::isfinite(run.duration_s))
@@ -324,6 +335,11 @@ void Problem::validate() {
     throw InputError(
         "run.sample_hold with uncertainty.signal.kind = \"feedback\": the adversary reads the law's "
         "weights inside the kernel, which the sampled controller keeps apart");
+}
+
+// The [run] table's outputs: the divergence limit, the recording, the tail and the settling band.
+void Problem::validate_run_outputs() {
+  const Eigen::Index n = A.rows(), m = B.cols(), rd = static_cast<Eigen::Index>(r.size());
   if (!(run.divergence_limit > 0.0))
     throw InputError("run.divergence_limit = " + num(run.divergence_limit) + ": need > 0");
   need_nonnegative(run.record_every_s, "run.record_every_s");
@@ -356,8 +372,11 @@ void Problem::validate() {
         throw InputError("run.settle_band[" + std::to_string(i) + "] = " + num(run.settle_band(i)) +
                          ": need a finite value > 0");
   }
+}
 
-  // Nominal controller
+// The nominal gains and the design: K1, K2 against (12)-(13), law.Q and P from (9).
+void Problem::validate_nominal() {
+  const Eigen::Index n = A.rows(), rd = static_cast<Eigen::Index>(r.size()), q = G.cols();
   if (K1.size() == 0 && K2.size() == 0) set_matching_gains();
   need_size(K1, q, n, "nominal.K1");
   need_size(K2, q, rd, "nominal.K2");
@@ -388,71 +407,100 @@ void Problem::validate() {
       throw InputError("nominal.K2 = " + format_matrix(K2) + ": violates Bm = B G K2 + Br (eq. 13), residual " +
                        num(e2));
   }
-  need_nonnegative(law.kappa, law.kind == LawOptions::Kind::kMrac ? "law.mrac.kappa" : "law.dfmrac.kappa");
+}
+
+// The MRAC law (7) and its rows.
+void Problem::validate_mrac() {
   using Mod = LawOptions::Modification;
-  if (law.kind == LawOptions::Kind::kMrac) {
-    if (law.gamma.size() == 1 && s > 1) law.gamma = Eigen::VectorXd::Constant(s, law.gamma(0));
-    need_size(law.gamma, s, 1, "law.mrac.gamma");
-    need_positive_entries(law.gamma, "law.mrac.gamma");
-    if (law.w_hat_history.size() == 0) law.w_hat_history = Eigen::MatrixXd::Zero(s, m);
-    need_size(law.w_hat_history, s, m, "law.mrac.w_hat0");
-    if (law.modification != Mod::kNone && law.modification != Mod::kSigma && law.modification != Mod::kE)
-      throw InputError(std::string("law.mrac.modification = \"") + LawOptions::modification_name(law.modification) +
-                       "\": MRAC (7) allows none, sigma (10) or e (11)");
-    if (law.input_law) throw InputError("law.input: the input-uncertainty law (58) needs law.kind = \"dfmrac\"");
+  const Eigen::Index s = basis.size(), m = B.cols();
+  if (law.gamma.size() == 1 && s > 1) law.gamma = Eigen::VectorXd::Constant(s, law.gamma(0));
+  need_size(law.gamma, s, 1, "law.mrac.gamma");
+  need_positive_entries(law.gamma, "law.mrac.gamma");
+  if (law.w_hat_history.size() == 0) law.w_hat_history = Eigen::MatrixXd::Zero(s, m);
+  need_size(law.w_hat_history, s, m, "law.mrac.w_hat0");
+  if (law.modification != Mod::kNone && law.modification != Mod::kSigma && law.modification != Mod::kE)
+    throw InputError(std::string("law.mrac.modification = \"") + LawOptions::modification_name(law.modification) +
+                     "\": MRAC (7) allows none, sigma (10) or e (11)");
+  if (law.input_law) throw InputError("law.input: the input-uncertainty law (58) needs law.kind = \"dfmrac\"");
+}
+
+// The DF-MRAC law (19)-(21) and its rows.
+void Problem::validate_dfmrac() {
+  using Mod = LawOptions::Modification;
+  const Eigen::Index s = basis.size(), m = B.cols();
+  if (law.omega1.size() == 1 && s > 1) law.omega1 = law.omega1(0, 0) * Eigen::MatrixXd::Identity(s, s);
+  need_size(law.omega1, s, s, "law.dfmrac.omega1");
+  const double nrm = norm2(law.omega1);
+  if (!(nrm < 1.0) && !is_identity(law.omega1))
+    throw InputError("law.dfmrac.omega1 = " + format_matrix(law.omega1) + ": ||omega1||_2 = " + num(nrm) +
+                     ", need < 1 (eq. 20), or exactly the identity (Theorem 2)");
+  if (law.gamma2.size() == 1 && m > 1) law.gamma2 = Eigen::VectorXd::Constant(m, law.gamma2(0));
+  need_size(law.gamma2, m, 1, "law.dfmrac.gamma2");
+  need_positive_entries(law.gamma2, "law.dfmrac.gamma2");
+  if (!(law.tau_s > 0.0 && law.tau_s <= run.duration_s))
+    throw InputError("law.dfmrac.tau_s = " + num(law.tau_s) +
+                     ": need 0 < tau_s <= run.duration_s = " + num(run.duration_s) + " (eq. 19)");
+  tau_steps();
+  if (law.w_hat_history.size() == 0) law.w_hat_history = Eigen::MatrixXd::Zero(s, m);
+  need_size(law.w_hat_history, s, m, "law.dfmrac.w_hat_history");
+  if (law.modification == Mod::kQ || law.modification == Mod::kK) {
+    if (!(law.window_s > 0.0 && law.window_s <= run.duration_s))
+      throw InputError("law.dfmrac.window_s = " + num(law.window_s) + ": need 0 < window_s <= run.duration_s = " +
+                       num(run.duration_s) + " for the q and k modifications");
+    window_steps();
   }
+  if (law.modification == Mod::kAlr && !basis.diagonal_gram())
+    throw InputError(std::string("law.dfmrac.modification = \"alr\" with uncertainty.basis = \"") +
+                     Basis::kind_name(basis.kind) +
+                     "\": the ALR row needs a basis whose sigma_x sigma_x' is diagonal (linear, bias_linear, sigmoid)");
+  const bool composite = law.modification == Mod::kComposite;
+  if ((law.modification == Mod::kQ || composite) && (B.transpose() * B).fullPivLu().rank() < m)
+    throw InputError(std::string("law.dfmrac.modification = \"") + LawOptions::modification_name(law.modification) +
+                     "\": needs B of full column rank for B^+");
+  if (!(law.projection_radius > 0.0))
+    throw InputError("law.dfmrac.projection_radius = " + num(law.projection_radius) +
+                     ": need a radius > 0 (inf: no projection)");
+  if (composite && !(law.filter_rad_s > 0.0 && std::isfinite(law.filter_rad_s)))
+    throw InputError("law.dfmrac.filter_rad_s = " + num(law.filter_rad_s) +
+                     ": need a finite lambda_f > 0 for the composite modification");
+}
+
+// The input-uncertainty law (58)-(59).
+void Problem::validate_input_law() {
+  const Eigen::Index q = G.cols();
+  if (law.phi_d.size() == 1 && q > 1) law.phi_d = Eigen::VectorXd::Constant(q, law.phi_d(0));
+  if (law.gamma_d.size() == 1 && q > 1) law.gamma_d = Eigen::VectorXd::Constant(q, law.gamma_d(0));
+  need_size(law.phi_d, q, 1, "law.input.phi");
+  need_size(law.gamma_d, q, 1, "law.input.gamma");
+  for (Eigen::Index i = 0; i < q; ++i)
+    if (!(std::fabs(law.phi_d(i)) < 1.0) && law.phi_d(i) != 1.0)
+      throw InputError("law.input.phi[" + std::to_string(i) + "] = " + num(law.phi_d(i)) +
+                       ": need |phi| < 1 (eq. 58), or exactly 1 (Remark 11)");
+  need_positive_entries(law.gamma_d, "law.input.gamma");
+  if (!(law.tau_d_s > 0.0 && law.tau_d_s <= run.duration_s))
+    throw InputError("law.input.tau_s = " + num(law.tau_d_s) +
+                     ": need 0 < tau_s <= run.duration_s = " + num(run.duration_s) + " (eq. 58)");
+  tau_d_steps();
+  need_nonnegative(law.kappa_d, "law.input.kappa");
+}
+
+void Problem::validate() {
+  validate_plant_shapes();
+  if (lambda.size() == 0) lambda = Eigen::VectorXd::Ones(B.cols());
+  need_size(lambda, B.cols(), 1, "plant.lambda");
+  need_positive_entries(lambda, "plant.lambda");
+  validate_uncertainty();
+  validate_initial_state_and_damage();
+  validate_actuators();
+  validate_reference();
+  validate_run();
+  validate_run_outputs();
+  validate_nominal();
+  need_nonnegative(law.kappa, law.kind == LawOptions::Kind::kMrac ? "law.mrac.kappa" : "law.dfmrac.kappa");
+  if (law.kind == LawOptions::Kind::kMrac) validate_mrac();
   if (law.kind == LawOptions::Kind::kDfmrac) {
-    if (law.omega1.size() == 1 && s > 1) law.omega1 = law.omega1(0, 0) * Eigen::MatrixXd::Identity(s, s);
-    need_size(law.omega1, s, s, "law.dfmrac.omega1");
-    const double nrm = norm2(law.omega1);
-    if (!(nrm < 1.0) && !is_identity(law.omega1))
-      throw InputError("law.dfmrac.omega1 = " + format_matrix(law.omega1) + ": ||omega1||_2 = " + num(nrm) +
-                       ", need < 1 (eq. 20), or exactly the identity (Theorem 2)");
-    if (law.gamma2.size() == 1 && m > 1) law.gamma2 = Eigen::VectorXd::Constant(m, law.gamma2(0));
-    need_size(law.gamma2, m, 1, "law.dfmrac.gamma2");
-    need_positive_entries(law.gamma2, "law.dfmrac.gamma2");
-    if (!(law.tau_s > 0.0 && law.tau_s <= run.duration_s))
-      throw InputError("law.dfmrac.tau_s = " + num(law.tau_s) +
-                       ": need 0 < tau_s <= run.duration_s = " + num(run.duration_s) + " (eq. 19)");
-    tau_steps();
-    if (law.w_hat_history.size() == 0) law.w_hat_history = Eigen::MatrixXd::Zero(s, m);
-    need_size(law.w_hat_history, s, m, "law.dfmrac.w_hat_history");
-    if (law.modification == Mod::kQ || law.modification == Mod::kK) {
-      if (!(law.window_s > 0.0 && law.window_s <= run.duration_s))
-        throw InputError("law.dfmrac.window_s = " + num(law.window_s) + ": need 0 < window_s <= run.duration_s = " +
-                         num(run.duration_s) + " for the q and k modifications");
-      window_steps();
-    }
-    if (law.modification == Mod::kAlr && !basis.diagonal_gram())
-      throw InputError(
-          std::string("law.dfmrac.modification = \"alr\" with uncertainty.basis = \"") + Basis::kind_name(basis.kind) +
-          "\": the ALR row needs a basis whose sigma_x sigma_x' is diagonal (linear, bias_linear, sigmoid)");
-    const bool composite = law.modification == Mod::kComposite;
-    if ((law.modification == Mod::kQ || composite) && (B.transpose() * B).fullPivLu().rank() < m)
-      throw InputError(std::string("law.dfmrac.modification = \"") + LawOptions::modification_name(law.modification) +
-                       "\": needs B of full column rank for B^+");
-    if (!(law.projection_radius > 0.0))
-      throw InputError("law.dfmrac.projection_radius = " + num(law.projection_radius) +
-                       ": need a radius > 0 (inf: no projection)");
-    if (composite && !(law.filter_rad_s > 0.0 && std::isfinite(law.filter_rad_s)))
-      throw InputError("law.dfmrac.filter_rad_s = " + num(law.filter_rad_s) +
-                       ": need a finite lambda_f > 0 for the composite modification");
-    if (law.input_law) {
-      if (law.phi_d.size() == 1 && q > 1) law.phi_d = Eigen::VectorXd::Constant(q, law.phi_d(0));
-      if (law.gamma_d.size() == 1 && q > 1) law.gamma_d = Eigen::VectorXd::Constant(q, law.gamma_d(0));
-      need_size(law.phi_d, q, 1, "law.input.phi");
-      need_size(law.gamma_d, q, 1, "law.input.gamma");
-      for (Eigen::Index i = 0; i < q; ++i)
-        if (!(std::fabs(law.phi_d(i)) < 1.0) && law.phi_d(i) != 1.0)
-          throw InputError("law.input.phi[" + std::to_string(i) + "] = " + num(law.phi_d(i)) +
-                           ": need |phi| < 1 (eq. 58), or exactly 1 (Remark 11)");
-      need_positive_entries(law.gamma_d, "law.input.gamma");
-      if (!(law.tau_d_s > 0.0 && law.tau_d_s <= run.duration_s))
-        throw InputError("law.input.tau_s = " + num(law.tau_d_s) +
-                         ": need 0 < tau_s <= run.duration_s = " + num(run.duration_s) + " (eq. 58)");
-      tau_d_steps();
-      need_nonnegative(law.kappa_d, "law.input.kappa");
-    }
+    validate_dfmrac();
+    if (law.input_law) validate_input_law();
   }
 }
 

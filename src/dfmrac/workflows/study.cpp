@@ -179,146 +179,155 @@ std::vector<std::string> StudySpec::header() const {
 
 StudySpec load_study(const std::string& path) { return parse_study(read_text_file(path), path); }
 
-StudySpec parse_study(const std::string& text, const std::string& path) {
-  const toml::table root = detail::parse_toml(text, path);
-  const fs::path base = fs::path(path).parent_path();
-  StudySpec spec;
-  spec.path = path;
-  spec.text = text;
-  try {
-    detail::TableReader top(root, "", schema_keys("study", ""));
-    const toml::table* st = top.table("study");
-    if (!st) throw InputError("missing table [study]");
-    detail::TableReader r(*st, "study", schema_keys("study", "study"));
-    r.require("kind", "\"bounds\" or \"simulation\"");
-    r.require("scenario", "the base scenario file, relative to the study file");
-    spec.name = r.has("name") ? r.name("name", "") : fs::path(path).stem().string();
-    spec.description = r.string("description", "");
-    spec.kind = r.string("kind", "");
-    if (spec.kind != "bounds" && spec.kind != "simulation")
-      throw InputError("study.kind = \"" + spec.kind + "\": unknown kind (allowed: bounds, simulation)");
-    const bool sim = spec.kind == "simulation";
-    spec.scenario_path = (base / r.string("scenario", "")).string();
-    spec.scenario_text = read_text_file(spec.scenario_path);
-    spec.scenario = std::make_shared<const ParsedScenario>(spec.scenario_text, spec.scenario_path);
-    spec.overrides = r.strings("set");
-    spec.outputs = r.strings("outputs");
-    const std::vector<std::string>& allowed_out = sim ? kSimulationOutputs : kBoundsOutputs;
-    if (spec.outputs.empty()) spec.outputs = allowed_out;
-    for (const auto& o : spec.outputs)
-      if (!contains(allowed_out, o) && !(sim && (state_output(o) > 0 || member_output(o) > 0 || o == "step_change")))
-        throw InputError(
-            "study.outputs contains '" + o + "': unknown output for a " + spec.kind +
-            " study (allowed: " + join(allowed_out) +
-            (sim ? ", max_abs_e_<i> for state i, member_max_e_tail_<i> for study.weights[i - 1], step_change "
-                   "(with run.step_check)"
-                 : "") +
-            ")");
-    if (const toml::node* n = r.node("weights")) {
-      if (!sim) throw InputError("study.weights: only a simulation study takes weight families");
-      const toml::array* a = n->as_array();
-      if (!a || a->empty()) throw InputError("study.weights: need an array of signal tables");
-      for (std::size_t i = 0; i < a->size(); ++i) {
-        if (!(*a)[i].is_table()) throw InputError("study.weights[" + std::to_string(i) + "]: need a signal table");
-        spec.weights.push_back(inline_toml(*(*a)[i].as_table()));
-        parse_signal_table(spec.weights.back(),
-                           "study.weights[" + std::to_string(i) + "]");  // a bad kind is a file error
-      }
-    }
-    for (const auto& o : spec.outputs)
-      if (const long i = member_output(o); i > static_cast<long>(spec.weights.size()))
-        throw InputError("study.outputs contains '" + o + "': study.weights has " +
-                         std::to_string(spec.weights.size()) + " members (" +
-                         (spec.weights.empty() ? "none" : "1.." + std::to_string(spec.weights.size())) + ")");
+namespace {
 
-    detail::parse_sampling(root, spec);
-    const toml::node* axes = root.get("axis");
-    if (!spec.sampling && (!axes || !axes->is_array() || axes->as_array()->empty()))
-      throw InputError("missing [[axis]]: need at least one axis (or [sampling] with [[variable]])");
-    const toml::array empty;
-    const toml::array& arr = spec.sampling ? empty : *axes->as_array();
-    long total = 1;  // the grid's size so far, checked (overflow-safe) before each axis is made
-    for (std::size_t i = 0; i < arr.size(); ++i) {
-      const std::string key = "axis[" + std::to_string(i) + "]";
-      if (!arr[i].is_table()) throw InputError(key + ": need a table");
-      detail::TableReader a(*arr[i].as_table(), key, schema_keys("study", "axis[]"));
-      a.require("name", "an axis name");
-      StudyAxis ax;
-      ax.name = a.string("name", "");
-      detail::check_axis_name(spec.kind, a.key("name"), ax.name);
-      for (const auto& other : spec.axes)
-        if (other.name == ax.name) throw InputError(a.key("name") + " = \"" + ax.name + "\": axis given twice");
-      if (a.has("values")) {
-        if (a.has("from") || a.has("to") || a.has("count") || a.has("scale"))
-          throw InputError(key + ": give either values or from/to/count/scale, not both");
-        const Eigen::VectorXd v = a.vector("values");
-        ax.values.assign(v.data(), v.data() + v.size());
-      } else {
-        a.require("from", "the first value");
-        a.require("to", "the last value");
-        a.require("count", "the number of values (>= 1)");
-        const double from = a.number("from", 0), to = a.number("to", 0);
-        const long count = a.integer("count", 0);
-        const std::string scale = a.string("scale", "linear");
-        if (count < 1 || count > 100000000)
-          throw InputError(a.key("count") + " = " + std::to_string(count) + ": need 1 <= count <= 1e8");
-        if (total > StudySpec::kMaxPoints / count)
-          throw InputError(a.key("count") + " = " + std::to_string(count) + ": the grid would have more than " +
-                           std::to_string(StudySpec::kMaxPoints) + " points (the product of the axes' counts)");
-        if (!std::isfinite(from) || !std::isfinite(to)) throw InputError(key + ": need finite from and to");
-        if (scale != "linear" && scale != "log")
-          throw InputError(a.key("scale") + " = \"" + scale + "\": need \"linear\" or \"log\"");
-        if (scale == "log" && !(from > 0.0 && to > 0.0))
-          throw InputError(key + ": a log scale needs from > 0 and to > 0 (from = " + num(from) + ", to = " + num(to) +
-                           ")");
-        for (long k = 0; k < count; ++k) {
-          const double f = count == 1 ? 0.0 : static_cast<double>(k) / static_cast<double>(count - 1);
-          ax.values.push_back(scale == "log" ? std::exp(std::log(from) + f * (std::log(to) - std::log(from)))
-                                             : from + f * (to - from));
-        }
-      }
-      if (ax.values.empty()) throw InputError(key + ": need at least one value");
-      if (total > StudySpec::kMaxPoints / static_cast<long>(ax.values.size()))
-        throw InputError(key + ": the grid would have more than " + std::to_string(StudySpec::kMaxPoints) +
-                         " points (the product of the axes' counts)");
-      total *= static_cast<long>(ax.values.size());
-      for (double v : ax.values)
-        if (!std::isfinite(v)) throw InputError(key + ": value " + num(v) + " is not finite");
-      spec.axes.push_back(std::move(ax));
-    }
-    // An axis is already a column: drop it from the default outputs, refuse it in explicit ones.
-    for (const auto& ax : spec.axes)
-      if (contains(spec.outputs, ax.name)) {
-        if (r.has("outputs")) throw InputError("study.outputs lists '" + ax.name + "', which is already an axis");
-        spec.outputs.erase(std::find(spec.outputs.begin(), spec.outputs.end(), ax.name));
-      }
-    int analysis = 0;
-    for (const auto& ax : spec.axes)
-      if (ax.name == "alpha" || ax.name == "alpha_frac" || ax.name == "mu") ++analysis;
-    if (analysis > 1) throw InputError("axes: give at most one of alpha, alpha_frac, mu");
+// [study]: the kind, the scenario and its overrides, the outputs.
+void read_study_table(const detail::TableReader& r, const std::string& path, const fs::path& base, StudySpec& spec) {
+  r.require("kind", "\"bounds\" or \"simulation\"");
+  r.require("scenario", "the base scenario file, relative to the study file");
+  spec.name = r.has("name") ? r.name("name", "") : fs::path(path).stem().string();
+  spec.description = r.string("description", "");
+  spec.kind = r.string("kind", "");
+  if (spec.kind != "bounds" && spec.kind != "simulation")
+    throw InputError("study.kind = \"" + spec.kind + "\": unknown kind (allowed: bounds, simulation)");
+  const bool sim = spec.kind == "simulation";
+  spec.scenario_path = (base / r.string("scenario", "")).string();
+  spec.scenario_text = read_text_file(spec.scenario_path);
+  spec.scenario = std::make_shared<const ParsedScenario>(spec.scenario_text, spec.scenario_path);
+  spec.overrides = r.strings("set");
+  spec.outputs = r.strings("outputs");
+  const std::vector<std::string>& allowed_out = sim ? kSimulationOutputs : kBoundsOutputs;
+  if (spec.outputs.empty()) spec.outputs = allowed_out;
+  for (const auto& o : spec.outputs)
+    if (!contains(allowed_out, o) && !(sim && (state_output(o) > 0 || member_output(o) > 0 || o == "step_change")))
+      throw InputError(
+          "study.outputs contains '" + o + "': unknown output for a " + spec.kind +
+          " study (allowed: " + join(allowed_out) +
+          (sim ? ", max_abs_e_<i> for state i, member_max_e_tail_<i> for study.weights[i - 1], step_change "
+                 "(with run.step_check)"
+               : "") +
+          ")");
+}
 
-    if (const toml::table* w = top.table("worst_case")) {
-      if (!sim) throw InputError("worst_case: only a simulation study searches worst-case weights");
-      detail::TableReader wr(*w, "worst_case", schema_keys("study", "worst_case"));
-      spec.worst_segments = static_cast<int>(wr.integer_in("segments", 8, 0, 200));
-      spec.worst_evaluations = static_cast<int>(wr.integer_in("evaluations", 200, 10, 10000000));
-      spec.worst_switches = static_cast<int>(wr.integer_in("switches", 0, 0, 200));
-      spec.worst_starts = static_cast<int>(wr.integer_in("starts", 4, 1, 1000));
-      spec.worst_switch_evaluations = static_cast<int>(wr.integer_in("switch_evaluations", 100, 10, 10000000));
-      if (spec.worst_segments == 0 && spec.worst_switches == 0)
-        throw InputError(
-            "worst_case: segments = 0 and switches = 0: need at least one search (segments or switches > 0)");
+// study.weights: the weight families a simulation study runs as members.
+void read_weight_members(const detail::TableReader& r, StudySpec& spec) {
+  const bool sim = spec.kind == "simulation";
+  if (const toml::node* n = r.node("weights")) {
+    if (!sim) throw InputError("study.weights: only a simulation study takes weight families");
+    const toml::array* a = n->as_array();
+    if (!a || a->empty()) throw InputError("study.weights: need an array of signal tables");
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      if (!(*a)[i].is_table()) throw InputError("study.weights[" + std::to_string(i) + "]: need a signal table");
+      spec.weights.push_back(inline_toml(*(*a)[i].as_table()));
+      parse_signal_table(spec.weights.back(),
+                         "study.weights[" + std::to_string(i) + "]");  // a bad kind is a file error
     }
-    if (const toml::table* f = top.table("fit")) {
-      if (!sim) throw InputError("fit: only a simulation study fits envelopes");
-      detail::TableReader fr(*f, "fit", schema_keys("study", "fit"));
-      spec.fit_window_s = fr.number("window_s", 0.1);
-      if (!(spec.fit_window_s > 0.0)) throw InputError("fit.window_s = " + num(spec.fit_window_s) + ": need > 0");
-    }
-  } catch (const InputError& e) {
-    throw InputError(path + ": " + e.what());
   }
+  for (const auto& o : spec.outputs)
+    if (const long i = member_output(o); i > static_cast<long>(spec.weights.size()))
+      throw InputError("study.outputs contains '" + o + "': study.weights has " + std::to_string(spec.weights.size()) +
+                       " members (" + (spec.weights.empty() ? "none" : "1.." + std::to_string(spec.weights.size())) +
+                       ")");
+}
 
+// One [[axis]]: its values, listed or spaced; `total` is the grid's size so far (overflow-checked).
+StudyAxis read_axis(const toml::table& node, const std::string& key, long& total, const StudySpec& spec) {
+  detail::TableReader a(node, key, schema_keys("study", "axis[]"));
+  a.require("name", "an axis name");
+  StudyAxis ax;
+  ax.name = a.string("name", "");
+  detail::check_axis_name(spec.kind, a.key("name"), ax.name);
+  for (const auto& other : spec.axes)
+    if (other.name == ax.name) throw InputError(a.key("name") + " = \"" + ax.name + "\": axis given twice");
+  if (a.has("values")) {
+    if (a.has("from") || a.has("to") || a.has("count") || a.has("scale"))
+      throw InputError(key + ": give either values or from/to/count/scale, not both");
+    const Eigen::VectorXd v = a.vector("values");
+    ax.values.assign(v.data(), v.data() + v.size());
+  } else {
+    a.require("from", "the first value");
+    a.require("to", "the last value");
+    a.require("count", "the number of values (>= 1)");
+    const double from = a.number("from", 0), to = a.number("to", 0);
+    const long count = a.integer("count", 0);
+    const std::string scale = a.string("scale", "linear");
+    if (count < 1 || count > 100000000)
+      throw InputError(a.key("count") + " = " + std::to_string(count) + ": need 1 <= count <= 1e8");
+    if (total > StudySpec::kMaxPoints / count)
+      throw InputError(a.key("count") + " = " + std::to_string(count) + ": the grid would have more than " +
+                       std::to_string(StudySpec::kMaxPoints) + " points (the product of the axes' counts)");
+    if (!std::isfinite(from) || !std::isfinite(to)) throw InputError(key + ": need finite from and to");
+    if (scale != "linear" && scale != "log")
+      throw InputError(a.key("scale") + " = \"" + scale + "\": need \"linear\" or \"log\"");
+    if (scale == "log" && !(from > 0.0 && to > 0.0))
+      throw InputError(key + ": a log scale needs from > 0 and to > 0 (from = " + num(from) + ", to = " + num(to) +
+                       ")");
+    for (long k = 0; k < count; ++k) {
+      const double f = count == 1 ? 0.0 : static_cast<double>(k) / static_cast<double>(count - 1);
+      ax.values.push_back(scale == "log" ? std::exp(std::log(from) + f * (std::log(to) - std::log(from)))
+                                         : from + f * (to - from));
+    }
+  }
+  if (ax.values.empty()) throw InputError(key + ": need at least one value");
+  if (total > StudySpec::kMaxPoints / static_cast<long>(ax.values.size()))
+    throw InputError(key + ": the grid would have more than " + std::to_string(StudySpec::kMaxPoints) +
+                     " points (the product of the axes' counts)");
+  total *= static_cast<long>(ax.values.size());
+  for (double v : ax.values)
+    if (!std::isfinite(v)) throw InputError(key + ": value " + num(v) + " is not finite");
+  return ax;
+}
+
+// The [[axis]] tables of a grid study; an axis already in the outputs leaves them (`outputs_given`:
+// study.outputs was written, so listing an axis there is an error).
+void read_axes(const toml::table& root, bool outputs_given, StudySpec& spec) {
+  const toml::node* axes = root.get("axis");
+  if (!spec.sampling && (!axes || !axes->is_array() || axes->as_array()->empty()))
+    throw InputError("missing [[axis]]: need at least one axis (or [sampling] with [[variable]])");
+  const toml::array empty;
+  const toml::array& arr = spec.sampling ? empty : *axes->as_array();
+  long total = 1;  // the grid's size so far, checked (overflow-safe) before each axis is made
+  for (std::size_t i = 0; i < arr.size(); ++i) {
+    const std::string key = "axis[" + std::to_string(i) + "]";
+    if (!arr[i].is_table()) throw InputError(key + ": need a table");
+    spec.axes.push_back(read_axis(*arr[i].as_table(), key, total, spec));
+  }
+  // An axis is already a column: drop it from the default outputs, refuse it in explicit ones.
+  for (const auto& ax : spec.axes)
+    if (contains(spec.outputs, ax.name)) {
+      if (outputs_given) throw InputError("study.outputs lists '" + ax.name + "', which is already an axis");
+      spec.outputs.erase(std::find(spec.outputs.begin(), spec.outputs.end(), ax.name));
+    }
+  int analysis = 0;
+  for (const auto& ax : spec.axes)
+    if (ax.name == "alpha" || ax.name == "alpha_frac" || ax.name == "mu") ++analysis;
+  if (analysis > 1) throw InputError("axes: give at most one of alpha, alpha_frac, mu");
+}
+
+// [worst_case]: the worst-case weight searches of a simulation study.
+void read_worst_case(const toml::table& w, StudySpec& spec) {
+  if (spec.kind != "simulation") throw InputError("worst_case: only a simulation study searches worst-case weights");
+  detail::TableReader wr(w, "worst_case", schema_keys("study", "worst_case"));
+  spec.worst_segments = static_cast<int>(wr.integer_in("segments", 8, 0, 200));
+  spec.worst_evaluations = static_cast<int>(wr.integer_in("evaluations", 200, 10, 10000000));
+  spec.worst_switches = static_cast<int>(wr.integer_in("switches", 0, 0, 200));
+  spec.worst_starts = static_cast<int>(wr.integer_in("starts", 4, 1, 1000));
+  spec.worst_switch_evaluations = static_cast<int>(wr.integer_in("switch_evaluations", 100, 10, 10000000));
+  if (spec.worst_segments == 0 && spec.worst_switches == 0)
+    throw InputError("worst_case: segments = 0 and switches = 0: need at least one search (segments or switches > 0)");
+}
+
+// [fit]: the envelope fit of a simulation study.
+void read_fit(const toml::table& f, StudySpec& spec) {
+  if (spec.kind != "simulation") throw InputError("fit: only a simulation study fits envelopes");
+  detail::TableReader fr(f, "fit", schema_keys("study", "fit"));
+  spec.fit_window_s = fr.number("window_s", 0.1);
+  if (!(spec.fit_window_s > 0.0)) throw InputError("fit.window_s = " + num(spec.fit_window_s) + ": need > 0");
+}
+
+// What needs the scenario built: the bounds outputs' columns, a simulation axis that must name a
+// scenario key and state outputs within the states, and a bounds study's base design.
+void check_against_scenario(const std::string& path, StudySpec& spec) {
   if (spec.kind == "bounds")
     for (const auto& o : spec.outputs)
       spec.output_index.push_back(
@@ -350,6 +359,31 @@ StudySpec parse_study(const std::string& text, const std::string& path) {
     spec.base_w_star = weight_bound(p);
     if (p.w_signal.kind == Signal::Kind::kConstant) spec.constant_weight_norm = spec.base_w_star;
   }
+}
+
+}  // namespace
+
+StudySpec parse_study(const std::string& text, const std::string& path) {
+  const toml::table root = detail::parse_toml(text, path);
+  const fs::path base = fs::path(path).parent_path();
+  StudySpec spec;
+  spec.path = path;
+  spec.text = text;
+  try {
+    detail::TableReader top(root, "", schema_keys("study", ""));
+    const toml::table* st = top.table("study");
+    if (!st) throw InputError("missing table [study]");
+    detail::TableReader r(*st, "study", schema_keys("study", "study"));
+    read_study_table(r, path, base, spec);
+    read_weight_members(r, spec);
+    detail::parse_sampling(root, spec);
+    read_axes(root, r.has("outputs"), spec);
+    if (const toml::table* w = top.table("worst_case")) read_worst_case(*w, spec);
+    if (const toml::table* f = top.table("fit")) read_fit(*f, spec);
+  } catch (const InputError& e) {
+    throw InputError(path + ": " + e.what());
+  }
+  check_against_scenario(path, spec);
   return spec;
 }
 

@@ -117,203 +117,220 @@ TuneSpec load_tune(const std::string& path, const std::vector<std::string>& over
   return parse_tune(os.str(), path);
 }
 
-TuneSpec parse_tune(const std::string& text, const std::string& path) {
-  const toml::table root = detail::parse_toml(text, path);
-  const fs::path base = fs::path(path).parent_path();
-  TuneSpec spec;
-  spec.path = path;
-  spec.text = text;
-  try {
-    detail::TableReader top(root, "", schema_keys("tune", ""));
-    const toml::table* t = top.table("tune");
-    if (!t) throw InputError("missing table [tune]");
-    detail::TableReader r(*t, "tune", schema_keys("tune", "tune"));
-    spec.name = r.string("name", fs::path(path).stem().string());
-    spec.algorithm = r.string("algorithm", spec.algorithm);
-    spec.local_algorithm = r.string("local_algorithm", spec.local_algorithm);
-    for (const std::string* a : {&spec.algorithm, &spec.local_algorithm})
-      if (!tune_detail::is_nlopt_algorithm(*a))
-        throw InputError("tune." + std::string(a == &spec.algorithm ? "algorithm" : "local_algorithm") + " = \"" + *a +
-                         "\": unknown algorithm (allowed: " + tune_detail::nlopt_algorithm_names() + ")");
-    if (spec.local_algorithm.rfind("LN_", 0) != 0)
-      throw InputError("tune.local_algorithm = \"" + spec.local_algorithm + "\": need a local (LN_) algorithm");
-    const long ev = r.integer("evaluations", spec.evaluations);
-    if (ev < 1 || ev > 10000000) throw InputError("tune.evaluations = " + std::to_string(ev) + ": need 1 to 1e7");
-    spec.evaluations = static_cast<int>(ev);
-    spec.time_limit_s = r.number("time_limit_s", spec.time_limit_s);
-    if (!(spec.time_limit_s > 0.0)) throw InputError("tune.time_limit_s = " + num(spec.time_limit_s) + ": need > 0");
-    const long seed = r.integer("seed", 1);
-    if (seed < 0) throw InputError("tune.seed = " + std::to_string(seed) + ": need >= 0");
-    spec.seed = static_cast<unsigned long>(seed);
-    const long starts = r.integer("starts", 1);
-    if (starts < 1 || starts > ev)
-      throw InputError("tune.starts = " + std::to_string(starts) + ": need 1 <= starts <= evaluations");
-    spec.starts = static_cast<int>(starts);
-    spec.combine = r.string("combine", spec.combine);
-    if (spec.combine != "mean" && spec.combine != "max" && spec.combine != "weighted")
-      throw InputError("tune.combine = \"" + spec.combine + "\": need mean, max or weighted");
-    const std::string plot = r.string("plot", "");
-    if (!plot.empty()) spec.plot_script = (base / plot).string();
+namespace {
 
-    const toml::node* vars = root.get("variable");
-    if (!vars || !vars->is_array() || vars->as_array()->empty())
-      throw InputError("missing [[variable]]: need at least one");
-    for (std::size_t i = 0; i < vars->as_array()->size(); ++i) {
-      const std::string key = "variable[" + std::to_string(i) + "]";
-      const toml::node& vn = (*vars->as_array())[i];
-      if (!vn.is_table()) throw InputError(key + ": need a table");
-      detail::TableReader v(*vn.as_table(), key, schema_keys("tune", "variable[]"));
-      v.require("key", "the scenario key to tune, e.g. law.dfmrac.gamma2");
-      v.require("lower", "the lower bound");
-      v.require("upper", "the upper bound");
-      TuneVariable tv;
-      tv.key = v.string("key", "");
-      tv.lower = v.number("lower", 0);
-      tv.upper = v.number("upper", 0);
-      const std::string scale = v.string("scale", "linear"), mode = v.string("mode", "set"),
-                        round = v.string("round", "none");
-      if (!std::isfinite(tv.lower) || !std::isfinite(tv.upper) || !(tv.lower < tv.upper))
-        throw InputError(key + ": lower = " + num(tv.lower) + ", upper = " + num(tv.upper) +
-                         ": need finite lower < upper");
-      if (scale != "linear" && scale != "log")
-        throw InputError(v.key("scale") + " = \"" + scale + "\": need linear or log");
-      tv.log = scale == "log";
-      if (tv.log && !(tv.lower > 0.0))
-        throw InputError(key + ": a log scale needs lower > 0 (lower = " + num(tv.lower) + ")");
-      if (mode != "set" && mode != "scale") throw InputError(v.key("mode") + " = \"" + mode + "\": need set or scale");
-      tv.scale_mode = mode == "scale";
-      if (round != "none" && round != "steps")
-        throw InputError(v.key("round") + " = \"" + round + "\": need none or steps");
-      tv.round_steps = round == "steps";
-      if (tv.round_steps && tv.scale_mode)
-        throw InputError(v.key("round") + " = \"steps\": needs mode = \"set\" (a scale factor is not a time)");
-      tv.start = v.number("start", tv.log ? std::sqrt(tv.lower * tv.upper) : 0.5 * (tv.lower + tv.upper));
-      if (!(tv.start >= tv.lower && tv.start <= tv.upper))
-        throw InputError(v.key("start") + " = " + num(tv.start) + ": need lower <= start <= upper");
-      for (const auto& o : spec.variables)
-        if (o.key == tv.key) throw InputError(v.key("key") + " = \"" + tv.key + "\": tuned twice");
-      spec.variables.push_back(tv);
-    }
-    const toml::node* scs = root.get("scenario");
-    if (!scs || !scs->is_array() || scs->as_array()->empty())
-      throw InputError("missing [[scenario]]: need at least one");
-    for (std::size_t i = 0; i < scs->as_array()->size(); ++i) {
-      const std::string key = "scenario[" + std::to_string(i) + "]";
-      const toml::node& sn = (*scs->as_array())[i];
-      if (!sn.is_table()) throw InputError(key + ": need a table");
-      detail::TableReader s(*sn.as_table(), key, schema_keys("tune", "scenario[]"));
-      s.require("file", "a scenario file, relative to the tuning file");
-      TuneScenario sc;
-      sc.path = (base / s.string("file", "")).string();
-      sc.text = read_text_file(sc.path);
-      sc.weight = s.number("weight", 1.0);
-      if (!(sc.weight > 0.0) || !std::isfinite(sc.weight))
-        throw InputError(s.key("weight") + " = " + num(sc.weight) + ": need a finite weight > 0");
-      sc.overrides = s.strings("set");
-      sc.parsed = std::make_shared<const ParsedScenario>(sc.text, sc.path);
-      spec.scenarios.push_back(std::move(sc));
-    }
-    if (const toml::table* c = top.table("cost")) {
-      detail::TableReader cr(*c, "cost", schema_keys("tune", "cost"));
-      TuneCost& tc = spec.cost;
-      for (auto [name, w] : {std::pair{"track_weight", &tc.track_weight}, std::pair{"tv_weight", &tc.tv_weight},
-                             std::pair{"udot_weight", &tc.udot_weight}, std::pair{"limit_weight", &tc.limit_weight},
-                             std::pair{"divergence_floor", &tc.divergence_floor},
-                             std::pair{"constraint_penalty", &tc.constraint_penalty}}) {
-        *w = cr.number(name, *w);
-        if (!(*w >= 0.0) || !std::isfinite(*w))
-          throw InputError(std::string("cost.") + name + " = " + num(*w) + ": need a finite value >= 0");
-      }
-      if (!(tc.divergence_floor > 0.0))
-        throw InputError("cost.divergence_floor = " + num(tc.divergence_floor) +
-                         ": need a finite value > 0 (above every completed point's objective)");
-      tc.states = state_list(cr, "states");
-    }
-    if (const toml::node* cs = root.get("constraint")) {
-      if (!cs->is_array_of_tables()) throw InputError("constraint: need [[constraint]] tables");
-      for (std::size_t i = 0; i < cs->as_array()->size(); ++i) {
-        const std::string key = "constraint[" + std::to_string(i) + "]";
-        detail::TableReader c(*(*cs->as_array())[i].as_table(), key, schema_keys("tune", "constraint[]"));
-        c.require("kind", "\"overshoot\", \"settling_time\", \"rigorous_bound\" or \"delay_margin\"");
-        TuneConstraint tc;
-        const std::string kind = c.string("kind", "");
-        if (kind != "overshoot" && kind != "settling_time" && kind != "rigorous_bound" && kind != "delay_margin")
-          throw InputError(c.key("kind") + " = \"" + kind +
-                           "\": unknown constraint (allowed: overshoot, settling_time, rigorous_bound, delay_margin)");
-        if (kind == "delay_margin") {
-          spec.constraints.push_back(read_delay_margin(c));
-          continue;
-        }
-        for (const char* k : {"channel", "min_s", "tolerance", "max_delay_s"})
-          if (c.has(k)) throw InputError(c.key(k) + ": only a delay_margin constraint takes " + k);
-        c.require("max", "the largest value allowed");
-        tc.kind = kind == "overshoot"       ? TuneConstraint::Kind::kOvershoot
-                  : kind == "settling_time" ? TuneConstraint::Kind::kSettlingTime
-                                            : TuneConstraint::Kind::kRigorousBound;
-        tc.max = c.number("max", 0.0);
-        if (!(tc.max > 0.0) || !std::isfinite(tc.max))
-          throw InputError(c.key("max") + " = " + num(tc.max) + ": need a finite value > 0");
-        tc.states = state_list(c, "states");
-        const Eigen::VectorXd band = c.vector("band");
-        if (tc.kind == TuneConstraint::Kind::kRigorousBound) {
-          // The bound is on |e|, the whole error vector: states and bands have no meaning here.
-          if (!tc.states.empty())
-            throw InputError(c.key("states") +
-                             ": a rigorous_bound constraint bounds |e| over every state; give no states");
-          if (band.size()) throw InputError(c.key("band") + ": only a settling_time constraint takes a band");
-          spec.constraints.push_back(tc);
-          continue;
-        }
-        if (tc.states.empty()) tc.states = spec.cost.states;
-        if (tc.kind == TuneConstraint::Kind::kOvershoot) {
-          if (band.size()) throw InputError(c.key("band") + ": only a settling_time constraint takes a band");
-        } else {
-          if (band.size() == 0)
-            throw InputError(c.key("band") + ": a settling_time constraint needs the band |x_i - x_m,i| <= band");
-          if (tc.states.empty() && band.size() != 1)
-            throw InputError(c.key("band") + ": with no states listed (all states) the band must be one number");
-          if (band.size() != 1 && band.size() != static_cast<Eigen::Index>(tc.states.size()))
-            throw InputError(c.key("band") + ": need one number or one per listed state (" +
-                             std::to_string(tc.states.size()) + ")");
-          for (Eigen::Index k = 0; k < band.size(); ++k) {
-            if (!(band(k) > 0.0) || !std::isfinite(band(k)))
-              throw InputError(c.key("band") + " = " + num(band(k)) + ": need finite values > 0");
-            tc.band.push_back(band(k));
-          }
-          // The kernel watches one band per state: another settling constraint on a state must agree.
-          for (std::size_t j = 0; j < spec.constraints.size(); ++j)
-            if (spec.constraints[j].kind == TuneConstraint::Kind::kSettlingTime)
-              for (int state = 0; state < max_state(tc, spec.constraints[j]); ++state) {
-                const double a = settle_band_of(tc, state), b = settle_band_of(spec.constraints[j], state);
-                if (a > 0.0 && b > 0.0 && a != b)
-                  throw InputError(c.key("band") + ": state " + std::to_string(state + 1) + " already has band " +
-                                   num(b) + " from constraint[" + std::to_string(j) + "]");
-              }
-        }
-        spec.constraints.push_back(tc);
-      }
-    }
-    if (const toml::table* rf = top.table("refine")) {
-      detail::TableReader rr(*rf, "refine", schema_keys("tune", "refine"));
-      spec.refine.enabled = true;
-      const long it = rr.integer("iterations", spec.refine.iterations);
-      if (it < 1 || it > 1000) throw InputError("refine.iterations = " + std::to_string(it) + ": need 1 to 1000");
-      spec.refine.iterations = static_cast<int>(it);
-      spec.refine.fd_step = rr.number("fd_step", spec.refine.fd_step);
-      if (!(spec.refine.fd_step > 0.0 && spec.refine.fd_step <= 0.1))
-        throw InputError("refine.fd_step = " + num(spec.refine.fd_step) +
-                         ": need 0 < fd_step <= 0.1 (a step on the unit cube)");
-      if (spec.combine == "max")
-        throw InputError(
-            "refine: Levenberg-Marquardt needs a sum of squares: combine = \"mean\" or \"weighted\", not \"max\"");
-      if (std::all_of(spec.variables.begin(), spec.variables.end(),
-                      [](const TuneVariable& v) { return v.round_steps; }))
-        throw InputError("refine: every variable has round = \"steps\"; there is nothing continuous to refine");
-    }
-  } catch (const InputError& e) {
-    throw InputError(path + ": " + e.what());
+// [tune]: the algorithm and its budget.
+void read_tune_table(const detail::TableReader& top, const std::string& path, const fs::path& base, TuneSpec& spec) {
+  const toml::table* t = top.table("tune");
+  if (!t) throw InputError("missing table [tune]");
+  detail::TableReader r(*t, "tune", schema_keys("tune", "tune"));
+  spec.name = r.string("name", fs::path(path).stem().string());
+  spec.algorithm = r.string("algorithm", spec.algorithm);
+  spec.local_algorithm = r.string("local_algorithm", spec.local_algorithm);
+  for (const std::string* a : {&spec.algorithm, &spec.local_algorithm})
+    if (!tune_detail::is_nlopt_algorithm(*a))
+      throw InputError("tune." + std::string(a == &spec.algorithm ? "algorithm" : "local_algorithm") + " = \"" + *a +
+                       "\": unknown algorithm (allowed: " + tune_detail::nlopt_algorithm_names() + ")");
+  if (spec.local_algorithm.rfind("LN_", 0) != 0)
+    throw InputError("tune.local_algorithm = \"" + spec.local_algorithm + "\": need a local (LN_) algorithm");
+  const long ev = r.integer("evaluations", spec.evaluations);
+  if (ev < 1 || ev > 10000000) throw InputError("tune.evaluations = " + std::to_string(ev) + ": need 1 to 1e7");
+  spec.evaluations = static_cast<int>(ev);
+  spec.time_limit_s = r.number("time_limit_s", spec.time_limit_s);
+  if (!(spec.time_limit_s > 0.0)) throw InputError("tune.time_limit_s = " + num(spec.time_limit_s) + ": need > 0");
+  const long seed = r.integer("seed", 1);
+  if (seed < 0) throw InputError("tune.seed = " + std::to_string(seed) + ": need >= 0");
+  spec.seed = static_cast<unsigned long>(seed);
+  const long starts = r.integer("starts", 1);
+  if (starts < 1 || starts > ev)
+    throw InputError("tune.starts = " + std::to_string(starts) + ": need 1 <= starts <= evaluations");
+  spec.starts = static_cast<int>(starts);
+  spec.combine = r.string("combine", spec.combine);
+  if (spec.combine != "mean" && spec.combine != "max" && spec.combine != "weighted")
+    throw InputError("tune.combine = \"" + spec.combine + "\": need mean, max or weighted");
+  const std::string plot = r.string("plot", "");
+  if (!plot.empty()) spec.plot_script = (base / plot).string();
+}
+
+// [[variable]]: what is tuned, on which scale and bounds.
+void read_variables(const toml::table& root, TuneSpec& spec) {
+  const toml::node* vars = root.get("variable");
+  if (!vars || !vars->is_array() || vars->as_array()->empty())
+    throw InputError("missing [[variable]]: need at least one");
+  for (std::size_t i = 0; i < vars->as_array()->size(); ++i) {
+    const std::string key = "variable[" + std::to_string(i) + "]";
+    const toml::node& vn = (*vars->as_array())[i];
+    if (!vn.is_table()) throw InputError(key + ": need a table");
+    detail::TableReader v(*vn.as_table(), key, schema_keys("tune", "variable[]"));
+    v.require("key", "the scenario key to tune, e.g. law.dfmrac.gamma2");
+    v.require("lower", "the lower bound");
+    v.require("upper", "the upper bound");
+    TuneVariable tv;
+    tv.key = v.string("key", "");
+    tv.lower = v.number("lower", 0);
+    tv.upper = v.number("upper", 0);
+    const std::string scale = v.string("scale", "linear"), mode = v.string("mode", "set"),
+                      round = v.string("round", "none");
+    if (!std::isfinite(tv.lower) || !std::isfinite(tv.upper) || !(tv.lower < tv.upper))
+      throw InputError(key + ": lower = " + num(tv.lower) + ", upper = " + num(tv.upper) +
+                       ": need finite lower < upper");
+    if (scale != "linear" && scale != "log")
+      throw InputError(v.key("scale") + " = \"" + scale + "\": need linear or log");
+    tv.log = scale == "log";
+    if (tv.log && !(tv.lower > 0.0))
+      throw InputError(key + ": a log scale needs lower > 0 (lower = " + num(tv.lower) + ")");
+    if (mode != "set" && mode != "scale") throw InputError(v.key("mode") + " = \"" + mode + "\": need set or scale");
+    tv.scale_mode = mode == "scale";
+    if (round != "none" && round != "steps")
+      throw InputError(v.key("round") + " = \"" + round + "\": need none or steps");
+    tv.round_steps = round == "steps";
+    if (tv.round_steps && tv.scale_mode)
+      throw InputError(v.key("round") + " = \"steps\": needs mode = \"set\" (a scale factor is not a time)");
+    tv.start = v.number("start", tv.log ? std::sqrt(tv.lower * tv.upper) : 0.5 * (tv.lower + tv.upper));
+    if (!(tv.start >= tv.lower && tv.start <= tv.upper))
+      throw InputError(v.key("start") + " = " + num(tv.start) + ": need lower <= start <= upper");
+    for (const auto& o : spec.variables)
+      if (o.key == tv.key) throw InputError(v.key("key") + " = \"" + tv.key + "\": tuned twice");
+    spec.variables.push_back(tv);
   }
-  // What every evaluation needs from the scenarios, read once: the scale-mode bases and the step.
+}
+
+// [[scenario]]: the scenarios the cost is evaluated on, each parsed once.
+void read_scenarios(const toml::table& root, const fs::path& base, TuneSpec& spec) {
+  const toml::node* scs = root.get("scenario");
+  if (!scs || !scs->is_array() || scs->as_array()->empty()) throw InputError("missing [[scenario]]: need at least one");
+  for (std::size_t i = 0; i < scs->as_array()->size(); ++i) {
+    const std::string key = "scenario[" + std::to_string(i) + "]";
+    const toml::node& sn = (*scs->as_array())[i];
+    if (!sn.is_table()) throw InputError(key + ": need a table");
+    detail::TableReader s(*sn.as_table(), key, schema_keys("tune", "scenario[]"));
+    s.require("file", "a scenario file, relative to the tuning file");
+    TuneScenario sc;
+    sc.path = (base / s.string("file", "")).string();
+    sc.text = read_text_file(sc.path);
+    sc.weight = s.number("weight", 1.0);
+    if (!(sc.weight > 0.0) || !std::isfinite(sc.weight))
+      throw InputError(s.key("weight") + " = " + num(sc.weight) + ": need a finite weight > 0");
+    sc.overrides = s.strings("set");
+    sc.parsed = std::make_shared<const ParsedScenario>(sc.text, sc.path);
+    spec.scenarios.push_back(std::move(sc));
+  }
+}
+
+// [cost]: the weights of the terms and the divergence rank.
+void read_cost(const toml::table& c, TuneSpec& spec) {
+  detail::TableReader cr(c, "cost", schema_keys("tune", "cost"));
+  TuneCost& tc = spec.cost;
+  for (auto [name, w] :
+       {std::pair{"track_weight", &tc.track_weight}, std::pair{"tv_weight", &tc.tv_weight},
+        std::pair{"udot_weight", &tc.udot_weight}, std::pair{"limit_weight", &tc.limit_weight},
+        std::pair{"divergence_floor", &tc.divergence_floor}, std::pair{"constraint_penalty", &tc.constraint_penalty}}) {
+    *w = cr.number(name, *w);
+    if (!(*w >= 0.0) || !std::isfinite(*w))
+      throw InputError(std::string("cost.") + name + " = " + num(*w) + ": need a finite value >= 0");
+  }
+  if (!(tc.divergence_floor > 0.0))
+    throw InputError("cost.divergence_floor = " + num(tc.divergence_floor) +
+                     ": need a finite value > 0 (above every completed point's objective)");
+  tc.states = state_list(cr, "states");
+}
+
+// A settling_time constraint's band: one number, or one per listed state, agreeing with the bands
+// earlier constraints give the same states (the kernel watches one band per state).
+void read_settling_band(const detail::TableReader& c, const Eigen::VectorXd& band, const TuneSpec& spec,
+                        TuneConstraint& tc) {
+  if (band.size() == 0)
+    throw InputError(c.key("band") + ": a settling_time constraint needs the band |x_i - x_m,i| <= band");
+  if (tc.states.empty() && band.size() != 1)
+    throw InputError(c.key("band") + ": with no states listed (all states) the band must be one number");
+  if (band.size() != 1 && band.size() != static_cast<Eigen::Index>(tc.states.size()))
+    throw InputError(c.key("band") + ": need one number or one per listed state (" + std::to_string(tc.states.size()) +
+                     ")");
+  for (Eigen::Index k = 0; k < band.size(); ++k) {
+    if (!(band(k) > 0.0) || !std::isfinite(band(k)))
+      throw InputError(c.key("band") + " = " + num(band(k)) + ": need finite values > 0");
+    tc.band.push_back(band(k));
+  }
+  // The kernel watches one band per state: another settling constraint on a state must agree.
+  for (std::size_t j = 0; j < spec.constraints.size(); ++j)
+    if (spec.constraints[j].kind == TuneConstraint::Kind::kSettlingTime)
+      for (int state = 0; state < max_state(tc, spec.constraints[j]); ++state) {
+        const double a = settle_band_of(tc, state), b = settle_band_of(spec.constraints[j], state);
+        if (a > 0.0 && b > 0.0 && a != b)
+          throw InputError(c.key("band") + ": state " + std::to_string(state + 1) + " already has band " + num(b) +
+                           " from constraint[" + std::to_string(j) + "]");
+      }
+}
+
+// One [[constraint]].
+TuneConstraint read_constraint(const detail::TableReader& c, const TuneSpec& spec) {
+  c.require("kind", "\"overshoot\", \"settling_time\", \"rigorous_bound\" or \"delay_margin\"");
+  TuneConstraint tc;
+  const std::string kind = c.string("kind", "");
+  if (kind != "overshoot" && kind != "settling_time" && kind != "rigorous_bound" && kind != "delay_margin")
+    throw InputError(c.key("kind") + " = \"" + kind +
+                     "\": unknown constraint (allowed: overshoot, settling_time, rigorous_bound, delay_margin)");
+  if (kind == "delay_margin") {
+    return read_delay_margin(c);
+  }
+  for (const char* k : {"channel", "min_s", "tolerance", "max_delay_s"})
+    if (c.has(k)) throw InputError(c.key(k) + ": only a delay_margin constraint takes " + k);
+  c.require("max", "the largest value allowed");
+  tc.kind = kind == "overshoot"       ? TuneConstraint::Kind::kOvershoot
+            : kind == "settling_time" ? TuneConstraint::Kind::kSettlingTime
+                                      : TuneConstraint::Kind::kRigorousBound;
+  tc.max = c.number("max", 0.0);
+  if (!(tc.max > 0.0) || !std::isfinite(tc.max))
+    throw InputError(c.key("max") + " = " + num(tc.max) + ": need a finite value > 0");
+  tc.states = state_list(c, "states");
+  const Eigen::VectorXd band = c.vector("band");
+  if (tc.kind == TuneConstraint::Kind::kRigorousBound) {
+    // The bound is on |e|, the whole error vector: states and bands have no meaning here.
+    if (!tc.states.empty())
+      throw InputError(c.key("states") + ": a rigorous_bound constraint bounds |e| over every state; give no states");
+    if (band.size()) throw InputError(c.key("band") + ": only a settling_time constraint takes a band");
+    return tc;
+  }
+  if (tc.states.empty()) tc.states = spec.cost.states;
+  if (tc.kind == TuneConstraint::Kind::kOvershoot) {
+    if (band.size()) throw InputError(c.key("band") + ": only a settling_time constraint takes a band");
+  } else {
+    read_settling_band(c, band, spec, tc);
+  }
+  return tc;
+}
+
+// [[constraint]] tables, in order.
+void read_constraints(const toml::node& cs, TuneSpec& spec) {
+  if (!cs.is_array_of_tables()) throw InputError("constraint: need [[constraint]] tables");
+  for (std::size_t i = 0; i < cs.as_array()->size(); ++i) {
+    const std::string key = "constraint[" + std::to_string(i) + "]";
+    detail::TableReader c(*(*cs.as_array())[i].as_table(), key, schema_keys("tune", "constraint[]"));
+    spec.constraints.push_back(read_constraint(c, spec));
+  }
+}
+
+// [refine]: the Levenberg-Marquardt refinement after the search.
+void read_refine(const toml::table& rf, TuneSpec& spec) {
+  detail::TableReader rr(rf, "refine", schema_keys("tune", "refine"));
+  spec.refine.enabled = true;
+  const long it = rr.integer("iterations", spec.refine.iterations);
+  if (it < 1 || it > 1000) throw InputError("refine.iterations = " + std::to_string(it) + ": need 1 to 1000");
+  spec.refine.iterations = static_cast<int>(it);
+  spec.refine.fd_step = rr.number("fd_step", spec.refine.fd_step);
+  if (!(spec.refine.fd_step > 0.0 && spec.refine.fd_step <= 0.1))
+    throw InputError("refine.fd_step = " + num(spec.refine.fd_step) +
+                     ": need 0 < fd_step <= 0.1 (a step on the unit cube)");
+  if (spec.combine == "max")
+    throw InputError(
+        "refine: Levenberg-Marquardt needs a sum of squares: combine = \"mean\" or \"weighted\", not \"max\"");
+  if (std::all_of(spec.variables.begin(), spec.variables.end(), [](const TuneVariable& v) { return v.round_steps; }))
+    throw InputError("refine: every variable has round = \"steps\"; there is nothing continuous to refine");
+}
+
+// What every evaluation needs from the scenarios, read once, and the checks that need the
+// scenarios built at the start point (found here, before any output exists).
+void check_against_scenarios(const std::string& path, TuneSpec& spec) {
   for (TuneScenario& sc : spec.scenarios)
     for (const TuneVariable& v : spec.variables)
       sc.scale_base.push_back(v.scale_mode ? base_value(sc, v.key) : std::vector<double>{});
@@ -348,6 +365,28 @@ TuneSpec parse_tune(const std::string& text, const std::string& path) {
       check_max_delay(tune_detail::delay_margin_top(con, p), p, key + ".max_delay_s");
     }
   }
+}
+
+}  // namespace
+
+TuneSpec parse_tune(const std::string& text, const std::string& path) {
+  const toml::table root = detail::parse_toml(text, path);
+  const fs::path base = fs::path(path).parent_path();
+  TuneSpec spec;
+  spec.path = path;
+  spec.text = text;
+  try {
+    detail::TableReader top(root, "", schema_keys("tune", ""));
+    read_tune_table(top, path, base, spec);
+    read_variables(root, spec);
+    read_scenarios(root, base, spec);
+    if (const toml::table* c = top.table("cost")) read_cost(*c, spec);
+    if (const toml::node* cs = root.get("constraint")) read_constraints(*cs, spec);
+    if (const toml::table* rf = top.table("refine")) read_refine(*rf, spec);
+  } catch (const InputError& e) {
+    throw InputError(path + ": " + e.what());
+  }
+  check_against_scenarios(path, spec);
   return spec;
 }
 
