@@ -91,7 +91,12 @@ add_library(dfmrac_internals INTERFACE)  # in-tree users of the internal headers
 target_include_directories(dfmrac_internals INTERFACE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(dfmrac_internals INTERFACE dfmrac_lib)
 
-add_executable(dfmrac apps/cli/main.cpp)
+# The program: main.cpp and one file per command (apps/cli/commands/).
+set(DFMRAC_COMMANDS simulate batch study margin tune plot check schema bounds)
+list(TRANSFORM DFMRAC_COMMANDS PREPEND apps/cli/commands/)
+list(TRANSFORM DFMRAC_COMMANDS APPEND .cpp)
+add_executable(dfmrac apps/cli/main.cpp ${DFMRAC_COMMANDS})
+target_include_directories(dfmrac PRIVATE ${PROJECT_SOURCE_DIR}/apps/cli)
 dfmrac_warnings(dfmrac)
 target_link_libraries(dfmrac PRIVATE dfmrac_internals CLI11::CLI11 nlohmann_json::nlohmann_json)
 # MPI is the program's, not the library's: the library and its users never need it (docs/cluster.md).
