@@ -31,10 +31,11 @@ BoundsDesign via() { return scalar_design(0.5, 200.0, 0.01, 2.0, 0.5, 1.0); }
 
 TEST(BoundsProperties, PrintedFormsEqualSqrtDOverC) {
   std::mt19937_64 rng(11);
+  std::mt19937 g(13);
   std::uniform_real_distribution<double> U(0.0, 1.0);
   for (int k = 0; k < 200; ++k) {
     const int s = 1 + k % 3;
-    Eigen::MatrixXd O = Eigen::MatrixXd::Random(s, s);
+    Eigen::MatrixXd O = test::uniform_matrix(s, s, g);
     O *= (0.05 + 0.9 * U(rng)) / norm2(O);
     BoundsDesign d = scalar_design(0.0, std::exp(std::log(1.0) + U(rng) * std::log(1e4)), 0.001 + 0.1 * U(rng),
                                    0.1 + 5 * U(rng), 0.1 + 3 * U(rng), 0.1 + 3 * U(rng));

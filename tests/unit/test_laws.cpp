@@ -7,6 +7,7 @@
 #include "dfmrac/basis.hpp"
 #include "dfmrac/sim/history.hpp"
 #include "dfmrac/sim/laws.hpp"
+#include "support/test_util.hpp"
 
 namespace dfmrac {
 namespace {
@@ -22,17 +23,17 @@ struct Data {
 };
 
 Data random_data(int s, int m, unsigned seed) {
-  std::srand(seed);
+  std::mt19937 g(seed);
   Data d;
-  d.R = MatrixXd::Random(s, m);
-  d.sigma = VectorXd::Random(s);
-  d.gamma2 = VectorXd::Random(m).cwiseAbs().array() + 0.5;
-  d.q = VectorXd::Random(s);
-  d.c = VectorXd::Random(m);
+  d.R = test::uniform_matrix(s, m, g);
+  d.sigma = test::uniform_vector(s, g);
+  d.gamma2 = test::uniform_vector(m, g).cwiseAbs().array() + 0.5;
+  d.q = test::uniform_vector(s, g);
+  d.c = test::uniform_vector(m, g);
   // M0 = B' P Am^{-1} B for a random stable Am: its symmetric part is negative definite.
   const int n = m + 1;
-  MatrixXd Am = MatrixXd::Random(n, n) - 3.0 * MatrixXd::Identity(n, n);
-  const MatrixXd B = MatrixXd::Random(n, m);
+  MatrixXd Am = test::uniform_matrix(n, n, g) - 3.0 * MatrixXd::Identity(n, n);
+  const MatrixXd B = test::uniform_matrix(n, m, g);
   // Solve Am' P + P Am = -I by fixed-point-free Kronecker form.
   MatrixXd K(n * n, n * n);
   for (int i = 0; i < n; ++i)
@@ -58,7 +59,8 @@ TEST(ImplicitSolve, AlrWithTheSigmoidBasisJacobian) {
   Basis b;
   b.kind = Basis::Kind::kSigmoid;
   b.states = {0, 2, 4};
-  const VectorXd x = VectorXd::Random(5) * 3.0;
+  std::mt19937 g(12);
+  const VectorXd x = test::uniform_vector(5, g) * 3.0;
   MatrixXd J(4, 5);
   b.jacobian(x, J);
   const MatrixXd S = J * J.transpose();  // the full sigma_x sigma_x'

@@ -3,6 +3,7 @@
 
 #include "dfmrac/error.hpp"
 #include "dfmrac/linalg.hpp"
+#include "support/test_util.hpp"
 
 namespace dfmrac {
 namespace {
@@ -39,11 +40,11 @@ TEST(Lyapunov, PrintedVIBIsRejectedAsNotHurwitz) {
 }
 
 TEST(Lyapunov, RandomStableMatricesHaveSmallResidual) {
-  std::srand(7);
+  std::mt19937 g(7);
   for (int n = 1; n <= 11; ++n) {
-    Eigen::MatrixXd A = Eigen::MatrixXd::Random(n, n);
+    Eigen::MatrixXd A = test::uniform_matrix(n, n, g);
     A -= (spectral_abscissa(A) + 1.0) * Eigen::MatrixXd::Identity(n, n);
-    Eigen::MatrixXd L = Eigen::MatrixXd::Random(n, n);
+    Eigen::MatrixXd L = test::uniform_matrix(n, n, g);
     const Eigen::MatrixXd Q = L * L.transpose() + Eigen::MatrixXd::Identity(n, n);
     const auto sol = solve_lyapunov(A, Q);
     EXPECT_LT(sol.residual, 1e-12) << "n = " << n;

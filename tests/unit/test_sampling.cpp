@@ -22,6 +22,7 @@
 #include "dfmrac/statistics.hpp"
 #include "dfmrac/study.hpp"
 #include "dfmrac/workflows/study_detail.hpp"
+#include "support/files.hpp"
 
 namespace fs = std::filesystem;
 
@@ -277,23 +278,11 @@ TEST(Statistics, QuantilesMomentsAndWilsonIntervalsMatchClosedForms) {
 
 // ---- Sampled studies end to end ----
 
-struct TestFolder {
-  fs::path dir = fs::temp_directory_path() / ("dfmrac_sampling_tests_" + std::to_string(::getpid()));
-  TestFolder() { fs::create_directories(dir); }
-  ~TestFolder() {
-    std::error_code ec;
-    fs::remove_all(dir, ec);
-  }
-};
-const TestFolder g_folder;
-
-std::string slurp(const std::string& path) {
-  std::ifstream is(path, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(is)), std::istreambuf_iterator<char>());
-}
+const test::TempDir g_folder("sampling_tests");
+using test::slurp;
 
 std::string write(const std::string& name, const std::string& text) {
-  const std::string p = (g_folder.dir / name).string();
+  const std::string p = (g_folder.path() / name).string();
   std::ofstream(p) << text;
   return p;
 }
@@ -335,7 +324,7 @@ TEST(SampledStudy, ASampleNeverSimulatedIsNotAFailedTrial) {
                            "seed = 3\nat_most = { max_e_tail = 1.0 }\n[[variable]]\nname = \"gamma2\"\ndistribution = "
                            "\"uniform\"\nlow = -100.0\nhigh = 300.0\n";
   const StudySpec spec = load_study(write("never.toml", body));
-  const std::string out = (g_folder.dir / "never.csv").string();
+  const std::string out = (g_folder.path() / "never.csv").string();
   StudyRunOptions o;
   o.progress = false;
   run_study(spec, out, o);
@@ -346,7 +335,7 @@ TEST(SampledStudy, ASampleNeverSimulatedIsNotAFailedTrial) {
   ASSERT_GT(refused, 0);  // a quarter of the strata have gamma2 <= 0
   ASSERT_GT(runs, 0);
   std::map<std::string, std::vector<std::string>> events;
-  for (const auto& r : rows_of(slurp((g_folder.dir / "never.probabilities.csv").string()))) events[r[0]] = r;
+  for (const auto& r : rows_of(slurp((g_folder.path() / "never.probabilities.csv").string()))) events[r[0]] = r;
   EXPECT_EQ(events.at("evaluated")[1], "20");
   EXPECT_EQ(events.at("evaluated")[2], std::to_string(runs));
   EXPECT_EQ(events.at("completed")[1], std::to_string(runs));
@@ -360,7 +349,7 @@ TEST(SampledStudy, RowsAreTheSamplesAndTheRigorousBoundHoldsWhereTheoremOneCover
   const StudySpec spec = load_study(path);
   ASSERT_EQ(spec.points(), 24);
   const std::vector<std::vector<double>> values = spec.sampling->values();
-  const std::string out = (g_folder.dir / "lhs.csv").string(), out2 = (g_folder.dir / "lhs2.csv").string();
+  const std::string out = (g_folder.path() / "lhs.csv").string(), out2 = (g_folder.path() / "lhs2.csv").string();
   StudyRunOptions o;
   o.progress = false;
   o.threads = 1;
@@ -368,7 +357,7 @@ TEST(SampledStudy, RowsAreTheSamplesAndTheRigorousBoundHoldsWhereTheoremOneCover
   o.threads = 2;
   run_study(spec, out2, o);
   EXPECT_EQ(slurp(out), slurp(out2));
-  EXPECT_EQ(slurp((g_folder.dir / "lhs.stats.csv").string()), slurp((g_folder.dir / "lhs2.stats.csv").string()));
+  EXPECT_EQ(slurp((g_folder.path() / "lhs.stats.csv").string()), slurp((g_folder.path() / "lhs2.stats.csv").string()));
 
   const auto rows = rows_of(slurp(out));
   ASSERT_EQ(rows.size(), 25u);
@@ -388,11 +377,11 @@ TEST(SampledStudy, RowsAreTheSamplesAndTheRigorousBoundHoldsWhereTheoremOneCover
   EXPECT_EQ(within, 24);  // Theorem 1 covers every sample (lambda = 1, no limits): the bound holds
 
   // The statistics file agrees with the rows; the probabilities count what the rows show.
-  const auto stats = rows_of(slurp((g_folder.dir / "lhs.stats.csv").string()));
+  const auto stats = rows_of(slurp((g_folder.path() / "lhs.stats.csv").string()));
   ASSERT_EQ(stats[4][0], "max_e_tail");
   EXPECT_EQ(stats[4][1], "24");
   EXPECT_NEAR(std::stod(stats[4][3]), sum_tail / 24.0, 1e-12 * sum_tail);
-  const std::string prob = slurp((g_folder.dir / "lhs.probabilities.csv").string());
+  const std::string prob = slurp((g_folder.path() / "lhs.probabilities.csv").string());
   EXPECT_NE(prob.find("\ncompleted,24,24,1,"), std::string::npos) << prob;
   EXPECT_NE(prob.find("\nwithin_rigorous_bound,24,24,1,"), std::string::npos) << prob;
   EXPECT_NE(prob.find("\nmax_e_tail<=0.05,24,"), std::string::npos) << prob;
@@ -407,11 +396,11 @@ TEST(SampledStudy, ADivergedRunTheTheoremCoversFailsTheBoundEvent) {
   std::string text = slurp(path);
   text.replace(text.find("run.duration_s=3.0"), 18, "run.divergence_limit=0.05");
   const StudySpec spec = load_study(write("div.toml", text));
-  const std::string out = (g_folder.dir / "div.csv").string();
+  const std::string out = (g_folder.path() / "div.csv").string();
   StudyRunOptions o;
   o.progress = false;
   run_study(spec, out, o);
-  const std::string csv = slurp(out), prob = slurp((g_folder.dir / "div.probabilities.csv").string());
+  const std::string csv = slurp(out), prob = slurp((g_folder.path() / "div.probabilities.csv").string());
   EXPECT_EQ(rows_of(csv)[1].back(), "diverged");
   EXPECT_NE(prob.find("\ncompleted,6,0,0,"), std::string::npos) << prob;
   EXPECT_NE(prob.find("\nwithin_rigorous_bound,6,0,0,"), std::string::npos) << prob;
@@ -437,7 +426,7 @@ TEST(SampledStudy, PerStateErrorsAreEachStatesOwn) {
 }
 
 TEST(SampledStudy, ADifferentSeedRefusesToResumeAndBadTablesAreRefusedByName) {
-  const std::string out = (g_folder.dir / "mc.csv").string();
+  const std::string out = (g_folder.path() / "mc.csv").string();
   const StudySpec a = load_study(write("mc.toml", sim_study("monte_carlo", 3, "seed = 1\n")));
   std::string header;
   for (const auto& h : a.header()) header += (header.empty() ? "" : ",") + h;

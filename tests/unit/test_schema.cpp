@@ -23,6 +23,7 @@
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/study.hpp"
 #include "dfmrac/tune.hpp"
+#include "support/files.hpp"
 
 namespace fs = std::filesystem;
 using namespace dfmrac;
@@ -136,19 +137,6 @@ void expect_probe_named(const std::string& message, const std::string& key, cons
                                                   << "\" (an empty message: the key was accepted and not read)";
 }
 
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    path = fs::temp_directory_path() / ("dfmrac_schema_" + std::to_string(::getpid()));
-    fs::create_directories(path);
-  }
-  ~TempDir() { fs::remove_all(path); }
-  std::string write(const std::string& name, const std::string& text) const {
-    std::ofstream(path / name) << text;
-    return (path / name).string();
-  }
-};
-
 }  // namespace
 
 TEST(Schema, DocsSchemaMdIsTheProgramsOutput) {
@@ -226,7 +214,7 @@ TEST(Schema, TheFullScenarioIsValidAndEveryScenarioKeyIsRead) {
 }
 
 TEST(Schema, EveryStudyTuneBatchAndMarginKeyIsRead) {
-  const TempDir dir;
+  const test::TempDir dir("schema");
   dir.write("s.toml", kFullScenario);
   struct Kind {
     std::string file, base;
@@ -279,7 +267,7 @@ TEST(Schema, EveryStudyTuneBatchAndMarginKeyIsRead) {
 }
 
 TEST(Schema, EverySampledDistributionKeyIsRead) {
-  const TempDir dir;
+  const test::TempDir dir("schema");
   dir.write("s.toml", kFullScenario);
   const std::map<std::string, std::string> params = {
       {"uniform", "low = 10.0; high = 20.0"},

@@ -13,6 +13,7 @@
 #include "dfmrac/simulator.hpp"
 #include "dfmrac/study.hpp"
 #include "dfmrac/tune.hpp"
+#include "support/files.hpp"
 #include "support/test_util.hpp"
 
 namespace fs = std::filesystem;
@@ -69,29 +70,18 @@ TEST(StepCheck, HighGainMracAtOneMillisecondIsNotConverged) {
   EXPECT_EQ(loose.step_check->converged, loose.step_check->max_change <= 0.9);
 }
 
-struct TempDir {
-  fs::path path = fs::temp_directory_path() / ("dfmrac_step_" + std::to_string(::getpid()));
-  TempDir() { fs::create_directories(path); }
-  ~TempDir() { fs::remove_all(path); }
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream is(p);
-  std::stringstream ss;
-  ss << is.rdbuf();
-  return ss.str();
-}
+using test::slurp;
 
 TEST(StepCheck, AStudyRowThatIsNotConvergedSaysSo) {
-  TempDir dir;
-  std::ofstream(dir.path / "s.toml")
+  const test::TempDir dir("step");
+  std::ofstream(dir / "s.toml")
       << "[study]\nname = \"g\"\nkind = \"simulation\"\nscenario = \"" << test::scenario_path("vi_a_square.toml")
       << "\"\nset = [\"law.kind=mrac\", \"run.step_check=true\", \"run.duration_s=10.0\"]\n"
          "outputs = [\"max_e\", \"step_change\"]\n[[axis]]\nname = \"law.mrac.gamma\"\nvalues = [1e4, 1e6]\n";
   StudyRunOptions o;
   o.progress = false;
-  run_study(load_study((dir.path / "s.toml").string()), (dir.path / "g.csv").string(), o);
-  std::istringstream rows(slurp(dir.path / "g.csv"));
+  run_study(load_study((dir / "s.toml").string()), (dir / "g.csv").string(), o);
+  std::istringstream rows(slurp(dir / "g.csv"));
   std::string header, a, b;
   std::getline(rows, header);
   std::getline(rows, a);
@@ -102,13 +92,13 @@ TEST(StepCheck, AStudyRowThatIsNotConvergedSaysSo) {
 }
 
 TEST(StepCheck, ATuningPointNotConvergedIsInfeasible) {
-  TempDir dir;
-  std::ofstream(dir.path / "t.toml")
+  const test::TempDir dir("step");
+  std::ofstream(dir / "t.toml")
       << "[tune]\nevaluations = 2\n[[variable]]\nkey = \"law.mrac.gamma\"\nlower = 1e3\nupper = 1e7\n"
          "scale = \"log\"\nstart = 1e4\n[[scenario]]\nfile = \""
       << test::scenario_path("vi_a_square.toml")
       << "\"\nset = [\"law.kind=mrac\", \"run.step_check=true\", \"run.duration_s=10.0\"]\n";
-  const TuneSpec spec = load_tune((dir.path / "t.toml").string());
+  const TuneSpec spec = load_tune((dir / "t.toml").string());
   ASSERT_TRUE(spec.scenarios[0].step_check);
   const TuneEvaluation low = evaluate_tune(spec, {1e4}), high = evaluate_tune(spec, {1e6});
   EXPECT_TRUE(low.feasible);

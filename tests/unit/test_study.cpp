@@ -11,6 +11,7 @@
 #include "dfmrac/simulator.hpp"
 #include "dfmrac/study.hpp"
 #include "dfmrac/workflows/study_detail.hpp"
+#include "support/files.hpp"
 #include "support/test_util.hpp"
 
 namespace fs = std::filesystem;
@@ -20,24 +21,13 @@ namespace {
 
 std::string data(const std::string& name) { return std::string(DFMRAC_SOURCE_DIR) + "/tests/data/" + name; }
 
-std::string slurp(const std::string& path) {
-  std::ifstream is(path, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(is)), std::istreambuf_iterator<char>());
-}
+using test::slurp;
 
 // Every output of these tests goes into one folder of their own, removed when the program ends
 // (a study writes X.csv and X.csv.json beside it).
-struct TestFolder {
-  fs::path dir = fs::temp_directory_path() / ("dfmrac_study_tests_" + std::to_string(::getpid()));
-  TestFolder() { fs::create_directories(dir); }
-  ~TestFolder() {
-    std::error_code ec;
-    fs::remove_all(dir, ec);
-  }
-};
-const TestFolder g_folder;
+const test::TempDir g_folder("study_tests");
 
-std::string tmp(const std::string& tag) { return (g_folder.dir / (tag + ".csv")).string(); }
+std::string tmp(const std::string& tag) { return (g_folder.path() / (tag + ".csv")).string(); }
 
 StudyRunOptions quiet(int threads) {
   StudyRunOptions o;

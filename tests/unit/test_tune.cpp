@@ -15,6 +15,7 @@
 #include "dfmrac/simulator.hpp"
 #include "dfmrac/tune.hpp"
 #include "dfmrac/workflows/tune/tune_detail.hpp"
+#include "support/files.hpp"
 
 namespace fs = std::filesystem;
 
@@ -30,10 +31,7 @@ fs::path workdir(const std::string& tag) {
   return d;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream is(p, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(is)), std::istreambuf_iterator<char>());
-}
+using test::slurp;
 
 fs::path write_file(const fs::path& dir, const std::string& body) {
   const fs::path f = dir / "tune.toml";
