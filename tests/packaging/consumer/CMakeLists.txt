@@ -3,6 +3,6 @@
 cmake_minimum_required(VERSION 3.22)
 project(dfmrac_consumer LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 17)
-find_package(dfmrac 0.1 REQUIRED)
+find_package(dfmrac 0.2 REQUIRED)
 add_executable(consumer main.cpp)
 target_link_libraries(consumer PRIVATE dfmrac::dfmrac)
