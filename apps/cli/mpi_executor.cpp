@@ -180,52 +180,108 @@ void MpiExecutor::serve(const std::string& inputs, const RequestItem& item) cons
   MPI_Wait(&pending, MPI_STATUS_IGNORE);
 }
 
-long MpiExecutor::run_writer(const std::string& inputs, const std::string& request, long begin, long end, long chunk,
-                             const RequestItem& item, const Emit& emit, bool requests) const {
-  long next = begin, emitted = begin;
-  bool stopping = !failure_.empty(), gap = false;
-  int outstanding = 0;
-  std::map<long, std::vector<std::string>> done;  // finished chunks not yet emitted, by first item
-  Fingerprint ours;
-  Fingerprint::parse(inputs, ours);
+// One run() or request() on rank 0: hands chunks to the workers, computes its own between their
+// messages, and emits the finished items in order (the protocol at the top of mpi_executor.hpp).
+class MpiExecutor::WriterRound {
+ public:
+  WriterRound(const MpiExecutor& ex, const std::string& inputs, const std::string& request, long begin, long end,
+              long chunk, const RequestItem& item, const Emit& emit, bool requests)
+      : ex_(ex),
+        request_(request),
+        end_(end),
+        chunk_(chunk),
+        item_(item),
+        emit_(emit),
+        requests_(requests),
+        next_(begin),
+        emitted_(begin),
+        stopping_(!ex.failure_.empty()),
+        min_chunk_(std::min<long>(chunk, omp_get_max_threads())) {
+    Fingerprint::parse(inputs, ours_);
+  }
 
-  auto stop_with = [&](int code, const std::string& why) {
-    if (failure_.empty()) {
-      failure_ = why;
-      failure_code_ = code;
+  /// Runs the round; returns the last item emitted + 1.
+  long run() {
+    MPI_Status st;
+    if (requests_) {
+      // Every worker is heard before the first chunk (each sends HELLO or FAIL as it enters serve),
+      // so that a request of a few long items is shared from the start; the workers heard at an
+      // earlier request get their chunks first.
+      hear_every_worker();
+      for (int w = 1; w < ex_.size_; ++w)
+        if (peer(w).ready)
+          for (int k = 0; k < kDepth; ++k) hand_out(w);
     }
-    stopping = true;
-  };
-  // Guided chunks: at most `chunk`, shrinking with the work left so that the ranks finish together,
-  // and no fewer items than a rank has threads unless that would leave a rank without work (a
-  // few long items, such as a tuning run's starts, go one rank each).
-  const long threads = omp_get_max_threads(), min_chunk = std::min<long>(chunk, threads);
-  auto next_size = [&] {
-    const long left = end - next, share = (left + 2L * size_ - 1) / (2L * size_);
-    const long lower = std::min(min_chunk, (left + size_ - 1) / size_);
-    return std::min(left, std::clamp(share, lower, chunk));
-  };
+    while (true) {
+      int flag = 0;
+      while (MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &st), flag) handle(st);
+      // A request is short (one evaluation, or starts that watch the interrupt themselves): it is
+      // always completed, and the caller stops after it.
+      if (!requests_ && interrupted()) stopping_ = true;
+      if (!stopping_ && next_ < end_) {
+        // Rank 0's own chunks are the smallest (one item per thread), so that it answers the
+        // workers' messages within about one item's time.
+        const long first = next_, n = std::min(end_ - next_, min_chunk_);
+        next_ += n;
+        done_[first] = compute_chunk(first, n, [&](long i) { return item_(request_, i); });
+      } else if (outstanding_ > 0) {
+        MPI_Probe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &st);
+        handle(st);
+      } else {
+        break;
+      }
+      flush();
+    }
+    // Every worker has entered the run (HELLO) or failed (FAIL) before rank 0 reports: a worker
+    // that could not read its inputs is named even when rank 0 and the others did all the work. (A
+    // request heard them all before its first chunk.)
+    hear_every_worker();
+    flush();
+    return emitted_;
+  }
+
+ private:
+  Peer& peer(int w) const { return ex_.peers_[static_cast<std::size_t>(w)]; }
+
+  void stop_with(int code, const std::string& why) {
+    if (ex_.failure_.empty()) {
+      ex_.failure_ = why;
+      ex_.failure_code_ = code;
+    }
+    stopping_ = true;
+  }
+
+  // Guided chunks: at most `chunk`, shrinking with the work left so that the ranks finish
+  // together, and no fewer items than a rank has threads unless that would leave a rank without
+  // work (a few long items, such as a tuning run's starts, go one rank each).
+  long next_size() const {
+    const long size = ex_.size_, left = end_ - next_, share = (left + 2L * size - 1) / (2L * size);
+    const long lower = std::min(min_chunk_, (left + size - 1) / size);
+    return std::min(left, std::clamp(share, lower, chunk_));
+  }
+
   // In a request (a few long items, such as tuning starts or a point's scenarios), a worker gets a
   // second and third chunk only while there are two more for every rank, so that the last items
   // are not queued behind a busy rank.
-  auto hand_out = [&](int w) {
-    Peer& p = peers_[static_cast<std::size_t>(w)];
-    if (stopping || next >= end || p.outstanding >= kDepth) return;
-    if (requests && p.outstanding > 0 && end - next < 2L * size_ * min_chunk) return;
+  void hand_out(int w) {
+    Peer& p = peer(w);
+    if (stopping_ || next_ >= end_ || p.outstanding >= kDepth) return;
+    if (requests_ && p.outstanding > 0 && end_ - next_ < 2L * ex_.size_ * min_chunk_) return;
     const long n = next_size();
-    send(w, kWork, pack(next, {std::to_string(n), request}));
-    next += n;
+    send(w, kWork, pack(next_, {std::to_string(n), request_}));
+    next_ += n;
     ++p.outstanding;
-    ++outstanding;
-  };
-  auto handle = [&](const MPI_Status& st) {
+    ++outstanding_;
+  }
+
+  void handle(const MPI_Status& st) {
     const int w = st.MPI_SOURCE;
-    Peer& p = peers_[static_cast<std::size_t>(w)];
+    Peer& p = peer(w);
     const std::string msg = receive(st);
     if (st.MPI_TAG == kHello) {
       p.heard = true;
       Fingerprint theirs;
-      const std::string diff = Fingerprint::parse(msg, theirs) ? ours.difference(theirs) : "its inputs";
+      const std::string diff = Fingerprint::parse(msg, theirs) ? ours_.difference(theirs) : "its inputs";
       if (!diff.empty()) {
         stop_with(2, "rank " + std::to_string(w) + " read other inputs than rank 0 (" + diff +
                          "); every rank needs the same files");
@@ -236,75 +292,60 @@ long MpiExecutor::run_writer(const std::string& inputs, const std::string& reque
     } else if (st.MPI_TAG == kResult) {
       std::vector<std::string> items;
       const long first = unpack(msg, items);
-      done[first] = std::move(items);
+      done_[first] = std::move(items);
       --p.outstanding;
-      --outstanding;
+      --outstanding_;
       hand_out(w);
     } else if (st.MPI_TAG == kFail) {
       p.heard = true;
-      outstanding -= p.outstanding;
+      outstanding_ -= p.outstanding;
       p.outstanding = 0;
       const std::size_t space = msg.find(' ');
       stop_with(std::atoi(msg.substr(0, space).c_str()), msg.substr(space + 1));
     }
-  };
-  // Emits the finished chunks that continue the emitted prefix, up to the first missing item.
-  auto flush = [&] {
-    while (!gap && !done.empty() && done.begin()->first == emitted) {
-      std::vector<std::string> items = std::move(done.begin()->second);
-      done.erase(done.begin());
-      const auto hole = std::find(items.begin(), items.end(), std::string());
-      gap = hole != items.end();
-      items.erase(hole, items.end());
-      emitted += static_cast<long>(items.size());
-      if (!items.empty()) emit(emitted - static_cast<long>(items.size()), items);
-      if (gap) stopping = true;
-    }
-  };
+  }
 
-  MPI_Status st;
-  if (requests) {
-    // Every worker is heard before the first chunk (each sends HELLO or FAIL as it enters serve), so
-    // that a request of a few long items is shared from the start; the workers heard at an earlier
-    // request get their chunks first.
-    for (int w = 1; w < size_; ++w)
-      while (!peers_[static_cast<std::size_t>(w)].heard) {
+  // Emits the finished chunks that continue the emitted prefix, up to the first missing item.
+  void flush() {
+    while (!gap_ && !done_.empty() && done_.begin()->first == emitted_) {
+      std::vector<std::string> items = std::move(done_.begin()->second);
+      done_.erase(done_.begin());
+      const auto hole = std::find(items.begin(), items.end(), std::string());
+      gap_ = hole != items.end();
+      items.erase(hole, items.end());
+      emitted_ += static_cast<long>(items.size());
+      if (!items.empty()) emit_(emitted_ - static_cast<long>(items.size()), items);
+      if (gap_) stopping_ = true;
+    }
+  }
+
+  // Waits for each worker's HELLO or FAIL.
+  void hear_every_worker() {
+    MPI_Status st;
+    for (int w = 1; w < ex_.size_; ++w)
+      while (!peer(w).heard) {
         MPI_Probe(w, MPI_ANY_TAG, MPI_COMM_WORLD, &st);
         handle(st);
       }
-    for (int w = 1; w < size_; ++w)
-      if (peers_[static_cast<std::size_t>(w)].ready)
-        for (int k = 0; k < kDepth; ++k) hand_out(w);
   }
-  while (true) {
-    int flag = 0;
-    while (MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &st), flag) handle(st);
-    // A request is short (one evaluation, or starts that watch the interrupt themselves): it is
-    // always completed, and the caller stops after it.
-    if (!requests && interrupted()) stopping = true;
-    if (!stopping && next < end) {
-      // Rank 0's own chunks are the smallest (one item per thread), so that it answers the
-      // workers' messages within about one item's time.
-      const long first = next, n = std::min(end - next, min_chunk);
-      next += n;
-      done[first] = compute_chunk(first, n, [&](long i) { return item(request, i); });
-    } else if (outstanding > 0) {
-      MPI_Probe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &st);
-      handle(st);
-    } else {
-      break;
-    }
-    flush();
-  }
-  // Every worker has entered the run (HELLO) or failed (FAIL) before rank 0 reports: a worker that
-  // could not read its inputs is named even when rank 0 and the others did all the work. (A
-  // request heard them all before its first chunk.)
-  for (int w = 1; w < size_; ++w)
-    while (!peers_[static_cast<std::size_t>(w)].heard) {
-      MPI_Probe(w, MPI_ANY_TAG, MPI_COMM_WORLD, &st);
-      handle(st);
-    }
-  flush();
+
+  const MpiExecutor& ex_;
+  const std::string& request_;
+  const long end_, chunk_;
+  const RequestItem& item_;
+  const Emit& emit_;
+  const bool requests_;
+  long next_, emitted_;
+  bool stopping_, gap_ = false;
+  int outstanding_ = 0;
+  const long min_chunk_;
+  std::map<long, std::vector<std::string>> done_;  // finished chunks not yet emitted, by first item
+  Fingerprint ours_;
+};
+
+long MpiExecutor::run_writer(const std::string& inputs, const std::string& request, long begin, long end, long chunk,
+                             const RequestItem& item, const Emit& emit, bool requests) const {
+  const long emitted = WriterRound(*this, inputs, request, begin, end, chunk, item, emit, requests).run();
   if (!failure_.empty()) {
     if (failure_code_ == 2) throw InputError(failure_);
     throw std::runtime_error(failure_);

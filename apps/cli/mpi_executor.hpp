@@ -74,6 +74,7 @@ class MpiExecutor final : public Executor {
   long run_writer(const std::string& inputs, const std::string& request, long begin, long end, long chunk,
                   const RequestItem& item, const Emit& emit, bool requests) const;
   void wait_for_stop() const;
+  class WriterRound;  // one run_writer call (mpi_executor.cpp)
 
   int rank_ = 0, size_ = 1;
   bool initialised_ = false, distributed_ = false, finished_ = false;

@@ -307,9 +307,125 @@ std::string trajectory_csv(const Problem& p, const SimulationResult& res) {
   return out;
 }
 
+namespace {
+
+using nlohmann::ordered_json;
+
+std::vector<double> vec(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+
+// summary.json's "metrics": every metric over its window (NaN, written null, where the run never
+// reached it).
+ordered_json metrics_json(const Problem& p, const SimulationResult& res) {
+  ordered_json out;
+  out = {{"max_e", res.metrics.max_e},
+         {"rms_e", res.metrics.rms_e},
+         {"max_e_last_half", res.metrics.max_e_last_half},
+         {"max_u", res.metrics.max_u},
+         {"tv_u", res.metrics.tv_u},
+         {"udot2", res.metrics.udot2},
+         {"tail_start_s", p.run.tail_start_s},
+         {"max_e_tail", res.metrics.max_e_tail},
+         {"max_w_tilde_tail", res.metrics.max_w_tilde_tail},
+         {"rms_w_tilde_tail", res.metrics.rms_w_tilde_tail},
+         {"rms_w_tail", res.metrics.rms_w_tail},
+         {"max_residual_tail", res.metrics.max_residual_tail},
+         {"rms_residual_tail", res.metrics.rms_residual_tail},
+         {"limit_time_s", res.metrics.limit_time_s},
+         {"max_abs_e_by_state", std::vector<double>(res.metrics.max_abs_e.data(),
+                                                    res.metrics.max_abs_e.data() + res.metrics.max_abs_e.size())}};
+  out["max_abs_x_by_state"] = vec(res.metrics.max_abs_x);
+  out["max_abs_xm_by_state"] = vec(res.metrics.max_abs_xm);
+  if (res.metrics.limit_time_by_channel_s.size() > 0) {
+    out["limit_time_by_channel_s"] = vec(res.metrics.limit_time_by_channel_s);
+    out["max_abs_command_by_channel"] = vec(res.metrics.max_abs_command);
+    out["max_abs_deflection_by_channel"] = vec(res.metrics.max_abs_deflection);
+  }
+  if (res.metrics.settle_time_s.size() > 0) {
+    out["settle_band"] = vec(p.run.settle_band);
+    out["settle_time_s_by_state"] = vec(res.metrics.settle_time_s);
+  }
+  return out;
+}
+
+// summary.json's "step_check": each metric's relative change at half the step.
+ordered_json step_check_json(const StepCheck& c) {
+  ordered_json changes = ordered_json::object();
+  for (const auto& [name, v] : c.changes)
+    changes[name] = std::isfinite(v) ? ordered_json(v) : ordered_json("a number at one step only");
+  return {{"step_s", c.step_s},
+          {"half_step_s", c.step_s / 2.0},
+          {"tolerance", c.tolerance},
+          {"converged", c.converged},
+          {"status_at_half_step", c.status_half},
+          {"max_relative_change", std::isfinite(c.max_change) ? ordered_json(c.max_change) : ordered_json()},
+          {"worst", c.worst},
+          {"relative_change", changes},
+          {"summary", c.summary()}};
+}
+
+// summary.json's "bounds": the theorem whose assumptions were checked, and its bound only where
+// they hold.
+ordered_json bounds_json(const Problem& p, const SimulationResult& res) {
+  const BoundReport br = bound_report(p);
+  // The theorem whose assumptions were checked; a law row only where its bound is reported.
+  ordered_json out = {{"theorem", br.theorem},
+                      {"law_row", br.applicable ? nlohmann::ordered_json(br.law_row) : nlohmann::ordered_json()},
+                      {"applicable", br.applicable}};
+  if (br.applicable) {
+    out["w_star"] = br.w_star;
+    out["delta_star"] = br.delta_star;
+    if (br.delta_d_star.size() > 0) out["delta_d_star"] = vec(br.delta_d_star);
+    out["psi1_inf"] = br.psi1_inf;
+    out["rigorous_lambda"] = br.rigorous_lambda;
+    out["rigorous_e_bound"] = br.rigorous_e_bound;
+    // A limsup bound says nothing about a run that ended early: no comparison is made then.
+    if (res.completed() && !std::isnan(res.metrics.max_e_last_half)) {
+      out["max_e_last_half_within_rigorous"] = res.metrics.max_e_last_half <= br.rigorous_e_bound;
+    } else {
+      out["max_e_last_half_within_rigorous"] = nullptr;
+      out["comparison"] = "not made: the run did not complete (" + res.message + ")";
+    }
+  } else {
+    out["reason"] = br.reason;
+  }
+  return out;
+}
+
+// summary.json's "design": the nominal gains, the reference model, P of (9), the poles of Am.
+ordered_json design_json(const Problem& p) {
+  auto rows = [](const Eigen::MatrixXd& M) {
+    ordered_json a = ordered_json::array();
+    for (Eigen::Index i = 0; i < M.rows(); ++i) {
+      ordered_json row = ordered_json::array();
+      for (Eigen::Index k = 0; k < M.cols(); ++k) row.push_back(M(i, k));
+      a.push_back(row);
+    }
+    return a;
+  };
+  ordered_json poles = ordered_json::array();
+  const Eigen::VectorXcd eig = Eigen::EigenSolver<Eigen::MatrixXd>(p.Am, false).eigenvalues();
+  for (Eigen::Index i = 0; i < eig.size(); ++i) poles.push_back({eig(i).real(), eig(i).imag()});
+  return {{"K1", rows(p.K1)}, {"K2", rows(p.K2)}, {"Am", rows(p.Am)},
+          {"Bm", rows(p.Bm)}, {"P", rows(p.P)},   {"closed_loop_poles", poles}};
+}
+
+// summary.json's "provenance": the program, the scenario and its overrides, the noise seeds.
+ordered_json provenance_json(const Problem& p, const std::string& source, const std::vector<std::string>& overrides) {
+  ordered_json seeds = ordered_json::array();
+  auto seed_of = [&](const Signal& sg) {
+    if (sg.kind == Signal::Kind::kNoise) seeds.push_back(sg.seed);
+  };
+  seed_of(p.w_signal);
+  seed_of(p.unmatched_signal);
+  for (const auto& sg : p.r) seed_of(sg);
+  return {{"program", "dfmrac"}, {"version", kVersion},    {"git_commit", kGitCommit},
+          {"scenario", source},  {"overrides", overrides}, {"seeds", seeds}};
+}
+
+}  // namespace
+
 std::string summary_json(const Problem& p, const SimulationResult& res, const std::string& source,
                          const std::vector<std::string>& overrides) {
-  using nlohmann::ordered_json;
   ordered_json j;
   j["name"] = p.name;
   j["status"] = SimulationResult::status_name(res.status);
@@ -333,98 +449,12 @@ std::string summary_json(const Problem& p, const SimulationResult& res, const st
     j["states"] = states;
   }
   if (!p.input_names.empty()) j["inputs"] = p.input_names;
-  j["metrics"] = {
-      {"max_e", res.metrics.max_e},
-      {"rms_e", res.metrics.rms_e},
-      {"max_e_last_half", res.metrics.max_e_last_half},
-      {"max_u", res.metrics.max_u},
-      {"tv_u", res.metrics.tv_u},
-      {"udot2", res.metrics.udot2},
-      {"tail_start_s", p.run.tail_start_s},
-      {"max_e_tail", res.metrics.max_e_tail},
-      {"max_w_tilde_tail", res.metrics.max_w_tilde_tail},
-      {"rms_w_tilde_tail", res.metrics.rms_w_tilde_tail},
-      {"rms_w_tail", res.metrics.rms_w_tail},
-      {"max_residual_tail", res.metrics.max_residual_tail},
-      {"rms_residual_tail", res.metrics.rms_residual_tail},
-      {"limit_time_s", res.metrics.limit_time_s},
-      {"max_abs_e_by_state",
-       std::vector<double>(res.metrics.max_abs_e.data(), res.metrics.max_abs_e.data() + res.metrics.max_abs_e.size())}};
-  auto vec = [](const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
-  j["metrics"]["max_abs_x_by_state"] = vec(res.metrics.max_abs_x);
-  j["metrics"]["max_abs_xm_by_state"] = vec(res.metrics.max_abs_xm);
-  if (res.metrics.limit_time_by_channel_s.size() > 0) {
-    j["metrics"]["limit_time_by_channel_s"] = vec(res.metrics.limit_time_by_channel_s);
-    j["metrics"]["max_abs_command_by_channel"] = vec(res.metrics.max_abs_command);
-    j["metrics"]["max_abs_deflection_by_channel"] = vec(res.metrics.max_abs_deflection);
-  }
-  if (res.metrics.settle_time_s.size() > 0) {
-    j["metrics"]["settle_band"] = vec(p.run.settle_band);
-    j["metrics"]["settle_time_s_by_state"] = vec(res.metrics.settle_time_s);
-  }
-  if (res.step_check) {
-    const StepCheck& c = *res.step_check;
-    ordered_json changes = ordered_json::object();
-    for (const auto& [name, v] : c.changes)
-      changes[name] = std::isfinite(v) ? ordered_json(v) : ordered_json("a number at one step only");
-    j["step_check"] = {
-        {"step_s", c.step_s},
-        {"half_step_s", c.step_s / 2.0},
-        {"tolerance", c.tolerance},
-        {"converged", c.converged},
-        {"status_at_half_step", c.status_half},
-        {"max_relative_change", std::isfinite(c.max_change) ? ordered_json(c.max_change) : ordered_json()},
-        {"worst", c.worst},
-        {"relative_change", changes},
-        {"summary", c.summary()}};
-  }
-  const BoundReport br = bound_report(p);
-  // The theorem whose assumptions were checked; a law row only where its bound is reported.
-  j["bounds"] = {{"theorem", br.theorem},
-                 {"law_row", br.applicable ? nlohmann::ordered_json(br.law_row) : nlohmann::ordered_json()},
-                 {"applicable", br.applicable}};
-  if (br.applicable) {
-    j["bounds"]["w_star"] = br.w_star;
-    j["bounds"]["delta_star"] = br.delta_star;
-    if (br.delta_d_star.size() > 0) j["bounds"]["delta_d_star"] = vec(br.delta_d_star);
-    j["bounds"]["psi1_inf"] = br.psi1_inf;
-    j["bounds"]["rigorous_lambda"] = br.rigorous_lambda;
-    j["bounds"]["rigorous_e_bound"] = br.rigorous_e_bound;
-    // A limsup bound says nothing about a run that ended early: no comparison is made then.
-    if (res.completed() && !std::isnan(res.metrics.max_e_last_half)) {
-      j["bounds"]["max_e_last_half_within_rigorous"] = res.metrics.max_e_last_half <= br.rigorous_e_bound;
-    } else {
-      j["bounds"]["max_e_last_half_within_rigorous"] = nullptr;
-      j["bounds"]["comparison"] = "not made: the run did not complete (" + res.message + ")";
-    }
-  } else {
-    j["bounds"]["reason"] = br.reason;
-  }
+  j["metrics"] = metrics_json(p, res);
+  if (res.step_check) j["step_check"] = step_check_json(*res.step_check);
+  j["bounds"] = bounds_json(p, res);
   j["lyapunov_residual"] = p.lyapunov_residual;
-  // The derived design: the nominal gains, the reference model, P of (9), the poles of Am.
-  auto rows = [](const Eigen::MatrixXd& M) {
-    ordered_json a = ordered_json::array();
-    for (Eigen::Index i = 0; i < M.rows(); ++i) {
-      ordered_json row = ordered_json::array();
-      for (Eigen::Index k = 0; k < M.cols(); ++k) row.push_back(M(i, k));
-      a.push_back(row);
-    }
-    return a;
-  };
-  ordered_json poles = ordered_json::array();
-  const Eigen::VectorXcd eig = Eigen::EigenSolver<Eigen::MatrixXd>(p.Am, false).eigenvalues();
-  for (Eigen::Index i = 0; i < eig.size(); ++i) poles.push_back({eig(i).real(), eig(i).imag()});
-  j["design"] = {{"K1", rows(p.K1)}, {"K2", rows(p.K2)}, {"Am", rows(p.Am)},
-                 {"Bm", rows(p.Bm)}, {"P", rows(p.P)},   {"closed_loop_poles", poles}};
-  ordered_json seeds = ordered_json::array();
-  auto seed_of = [&](const Signal& sg) {
-    if (sg.kind == Signal::Kind::kNoise) seeds.push_back(sg.seed);
-  };
-  seed_of(p.w_signal);
-  seed_of(p.unmatched_signal);
-  for (const auto& sg : p.r) seed_of(sg);
-  j["provenance"] = {{"program", "dfmrac"}, {"version", kVersion},    {"git_commit", kGitCommit},
-                     {"scenario", source},  {"overrides", overrides}, {"seeds", seeds}};
+  j["design"] = design_json(p);
+  j["provenance"] = provenance_json(p, source, overrides);
   return j.dump(2) + "\n";
 }
 

@@ -144,11 +144,10 @@ std::vector<std::string> plot_labels(const std::vector<std::string>& folders,
   return labels;
 }
 
-void plot_runs(const std::vector<std::string>& folders, const std::string& out) {
-  if (folders.empty()) throw InputError("plot: name at least one run folder");
-  if (static_cast<int>(folders.size()) > kMaxPlotRuns)
-    throw InputError("plot: " + std::to_string(folders.size()) + " runs: at most " + std::to_string(kMaxPlotRuns) +
-                     " in one figure");
+namespace {
+
+// The run folders, of one size (states and inputs), each labelled by what sets it apart.
+std::vector<Run> read_runs(const std::vector<std::string>& folders) {
   std::vector<Run> runs;
   for (const auto& f : folders) runs.push_back(read_run(f));
   const int n = runs[0].count("x_"), m = runs[0].count("u_");
@@ -165,22 +164,17 @@ void plot_runs(const std::vector<std::string>& folders, const std::string& out) 
   }
   const std::vector<std::string> labels = plot_labels(folders, overrides, scenarios);
   for (std::size_t k = 0; k < runs.size(); ++k) runs[k].label = labels[k];
-  const int rows = n + 1;
-  const std::string terminal = terminal_for(out, rows);
-  const fs::path parent = fs::path(out).parent_path();
-  if (!parent.empty()) ensure_writable_dir(parent.string());
-  check_output_file(out);
+  return runs;
+}
 
-  // gnuplot writes a temporary beside OUT, renamed over it only when gnuplot succeeded.
-  std::string tmp = out + ".tmp.XXXXXX";
-  const int fd = ::mkstemp(tmp.data());
-  if (fd < 0) throw IoError("plot: cannot create a temporary beside '" + out + "' (" + std::strerror(errno) + ")");
-  ::close(fd);
-  register_temporary(tmp);
+// The gnuplot script that draws `runs` into `figure` with `terminal`: per state x_i with x_m,i and
+// e_i, then u and W_hat; a note per diverged run.
+std::string plot_script(const std::vector<Run>& runs, const std::string& terminal, const std::string& figure) {
+  const int n = runs[0].count("x_"), rows = n + 1;
   double t_max = 0.0;
   for (const Run& r : runs) t_max = std::max(t_max, r.duration);
   std::ostringstream gp;
-  gp << "set terminal " << terminal << "\nset output " << quoted(fs::absolute(tmp).string(), "the output path") << "\n"
+  gp << "set terminal " << terminal << "\nset output " << quoted(figure, "the output path") << "\n"
      << "set datafile separator comma\nset datafile columnheaders\nset grid lc rgb '#dddddd'\n"
      << "set xrange [0:" << format_number(t_max) << "]\nset xlabel 't (s)'\n"
      << "set multiplot layout " << rows << ",2\n";
@@ -227,6 +221,12 @@ void plot_runs(const std::vector<std::string>& folders, const std::string& out) 
   panel(gp, runs, "W_hat (every entry)", per_run([&](const Run& r) { return columns_from(r, "what_"); }), false);
   gp << "unset multiplot\nset output\n";
 
+  return gp.str();
+}
+
+// Runs `script` (gnuplot, without a shell) in `dir`; the figure it drew at `tmp` replaces `out`
+// only when it succeeded.
+void render(const std::string& script_text, const std::string& dir, const std::string& tmp, const std::string& out) {
   char script[] = "/tmp/dfmrac_plot_script_XXXXXX";
   const int sfd = ::mkstemp(script);
   if (sfd < 0) throw IoError(std::string("plot: cannot create a temporary script (") + std::strerror(errno) + ")");
@@ -234,10 +234,10 @@ void plot_runs(const std::vector<std::string>& folders, const std::string& out) 
   register_temporary(script);
   {
     std::ofstream os(script);
-    os << gp.str();
+    os << script_text;
   }
   try {
-    run_plot_step(script, parent.empty() ? "." : parent.string());
+    run_plot_step(script, dir);
   } catch (...) {
     ::unlink(script);
     unregister_temporary(script);
@@ -255,6 +255,29 @@ void plot_runs(const std::vector<std::string>& folders, const std::string& out) 
     throw IoError("plot: cannot write '" + out + "' (" + why + ")");
   }
   unregister_temporary(tmp);
+}
+
+}  // namespace
+
+void plot_runs(const std::vector<std::string>& folders, const std::string& out) {
+  if (folders.empty()) throw InputError("plot: name at least one run folder");
+  if (static_cast<int>(folders.size()) > kMaxPlotRuns)
+    throw InputError("plot: " + std::to_string(folders.size()) + " runs: at most " + std::to_string(kMaxPlotRuns) +
+                     " in one figure");
+  const std::vector<Run> runs = read_runs(folders);
+  const int rows = runs[0].count("x_") + 1;
+  const std::string terminal = terminal_for(out, rows);
+  const fs::path parent = fs::path(out).parent_path();
+  if (!parent.empty()) ensure_writable_dir(parent.string());
+  check_output_file(out);
+
+  // gnuplot writes a temporary beside OUT, renamed over it only when gnuplot succeeded.
+  std::string tmp = out + ".tmp.XXXXXX";
+  const int fd = ::mkstemp(tmp.data());
+  if (fd < 0) throw IoError("plot: cannot create a temporary beside '" + out + "' (" + std::strerror(errno) + ")");
+  ::close(fd);
+  register_temporary(tmp);
+  render(plot_script(runs, terminal, fs::absolute(tmp).string()), parent.empty() ? "." : parent.string(), tmp, out);
 }
 
 }  // namespace dfmrac

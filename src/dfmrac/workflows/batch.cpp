@@ -212,13 +212,12 @@ Fingerprint batch_fingerprint(const BatchFile& batch, const std::vector<std::vec
 
 }  // namespace
 
-BatchOutcome run_batch(const BatchFile& batch, const std::string& out_dir, int threads,
-                       const std::vector<std::string>& extra_overrides, const std::string& command_line,
-                       const Executor* executor) {
-  const Executor& ex = executor ? *executor : local_executor();
-  // Load and validate everything first: a typo anywhere stops the batch before it writes.
-  std::vector<Problem> problems;
-  std::vector<std::vector<std::string>> overrides;
+namespace {
+
+// Every run's problem and overrides (the run's, then the command line's), with the truth from
+// code attached; batch.states within every run.
+void load_runs(const BatchFile& batch, const std::vector<std::string>& extra_overrides, std::vector<Problem>& problems,
+               std::vector<std::vector<std::string>>& overrides) {
   for (const auto& run : batch.runs) {
     std::vector<std::string> o = run.overrides;
     o.insert(o.end(), extra_overrides.begin(), extra_overrides.end());
@@ -232,6 +231,64 @@ BatchOutcome run_batch(const BatchFile& batch, const std::string& out_dir, int t
       if (s >= problems[k].n())
         throw InputError("batch.states: state " + std::to_string(s + 1) + " is beyond run '" + batch.runs[k].name +
                          "' (" + std::to_string(problems[k].n()) + " states)");
+}
+
+// The tables and every run's folder and files can be written: refused before the first run.
+void check_outputs(const BatchFile& batch, const std::string& out_dir) {
+  for (const char* f : {"metrics.csv", "metrics.md", "metadata.json"})
+    check_output_file((fs::path(out_dir) / f).string());
+  for (const BatchRun& run : batch.runs) {
+    const fs::path dir = fs::path(out_dir) / run.name;
+    check_output_subdir(dir.string());
+    for (const char* f : {"trajectory.csv", "summary.json"}) check_output_file((dir / f).string());
+  }
+}
+
+// One run's folder, whole or not at all; "" or why it could not be written.
+std::string write_run_folder(const std::string& out_dir, const std::string& name, const RunOutputs& o) {
+  try {
+    const std::string dir = (fs::path(out_dir) / name).string();
+    ensure_output_subdir(dir);
+    AtomicFiles files;
+    files.stage((fs::path(dir) / "trajectory.csv").string(), o.trajectory);
+    files.stage((fs::path(dir) / "summary.json").string(), o.summary);
+    files.commit();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// metrics.csv, metrics.md (with the actuator table when the runs have limits) and metadata.json.
+void write_tables(const BatchFile& batch, const std::string& out_dir, const std::string& command_line, long count,
+                  const std::string& csv, std::string md, const std::string& act_md) {
+  nlohmann::ordered_json meta = {{"program", "dfmrac"},     {"version", kVersion}, {"git_commit", kGitCommit},
+                                 {"command", command_line}, {"batch", batch.name}, {"runs", count}};
+  AtomicFiles files;
+  files.stage((fs::path(out_dir) / "metrics.csv").string(), csv);
+  if (batch.limits)
+    md +=
+        "\n## Actuators\n\nPer channel: the position limits, the largest |command| u, the largest |deflection| (the "
+        "position the plant sees, after the servo and the limits), and the time on a position or rate limit, where "
+        "a one-sided surface (a limit at 0, a spoiler) held at its rest position 0 does not count.\n\n"
+        "| run | channel | limits | max abs command | max abs deflection | time on a limit (s) |\n"
+        "|---|---|---|---|---|---|\n" +
+        act_md;
+  files.stage((fs::path(out_dir) / "metrics.md").string(), md);
+  files.stage((fs::path(out_dir) / "metadata.json").string(), meta.dump(2) + "\n");
+  files.commit();
+}
+
+}  // namespace
+
+BatchOutcome run_batch(const BatchFile& batch, const std::string& out_dir, int threads,
+                       const std::vector<std::string>& extra_overrides, const std::string& command_line,
+                       const Executor* executor) {
+  const Executor& ex = executor ? *executor : local_executor();
+  // Load and validate everything first: a typo anywhere stops the batch before it writes.
+  std::vector<Problem> problems;
+  std::vector<std::vector<std::string>> overrides;
+  load_runs(batch, extra_overrides, problems, overrides);
   const bool checked = std::any_of(problems.begin(), problems.end(), [](const Problem& p) { return p.run.step_check; });
   const Executor::Item item = [&](long k) {
     if (interrupted()) return std::string();
@@ -262,13 +319,7 @@ BatchOutcome run_batch(const BatchFile& batch, const std::string& out_dir, int t
   if (!batch.plot_script.empty()) check_plot_step(batch.plot_script);
   ensure_writable_dir(out_dir);
   const OutputLock lock(out_dir);
-  for (const char* f : {"metrics.csv", "metrics.md", "metadata.json"})
-    check_output_file((fs::path(out_dir) / f).string());
-  for (const BatchRun& run : batch.runs) {  // every run's folder and files, before the first run
-    const fs::path dir = fs::path(out_dir) / run.name;
-    check_output_subdir(dir.string());
-    for (const char* f : {"trajectory.csv", "summary.json"}) check_output_file((dir / f).string());
-  }
+  check_outputs(batch, out_dir);
 
   BatchOutcome out;
   std::ostringstream csv, md, act_md;
@@ -279,19 +330,7 @@ BatchOutcome run_batch(const BatchFile& batch, const std::string& out_dir, int t
     for (std::size_t j = 0; j < items.size(); ++j) {
       const std::size_t k = static_cast<std::size_t>(first) + j;
       const RunOutputs o = RunOutputs::unpack(items[j]);
-      std::string error = o.error;
-      if (error.empty()) {
-        try {
-          const std::string dir = (fs::path(out_dir) / batch.runs[k].name).string();
-          ensure_output_subdir(dir);
-          AtomicFiles files;
-          files.stage((fs::path(dir) / "trajectory.csv").string(), o.trajectory);
-          files.stage((fs::path(dir) / "summary.json").string(), o.summary);
-          files.commit();
-        } catch (const std::exception& e) {
-          error = e.what();
-        }
-      }
+      const std::string error = o.error.empty() ? write_run_folder(out_dir, batch.runs[k].name, o) : o.error;
       if (!error.empty() && first_error.empty()) first_error = "run '" + batch.runs[k].name + "': " + error;
       csv << o.csv_row;
       md << o.md_row;
@@ -310,20 +349,7 @@ BatchOutcome run_batch(const BatchFile& batch, const std::string& out_dir, int t
   if (done < count || interrupted())
     throw Interrupted("interrupted after " + std::to_string(done) + " of " + std::to_string(count) +
                       " runs; their folders are written, metrics.csv is not");
-  nlohmann::ordered_json meta = {{"program", "dfmrac"},     {"version", kVersion}, {"git_commit", kGitCommit},
-                                 {"command", command_line}, {"batch", batch.name}, {"runs", count}};
-  AtomicFiles files;
-  files.stage((fs::path(out_dir) / "metrics.csv").string(), csv.str());
-  if (batch.limits)
-    md << "\n## Actuators\n\nPer channel: the position limits, the largest |command| u, the largest |deflection| (the "
-          "position the plant sees, after the servo and the limits), and the time on a position or rate limit, where "
-          "a one-sided surface (a limit at 0, a spoiler) held at its rest position 0 does not count.\n\n"
-          "| run | channel | limits | max abs command | max abs deflection | time on a limit (s) |\n"
-          "|---|---|---|---|---|---|\n"
-       << act_md.str();
-  files.stage((fs::path(out_dir) / "metrics.md").string(), md.str());
-  files.stage((fs::path(out_dir) / "metadata.json").string(), meta.dump(2) + "\n");
-  files.commit();
+  write_tables(batch, out_dir, command_line, count, csv.str(), md.str(), act_md.str());
 
   if (!batch.plot_script.empty()) run_plot_step(batch.plot_script, out_dir);
   return out;

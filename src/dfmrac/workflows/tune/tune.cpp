@@ -37,6 +37,72 @@ const char* stop_name(TuneStop stop) {
   return "unknown";
 }
 
+namespace {
+
+// Every output (and the plot step's folders and files) can be written: refused before the first
+// evaluation, not after the search.
+void check_outputs(const TuneSpec& spec, const fs::path& out) {
+  for (const char* f : {"best.toml", "report.md", "history.csv", "metadata.json"})
+    check_output_file((out / f).string());
+  if (!spec.plot_script.empty()) {  // the plot step's folders and files, before the first evaluation
+    check_output_file((out / "scenarios.csv").string());
+    for (const char* name : {"start", "best"}) {
+      check_output_subdir((out / name).string());
+      for (std::size_t k = 0; k < spec.scenarios.size(); ++k)
+        check_output_file((out / name / ("trajectory_" + std::to_string(k + 1) + ".csv")).string());
+    }
+  }
+}
+
+// Levenberg-Marquardt from the best point; its evaluations join `all`.
+void refine_best(const TuneSpec& spec, Shared& shared, std::vector<Record>& all, TuneResult& res) {
+  const RefineOutcome ref = refine(spec, shared, all[best_record(all)], all);
+  res.refine_from = ref.from;
+  res.refine_evaluations = static_cast<int>(ref.records.size());
+  res.refine_report = ref.report;
+  all.insert(all.end(), ref.records.begin(), ref.records.end());
+  if (stop_now())
+    res.stop = TuneStop::kInterrupted;
+  else if (shared.elapsed() >= spec.time_limit_s)
+    res.stop = TuneStop::kTimeLimit;
+}
+
+// metadata.json: the provenance, the counts, the stop and the history's checksum.
+std::string metadata_json(const TuneSpec& spec, const TuneResult& res, const std::string& history,
+                          const Fingerprint& fp) {
+  nlohmann::ordered_json meta = {{"program", "dfmrac"},
+                                 {"version", kVersion},
+                                 {"git_commit", kGitCommit},
+                                 {"tuning_file", spec.path},
+                                 {"algorithm", spec.algorithm},
+                                 {"seed", spec.seed},
+                                 {"starts", spec.starts},
+                                 {"evaluations", res.evaluations},
+                                 {"refine_evaluations", res.refine_evaluations},
+                                 {"stop", stop_name(res.stop)},
+                                 {"history_fnv1a", hex64(fnv1a64(history))},
+                                 {"fingerprint", nlohmann::ordered_json::parse(fp.json())}};
+  return meta.dump(2) + "\n";
+}
+
+// The start and best responses of every scenario, for the plot step (start/trajectory_K.csv).
+void stage_plot_inputs(const TuneSpec& spec, const TuneResult& res, const fs::path& out, AtomicFiles& files) {
+  files.stage((out / "scenarios.csv").string(), scenarios_csv(spec, res));
+  for (const auto& [name, x] : {std::pair{"start", res.start_x}, std::pair{"best", res.best_x}}) {
+    ensure_output_subdir((out / name).string());
+    for (std::size_t k = 0; k < spec.scenarios.size(); ++k) {
+      std::vector<std::string> o = spec.scenarios[k].overrides;
+      const auto t = tune_overrides(spec, k, x);
+      o.insert(o.end(), t.begin(), t.end());
+      const Problem p = build_scenario(spec.scenarios[k], o);
+      files.stage((out / name / ("trajectory_" + std::to_string(k + 1) + ".csv")).string(),
+                  trajectory_csv(p, simulate(p)));
+    }
+  }
+}
+
+}  // namespace
+
 TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const TuneRunOptions& options) {
   const fs::path out(out_dir);
   const std::string hist_final = (out / "history.csv").string(), hist_partial = hist_final + ".partial";
@@ -57,16 +123,7 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
   if (!spec.plot_script.empty()) check_plot_step(spec.plot_script);
   ensure_writable_dir(out_dir);
   const OutputLock lock(out_dir);
-  for (const char* f : {"best.toml", "report.md", "history.csv", "metadata.json"})
-    check_output_file((out / f).string());
-  if (!spec.plot_script.empty()) {  // the plot step's folders and files, before the first evaluation
-    check_output_file((out / "scenarios.csv").string());
-    for (const char* name : {"start", "best"}) {
-      check_output_subdir((out / name).string());
-      for (std::size_t k = 0; k < spec.scenarios.size(); ++k)
-        check_output_file((out / name / ("trajectory_" + std::to_string(k + 1) + ".csv")).string());
-    }
-  }
+  check_outputs(spec, out);
 
   // Resume: every evaluation already in the history is answered from it, so the deterministic
   // searches retrace their paths without simulating and then continue.
@@ -98,17 +155,7 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
   res.stop = search.stop;
 
   // Levenberg-Marquardt from the best point.
-  if (spec.refine.enabled && !stop_now() && res.stop != TuneStop::kTimeLimit) {
-    const RefineOutcome ref = refine(spec, shared, all[best_record(all)], all);
-    res.refine_from = ref.from;
-    res.refine_evaluations = static_cast<int>(ref.records.size());
-    res.refine_report = ref.report;
-    all.insert(all.end(), ref.records.begin(), ref.records.end());
-    if (stop_now())
-      res.stop = TuneStop::kInterrupted;
-    else if (shared.elapsed() >= spec.time_limit_s)
-      res.stop = TuneStop::kTimeLimit;
-  }
+  if (spec.refine.enabled && !stop_now() && res.stop != TuneStop::kTimeLimit) refine_best(spec, shared, all, res);
   if (!shared.write_error.empty()) throw IoError(shared.write_error);
 
   res.evaluations = static_cast<int>(all.size());
@@ -126,34 +173,8 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
   files.stage((out / "best.toml").string(), best_toml(spec, res, out));
   files.stage((out / "report.md").string(), report(spec, res));
   files.stage(hist_final, history);
-  nlohmann::ordered_json meta = {{"program", "dfmrac"},
-                                 {"version", kVersion},
-                                 {"git_commit", kGitCommit},
-                                 {"tuning_file", spec.path},
-                                 {"algorithm", spec.algorithm},
-                                 {"seed", spec.seed},
-                                 {"starts", spec.starts},
-                                 {"evaluations", res.evaluations},
-                                 {"refine_evaluations", res.refine_evaluations},
-                                 {"stop", stop_name(res.stop)},
-                                 {"history_fnv1a", hex64(fnv1a64(history))},
-                                 {"fingerprint", nlohmann::ordered_json::parse(fp.json())}};
-  files.stage((out / "metadata.json").string(), meta.dump(2) + "\n");
-  if (!spec.plot_script.empty()) {
-    // The start and best responses of every scenario, for the plot step (start/trajectory_K.csv).
-    files.stage((out / "scenarios.csv").string(), scenarios_csv(spec, res));
-    for (const auto& [name, x] : {std::pair{"start", res.start_x}, std::pair{"best", res.best_x}}) {
-      ensure_output_subdir((out / name).string());
-      for (std::size_t k = 0; k < spec.scenarios.size(); ++k) {
-        std::vector<std::string> o = spec.scenarios[k].overrides;
-        const auto t = tune_overrides(spec, k, x);
-        o.insert(o.end(), t.begin(), t.end());
-        const Problem p = build_scenario(spec.scenarios[k], o);
-        files.stage((out / name / ("trajectory_" + std::to_string(k + 1) + ".csv")).string(),
-                    trajectory_csv(p, simulate(p)));
-      }
-    }
-  }
+  files.stage((out / "metadata.json").string(), metadata_json(spec, res, history, fp));
+  if (!spec.plot_script.empty()) stage_plot_inputs(spec, res, out, files);
   files.commit();
   hist.remove();
   if (!spec.plot_script.empty()) run_plot_step(spec.plot_script, out_dir);
