@@ -1,5 +1,5 @@
 #pragma once
-// Gain tuning with NLopt against the simulated tracking cost (issue 5).
+// Gain tuning with NLopt against the simulated tracking cost.
 //
 // load_tune reads a tuning file (every key: docs/schema.md, `dfmrac schema tune`) into a validated
 // TuneSpec; evaluate_tune is the pure cost of one physical point; run_tune searches, refines and

@@ -7,8 +7,8 @@
 // which is exact at grid points (c = 0 or 1). Indices before the first stored value return the
 // initial history v(theta), theta in [-tau, 0). The ring holds N + 1 slots, so a read costs the
 // same for any N and nothing is allocated after construction. The width (doubles per sample) is
-// a run-time value (DelayLine) or, for the fixed-size kernels, a compile-time one (DelayLineOf<W>):
-// their copy loops then unroll, which is 13 % of VI.A's step (bench_kernel).
+// a run-time value (DelayLine) or, for the fixed-size kernels, a compile-time one (DelayLineOf<W>),
+// whose copy loops unroll (docs/testing.md, "Benchmarks", gives what that saves).
 #include <cstddef>
 #include <stdexcept>
 #include <vector>

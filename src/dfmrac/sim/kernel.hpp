@@ -709,8 +709,8 @@ class Kernel {
 
  private:
   // For small fixed sizes every call of a step (stages, signals, delay lines, RK4) is inlined into
-  // one function: 25 % faster on VI.A. Larger and dynamic sizes keep their calls (inlined, the
-  // GTM's 9-state step is 10 % slower and the dynamic one 70 %; bench_kernel).
+  // one function; larger and dynamic sizes keep their calls, where inlining them all is slower
+  // (docs/testing.md, "Benchmarks", gives the measurements).
 #if defined(NDEBUG) && !defined(__SANITIZE_ADDRESS__)
   [[gnu::flatten]]
 #endif
