@@ -154,5 +154,12 @@ check "the omega1 axis gives the bounds of the scenario with that Omega1" $?
 $py -c "import json, sys; b = json.load(open('bp.json')); assert b['w_star'] == 3.0 and abs(b['delta_star'] - 4.5) < 1e-12, b"
 check "w* of a piecewise W(t) is 1.5 x 2 = 3, delta* = 3 x 1.5" $?
 
+# A tuning whose every point diverges has no cost to print: "none", not "nan".
+mkdir -p tdiv
+printf '[tune]\nalgorithm = "LN_BOBYQA"\nevaluations = 2\n[[variable]]\nkey = "reference.signals.amplitude"\nlower = 0.5\nupper = 1.5\n[[scenario]]\nfile = "%s"\nset = ["law.kind=none", "uncertainty.weights=[[100.0]]", "run.duration_s=1.0"]\n' "$sc" >tdiv/t.toml
+"$bin" tune tdiv/t.toml --out tdiv/out --no-progress >tdiv/log 2>&1
+check "a tuning of diverged points prints no number for their cost: $(cat tdiv/log)" \
+  $(grep -q 'cost none (a scenario diverged) -> none (a scenario diverged)' tdiv/log && ! grep -qi 'nan' tdiv/log; echo $?)
+
 echo "$pass passed, $fail failed"
 [ $fail = 0 ]

@@ -1,6 +1,7 @@
 // dfmrac tune FILE: a gain search against the simulated cost, resumable.
 #include "dfmrac/tune.hpp"
 
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -18,6 +19,14 @@ struct TuneArgs {
   bool no_progress = false;
 };
 
+// A point's cost as the report gives it: none where a scenario diverged (no cost, not a number).
+std::string cost_text(double cost) {
+  if (std::isnan(cost)) return "none (a scenario diverged)";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", cost);
+  return buf;
+}
+
 int tune_command(TuneArgs a, const Context& ctx) {
   a.options.progress = !a.no_progress;
   a.options.executor = ctx.executor;
@@ -25,9 +34,10 @@ int tune_command(TuneArgs a, const Context& ctx) {
   const TuneResult r = run_tune(ts, a.out, a.options);
   if (!ctx.rank0) return 0;
   std::printf(
-      "%s: %d evaluations (%d replayed), stopped on %s; cost %.6g -> %.6g; wrote %s/best.toml, history.csv, "
+      "%s: %d evaluations (%d replayed), stopped on %s; cost %s -> %s; wrote %s/best.toml, history.csv, "
       "report.md\n",
-      ts.name.c_str(), r.evaluations, r.cached, stop_name(r.stop), r.start.cost, r.best.cost, a.out.c_str());
+      ts.name.c_str(), r.evaluations, r.cached, stop_name(r.stop), cost_text(r.start.cost).c_str(),
+      cost_text(r.best.cost).c_str(), a.out.c_str());
   if (r.stop == TuneStop::kInterrupted) {
     std::fprintf(stderr,
                  "dfmrac: interrupted after %d evaluations; the best so far is written, and --resume continues\n",
