@@ -1,7 +1,12 @@
 #!/usr/bin/env bash
-# Configures and builds (Release) into build/. Idempotent. DFMRAC_WERROR=ON (as .ci/run sets it)
-# makes every warning of the project an error.
+# Configures and builds (Release) into build/. Idempotent. With TARGET names, builds only those
+# (scripts/results/main.sh builds only the program: the tests and benchmarks are the test
+# command's). DFMRAC_WERROR=ON (as .ci/run sets it) makes every warning of the project an error;
+# unset, the build keeps the setting it has.
+# Usage: bash scripts/dev/build.sh [TARGET...]
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DDFMRAC_WERROR="${DFMRAC_WERROR:-OFF}" >/dev/null
-cmake --build build -j"$(nproc)"
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release ${DFMRAC_WERROR:+-DDFMRAC_WERROR="$DFMRAC_WERROR"} >/dev/null
+targets=()
+for t in "$@"; do targets+=(--target "$t"); done
+cmake --build build -j"$(nproc)" "${targets[@]}"

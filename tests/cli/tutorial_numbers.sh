@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The numbers docs/tutorial.md prints are what its commands give (issue 31): sections 2 and 7 run
 # as written (outputs in a temporary folder), and each number, at the precision the tutorial shows
-# it, must appear in the tutorial's text. Usage: tutorial_numbers.sh BIN SOURCE_DIR
+# it, must appear in the tutorial's text; so must the lines README's Quick start shows from
+# scripts/results/main.sh. Usage: tutorial_numbers.sh BIN SOURCE_DIR
 set -u
 bin=$1; src=$(cd "$2" && pwd)
 work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
@@ -12,7 +13,8 @@ metric() {  # SUMMARY KEY FORMAT: the metric (or the bound) of summary.json, for
 v = d['bounds'][k] if k in d['bounds'] else d['metrics'][k]
 print(format(v, sys.argv[3]))" "$1" "$2" "$3"
 }
-shows() {  # TEXT: must occur in the tutorial
+shows() {  # TEXT: must occur in the tutorial (an empty TEXT, a command that printed nothing, fails)
+  [ -n "$1" ] || { echo "FAIL: a command printed no number for docs/tutorial.md"; fail=1; return; }
   grep -qF -- "$1" "$doc" || { echo "FAIL: docs/tutorial.md does not show '$1' (what its command gives)"; fail=1; }
 }
 cd "$src"
@@ -35,5 +37,17 @@ if [ "${DFMRAC_SLOW_BUILD:-0}" != 1 ]; then
   "$bin" tune examples/pendulum_tune.toml --out "$work/pendulum_tune" --no-progress >"$work/tune.log" 2>&1 || fail=1
   shows "$(grep -o 'cost [0-9.]* -> [0-9.]*' "$work/tune.log")"
 fi
-[ $fail = 0 ] && echo "tutorial_numbers: sections 2 and 7 print what their commands give"
+# README's Quick start: the lines scripts/results/main.sh prints (its commands, into $work).
+readme_shows() {  # TEXT: must occur in README.md (an empty TEXT fails)
+  [ -n "$1" ] || { echo "FAIL: main.sh's command printed no line for README.md"; fail=1; return; }
+  grep -qF -- "$1" "$src/README.md" || { echo "FAIL: README.md does not show '$1' (what main.sh prints)"; fail=1; }
+}
+if [ "${DFMRAC_SLOW_BUILD:-0}" != 1 ]; then
+  "$bin" batch studies/paper/paper.toml --step-check --out "$work/paper" >"$work/paper.log" 2>&1 || fail=1
+  readme_shows "$(grep -o 'Section VI reproduction: [0-9]* runs completed, [0-9]* diverged' "$work/paper.log")"
+  readme_shows "$(grep -o 'diverged: b_nominal (diverged at t = [0-9.]* s' "$work/paper.log")"
+  "$bin" tune studies/tuning/gtm_left_wingtip.toml --out "$work/lw" --no-progress >"$work/lw.log" 2>&1 || fail=1
+  readme_shows "$(grep -o 'gtm_left_wingtip: .*cost [0-9.]* -> [0-9.]*' "$work/lw.log")"
+fi
+[ $fail = 0 ] && echo "tutorial_numbers: sections 2 and 7 and README's Quick start print what their commands give"
 exit $fail
