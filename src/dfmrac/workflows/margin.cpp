@@ -172,8 +172,10 @@ Fingerprint margin_fingerprint(const MarginStudy& study) {
 
 }  // namespace
 
-void run_margin_study(const MarginStudy& study, const std::string& out_dir, int threads, const Executor* executor) {
-  const Executor& ex = executor ? *executor : local_executor();
+namespace {
+
+// Every run's problem, with what every item would find wrong found before any output exists.
+std::vector<Problem> load_margin_runs(const MarginStudy& study) {
   std::vector<Problem> problems;
   for (const auto& run : study.runs) problems.push_back(load_scenario(run.scenario, run.overrides));
   // What every item would find wrong, found before any output exists.
@@ -190,6 +192,49 @@ void run_margin_study(const MarginStudy& study, const std::string& out_dir, int 
                          std::to_string(p.n()) + " states");
     check_max_delay(study.max_delay_s, p, where + "margin.max_delay_s");
   }
+  return problems;
+}
+
+// One run's two margins on `channel`, as its rows of margins.csv and margins.md (packed with an
+// empty error).
+std::string margin_rows(const MarginStudy& study, const Problem& p, const MarginStudy::Run& run, int channel) {
+  const DelayMarginResult r = delay_margin(p, channel, study.max_delay_s, study.tolerance, study.states);
+  const DelayMarginResult s = stability_delay_margin(p, channel, study.max_delay_s, study.states);
+  auto value = [](const DelayMarginResult& x) {
+    char m[32];
+    std::snprintf(m, sizeof m, "%.4g", x.margin_s);
+    return std::string(m);
+  };
+  auto shown = [&](const DelayMarginResult& x) {
+    return (x.note == "no failure up to max_delay_s" ? ">= " : "") + value(x);
+  };
+  std::ostringstream csv, md;
+  csv << csv_field(run.name) << ',' << csv_field(run.caption) << ',' << channel + 1 << ',' << value(r) << ','
+      << (r.bracketed ? "true" : "false") << ',' << csv_field(r.note) << ',' << r.simulations << ',' << value(s) << ','
+      << (s.bracketed ? "true" : "false") << ',' << csv_field(s.note) << ',' << s.simulations << '\n';
+  md << "| " << md_cell(run.name) << " | " << md_cell(run.caption) << " | " << channel + 1 << " | " << shown(r) << " | "
+     << r.note << " | " << shown(s) << " | " << s.note << " |\n";
+  return pack_strings({"", csv.str(), md.str()});
+}
+
+// The heads of margins.csv and margins.md (what the margins mean, with the study's numbers).
+void table_heads(const MarginStudy& study, std::ostringstream& csv, std::ostringstream& md) {
+  csv << "run,caption,channel,margin_s,bracketed,note,simulations,stability_margin_s,stability_bracketed,"
+         "stability_note,stability_simulations\n";
+  md << "# " << study.name
+     << " delay margins\n\nLargest pure delay (s) on each channel for which the run completes with max|e_i| <= "
+     << study.tolerance << " on the listed states (bisection over whole steps, up to " << study.max_delay_s
+     << " s), and the stability margin: the largest delay at which the run completes and the error envelope of "
+        "each listed state does not grow (max |e_i| over the recorded samples of the last quarter of the run at most "
+     << kGrowth << " times its max over the quarter before).\n\n";
+  md << "| run | figure | channel | margin (s) | note | stability margin (s) | note |\n|---|---|---|---|---|---|---|\n";
+}
+
+}  // namespace
+
+void run_margin_study(const MarginStudy& study, const std::string& out_dir, int threads, const Executor* executor) {
+  const Executor& ex = executor ? *executor : local_executor();
+  const std::vector<Problem> problems = load_margin_runs(study);
   const int nc = static_cast<int>(study.channels.size());
   const long total = static_cast<long>(problems.size()) * nc;
   // Item k: the bisection of run k / nc on channel k % nc, as its rows of margins.csv and
@@ -199,24 +244,7 @@ void run_margin_study(const MarginStudy& study, const std::string& out_dir, int 
     const auto& run = study.runs[static_cast<std::size_t>(k / nc)];
     const int channel = study.channels[static_cast<std::size_t>(k % nc)];
     try {
-      const Problem& p = problems[static_cast<std::size_t>(k / nc)];
-      const DelayMarginResult r = delay_margin(p, channel, study.max_delay_s, study.tolerance, study.states);
-      const DelayMarginResult s = stability_delay_margin(p, channel, study.max_delay_s, study.states);
-      auto value = [](const DelayMarginResult& x) {
-        char m[32];
-        std::snprintf(m, sizeof m, "%.4g", x.margin_s);
-        return std::string(m);
-      };
-      auto shown = [&](const DelayMarginResult& x) {
-        return (x.note == "no failure up to max_delay_s" ? ">= " : "") + value(x);
-      };
-      std::ostringstream csv, md;
-      csv << csv_field(run.name) << ',' << csv_field(run.caption) << ',' << channel + 1 << ',' << value(r) << ','
-          << (r.bracketed ? "true" : "false") << ',' << csv_field(r.note) << ',' << r.simulations << ',' << value(s)
-          << ',' << (s.bracketed ? "true" : "false") << ',' << csv_field(s.note) << ',' << s.simulations << '\n';
-      md << "| " << md_cell(run.name) << " | " << md_cell(run.caption) << " | " << channel + 1 << " | " << shown(r)
-         << " | " << r.note << " | " << shown(s) << " | " << s.note << " |\n";
-      return pack_strings({"", csv.str(), md.str()});
+      return margin_rows(study, problems[static_cast<std::size_t>(k / nc)], run, channel);
     } catch (const std::exception& e) {  // never let an exception cross the OpenMP region
       return pack_strings({e.what(), "", ""});
     }
@@ -237,15 +265,7 @@ void run_margin_study(const MarginStudy& study, const std::string& out_dir, int 
   const OutputLock lock(out_dir);
   for (const char* f : {"margins.csv", "margins.md"}) check_output_file((fs::path(out_dir) / f).string());
   std::ostringstream csv, md;
-  csv << "run,caption,channel,margin_s,bracketed,note,simulations,stability_margin_s,stability_bracketed,"
-         "stability_note,stability_simulations\n";
-  md << "# " << study.name
-     << " delay margins\n\nLargest pure delay (s) on each channel for which the run completes with max|e_i| <= "
-     << study.tolerance << " on the listed states (bisection over whole steps, up to " << study.max_delay_s
-     << " s), and the stability margin: the largest delay at which the run completes and the error envelope of "
-        "each listed state does not grow (max |e_i| over the recorded samples of the last quarter of the run at most "
-     << kGrowth << " times its max over the quarter before).\n\n";
-  md << "| run | figure | channel | margin (s) | note | stability margin (s) | note |\n|---|---|---|---|---|---|---|\n";
+  table_heads(study, csv, md);
   std::string first_error;
   const Executor::Emit emit = [&](long, std::vector<std::string>& items) {
     for (const std::string& bytes : items) {

@@ -733,19 +733,12 @@ std::string study_row(const StudySpec& spec, long index) {
 
 }  // namespace
 
-long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRunOptions& options) {
-  const Executor& executor = options.executor ? *options.executor : local_executor();
-  const Executor::Item item = [&spec](long i) { return study_row(spec, i); };
-  if (options.threads > 0) omp_set_num_threads(options.threads);
-  const long chunk = spec.kind == "bounds" ? 16384 : 16L * omp_get_max_threads();
-  const Fingerprint fp = study_fingerprint(spec);
-  const CooperativeStop cooperative;
-  if (!executor.writer()) return executor.run(fp.json(), 0, 0, chunk, item, {});
+namespace {
 
-  const std::string header = csv_line(spec.header());
-  const std::string partial = csv_path + ".partial";
+// The output files can be written (and the path names a file, not a folder): refused before the
+// first point.
+void check_study_outputs(const StudySpec& spec, const std::string& csv_path) {
   const fs::path parent = fs::path(csv_path).parent_path();
-  // Everything that can be checked is checked before the first point.
   const std::string leaf = fs::path(csv_path).filename().string();
   if (leaf.empty() || leaf == "." || leaf == "..")
     throw IoError("output '" + csv_path + "' names a folder: a study writes one CSV file; give its file name (e.g. " +
@@ -758,6 +751,40 @@ long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRu
     check_output_file(sample_stats_path(csv_path));
     check_output_file(sample_probabilities_path(csv_path));
   }
+}
+
+// OUT.json: the provenance, the fingerprint and, for a sampled study, its design (nothing thread-
+// or time-dependent, so reruns are byte-identical).
+std::string study_metadata(const StudySpec& spec, const std::string& csv_path, long total, const Fingerprint& fp) {
+  nlohmann::ordered_json meta = {
+      {"program", "dfmrac"},         {"version", kVersion}, {"git_commit", kGitCommit},
+      {"study", spec.name},          {"kind", spec.kind},   {"scenario", spec.scenario_path},
+      {"overrides", spec.overrides}, {"points", total},     {"fingerprint", nlohmann::ordered_json::parse(fp.json())}};
+  if (spec.sampling)
+    meta["sampling"] = {
+        {"method", SamplingDesign::method_name(spec.sampling->method)},
+        {"count", spec.sampling->count},
+        {"seed", spec.sampling->method == SamplingDesign::Method::kSobol ? nlohmann::ordered_json()
+                                                                         : nlohmann::ordered_json(spec.sampling->seed)},
+        {"statistics", fs::path(sample_stats_path(csv_path)).filename().string()},
+        {"probabilities", fs::path(sample_probabilities_path(csv_path)).filename().string()}};
+  return meta.dump(2) + "\n";
+}
+
+}  // namespace
+
+long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRunOptions& options) {
+  const Executor& executor = options.executor ? *options.executor : local_executor();
+  const Executor::Item item = [&spec](long i) { return study_row(spec, i); };
+  if (options.threads > 0) omp_set_num_threads(options.threads);
+  const long chunk = spec.kind == "bounds" ? 16384 : 16L * omp_get_max_threads();
+  const Fingerprint fp = study_fingerprint(spec);
+  const CooperativeStop cooperative;
+  if (!executor.writer()) return executor.run(fp.json(), 0, 0, chunk, item, {});
+
+  const std::string header = csv_line(spec.header());
+  const std::string partial = csv_path + ".partial";
+  check_study_outputs(spec, csv_path);  // everything that can be checked, before the first point
   PartialStream stream(partial, options.resume);
   long start = 0;
   if (options.resume && !stream.previous().empty()) {
@@ -794,22 +821,10 @@ long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRu
     std::ifstream is(partial, std::ios::binary);
     text.assign(std::istreambuf_iterator<char>(is), std::istreambuf_iterator<char>());
   }
-  nlohmann::ordered_json meta = {
-      {"program", "dfmrac"},         {"version", kVersion}, {"git_commit", kGitCommit},
-      {"study", spec.name},          {"kind", spec.kind},   {"scenario", spec.scenario_path},
-      {"overrides", spec.overrides}, {"points", total},     {"fingerprint", nlohmann::ordered_json::parse(fp.json())}};
-  if (spec.sampling)
-    meta["sampling"] = {
-        {"method", SamplingDesign::method_name(spec.sampling->method)},
-        {"count", spec.sampling->count},
-        {"seed", spec.sampling->method == SamplingDesign::Method::kSobol ? nlohmann::ordered_json()
-                                                                         : nlohmann::ordered_json(spec.sampling->seed)},
-        {"statistics", fs::path(sample_stats_path(csv_path)).filename().string()},
-        {"probabilities", fs::path(sample_probabilities_path(csv_path)).filename().string()}};
   AtomicFiles files;
   const std::string csv = final_csv(text);
   files.stage(csv_path, csv);
-  files.stage(csv_path + ".json", meta.dump(2) + "\n");
+  files.stage(csv_path + ".json", study_metadata(spec, csv_path, total, fp));
   if (spec.sampling) detail::stage_sample_statistics(spec, csv, csv_path, files);
   files.commit();
   stream.remove();
