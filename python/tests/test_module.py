@@ -99,6 +99,12 @@ def test_bounds_analysis_is_what_the_bounds_command_prints(scenario, args, kwarg
     got = dfmrac.bounds_analysis(scenario, **kwargs)
     assert got == want and list(got) == list(want)
     assert got["theorem"].startswith("Theorem 4" if scenario == VIC else "Theorem 1")
+    # Independent of the program: the query reaches the analysis, and VI.A's constants are its closed
+    # forms (w* = 1, delta* = 1.5: docs/theory.md, section 6).
+    if "gamma1" in kwargs:
+        assert (got["gamma1"], got["alpha"]) == (0.5, 1.2) and got["remark5"]["r_star"] == 3
+    if scenario == VIA:
+        assert got["w_star"] == 1.0 and got["delta_star"] == pytest.approx(1.5)
 
 
 def test_bounds_analysis_refuses_what_no_theorem_covers():
