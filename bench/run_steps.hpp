@@ -35,7 +35,9 @@ inline Problem random_problem(int n, int m, int rd, int basis_states, unsigned s
   return p;
 }
 
-template <int N, int M, int S, int R, int Q = R, unsigned Parts = detail::part::kAll>
+// The parts the library compiles at these sizes (kernel_sizes.hpp): all of them at dynamic size.
+template <int N, int M, int S, int R, int Q = R,
+          unsigned Parts = N == Eigen::Dynamic ? detail::part::kAll : detail::part::kClassic>
 inline double run_steps(const Problem& p, long steps) {
   using K = detail::Kernel<N, M, S, R, Q, Parts>;
   const typename K::Model md(p);

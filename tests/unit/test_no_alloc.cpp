@@ -33,7 +33,9 @@ void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 namespace dfmrac {
 namespace {
 
-template <int N, int M, int S, int R, int Q = R, unsigned Parts = detail::part::kAll>
+// The parts the library compiles at these sizes (kernel_sizes.hpp): all of them at dynamic size.
+template <int N, int M, int S, int R, int Q = R,
+          unsigned Parts = N == Eigen::Dynamic ? detail::part::kAll : detail::part::kClassic>
 void steps_without_allocation(const Problem& p) {
   using K = detail::Kernel<N, M, S, R, Q, Parts>;
   const typename K::Model md(p);
@@ -76,6 +78,17 @@ TEST(NoAlloc, DynamicAndFixedVIBKernelsEveryRow) {
   // The Optimal row's solve at dynamic size: Eigen's fixed-size LU for m = 2, the dynamic LU for m = 5.
   steps_without_allocation<D, D, D, D>(test::optimal_row_problem(2));
   steps_without_allocation<D, D, D, D>(test::optimal_row_problem(5));
+}
+
+// The comparison laws run on the dynamic kernel only (kernel_terms.hpp). Concurrent learning's
+// stack fills (10 points, 10 ms apart) and then replaces points within these 0.2 s; L1's projected
+// laws and filter step with the predictor.
+TEST(NoAlloc, ComparisonLawsOnTheDynamicKernel) {
+  for (const char* law : {"cl_mrac", "l1"}) {
+    SCOPED_TRACE(law);
+    steps_without_allocation<D, D, D, D>(
+        test::load("cl_step.toml", {std::string("law.kind=") + law, "law.cl.min_spacing=0.001"}));
+  }
 }
 
 TEST(NoAlloc, ExpressionPlant) {

@@ -102,8 +102,7 @@ TEST(Reference, FixedAndDynamicKernelsMatchTheIndependentSimulatorSampleBySample
     const SimulationResult fixed = simulate(p);
     ASSERT_TRUE(fixed.completed()) << fixed.message;
     EXPECT_LT(worst_difference(fixed, ref, &where), 1e-9) << "fixed-size kernel, " << where;
-    constexpr int D = Eigen::Dynamic;
-    const SimulationResult dyn = detail::record_run<detail::Kernel<D, D, D, D, D>>(p, false);
+    const SimulationResult dyn = detail::run_sized<detail::DynamicSize>(p, false);
     EXPECT_LT(worst_difference(dyn, ref, &where), 1e-9) << "dynamic-size kernel, " << where;
   }
 }
@@ -141,8 +140,7 @@ TEST(Reference, EveryFixedSizeOfTheTableMatchesTheDynamicKernel) {
     const Problem p = load_scenario(paths[i], {"run.duration_s=5"});
     EXPECT_EQ(dispatched_row(p), static_cast<int>(i));
     const SimulationResult fixed = simulate(p);
-    constexpr int D = Eigen::Dynamic;
-    const SimulationResult dyn = detail::record_run<detail::Kernel<D, D, D, D, D>>(p, false);
+    const SimulationResult dyn = detail::run_sized<detail::DynamicSize>(p, false);
     ASSERT_TRUE(fixed.completed() && dyn.completed());
     ASSERT_EQ(fixed.x.rows(), dyn.x.rows());
     auto rel = [](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
@@ -157,6 +155,9 @@ TEST(Reference, EveryFixedSizeOfTheTableMatchesTheDynamicKernel) {
   // A size not in the table runs on the dynamic kernel, even when it differs from a row in one
   // dimension only (VI.B with the linear basis has s = 2).
   EXPECT_FALSE(detail::with_fixed_size(11, 6, 7, 3, 3, detail::part::kAll, [](auto) {}));
+  // The comparison laws run on the dynamic kernel at every size: no fixed row compiles them.
+  for (unsigned law : {detail::part::kConcurrent, detail::part::kL1})
+    EXPECT_FALSE(detail::with_fixed_size(1, 1, 1, 1, 1, detail::part::kOtherLaws | law, [](auto) {}));
   std::apply(
       [](auto... d) {
         for (const auto& [n, m, s, r, q, parts] :
@@ -218,26 +219,29 @@ TEST(Reference, EachOptionalPartLeavesTheLeanRow) {
 // same arithmetic as the full kernel of its size (identical bytes), and it refuses a problem that
 // needs a part it lacks rather than running it without that term.
 TEST(Reference, TheLeanKernelIsTheFullKernelWithoutItsDeadParts) {
-  using Lean = detail::Kernel<1, 1, 1, 1, 1, 0>;
-  using Full = detail::Kernel<1, 1, 1, 1, 1, detail::part::kAll>;
+  // The library's own rows 0 and 1 (the lean and the full scalar kernel), so that this file does
+  // not compile the kernel again.
+  using Lean = std::tuple_element_t<0, detail::FixedSizes>;
+  using Full = std::tuple_element_t<1, detail::FixedSizes>;
+  static_assert(Lean::parts == 0 && Full::parts == detail::part::kClassic && Full::n == 1 && Full::s == 1);
   const Problem p = test::load("vi_a_square.toml");
-  const SimulationResult a = detail::record_run<Lean>(p, false), b = detail::record_run<Full>(p, false);
+  const SimulationResult a = detail::run_sized<Lean>(p, false), b = detail::run_sized<Full>(p, false);
   ASSERT_TRUE(a.completed() && b.completed());
   EXPECT_EQ(a.x, b.x);
   EXPECT_EQ(a.u, b.u);
   EXPECT_EQ(a.w_hat, b.w_hat);
   EXPECT_EQ(a.metrics.max_e_tail, b.metrics.max_e_tail);
   const Problem mrac = test::load("vi_a_square.toml", {"law.kind=mrac"});
-  EXPECT_THROW(detail::record_run<Lean>(mrac, false), std::logic_error);
+  EXPECT_THROW(detail::run_sized<Lean>(mrac, false), std::logic_error);
 }
 
 template <int M>
 void expect_optimal_row_matches_fixed() {
   SCOPED_TRACE(M);
   const Problem p = test::optimal_row_problem(M);
-  constexpr int D = Eigen::Dynamic;
-  const SimulationResult dyn = detail::record_run<detail::Kernel<D, D, D, D, D>>(p, false);
-  const SimulationResult fix = detail::record_run<detail::Kernel<6, M, 6, 1, M>>(p, false);
+  const SimulationResult dyn = detail::run_sized<detail::DynamicSize>(p, false);
+  // The one part this problem needs (the Optimal row), so that each size compiles little.
+  const SimulationResult fix = detail::record_run<detail::Kernel<6, M, 6, 1, M, detail::part::kModification>>(p, false);
   ASSERT_TRUE(dyn.completed() && fix.completed());
   const double scale = std::max(1.0, fix.w_hat.cwiseAbs().maxCoeff());
   EXPECT_LT((dyn.w_hat - fix.w_hat).cwiseAbs().maxCoeff() / scale, 1e-10);

@@ -466,8 +466,10 @@ class Kernel {
         dfmrac_weights(md, st, c, z, e, sigma, pbe, what);
         break;
       case Kind::kL1:  // theta_hat, and u_f for control()
-        what = Eigen::Map<const Eigen::MatrixXd>(z.win.data() + md.n, md.s, md.m);
-        st.l1_uf = z.win.segment(md.n + md.s * md.m + 2 * md.m, md.m);
+        if constexpr (compiled(part::kL1)) {
+          what = Eigen::Map<const Eigen::MatrixXd>(z.win.data() + md.n, md.s, md.m);
+          st.l1_uf = z.win.segment(md.n + md.s * md.m + 2 * md.m, md.m);
+        }
         break;
     }
   }
@@ -480,9 +482,11 @@ class Kernel {
       u = st.u_ext;
       return;
     }
-    if (compiled(part::kWindow) && md.l1) {  // u = K1 x + u_f (G = I, so q = m)
-      for (int i = 0; i < md.m; ++i) u(i) = md.K1.row(i).dot(z.x) + st.l1_uf(i);
-      return;
+    if constexpr (compiled(part::kL1)) {
+      if (md.l1) {  // u = K1 x + u_f (G = I, so q = m)
+        for (int i = 0; i < md.m; ++i) u(i) = md.K1.row(i).dot(z.x) + st.l1_uf(i);
+        return;
+      }
     }
     const bool input_law = compiled(part::kInputLaw) && md.input_law;
     if (input_law) {
@@ -557,10 +561,12 @@ class Kernel {
     if (compiled(part::kOtherLaws) && md.mrac) {
       const double leak = md.mod == Mod::kSigma ? md.kappa : md.mod == Mod::kE ? md.kappa * e.norm() : 0.0;
       laws::mrac_rate(md.gamma, sigma, pbe, leak, z.w, dz.w);
-      if (md.concurrent) {
-        st.cl_rate = st.cl_cross;
-        st.cl_rate.noalias() -= st.cl_omega.lazyProduct(z.w);
-        laws::add_recorded_term(md.gamma, md.cl_weight, st.cl_rate, dz.w);
+      if constexpr (compiled(part::kConcurrent)) {
+        if (md.concurrent) {
+          st.cl_rate = st.cl_cross;
+          st.cl_rate.noalias() -= st.cl_omega.lazyProduct(z.w);
+          laws::add_recorded_term(md.gamma, md.cl_weight, st.cl_rate, dz.w);
+        }
       }
     } else {
       dz.w.setZero();
@@ -572,7 +578,9 @@ class Kernel {
       dz.win.segment(s + n, m) = uad;
       dz.win.segment(s + n + m, s * m) = Eigen::Map<const VecSM>(what.data(), s * m);
     }
-    if (compiled(part::kWindow) && md.l1) l1_rates(md, st, z, r, sigma, dz);
+    if constexpr (compiled(part::kL1)) {
+      if (md.l1) l1_rates(md, st, z, r, sigma, dz);
+    }
     if (compiled(part::kWindow) && md.has_filter) {
       const int s = md.s, n = md.n, m = md.m;
       dz.win.segment(0, n) = md.lambda_f * (z.x - z.win.segment(0, n));
@@ -804,7 +812,9 @@ class Kernel {
     st.w_hold = md.w_signal.amplitude;
     grid_eval(md, st, 0.0);
     push_grid(md, st);
-    if (compiled(part::kOtherLaws) && md.concurrent) record_point(md, st, 0.0);
+    if constexpr (compiled(part::kConcurrent)) {
+      if (md.concurrent) record_point(md, st, 0.0);
+    }
   }
 
   /// One RK4 step from grid point k to k + 1, then the grid evaluation (reused as the next
@@ -838,7 +848,9 @@ class Kernel {
     grid_eval(md, st, t1);
     if (!finite_and_bounded(md, st)) return false;
     push_grid(md, st);
-    if (compiled(part::kOtherLaws) && md.concurrent) record_point(md, st, t1);
+    if constexpr (compiled(part::kConcurrent)) {
+      if (md.concurrent) record_point(md, st, t1);
+    }
     return true;
   }
 

@@ -18,7 +18,7 @@ struct SimulationResult;
 
 namespace dfmrac::detail {
 
-template <int N, int M, int S, int R, int Q, unsigned P = part::kAll>
+template <int N, int M, int S, int R, int Q, unsigned P = part::kClassic>
 struct Dims {
   static constexpr int n = N, m = M, s = S, rdim = R, q = Q;
   static constexpr unsigned parts = P;
@@ -29,7 +29,7 @@ using FixedSizes = std::tuple<Dims<1, 1, 1, 1, 1, 0>,  // VI.A's DF-MRAC runs: t
                               Dims<2, 1, 3, 1, 1>,     // VI.B: two states, basis [1, x1, x2]
                               Dims<9, 6, 7, 3, 3>>;    // the GTM damage cases
 /// Every size and part at run time (Eigen::Dynamic is -1).
-using DynamicSize = Dims<-1, -1, -1, -1, -1>;
+using DynamicSize = Dims<-1, -1, -1, -1, -1, part::kAll>;
 
 /// The run of a problem on the kernel of size Dm (record_run<Kernel<Dm...>>); instantiated once
 /// per row of the table, and for DynamicSize, in the kernel_size_*.cpp files.

@@ -23,6 +23,8 @@ unsigned KernelTerms::parts() const {
   if (!unit_lambda || has_bias || has_br || has_unmatched || has_d0 || damage || has_drift || has_delta)
     p |= part::kPlantTerms;
   if (feedback_w) p |= part::kFeedback;
+  if (concurrent) p |= part::kConcurrent;
+  if (l1) p |= part::kL1;
   if (!identity_basis) p |= part::kBasis;
   return p;
 }

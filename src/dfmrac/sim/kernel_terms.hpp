@@ -21,7 +21,12 @@ constexpr unsigned kActuators = 1u << 4;   ///< servos, limits and command delay
 constexpr unsigned kPlantTerms = 1u << 5;  ///< Lambda != I, bias, Br r, d0, d_u g(t), damage, a Dynamics
 constexpr unsigned kFeedback = 1u << 6;    ///< W(t)'s signal is the feedback adversary
 constexpr unsigned kBasis = 1u << 7;       ///< a basis other than sigma(x) = x (linear, all states in order)
-constexpr unsigned kAll = (1u << 8) - 1;
+constexpr unsigned kConcurrent = 1u << 8;  ///< law.kind "cl_mrac": the history stack and its term in the rate
+constexpr unsigned kL1 = 1u << 9;          ///< law.kind "l1": the predictor, the projected laws, the filter
+constexpr unsigned kAll = (1u << 10) - 1;  ///< every part: the dynamic kernel
+/// Every part but the two comparison laws: the fixed-size rows (they run on the dynamic kernel, so
+/// that each fixed row, compiled in every build, does not compile their code too).
+constexpr unsigned kClassic = kAll & ~(kConcurrent | kL1);
 }  // namespace part
 
 struct KernelTerms {
