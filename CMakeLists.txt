@@ -64,7 +64,7 @@ set(DFMRAC_CORE linalg statistics sampling fit executor interrupt)
 set(DFMRAC_MODEL signals basis expressions problem)
 set(DFMRAC_SIM simulator sampled controller kernel_terms instances/kernel_size_0 instances/kernel_size_1
     instances/kernel_size_2 instances/kernel_size_3 instances/kernel_size_dynamic)
-set(DFMRAC_ANALYSIS bounds analysis bounds_analysis convergence)
+set(DFMRAC_ANALYSIS bounds analysis bounds_analysis convergence loop)
 set(DFMRAC_CONFIG toml_reader input_files schema scenario)
 set(DFMRAC_OUTPUT io fingerprint plot)
 set(DFMRAC_WORKFLOWS batch margin study study_sampling study_worst check tune/tune tune/tune_spec
@@ -92,7 +92,7 @@ target_include_directories(dfmrac_internals INTERFACE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(dfmrac_internals INTERFACE dfmrac_lib)
 
 # The program: main.cpp and one file per command (apps/cli/commands/).
-set(DFMRAC_COMMANDS simulate batch study margin tune plot check schema bounds)
+set(DFMRAC_COMMANDS simulate batch study margin tune plot check schema bounds loop)
 list(TRANSFORM DFMRAC_COMMANDS PREPEND apps/cli/commands/)
 list(TRANSFORM DFMRAC_COMMANDS APPEND .cpp)
 add_executable(dfmrac apps/cli/main.cpp ${DFMRAC_COMMANDS})

@@ -43,6 +43,7 @@
 #include "dfmrac/dynamics.hpp"
 #include "dfmrac/error.hpp"
 #include "dfmrac/linalg.hpp"
+#include "dfmrac/loop.hpp"
 #include "dfmrac/margin.hpp"
 #include "dfmrac/output/io.hpp"
 #include "dfmrac/scenario.hpp"
@@ -534,6 +535,34 @@ PYBIND11_MODULE(dfmrac, m) {
       "What `dfmrac bounds --json` prints, as a dict: every constant of Theorem 1 and Corollaries 1-2 (or\n"
       "Theorem 4 with the input law) at (gamma1, alpha), else at the point that minimises r; Remark 5's\n"
       "conditions when r_star is given. ValueError where no theorem covers the scenario, with the reason.");
+  m.def(
+      "loop_analysis",
+      [](const py::object& scenario, const py::object& set, const py::object& at, const std::string& weights,
+         const py::object& omega, int points) {
+        const dfmrac::InputScope inputs;
+        dfmrac::LoopQuery q;
+        if (weights != "adaptive" && weights != "zero")
+          throw InputError("weights = \"" + weights + "\": need \"adaptive\" or \"zero\"");
+        q.weights = weights == "zero" ? dfmrac::LoopQuery::Weights::kZero : dfmrac::LoopQuery::Weights::kAdaptive;
+        if (!at.is_none()) {
+          q.at_s = number_arg(at, "at");
+          if (std::isnan(q.at_s)) throw InputError("at = nan: need a time in (0, run.duration_s]");
+        }
+        if (!omega.is_none()) {
+          const auto range = omega.cast<std::vector<double>>();
+          if (range.size() != 2) throw InputError("omega: need [min, max] in rad/s");
+          q.omega_min = range[0], q.omega_max = range[1];
+        }
+        q.points = points;
+        const dfmrac::LoopAnalysis a = dfmrac::loop_analysis(build(scenario, overrides(set)), q);
+        return py::module_::import("json").attr("loads")(dfmrac::loop_json(a, true, true));
+      },
+      py::arg("scenario"), py::arg("set") = py::none(), py::arg("at") = py::none(), py::arg("weights") = "adaptive",
+      py::arg("omega") = py::none(), py::arg("points") = 200,
+      "What `dfmrac loop --json` prints, as a dict: the loop with the weights frozen at `at` (default: the\n"
+      "run's end) or at zero, broken at each input channel's command: gain, phase, delay and disk\n"
+      "margins, the arrays A, B, C, D of each loop (control.ss(A, B, C, D) in python-control) and the\n"
+      "frequency response. applicable = False, with the reason, where the analysis does not cover it.");
   py::class_<dfmrac::Controller>(
       m, "Controller",
       "The scenario's adaptive law as a sampled controller (docs/embedding.md): reset(), then\n"

@@ -43,5 +43,6 @@ Command add_plot(CLI::App& app);
 Command add_check(CLI::App& app);
 Command add_schema(CLI::App& app);
 Command add_bounds(CLI::App& app);
+Command add_loop(CLI::App& app);
 
 }  // namespace dfmrac::cli

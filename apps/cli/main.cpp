@@ -71,9 +71,9 @@ int main(int argc, char** argv) {
   CLI::App app{"dfmrac: derivative-free model reference adaptive control toolkit (Yucelen & Calise 2011)"};
   app.set_version_flag("-V,--version", std::string("dfmrac ") + dfmrac::kVersion + " (" + dfmrac::kGitCommit + ")");
   app.require_subcommand(1);
-  const std::vector<Command> commands = {add_simulate(app), add_batch(app),  add_study(app),
-                                         add_margin(app),   add_tune(app),   add_plot(app),
-                                         add_check(app),    add_schema(app), add_bounds(app)};
+  const std::vector<Command> commands = {add_simulate(app), add_batch(app), add_study(app), add_margin(app),
+                                         add_tune(app),     add_plot(app),  add_check(app), add_schema(app),
+                                         add_bounds(app),   add_loop(app)};
 
   dfmrac::install_interrupt_handlers();
   // The command line parsed; an error is kept (not returned at once) so that under MPI every rank

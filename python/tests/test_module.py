@@ -114,6 +114,35 @@ def test_bounds_analysis_refuses_what_no_theorem_covers():
         dfmrac.bounds_analysis(VIA, gamma1=0.5)
 
 
+GOLDEN_LOOP = os.path.join(ROOT, "tests", "data", "loop", "allmargin.toml")
+
+
+def test_loop_analysis_is_what_the_loop_command_prints_and_its_arrays_give_its_response():
+    printed = subprocess.run([PROGRAM, "loop", GOLDEN_LOOP, "--json"], check=True, capture_output=True, text=True)
+    got = dfmrac.loop_analysis(GOLDEN_LOOP)
+    assert got == json.loads(printed.stdout)
+    ch = got["channels"][0]
+    assert ch["gain_margin"] == pytest.approx(3.6, rel=1e-10)  # MATLAB allmargin's example
+    assert ch["delay_margin_s"] == pytest.approx(0.2847, abs=5e-5)
+    # The exported arrays are the loop: C (jw I - A)^-1 B + D reproduces the response, independently of
+    # the C++ evaluation (numpy's solve), as control.ss(A, B, C, D) would.
+    A, B, C, D = (np.array(ch["loop"][k]) for k in "ABCD")
+    resp = ch["response"]
+    for w, mag, ph in zip(resp["omega_rad_s"], resp["magnitude"], resp["phase_deg"]):
+        lw = (C @ np.linalg.solve(1j * w * np.eye(len(A)) - A, B) + D)[0, 0]
+        assert abs(lw - mag * np.exp(1j * np.radians(ph))) <= 1e-9 * max(1.0, abs(lw))
+    assert abs(25 / ((1j) ** 3 + 10 * (1j) ** 2 + 10j + 10) - (C @ np.linalg.solve(1j * np.eye(3) - A, B))[0, 0]) < 1e-12
+
+
+def test_loop_analysis_refuses_a_bad_query_and_reports_what_it_does_not_cover():
+    with pytest.raises(ValueError, match="weights"):
+        dfmrac.loop_analysis(GOLDEN_LOOP, weights="frozen")
+    with pytest.raises(ValueError, match="at_s = 0"):
+        dfmrac.loop_analysis(GOLDEN_LOOP, at=0)
+    l1 = dfmrac.loop_analysis(os.path.join(ROOT, "studies", "scenarios", "cl_step.toml"), set={"law.kind": "l1"})
+    assert l1["applicable"] is False and "l1" in l1["reason"] and "channels" not in l1
+
+
 @pytest.mark.parametrize("scenario, sets, words", [
     (VIA, {"law.dfmrac.gamma2": -1}, ["law.dfmrac.gamma2", "-1"]),
     (VIA, {"law.dfmrac.tau_s": "soon"}, ["law.dfmrac.tau_s"]),

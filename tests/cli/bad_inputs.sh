@@ -134,6 +134,12 @@ expect 2 "--gamma1 = nan" "" -- bounds "$sc" --gamma1 nan --alpha 1.2
 expect 2 "--r-star = inf" "" -- bounds "$sc" --r-star inf
 expect 2 "--r-star = -1" "" -- bounds "$sc" --r-star -1
 expect 2 "--r-star = 0" "" -- bounds "$sc" --r-star 0
+expect 2 '--weights = "frozen"' "" -- loop "$sc" --weights frozen
+expect 2 "--at = nan" "" -- loop "$sc" --at nan
+expect 2 "at_s = 0" "" -- loop "$sc" --at 0
+expect 2 "at_s = 25: need a time in (0, run.duration_s = 20]" "" -- loop "$sc" --at 25
+expect 2 "omega = [10, 1]" "" -- loop "$sc" --omega 10 1
+expect 2 "points = 1" "" -- loop "$sc" --points 1
 expect 2 "--threads: Value 100000 not in range 1 to 1024" "" -- study "$work/x.toml" --threads 100000
 expect 2 "--threads: Value 0 not in range" "" -- batch "$work/x.toml" --threads 0
 expect 2 "--threads: Value 33000 not in range" "" -- tune "$work/x.toml" --threads 33000

@@ -24,6 +24,7 @@
 #include "dfmrac/core/interrupt.hpp"
 #include "dfmrac/error.hpp"
 #include "dfmrac/linalg.hpp"
+#include "dfmrac/loop.hpp"
 #include "dfmrac/version.hpp"
 
 namespace fs = std::filesystem;
@@ -418,6 +419,29 @@ ordered_json concurrent_learning_json(const Problem& p, const SimulationResult& 
           {"convergence", g}};
 }
 
+// summary.json's "loop": the margins of the loop with the weights frozen at the run's last grid
+// point (loop.hpp); for a run that diverged, the reason only.
+ordered_json loop_summary_json(const Problem& p, const SimulationResult& res) {
+  LoopAnalysis a;
+  if (!res.completed()) {
+    a.reason = "the run diverged at t = " + format_number(res.t_end) + " s";
+  } else {
+    const Eigen::Index last = res.x.rows() - 1;
+    LoopPoint pt;
+    pt.t_s = res.t_end;
+    pt.x = res.x.row(last).transpose();
+    pt.w_hat = Eigen::MatrixXd::Zero(p.s(), p.m());
+    if (res.w_hat.cols() == p.s() * p.m()) {
+      const Eigen::VectorXd w = res.w_hat.row(last).transpose();
+      pt.w_hat = Eigen::Map<const Eigen::MatrixXd>(w.data(), p.s(), p.m());
+    }
+    pt.d_hat =
+        res.d_hat.cols() == p.q() ? Eigen::VectorXd(res.d_hat.row(last).transpose()) : Eigen::VectorXd::Zero(p.q());
+    a = loop_analysis(p, pt);
+  }
+  return ordered_json::parse(loop_json(a, false, false));
+}
+
 // summary.json's "l1": L1 adaptive control's condition, its numbers only where its assumptions hold
 // (docs/theory.md section 12).
 ordered_json l1_json(const Problem& p) {
@@ -496,6 +520,7 @@ std::string summary_json(const Problem& p, const SimulationResult& res, const st
   j["bounds"] = bounds_json(p, res);
   if (res.history_stack) j["concurrent_learning"] = concurrent_learning_json(p, res);
   if (p.law.kind == LawOptions::Kind::kL1) j["l1"] = l1_json(p);
+  j["loop"] = loop_summary_json(p, res);
   j["lyapunov_residual"] = p.lyapunov_residual;
   j["design"] = design_json(p);
   j["provenance"] = provenance_json(p, source, overrides);
