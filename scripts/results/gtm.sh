@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
 # Regenerates results/gtm/: the GTM damage-case runs (metrics, one figure per run), the same runs on
 # the full 8-state aircraft (full_plant/: metrics only), the delay
-# margins and the Gamma_Omega2 scale sweep (gamma_sweep/); and results/margins/, the margin tool on a
+# margins (and beside them the linear ones, loop_margins.md) and the Gamma_Omega2 scale sweep (gamma_sweep/); and results/margins/, the margin tool on a
 # loop with a closed-form margin. Needs a build (scripts/dev/build.sh).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 build/dfmrac batch studies/gtm/gtm.toml --step-check --out results/gtm
 build/dfmrac batch studies/gtm/gtm_full_plant.toml --step-check --out results/gtm/full_plant
 build/dfmrac margin studies/gtm/margins.toml --out results/gtm
+/usr/bin/python3 scripts/results/gtm_loop.py  # loop_margins.md: the linear margins beside margins.csv
 build/dfmrac batch studies/gtm/gamma_sweep.toml --step-check --out results/gtm/gamma_sweep
 build/dfmrac margin studies/margins/delayed_first_order.toml --out results/margins
 # The chaotic scaled-gain runs as ensembles (studies/gtm/ensembles/: 64 members each), their table
