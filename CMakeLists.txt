@@ -60,9 +60,9 @@ endif()
 configure_file(include/dfmrac/version.hpp.in ${PROJECT_BINARY_DIR}/generated/dfmrac/version.hpp @ONLY)
 
 # The library, by layer (docs/architecture.md): each layer includes only the layers above it.
-set(DFMRAC_CORE linalg statistics sampling fit executor interrupt)
+set(DFMRAC_CORE linalg statistics sampling sensitivity fit executor interrupt)
 set(DFMRAC_MODEL signals basis expressions problem)
-set(DFMRAC_SIM simulator sampled controller kernel_terms instances/kernel_size_0 instances/kernel_size_1
+set(DFMRAC_SIM simulator sampled controller kernel_terms step_response instances/kernel_size_0 instances/kernel_size_1
     instances/kernel_size_2 instances/kernel_size_3 instances/kernel_size_dynamic)
 set(DFMRAC_ANALYSIS bounds analysis bounds_analysis convergence loop)
 set(DFMRAC_CONFIG toml_reader input_files schema scenario)

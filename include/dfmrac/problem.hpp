@@ -112,6 +112,7 @@ struct RunOptions {
   double record_every_s = 0.0;    ///< trajectory sampling; 0 records every step
   double tail_start_s = -1.0;     ///< start of the "tail" for max_e_tail, max_w_tilde_tail; < 0: duration / 2
   Eigen::VectorXd settle_band;    ///< n entries > 0: report settle_time_s (last time |e_i| > band_i); empty: off
+  double step_band = 0.02;        ///< the settling band of the step-response figures, a fraction of the move
   bool step_check = false;        ///< also run at step_s / 2 and report each metric's relative change
   double step_tolerance = 0.01;   ///< the largest relative change of a converged run
   /// The step check also judges max_residual_tail and rms_residual_tail (always with uncertainty.delta);

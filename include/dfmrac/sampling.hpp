@@ -12,6 +12,14 @@
 //                    every coordinate; pi_j a seeded Fisher-Yates permutation, v_ij i.i.d. uniform
 //   sobol            GSL's Sobol generator (gsl_qrng_sobol, k <= 40), unscrambled, starting at
 //                    (1/2, ..., 1/2) (it skips the origin); takes no seed
+//   saltelli         for Sobol indices (sensitivity.hpp): count base points of the 2k-dimensional
+//                    Sobol sequence, A its first k coordinates and B its last (k <= 20); each base
+//                    point gives k + 2 rows: A, B, then A with coordinate j from B, j = 1..k; no seed
+//   morris           for elementary effects: count trajectories of k + 1 rows on the 4 levels
+//                    (l + 1/2)/4 of each coordinate, each step moving one coordinate (in a seeded
+//                    order) by 1/2, up from the lower two levels and down from the upper two
+//
+// A design's rows() are count for the first three, count (k + 2) and count (k + 1) for the last two.
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -44,7 +52,7 @@ struct SampledVariable {
 };
 
 struct SamplingDesign {
-  enum class Method { kMonteCarlo, kLatinHypercube, kSobol };
+  enum class Method { kMonteCarlo, kLatinHypercube, kSobol, kSaltelli, kMorris };
   static constexpr long kMaxCount = 10000000;   ///< at most 1e7 samples
   static constexpr long kMaxValues = 20000000;  ///< count * variables at most 2e7 (160 MB)
   Method method = Method::kMonteCarlo;
@@ -52,7 +60,9 @@ struct SamplingDesign {
   std::uint64_t seed = 1;
   std::vector<SampledVariable> variables;
 
-  /// Points in (0, 1)^k, point-major: u[i * k + j] is coordinate j of sample i.
+  /// The rows of the design (above).
+  long rows() const;
+  /// Points in (0, 1)^k, point-major: u[i * k + j] is coordinate j of row i.
   std::vector<double> unit_points() const;
   /// The variables' values: column j is variable j over the samples (the quantiles of unit_points).
   std::vector<std::vector<double>> values() const;

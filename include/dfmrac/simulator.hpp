@@ -48,6 +48,14 @@ struct Metrics {
   /// the time after which the plant stays within the band of the reference model; NaN ("never
   /// settled") when |e_i| > band_i at the last grid point or the run diverged. Else empty.
   Eigen::VectorXd settle_time_s;
+  /// The step-response figures of merit per state, where every reference signal is a step or a
+  /// constant (docs/scenarios.md, "Step-response figures of merit"): the overshoot (percent of the
+  /// move), the 10-90 % rise time, the settling time into run.step_band of the move, and the peak
+  /// time, each from the last step; NaN for a state the command does not move, a figure it never
+  /// reached ("never" settled, no peak without overshoot), or a run that diverged first. Empty, with
+  /// step_response_reason saying why, for any other command.
+  Eigen::VectorXd step_overshoot_pct, step_rise_time_s, step_settling_time_s, step_peak_time_s;
+  std::string step_response_reason;
 };
 
 /// The step check (run.step_check): the same run at h / 2, and how far each metric moved. A

@@ -96,5 +96,7 @@ long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRu
 /// The statistics files a sampled study writes beside OUT.csv: OUT.stats.csv, OUT.probabilities.csv.
 std::string sample_stats_path(const std::string& csv_path);
 std::string sample_probabilities_path(const std::string& csv_path);
+/// With the saltelli or morris design also OUT.sensitivity.csv (sensitivity.hpp, docs/sampling.md).
+std::string sample_sensitivity_path(const std::string& csv_path);
 
 }  // namespace dfmrac

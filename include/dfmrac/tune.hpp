@@ -44,7 +44,17 @@ struct TuneCost {
 };
 
 struct TuneConstraint {
-  enum class Kind { kOvershoot, kSettlingTime, kRigorousBound, kDelayMargin };
+  /// kStepOvershoot, kRiseTime, kStepSettlingTime: the step-response figures of merit (percent,
+  /// seconds; simulator.hpp, Metrics::step_*), NaN (infeasible) where a listed state has none.
+  enum class Kind {
+    kOvershoot,
+    kSettlingTime,
+    kRigorousBound,
+    kDelayMargin,
+    kStepOvershoot,
+    kRiseTime,
+    kStepSettlingTime
+  };
   /// The normalised violation c of a point where Theorem 1 does not cover some scenario: finite, so
   /// that every NLopt algorithm and the penalty can use it, and far beyond any covered point's.
   static constexpr double kNotCovered = 1e3;
@@ -57,6 +67,10 @@ struct TuneConstraint {
   double max_delay_s = 0.0;  ///< delay_margin: the bisection's upper end (0: 2 min_s, whole steps)
   /// True for a lower limit (delay_margin): the worst scenario is the smallest value.
   bool at_least() const { return kind == Kind::kDelayMargin; }
+  /// A step-response figure of merit (step_overshoot, rise_time, step_settling_time).
+  bool step_figure() const {
+    return kind == Kind::kStepOvershoot || kind == Kind::kRiseTime || kind == Kind::kStepSettlingTime;
+  }
   std::string name() const {
     switch (kind) {
       case Kind::kOvershoot:
@@ -67,6 +81,12 @@ struct TuneConstraint {
         return "rigorous_bound";
       case Kind::kDelayMargin:
         return "delay_margin";
+      case Kind::kStepOvershoot:
+        return "step_overshoot";
+      case Kind::kRiseTime:
+        return "rise_time";
+      case Kind::kStepSettlingTime:
+        return "step_settling_time";
     }
     return "?";
   }

@@ -9,6 +9,10 @@ build/dfmrac batch studies/gtm/gtm.toml --step-check --out results/gtm
 build/dfmrac batch studies/gtm/gtm_full_plant.toml --step-check --out results/gtm/full_plant
 build/dfmrac margin studies/gtm/margins.toml --out results/gtm
 /usr/bin/python3 scripts/results/gtm_loop.py  # loop_margins.md: the linear margins beside margins.csv
+# Sobol indices of the left-wingtip case (sensitivity/: the rows, OUT.sensitivity.csv, the figure).
+mkdir -p results/gtm/sensitivity
+build/dfmrac study studies/gtm/sensitivity.toml --out results/gtm/sensitivity/sensitivity.csv >/dev/null
+gnuplot -e "dir='results/gtm/sensitivity'" studies/gtm/sensitivity.gp
 build/dfmrac batch studies/gtm/gamma_sweep.toml --step-check --out results/gtm/gamma_sweep
 build/dfmrac margin studies/margins/delayed_first_order.toml --out results/margins
 # The chaotic scaled-gain runs as ensembles (studies/gtm/ensembles/: 64 members each), their table

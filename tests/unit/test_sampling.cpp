@@ -425,6 +425,27 @@ TEST(SampledStudy, PerStateErrorsAreEachStatesOwn) {
   EXPECT_NE(row[0], row[1]);
 }
 
+// The step-response outputs are the simulator's figures of merit, state by state; a state the
+// command does not move (x2 of the second-order plant) has an empty cell.
+TEST(SampledStudy, StepResponseOutputsAreTheSimulatorsFigures) {
+  const std::string so = std::string(DFMRAC_SOURCE_DIR) + "/tests/data/step/second_order.toml";
+  const std::string path = write(
+      "so.toml", "[study]\nkind = \"simulation\"\nscenario = \"" + so +
+                     "\"\noutputs = [\"step_overshoot_pct_1\", \"step_rise_time_s_1\", \"step_settling_time_s_1\", "
+                     "\"step_peak_time_s_1\", \"step_overshoot_pct_2\"]\n"
+                     "[sampling]\nmethod = \"sobol\"\ncount = 2\n"
+                     "[[variable]]\nname = \"run.step_band\"\ndistribution = \"uniform\"\nlow = 0.01\nhigh = 0.05\n");
+  const StudySpec spec = load_study(path);
+  const std::vector<std::string> row = evaluate_point(spec, spec.point(0));
+  const Metrics m = simulate(load_scenario(so, {"run.step_band=0.03"})).metrics;
+  ASSERT_EQ(spec.point(0)[0], 0.03);
+  EXPECT_EQ(std::stod(row[0]), m.step_overshoot_pct(0));
+  EXPECT_EQ(std::stod(row[1]), m.step_rise_time_s(0));
+  EXPECT_EQ(std::stod(row[2]), m.step_settling_time_s(0));
+  EXPECT_EQ(std::stod(row[3]), m.step_peak_time_s(0));
+  EXPECT_EQ(row[4], "");
+}
+
 TEST(SampledStudy, ADifferentSeedRefusesToResumeAndBadTablesAreRefusedByName) {
   const std::string out = (g_folder.path() / "mc.csv").string();
   const StudySpec a = load_study(write("mc.toml", sim_study("monte_carlo", 3, "seed = 1\n")));

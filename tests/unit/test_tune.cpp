@@ -573,3 +573,46 @@ TEST(Tune, BadDelayMarginConstraintsAreNamed) {
 
 }  // namespace
 }  // namespace dfmrac
+
+namespace dfmrac {
+namespace {
+
+// The step-response constraints are the simulator's figures of merit at the candidate: the
+// second-order plant (tests/data/step) overshoots 25.4 %, and state 2, which the step does not move,
+// has no figure, so a constraint on it is infeasible (NaN), never met.
+TEST(Tune, StepResponseConstraintsAreTheFiguresOfMerit) {
+  const fs::path d = workdir("step");
+  const std::string so = std::string(DFMRAC_SOURCE_DIR) + "/tests/data/step/second_order.toml";
+  auto spec_with = [&](const std::string& constraint) {
+    return load_tune(write_file(d,
+                                "[tune]\nalgorithm = \"LN_BOBYQA\"\nevaluations = 5\n"
+                                "[[variable]]\nkey = \"run.step_band\"\nlower = 0.01\nupper = 0.05\nstart = 0.02\n"
+                                "[[scenario]]\nfile = \"" +
+                                    so + "\"\n[[constraint]]\n" + constraint)
+                         .string());
+  };
+  const Metrics m = simulate(load_scenario(so, {"run.step_band=0.03"})).metrics;
+  const TuneEvaluation over = evaluate_tune(spec_with("kind = \"step_overshoot\"\nstates = [1]\nmax = 30.0\n"), {0.03});
+  EXPECT_EQ(over.scenarios[0].constraints[0], m.step_overshoot_pct(0));
+  EXPECT_TRUE(over.feasible);
+  const TuneEvaluation tight =
+      evaluate_tune(spec_with("kind = \"step_overshoot\"\nstates = [1]\nmax = 20.0\n"), {0.03});
+  EXPECT_FALSE(tight.feasible);
+  EXPECT_DOUBLE_EQ(tight.constraints[0], m.step_overshoot_pct(0) / 20.0 - 1.0);
+  const TuneEvaluation rise = evaluate_tune(spec_with("kind = \"rise_time\"\nstates = [1]\nmax = 1.0\n"), {0.03});
+  EXPECT_EQ(rise.scenarios[0].constraints[0], m.step_rise_time_s(0));
+  const TuneEvaluation settle =
+      evaluate_tune(spec_with("kind = \"step_settling_time\"\nstates = [1]\nmax = 5.0\n"), {0.03});
+  EXPECT_EQ(settle.scenarios[0].constraints[0], m.step_settling_time_s(0));
+  const TuneEvaluation none = evaluate_tune(spec_with("kind = \"rise_time\"\nstates = [2]\nmax = 1.0\n"), {0.03});
+  EXPECT_TRUE(std::isnan(none.scenarios[0].constraints[0]));
+  EXPECT_FALSE(none.feasible);
+  // Under the penalty (BOBYQA) it ranks below the covered infeasible point and above divergence (the
+  // floor, 1e6), where c = 1000 alone would make 1e9.
+  EXPECT_GT(none.objective, tight.objective);
+  EXPECT_LT(none.objective, 1e6);
+  fs::remove_all(d);
+}
+
+}  // namespace
+}  // namespace dfmrac

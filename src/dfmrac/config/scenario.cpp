@@ -793,6 +793,7 @@ void read_run(const TableReader& top, Problem& p) {
   if (r.has("tail_start_s") && p.run.tail_start_s < 0.0)
     throw InputError("run.tail_start_s = " + std::to_string(p.run.tail_start_s) + ": need >= 0");
   p.run.settle_band = r.vector("settle_band");  // a number: the same band for every state
+  p.run.step_band = r.number("step_band", p.run.step_band);
   p.run.step_check = r.boolean("step_check", p.run.step_check);
   p.run.sample_hold = r.boolean("sample_hold", p.run.sample_hold);
   p.run.step_tolerance = r.number("step_tolerance", p.run.step_tolerance);

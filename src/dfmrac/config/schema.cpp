@@ -267,6 +267,9 @@ std::vector<SchemaTable> scenario_tables() {
          "the start of the tail window of max_e_tail, max_w_tilde_tail and rms_w_tilde_tail"},
         {"settle_band", "number or n vector, > 0", "off",
          "reports settle_time_s: per state the last time |e_i| > band_i"},
+        {"step_band", "number in (0, 1)", "0.02",
+         "the settling band of the step-response figures of merit, as a fraction of each state's move "
+         "(docs/scenarios.md, step-response figures of merit)"},
         {"step_check", "bool", "false",
          "also run at step_s / 2 and report each metric's relative change; a run that moves by more than "
          "step_tolerance is not converged (docs/scenarios.md, choosing the step)"},
@@ -318,9 +321,11 @@ std::vector<SchemaTable> study_tables() {
       {"study",
        "sampling",
        "docs/sampling.md explains the designs and the statistics written beside the rows.",
-       {{"method", "\"monte_carlo\", \"latin_hypercube\" or \"sobol\"", kReq, "the design"},
-        {"count", "integer in [1, 1e7]", kReq, "the number of samples"},
-        {"seed", "integer >= 0 (not for sobol)", "1", "the random stream"},
+       {{"method", "\"monte_carlo\", \"latin_hypercube\", \"sobol\", \"saltelli\" or \"morris\"", kReq,
+         "the design; saltelli and morris also write OUT.sensitivity.csv (Sobol indices, Morris effects)"},
+        {"count", "integer in [1, 1e7]", kReq,
+         "the number of samples (saltelli: base points, k + 2 rows each; morris: trajectories, k + 1 rows each)"},
+        {"seed", "integer >= 0 (not for sobol or saltelli)", "1", "the random stream"},
         {"at_most", "table of output = number", "none", "pass/fail thresholds whose probabilities are reported"}}},
       {"study",
        "worst_case",
@@ -415,9 +420,14 @@ std::vector<SchemaTable> tune_tables() {
       {"tune",
        "constraint[]",
        "COBYLA and ISRES take constraints natively, the other algorithms through the penalty.",
-       {{"kind", "\"overshoot\", \"settling_time\", \"rigorous_bound\" or \"delay_margin\"", kReq,
+       {{"kind",
+         "\"overshoot\", \"settling_time\", \"rigorous_bound\", \"delay_margin\", \"step_overshoot\", \"rise_time\" or "
+         "\"step_settling_time\"",
+         kReq,
          "rigorous_bound: the certified bound on limsup |e|, infeasible where no theorem covers the run; "
-         "delay_margin: the simulated delay margin of one input channel"},
+         "delay_margin: the simulated delay margin of one input channel; step_overshoot (percent), rise_time and "
+         "step_settling_time (s): the step-response figures of merit (docs/scenarios.md), infeasible where a listed "
+         "state has none"},
         {"states", "1-based state indices (not for rigorous_bound)", "cost.states (delay_margin: all)",
          "the constrained states"},
         {"max", "finite number > 0 (not for delay_margin)", "required", "the largest value allowed"},

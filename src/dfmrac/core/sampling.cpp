@@ -28,7 +28,7 @@ std::uint64_t mix(std::uint64_t seed, std::uint64_t stream, std::uint64_t index)
 // Uniform in the open interval (0, 1): the midpoints of 2^53 equal cells.
 double open_uniform(std::uint64_t bits) { return (static_cast<double>(bits >> 11) + 0.5) * 0x1.0p-53; }
 
-constexpr std::uint64_t kStreamMonteCarlo = 1, kStreamPermutation = 2, kStreamJitter = 3;
+constexpr std::uint64_t kStreamMonteCarlo = 1, kStreamPermutation = 2, kStreamJitter = 3, kStreamMorris = 4;
 
 std::vector<double> monte_carlo(long n, std::size_t k, std::uint64_t seed) {
   std::vector<double> u(static_cast<std::size_t>(n) * k);
@@ -61,6 +61,49 @@ std::vector<double> sobol(long n, std::size_t k) {
   if (!q) throw std::bad_alloc();
   std::vector<double> u(static_cast<std::size_t>(n) * k);
   for (long i = 0; i < n; ++i) gsl_qrng_get(q.get(), u.data() + static_cast<std::size_t>(i) * k);
+  return u;
+}
+
+// Saltelli's design: per base point of the 2k-dimensional Sobol sequence, A, B and A with
+// coordinate j from B (j = 0..k-1), k + 2 rows.
+std::vector<double> saltelli(long n, std::size_t k) {
+  const std::vector<double> q = sobol(n, 2 * k);
+  std::vector<double> u;
+  u.reserve(static_cast<std::size_t>(n) * (k + 2) * k);
+  for (long i = 0; i < n; ++i) {
+    const double* a = q.data() + static_cast<std::size_t>(i) * 2 * k;
+    const double* b = a + k;
+    u.insert(u.end(), a, a + k);
+    u.insert(u.end(), b, b + k);
+    for (std::size_t j = 0; j < k; ++j) {
+      u.insert(u.end(), a, a + k);
+      u[u.size() - k + j] = b[j];
+    }
+  }
+  return u;
+}
+
+// Morris trajectories on the levels (l + 1/2)/4: a seeded start level per coordinate and a seeded
+// order of the coordinates; each step moves one coordinate by 1/2 (up from the lower two levels).
+std::vector<double> morris(long n, std::size_t k, std::uint64_t seed) {
+  constexpr int kLevels = 4;
+  std::vector<double> u;
+  u.reserve(static_cast<std::size_t>(n) * (k + 1) * k);
+  std::vector<std::size_t> order(k);
+  for (long t = 0; t < n; ++t) {
+    const std::uint64_t base = static_cast<std::uint64_t>(t) * (2 * k + 1);
+    std::vector<double> x(k);
+    for (std::size_t j = 0; j < k; ++j)
+      x[j] = (static_cast<double>(mix(seed, kStreamMorris, base + j) % kLevels) + 0.5) / kLevels;
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    for (std::size_t i = k; i-- > 1;)
+      std::swap(order[i], order[static_cast<std::size_t>(mix(seed, kStreamMorris, base + k + i) % (i + 1))]);
+    u.insert(u.end(), x.begin(), x.end());
+    for (std::size_t j : order) {
+      x[j] += x[j] < 0.5 ? 0.5 : -0.5;
+      u.insert(u.end(), x.begin(), x.end());
+    }
+  }
   return u;
 }
 
@@ -201,15 +244,24 @@ std::vector<double> SamplingDesign::unit_points() const {
       return latin_hypercube(count, k, seed);
     case Method::kSobol:
       return sobol(count, k);
+    case Method::kSaltelli:
+      return saltelli(count, k);
+    case Method::kMorris:
+      return morris(count, k, seed);
   }
   return {};
+}
+
+long SamplingDesign::rows() const {
+  const long k = static_cast<long>(variables.size());
+  return method == Method::kSaltelli ? count * (k + 2) : method == Method::kMorris ? count * (k + 1) : count;
 }
 
 std::vector<std::vector<double>> SamplingDesign::values() const {
   const std::vector<double> u = unit_points();
   const std::size_t k = variables.size();
-  std::vector<std::vector<double>> out(k, std::vector<double>(static_cast<std::size_t>(count)));
-  for (std::size_t i = 0; i < static_cast<std::size_t>(count); ++i)
+  std::vector<std::vector<double>> out(k, std::vector<double>(static_cast<std::size_t>(rows())));
+  for (std::size_t i = 0; i < static_cast<std::size_t>(rows()); ++i)
     for (std::size_t j = 0; j < k; ++j) out[j][i] = variables[j].distribution.quantile(u[i * k + j]);
   return out;
 }
@@ -222,9 +274,18 @@ void SamplingDesign::validate(const std::string& key) const {
     throw InputError(key + ".method = \"sobol\": " + std::to_string(variables.size()) +
                      " variables; GSL's Sobol generator takes at most " +
                      std::to_string(gsl_qrng_sobol->max_dimension));
-  if (count > kMaxValues / static_cast<long>(variables.size()))
-    throw InputError(key + ".count = " + std::to_string(count) + ": count times the " +
-                     std::to_string(variables.size()) + " variables exceeds " + std::to_string(kMaxValues));
+  if (method == Method::kSaltelli && 2 * variables.size() > gsl_qrng_sobol->max_dimension)
+    throw InputError(key + ".method = \"saltelli\": " + std::to_string(variables.size()) +
+                     " variables; its 2k-dimensional Sobol sequence takes at most " +
+                     std::to_string(gsl_qrng_sobol->max_dimension / 2));
+  const long per = rows() / count;  // rows per count: 1, k + 2 or k + 1
+  if (count > kMaxCount / per)
+    throw InputError(key + ".count = " + std::to_string(count) + ": " + method_name(method) + " makes " +
+                     std::to_string(per) + " rows per count, more than " + std::to_string(kMaxCount) + " rows");
+  if (count * per > kMaxValues / static_cast<long>(variables.size()))
+    throw InputError(key + ".count = " + std::to_string(count) + ": " + std::to_string(count * per) +
+                     " rows times the " + std::to_string(variables.size()) + " variables exceeds " +
+                     std::to_string(kMaxValues));
   for (std::size_t j = 0; j < variables.size(); ++j)
     variables[j].distribution.validate("variable[" + std::to_string(j) + "]");
 }
@@ -233,7 +294,10 @@ SamplingDesign::Method SamplingDesign::method_from_string(const std::string& nam
   if (name == "monte_carlo") return Method::kMonteCarlo;
   if (name == "latin_hypercube") return Method::kLatinHypercube;
   if (name == "sobol") return Method::kSobol;
-  throw InputError(key + " = \"" + name + "\": unknown method (allowed: monte_carlo, latin_hypercube, sobol)");
+  if (name == "saltelli") return Method::kSaltelli;
+  if (name == "morris") return Method::kMorris;
+  throw InputError(key + " = \"" + name +
+                   "\": unknown method (allowed: monte_carlo, latin_hypercube, sobol, saltelli, morris)");
 }
 
 const char* SamplingDesign::method_name(Method m) {
@@ -244,6 +308,10 @@ const char* SamplingDesign::method_name(Method m) {
       return "latin_hypercube";
     case Method::kSobol:
       return "sobol";
+    case Method::kSaltelli:
+      return "saltelli";
+    case Method::kMorris:
+      return "morris";
   }
   return "?";
 }

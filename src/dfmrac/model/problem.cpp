@@ -369,6 +369,8 @@ void Problem::validate_run_outputs() {
       throw InputError(os.str());
     }
   }
+  if (!(run.step_band > 0.0 && run.step_band < 1.0))
+    throw InputError("run.step_band = " + num(run.step_band) + ": need a fraction of the move in (0, 1)");
   if (run.settle_band.size() == 1 && n > 1) run.settle_band = Eigen::VectorXd::Constant(n, run.settle_band(0));
   if (run.settle_band.size() != 0) {
     need_size(run.settle_band, n, 1, "run.settle_band");

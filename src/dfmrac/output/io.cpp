@@ -346,6 +346,21 @@ ordered_json metrics_json(const Problem& p, const SimulationResult& res) {
     out["settle_band"] = vec(p.run.settle_band);
     out["settle_time_s_by_state"] = vec(res.metrics.settle_time_s);
   }
+  const Metrics& m = res.metrics;
+  ordered_json step;
+  if (m.step_overshoot_pct.size() == 0) {
+    step["applicable"] = false;
+    step["reason"] = m.step_response_reason.empty() ? "the run did not measure them" : m.step_response_reason;
+  } else {
+    step["applicable"] = true;
+    step["band"] = p.run.step_band;
+    step["overshoot_pct_by_state"] = vec(m.step_overshoot_pct);
+    step["rise_time_s_by_state"] = vec(m.step_rise_time_s);
+    step["settling_time_s_by_state"] = vec(m.step_settling_time_s);
+    step["peak_time_s_by_state"] = vec(m.step_peak_time_s);
+    step["null"] = "a state the command does not move, a figure never reached, or a run that diverged";
+  }
+  out["step_response"] = step;
   return out;
 }
 

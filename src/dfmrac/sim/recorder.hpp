@@ -11,6 +11,7 @@
 #include "dfmrac/core/interrupt.hpp"
 #include "dfmrac/error.hpp"
 #include "dfmrac/sim/kernel.hpp"
+#include "dfmrac/sim/step_response.hpp"
 #include "dfmrac/simulator.hpp"
 
 namespace dfmrac::detail {
@@ -106,7 +107,7 @@ class MetricsAccumulator {
  public:
   /// Starts from grid point 0 (after Kn::start).
   MetricsAccumulator(const Problem& p, const typename Kn::Model& md, typename Kn::State& st, Metrics& mt)
-      : md_(md), st_(st), mt_(mt), band_(p.run.settle_band), u_prev_(st.u), du_(st.u) {
+      : md_(md), st_(st), mt_(mt), band_(p.run.settle_band), u_prev_(st.u), du_(st.u), step_(p, md.h) {
     settle_ = band_.size() == md.n;
     half_ = (md.steps + 1) / 2;  // grid points k >= K/2 form the last half
     tail_ = static_cast<long>(std::ceil(p.run.tail_start_s / md.h - 1e-9));
@@ -124,6 +125,7 @@ class MetricsAccumulator {
     mt.max_abs_deflection = mt.max_abs_command;
     if (md.has_act) actuators();
     if (tail_ <= 0) tail();
+    step_.add(0, 0.0, st.z.x);
   }
 
   /// Grid point k1 at time t1; returns the control activity of the step that ended there.
@@ -149,6 +151,7 @@ class MetricsAccumulator {
     if (settle_)
       for (Eigen::Index i = 0; i < md_.n; ++i)
         if (std::abs(e(i)) > band_(i)) mt_.settle_time_s(i) = t1;
+    step_.add(k1, t1, st_.z.x);
     if (md_.has_act) {
       bool any = false;  // some channel on a limit: the union, for limit_time_s
       for (Eigen::Index i = 0; i < md_.m; ++i)
@@ -166,7 +169,8 @@ class MetricsAccumulator {
     return a;
   }
 
-  void finish() {
+  void finish(bool completed) {
+    step_.finish(mt_, completed);
     mt_.rms_e = std::sqrt(sum_e2_ / static_cast<double>(points_));
     const double n = static_cast<double>(tail_points_);  // 0 leaves NaN: the run never reached the tail
     mt_.rms_w_tilde_tail = std::sqrt(sum_wt2_ / n);
@@ -209,6 +213,7 @@ class MetricsAccumulator {
   Metrics& mt_;
   const Eigen::VectorXd& band_;
   typename Kn::VecM u_prev_, du_;  // du: the step's change of u (sized once: no allocation per step)
+  StepResponse step_;
   bool settle_ = false;
   long half_ = 0, tail_ = 0, points_ = 1, tail_points_ = 0;
   double inv_h_ = 0.0, sum_e2_ = 0.0, sum_wt2_ = 0.0, sum_w2_ = 0.0, sum_res2_ = 0.0;
@@ -249,7 +254,7 @@ SimulationResult record_steps(const Problem& p, const typename Kn::Model& md, ty
     res.steps = k + 1;
     res.t_end = t1;
   }
-  metrics.finish();
+  metrics.finish(res.completed());
   samples.finish();
   return res;
 }

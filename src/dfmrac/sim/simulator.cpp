@@ -75,6 +75,15 @@ std::vector<Compared> compared_metrics(const SimulationResult& r, bool residual)
     out.push_back({"max_abs_e_" + std::to_string(i + 1), m.max_abs_e(i), false, e_floor});
   for (Eigen::Index i = 0; i < m.settle_time_s.size(); ++i)
     out.push_back({"settle_time_s_" + std::to_string(i + 1), m.settle_time_s(i), true});
+  // The step-response figures: times on the grid (the peak is a grid point's); an overshoot below
+  // 1e-6 % of the move is rounding.
+  for (Eigen::Index i = 0; i < m.step_overshoot_pct.size(); ++i) {
+    const std::string k = std::to_string(i + 1);
+    out.push_back({"step_overshoot_pct_" + k, m.step_overshoot_pct(i), false, 1e-6});
+    out.push_back({"step_rise_time_s_" + k, m.step_rise_time_s(i), true});
+    out.push_back({"step_settling_time_s_" + k, m.step_settling_time_s(i), true});
+    out.push_back({"step_peak_time_s_" + k, m.step_peak_time_s(i), true});
+  }
   return out;
 }
 

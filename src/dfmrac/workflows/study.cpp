@@ -110,8 +110,28 @@ long indexed_output(const std::string& name, const std::string& prefix) {
   return name[prefix.size()] == '0' ? 0 : i;
 }
 
-// "max_abs_e_<i>": max_t |e_i(t)| of state i (1-based, after keep_states and the integrators).
-long state_output(const std::string& name) { return indexed_output(name, "max_abs_e_"); }
+// The per-state outputs "<prefix><i>" of state i (1-based, after keep_states and the integrators):
+// max_t |e_i(t)|, and the step-response figures of merit (simulator.hpp, Metrics::step_*).
+const std::vector<std::pair<std::string, Eigen::VectorXd Metrics::*>> kStateOutputs = {
+    {"max_abs_e_", &Metrics::max_abs_e},
+    {"step_overshoot_pct_", &Metrics::step_overshoot_pct},
+    {"step_rise_time_s_", &Metrics::step_rise_time_s},
+    {"step_settling_time_s_", &Metrics::step_settling_time_s},
+    {"step_peak_time_s_", &Metrics::step_peak_time_s}};
+
+// The state index of a per-state output, or 0 for another name.
+long state_output(const std::string& name) {
+  for (const auto& [prefix, field] : kStateOutputs)
+    if (const long i = indexed_output(name, prefix)) return i;
+  return 0;
+}
+
+// The value of a per-state output; NaN (an empty cell) where the run has none (no step command).
+double state_value(const Metrics& m, const std::string& name) {
+  for (const auto& [prefix, field] : kStateOutputs)
+    if (const long i = indexed_output(name, prefix)) return i <= (m.*field).size() ? (m.*field)(i - 1) : NAN;
+  return NAN;
+}
 // "member_max_e_tail_<i>": the tail max |e| of the weight family's member i (1-based).
 long member_output(const std::string& name) { return indexed_output(name, "member_max_e_tail_"); }
 
@@ -149,7 +169,7 @@ void detail::check_axis_name(const std::string& kind, const std::string& key, co
 }
 
 long StudySpec::points() const {
-  if (sampling) return sampling->count;
+  if (sampling) return sampling->rows();
   long n = 1;
   for (const auto& a : axes) n *= static_cast<long>(a.values.size());
   return n;
@@ -203,7 +223,8 @@ void read_study_table(const detail::TableReader& r, const std::string& path, con
       throw InputError(
           "study.outputs contains '" + o + "': unknown output for a " + spec.kind +
           " study (allowed: " + join(allowed_out) +
-          (sim ? ", max_abs_e_<i> for state i, member_max_e_tail_<i> for study.weights[i - 1], step_change "
+          (sim ? ", max_abs_e_<i>, step_overshoot_pct_<i>, step_rise_time_s_<i>, step_settling_time_s_<i> and "
+                 "step_peak_time_s_<i> for state i, member_max_e_tail_<i> for study.weights[i - 1], step_change "
                  "(with run.step_check)"
                : "") +
           ")");
@@ -560,8 +581,7 @@ std::vector<std::string> simulation_row(const StudySpec& spec, const std::vector
     const double rms_w = res.metrics.rms_w_tail;
     v["rel_rms_w_tilde_tail"] = rms_w > 0.0 ? res.metrics.rms_w_tilde_tail / rms_w : NAN;
     for (const auto& o : spec.outputs)
-      if (const long i = state_output(o); i > 0 && i <= res.metrics.max_abs_e.size())
-        v[o] = res.metrics.max_abs_e(i - 1);
+      if (state_output(o) > 0) v[o] = state_value(res.metrics, o);
     // The rigorous bound where Theorem 1 or 4 covers the run; the Corollary 1-2 columns for Theorem 1.
     if (const BoundReport br = bound_report(p); br.applicable) {
       v["psi1_inf"] = br.psi1_inf;
@@ -750,6 +770,7 @@ void check_study_outputs(const StudySpec& spec, const std::string& csv_path) {
   if (spec.sampling) {
     check_output_file(sample_stats_path(csv_path));
     check_output_file(sample_probabilities_path(csv_path));
+    if (detail::sensitivity_design(spec)) check_output_file(sample_sensitivity_path(csv_path));
   }
 }
 
@@ -761,13 +782,16 @@ std::string study_metadata(const StudySpec& spec, const std::string& csv_path, l
       {"study", spec.name},          {"kind", spec.kind},   {"scenario", spec.scenario_path},
       {"overrides", spec.overrides}, {"points", total},     {"fingerprint", nlohmann::ordered_json::parse(fp.json())}};
   if (spec.sampling)
-    meta["sampling"] = {
-        {"method", SamplingDesign::method_name(spec.sampling->method)},
-        {"count", spec.sampling->count},
-        {"seed", spec.sampling->method == SamplingDesign::Method::kSobol ? nlohmann::ordered_json()
-                                                                         : nlohmann::ordered_json(spec.sampling->seed)},
-        {"statistics", fs::path(sample_stats_path(csv_path)).filename().string()},
-        {"probabilities", fs::path(sample_probabilities_path(csv_path)).filename().string()}};
+    meta["sampling"] = {{"method", SamplingDesign::method_name(spec.sampling->method)},
+                        {"count", spec.sampling->count},
+                        {"seed", spec.sampling->method == SamplingDesign::Method::kSobol ||
+                                         spec.sampling->method == SamplingDesign::Method::kSaltelli
+                                     ? nlohmann::ordered_json()
+                                     : nlohmann::ordered_json(spec.sampling->seed)},
+                        {"statistics", fs::path(sample_stats_path(csv_path)).filename().string()},
+                        {"probabilities", fs::path(sample_probabilities_path(csv_path)).filename().string()}};
+  if (spec.sampling && detail::sensitivity_design(spec))
+    meta["sampling"]["sensitivity"] = fs::path(sample_sensitivity_path(csv_path)).filename().string();
   return meta.dump(2) + "\n";
 }
 

@@ -40,6 +40,8 @@ double worst_piecewise(const Problem& p, int segments, int evaluations);
 double worst_bang_bang(const Problem& p, int switches, int starts, int evaluations_per_start);
 
 /// Stages both files, computed from the final CSV text (header and rows).
+/// The design is saltelli or morris: the study writes OUT.sensitivity.csv.
+bool sensitivity_design(const StudySpec& spec);
 void stage_sample_statistics(const StudySpec& spec, const std::string& csv_text, const std::string& csv_path,
                              AtomicFiles& files);
 

@@ -12,6 +12,7 @@
 #include "dfmrac/error.hpp"
 #include "dfmrac/linalg.hpp"
 #include "dfmrac/sampling.hpp"
+#include "dfmrac/sensitivity.hpp"
 #include "dfmrac/statistics.hpp"
 #include "dfmrac/workflows/study_detail.hpp"
 
@@ -193,12 +194,13 @@ void parse_sampling(const toml::table& root, StudySpec& spec) {
   if (root.get("axis")) throw InputError("give either [[axis]] (a grid) or [sampling] with [[variable]], not both");
   if (!s->is_table()) throw InputError("sampling: need a table");
   TableReader r(*s->as_table(), "sampling", schema_keys("study", "sampling"));
-  r.require("method", "monte_carlo, latin_hypercube or sobol");
+  r.require("method", "monte_carlo, latin_hypercube, sobol, saltelli or morris");
   r.require("count", "the number of samples");
   auto design = std::make_shared<SamplingDesign>();
   design->method = SamplingDesign::method_from_string(r.string("method", ""), r.key("method"));
   design->count = r.integer_in("count", 0, 1, SamplingDesign::kMaxCount);
-  if (design->method == SamplingDesign::Method::kSobol && r.has("seed"))
+  if ((design->method == SamplingDesign::Method::kSobol || design->method == SamplingDesign::Method::kSaltelli) &&
+      r.has("seed"))
     throw InputError("sampling.seed: the Sobol sequence here is unscrambled and takes no seed; remove the key");
   design->seed = static_cast<std::uint64_t>(r.integer_in("seed", 1, 0, std::numeric_limits<long>::max()));
   if (const toml::table* t = r.table("at_most")) {
@@ -226,6 +228,61 @@ void parse_sampling(const toml::table& root, StudySpec& spec) {
   for (std::size_t j = 0; j < values.size(); ++j) spec.axes.push_back({design->variables[j].name, values[j]});
   spec.sampling = std::move(design);
 }
+
+bool sensitivity_design(const StudySpec& spec) {
+  return spec.sampling && (spec.sampling->method == SamplingDesign::Method::kSaltelli ||
+                           spec.sampling->method == SamplingDesign::Method::kMorris);
+}
+
+namespace {
+
+// OUT.sensitivity.csv: per output and variable, the Sobol indices (saltelli) or the Morris effects.
+std::string sensitivity_table(const StudySpec& spec, const std::vector<std::string>& header,
+                              const std::vector<std::vector<std::string>>& rows) {
+  const SamplingDesign& d = *spec.sampling;
+  const int k = static_cast<int>(d.variables.size());
+  const bool sobol = d.method == SamplingDesign::Method::kSaltelli;
+  std::string out = sobol ? "output,variable,base_points,left_out,S1,S1_lo95,S1_hi95,ST,ST_lo95,ST_hi95,flag,"
+                            "advised_base_points\n"
+                          : "output,variable,effects,mu_star,mu,sigma\n";
+  const std::vector<double> u = sobol ? std::vector<double>() : d.unit_points();
+  for (std::size_t c = 1 + static_cast<std::size_t>(k); c + 1 < header.size(); ++c) {  // the outputs
+    std::vector<double> f;
+    // A row that did not complete, or is not converged in the step, has no value here.
+    for (const auto& r : rows) f.push_back(r.back() == "completed" ? cell_value(r[c]) : NAN);
+    if (!sobol) {
+      const std::vector<MorrisEffect> m = morris_effects(u, f, k);
+      for (int j = 0; j < k; ++j) {
+        const MorrisEffect& e = m[static_cast<std::size_t>(j)];
+        out += csv_field(header[c]) + "," + csv_field(d.variables[static_cast<std::size_t>(j)].name) + "," +
+               std::to_string(e.effects) + "," + cell(e.mu_star) + "," + cell(e.mu) + "," + cell(e.sigma) + "\n";
+      }
+      continue;
+    }
+    SobolAnalysis a;
+    std::string why;
+    try {
+      a = sobol_indices(f, k, 1000, 1);
+    } catch (const InputError& e) {
+      why = e.what();
+    }
+    for (int j = 0; j < k; ++j) {
+      out += csv_field(header[c]) + "," + csv_field(d.variables[static_cast<std::size_t>(j)].name) + ",";
+      if (!why.empty()) {
+        out += ",,,,,,,," + csv_field(why) + ",\n";
+        continue;
+      }
+      const SobolIndex& s = a.indices[static_cast<std::size_t>(j)];
+      const std::string flag = a.variance > 0.0 ? s.flag : "the output does not vary: no index";
+      out += std::to_string(a.base_points) + "," + std::to_string(a.left_out) + "," + cell(s.first) + "," +
+             cell(s.first_lo) + "," + cell(s.first_hi) + "," + cell(s.total) + "," + cell(s.total_lo) + "," +
+             cell(s.total_hi) + "," + csv_field(flag) + "," + std::to_string(a.advised_base_points) + "\n";
+    }
+  }
+  return out;
+}
+
+}  // namespace
 
 void stage_sample_statistics(const StudySpec& spec, const std::string& csv_text, const std::string& csv_path,
                              AtomicFiles& files) {
@@ -258,6 +315,7 @@ void stage_sample_statistics(const StudySpec& spec, const std::string& csv_text,
   }
   files.stage(sample_stats_path(csv_path), stats);
   files.stage(sample_probabilities_path(csv_path), prob);
+  if (sensitivity_design(spec)) files.stage(sample_sensitivity_path(csv_path), sensitivity_table(spec, header, rows));
 }
 
 }  // namespace dfmrac::detail
@@ -265,6 +323,9 @@ void stage_sample_statistics(const StudySpec& spec, const std::string& csv_text,
 namespace dfmrac {
 
 std::string sample_stats_path(const std::string& csv_path) { return detail::with_suffix(csv_path, ".stats.csv"); }
+std::string sample_sensitivity_path(const std::string& csv_path) {
+  return detail::with_suffix(csv_path, ".sensitivity.csv");
+}
 std::string sample_probabilities_path(const std::string& csv_path) {
   return detail::with_suffix(csv_path, ".probabilities.csv");
 }

@@ -139,6 +139,12 @@ ScenarioOutcome evaluate_scenario(const TuneSpec& spec, std::size_t k, const std
         if (con.kind == TuneConstraint::Kind::kOvershoot) {
           const double peak = m.max_abs_xm(i);
           v = std::max(v, std::max(0.0, m.max_abs_x(i) - peak) / std::max(peak, 1e-12));
+        } else if (con.step_figure()) {  // NaN where the state has no such figure: infeasible
+          const Eigen::VectorXd& f = con.kind == TuneConstraint::Kind::kStepOvershoot ? m.step_overshoot_pct
+                                     : con.kind == TuneConstraint::Kind::kRiseTime    ? m.step_rise_time_s
+                                                                                      : m.step_settling_time_s;
+          const double fi = i < f.size() ? f(i) : std::nan("");
+          v = std::isnan(fi) || std::isnan(v) ? std::nan("") : std::max(v, fi);
         } else {
           // Never settled (NaN) is no time: the constraint is violated (not covered), never met.
           const double ts = c.diverged ? p.run.duration_s : m.settle_time_s(i);
@@ -157,7 +163,7 @@ ScenarioOutcome evaluate_scenario(const TuneSpec& spec, std::size_t k, const std
 namespace {
 
 // The lexicographic divergence rank (tune.hpp): a point where a scenario diverged gets
-// F (1 + sum (2 - t_end/T) / N) and no cost; a completed point must stay below F.
+// F (1 + sum (2 - t_end/T) / N) and no cost; a completed point's cost must stay below F.
 void rank_divergence(const TuneSpec& spec, TuneEvaluation& ev) {
   const double floor = spec.cost.divergence_floor;
   double late = 0.0;
@@ -166,9 +172,9 @@ void rank_divergence(const TuneSpec& spec, TuneEvaluation& ev) {
   if (ev.diverged()) {
     ev.cost = std::nan("");
     ev.objective = floor * (1.0 + late / static_cast<double>(ev.scenarios.size()));
-  } else if (!(ev.objective < floor)) {
+  } else if (!(ev.cost < floor)) {
     throw InputError(
-        "cost.divergence_floor = " + num(floor) + ": a completed point has objective " + num(ev.objective) +
+        "cost.divergence_floor = " + num(floor) + ": a completed point has cost " + num(ev.cost) +
         ", so divergence would not rank below it; raise divergence_floor above every completed point's objective");
   }
 }
@@ -211,7 +217,11 @@ TuneEvaluation combine_scenarios(const TuneSpec& spec, std::vector<ScenarioOutco
       penalty += viol * viol;
     }
   }
-  if (!native_constraints(spec)) ev.objective += spec.cost.constraint_penalty * penalty;
+  // The penalty orders infeasible points; one so infeasible (a constraint not covered: c = 1000) that
+  // the sum would reach the divergence floor stays just below it, still ranked above divergence.
+  if (!native_constraints(spec) && penalty > 0.0)
+    ev.objective = std::min(ev.objective + spec.cost.constraint_penalty * penalty,
+                            std::max(ev.objective, std::nextafter(spec.cost.divergence_floor, 0.0)));
   // Not converged in the step: never a plain result, so below every converged point (the search's
   // objective is unchanged; the ranking of best points puts feasible ones first).
   for (const auto& sc : ev.scenarios)

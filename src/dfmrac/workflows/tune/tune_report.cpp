@@ -33,6 +33,9 @@ std::string constraint_cell(const TuneSpec& spec, const TuneEvaluation& ev, cons
     }
     if (con.kind == TuneConstraint::Kind::kSettlingTime)
       return "never settled (scenario " + std::to_string(s + 1) + ")";
+    if (con.step_figure())
+      return "undefined (scenario " + std::to_string(s + 1) +
+             ": not a step command, a state it does not move, or a figure never reached)";
     std::vector<std::string> o = spec.scenarios[s].overrides;
     const std::vector<std::string> t = tune_overrides(spec, s, x);
     o.insert(o.end(), t.begin(), t.end());

@@ -1,5 +1,6 @@
 // Reading a tuning file (tune.hpp): the spec, the variables' maps between the unit cube and the
 // scenarios' units, and the fingerprint a history is tied to.
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
@@ -264,21 +265,29 @@ void read_settling_band(const detail::TableReader& c, const Eigen::VectorXd& ban
 
 // One [[constraint]].
 TuneConstraint read_constraint(const detail::TableReader& c, const TuneSpec& spec) {
-  c.require("kind", "\"overshoot\", \"settling_time\", \"rigorous_bound\" or \"delay_margin\"");
+  const std::vector<std::pair<std::string, TuneConstraint::Kind>> kinds = {
+      {"overshoot", TuneConstraint::Kind::kOvershoot},
+      {"settling_time", TuneConstraint::Kind::kSettlingTime},
+      {"rigorous_bound", TuneConstraint::Kind::kRigorousBound},
+      {"delay_margin", TuneConstraint::Kind::kDelayMargin},
+      {"step_overshoot", TuneConstraint::Kind::kStepOvershoot},
+      {"rise_time", TuneConstraint::Kind::kRiseTime},
+      {"step_settling_time", TuneConstraint::Kind::kStepSettlingTime}};
+  std::string allowed;
+  for (const auto& k : kinds) allowed += (allowed.empty() ? "" : ", ") + k.first;
+  c.require("kind", allowed.c_str());
   TuneConstraint tc;
   const std::string kind = c.string("kind", "");
-  if (kind != "overshoot" && kind != "settling_time" && kind != "rigorous_bound" && kind != "delay_margin")
-    throw InputError(c.key("kind") + " = \"" + kind +
-                     "\": unknown constraint (allowed: overshoot, settling_time, rigorous_bound, delay_margin)");
+  const auto found = std::find_if(kinds.begin(), kinds.end(), [&](const auto& k) { return k.first == kind; });
+  if (found == kinds.end())
+    throw InputError(c.key("kind") + " = \"" + kind + "\": unknown constraint (allowed: " + allowed + ")");
   if (kind == "delay_margin") {
     return read_delay_margin(c);
   }
   for (const char* k : {"channel", "min_s", "tolerance", "max_delay_s"})
     if (c.has(k)) throw InputError(c.key(k) + ": only a delay_margin constraint takes " + k);
   c.require("max", "the largest value allowed");
-  tc.kind = kind == "overshoot"       ? TuneConstraint::Kind::kOvershoot
-            : kind == "settling_time" ? TuneConstraint::Kind::kSettlingTime
-                                      : TuneConstraint::Kind::kRigorousBound;
+  tc.kind = found->second;
   tc.max = c.number("max", 0.0);
   if (!(tc.max > 0.0) || !std::isfinite(tc.max))
     throw InputError(c.key("max") + " = " + num(tc.max) + ": need a finite value > 0");
@@ -292,7 +301,7 @@ TuneConstraint read_constraint(const detail::TableReader& c, const TuneSpec& spe
     return tc;
   }
   if (tc.states.empty()) tc.states = spec.cost.states;
-  if (tc.kind == TuneConstraint::Kind::kOvershoot) {
+  if (tc.kind != TuneConstraint::Kind::kSettlingTime) {  // step_settling_time's band is run.step_band
     if (band.size()) throw InputError(c.key("band") + ": only a settling_time constraint takes a band");
   } else {
     read_settling_band(c, band, spec, tc);
@@ -354,7 +363,9 @@ void check_against_scenarios(const std::string& path, TuneSpec& spec) {
       for (int i : con.states)
         if (i >= p.n())
           throw InputError(key + ".states lists state " + std::to_string(i + 1) + ", beyond " + spec.scenarios[s].path);
-      if (con.kind == TuneConstraint::Kind::kSettlingTime && !(con.max < p.run.duration_s))
+      const bool settling =
+          con.kind == TuneConstraint::Kind::kSettlingTime || con.kind == TuneConstraint::Kind::kStepSettlingTime;
+      if (settling && !(con.max < p.run.duration_s))
         throw InputError(key + ".max = " + num(con.max) + ": need < run.duration_s = " + num(p.run.duration_s) +
                          " of " + spec.scenarios[s].path + " (a settling time beyond the run cannot be observed)");
       if (con.kind != TuneConstraint::Kind::kDelayMargin) continue;
