@@ -32,6 +32,8 @@ struct BatchFile {
   /// Also tabulate the residual |Delta - W_hat' sigma| over the tail (its max and RMS): how much of the
   /// matched uncertainty the adaptive term leaves, defined also when Delta is outside the basis.
   bool residual = false;
+  /// Also tabulate the step-response figures of merit of the listed states (simulator.hpp).
+  bool step_response = false;
   /// A truth from code for every run (C++ users; attach_dynamics, scenario.hpp); null: none. Not in
   /// the batch's fingerprint.
   std::shared_ptr<const Dynamics> dynamics;

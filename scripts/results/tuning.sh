@@ -4,7 +4,8 @@
 # paper's delays), (d) VI.A tuned under a certified bound (Theorem 1's rigorous bound on limsup |e|
 # at most 0.05) and without it, (e) the left-wingtip tuning with delay margins of at least 20 ms on the
 # aileron and rudder and the margins of both tunings, (c) a Pareto front of tracking cost against control activity (total variation
-# of u), by sweeping the TV weight of the VI.A tuning. Needs a build (scripts/dev/build.sh).
+# of u), by sweeping the TV weight of the VI.A tuning, (f) the head-to-head of four laws on VI.A.
+# Needs a build (scripts/dev/build.sh).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 out=results/tuning
@@ -35,4 +36,7 @@ for w in 0 1e-6 1e-5 1e-4 1e-3 1e-2 1e-1; do
 done
 mv "$front" "$out/pareto.csv"
 gnuplot -e "dir='$out'" studies/tuning/pareto.gp
+# (f) Issue 34's head-to-head: DF-MRAC, MRAC, concurrent-learning MRAC and L1 tuned on VI.A with one
+# cost and one budget (head_to_head/head_to_head.md).
+/usr/bin/python3 scripts/results/head_to_head.py
 echo "tuning: results in $(pwd)/$out"

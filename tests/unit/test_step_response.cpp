@@ -3,12 +3,16 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <fstream>
 #include <functional>
 #include <string>
 
+#include "dfmrac/batch.hpp"
 #include "dfmrac/error.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
+#include "support/files.hpp"
 #include "support/test_util.hpp"
 
 namespace dfmrac {
@@ -101,6 +105,35 @@ TEST(StepResponse, OnlyAStepCommandHasThem) {
   const SimulationResult gone = simulate(load_scenario(kSecondOrder, {"uncertainty.weights=[[10.0], [10.0]]"}));
   ASSERT_FALSE(gone.completed());
   EXPECT_TRUE(std::isnan(gone.metrics.step_overshoot_pct(0)));
+}
+
+// A batch with step_response = true tabulates the listed states' figures, as the simulator gives them
+// (%.6g), with an empty cell where a figure is undefined (x2, which the step does not move).
+TEST(StepResponse, ABatchTabulatesThemForTheListedStates) {
+  test::TempDir dir("step_batch");
+  std::ofstream(dir.path() / "b.toml") << "[batch]\nname = \"b\"\nstates = [1, 2]\nstep_response = true\n"
+                                          "[[run]]\nname = \"so\"\nscenario = \""
+                                       << kSecondOrder << "\"\n";
+  run_batch(load_batch((dir.path() / "b.toml").string()), (dir.path() / "out").string(), 1, {}, "test");
+  const std::string csv = test::slurp(dir.path() / "out" / "metrics.csv");
+  const std::string head = csv.substr(0, csv.find('\n')), row = csv.substr(csv.find('\n') + 1);
+  EXPECT_NE(head.find(",step_overshoot_pct_1,step_rise_time_s_1,step_settling_time_s_1,step_peak_time_s_1,"
+                      "step_overshoot_pct_2,"),
+            std::string::npos)
+      << head;
+  const Metrics m = simulate(load_scenario(kSecondOrder)).metrics;
+  char want[128];
+  std::snprintf(want, sizeof want, ",%.6g,%.6g,%.6g,%.6g,,,,\n", m.step_overshoot_pct(0), m.step_rise_time_s(0),
+                m.step_settling_time_s(0), m.step_peak_time_s(0));
+  EXPECT_NE(row.find(want), std::string::npos) << row << " wants " << want;
+  std::ofstream(dir.path() / "c.toml") << "[batch]\nstep_response = true\n[[run]]\nname = \"so\"\nscenario = \""
+                                       << kSecondOrder << "\"\n";
+  try {
+    load_batch((dir.path() / "c.toml").string());
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("batch.step_response: needs batch.states"), std::string::npos) << e.what();
+  }
 }
 
 TEST(StepResponse, ABandOutsideZeroToOneIsRefused) {

@@ -474,7 +474,10 @@ std::vector<SchemaTable> batch_tables() {
         {"limits", "boolean", "false", "also tabulate the time on an actuator limit, and a per-channel actuator table"},
         {"residual", "boolean", "false",
          "also tabulate max and RMS over the tail of the residual |Delta(x, t) - W_hat' sigma(x)| (what the adaptive "
-         "term leaves of the matched uncertainty; defined also when Delta is outside the estimator's basis)"}}},
+         "term leaves of the matched uncertainty; defined also when Delta is outside the estimator's basis)"},
+        {"step_response", "boolean", "false",
+         "also tabulate the step-response figures of merit of the listed states (overshoot %, rise, settling, peak "
+         "time; docs/scenarios.md), empty where undefined; needs states"}}},
       run_table("batch", "One run: its own folder OUT/<name>."),
   };
 }

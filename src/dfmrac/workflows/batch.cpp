@@ -35,7 +35,10 @@ BatchFile load_batch(const std::string& path) {
       b.name = r.string("name", "");
       b.limits = r.boolean("limits", false);
       b.residual = r.boolean("residual", false);
+      b.step_response = r.boolean("step_response", false);
       b.states = r.indices("states", 1L << 20, "state index");  // each run's size is checked at load
+      if (b.step_response && b.states.empty())
+        throw InputError("batch.step_response: needs batch.states, the states whose step response is tabulated");
       b.description = r.string("description", "");
       const std::string plot = r.string("plot", "");
       if (!plot.empty()) b.plot_script = (base / plot).string();
@@ -137,6 +140,14 @@ void table_rows(const BatchFile& batch, std::size_t k, const Problem& p, const S
     csv << ',' << fmt(r.metrics.max_residual_tail) << ',' << fmt(r.metrics.rms_residual_tail);
     limit += " " + fmt(r.metrics.max_residual_tail) + " | " + fmt(r.metrics.rms_residual_tail) + " |";
   }
+  if (batch.step_response)  // empty cells where a figure is undefined (not a step, never settled, ...)
+    for (int s : batch.states)
+      for (const Eigen::VectorXd* f : {&r.metrics.step_overshoot_pct, &r.metrics.step_rise_time_s,
+                                       &r.metrics.step_settling_time_s, &r.metrics.step_peak_time_s}) {
+        const std::string v = s < f->size() ? fmt((*f)(s)) : "";
+        csv << ',' << v;
+        limit += " " + v + " |";
+      }
   csv << '\n';
   md << "| " << md_cell(batch.runs[k].name) << " | " << md_cell(batch.runs[k].caption) << " | " << law << " | "
      << SimulationResult::status_name(r.status) << " | " << fmt(p.run.step_s) << " |"
@@ -185,6 +196,14 @@ void table_heads(const BatchFile& batch, const Problem& first, bool checked, std
     limit_md += " max abs residual, tail | RMS residual, tail |";
     extra_sep += "---|---|";
   }
+  if (batch.step_response)
+    for (int i : batch.states) {
+      const std::string k = std::to_string(i + 1);
+      extra_csv += ",step_overshoot_pct_" + k + ",step_rise_time_s_" + k + ",step_settling_time_s_" + k +
+                   ",step_peak_time_s_" + k;
+      limit_md += " overshoot % x_" + k + " | rise (s) x_" + k + " | settling (s) x_" + k + " | peak (s) x_" + k + " |";
+      extra_sep += "---|---|---|---|";
+    }
   csv << "name,caption,law,modification,status,t_end_s,max_e,rms_e,max_e_last_half,max_u,tv_u,rigorous_e_bound,step_s"
       << extra_csv << "\n";
   md << "# " << (batch.name.empty() ? "batch" : batch.name) << " metrics\n\n";

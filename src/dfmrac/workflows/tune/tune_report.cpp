@@ -67,12 +67,13 @@ void rebase_files(toml::node& n, const fs::path& from, const fs::path& to) {
   }
 }
 
-// "lower" or "upper" when variable i's best value lies on that bound (to 1e-9 of its range, in
-// log space for a log variable), else "".
+// "lower" or "upper" when variable i's best value lies on that bound, to 1e-4 of its range (in log
+// space for a log variable): a local search stops within its trust radius of a bound it presses
+// against (BOBYQA: 1e-6 of the range), not on it. Else "".
 std::string on_bound(const TuneSpec& spec, const TuneResult& r, std::size_t i) {
   const TuneVariable& v = spec.variables[i];
   auto map = [&](double x) { return v.log ? std::log(x) : x; };
-  const double lo = map(v.lower), hi = map(v.upper), x = map(r.best_x[i]), tol = 1e-9 * std::fabs(hi - lo);
+  const double lo = map(v.lower), hi = map(v.upper), x = map(r.best_x[i]), tol = 1e-4 * std::fabs(hi - lo);
   if (std::fabs(x - lo) <= tol) return "lower";
   if (std::fabs(x - hi) <= tol) return "upper";
   return "";
