@@ -69,6 +69,10 @@ struct LoopPoint {
   Eigen::VectorXd d_hat;  ///< q (zero without the input law)
 };
 
+struct SimulationResult;
+/// The state at the last recorded sample of a completed run of `p`.
+LoopPoint last_point(const Problem& p, const SimulationResult& r);
+
 struct LoopChannel {
   int channel = 0;  ///< 0-based input channel
   StateSpace loop;  ///< L_j: the loop broken at the command of channel j

@@ -286,6 +286,20 @@ LoopAnalysis loop_analysis(const Problem& p, const LoopPoint& point, const LoopQ
   return a;
 }
 
+LoopPoint last_point(const Problem& p, const SimulationResult& r) {
+  const Eigen::Index last = r.x.rows() - 1;
+  LoopPoint pt;
+  pt.t_s = r.t_end;
+  pt.x = r.x.row(last).transpose();
+  pt.w_hat = Eigen::MatrixXd::Zero(p.s(), p.m());
+  if (r.w_hat.cols() == p.s() * p.m()) {
+    const Eigen::VectorXd w = r.w_hat.row(last).transpose();
+    pt.w_hat = Eigen::Map<const Eigen::MatrixXd>(w.data(), p.s(), p.m());
+  }
+  pt.d_hat = r.d_hat.cols() == p.q() ? Eigen::VectorXd(r.d_hat.row(last).transpose()) : Eigen::VectorXd::Zero(p.q());
+  return pt;
+}
+
 LoopAnalysis loop_analysis(const Problem& p, const LoopQuery& query) {
   check_query(p, query);
   Problem run = p;
@@ -304,15 +318,7 @@ LoopAnalysis loop_analysis(const Problem& p, const LoopQuery& query) {
                  format_number(at) + " s";
       return a;
     }
-    const Eigen::Index last = r.x.rows() - 1;
-    pt.t_s = r.t_end;
-    pt.x = r.x.row(last).transpose();
-    pt.w_hat = Eigen::MatrixXd::Zero(p.s(), p.m());
-    if (r.w_hat.cols() == p.s() * p.m()) {
-      const Eigen::VectorXd w = r.w_hat.row(last).transpose();
-      pt.w_hat = Eigen::Map<const Eigen::MatrixXd>(w.data(), p.s(), p.m());
-    }
-    pt.d_hat = r.d_hat.cols() == p.q() ? Eigen::VectorXd(r.d_hat.row(last).transpose()) : Eigen::VectorXd::Zero(p.q());
+    pt = last_point(p, r);
   }
   LoopQuery q = query;
   q.at_s = NAN;

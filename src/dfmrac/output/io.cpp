@@ -441,18 +441,7 @@ ordered_json loop_summary_json(const Problem& p, const SimulationResult& res) {
   if (!res.completed()) {
     a.reason = "the run diverged at t = " + format_number(res.t_end) + " s";
   } else {
-    const Eigen::Index last = res.x.rows() - 1;
-    LoopPoint pt;
-    pt.t_s = res.t_end;
-    pt.x = res.x.row(last).transpose();
-    pt.w_hat = Eigen::MatrixXd::Zero(p.s(), p.m());
-    if (res.w_hat.cols() == p.s() * p.m()) {
-      const Eigen::VectorXd w = res.w_hat.row(last).transpose();
-      pt.w_hat = Eigen::Map<const Eigen::MatrixXd>(w.data(), p.s(), p.m());
-    }
-    pt.d_hat =
-        res.d_hat.cols() == p.q() ? Eigen::VectorXd(res.d_hat.row(last).transpose()) : Eigen::VectorXd::Zero(p.q());
-    a = loop_analysis(p, pt);
+    a = loop_analysis(p, last_point(p, res));
   }
   return ordered_json::parse(loop_json(a, false, false));
 }
