@@ -41,7 +41,8 @@ struct SisoMargins {
   std::vector<double> gain_margins, phase_crossover_rad_s;                       ///< one per phase crossover
   std::vector<double> phase_margins_deg, delay_margins_s, gain_crossover_rad_s;  ///< one per gain crossover
   /// The summary values: the gain margin of smallest |log GM|, the phase margin of smallest |PM|, the
-  /// smallest delay margin, with their frequencies; infinity where there is no crossover.
+  /// smallest delay margin, with their frequencies; infinity where there is no crossover in
+  /// [omega_min, omega_max] (a crossover outside the range is not seen).
   double gain_margin = INFINITY, gain_margin_rad_s = NAN;
   double phase_margin_deg = INFINITY, phase_margin_rad_s = NAN;
   double delay_margin_s = INFINITY, delay_margin_rad_s = NAN;
@@ -70,6 +71,9 @@ struct LoopPoint {
 };
 
 struct SimulationResult;
+/// Why the end of run `r` is no point to freeze a loop at ("" where it is): it diverged, or its step
+/// check (run.step_check) found it not converged in h.
+std::string not_a_freeze_point(const SimulationResult& r);
 /// The state at the last recorded sample of a completed run of `p`.
 LoopPoint last_point(const Problem& p, const SimulationResult& r);
 
@@ -103,7 +107,8 @@ std::string loop_not_covered(const Problem& p);
 /// loop_not_covered says so or the closed loop is unstable; InputError for a bad query.
 LoopAnalysis loop_analysis(const Problem& p, const LoopPoint& point, const LoopQuery& query = {});
 
-/// The same, at the query's freeze time of a run of `p` (simulated to that time).
+/// The same, at the query's freeze time of a run of `p` (simulated to that time; with
+/// run.step_check also at h/2, and not applicable where the run is not converged in h).
 LoopAnalysis loop_analysis(const Problem& p, const LoopQuery& query = {});
 
 /// What `dfmrac loop --json` prints (arrays and response true) and summary.json's "loop" (both

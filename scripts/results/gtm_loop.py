@@ -27,7 +27,7 @@ def loop(scenario, sets, weights):
 
 
 def fmt(v):
-    return "inf (no crossover)" if v is None else f"{v:.4g}"
+    return "none in the range" if v is None else f"{v:.4g}"
 
 
 def delay(result, channel):

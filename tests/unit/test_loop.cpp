@@ -89,7 +89,7 @@ TEST(Loop, TheIntegratorsDiskMarginIsTwo) {
   const SisoMargins m = siso_margins(companion({4.0}, {1.0, 0.0}), 1e-2, 1e3);
   EXPECT_NEAR(m.disk_alpha, 2.0, 1e-12);
   EXPECT_NEAR(m.disk_gain_low, 0.0, 1e-12);
-  EXPECT_GT(m.disk_gain_high, 1e8);  // (1 + alpha/2) / (1 - alpha/2): infinite at alpha = 2
+  EXPECT_TRUE(std::isinf(m.disk_gain_high));  // (1 + alpha/2) / (1 - alpha/2): infinite at alpha = 2
   EXPECT_NEAR(m.disk_phase_deg, 90.0, 1e-10);
   EXPECT_NEAR(m.phase_margin_deg, 90.0, 1e-10);
   EXPECT_NEAR(m.delay_margin_s, kPi / 8.0, 1e-12);
@@ -210,6 +210,20 @@ TEST(Loop, WhatItDoesNotCoverItSaysAndReportsNoNumber) {
   EXPECT_FALSE(beyond.closed_loop_stable);
   EXPECT_NE(beyond.reason.find("unstable"), std::string::npos);
   EXPECT_TRUE(beyond.channels.empty());
+}
+
+// With run.step_check the run to the freeze time is also made at h/2; weights of a run that moves
+// there are no result, so no margin is given (MRAC at Gamma = 1e5 on 2 ms steps: TV(u) moves 28 %).
+TEST(Loop, ARunNotConvergedInTheStepHasNoMargins) {
+  const std::vector<std::string> sets = {"run.step_check=true", "law.kind=mrac", "run.step_s=0.002"};
+  std::vector<std::string> high = sets, low = sets;
+  high.push_back("law.mrac.gamma=1e5");
+  low.push_back("law.mrac.gamma=1e4");
+  const LoopAnalysis moved = loop_analysis(test::load("vi_a_square.toml", high));
+  EXPECT_FALSE(moved.applicable);
+  EXPECT_NE(moved.reason.find("not converged in h = 0.002"), std::string::npos) << moved.reason;
+  EXPECT_TRUE(moved.channels.empty());
+  EXPECT_TRUE(loop_analysis(test::load("vi_a_square.toml", low)).applicable);
 }
 
 TEST(Loop, ABadQueryIsAnInputErrorNamingIt) {

@@ -134,7 +134,10 @@ void disk_margin(const Response& L, const std::vector<double>& w, SisoMargins& m
   }
   m.disk_rad_s = wd;
   m.disk_alpha = std::isfinite(peak) ? 1.0 / peak : 0.0;
-  const double h = 0.5 * m.disk_alpha;
+  // alpha = 2 (|S - T| / 2 = 1/2 at every frequency: a first-order loop) comes out 2 (1 - 1e-16):
+  // the disk is then the whole half plane, gains [0, inf), not [1e-16, 9e15].
+  double h = 0.5 * m.disk_alpha;
+  if (std::abs(h - 1.0) < 1e-12) h = 1.0, m.disk_alpha = 2.0;
   m.disk_gain_low = (1.0 - h) / (1.0 + h);
   m.disk_gain_high = h < 1.0 ? (1.0 + h) / (1.0 - h) : INFINITY;
   m.disk_phase_deg = 2.0 * std::atan(h) * 180.0 / kPi;
@@ -286,6 +289,13 @@ LoopAnalysis loop_analysis(const Problem& p, const LoopPoint& point, const LoopQ
   return a;
 }
 
+std::string not_a_freeze_point(const SimulationResult& r) {
+  if (!r.completed()) return "the run diverged at t = " + format_number(r.t_end) + " s";
+  if (r.step_check && !r.step_check->converged)
+    return "the run is " + r.step_check->summary() + ": its weights are not a result";
+  return "";
+}
+
 LoopPoint last_point(const Problem& p, const SimulationResult& r) {
   const Eigen::Index last = r.x.rows() - 1;
   LoopPoint pt;
@@ -306,16 +316,14 @@ LoopAnalysis loop_analysis(const Problem& p, const LoopQuery& query) {
   const double at = std::isnan(query.at_s) ? p.run.duration_s : query.at_s;
   run.run.duration_s = at;
   run.run.record_every_s = at;  // t = 0 and t = at only
-  run.run.step_check = false;
   LoopPoint pt;
   pt.t_s = at;
   if (loop_not_covered(p).empty()) {
     const SimulationResult r = simulate(run);
-    if (!r.completed()) {
+    if (const std::string why = not_a_freeze_point(r); !why.empty()) {
       LoopAnalysis a;
       a.weights = query.weights;
-      a.reason = "the run diverged at t = " + format_number(r.t_end) + " s, before the freeze time " +
-                 format_number(at) + " s";
+      a.reason = why + " (the freeze time is " + format_number(at) + " s)";
       return a;
     }
     pt = last_point(p, r);
@@ -381,6 +389,7 @@ std::string loop_json(const LoopAnalysis& a, bool arrays, bool response) {
   j["at_s"] = number(a.point.t_s);
   j["convention"] = "L_j(s) = C (sI - A)^-1 B + D, broken at the command of channel j, negative feedback";
   j["see"] = "docs/theory.md section 13";
+  j["null_margin"] = "no crossover between omega_range_rad_s[0] and omega_range_rad_s[1]";
   if (a.closed_poles.size()) j["spectral_abscissa"] = number(a.spectral_abscissa);
   if (a.applicable) {
     j["omega_range_rad_s"] = {a.omega_min, a.omega_max};
@@ -425,14 +434,14 @@ std::string loop_text(const LoopAnalysis& a, const std::string& scenario) {
     return os.str();
   }
   os << "closed loop stable (max Re lambda = " << cell(a.spectral_abscissa, "-") << "); frequencies "
-     << cell(a.omega_min, "-") << " to " << cell(a.omega_max, "-") << " rad/s; inf: no crossover\n";
+     << cell(a.omega_min, "-") << " to " << cell(a.omega_max, "-") << " rad/s; none: no crossover in that range\n";
   os << "| channel | gain margin | at rad/s | phase margin deg | at rad/s | delay margin s | at rad/s | disk alpha "
         "| disk gain | disk phase deg |\n|---|---|---|---|---|---|---|---|---|---|\n";
   for (const LoopChannel& c : a.channels) {
     const SisoMargins& m = c.margins;
-    os << "| " << c.channel + 1 << " | " << cell(m.gain_margin, "inf") << " | " << cell(m.gain_margin_rad_s, "-")
-       << " | " << cell(m.phase_margin_deg, "inf") << " | " << cell(m.phase_margin_rad_s, "-") << " | "
-       << cell(m.delay_margin_s, "inf") << " | " << cell(m.delay_margin_rad_s, "-") << " | " << cell(m.disk_alpha, "-")
+    os << "| " << c.channel + 1 << " | " << cell(m.gain_margin, "none") << " | " << cell(m.gain_margin_rad_s, "-")
+       << " | " << cell(m.phase_margin_deg, "none") << " | " << cell(m.phase_margin_rad_s, "-") << " | "
+       << cell(m.delay_margin_s, "none") << " | " << cell(m.delay_margin_rad_s, "-") << " | " << cell(m.disk_alpha, "-")
        << " | [" << cell(m.disk_gain_low, "-") << ", " << cell(m.disk_gain_high, "inf") << "] | "
        << cell(m.disk_phase_deg, "-") << " |\n";
   }

@@ -435,11 +435,11 @@ ordered_json concurrent_learning_json(const Problem& p, const SimulationResult& 
 }
 
 // summary.json's "loop": the margins of the loop with the weights frozen at the run's last grid
-// point (loop.hpp); for a run that diverged, the reason only.
+// point (loop.hpp); for a run that diverged or is not converged in h, the reason only.
 ordered_json loop_summary_json(const Problem& p, const SimulationResult& res) {
   LoopAnalysis a;
-  if (!res.completed()) {
-    a.reason = "the run diverged at t = " + format_number(res.t_end) + " s";
+  if (const std::string why = not_a_freeze_point(res); !why.empty()) {
+    a.reason = why;
   } else {
     a = loop_analysis(p, last_point(p, res));
   }

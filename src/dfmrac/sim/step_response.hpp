@@ -61,8 +61,6 @@ class StepResponse {
   /// grid point was at t_end; `completed` false makes the settling times NaN.
   void finish(Metrics& m, bool completed) const;
 
-  const StepCommand& command() const { return cmd_; }
-
  private:
   template <class X>
   void start(double t, const X& x) {
