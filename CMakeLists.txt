@@ -62,7 +62,7 @@ configure_file(include/dfmrac/version.hpp.in ${PROJECT_BINARY_DIR}/generated/dfm
 # The library, by layer (docs/architecture.md): each layer includes only the layers above it.
 set(DFMRAC_CORE linalg statistics sampling sensitivity fit executor interrupt)
 set(DFMRAC_MODEL signals basis expressions problem)
-set(DFMRAC_SIM simulator sampled controller kernel_terms step_response instances/kernel_size_0 instances/kernel_size_1
+set(DFMRAC_SIM simulator sampled controller kernel_terms step_response lanes instances/kernel_size_0 instances/kernel_size_1
     instances/kernel_size_2 instances/kernel_size_3 instances/kernel_size_dynamic)
 set(DFMRAC_ANALYSIS bounds analysis bounds_analysis convergence loop)
 set(DFMRAC_CONFIG toml_reader input_files schema scenario)
@@ -76,7 +76,27 @@ foreach(layer CORE MODEL SIM ANALYSIS CONFIG OUTPUT WORKFLOWS)
     list(APPEND DFMRAC_SOURCES src/dfmrac/${dir}/${unit}.cpp)
   endforeach()
 endforeach()
+# The lane kernel (src/dfmrac/sim/lanes.hpp) on x86-64: one file per instruction set, compiled for it
+# with no floating-point contraction (a lane gives the scalar kernel's bytes); the library chooses at
+# run time, so it still runs on any x86-64. (GCC 12 warns inside its own avx512fintrin.h, on
+# _mm512_undefined_pd: GCC bug 105593; silenced for that file.)
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  find_path(XSIMD_INCLUDE_DIR xsimd/xsimd.hpp REQUIRED)
+  set(DFMRAC_LANE_SOURCES src/dfmrac/sim/instances/lanes_avx2.cpp src/dfmrac/sim/instances/lanes_avx512.cpp)
+  set_source_files_properties(src/dfmrac/sim/instances/lanes_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-ffp-contract=off")
+  set_source_files_properties(src/dfmrac/sim/instances/lanes_avx512.cpp PROPERTIES COMPILE_OPTIONS
+                              "-mavx512f;-mavx512dq;-ffp-contract=off;-Wno-uninitialized;-Wno-maybe-uninitialized")
+  list(APPEND DFMRAC_SOURCES ${DFMRAC_LANE_SOURCES})
+  set(DFMRAC_HAVE_LANES ON)
+endif()
 add_library(dfmrac_lib ${DFMRAC_SOURCES})
+# No contraction of a * b + c into one rounding anywhere, so that a build with -march=native (FMA) still
+# gives the lanes' bytes and the same bytes as any other x86-64 build.
+target_compile_options(dfmrac_lib PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-ffp-contract=off>)
+if(DFMRAC_HAVE_LANES)
+  target_compile_definitions(dfmrac_lib PRIVATE DFMRAC_HAVE_LANES)
+  target_include_directories(dfmrac_lib PRIVATE ${XSIMD_INCLUDE_DIR})
+endif()
 # Public headers (include/dfmrac/, installed whole) are the API; src/ holds the internal headers,
 # which the library, the program, the tests and the benchmarks reach through dfmrac_internals.
 target_include_directories(dfmrac_lib PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>

@@ -15,3 +15,8 @@ target_link_libraries(bench_step_cost PRIVATE dfmrac_internals benchmark::benchm
 add_executable(point_costs point_costs.cpp)
 dfmrac_warnings(point_costs)
 target_link_libraries(point_costs PRIVATE dfmrac_internals)
+
+add_executable(bench_lanes bench_lanes.cpp)
+dfmrac_warnings(bench_lanes)
+target_link_libraries(bench_lanes PRIVATE dfmrac_internals benchmark::benchmark)
+target_compile_definitions(bench_lanes PRIVATE DFMRAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -113,12 +113,25 @@ struct SimulationResult {
   static const char* status_name(Status s) { return s == Status::kCompleted ? "completed" : "diverged"; }
 };
 
+/// What a run records besides its metrics, which use every grid point whatever it records.
+enum class Recording {
+  kSamples,  ///< a sample every run.record_every_s (and the last grid point)
+  kEnds,     ///< t = 0 and the last grid point only (a study's rows need no more)
+};
+
 /// Runs the problem. `problem` must have been validated. With run.step_check it runs it again at
 /// h / 2 (every whole-step quantity stays whole) and fills step_check.
-SimulationResult simulate(const Problem& problem);
+SimulationResult simulate(const Problem& problem, Recording recording = Recording::kSamples);
 
 /// The step check of `at_h`, the result of simulate(problem) at the problem's own step.
 StepCheck check_step(const Problem& problem, const SimulationResult& at_h);
+
+/// simulate() of each problem, with the same results to the byte (docs/testing.md, "Lanes"): problems
+/// that share a lane structure (VI.A's scalar row: the same law kind and step, any numbers) run
+/// together in the lanes of the CPU's vector registers (4 with AVX2, 8 with AVX-512), the others one
+/// by one. DFMRAC_LANES=scalar in the environment runs every one on the scalar kernel.
+std::vector<SimulationResult> simulate_all(const std::vector<Problem>& problems,
+                                           Recording recording = Recording::kSamples);
 
 /// The same with every grid point recorded, whatever run.record_every_s says (for checks that
 /// need each step, e.g. the Lyapunov identity along trajectories).

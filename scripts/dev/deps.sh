@@ -8,6 +8,7 @@ pkgs=(g++ cmake make git libeigen3-dev libnlopt-cxx-dev libceres-dev libtomlplus
       python3-dev pybind11-dev python3-numpy python3-pandas python3-pytest python3-hypothesis
       python3-matplotlib jupyter-nbconvert python3-ipykernel libopenmpi-dev openmpi-bin
       libmuparser-dev librapidcheck-dev  # the last: property tests (tests/unit/test_properties.cpp)
+      libxsimd-dev  # the lane kernel (src/dfmrac/sim/lanes.hpp)
       clang-format pyflakes3 clang-tidy-14  # the lint gate (scripts/dev/lint.sh)
       ninja-build ccache)  # the last two: the mutation harness (scripts/dev/mutate.py)
 missing=()

@@ -102,7 +102,7 @@ TEST(Reference, FixedAndDynamicKernelsMatchTheIndependentSimulatorSampleBySample
     const SimulationResult fixed = simulate(p);
     ASSERT_TRUE(fixed.completed()) << fixed.message;
     EXPECT_LT(worst_difference(fixed, ref, &where), 1e-9) << "fixed-size kernel, " << where;
-    const SimulationResult dyn = detail::run_sized<detail::DynamicSize>(p, false);
+    const SimulationResult dyn = detail::run_sized<detail::DynamicSize>(p, 0);
     EXPECT_LT(worst_difference(dyn, ref, &where), 1e-9) << "dynamic-size kernel, " << where;
   }
 }
@@ -140,7 +140,7 @@ TEST(Reference, EveryFixedSizeOfTheTableMatchesTheDynamicKernel) {
     const Problem p = load_scenario(paths[i], {"run.duration_s=5"});
     EXPECT_EQ(dispatched_row(p), static_cast<int>(i));
     const SimulationResult fixed = simulate(p);
-    const SimulationResult dyn = detail::run_sized<detail::DynamicSize>(p, false);
+    const SimulationResult dyn = detail::run_sized<detail::DynamicSize>(p, 0);
     ASSERT_TRUE(fixed.completed() && dyn.completed());
     ASSERT_EQ(fixed.x.rows(), dyn.x.rows());
     auto rel = [](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
@@ -225,23 +225,23 @@ TEST(Reference, TheLeanKernelIsTheFullKernelWithoutItsDeadParts) {
   using Full = std::tuple_element_t<1, detail::FixedSizes>;
   static_assert(Lean::parts == 0 && Full::parts == detail::part::kClassic && Full::n == 1 && Full::s == 1);
   const Problem p = test::load("vi_a_square.toml");
-  const SimulationResult a = detail::run_sized<Lean>(p, false), b = detail::run_sized<Full>(p, false);
+  const SimulationResult a = detail::run_sized<Lean>(p, 0), b = detail::run_sized<Full>(p, 0);
   ASSERT_TRUE(a.completed() && b.completed());
   EXPECT_EQ(a.x, b.x);
   EXPECT_EQ(a.u, b.u);
   EXPECT_EQ(a.w_hat, b.w_hat);
   EXPECT_EQ(a.metrics.max_e_tail, b.metrics.max_e_tail);
   const Problem mrac = test::load("vi_a_square.toml", {"law.kind=mrac"});
-  EXPECT_THROW(detail::run_sized<Lean>(mrac, false), std::logic_error);
+  EXPECT_THROW(detail::run_sized<Lean>(mrac, 0), std::logic_error);
 }
 
 template <int M>
 void expect_optimal_row_matches_fixed() {
   SCOPED_TRACE(M);
   const Problem p = test::optimal_row_problem(M);
-  const SimulationResult dyn = detail::run_sized<detail::DynamicSize>(p, false);
+  const SimulationResult dyn = detail::run_sized<detail::DynamicSize>(p, 0);
   // The one part this problem needs (the Optimal row), so that each size compiles little.
-  const SimulationResult fix = detail::record_run<detail::Kernel<6, M, 6, 1, M, detail::part::kModification>>(p, false);
+  const SimulationResult fix = detail::record_run<detail::Kernel<6, M, 6, 1, M, detail::part::kModification>>(p, 0);
   ASSERT_TRUE(dyn.completed() && fix.completed());
   const double scale = std::max(1.0, fix.w_hat.cwiseAbs().maxCoeff());
   EXPECT_LT((dyn.w_hat - fix.w_hat).cwiseAbs().maxCoeff() / scale, 1e-10);

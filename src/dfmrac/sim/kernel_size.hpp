@@ -9,8 +9,8 @@ namespace dfmrac::detail {
 static_assert(DynamicSize::n == Eigen::Dynamic, "DynamicSize must spell Eigen::Dynamic");
 
 template <class Dm>
-SimulationResult run_sized(const Problem& p, bool every_step) {
-  return record_run<Kernel<Dm::n, Dm::m, Dm::s, Dm::rdim, Dm::q, Dm::parts>>(p, every_step);
+SimulationResult run_sized(const Problem& p, long every) {
+  return record_run<Kernel<Dm::n, Dm::m, Dm::s, Dm::rdim, Dm::q, Dm::parts>>(p, every);
 }
 
 }  // namespace dfmrac::detail

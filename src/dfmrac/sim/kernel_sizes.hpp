@@ -31,13 +31,14 @@ using FixedSizes = std::tuple<Dims<1, 1, 1, 1, 1, 0>,  // VI.A's DF-MRAC runs: t
 /// Every size and part at run time (Eigen::Dynamic is -1).
 using DynamicSize = Dims<-1, -1, -1, -1, -1, part::kAll>;
 
-/// The run of a problem on the kernel of size Dm (record_run<Kernel<Dm...>>); instantiated once
+/// The run of a problem on the kernel of size Dm (record_run<Kernel<Dm...>>), a sample every `every`
+/// steps (0: every run.record_every_s; p.steps(): t = 0 and the last point only); instantiated once
 /// per row of the table, and for DynamicSize, in the kernel_size_*.cpp files.
 template <class Dm>
-SimulationResult run_sized(const Problem& p, bool every_step);
+SimulationResult run_sized(const Problem& p, long every);
 
 /// run.sample_hold: the sampled controller around the plant (sampled.cpp, dynamic size).
-SimulationResult record_sampled(const Problem& p, bool every_step);
+SimulationResult record_sampled(const Problem& p, long every);
 
 /// Calls f(Dims<...>{}) for the first row matching the sizes whose mask covers `parts` and returns
 /// true, or returns false.

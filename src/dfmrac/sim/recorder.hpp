@@ -221,11 +221,11 @@ class MetricsAccumulator {
 
 /// The recording loop over a model and state: start(), the grid point 0 recorded, then `step()`
 /// (true: the new grid point is valid) for every step, recording every run.record_every_s (every
-/// grid point when every_step). Polls the abort flag every 4096 steps.
+/// grid point with every = 1; see run_sized for `every`). Polls the abort flag every 4096 steps.
 template <class Kn, class Start, class Step>
-SimulationResult record_steps(const Problem& p, const typename Kn::Model& md, typename Kn::State& st, bool every_step,
+SimulationResult record_steps(const Problem& p, const typename Kn::Model& md, typename Kn::State& st, long every_steps,
                               Start&& start, Step&& step) {
-  const long K = md.steps, every = every_step ? 1 : md.record_every;
+  const long K = md.steps, every = every_steps > 0 ? every_steps : md.record_every;
   SimulationResult res;
   SampleRecorder<Kn> samples(md, st, res, p.recorded_samples(every));
   start();
@@ -260,13 +260,13 @@ SimulationResult record_steps(const Problem& p, const typename Kn::Model& md, ty
 }
 
 /// Runs kernel Kn (a Kernel<N, M, S, R, Q>) over the problem, recording every run.record_every_s
-/// (every grid point when every_step).
+/// (a sample every `every` steps instead, when > 0).
 template <class Kn>
-SimulationResult record_run(const Problem& p, bool every_step) {
+SimulationResult record_run(const Problem& p, long every) {
   const typename Kn::Model md(p);
   typename Kn::State st(md, p);
   SimulationResult res = record_steps<Kn>(
-      p, md, st, every_step, [&] { Kn::start(md, st); }, [&](double) { return Kn::step(md, st); });
+      p, md, st, every, [&] { Kn::start(md, st); }, [&](double) { return Kn::step(md, st); });
   if (md.concurrent) {
     HistoryStackReport h;
     h.capacity = st.cl.capacity();

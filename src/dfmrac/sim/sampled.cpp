@@ -32,7 +32,7 @@ void reference_at(const Problem& p, double t, Eigen::VectorXd& r) {
 }
 }  // namespace
 
-SimulationResult record_sampled(const Problem& p, bool every_step) {
+SimulationResult record_sampled(const Problem& p, long every) {
   const Problem plant = plant_of(p);
   K::Model md(plant);
   md.external_u = true;
@@ -64,7 +64,7 @@ SimulationResult record_sampled(const Problem& p, bool every_step) {
     return true;
   };
   return record_steps<K>(
-      p, md, st, every_step, [&] { sample(0.0); }, step);
+      p, md, st, every, [&] { sample(0.0); }, step);
 }
 
 }  // namespace dfmrac::detail

@@ -3,19 +3,22 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
 
 #include "dfmrac/sim/kernel_sizes.hpp"
+#include "dfmrac/sim/lanes.hpp"
 
 namespace dfmrac {
 
 namespace {
-SimulationResult dispatch(const Problem& p, bool every_step) {
-  if (p.run.sample_hold) return detail::record_sampled(p, every_step);
+// A sample every `every` steps (0: the problem's run.record_every_s).
+SimulationResult dispatch(const Problem& p, long every) {
+  if (p.run.sample_hold) return detail::record_sampled(p, every);
   SimulationResult res;
-  auto fixed = [&](auto d) { res = detail::run_sized<decltype(d)>(p, every_step); };
+  auto fixed = [&](auto d) { res = detail::run_sized<decltype(d)>(p, every); };
   const unsigned parts = detail::kernel_terms(p).parts();
   if (detail::with_fixed_size(p.n(), p.m(), p.s(), p.rdim(), p.q(), parts, fixed)) return res;
-  return detail::run_sized<detail::DynamicSize>(p, every_step);
+  return detail::run_sized<detail::DynamicSize>(p, every);
 }
 
 // A window the run never reached has no maximum: NaN (null in JSON, empty in CSV), never 0. A
@@ -87,13 +90,16 @@ std::vector<Compared> compared_metrics(const SimulationResult& r, bool residual)
   return out;
 }
 
-}  // namespace
-
-StepCheck check_step(const Problem& problem, const SimulationResult& at_h) {
+// The problem at h / 2 that the step check runs.
+Problem half_step(const Problem& problem) {
   Problem half = problem;
   half.run.step_check = false;
   half.run.step_s = problem.run.step_s / 2.0;  // tau, windows, delays, records: twice the steps, still whole
-  const SimulationResult r2 = finish(half, dispatch(half, false));
+  return half;
+}
+
+// The step check from the runs at h and h / 2.
+StepCheck compare_steps(const Problem& problem, const SimulationResult& at_h, const SimulationResult& r2) {
   StepCheck c;
   c.step_s = problem.run.step_s;
   c.tolerance = problem.run.step_tolerance;
@@ -122,6 +128,13 @@ StepCheck check_step(const Problem& problem, const SimulationResult& at_h) {
   return c;
 }
 
+}  // namespace
+
+StepCheck check_step(const Problem& problem, const SimulationResult& at_h) {
+  const Problem half = half_step(problem);
+  return compare_steps(problem, at_h, finish(half, dispatch(half, half.steps())));  // its metrics only
+}
+
 std::string StepCheck::summary() const {
   char buf[160];
   if (converged) {
@@ -137,11 +150,51 @@ std::string StepCheck::summary() const {
   return buf;
 }
 
-SimulationResult simulate(const Problem& problem) {
-  SimulationResult r = finish(problem, dispatch(problem, false));
+// Steps between samples for `recording`.
+long every_of(const Problem& p, Recording recording) { return recording == Recording::kEnds ? p.steps() : 0; }
+
+SimulationResult simulate(const Problem& problem, Recording recording) {
+  SimulationResult r = finish(problem, dispatch(problem, every_of(problem, recording)));
   if (problem.run.step_check) r.step_check = check_step(problem, r);
   return r;
 }
-SimulationResult simulate_every_step(const Problem& problem) { return finish(problem, dispatch(problem, true)); }
+SimulationResult simulate_every_step(const Problem& problem) { return finish(problem, dispatch(problem, 1)); }
+
+std::vector<SimulationResult> simulate_all(const std::vector<Problem>& problems, Recording recording) {
+  std::vector<SimulationResult> out(problems.size());
+  const detail::LaneIsa isa = detail::lane_isa();
+  std::map<std::string, std::vector<std::size_t>> groups;  // by lane structure
+  for (std::size_t i = 0; i < problems.size(); ++i) {
+    const std::string key = isa == detail::LaneIsa::kScalar ? "" : detail::lane_structure(problems[i]);
+    if (!key.empty()) groups[key].push_back(i);
+  }
+  for (auto& [key, members] : groups)
+    if (members.size() == 1) members.clear();  // one member alone: the scalar kernel is faster
+  std::vector<bool> in_lanes(problems.size(), false);
+  for (const auto& [key, members] : groups) {
+    std::vector<const Problem*> ps;
+    for (std::size_t i : members) ps.push_back(&problems[i]), in_lanes[i] = true;
+    if (ps.empty()) continue;
+    std::vector<SimulationResult> rs = detail::run_lanes(ps, recording == Recording::kEnds ? -1 : 0, isa);
+    // The step checks of the members that ask for one, at h / 2, in lanes too.
+    std::vector<Problem> halves;
+    std::vector<std::size_t> checked;
+    for (std::size_t j = 0; j < members.size(); ++j) {
+      out[members[j]] = finish(problems[members[j]], std::move(rs[j]));
+      if (problems[members[j]].run.step_check) halves.push_back(half_step(problems[members[j]])), checked.push_back(j);
+    }
+    std::vector<const Problem*> hs;
+    for (const Problem& h : halves) hs.push_back(&h);
+    std::vector<SimulationResult> r2;  // metrics only, as check_step runs them
+    if (!hs.empty()) r2 = detail::run_lanes(hs, -1, isa);
+    for (std::size_t k = 0; k < checked.size(); ++k) {
+      const std::size_t i = members[checked[k]];
+      out[i].step_check = compare_steps(problems[i], out[i], finish(halves[k], std::move(r2[k])));
+    }
+  }
+  for (std::size_t i = 0; i < problems.size(); ++i)
+    if (!in_lanes[i]) out[i] = simulate(problems[i], recording);
+  return out;
+}
 
 }  // namespace dfmrac

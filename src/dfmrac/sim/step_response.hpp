@@ -38,6 +38,9 @@ class StepResponse {
  public:
   StepResponse(const Problem& p, double h);
 
+  /// Whether the figures are defined for the problem (add() does nothing otherwise).
+  bool applicable() const { return cmd_.applicable; }
+
   /// Grid point k at time t with state x (every grid point, in order, from k = 0).
   template <class X>
   void add(long k, double t, const X& x) {

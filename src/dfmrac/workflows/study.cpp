@@ -25,6 +25,7 @@
 #include "dfmrac/output/fingerprint.hpp"
 #include "dfmrac/output/io.hpp"
 #include "dfmrac/scenario.hpp"
+#include "dfmrac/sim/lanes.hpp"
 #include "dfmrac/simulator.hpp"
 #include "dfmrac/version.hpp"
 #include "dfmrac/workflows/study_detail.hpp"
@@ -502,18 +503,37 @@ std::vector<std::string> bounds_row(const StudySpec& spec, const std::vector<dou
   return out;
 }
 
-// One simulation of the point's scenario with the W(t) family member `weight` (-1: the scenario's
-// own W(t)); fills the per-run outputs and returns the problem for the bound outputs.
-SimulationResult simulate_member(const StudySpec& spec, const std::vector<std::string>& sets, int weight, Problem& p) {
+// The problem of the point's scenario with the W(t) family member `weight` (-1: the scenario's own W(t)).
+Problem member_problem(const StudySpec& spec, const std::vector<std::string>& sets, int weight) {
   std::vector<std::string> all = sets;
   if (weight >= 0) all.push_back("uncertainty.signal=" + spec.weights[static_cast<std::size_t>(weight)]);
-  p = spec.scenario ? spec.scenario->build(all) : parse_scenario(spec.scenario_text, spec.scenario_path, all);
+  Problem p = spec.scenario ? spec.scenario->build(all) : parse_scenario(spec.scenario_text, spec.scenario_path, all);
   // A residual the study reports is one its step check judges.
   p.run.check_residual = std::any_of(spec.outputs.begin(), spec.outputs.end(), [](const std::string& o) {
     return o == "max_residual_tail" || o == "rms_residual_tail";
   });
-  return spec.fit_window_s > 0.0 ? simulate_every_step(p) : simulate(p);
+  return p;
 }
+
+// One simulation of the point's member `weight`; fills `p` with its problem for the bound outputs.
+SimulationResult simulate_member(const StudySpec& spec, const std::vector<std::string>& sets, int weight, Problem& p) {
+  p = member_problem(spec, sets, weight);
+  // A row needs the metrics alone, unless it fits the envelope of |e(t)|.
+  return spec.fit_window_s > 0.0 ? simulate_every_step(p) : simulate(p, Recording::kEnds);
+}
+
+// The overrides of a point: the study's own, then its axes' values.
+std::vector<std::string> point_sets(const StudySpec& spec, const std::vector<double>& pt) {
+  std::vector<std::string> sets = spec.overrides;
+  for (std::size_t i = 0; i < spec.axes.size(); ++i) sets.push_back(sim_key(spec.axes[i].name) + "=" + num(pt[i]));
+  return sets;
+}
+
+// A point's one run, made before its row (study_rows: in lanes with its neighbours').
+struct MemberRun {
+  Problem p;
+  SimulationResult res;
+};
 
 // The [worst_case] searches at a point whose family run completed (p: its problem); the adversary
 // output is the worst of the family and every search, unknown (NaN) if one of them diverged.
@@ -535,9 +555,11 @@ void worst_case(const StudySpec& spec, const Problem& p, std::map<std::string, d
   }
 }
 
-std::vector<std::string> simulation_row(const StudySpec& spec, const std::vector<double>& pt) {
-  std::vector<std::string> sets = spec.overrides;
-  for (std::size_t i = 0; i < spec.axes.size(); ++i) sets.push_back(sim_key(spec.axes[i].name) + "=" + num(pt[i]));
+// The row of a point; `pre`, when given, is its one run (a study with no W(t) family), already made
+// (moved from).
+std::vector<std::string> simulation_row(const StudySpec& spec, const std::vector<double>& pt,
+                                        MemberRun* pre = nullptr) {
+  const std::vector<std::string> sets = point_sets(spec, pt);
   std::map<std::string, double> v;
   std::string status, not_converged;
   try {
@@ -547,7 +569,13 @@ std::vector<std::string> simulation_row(const StudySpec& spec, const std::vector
     const int members = spec.weights.empty() ? 1 : static_cast<int>(spec.weights.size());
     for (int w = 0; w < members; ++w) {
       Problem pw;
-      SimulationResult rw = simulate_member(spec, sets, spec.weights.empty() ? -1 : w, pw);
+      SimulationResult rw;
+      if (pre) {
+        pw = std::move(pre->p);
+        rw = std::move(pre->res);
+      } else {
+        rw = simulate_member(spec, sets, spec.weights.empty() ? -1 : w, pw);
+      }
       v["member_max_e_tail_" + std::to_string(w + 1)] = rw.metrics.max_e_tail;
       if (rw.step_check) {  // the family's largest change; the first member that is not converged
         v["step_change"] = std::max(w > 0 ? v["step_change"] : 0.0, rw.step_check->max_change);
@@ -736,19 +764,72 @@ namespace {
 
 // Row `index` of the study: the index, the inputs, the outputs and the status, with its checksum;
 // "" if interrupted before it was computed.
-std::string study_row(const StudySpec& spec, long index) {
+std::string study_row(const StudySpec& spec, long index, MemberRun* pre = nullptr) {
   if (interrupted()) return "";  // the rows before it are still written
   const std::vector<double> pt = spec.point(index);
   std::vector<std::string> fields = {std::to_string(index)};
   for (double v : pt) fields.push_back(num(v));
   try {
-    const std::vector<std::string> rest = evaluate_point(spec, pt);
+    const std::vector<std::string> rest = pre ? simulation_row(spec, pt, pre) : evaluate_point(spec, pt);
     fields.insert(fields.end(), rest.begin(), rest.end());
   } catch (const std::exception& e) {  // never let an exception cross the OpenMP region
     fields.resize(1 + pt.size() + spec.outputs.size(), "");
     fields.push_back(std::string("error: ") + e.what());
   }
   return checked_row(csv_line(fields));
+}
+
+// Whether a study's rows are made in groups (study_rows): a simulation study whose points have one run.
+bool runs_in_groups(const StudySpec& spec) {
+  return spec.kind == "simulation" && spec.weights.empty() && spec.fit_window_s == 0.0;
+}
+
+// Points per item of a study (run_study): kMaxLanes for a simulation study whose runs the lanes take
+// (judged on point 0; any CPU, so that every process agrees), else 1.
+long point_group(const StudySpec& spec) {
+  if (!runs_in_groups(spec) || spec.points() < 2) return 1;
+  try {
+    return detail::lane_structure(member_problem(spec, point_sets(spec, spec.point(0)), -1)).empty()
+               ? 1
+               : detail::kMaxLanes;
+  } catch (const std::exception&) {  // point 0 cannot be built: its row says why
+    return 1;
+  }
+}
+
+// The rows of points [first, first + n), in order, as study_row makes each: a simulation study with
+// no W(t) family builds the points' problems and runs them together (simulate_all: the members that
+// share a lane structure in the CPU's vector lanes), then makes each row from its run. A point whose
+// problem cannot be built makes its row alone (which says why). "" if interrupted.
+std::string study_rows(const StudySpec& spec, long first, long n) {
+  std::vector<MemberRun> runs;
+  std::vector<long> built;
+  if (n > 1 && runs_in_groups(spec)) {
+    std::vector<Problem> ps;
+    for (long i = first; i < first + n; ++i) {
+      try {
+        ps.push_back(member_problem(spec, point_sets(spec, spec.point(i)), -1));
+        built.push_back(i);
+      } catch (const std::exception&) {  // its own row reports it
+      }
+    }
+    try {
+      std::vector<SimulationResult> rs = simulate_all(ps, Recording::kEnds);
+      for (std::size_t j = 0; j < ps.size(); ++j) runs.push_back({std::move(ps[j]), std::move(rs[j])});
+    } catch (const std::exception&) {  // an interrupt: the rows below find it; any other error, row by row
+      built.clear();
+    }
+  }
+  std::string text;
+  std::size_t next = 0;
+  for (long i = first; i < first + n; ++i) {
+    const bool pre = next < built.size() && built[next] == i;
+    const std::string row = study_row(spec, i, pre ? &runs[next] : nullptr);
+    if (pre) ++next;
+    if (row.empty()) return "";
+    text += row;
+  }
+  return text;
 }
 
 }  // namespace
@@ -799,9 +880,15 @@ std::string study_metadata(const StudySpec& spec, const std::string& csv_path, l
 
 long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRunOptions& options) {
   const Executor& executor = options.executor ? *options.executor : local_executor();
-  const Executor::Item item = [&spec](long i) { return study_row(spec, i); };
+  detail::lane_isa();  // DFMRAC_LANES, if set, is checked before any work
+  // An item is a group of `group` consecutive points (the last one shorter), which study_rows runs
+  // together; its size depends on the inputs alone, so every process of an MPI run agrees on it.
+  const long total = spec.points(), group = point_group(spec);
+  const Executor::Item item = [&spec, group, total](long j) {
+    return study_rows(spec, j * group, std::min(group, total - j * group));
+  };
   if (options.threads > 0) omp_set_num_threads(options.threads);
-  const long chunk = spec.kind == "bounds" ? 16384 : 16L * omp_get_max_threads();
+  const long chunk = spec.kind == "bounds" ? 16384 : std::max(1L, 16L * omp_get_max_threads() / group);
   const Fingerprint fp = study_fingerprint(spec);
   const CooperativeStop cooperative;
   if (!executor.writer()) return executor.run(fp.json(), 0, 0, chunk, item, {});
@@ -819,15 +906,21 @@ long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRu
     stream.truncate(0);
     stream.write(stream_head(fp) + header);
   }
-  const long total = spec.points();
   const auto t0 = std::chrono::steady_clock::now();
   double last_report = -1e9;
   const bool tty = ::isatty(2);
+  // A resume inside a group first completes that group here, so that the items are whole groups.
+  const long aligned = std::min(total, (start + group - 1) / group * group);
+  long done = start;
+  if (start < aligned) {
+    const std::string head = study_rows(spec, start, aligned - start);
+    if (!head.empty()) stream.write(head), done = aligned;
+  }
   const Executor::Emit emit = [&](long first, std::vector<std::string>& rows) {
     std::string text;
     for (const std::string& r : rows) text += r;
     stream.write(text);
-    const long done = first + static_cast<long>(rows.size());
+    done = std::min(total, (first + static_cast<long>(rows.size())) * group);
     const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (options.progress && (done == total || el - last_report >= (tty ? 1.0 : 10.0))) {
       std::fprintf(stderr, "study %s: %ld/%ld points (%.0f%%), %.2f s\n", spec.name.c_str(), done, total,
@@ -835,7 +928,7 @@ long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRu
       last_report = el;
     }
   };
-  const long done = start + executor.run(fp.json(), start, total, chunk, item, emit);
+  if (done == aligned) executor.run(fp.json(), aligned / group, (total + group - 1) / group, chunk, item, emit);
   if (done < total)
     throw Interrupted("interrupted after " + std::to_string(done) + " of " + std::to_string(total) + " points; '" +
                       partial + "' resumes with --resume");

@@ -2,4 +2,4 @@
 #include "dfmrac/sim/kernel_size.hpp"
 
 template dfmrac::SimulationResult dfmrac::detail::run_sized<std::tuple_element_t<1, dfmrac::detail::FixedSizes>>(
-    const dfmrac::Problem&, bool);
+    const dfmrac::Problem&, long);
