@@ -6,7 +6,8 @@
 // The members: VI.A (studies/scenarios/vi_a_square.toml, 20 s at h = 1e-3, 20,000 RK4 steps each)
 // over 64 values of gamma2 and 4 of tau, as a grid study makes them ("shared"); and the same with
 // W(t)'s amplitude of each member its own ("own_signal"), as a Monte Carlo over it makes them, where
-// each lane evaluates its own signal.
+// each lane evaluates its own signal. Every run records its metrics alone (Recording::kEnds), as a
+// study's rows do.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -46,9 +47,9 @@ void BM_ViaMembers(benchmark::State& state, LaneIsa isa, bool own_signal) {
   for (auto _ : state) {
     double acc = 0.0;
     if (isa == LaneIsa::kScalar) {
-      for (const Problem& p : ps) acc += simulate(p).metrics.max_e;
+      for (const Problem& p : ps) acc += simulate(p, Recording::kEnds).metrics.max_e;
     } else {
-      for (const SimulationResult& r : detail::run_lanes(ptrs, false, isa)) acc += r.metrics.max_e;
+      for (const SimulationResult& r : detail::run_lanes(ptrs, -1, isa)) acc += r.metrics.max_e;
     }
     benchmark::DoNotOptimize(acc);
   }

@@ -88,6 +88,11 @@ if(DFMRAC_REFERENCE_PYTHON)
 endif()
 
 # The project under add_subdirectory records its own commit (PROJECT_SOURCE_DIR, not CMAKE_SOURCE_DIR).
+# The lane kernel's wide-instruction objects share no symbol with the rest (tests/packaging/lanes_isolation.sh).
+if(DFMRAC_HAVE_LANES)
+  add_test(NAME lanes_isolation COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/packaging/lanes_isolation.sh
+                                        ${PROJECT_BINARY_DIR}/CMakeFiles/dfmrac_lib.dir)
+endif()
 add_test(NAME cmake_subproject COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/packaging/cmake_subproject.sh ${PROJECT_SOURCE_DIR})
 
 # The installed package: an outside project builds with find_package(dfmrac) and runs a scenario.

@@ -32,4 +32,4 @@ for c in 1x1 1x2 2x1; do
 done
 echo
 "$build/bench/point_costs" "$study" "$work/costs.csv"
-/usr/bin/python3 "$src/scripts/cluster_model.py" "$work/costs.csv"
+/usr/bin/python3 "$src/scripts/bench/cluster_model.py" "$work/costs.csv"

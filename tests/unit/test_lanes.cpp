@@ -185,6 +185,39 @@ TEST(Lanes, EveryMemberHasTheScalarKernelsBytesForEveryLawAndInstructionSet) {
   }
 }
 
+// W(t) of every kind, with parameters of each lane's own: the kinds the lanes evaluate themselves
+// (constant, step, square, doublet) and those they take from the scalar code's tables.
+TEST(Lanes, EverySignalKindGivesTheScalarBytes) {
+  if (wide_isas().empty()) GTEST_SKIP() << "this CPU has no AVX2";
+  const std::vector<std::string> kinds = {"kind=\"constant\", amplitude=%A",
+                                          "kind=\"step\", amplitude=%A, time_s=%T",
+                                          "kind=\"square\", amplitude=%A, period_s=%P",
+                                          "kind=\"doublet\", amplitude=%A, time_s=%T, width_s=%P",
+                                          "kind=\"sine\", amplitude=%A, freq_rad_s=%P",
+                                          "kind=\"noise\", amplitude=%A, hold_s=0.05, seed=%S",
+                                          "kind=\"piecewise\", amplitude=%A, hold_s=1.0, values=[1.0, -0.5, %T]"};
+  for (const std::string& kind : kinds) {
+    std::vector<Problem> ps;
+    for (int i = 0; i < 6; ++i) {
+      std::string sig = kind;
+      auto put = [&](const std::string& key, const std::string& v) {
+        for (std::size_t at; (at = sig.find(key)) != std::string::npos;) sig.replace(at, key.size(), v);
+      };
+      put("%A", std::to_string(0.5 + 0.3 * i));
+      put("%T", std::to_string(0.7 + 1.1 * i));
+      put("%P", std::to_string(0.9 + 0.65 * i));
+      put("%S", std::to_string(3 + i));
+      ps.push_back(test::load("vi_a_square.toml", {"uncertainty.signal={" + sig + "}", "run.duration_s=8",
+                                                   "reference.signals.period_s=" + std::to_string(3 + i)}));
+    }
+    for (LaneIsa isa : wide_isas()) {
+      const std::vector<SimulationResult> rs = detail::run_lanes(pointers(ps), 0, isa);
+      for (std::size_t i = 0; i < ps.size(); ++i)
+        expect_identical(scalar(ps[i]), rs[i], kind + " member " + std::to_string(i));
+    }
+  }
+}
+
 TEST(Lanes, EveryGridPointRecordedAndTheStepFiguresAreTheScalarOnes) {
   if (wide_isas().empty()) GTEST_SKIP() << "this CPU has no AVX2";
   std::vector<Problem> ps;  // a step command: the step-response figures are defined

@@ -11,6 +11,13 @@ namespace dfmrac::detail {
 
 /// The plain data of one group (filled and read by lanes.cpp, advanced by a lanes_<isa>.cpp).
 constexpr int kMaxLanes = 8;
+/// A signal the lanes evaluate themselves, all lanes at once (kinds whose every operation is correctly
+/// rounded, so a lane gives signals.hpp's bytes), or through LaneGroupData::signals' tables (kTable).
+struct LaneSignal {
+  enum Kind { kTable, kConstant, kStep, kSquare, kDoublet };
+  Kind kind = kTable;
+  double amplitude = 0, time_s = 0, period_s = 1, width_s = 1;
+};
 struct LaneIn {
   double A = 0, B = 0, Am = 0, Bm = 0, PB = 0, K1 = 0, K2 = 0, G = 1, W0 = 0, omega1 = 0, gamma2 = 0, gamma = 0;
   double bias = 0, limit = 0, x0 = 0, xm0 = 0, w0 = 0, hist0 = 0;
@@ -20,6 +27,7 @@ struct LaneIn {
   int tau = 1;
   const Signal* r = nullptr;  ///< the reference signal and W(t)'s
   const Signal* w = nullptr;
+  LaneSignal rs, ws;  ///< the same, as the lanes evaluate them
 };
 struct LaneOut {
   // Samples (rows allotted by lanes.cpp: recorded_samples(every)), and x at every grid point when
@@ -40,6 +48,7 @@ struct LaneGroupData {
   LaneLaw law = LaneLaw::kDfmrac;
   double h = 0;
   bool unit_g = true, shared_r = true, shared_w = true;
+  bool vector_r = false, vector_w = false;  ///< every lane's signal has the same LaneSignal kind (not kTable)
   /// Fills out[(4 j + c) * stride] with the signal at the stage times of step k = k0 + j, j < n: c = 0, 1,
   /// 2, 3 for t_k, t_k + h/2, t_k + h and (k + 1) h, computed as the scalar kernel computes them (lanes.cpp).
   void (*signals)(const Signal* s, double h, long k0, long n, double* out, int stride) = nullptr;

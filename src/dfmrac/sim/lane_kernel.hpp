@@ -53,6 +53,16 @@ class LaneKernel {
       last_ = g.in[i].steps > last_ ? g.in[i].steps : last_;
     }
     settle_on_ = B::load_aligned(on) > B(0.0);
+    auto signal_batch = [&](LaneSignal LaneIn::*sig) {
+      alignas(64) double v[4][W];
+      for (int i = 0; i < W; ++i) {
+        const LaneSignal& ls = g.in[i].*sig;
+        v[0][i] = ls.amplitude, v[1][i] = ls.time_s, v[2][i] = ls.period_s, v[3][i] = ls.width_s;
+      }
+      return SignalBatch{B::load_aligned(v[0]), B::load_aligned(v[1]), B::load_aligned(v[2]), B::load_aligned(v[3])};
+    };
+    r_par_ = signal_batch(&LaneIn::rs);
+    w_par_ = signal_batch(&LaneIn::ws);
     // One ring of max tau + 1 slots of W doubles, aligned for a batch per slot.
     ring_ = static_cast<double*>(
         ::operator new[](sizeof(double) * W * static_cast<unsigned long>(max_tau_ + 1), std::align_val_t(alignof(B))));
@@ -131,6 +141,7 @@ class LaneKernel {
   void fill_signals(long k0) {
     const long n = std::min(kBlock, last_ + 1 - k0);
     for (int which = 0; which < 2; ++which) {
+      if (which == 0 ? g_.vector_r : g_.vector_w) continue;
       double* table = tables_ + which * 4 * kBlock * W;
       const bool shared = which == 0 ? g_.shared_r : g_.shared_w;
       for (int i = 0; i < (shared ? 1 : W); ++i)
@@ -141,9 +152,40 @@ class LaneKernel {
   // The signals at stage c (0: t_k, 1: t_k + h/2, 2: t_k + h, 3: t_(k+1)) of step k.
   [[gnu::always_inline]] void signals_at(long k, int c) {
     const long row = 4 * (k - block_) + c;
-    const double *r = tables_ + row * W, *w = tables_ + 4 * kBlock * W + row * W;
-    r_ = g_.shared_r ? B(tables_[row]) : B::load_aligned(r);
-    wt_ = g_.shared_w ? B(tables_[4 * kBlock * W + row]) : B::load_aligned(w);
+    if (g_.vector_r || g_.vector_w) {
+      const double h = g_.h, tk = static_cast<double>(k) * h;  // lanes.cpp's lane_signals' times
+      const double t = c == 0 ? tk : c == 1 ? tk + 0.5 * h : c == 2 ? tk + h : static_cast<double>(k + 1) * h;
+      if (g_.vector_r) r_ = signal(r_par_, g_.in[0].rs.kind, t);
+      if (g_.vector_w) wt_ = signal(w_par_, g_.in[0].ws.kind, t);
+    }
+    if (!g_.vector_r) r_ = g_.shared_r ? B(tables_[row]) : B::load_aligned(tables_ + row * W);
+    if (!g_.vector_w)
+      wt_ = g_.shared_w ? B(tables_[4 * kBlock * W + row]) : B::load_aligned(tables_ + 4 * kBlock * W + row * W);
+  }
+  // signals.hpp's Signal::operator() for the kinds whose operations are all correctly rounded (a
+  // division, floor, comparisons): every lane with its own parameters.
+  struct SignalBatch {
+    B amplitude, time_s, period_s, width_s;
+  };
+  static B signal(const SignalBatch& s, LaneSignal::Kind kind, double t) {
+    const B tb(t), zero(0.0);
+    switch (kind) {
+      case LaneSignal::kConstant:
+        return s.amplitude;
+      case LaneSignal::kStep:
+        return xsimd::select(tb >= s.time_s, s.amplitude, zero);
+      case LaneSignal::kSquare: {
+        const B q = tb / s.period_s, phase = q - xsimd::floor(q);
+        return xsimd::select(phase < B(0.5), s.amplitude, -s.amplitude);
+      }
+      case LaneSignal::kDoublet: {
+        const Mask off = tb < s.time_s || tb >= s.time_s + B(2.0) * s.width_s;
+        return xsimd::select(off, zero, xsimd::select(tb < s.time_s + s.width_s, s.amplitude, -s.amplitude));
+      }
+      case LaneSignal::kTable:
+        break;
+    }
+    return zero;
   }
 
   // history.hpp's read of W_hat(t_k + c h - tau): lag tau_i (a) and tau_i - 1 (b) of each lane, from
@@ -374,6 +416,7 @@ class LaneKernel {
   Mask settle_on_;
   Z z_, k1_, k2_, k3_, k4_, tmp_;
   B r_, wt_, e_, sigma_, u_, what_;
+  SignalBatch r_par_, w_par_;
   double* tables_ = nullptr;  // [r | W(t)] x 4 kBlock rows x W lanes
   long block_ = 0;
   double* ring_ = nullptr;

@@ -39,6 +39,18 @@ void attach(LaneOut& o, SimulationResult& res, std::vector<double>& x_all, long 
   o.x_all = points ? x_all.data() : nullptr;
 }
 
+LaneSignal lane_signal(const Signal& s) {
+  LaneSignal l;
+  using K = Signal::Kind;
+  l.kind = s.kind == K::kConstant  ? LaneSignal::kConstant
+           : s.kind == K::kStep    ? LaneSignal::kStep
+           : s.kind == K::kSquare  ? LaneSignal::kSquare
+           : s.kind == K::kDoublet ? LaneSignal::kDoublet
+                                   : LaneSignal::kTable;
+  l.amplitude = s.amplitude, l.time_s = s.time_s, l.period_s = s.period_s, l.width_s = s.width_s;
+  return l;
+}
+
 LaneIn lane_in(const Problem& p, const LaneRow::Model& m, long every) {
   LaneIn in;
   in.A = m.A(0, 0), in.B = m.B(0, 0), in.Am = m.Am(0, 0), in.Bm = m.Bm(0, 0), in.PB = m.PB(0, 0);
@@ -56,6 +68,8 @@ LaneIn lane_in(const Problem& p, const LaneRow::Model& m, long every) {
   in.tau = m.tau_steps;
   in.r = &m.r[0];
   in.w = &m.w_signal;
+  in.rs = lane_signal(m.r[0]);
+  in.ws = lane_signal(m.w_signal);
   return in;
 }
 
@@ -112,17 +126,20 @@ void run_group(LaneGroupData& g, LaneIsa isa) {
 
 }  // namespace
 
-// The stage times of kernel.hpp's step (integrator.hpp: t + 0.5 h, t + h) and the next grid point.
+// The stage times of kernel.hpp's step (integrator.hpp: t + 0.5 h, t + h) and the next grid point. A
+// time equal to one already evaluated takes its value (as the kernel's signals_at does): t_k is the
+// previous step's (k + 1) h, and t_k + h is often (k + 1) h itself.
 void lane_signals(const Signal* s, double h, long k0, long n, double* out, int stride) {
   for (long j = 0; j < n; ++j) {
-    const double t = static_cast<double>(k0 + j) * h;
+    const double t = static_cast<double>(k0 + j) * h, t_end = t + h, t_next = static_cast<double>(k0 + j + 1) * h;
     double* o = out + 4 * j * stride;
-    o[0] = (*s)(t);
+    o[0] = j > 0 ? o[-stride] : (*s)(t);
     o[stride] = (*s)(t + 0.5 * h);
-    o[2 * stride] = (*s)(t + h);
-    o[3 * stride] = (*s)(static_cast<double>(k0 + j + 1) * h);
+    o[2 * stride] = (*s)(t_end);
+    o[3 * stride] = t_next == t_end ? o[2 * stride] : (*s)(t_next);
   }
 }
+
 LaneIsa lane_isa_of_cpu() {
 #if defined(DFMRAC_HAVE_LANES)
   if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq")) return LaneIsa::kAvx512;
@@ -207,6 +224,11 @@ std::vector<SimulationResult> run_lanes(const std::vector<const Problem*>& probl
       g.shared_r = g.shared_r && same_signal(m.r[0], models[0].r[0]);
       g.shared_w = g.shared_w && same_signal(m.w_signal, models[0].w_signal);
       g.unit_g = g.unit_g && m.unit_g;
+    }
+    g.vector_r = g.vector_w = true;
+    for (int i = 0; i < count; ++i) {
+      g.vector_r = g.vector_r && g.in[i].rs.kind != LaneSignal::kTable && g.in[i].rs.kind == g.in[0].rs.kind;
+      g.vector_w = g.vector_w && g.in[i].ws.kind != LaneSignal::kTable && g.in[i].ws.kind == g.in[0].ws.kind;
     }
     g.law = models[0].kind == LawOptions::Kind::kMrac   ? LaneLaw::kMrac
             : models[0].kind == LawOptions::Kind::kNone ? LaneLaw::kNone

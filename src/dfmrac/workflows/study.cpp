@@ -618,7 +618,10 @@ std::vector<std::string> simulation_row(const StudySpec& spec, const std::vector
     }
     BoundsDesign d;
     std::string why;
-    if (theorem1_design(p, d, why)) {
+    const bool corollaries = std::any_of(spec.outputs.begin(), spec.outputs.end(), [](const std::string& o) {
+      return o == "psi1_at_r" || o == "cr_printed" || o == "cr_ecr1" || o == "cr_ecr2";
+    });  // the tightest bound's search costs more than a VI.A run in the lanes: only when asked for
+    if (corollaries && theorem1_design(p, d, why)) {
       const DesignScalars ds = DesignScalars::of(d);
       BoundObjective by_r;
       by_r.w_psi1 = 0.0;
@@ -784,14 +787,16 @@ bool runs_in_groups(const StudySpec& spec) {
   return spec.kind == "simulation" && spec.weights.empty() && spec.fit_window_s == 0.0;
 }
 
-// Points per item of a study (run_study): kMaxLanes for a simulation study whose runs the lanes take
-// (judged on point 0; any CPU, so that every process agrees), else 1.
+// Points per item of a study (run_study), for a simulation study whose runs the lanes take (judged on
+// point 0, not on the CPU, so that every process of an MPI run agrees): 8 lanes' worth, or 64 from 2,048
+// points on, where simulate_all sorts 64 members by tau into groups that read their delay lines in one
+// load, and 32 items per core still balance; else 1.
 long point_group(const StudySpec& spec) {
   if (!runs_in_groups(spec) || spec.points() < 2) return 1;
   try {
-    return detail::lane_structure(member_problem(spec, point_sets(spec, spec.point(0)), -1)).empty()
-               ? 1
-               : detail::kMaxLanes;
+    return detail::lane_structure(member_problem(spec, point_sets(spec, spec.point(0)), -1)).empty() ? 1
+           : spec.points() >= 2048 ? 8 * detail::kMaxLanes
+                                   : detail::kMaxLanes;
   } catch (const std::exception&) {  // point 0 cannot be built: its row says why
     return 1;
   }
@@ -888,7 +893,9 @@ long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRu
     return study_rows(spec, j * group, std::min(group, total - j * group));
   };
   if (options.threads > 0) omp_set_num_threads(options.threads);
-  const long chunk = spec.kind == "bounds" ? 16384 : std::max(1L, 16L * omp_get_max_threads() / group);
+  // Items per chunk: 16 points per thread, and at least 4 items per thread to share.
+  const long threads = omp_get_max_threads();
+  const long chunk = spec.kind == "bounds" ? 16384 : std::max(4 * threads, 16 * threads / group);
   const Fingerprint fp = study_fingerprint(spec);
   const CooperativeStop cooperative;
   if (!executor.writer()) return executor.run(fp.json(), 0, 0, chunk, item, {});
