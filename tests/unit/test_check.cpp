@@ -5,6 +5,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <string>
 
 #include "dfmrac/error.hpp"
 #include "dfmrac/workflows/check.hpp"
@@ -65,6 +67,45 @@ TEST(Check, ABadRunOfABatchOrAnOverrideIsFoundWithoutRunning) {
   EXPECT_NE(error_of(src("studies/tradeoff/psi_vs_alpha.toml"), {"law.dfmrac.gamma2=1"})
                 .find("a study file takes no overrides"),
             std::string::npos);
+  fs::remove_all(dir);
+}
+
+// Every study the repository ships passes check, its points built as above.
+TEST(Check, EveryShippedStudyBuildsItsPoints) {
+  int studies = 0;
+  for (const auto& e : fs::recursive_directory_iterator(src("studies"))) {
+    if (e.path().extension() != ".toml") continue;
+    std::ifstream is(e.path());
+    const std::string text((std::istreambuf_iterator<char>(is)), std::istreambuf_iterator<char>());
+    if (text.find("[study]") == std::string::npos) continue;
+    ++studies;
+    EXPECT_EQ(error_of(e.path().string()), "") << e.path();
+  }
+  EXPECT_GE(studies, 20);
+}
+
+// A study's points are built at point 0 and at each grid value (a sampled variable's extremes), so that an axis value
+// the scenario refuses is found by check, not by the rows of a run (issue 31).
+TEST(Check, AStudyAxisValueTheScenarioRefusesIsFoundWithoutRunning) {
+  const fs::path dir = fs::temp_directory_path() / ("dfmrac_check_axis_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string grid = (dir / "grid.toml").string(), sampled = (dir / "sampled.toml").string();
+  const std::string head = "[study]\nname = \"s\"\nkind = \"simulation\"\nscenario = \"" +
+                           src("studies/scenarios/vi_a_square.toml") + "\"\noutputs = [\"max_e\"]\n";
+  // tau = 0.0105 s is not a whole number of steps of 1 ms: the grid's last tau cannot be built.
+  std::ofstream(grid) << head << "[[axis]]\nname = \"tau_s\"\nvalues = [0.01, 0.02, 0.0105]\n"
+                      << "[[axis]]\nname = \"gamma2\"\nvalues = [100.0, 200.0]\n";
+  EXPECT_EQ(error_of(grid),
+            "study s: the point with tau_s = 0.0105 cannot be built: " + src("studies/scenarios/vi_a_square.toml") +
+                ": law.dfmrac.tau_s = 0.0105: need a whole number of steps of run.step_s = 0.001 (ratio is 10.5)")
+      << error_of(grid);
+  // A sampled Omega1 whose upper end leaves (0, 1]: found at the variable's largest sample.
+  std::ofstream(sampled) << head << "[sampling]\nmethod = \"monte_carlo\"\ncount = 50\nseed = 3\n"
+                         << "[[variable]]\nname = \"omega1\"\ndistribution = \"uniform\"\nlow = 0.5\nhigh = 1.5\n";
+  EXPECT_NE(error_of(sampled).find("study s: the point with omega1 = 1."), std::string::npos) << error_of(sampled);
+  // The same study with its values inside: the summary as before.
+  std::ofstream(grid) << head << "[[axis]]\nname = \"tau_s\"\nvalues = [0.01, 0.02]\n";
+  EXPECT_EQ(check_file(grid).summary, "a simulation study, a grid of 2 points over 1 axis, 1 output");
   fs::remove_all(dir);
 }
 

@@ -1,5 +1,7 @@
 #include "dfmrac/workflows/check.hpp"
 
+#include <algorithm>
+
 #include "dfmrac/analysis.hpp"
 #include "dfmrac/batch.hpp"
 #include "dfmrac/config/toml_reader.hpp"
@@ -9,6 +11,7 @@
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/study.hpp"
 #include "dfmrac/tune.hpp"
+#include "dfmrac/workflows/study_detail.hpp"
 
 namespace dfmrac {
 
@@ -33,6 +36,36 @@ CheckReport check_scenario(const std::string& path, const std::vector<std::strin
   return {"scenario", s};
 }
 
+// A simulation study's points build where its rows would fail (issue 31): point 0, and each value of
+// each grid axis (a sampled variable: its smallest and largest sample) with the others at point 0's,
+// for every W(t) family member.
+void check_study_points(const StudySpec& s) {
+  if (s.kind != "simulation" || s.points() == 0) return;
+  const std::vector<double> first = s.point(0);
+  const int members = s.weights.empty() ? 1 : static_cast<int>(s.weights.size());
+  auto build = [&](const std::vector<double>& pt, const std::string& where) {
+    for (int w = 0; w < members; ++w) {
+      try {
+        (void)detail::study_point_problem(s, pt, s.weights.empty() ? -1 : w);
+      } catch (const InputError& e) {
+        throw InputError("study " + s.name + ": " + where +
+                         (s.weights.empty() ? "" : " with uncertainty.signal " + std::to_string(w + 1)) +
+                         " cannot be built: " + e.what());
+      }
+    }
+  };
+  build(first, "point 0");
+  for (std::size_t i = 0; i < s.axes.size(); ++i) {
+    const std::vector<double>& v = s.axes[i].values;
+    const std::vector<double> extremes = {*std::min_element(v.begin(), v.end()), *std::max_element(v.begin(), v.end())};
+    for (double x : s.sampling ? extremes : v) {
+      std::vector<double> pt = first;
+      pt[i] = x;
+      build(pt, "the point with " + s.axes[i].name + " = " + format_number(x));
+    }
+  }
+}
+
 void no_overrides(const std::vector<std::string>& overrides, const std::string& kind) {
   if (!overrides.empty())
     throw InputError("--set: a " + kind + " file takes no overrides here (they apply to a scenario or a batch)");
@@ -46,6 +79,7 @@ CheckReport check_file(const std::string& path, const std::vector<std::string>& 
   if (root.contains("study")) {
     no_overrides(overrides, "study");
     const StudySpec s = load_study(path);
+    check_study_points(s);
     const std::string design = s.sampling ? plural(static_cast<std::size_t>(s.points()), "sample") + " (" +
                                                 SamplingDesign::method_name(s.sampling->method) + ") of " +
                                                 plural(s.axes.size(), "variable")

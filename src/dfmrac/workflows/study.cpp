@@ -661,6 +661,10 @@ std::string csv_line(const std::vector<std::string>& fields) {
 
 }  // namespace
 
+Problem detail::study_point_problem(const StudySpec& spec, const std::vector<double>& point, int weight) {
+  return member_problem(spec, point_sets(spec, point), weight);
+}
+
 std::vector<std::string> evaluate_point(const StudySpec& spec, const std::vector<double>& point) {
   return spec.kind == "bounds" ? bounds_row(spec, point) : simulation_row(spec, point);
 }

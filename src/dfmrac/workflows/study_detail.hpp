@@ -18,6 +18,10 @@ namespace dfmrac::detail {
 /// shorthand for a simulation study, one of the bounds axes for a bounds study.
 void check_axis_name(const std::string& kind, const std::string& key, const std::string& name);
 
+/// The problem of a simulation study's point (`weight`: the W(t) family member, or -1 for the
+/// scenario's own), as its row builds it; throws InputError as the row would report it.
+Problem study_point_problem(const StudySpec& spec, const std::vector<double>& point, int weight = -1);
+
 /// Reads [sampling] and [[variable]] into spec.sampling, spec.at_most and spec.axes (one axis per
 /// variable, holding its sampled values). Needs spec.kind and spec.outputs.
 void parse_sampling(const toml::table& root, StudySpec& spec);
