@@ -142,7 +142,7 @@ class LaneKernel {
     const long n = std::min(kBlock, last_ + 1 - k0);
     for (int which = 0; which < 2; ++which) {
       if (which == 0 ? g_.vector_r : g_.vector_w) continue;
-      double* table = tables_ + which * 4 * kBlock * W;
+      double* table = tables_ + static_cast<long>(which) * 4 * kBlock * W;
       const bool shared = which == 0 ? g_.shared_r : g_.shared_w;
       for (int i = 0; i < (shared ? 1 : W); ++i)
         g_.signals(which == 0 ? g_.in[i].r : g_.in[i].w, g_.h, k0, n, table + i, shared ? 1 : W);
@@ -200,19 +200,19 @@ class LaneKernel {
   [[gnu::always_inline]] B at_lag(int back) const {
     if (uniform_tau_) {
       const int slot = back && slot_[0] == max_tau_ ? 0 : slot_[0] + back;
-      return B::load_aligned(ring_ + slot * W);
+      return B::load_aligned(ring_ + static_cast<long>(slot) * W);
     }
     alignas(64) double v[W];
     for (int i = 0; i < W; ++i) {
       const int slot = back && slot_[i] == max_tau_ ? 0 : slot_[i] + back;
-      v[i] = ring_[slot * W + i];
+      v[i] = ring_[static_cast<long>(slot) * W + i];
     }
     return B::load_aligned(v);
   }
   void push() {
     if (g_.law != LaneLaw::kDfmrac) return;
     head_ = head_ == max_tau_ ? 0 : head_ + 1;
-    what_.store_aligned(ring_ + head_ * W);
+    what_.store_aligned(ring_ + static_cast<long>(head_) * W);
     for (int i = 0; i < W; ++i) slot_[i] = slot_[i] == max_tau_ ? 0 : slot_[i] + 1;
   }
 

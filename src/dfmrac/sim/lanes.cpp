@@ -59,7 +59,8 @@ LaneIn lane_in(const Problem& p, const LaneRow::Model& m, long every) {
   in.x0 = p.x0(0), in.xm0 = p.xm0(0);
   in.w0 = m.mrac && p.law.w_hat_history.size() ? p.law.w_hat_history(0, 0) : 0.0;
   in.hist0 = m.w_hist0(0, 0);
-  in.half = static_cast<double>((m.steps + 1) / 2);
+  const long half = (m.steps + 1) / 2;  // recorder.hpp: the last half is grid points k >= (K + 1) / 2
+  in.half = static_cast<double>(half);
   in.tail = static_cast<double>(static_cast<long>(std::ceil(p.run.tail_start_s / m.h - 1e-9)));
   in.settle = p.run.settle_band.size() == 1;
   in.band = in.settle ? p.run.settle_band(0) : 0.0;
@@ -134,9 +135,10 @@ void lane_signals(const Signal* s, double h, long k0, long n, double* out, int s
     const double t = static_cast<double>(k0 + j) * h, t_end = t + h, t_next = static_cast<double>(k0 + j + 1) * h;
     double* o = out + 4 * j * stride;
     o[0] = j > 0 ? o[-stride] : (*s)(t);
-    o[stride] = (*s)(t + 0.5 * h);
-    o[2 * stride] = (*s)(t_end);
-    o[3 * stride] = t_next == t_end ? o[2 * stride] : (*s)(t_next);
+    const long st = stride;
+    o[st] = (*s)(t + 0.5 * h);
+    o[2 * st] = (*s)(t_end);
+    o[3 * st] = t_next == t_end ? o[2 * st] : (*s)(t_next);
   }
 }
 

@@ -184,6 +184,7 @@ std::vector<SimulationResult> simulate_all(const std::vector<Problem>& problems,
       if (problems[members[j]].run.step_check) halves.push_back(half_step(problems[members[j]])), checked.push_back(j);
     }
     std::vector<const Problem*> hs;
+    hs.reserve(halves.size());
     for (const Problem& h : halves) hs.push_back(&h);
     std::vector<SimulationResult> r2;  // metrics only, as check_step runs them
     if (!hs.empty()) r2 = detail::run_lanes(hs, -1, isa);

@@ -32,7 +32,7 @@ CheckReport check_scenario(const std::string& path, const std::vector<std::strin
              ? std::string(", original row")
              : std::string(", ") + LawOptions::modification_name(p.law.modification) + " row";
   s += ", " + plural(static_cast<std::size_t>(p.steps()), "step") + "; ";
-  s += b.applicable ? b.theorem.substr(0, b.theorem.find(",")) + " covers it" : "no bound applies: " + b.reason;
+  s += b.applicable ? b.theorem.substr(0, b.theorem.find(',')) + " covers it" : "no bound applies: " + b.reason;
   return {"scenario", s};
 }
 

@@ -369,6 +369,7 @@ void check_against_scenario(const std::string& path, StudySpec& spec) {
     }
     for (const auto& o : spec.outputs)
       if (states >= 0 && state_output(o) > states)
+        // NOLINTNEXTLINE(performance-inefficient-string-concatenation): an error message, made once
         throw InputError(path + ": study.outputs contains '" + o + "': the scenario has " + std::to_string(states) +
                          " states (after keep_states and the integrators)");
   }
@@ -410,6 +411,16 @@ StudySpec parse_study(const std::string& text, const std::string& path) {
 }
 
 namespace {
+
+// "ok", or which assumption of Theorem 1's design a bounds study's point breaks.
+const char* bounds_design_status(const DesignScalars& d, double w_star) {
+  if (!(d.gamma2 > 0.0)) return "need gamma2 > 0 (eq. 21)";
+  if (!(d.a < 1.0)) return "need lambda_max(omega1' omega1) < 1 (eq. 20)";
+  if (!(d.tau_s > 0.0)) return "need tau > 0 (eq. 19)";
+  if (!(d.lambda_min_q > 0.0)) return "need lambda_min(Q) > 0 (eq. 9)";
+  if (!(w_star >= 0.0) || !std::isfinite(w_star)) return "need a finite w* >= 0 (a bound on ||W(t)||_F, eq. 22)";
+  return "ok";
+}
 
 std::vector<std::string> bounds_row(const StudySpec& spec, const std::vector<double>& pt) {
   DesignScalars d = DesignScalars::of(spec.base);
@@ -454,17 +465,7 @@ std::vector<std::string> bounds_row(const StudySpec& spec, const std::vector<dou
     d.delta_star = w_star * (1.0 + omega_norm);
 
   std::vector<std::string> out;
-  std::string status = "ok";
-  if (!(d.gamma2 > 0.0))
-    status = "need gamma2 > 0 (eq. 21)";
-  else if (!(d.a < 1.0))
-    status = "need lambda_max(omega1' omega1) < 1 (eq. 20)";
-  else if (!(d.tau_s > 0.0))
-    status = "need tau > 0 (eq. 19)";
-  else if (!(d.lambda_min_q > 0.0))
-    status = "need lambda_min(Q) > 0 (eq. 9)";
-  else if (!(w_star >= 0.0) || !std::isfinite(w_star))
-    status = "need a finite w* >= 0 (a bound on ||W(t)||_F, eq. 22)";
+  std::string status = bounds_design_status(d, w_star);
   Theorem1Bounds b{};
   RigorousBound rb{};
   double p1inf = NAN;
@@ -555,6 +556,53 @@ void worst_case(const StudySpec& spec, const Problem& p, std::map<std::string, d
   }
 }
 
+// A run's metrics, by output name, into v.
+void metric_values(const StudySpec& spec, const SimulationResult& res, std::map<std::string, double>& v) {
+  v["status_time_s"] = res.t_end;
+  v["max_e"] = res.metrics.max_e;
+  v["rms_e"] = res.metrics.rms_e;
+  v["max_e_tail"] = res.metrics.max_e_tail;
+  v["max_u"] = res.metrics.max_u;
+  v["tv_u"] = res.metrics.tv_u;
+  v["udot2"] = res.metrics.udot2;
+  v["limit_time_s"] = res.metrics.limit_time_s;
+  v["rms_w_tilde_tail"] = res.metrics.rms_w_tilde_tail;
+  v["max_residual_tail"] = res.metrics.max_residual_tail;
+  v["rms_residual_tail"] = res.metrics.rms_residual_tail;
+  // Relative to the RMS of W itself; undefined (empty) where W is 0 over the whole tail.
+  const double rms_w = res.metrics.rms_w_tail;
+  v["rel_rms_w_tilde_tail"] = rms_w > 0.0 ? res.metrics.rms_w_tilde_tail / rms_w : NAN;
+  for (const auto& o : spec.outputs)
+    if (state_output(o) > 0) v[o] = state_value(res.metrics, o);
+}
+
+// The bound outputs of a point's problem p and its run res, into v.
+void bound_values(const StudySpec& spec, const Problem& p, const SimulationResult& res,
+                  std::map<std::string, double>& v) {
+  // The rigorous bound where Theorem 1 or 4 covers the run; the Corollary 1-2 columns for Theorem 1.
+  if (const BoundReport br = bound_report(p); br.applicable) {
+    v["psi1_inf"] = br.psi1_inf;
+    v["rigorous_e_bound"] = br.rigorous_e_bound;
+    if (res.completed()) v["ratio_rigorous"] = res.metrics.max_e_tail / v["rigorous_e_bound"];
+  }
+  BoundsDesign d;
+  std::string why;
+  const bool corollaries = std::any_of(spec.outputs.begin(), spec.outputs.end(), [](const std::string& o) {
+    return o == "psi1_at_r" || o == "cr_printed" || o == "cr_ecr1" || o == "cr_ecr2";
+  });  // the tightest bound's search costs more than a VI.A run in the lanes: only when asked for
+  if (corollaries && theorem1_design(p, d, why)) {
+    const DesignScalars ds = DesignScalars::of(d);
+    BoundObjective by_r;
+    by_r.w_psi1 = 0.0;
+    by_r.w_r = 1.0;
+    const Theorem1Bounds b = tightest_bound(ds, by_r, 600).at;
+    v["psi1_at_r"] = b.psi1;
+    v["cr_printed"] = b.cr_printed;
+    v["cr_ecr1"] = b.cr_ecr1;
+    v["cr_ecr2"] = b.cr_ecr2;
+  }
+}
+
 // The row of a point; `pre`, when given, is its one run (a study with no W(t) family), already made
 // (moved from).
 std::vector<std::string> simulation_row(const StudySpec& spec, const std::vector<double>& pt,
@@ -584,7 +632,7 @@ std::vector<std::string> simulation_row(const StudySpec& spec, const std::vector
       const bool worse = w == 0 || (!rw.completed() && res.completed()) ||
                          (rw.completed() == res.completed() && rw.metrics.max_e_tail > res.metrics.max_e_tail);
       if (worse) {
-        p = pw;
+        p = std::move(pw);
         res = std::move(rw);
         v["worst_family_member"] = w;
       }
@@ -594,44 +642,8 @@ std::vector<std::string> simulation_row(const StudySpec& spec, const std::vector
     }
     const bool fit = spec.fit_window_s > 0.0;
     status = SimulationResult::status_name(res.status);
-    v["status_time_s"] = res.t_end;
-    v["max_e"] = res.metrics.max_e;
-    v["rms_e"] = res.metrics.rms_e;
-    v["max_e_tail"] = res.metrics.max_e_tail;
-    v["max_u"] = res.metrics.max_u;
-    v["tv_u"] = res.metrics.tv_u;
-    v["udot2"] = res.metrics.udot2;
-    v["limit_time_s"] = res.metrics.limit_time_s;
-    v["rms_w_tilde_tail"] = res.metrics.rms_w_tilde_tail;
-    v["max_residual_tail"] = res.metrics.max_residual_tail;
-    v["rms_residual_tail"] = res.metrics.rms_residual_tail;
-    // Relative to the RMS of W itself; undefined (empty) where W is 0 over the whole tail.
-    const double rms_w = res.metrics.rms_w_tail;
-    v["rel_rms_w_tilde_tail"] = rms_w > 0.0 ? res.metrics.rms_w_tilde_tail / rms_w : NAN;
-    for (const auto& o : spec.outputs)
-      if (state_output(o) > 0) v[o] = state_value(res.metrics, o);
-    // The rigorous bound where Theorem 1 or 4 covers the run; the Corollary 1-2 columns for Theorem 1.
-    if (const BoundReport br = bound_report(p); br.applicable) {
-      v["psi1_inf"] = br.psi1_inf;
-      v["rigorous_e_bound"] = br.rigorous_e_bound;
-      if (res.completed()) v["ratio_rigorous"] = res.metrics.max_e_tail / v["rigorous_e_bound"];
-    }
-    BoundsDesign d;
-    std::string why;
-    const bool corollaries = std::any_of(spec.outputs.begin(), spec.outputs.end(), [](const std::string& o) {
-      return o == "psi1_at_r" || o == "cr_printed" || o == "cr_ecr1" || o == "cr_ecr2";
-    });  // the tightest bound's search costs more than a VI.A run in the lanes: only when asked for
-    if (corollaries && theorem1_design(p, d, why)) {
-      const DesignScalars ds = DesignScalars::of(d);
-      BoundObjective by_r;
-      by_r.w_psi1 = 0.0;
-      by_r.w_r = 1.0;
-      const Theorem1Bounds b = tightest_bound(ds, by_r, 600).at;
-      v["psi1_at_r"] = b.psi1;
-      v["cr_printed"] = b.cr_printed;
-      v["cr_ecr1"] = b.cr_ecr1;
-      v["cr_ecr2"] = b.cr_ecr2;
-    }
+    metric_values(spec, res, v);
+    bound_values(spec, p, res, v);
     if (fit && res.completed()) {
       std::vector<double> abs_e(res.t.size());
       for (std::size_t k = 0; k < res.t.size(); ++k)
