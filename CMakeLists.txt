@@ -79,13 +79,13 @@ endforeach()
 # The lane kernel (src/dfmrac/sim/lanes.hpp) on x86-64: one file per instruction set, compiled for it
 # with no floating-point contraction (a lane gives the scalar kernel's bytes); the library chooses at
 # run time, so it still runs on any x86-64. (GCC 12 warns inside its own avx512fintrin.h, on
-# _mm512_undefined_pd: GCC bug 105593; silenced for that file.)
+# _mm512_undefined_pd: GCC bug 105593; silenced for that file, with GCC.)
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
   find_path(XSIMD_INCLUDE_DIR xsimd/xsimd.hpp REQUIRED)
   set(DFMRAC_LANE_SOURCES src/dfmrac/sim/instances/lanes_avx2.cpp src/dfmrac/sim/instances/lanes_avx512.cpp)
   set_source_files_properties(src/dfmrac/sim/instances/lanes_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-ffp-contract=off")
   set_source_files_properties(src/dfmrac/sim/instances/lanes_avx512.cpp PROPERTIES COMPILE_OPTIONS
-                              "-mavx512f;-mavx512dq;-ffp-contract=off;-Wno-uninitialized;-Wno-maybe-uninitialized")
+                              "-mavx512f;-mavx512dq;-ffp-contract=off;$<$<CXX_COMPILER_ID:GNU>:-Wno-uninitialized>;$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>")
   list(APPEND DFMRAC_SOURCES ${DFMRAC_LANE_SOURCES})
   set(DFMRAC_HAVE_LANES ON)
 endif()

@@ -58,7 +58,8 @@ struct MarginStudy {
   std::vector<Run> runs;
 };
 
-MarginStudy load_margin_study(const std::string& path);
+/// `scenario_overrides` ("key=value", as `margin --set`) apply to every run's scenario, after its own.
+MarginStudy load_margin_study(const std::string& path, const std::vector<std::string>& scenario_overrides = {});
 
 /// Evaluates every (run, channel) pair in parallel (OpenMP) and writes OUT/margins.csv and
 /// OUT/margins.md whole. `executor` (executor.hpp) says where the bisections run; null: this process.

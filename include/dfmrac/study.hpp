@@ -69,9 +69,12 @@ struct StudySpec {
   std::vector<std::string> header() const;
 };
 
-StudySpec load_study(const std::string& path);
+/// `scenario_overrides` ("key=value", as `study --set`) apply to the scenario after the study's own
+/// study.set, and are part of the study (its fingerprint, its rows, a resume).
+StudySpec load_study(const std::string& path, const std::vector<std::string>& scenario_overrides = {});
 /// Parses study text; `path` names it in messages and is the folder the scenario is relative to.
-StudySpec parse_study(const std::string& text, const std::string& path);
+StudySpec parse_study(const std::string& text, const std::string& path,
+                      const std::vector<std::string>& scenario_overrides = {});
 
 /// Evaluates one point: the CSV fields after the inputs (outputs, then status). Pure; never
 /// throws for a point outside a theorem's domain (the status field says which condition failed).

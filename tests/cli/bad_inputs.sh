@@ -193,8 +193,10 @@ values = [100.0]
 evaluations = 4294967306')" --out "$(o).csv"
 # check: the command's own errors, before anything runs.
 expect 2 "law.dfmrac.tau_s = 0.0105" "" -- check "$sc" --set law.dfmrac.tau_s=0.0105
-expect 2 "a study file takes no overrides" "" -- check "$src/studies/tradeoff/psi_vs_alpha.toml" --set law.dfmrac.gamma2=1
-expect 2 "schema: unknown file kind 'scenarios' (allowed: scenario, study, tune, batch, margin)" "" -- schema scenarios
+expect 2 "law.dfmrac.gamma2[0] = -1: need > 0" "" -- check "$src/studies/tradeoff/psi_vs_alpha.toml" --set law.dfmrac.gamma2=-1
+expect 2 "unknown key" "" -- study "$src/studies/robustness/vi_a_designs.toml" --set law.dfmrac.gama2=5 --out "$(o).csv"
+expect 2 "run.step_s" "" -- margin "$src/studies/margins/delayed_first_order.toml" --set run.step_s=-1 --out "$(o)"
+expect 2 "schema: unknown file kind 'scenarios' (allowed: scenario, study, tune or tuning, batch, margin)" "" -- schema scenarios
 # Sampled studies: the method, the count, a distribution's parameters, a variable key the scenario
 # does not have, a threshold on an output the study does not write.
 # sampled SAMPLING VARIABLE: a simulation study with those [sampling] and [[variable]] bodies.

@@ -64,8 +64,15 @@ TEST(Check, ABadRunOfABatchOrAnOverrideIsFoundWithoutRunning) {
   EXPECT_NE(error_of(batch).find("law.dfmrac.tau_s = 0.0105"), std::string::npos) << error_of(batch);
   EXPECT_NE(error_of(src("studies/scenarios/vi_a_square.toml"), {"law.dfmrac.omega1=2"}).find("omega1"),
             std::string::npos);
-  EXPECT_NE(error_of(src("studies/tradeoff/psi_vs_alpha.toml"), {"law.dfmrac.gamma2=1"})
-                .find("a study file takes no overrides"),
+  // --set as the file's command reads it (issue 31): a study's scenario key, a tuning file's key.
+  EXPECT_EQ(error_of(src("studies/tradeoff/psi_vs_alpha.toml"), {"law.dfmrac.gamma2=1"}), "");
+  EXPECT_NE(error_of(src("studies/robustness/vi_a_designs.toml"), {"law.dfmrac.gamma2=-5"})
+                .find("law.dfmrac.gamma2[0] = -5: need > 0"),
+            std::string::npos)
+      << error_of(src("studies/robustness/vi_a_designs.toml"), {"law.dfmrac.gamma2=-5"});
+  EXPECT_NE(check_file(src("studies/tuning/via_dfmrac.toml"), {"tune.evaluations=5"}).summary.find("5 evaluations"),
+            std::string::npos);
+  EXPECT_NE(error_of(src("studies/margins/delayed_first_order.toml"), {"run.step_s=-1"}).find("run.step_s"),
             std::string::npos);
   fs::remove_all(dir);
 }

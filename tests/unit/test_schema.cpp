@@ -189,7 +189,8 @@ TEST(Schema, EachKindIsItsOwnSectionAndAnUnknownKindIsAnInputError) {
     EXPECT_EQ(rows, keys) << f << ": one row per key of its own tables";
   }
   const std::string msg = error_of([] { schema_markdown("scenarios"); });
-  EXPECT_EQ(msg, "schema: unknown file kind 'scenarios' (allowed: scenario, study, tune, batch, margin)");
+  EXPECT_EQ(msg, "schema: unknown file kind 'scenarios' (allowed: scenario, study, tune or tuning, batch, margin)");
+  EXPECT_EQ(schema_markdown("tuning"), schema_markdown("tune"));  // what the docs call it
   EXPECT_THROW(schema_keys("scenario", "no_such_table"), std::logic_error);
 }
 

@@ -207,5 +207,23 @@ TEST(Study, AxisValuesAndPointOrderAgainstHandValues) {
   EXPECT_NEAR(p5[0], 10.0, 1e-12);
   EXPECT_NEAR(p5[1], 0.5, 1e-15);
 }
+// `study --set` (issue 31): scenario keys after the study's own study.set, part of the study's rows.
+TEST(Study, CommandLineOverridesJoinTheStudysOwn) {
+  const std::string path = std::string(DFMRAC_SOURCE_DIR) + "/studies/robustness/vi_a_designs.toml";
+  const StudySpec a = load_study(path), b = load_study(path, {"run.duration_s=5.0", "run.tail_start_s=2.5"});
+  ASSERT_EQ(b.overrides.size(), a.overrides.size() + 2);
+  EXPECT_EQ(b.overrides[a.overrides.size()], "run.duration_s=5.0");
+  // tv_u (the last output) sums over the run: a quarter of the duration gives another total.
+  const std::vector<std::string> ra = evaluate_point(a, a.point(0)), rb = evaluate_point(b, b.point(0));
+  EXPECT_NE(ra[5], rb[5]);
+  EXPECT_EQ(rb.back(), "completed");
+  try {
+    (void)load_study(path, {"run.duraton_s=5.0"});
+    ADD_FAILURE() << "an unknown key was taken";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("duraton_s"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace dfmrac

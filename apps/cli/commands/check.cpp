@@ -23,7 +23,9 @@ Command add_check(CLI::App& app) {
   Command c;
   c.app = app.add_subcommand("check", "Validate a scenario, study, tuning, batch or margin file without running it");
   c.app->add_option("file", a->file, "Any input file (TOML); its kind is found from its tables")->required();
-  c.app->add_option("--set", a->sets, "Override a scenario key (a scenario, or every run of a batch; repeatable)");
+  c.app->add_option("--set", a->sets,
+                    "Override a key as the file's command does: of the scenario (a scenario; a study's; every run of a "
+                    "batch or margin study) or of a tuning file (repeatable)");
   c.run = [a](const Context&) {
     const CheckReport r = check_file(a->file, a->sets);
     std::printf("%s: a valid %s file: %s\n", a->file.c_str(), r.kind.c_str(), r.summary.c_str());

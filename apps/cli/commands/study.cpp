@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "command.hpp"
 
@@ -12,6 +13,7 @@ namespace {
 
 struct StudyArgs {
   std::string file, out;
+  std::vector<std::string> sets;
   StudyRunOptions options;
   bool no_progress = false;
 };
@@ -19,7 +21,7 @@ struct StudyArgs {
 int study_command(StudyArgs a, const Context& ctx) {
   a.options.progress = !a.no_progress;
   a.options.executor = ctx.executor;
-  const StudySpec spec = load_study(a.file);
+  const StudySpec spec = load_study(a.file, a.sets);
   const std::string out_csv = a.out.empty() ? "out/" + spec.name + ".csv" : a.out;
   const long n = run_study(spec, out_csv, a.options);
   std::printf("%s: %ld of %ld points evaluated; wrote %s\n", spec.name.c_str(), n, spec.points(), out_csv.c_str());
@@ -34,6 +36,9 @@ Command add_study(CLI::App& app) {
   c.spread = true;
   c.app = app.add_subcommand("study", "Evaluate a sweep study over a grid, in parallel, streamed to CSV");
   c.app->add_option("file", a->file, "Study file (TOML)")->required();
+  c.app->add_option(
+      "--set", a->sets,
+      "Override a key of the study's scenario, after study.set, e.g. --set run.duration_s=5 (repeatable)");
   c.app->add_option("--out", a->out, "CSV to write (default: out/<study name>.csv)");
   c.app->add_option("--threads", a->options.threads, "OpenMP threads, 1..1024 (default: OMP_NUM_THREADS or all cores)")
       ->check(thread_range());

@@ -543,12 +543,14 @@ std::vector<std::string> schema_keys(const std::string& file, const std::string&
   throw std::logic_error("schema: no table '" + table + "' in the " + file + " schema");
 }
 
-std::string schema_markdown(const std::string& file) {
+std::string schema_markdown(const std::string& kind) {
+  const std::string file = kind == "tuning" ? "tune" : kind;  // the docs call it a tuning file
   const auto& files = schema_files();
   bool known = file.empty();
   for (const auto& f : files) known = known || f == file;
   if (!known)
-    throw InputError("schema: unknown file kind '" + file + "' (allowed: scenario, study, tune, batch, margin)");
+    throw InputError("schema: unknown file kind '" + file +
+                     "' (allowed: scenario, study, tune or tuning, batch, margin)");
   std::ostringstream out;
   if (file.empty())
     out << "# Input files: every key\n\n"

@@ -373,7 +373,7 @@ class Kernel {
       if (md.l1) {  // [x_hat; vec theta_hat; sigma_hat; omega_hat; u_f]
         const int n = md.n, s = md.s, m = md.m;
         z.win.segment(0, n) = p.x0;
-        z.win.segment(n, s * m) = Eigen::Map<const Eigen::VectorXd>(p.law.l1_theta0.data(), s * m);
+        z.win.segment(n, s * m) = Eigen::Map<const Eigen::VectorXd>(p.law.l1_theta0.data(), Eigen::Index{s} * m);
         z.win.segment(n + s * m, m) = p.law.l1_sigma0;
         z.win.segment(n + s * m + m, m) = p.law.l1_omega0;
       }

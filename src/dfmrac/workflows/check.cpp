@@ -66,19 +66,15 @@ void check_study_points(const StudySpec& s) {
   }
 }
 
-void no_overrides(const std::vector<std::string>& overrides, const std::string& kind) {
-  if (!overrides.empty())
-    throw InputError("--set: a " + kind + " file takes no overrides here (they apply to a scenario or a batch)");
-}
-
 }  // namespace
 
 CheckReport check_file(const std::string& path, const std::vector<std::string>& overrides) {
   const toml::table root = detail::parse_toml(read_text_file(path), path);
   const toml::node* run = root.get("run");
+  // --set means what it means to the file's command: a scenario key of a study's scenario, of every run
+  // of a batch or margin study; a key of the tuning file.
   if (root.contains("study")) {
-    no_overrides(overrides, "study");
-    const StudySpec s = load_study(path);
+    const StudySpec s = load_study(path, overrides);
     check_study_points(s);
     const std::string design = s.sampling ? plural(static_cast<std::size_t>(s.points()), "sample") + " (" +
                                                 SamplingDesign::method_name(s.sampling->method) + ") of " +
@@ -88,15 +84,13 @@ CheckReport check_file(const std::string& path, const std::vector<std::string>& 
     return {"study", "a " + s.kind + " study, " + design + ", " + plural(s.outputs.size(), "output")};
   }
   if (root.contains("tune")) {
-    no_overrides(overrides, "tuning");
-    const TuneSpec t = load_tune(path);
+    const TuneSpec t = load_tune(path, overrides);
     return {"tune", t.algorithm + ", " + plural(static_cast<std::size_t>(t.evaluations), "evaluation") + ", " +
                         plural(t.variables.size(), "variable") + ", " + plural(t.scenarios.size(), "scenario") + ", " +
                         plural(t.constraints.size(), "constraint")};
   }
   if (root.contains("margin")) {
-    no_overrides(overrides, "margin study");
-    const MarginStudy m = load_margin_study(path);
+    const MarginStudy m = load_margin_study(path, overrides);
     for (const auto& r : m.runs) (void)load_scenario(r.scenario, r.overrides);
     return {"margin", plural(m.runs.size(), "run") + " x " + plural(m.channels.size(), "channel") + ", delays up to " +
                           format_number(m.max_delay_s) + " s"};

@@ -114,7 +114,7 @@ DelayMarginResult stability_delay_margin(const Problem& base, int channel, doubl
   return bisect_delay(base, channel, max_delay_s, [&](const Problem& p) { return stable(p, states); });
 }
 
-MarginStudy load_margin_study(const std::string& path) {
+MarginStudy load_margin_study(const std::string& path, const std::vector<std::string>& scenario_overrides) {
   const toml::table root = detail::parse_toml(read_text_file(path), path);
   const fs::path base = fs::path(path).parent_path();
   MarginStudy s;
@@ -146,6 +146,7 @@ MarginStudy load_margin_study(const std::string& path) {
       run.caption = rr.string("caption", "");
       run.scenario = (base / rr.string("scenario", "")).string();
       run.overrides = rr.strings("set");
+      run.overrides.insert(run.overrides.end(), scenario_overrides.begin(), scenario_overrides.end());
       s.runs.push_back(std::move(run));
     }
   } catch (const InputError& e) {

@@ -198,7 +198,9 @@ std::vector<std::string> StudySpec::header() const {
   return h;
 }
 
-StudySpec load_study(const std::string& path) { return parse_study(read_text_file(path), path); }
+StudySpec load_study(const std::string& path, const std::vector<std::string>& scenario_overrides) {
+  return parse_study(read_text_file(path), path, scenario_overrides);
+}
 
 namespace {
 
@@ -386,7 +388,8 @@ void check_against_scenario(const std::string& path, StudySpec& spec) {
 
 }  // namespace
 
-StudySpec parse_study(const std::string& text, const std::string& path) {
+StudySpec parse_study(const std::string& text, const std::string& path,
+                      const std::vector<std::string>& scenario_overrides) {
   const toml::table root = detail::parse_toml(text, path);
   const fs::path base = fs::path(path).parent_path();
   StudySpec spec;
@@ -398,6 +401,7 @@ StudySpec parse_study(const std::string& text, const std::string& path) {
     if (!st) throw InputError("missing table [study]");
     detail::TableReader r(*st, "study", schema_keys("study", "study"));
     read_study_table(r, path, base, spec);
+    spec.overrides.insert(spec.overrides.end(), scenario_overrides.begin(), scenario_overrides.end());
     read_weight_members(r, spec);
     detail::parse_sampling(root, spec);
     read_axes(root, r.has("outputs"), spec);
