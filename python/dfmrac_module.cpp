@@ -286,6 +286,9 @@ std::shared_ptr<const dfmrac::ParsedScenario> with_callables(
   return copy;
 }
 
+py::dict result_dict(const py::object& scenario, const std::vector<std::string>& sets, const dfmrac::Problem& p,
+                     const dfmrac::SimulationResult& res);
+
 py::dict run(const py::object& scenario, const py::object& set, const py::object& dynamics,
              const py::object& uncertainty) {
   const dfmrac::InputScope inputs;
@@ -297,6 +300,31 @@ py::dict run(const py::object& scenario, const py::object& set, const py::object
     const dfmrac::AbortableRun abortable;  // Ctrl-C stops the run within a few thousand steps
     res = dfmrac::simulate(p);
   });
+  return result_dict(scenario, sets, p, res);
+}
+
+// simulate() of each member (the scenario with each override dict), through simulate_all: members of
+// VI.A's row run together in the CPU's SIMD lanes, with the same results as one by one.
+py::list run_many(const py::object& scenario, const py::list& members) {
+  const dfmrac::InputScope inputs;
+  std::vector<std::vector<std::string>> sets;
+  std::vector<dfmrac::Problem> ps;
+  for (const py::handle& m : members) {
+    sets.push_back(overrides(py::reinterpret_borrow<py::object>(m)));
+    ps.push_back(build(scenario, sets.back()));
+  }
+  std::vector<dfmrac::SimulationResult> rs;
+  run_interruptible([&] {
+    const dfmrac::AbortableRun abortable;
+    rs = dfmrac::simulate_all(ps);
+  });
+  py::list out;
+  for (std::size_t i = 0; i < ps.size(); ++i) out.append(result_dict(scenario, sets[i], ps[i], rs[i]));
+  return out;
+}
+
+py::dict result_dict(const py::object& scenario, const std::vector<std::string>& sets, const dfmrac::Problem& p,
+                     const dfmrac::SimulationResult& res) {
   const py::object summary =
       py::module_::import("json").attr("loads")(dfmrac::summary_json(p, res, source_name(scenario), sets));
   py::dict out;
@@ -482,6 +510,10 @@ PYBIND11_MODULE(dfmrac, m) {
         "numpy arrays t, r, x, xm, e, u, w_hat, w_true (d_hat with the input law, act with actuators),\n"
         "status, message, metrics and bounds (as summary.json), and the design (A, B, Am, Bm, K1, K2,\n"
         "P, closed_loop_poles = eig(Am)).");
+  m.def("simulate_many", &run_many, py::arg("scenario"), py::arg("members"),
+        "simulate(scenario, set=m) of each override dict m of `members`, as a list, with the same results:\n"
+        "members of VI.A's row (one state, input and basis function; none, MRAC or DF-MRAC's original row)\n"
+        "run together in the SIMD lanes of the CPU (docs/testing.md, 'Lanes'), 4 or 8 at a time.");
   m.def(
       "bounds",
       [](const py::object& scenario, const py::object& set) {

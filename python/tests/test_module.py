@@ -33,6 +33,29 @@ def test_metrics_and_bounds_equal_the_programs_summary(tmp_path):
     assert got["metrics"]["max_e"] > 1e-3  # the run is not trivial
 
 
+def test_simulate_many_gives_what_simulate_gives_member_by_member():
+    # Ten VI.A members (one diverging, one with its own signal, one MRAC) and a VI.C one (outside the
+    # lanes): simulate_many runs them through simulate_all, in the SIMD lanes where it can.
+    members = [{"law.dfmrac.gamma2": 20.0 * 1.7 ** i, "law.dfmrac.tau_s": 0.002 * (1 + i % 3), "run.duration_s": 6}
+               for i in range(8)]
+    members += [{"law.dfmrac.gamma2": 1e5, "law.dfmrac.tau_s": 0.05, "run.duration_s": 6},
+                {"uncertainty.signal.period_s": 1.5, "run.duration_s": 6},
+                {"law.kind": "mrac", "run.duration_s": 6}]
+    many = dfmrac.simulate_many(VIA, members)
+    assert len(many) == len(members)
+    assert many[8]["status"] == "diverged"
+    for got, m in zip(many, members):
+        want = dfmrac.simulate(VIA, set=m)
+        assert got["status"] == want["status"] and got["message"] == want["message"]
+        assert got["metrics"] == want["metrics"]
+        for key in ("t", "x", "xm", "u", "w_hat", "w_true"):
+            assert np.array_equal(got[key], want[key]), key
+    vic = dfmrac.simulate_many(VIC, [{}, {"run.duration_s": 5}])
+    assert vic[0]["metrics"] == dfmrac.simulate(VIC)["metrics"]
+    with pytest.raises(ValueError, match="law.dfmrac.gama2"):
+        dfmrac.simulate_many(VIA, [{}, {"law.dfmrac.gama2": 5.0}])
+
+
 def test_path_text_dict_and_set_forms_give_the_same_run():
     by_path = dfmrac.simulate(VIA, set=["law.dfmrac.omega1=0.7"])
     with open(VIA) as fh:
