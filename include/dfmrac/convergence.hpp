@@ -37,6 +37,8 @@ ConvergenceReport concurrent_learning_report(const Problem& p, const SimulationR
 /// section 12). Throws InputError when A is not Hurwitz
 /// or the integration would take more than 10^7 steps (too stiff).
 double l1_norm(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& C);
+/// The entries of that norm: int_0^inf |g_ij(t)| dt per output i and input j (l1_norm is the largest row sum).
+Eigen::MatrixXd l1_integrals(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& C);
 
 /// L1 adaptive control's stability condition (docs/theory.md section 12): for one input and the
 /// linear basis sigma = x, ||G||_L1 L < 1 with G(s) = (sI - Am)^-1 B (1 - C(s)), C(s) = omega k / (s +

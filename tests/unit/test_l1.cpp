@@ -142,6 +142,56 @@ TEST(L1, TheConditionIsReportedOnlyWhereItsAssumptionsHold) {
   }
 }
 
+// Two inputs (issue 34): two copies of the second-order plant side by side, one input each. G is block
+// diagonal, so its L1 norm is one copy's, at every omega, and L grows with s = 4 (sqrt(4) against
+// sqrt(2)); coupling the copies through B raises the norm; a channel whose truth leaves its set is named.
+TEST(L1, TheConditionForSeveralInputs) {
+  const std::string twin = R"(
+[plant]
+A = [[0.0, 1.0, 0.0, 0.0], [-1.0, -1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0], [0.0, 0.0, -1.0, -1.0]]
+B = [[0.0, 0.0], [1.0, 0.0], [0.0, 0.0], [0.0, 1.0]]
+[uncertainty]
+basis = "linear"
+weights = [[0.5, 0.0], [-0.3, 0.0], [0.0, 0.5], [0.0, -0.3]]
+signal = { kind = "constant", amplitude = 1.0 }
+[reference]
+Am = [[0.0, 1.0, 0.0, 0.0], [-4.0, -2.8, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0], [0.0, 0.0, -4.0, -2.8]]
+Bm = [[0.0, 0.0], [4.0, 0.0], [0.0, 0.0], [0.0, 4.0]]
+signals = [{ kind = "step", amplitude = 1.0 }, { kind = "step", amplitude = -0.5 }]
+[law]
+kind = "l1"
+Q = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
+[law.l1]
+gamma = 10000.0
+k = [20.0, 20.0]
+theta_max = 1.0
+sigma_max = 0.5
+omega = [0.5, 2.0]
+theta0 = [[0.0, 0.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]]
+sigma0 = [0.0, 0.0]
+omega0 = [1.0, 1.0]
+[run]
+duration_s = 2.0
+step_s = 1e-3
+)";
+  const L1Report one = l1_report(test::load(kStep, kL1));
+  const L1Report two = l1_report(parse_scenario(twin, "twin"));
+  ASSERT_TRUE(one.applicable) << one.reason;
+  ASSERT_TRUE(std::isfinite(two.norm_g)) << two.reason;
+  EXPECT_NEAR(two.norm_g, one.norm_g, 1e-12);
+  EXPECT_NEAR(two.lipschitz, std::sqrt(4.0) * std::sqrt(1.1), 1e-12);
+  EXPECT_NEAR(two.condition, one.norm_g * two.lipschitz, 1e-12);
+  EXPECT_EQ(two.applicable, two.condition < 1.0);
+  // Input 2 also drives the first copy: row 2 of G gains a second column, the norm grows.
+  const L1Report coupled =
+      l1_report(parse_scenario(twin, "twin", {"plant.B=[[0.0, 0.0], [1.0, 0.5], [0.0, 0.0], [0.0, 1.0]]"}));
+  EXPECT_GT(coupled.norm_g, two.norm_g * 1.05) << coupled.reason;
+  const L1Report far = l1_report(
+      parse_scenario(twin, "twin", {"uncertainty.weights=[[0.5, 0.0], [-0.3, 0.0], [0.0, 2.5], [0.0, -0.3]]"}));
+  EXPECT_FALSE(far.applicable);
+  EXPECT_NE(far.reason.find("the true theta of input 2"), std::string::npos) << far.reason;
+}
+
 // The kernel against tests/reference/l1/l1.py, an independent implementation of the predictor,
 // the projection-based laws and the filter in plain Python, at every recorded sample; in the second
 // case the truth lies outside the set and the projection acts.

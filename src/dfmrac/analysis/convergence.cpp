@@ -64,8 +64,6 @@ namespace {
 // The first assumption of the L1 condition that `p` breaks, or "".
 std::string l1_broken_assumption(const Problem& p) {
   if (p.law.kind != LawOptions::Kind::kL1) return "law.kind is not \"l1\"";
-  if (p.m() != 1)
-    return "the condition is computed here for one input only (plant.B has " + std::to_string(p.m()) + " columns)";
   if (p.has_drift() || p.has_delta())
     return "the plant's drift or Delta is given as a function (the condition is for theta' x)";
   if (!(p.basis.kind == Basis::Kind::kLinear && p.s() == p.n()))
@@ -77,17 +75,21 @@ std::string l1_broken_assumption(const Problem& p) {
   if (p.damage.on) return "a damage switch changes the plant";
   if (nonzero(p.d0) || nonzero(p.unmatched) || nonzero(p.Br)) return "plant.d0, plant.Br or an unmatched term is not 0";
   if (!p.design_states.empty()) return "plant.design_states leaves states out of the design model";
-  // The truth, in the predictor's form eta = omega u_f + theta' x + sigma: omega = Lambda,
-  // theta = (Lambda - 1) K1' + Lambda W, sigma = Lambda b; each inside its projection's inner set.
-  const double lam = p.lambda(0);
-  const Eigen::VectorXd theta = (lam - 1.0) * p.K1.row(0).transpose() + lam * p.W0.col(0) * p.w_signal(0.0);
-  if (!(theta.norm() <= p.law.l1_theta_max))
-    return "the true theta has |theta| = " + format_number(theta.norm()) + " > law.l1.theta_max";
-  if (!(std::fabs(lam * p.bias(0)) <= p.law.l1_sigma_max))
-    return "the true sigma = Lambda b is outside law.l1.sigma_max";
+  // The truth, in the predictor's form eta_j = omega_j u_f,j + theta_j' x + sigma_j per input channel:
+  // omega_j = Lambda_j, theta_j = (Lambda_j - 1) K1_j' + Lambda_j W_j, sigma_j = Lambda_j b_j; each
+  // inside its projection's inner set.
   const double c = 0.5 * (p.law.l1_omega_min + p.law.l1_omega_max);
   const double r = 0.5 * (p.law.l1_omega_max - p.law.l1_omega_min) / std::sqrt(1.0 + p.law.l1_epsilon);
-  if (!(std::fabs(lam - c) <= r)) return "plant.lambda is outside the inner set of law.l1.omega";
+  for (int j = 0; j < p.m(); ++j) {
+    const std::string ch = p.m() > 1 ? " of input " + std::to_string(j + 1) : "";
+    const double lam = p.lambda(j);
+    const Eigen::VectorXd theta = (lam - 1.0) * p.K1.row(j).transpose() + lam * p.W0.col(j) * p.w_signal(0.0);
+    if (!(theta.norm() <= p.law.l1_theta_max))
+      return "the true theta" + ch + " has |theta| = " + format_number(theta.norm()) + " > law.l1.theta_max";
+    if (!(std::fabs(lam * p.bias(j)) <= p.law.l1_sigma_max))
+      return "the true sigma = Lambda b" + ch + " is outside law.l1.sigma_max";
+    if (!(std::fabs(lam - c) <= r)) return "plant.lambda" + ch + " is outside the inner set of law.l1.omega";
+  }
   return "";
 }
 
@@ -99,20 +101,26 @@ L1Report l1_report(const Problem& p) {
   if (!out.reason.empty()) return out;
   const Eigen::Index n = p.n();
   out.lipschitz = std::sqrt(static_cast<double>(p.s())) * std::sqrt(1.0 + p.law.l1_epsilon) * p.law.l1_theta_max;
-  out.norm_g = 0.0;
-  for (int i = 0; i <= 20; ++i) {
-    const double omega = p.law.l1_omega_min + (p.law.l1_omega_max - p.law.l1_omega_min) * i / 20.0;
-    const double a = omega * p.law.l1_k(0);
-    // G = H (1 - C): xi' = -a xi + v, y = v - a xi into x' = Am x + B y.
-    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n + 1, n + 1), B(n + 1, 1), C = Eigen::MatrixXd::Zero(n, n + 1);
-    A.topLeftCorner(n, n) = p.Am;
-    A.topRightCorner(n, 1) = -a * p.B;
-    A(n, n) = -a;
-    B.topRows(n) = p.B;
-    B(n, 0) = 1.0;
-    C.leftCols(n) = Eigen::MatrixXd::Identity(n, n);
-    out.norm_g = std::max(out.norm_g, l1_norm(A, B, C));
-  }
+  // G = H (I - C(s)) with C diagonal: column j of G is H's column j times (1 - C_j(s)) and depends on
+  // omega_j alone, so over omega in [omega_min, omega_max]^m the largest row sum max_i sum_j int |g_ij|
+  // is max_i sum_j of each entry's largest integral over omega_j: 21 values per channel give exactly
+  // what the 21^m points of the grid would.
+  Eigen::MatrixXd worst = Eigen::MatrixXd::Zero(n, p.m());
+  for (int j = 0; j < p.m(); ++j)
+    for (int i = 0; i <= 20; ++i) {
+      const double omega = p.law.l1_omega_min + (p.law.l1_omega_max - p.law.l1_omega_min) * i / 20.0;
+      const double a = omega * p.law.l1_k(j);
+      // Column j: xi' = -a xi + v, y = v - a xi into x' = Am x + B_j y.
+      Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n + 1, n + 1), B(n + 1, 1), C = Eigen::MatrixXd::Zero(n, n + 1);
+      A.topLeftCorner(n, n) = p.Am;
+      A.topRightCorner(n, 1) = -a * p.B.col(j);
+      A(n, n) = -a;
+      B.topRows(n) = p.B.col(j);
+      B(n, 0) = 1.0;
+      C.leftCols(n) = Eigen::MatrixXd::Identity(n, n);
+      worst.col(j) = worst.col(j).cwiseMax(l1_integrals(A, B, C));
+    }
+  out.norm_g = worst.rowwise().sum().maxCoeff();
   out.condition = out.norm_g * out.lipschitz;
   out.applicable = out.condition < 1.0;
   if (!out.applicable)
@@ -148,6 +156,10 @@ Eigen::MatrixXd trapezoid_abs(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B
 }  // namespace
 
 double l1_norm(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& C) {
+  return l1_integrals(A, B, C).rowwise().sum().maxCoeff();
+}
+
+Eigen::MatrixXd l1_integrals(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& C) {
   const Eigen::VectorXcd ev = A.eigenvalues();
   double slowest = -INFINITY, fastest = 0.0;
   for (Eigen::Index i = 0; i < ev.size(); ++i) {
@@ -162,7 +174,7 @@ double l1_norm(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::
   const long n = static_cast<long>(steps);
   // Richardson: the trapezoid's error is O(dt^2), so (4 I(dt/2) - I(dt)) / 3 leaves O(dt^4).
   const Eigen::MatrixXd coarse = trapezoid_abs(A, B, C, dt, n), fine = trapezoid_abs(A, B, C, 0.5 * dt, 2 * n);
-  return ((4.0 * fine - coarse) / 3.0).rowwise().sum().maxCoeff();
+  return (4.0 * fine - coarse) / 3.0;
 }
 
 }  // namespace dfmrac
