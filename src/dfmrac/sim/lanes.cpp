@@ -88,11 +88,7 @@ void lane_result(const Problem& p, const LaneOut& o, const std::vector<double>& 
   res.t_end = o.t_end;
   if (o.diverged) {
     res.status = SimulationResult::Status::kDiverged;
-    const double xinf = std::fabs(o.x_end), lim = p.run.divergence_limit;
-    res.message = std::isfinite(xinf) && xinf > lim
-                      ? "diverged at t = " + format_g(o.t_end) + " s: ||x||_inf = " + format_g(xinf) +
-                            " exceeds run.divergence_limit = " + format_g(lim)
-                      : "diverged at t = " + format_g(o.t_end) + " s: a state, weight or input became non-finite";
+    res.message = divergence_text(o.t_end, std::fabs(o.x_end), p.run.divergence_limit, nullptr);  // no Dynamics here
   }
   Metrics& mt = res.metrics;
   mt.max_e = o.max_e, mt.max_e_last_half = o.max_e_last_half, mt.max_u = o.max_u, mt.tv_u = o.tv_u;

@@ -22,16 +22,18 @@ inline std::string format_g(double v) {
   return buf;
 }
 
-/// Why a run ended at t1: beyond the divergence limit, or a non-finite value.
+/// Why a run ended at t1 with ||x||_inf = xinf: beyond the divergence limit, or a non-finite value
+/// (`dynamics`: the plant's functions, or null).
+inline std::string divergence_text(double t1, double xinf, double limit, const Dynamics* dynamics) {
+  return std::isfinite(xinf) && xinf > limit
+             ? "diverged at t = " + format_g(t1) + " s: ||x||_inf = " + format_g(xinf) +
+                   " exceeds run.divergence_limit = " + format_g(limit)
+             : "diverged at t = " + format_g(t1) + " s: a state, weight or input became non-finite" +
+                   (dynamics ? std::string(" (the plant's ") + dynamics->description() + " can give NaN or inf)" : "");
+}
 template <class Md, class St>
 std::string divergence_message(const Md& md, const St& st, double t1) {
-  const double xinf = st.z.x.cwiseAbs().maxCoeff();
-  return std::isfinite(xinf) && xinf > md.div_limit
-             ? "diverged at t = " + format_g(t1) + " s: ||x||_inf = " + format_g(xinf) +
-                   " exceeds run.divergence_limit = " + format_g(md.div_limit)
-             : "diverged at t = " + format_g(t1) + " s: a state, weight or input became non-finite" +
-                   (md.dynamics ? std::string(" (the plant's ") + md.dynamics->description() + " can give NaN or inf)"
-                                : "");
+  return divergence_text(t1, st.z.x.cwiseAbs().maxCoeff(), md.div_limit, md.dynamics.get());
 }
 
 /// The control activity of one step or of a recorded interval: total variation of u, the
