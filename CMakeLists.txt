@@ -62,7 +62,7 @@ configure_file(include/dfmrac/version.hpp.in ${PROJECT_BINARY_DIR}/generated/dfm
 # The library, by layer (docs/architecture.md): each layer includes only the layers above it.
 set(DFMRAC_CORE linalg statistics sampling sensitivity fit executor interrupt)
 set(DFMRAC_MODEL signals basis expressions problem)
-set(DFMRAC_SIM simulator sampled controller kernel_terms step_response lanes instances/kernel_size_0 instances/kernel_size_1
+set(DFMRAC_SIM simulator sampled controller kernel_terms step_response lanes tail_gradient instances/kernel_size_0 instances/kernel_size_1
     instances/kernel_size_2 instances/kernel_size_3 instances/kernel_size_dynamic)
 set(DFMRAC_ANALYSIS bounds analysis bounds_analysis convergence loop)
 set(DFMRAC_CONFIG toml_reader input_files schema scenario)

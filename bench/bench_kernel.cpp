@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "dfmrac/scenario.hpp"
+#include "dfmrac/sim/tail_gradient.hpp"
 #include "dfmrac/simulator.hpp"
 #include "run_steps.hpp"
 
@@ -146,6 +147,20 @@ void BM_StepCostVsDelay(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * 20000);
 }
 BENCHMARK(BM_StepCostVsDelay)->Arg(1)->Arg(10)->Arg(100)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
+
+// The gradient search's evaluation (issue 30; docs/theory.md section 6): VI.A's tail max|e| with W(t)
+// on 20,000 pieces, alone (the forward sweep) and with its gradient (the backward sweep too), against
+// BM_ViaKernelFixed's run. The cost does not depend on the number of pieces.
+void BM_ViaTailGradient(benchmark::State& state) {
+  Problem p = via({"run.tail_start_s=10.0"});
+  detail::TailGradient f(p, 20000, "bench");
+  std::vector<double> v(f.pieces(), 0.5), g;
+  const bool gradient = state.range(0) != 0;
+  for (auto _ : state) benchmark::DoNotOptimize(f(v, gradient ? &g : nullptr));
+  state.SetItemsProcessed(state.iterations() * 20000);
+  state.SetLabel(gradient ? "value and gradient" : "value");
+}
+BENCHMARK(BM_ViaTailGradient)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -46,11 +46,14 @@ void BM_BoundsStudyRows(benchmark::State& state) {
 BENCHMARK(BM_BoundsStudyRows)->Unit(benchmark::kMillisecond);
 
 // A simulation sweep (the 24 points of studies/tradeoff/sim_vs_bounds.toml with its first six weights,
-// the open-loop ones, 20 s VI.A runs, without its worst-case searches) on 1 and 2 threads.
+// the open-loop ones, 20 s VI.A runs at h = 1 ms without the step check, without its worst-case
+// searches) on 1 and 2 threads.
 void BM_SimulationSweep(benchmark::State& state) {
   StudySpec spec = load_study(study_path("studies/tradeoff/sim_vs_bounds.toml"));
-  spec.worst_segments = spec.worst_switches = 0;
+  spec.worst_segments = spec.worst_switches = spec.worst_gradient_segments = 0;
   spec.weights.resize(6);
+  spec.overrides.push_back("run.step_s=1e-3");
+  spec.overrides.push_back("run.step_check=false");
   StudyRunOptions o;
   o.threads = static_cast<int>(state.range(0));
   o.progress = false;

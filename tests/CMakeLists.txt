@@ -4,7 +4,7 @@ include(GoogleTest)
 set(DFMRAC_TESTS
   test_integrator test_linalg test_history test_signals test_laws test_simulator
   test_lyapunov_identity test_scenario test_bounds test_applicability test_step_check test_bounds_properties test_study test_io test_gtm test_tune
-  test_reference test_law_rows test_kernel_identities test_adversaries test_metrics test_closed_forms test_tune_mapping test_sampling test_check test_executor test_schema test_remarks test_design_states test_own_plant test_controller test_concurrent test_l1 test_loop test_step_response test_sensitivity test_lanes)
+  test_reference test_law_rows test_kernel_identities test_adversaries test_metrics test_closed_forms test_tune_mapping test_sampling test_check test_executor test_schema test_remarks test_design_states test_own_plant test_controller test_concurrent test_l1 test_loop test_step_response test_sensitivity test_lanes test_tail_gradient)
 foreach(t ${DFMRAC_TESTS})
   add_executable(${t} unit/${t}.cpp)
   dfmrac_warnings(${t})

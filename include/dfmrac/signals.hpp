@@ -18,6 +18,7 @@
 // A Signal is an immutable value; evaluation is const and allocation-free.
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -48,6 +49,8 @@ struct Signal {
   std::vector<double> switch_s;  ///< bang_bang switching times, non-decreasing
 
   double operator()(double t) const;
+  /// piecewise: the index k of the value in force at t (0 before 0, the last after the last piece).
+  std::size_t piecewise_index(double t) const;
   /// sup_t |s(t)|; used for w* in the bounds.
   double bound() const;
   /// Throws InputError naming `key` (e.g. "uncertainty.signal") if a parameter is out of range.
@@ -60,6 +63,12 @@ struct Signal {
 
 /// Uniform [0,1) from (seed, index): splitmix64 finaliser on a combined key.
 double hash_uniform(std::uint64_t seed, std::uint64_t index);
+
+inline std::size_t Signal::piecewise_index(double t) const {
+  const double k = std::floor(t / hold_s);
+  const std::size_t last = values.size() - 1;
+  return k <= 0.0 ? 0 : k >= static_cast<double>(last) ? last : static_cast<std::size_t>(k);
+}
 
 // Evaluated at every RK stage: defined here so that it inlines into the kernel.
 inline double Signal::operator()(double t) const {
@@ -88,12 +97,8 @@ inline double Signal::operator()(double t) const {
     case Kind::kDoublet:
       if (t < time_s || t >= time_s + 2.0 * width_s) return 0.0;
       return t < time_s + width_s ? amplitude : -amplitude;
-    case Kind::kPiecewise: {
-      const double k = std::floor(t / hold_s);
-      const std::size_t last = values.size() - 1;
-      const std::size_t i = k <= 0.0 ? 0 : k >= static_cast<double>(last) ? last : static_cast<std::size_t>(k);
-      return amplitude * values[i];
-    }
+    case Kind::kPiecewise:
+      return amplitude * values[piecewise_index(t)];
     case Kind::kBangBang: {
       const auto flips = std::upper_bound(switch_s.begin(), switch_s.end(), t) - switch_s.begin();
       return flips % 2 ? -amplitude : amplitude;

@@ -14,7 +14,9 @@
 //   [worst_case] (simulation only) segments, evaluations: also search, with NLopt (DIRECT-L then
 //             BOBYQA), the piecewise-constant W(t) with |w| <= w* that maximises max_e_tail;
 //             switches, starts, switch_evaluations: and the bang-bang W(t) = +-w* with that many
-//             switching times (BOBYQA, multi-start)
+//             switching times (BOBYQA, multi-start); gradient_segments, gradient_evaluations: and
+//             the piecewise-constant W(t) on that many pieces by gradient ascent (MMA with the
+//             adjoint gradient, from the greedy drive_error policy; the scalar row only)
 //   [fit]     (simulation only) window_s: fit |e(t)| ~ k e^{-c t} + e_inf to the windowed peaks of
 //             |e| with Ceres and report c as fit_rate
 //   [sampling] method, count, seed, at_most = {output = threshold, ...}, with [[variable]] name,
@@ -58,6 +60,7 @@ struct StudySpec {
   std::vector<std::string> weights;  ///< simulation: TOML inline tables for uncertainty.signal
   int worst_segments = 0, worst_evaluations = 0;
   int worst_switches = 0, worst_starts = 0, worst_switch_evaluations = 0;
+  int worst_gradient_segments = 0, worst_gradient_evaluations = 0;
   double fit_window_s = 0.0;
   // Derived when loading a bounds study: the base design of the scenario.
   BoundsDesign base;

@@ -85,7 +85,7 @@ unset multiplot
 s = dir."/sim_vs_bounds.csv"
 max3(a, b, c) = (a > b ? (a > c ? a : c) : (b > c ? b : c))
 set output dir."/sim_vs_bounds.png"
-set multiplot layout 2,2 title "Worst simulated tail max|e| (t >= 10 s) over admissible weights against the bounds; VI.A"
+set multiplot layout 2,2 title "Worst simulated tail max|e| (t >= 10 s) over admissible weights against the bounds; VI.A, h = 0.125 ms (converged at h/2)"
 set logscale xy
 set xlabel "gamma2"
 set ylabel "max |e|, t >= 10 s"
@@ -95,10 +95,11 @@ do for [tau in "0.001 0.01 0.05 0.1"] {
   sl(c) = (abs(column("tau_s")-(tau+0))<1e-12 && strcol("status") eq "completed") ? column(c) : NaN
   plot s using (sl("gamma2")):(max3(sl("member_max_e_tail_1"), sl("member_max_e_tail_2"), sl("member_max_e_tail_3"))) \
          with linespoints lw 2 pt 7 title "square waves (worst of 3)", \
-       s using (sl("gamma2")):(max3(max3(sl("member_max_e_tail_7"), sl("member_max_e_tail_8"), sl("member_max_e_tail_9")), \
-         sl("member_max_e_tail_10"), sl("member_max_e_tail_11"))) with linespoints lw 2 pt 9 title "state feedback (worst of 5)", \
+       s using (sl("gamma2")):(max3(sl("member_max_e_tail_7"), sl("member_max_e_tail_8"), sl("member_max_e_tail_9"))) \
+         with linespoints lw 2 pt 9 title "state feedback (worst of 3)", \
        s using (sl("gamma2")):(sl("worst_max_e_tail")) with linespoints lw 2 pt 5 title "NLopt, 20 segments", \
        s using (sl("gamma2")):(sl("bang_bang_max_e_tail")) with linespoints lw 2 pt 11 title "NLopt, bang-bang, 20 switches", \
+       s using (sl("gamma2")):(sl("gradient_max_e_tail")) with linespoints lw 2 pt 13 title "gradient ascent, 20,000 pieces", \
        s using (sl("gamma2")):(sl("rigorous_e_bound")) with lines lw 2 dt 2 title "rigorous bound (theory.md section 3)", \
        s using (sl("gamma2")):(sl("psi1_at_r")) with lines lw 1 dt 3 title "Psi1 at argmin r"
 }

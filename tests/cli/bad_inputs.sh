@@ -191,6 +191,29 @@ name = "gamma2"
 values = [100.0]
 [worst_case]
 evaluations = 4294967306')" --out "$(o).csv"
+expect 2 "worst_case.gradient_segments = 1000001" "$(o).csv" -- study "$(simstudy '[[axis]]
+name = "gamma2"
+values = [100.0]
+[worst_case]
+gradient_segments = 1000001')" --out "$(o).csv"
+expect 2 "worst_case.gradient_evaluations = 9" "$(o).csv" -- study "$(simstudy '[[axis]]
+name = "gamma2"
+values = [100.0]
+[worst_case]
+gradient_segments = 10
+gradient_evaluations = 9')" --out "$(o).csv"
+expect 2 "worst_case.gradient_segments: the gradient search runs on the scalar row only" "$(o).csv" -- study "$(simstudy 'set = ["law.dfmrac.modification=\"sigma\"", "law.dfmrac.kappa=0.1"]
+[[axis]]
+name = "gamma2"
+values = [100.0]
+[worst_case]
+gradient_segments = 10')" --out "$(o).csv"
+expect 2 "worst_case.gradient_segments: the run has 6000000 steps" "$(o).csv" -- study "$(simstudy 'set = ["run.duration_s=6000"]
+[[axis]]
+name = "gamma2"
+values = [100.0]
+[worst_case]
+gradient_segments = 10')" --out "$(o).csv"
 # check: the command's own errors, before anything runs.
 expect 2 "law.dfmrac.tau_s = 0.0105" "" -- check "$sc" --set law.dfmrac.tau_s=0.0105
 expect 2 "law.dfmrac.gamma2[0] = -1: need > 0" "" -- check "$src/studies/tradeoff/psi_vs_alpha.toml" --set law.dfmrac.gamma2=-1

@@ -161,5 +161,25 @@ printf '[tune]\nalgorithm = "LN_BOBYQA"\nevaluations = 2\n[[variable]]\nkey = "r
 check "a tuning of diverged points prints no number for their cost: $(cat tdiv/log)" \
   $(grep -q 'cost none (a scenario diverged) -> none (a scenario diverged)' tdiv/log && ! grep -qi 'nan' tdiv/log; echo $?)
 
+# simulate's bound line: the bound and the comparison where Theorem 1 covers the run (the numbers of
+# summary.json), none with the reason where it does not, no comparison for a run that diverged.
+"$bin" simulate "$sc" --out sb1 >sb1.log 2>&1
+$py - sb1 <<'PY'
+import json, re, sys
+d = sys.argv[1]
+line = [l for l in open(d + ".log") if l.startswith("bound: ")][0]
+b = json.load(open(d + "/summary.json"))["bounds"]
+m = re.match(r"bound: max\|e\| last half = (\S+) is within the rigorous bound (\S+) \(Theorem 1", line)
+assert m and b["max_e_last_half_within_rigorous"] is True, line
+assert abs(float(m.group(2)) / b["rigorous_e_bound"] - 1) < 1e-3, (line, b)
+PY
+check "simulate prints the bound that applies and the comparison" $?
+"$bin" simulate "$src/studies/scenarios/vi_b.toml" --set 'law.kind="mrac"' --out sb2 >sb2.log 2>&1
+check "simulate prints no bound where no theorem covers the run: $(grep bound: sb2.log)" \
+  $(grep -q '^bound: none (Theorem 1, rigorous form (docs/theory.md, section 3): ' sb2.log; echo $?)
+"$bin" simulate "$sc" --set law.dfmrac.gamma2=1e5 --set law.dfmrac.tau_s=0.05 --out sb3 >sb3.log 2>&1
+check "simulate compares nothing for a run that diverged: $(grep bound: sb3.log)" \
+  $(grep -q '^bound: the rigorous bound .*; not compared: the run did not complete$' sb3.log; echo $?)
+
 echo "$pass passed, $fail failed"
 [ $fail = 0 ]

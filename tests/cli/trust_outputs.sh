@@ -99,7 +99,7 @@ printf '[tune]\nevaluations = 6\n[[variable]]\nkey = "law.dfmrac.gamma2"\nlower 
 "$bin" tune t.toml --out tu --no-progress >/dev/null 2>&1
 sed -i 's/^evaluations = 6/evaluations = 9/' t.toml
 "$bin" tune t.toml --out tu --no-progress --resume >tu.out 2>&1
-check "a larger budget resumes (6 replayed)" $(grep -q "(6 replayed)" tu.out; echo $?)
+check "a larger budget resumes (6 answered from the history)" $(grep -q "(6 of them a point already evaluated, answered from the history)" tu.out; echo $?)
 sed -i 's/^tv_weight = 1e-4/tv_weight = 0.5/' t.toml
 "$bin" tune t.toml --out tu --no-progress --resume >/dev/null 2>tu.err; code=$?
 check "a changed weight is refused" $([ $code = 2 ] && grep -q "the tuning file (besides" tu.err; echo $?)

@@ -277,6 +277,35 @@ TEST(WorstCaseSearch, ReportsTheLargestObjectiveItSaw) {
   EXPECT_TRUE(std::isnan(detail::search_piecewise(diverges_once, 1.0, 1.0, 2, 20)));
 }
 
+// The gradient search at the paper's design: its column is at least the greedy drive_error member's
+// (its start) and climbs above it (a descent, or a gradient of the wrong sign, would not), the adversary is
+// the largest of all, and a study outside the scalar row is refused at load, naming the key.
+TEST(WorstCaseStudy, TheGradientSearchClimbsFromTheGreedyPolicy) {
+  std::string text = study_text("[worst_case]\nsegments = 0\ngradient_segments = 2000\ngradient_evaluations = 30\n");
+  text.replace(text.find("\"bang_bang_max_e_tail\""), 22, "\"gradient_max_e_tail\"");
+  text.replace(text.find("values = [200.0]"), 16, "values = [200.0]\n[[axis]]\nname = \"tau_s\"\nvalues = [0.01]");
+  const StudySpec spec = parse_study(text, "s.toml");
+  const std::vector<std::string> row = evaluate_point(spec, spec.point(0));
+  ASSERT_EQ(row.size(), 9u);
+  EXPECT_EQ(row.back(), "completed");
+  const double drive = std::stod(row[2]), gradient = std::stod(row[4]), adversary = std::stod(row[5]);
+  EXPECT_GT(gradient, drive * 1.002) << "the ascent did not climb above its greedy start";
+  EXPECT_EQ(adversary, std::max(std::stod(row[0]), gradient));
+  EXPECT_LT(adversary, std::stod(row[6]));  // below the rigorous bound
+  std::string outside = text;
+  outside.replace(outside.find("set = ["), 7,
+                  "set = [\"law.dfmrac.modification=\\\"sigma\\\"\", \"law.dfmrac.kappa=0.1\", ");
+  try {
+    parse_study(outside, "s.toml");
+    ADD_FAILURE() << "a study outside the scalar row was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("s.toml: worst_case.gradient_segments: the gradient search runs on the "
+                                         "scalar row only"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(WorstCaseStudy, BadTablesAndOutputsAreNamed) {
   auto error_of = [](const std::string& text) {
     try {

@@ -230,9 +230,34 @@ TEST(TuneMapping, TheReportGivesADivergedScenarioNoCostAndNoTerms) {
   EXPECT_NE(md.find("start none (1 of 1 scenarios diverged), best " + tune_detail::num(r.best.cost)), std::string::npos)
       << md;
   const std::string row = "| diverged at t = " + tune_detail::num(r.start.scenarios[0].end_fraction) + " T | " +
-                          tune_detail::num(r.best.cost) + " |  | " + tune_detail::num(r.best.scenarios[0].track) +
-                          " |  | ";
+                          tune_detail::num(r.best.cost) + " | better: completes |  | " +
+                          tune_detail::num(r.best.scenarios[0].track) + " |  | ";
   EXPECT_NE(md.find(row), std::string::npos) << md;
+  EXPECT_EQ(md.find("worse than the start"), std::string::npos) << md;
+}
+
+// Per scenario, the report compares the best point with the start and names every scenario the best
+// point made worse (issue 31: a robust tuning's mean can hide one scenario 7,500 times worse).
+TEST(TuneMapping, TheReportFlagsAScenarioTheBestPointMadeWorse) {
+  const std::string sc = "[[scenario]]\nfile = \"" + kScenario + "\"\n";
+  const TuneSpec spec = parse_tune(
+      "[tune]\n[[variable]]\nkey = \"law.dfmrac.gamma2\"\nlower = 10.0\nupper = 1000.0\n" + kCost + sc + sc + sc,
+      "t.toml");
+  TuneResult r;
+  r.start_x = {100.0};
+  r.best_x = {200.0};
+  for (TuneEvaluation* ev : {&r.start, &r.best}) ev->scenarios.resize(3);
+  r.start.scenarios[0].cost = 2.0, r.best.scenarios[0].cost = 0.5;     // better: 0.25
+  r.start.scenarios[1].cost = 0.007, r.best.scenarios[1].cost = 52.5;  // 7,500 times worse
+  r.start.scenarios[2].cost = 1.0, r.best.scenarios[2].diverged = true;
+  r.best.scenarios[2].end_fraction = 0.5;
+  const std::string md = tune_detail::report(spec, r);
+  EXPECT_NE(md.find("| 2 | 0.5 | 0.25 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| 0.007 | 52.5 | " + tune_detail::num(52.5 / 0.007) + " (WORSE) |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| 1 | diverged at t = 0.5 T | WORSE: diverges |"), std::string::npos) << md;
+  EXPECT_NE(md.find("The best point is worse than the start in: "), std::string::npos) << md;
+  EXPECT_NE(md.find(tune_detail::num(52.5 / 0.007) + " x the start's cost); "), std::string::npos) << md;
+  EXPECT_NE(md.find("(WORSE: diverges)."), std::string::npos) << md;
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "command.hpp"
+#include "dfmrac/analysis.hpp"
 #include "dfmrac/output/io.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
@@ -18,6 +19,23 @@ struct SimulateArgs {
   std::vector<std::string> sets;
   bool step_check = false;
 };
+
+// summary.json's "bounds" in one line: the bound where a theorem covers the run, and the last half's
+// max|e| against it where the run completed; otherwise why there is none.
+void print_bound(const Problem& p, const SimulationResult& res) {
+  const BoundReport br = bound_report(p);
+  if (!br.applicable) {
+    std::printf("bound: none (%s: %s)\n", br.theorem.c_str(), br.reason.c_str());
+    return;
+  }
+  const double last = res.metrics.max_e_last_half;
+  if (res.completed() && !std::isnan(last))
+    std::printf("bound: max|e| last half = %.4g %s the rigorous bound %.4g (%s)\n", last,
+                last <= br.rigorous_e_bound ? "is within" : "EXCEEDS", br.rigorous_e_bound, br.theorem.c_str());
+  else
+    std::printf("bound: the rigorous bound %.4g (%s); not compared: the run did not complete\n", br.rigorous_e_bound,
+                br.theorem.c_str());
+}
 
 int simulate_command(const SimulateArgs& a) {
   std::vector<std::string> sets = a.sets;
@@ -34,6 +52,7 @@ int simulate_command(const SimulateArgs& a) {
   std::printf("%s: %s, %ld steps to t = %.6g s; max|e| = %.4g, RMS e = %.4g, max|e| last half = %s, max|u| = %.4g\n",
               p.name.empty() ? a.scenario.c_str() : p.name.c_str(), SimulationResult::status_name(res.status),
               res.steps, res.t_end, m.max_e, m.rms_e, last_half, m.max_u);
+  print_bound(p, res);
   if (res.step_check) std::printf("step check: %s\n", res.step_check->summary().c_str());
   std::printf("wrote %s/trajectory.csv and %s/summary.json\n", a.out.c_str(), a.out.c_str());
   if (!res.completed()) {

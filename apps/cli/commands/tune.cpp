@@ -34,7 +34,8 @@ int tune_command(TuneArgs a, const Context& ctx) {
   const TuneResult r = run_tune(ts, a.out, a.options);
   if (!ctx.rank0) return 0;
   std::printf(
-      "%s: %d evaluations (%d replayed), stopped on %s; cost %s -> %s; wrote %s/best.toml, history.csv, "
+      "%s: %d evaluations (%d of them a point already evaluated, answered from the history), stopped on %s; cost %s "
+      "-> %s; wrote %s/best.toml, history.csv, "
       "report.md\n",
       ts.name.c_str(), r.evaluations, r.cached, stop_name(r.stop), cost_text(r.start.cost).c_str(),
       cost_text(r.best.cost).c_str(), a.out.c_str());

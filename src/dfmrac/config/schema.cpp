@@ -49,9 +49,11 @@ std::vector<SchemaTable> signal_tables() {
   };
 }
 
-std::vector<SchemaTable> scenario_tables() {
-  const std::string sig = "signal table (below)";
-  std::vector<SchemaTable> v{
+const std::string kSignalTable = "signal table (below)";  // the type of a key holding a signal
+
+// The scenario file, [meta] and [plant].
+std::vector<SchemaTable> scenario_file_tables() {
+  return {
       {"scenario",
        "",
        "The tables of a scenario file.",
@@ -101,6 +103,12 @@ std::vector<SchemaTable> scenario_tables() {
          "variables are x1 .. xn, t and the [parameters]; muparser's functions (abs, sign, sqrt, exp, sin, min, "
          "max, ...) and c ? a : b; not with keep_states, integrators or [damage]; no theorem covers such a run "
          "(docs/theory.md section 10)"}}},
+  };
+}
+
+// Damage, allocation, actuators and the uncertainty.
+std::vector<SchemaTable> scenario_model_tables() {
+  return {
       {"scenario",
        "damage",
        "From grid time `time_s` on, (A, B, d0) are replaced; every stage of the step that starts at time_s uses "
@@ -146,10 +154,10 @@ std::vector<SchemaTable> scenario_tables() {
         {"rbf", "table (uncertainty.rbf)", "none", "the Gaussian basis's centres and width"},
         {"polynomial", "table (uncertainty.polynomial)", "none", "the monomials"},
         {"weights", "s x m matrix", "zero", "W0"},
-        {"signal", sig, "constant 1", "w(t)"},
+        {"signal", kSignalTable, "constant 1", "w(t)"},
         {"bias", "m vector", "zero", "b, a matched constant"},
         {"unmatched", "n vector", "zero", "d_u"},
-        {"unmatched_signal", sig, "constant 1", "g(t)"}}},
+        {"unmatched_signal", kSignalTable, "constant 1", "g(t)"}}},
       {"scenario",
        "uncertainty.rbf",
        "`phi_i = exp(-|x_S - c_i|^2 / (2 w^2))`; centres listed or on a grid (the last state varies fastest); "
@@ -168,6 +176,12 @@ std::vector<SchemaTable> scenario_tables() {
         {"constant", "boolean", "true", "with degree: the constant monomial 1 first"},
         {"exponents", "rows of |S| whole numbers 0 .. 16, distinct", "required unless degree",
          "one monomial per row (zeros: the constant)"}}},
+  };
+}
+
+// The reference model, the nominal gains and the laws but DF-MRAC.
+std::vector<SchemaTable> scenario_design_tables() {
+  return {
       {"scenario",
        "reference",
        "`xm' = Am xm + Bm r`.",
@@ -234,6 +248,12 @@ std::vector<SchemaTable> scenario_tables() {
         {"theta0", "s x m matrix", "zero", "the initial theta_hat"},
         {"sigma0", "m vector", "zero", "the initial sigma_hat"},
         {"omega0", "m vector", "1, clamped into omega", "the initial omega_hat"}}},
+  };
+}
+
+// DF-MRAC, its input law, and [run].
+std::vector<SchemaTable> scenario_law_tables() {
+  return {
       {"scenario",
        "law.dfmrac",
        "DF-MRAC, eqs. 19-21, Table 1 and eq. 68 (docs/theory.md sections 1 and 5: the rows and their solves).",
@@ -278,6 +298,12 @@ std::vector<SchemaTable> scenario_tables() {
          "over each step (not with step_check or a feedback uncertainty.signal)"},
         {"step_tolerance", "number in (0, 1)", "0.01", "the largest relative change of a converged run"}}},
   };
+}
+
+std::vector<SchemaTable> scenario_tables() {
+  std::vector<SchemaTable> v;
+  for (auto part : {scenario_file_tables, scenario_model_tables, scenario_design_tables, scenario_law_tables})
+    for (auto& t : part()) v.push_back(std::move(t));
   for (auto& s : signal_tables()) v.push_back(std::move(s));
   return v;
 }
@@ -329,12 +355,16 @@ std::vector<SchemaTable> study_tables() {
         {"at_most", "table of output = number", "none", "pass/fail thresholds whose probabilities are reported"}}},
       {"study",
        "worst_case",
-       "Searches for the worst admissible weight (|W(t)| <= w*) at each point: piecewise constant, bang-bang.",
+       "Searches for the worst admissible weight (|W(t)| <= w*) at each point: piecewise constant, bang-bang, gradient "
+       "ascent.",
        {{"segments", "integer in [0, 200]", "8", "the piecewise search's segments (0: no piecewise search)"},
         {"evaluations", "integer in [10, 1e7]", "200", "the piecewise search's budget"},
         {"switches", "integer in [0, 200]", "0", "the bang-bang search's switching times (0: no bang-bang search)"},
         {"starts", "integer in [1, 1000]", "4", "the bang-bang search's starts"},
-        {"switch_evaluations", "integer in [10, 1e7]", "100", "the bang-bang search's budget per start"}}},
+        {"switch_evaluations", "integer in [10, 1e7]", "100", "the bang-bang search's budget per start"},
+        {"gradient_segments", "integer in [0, 1e6]", "0",
+         "the gradient search's pieces (0: no gradient search; the scalar row n = m = s = 1 only)"},
+        {"gradient_evaluations", "integer in [10, 1e7]", "100", "the gradient search's budget (runs with gradients)"}}},
       {"study", "fit", "", {{"window_s", "number > 0", "0.1", "the window of the envelope fit"}}},
   };
   const SchemaKey name{"name", "a scenario key or an analysis parameter, as for [[axis]]", kReq, "what is sampled"};
@@ -361,7 +391,8 @@ std::vector<SchemaTable> study_tables() {
   return v;
 }
 
-std::vector<SchemaTable> tune_tables() {
+// The tuning file, [tune], its variables and scenarios.
+std::vector<SchemaTable> tune_search_tables() {
   return {
       {"tune",
        "",
@@ -401,6 +432,12 @@ std::vector<SchemaTable> tune_tables() {
        {{"file", "path, relative to the tuning file", kReq, "a scenario"},
         kSet,
         {"weight", "finite number > 0", "1", "its weight when combine = \"weighted\""}}},
+  };
+}
+
+// What a tuning minimises, under which constraints, and its refinement.
+std::vector<SchemaTable> tune_objective_tables() {
+  return {
       {"tune",
        "cost",
        "Per scenario: J = track_weight sum_i int e_i^2 dt + tv_weight TV(u) + udot_weight int |du/dt|^2 dt + "
@@ -447,6 +484,12 @@ std::vector<SchemaTable> tune_tables() {
   };
 }
 
+std::vector<SchemaTable> tune_tables() {
+  std::vector<SchemaTable> v = tune_search_tables();
+  for (auto& t : tune_objective_tables()) v.push_back(std::move(t));
+  return v;
+}
+
 SchemaTable run_table(const std::string& file, const std::string& about) {
   return {
       file,
@@ -470,7 +513,10 @@ std::vector<SchemaTable> batch_tables() {
        {{"name", "string", "\"\"", "shown in the tables"},
         {"description", "string", "\"\"", "free text"},
         {"plot", "path, relative to the batch file", "none", "a gnuplot script run with dir='OUT'"},
-        {"states", "1-based state indices", "none", "also tabulate max|e_i| of these states"},
+        {"states", "1-based state indices", "none",
+         "tabulate max|e_i| of these states in metrics.md, in place of the norms over all states (which would mix "
+         "their "
+         "units); metrics.csv has both"},
         {"limits", "boolean", "false", "also tabulate the time on an actuator limit, and a per-channel actuator table"},
         {"residual", "boolean", "false",
          "also tabulate max and RMS over the tail of the residual |Delta(x, t) - W_hat' sigma(x)| (what the adaptive "

@@ -138,6 +138,13 @@ void lane_signals(const Signal* s, double h, long k0, long n, double* out, int s
   }
 }
 
+LaneIn lane_constants(const Problem& p) {
+  const LaneRow::Model m(p);
+  LaneIn in = lane_in(p, m, -1);
+  in.r = in.w = nullptr;  // the model's own copies end with it
+  return in;
+}
+
 LaneIsa lane_isa_of_cpu() {
 #if defined(DFMRAC_HAVE_LANES)
   if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq")) return LaneIsa::kAvx512;

@@ -41,6 +41,10 @@ const char* lane_isa_name(LaneIsa isa);
 /// Problems with the same key run together.
 std::string lane_structure(const Problem& p, std::string* why = nullptr);
 
+/// The constants of one lane for p (lane_structure(p) non-empty), with no signal pointers (r, w null):
+/// those of its kernel model, which the tail gradient (tail_gradient.hpp) uses too.
+LaneIn lane_constants(const Problem& p);
+
 /// LaneGroupData::signals: a signal at the stage times of steps k0 .. k0 + n - 1.
 void lane_signals(const Signal* s, double h, long k0, long n, double* out, int stride);
 

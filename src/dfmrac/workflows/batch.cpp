@@ -213,7 +213,7 @@ void table_heads(const BatchFile& batch, const Problem& first, bool checked, std
     md << "Step check: each run again at h/2; a run is converged when no metric (the errors, max|u|, TV(u), the time "
           "on a limit) moves by more than run.step_tolerance (the largest relative change is shown). A run that is "
           "NOT CONVERGED is no result at its step.\n\n";
-  md << "| run | figure | law | status | h (s) |" << (checked ? " step check |" : "") << per_state_md
+  md << "| run | caption | law | status | h (s) |" << (checked ? " step check |" : "") << per_state_md
      << (norms ? " max abs e | RMS e | max abs e, last half |" : "") << " max abs u | TV(u) | rigorous bound on e |"
      << limit_md << "\n|---|---|---|---|---|" << (checked ? "---|" : "") << (norms ? "---|---|---|" : "")
      << "---|---|---|" << extra_sep << "\n";

@@ -13,6 +13,7 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 
 #include "dfmrac/analysis.hpp"
@@ -20,12 +21,14 @@
 #include "dfmrac/config/toml_reader.hpp"
 #include "dfmrac/core/fit.hpp"
 #include "dfmrac/core/interrupt.hpp"
+#include "dfmrac/core/progress.hpp"
 #include "dfmrac/error.hpp"
 #include "dfmrac/linalg.hpp"
 #include "dfmrac/output/fingerprint.hpp"
 #include "dfmrac/output/io.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/sim/lanes.hpp"
+#include "dfmrac/sim/tail_gradient.hpp"
 #include "dfmrac/simulator.hpp"
 #include "dfmrac/version.hpp"
 #include "dfmrac/workflows/study_detail.hpp"
@@ -83,6 +86,7 @@ const std::vector<std::string> kSimulationOutputs = {"status_time_s",
                                                      "worst_max_e_tail",
                                                      "worst_ratio_rigorous",
                                                      "bang_bang_max_e_tail",
+                                                     "gradient_max_e_tail",
                                                      "adversary_max_e_tail",
                                                      "adversary_ratio_rigorous",
                                                      "fit_rate",
@@ -337,8 +341,12 @@ void read_worst_case(const toml::table& w, StudySpec& spec) {
   spec.worst_switches = static_cast<int>(wr.integer_in("switches", 0, 0, 200));
   spec.worst_starts = static_cast<int>(wr.integer_in("starts", 4, 1, 1000));
   spec.worst_switch_evaluations = static_cast<int>(wr.integer_in("switch_evaluations", 100, 10, 10000000));
-  if (spec.worst_segments == 0 && spec.worst_switches == 0)
-    throw InputError("worst_case: segments = 0 and switches = 0: need at least one search (segments or switches > 0)");
+  spec.worst_gradient_segments = static_cast<int>(wr.integer_in("gradient_segments", 0, 0, 1000000));
+  spec.worst_gradient_evaluations = static_cast<int>(wr.integer_in("gradient_evaluations", 100, 10, 10000000));
+  if (spec.worst_segments == 0 && spec.worst_switches == 0 && spec.worst_gradient_segments == 0)
+    throw InputError(
+        "worst_case: segments = 0, switches = 0 and gradient_segments = 0: need at least one search (one of them > "
+        "0)");
 }
 
 // [fit]: the envelope fit of a simulation study.
@@ -362,13 +370,18 @@ void check_against_scenario(const std::string& path, StudySpec& spec) {
     std::vector<std::string> sets = spec.overrides;
     for (const auto& ax : spec.axes) sets.push_back(sim_key(ax.name) + "=" + num(ax.values[0]));
     long states = -1;
+    std::optional<Problem> first;
     try {
-      states = spec.scenario->build(sets).A.rows();
+      first = spec.scenario->build(sets);
+      states = first->A.rows();
     } catch (const InputError& e) {
       const std::string what = e.what();
       if (what.find("unknown key") != std::string::npos || what.find("--set") != std::string::npos)
         throw InputError(path + ": an axis or study.set does not fit the scenario: " + what);
     }
+    // The gradient search runs on the scalar row only: a study outside it is refused here.
+    if (first && spec.worst_gradient_segments > 0)
+      detail::TailGradient(*first, spec.worst_gradient_segments, path + ": worst_case.gradient_segments");
     for (const auto& o : spec.outputs)
       if (states >= 0 && state_output(o) > states)
         // NOLINTNEXTLINE(performance-inefficient-string-concatenation): an error message, made once
@@ -540,19 +553,48 @@ struct MemberRun {
   SimulationResult res;
 };
 
+// A step check judged on one metric alone: a search reports only its run's max_e_tail.
+StepCheck judged_on(const StepCheck& c, const std::string& metric) {
+  StepCheck one = c;
+  one.changes.clear();
+  for (const auto& [name, change] : c.changes)
+    if (name == metric) one.changes.emplace_back(name, change);
+  if (one.changes.size() != 1) throw std::logic_error("judged_on: the step check has no metric " + metric);
+  one.max_change = one.changes[0].second;
+  one.worst = metric;
+  one.converged = c.status_half == "completed" && one.max_change <= c.tolerance;
+  return one;
+}
+
 // The [worst_case] searches at a point whose family run completed (p: its problem); the adversary
-// output is the worst of the family and every search, unknown (NaN) if one of them diverged.
-void worst_case(const StudySpec& spec, const Problem& p, std::map<std::string, double>& v) {
+// output is the worst of the family and every search, unknown (NaN) if one of them diverged. With
+// run.step_check, each search's best W(t) is run again at h / 2, as the family's members are, and
+// judged on what the search reports, its max_e_tail: the change joins step_change, and a search
+// result that moves is not converged.
+void worst_case(const StudySpec& spec, const Problem& p, std::map<std::string, double>& v, std::string& not_converged) {
   double adversary = v["max_e_tail"];
-  auto include = [&](const char* name, double worst) {
+  auto include = [&](const char* name, double worst, const Signal& best) {
     v[name] = worst;
     adversary = std::isnan(worst) || std::isnan(adversary) ? NAN : std::max(adversary, worst);
+    if (!p.run.step_check || std::isnan(worst)) return;
+    Problem q = p;
+    q.w_signal = best;
+    const StepCheck c = judged_on(*simulate(q).step_check, "max_e_tail");
+    v["step_change"] = std::max(v["step_change"], c.max_change);
+    if (!c.converged && not_converged.empty()) not_converged = std::string(name) + ": " + c.summary();
   };
+  Signal best;
   if (spec.worst_segments > 0)
-    include("worst_max_e_tail", detail::worst_piecewise(p, spec.worst_segments, spec.worst_evaluations));
+    include("worst_max_e_tail", detail::worst_piecewise(p, spec.worst_segments, spec.worst_evaluations, &best), best);
   if (spec.worst_switches > 0)
     include("bang_bang_max_e_tail",
-            detail::worst_bang_bang(p, spec.worst_switches, spec.worst_starts, spec.worst_switch_evaluations));
+            detail::worst_bang_bang(p, spec.worst_switches, spec.worst_starts, spec.worst_switch_evaluations, &best),
+            best);
+  if (spec.worst_gradient_segments > 0) {
+    const detail::GradientSearch g =
+        detail::worst_gradient(p, spec.worst_gradient_segments, spec.worst_gradient_evaluations);
+    include("gradient_max_e_tail", g.value, g.signal);
+  }
   v["adversary_max_e_tail"] = adversary;
   if (v.count("rigorous_e_bound")) {
     if (v.count("worst_max_e_tail")) v["worst_ratio_rigorous"] = v["worst_max_e_tail"] / v["rigorous_e_bound"];
@@ -656,7 +698,8 @@ std::vector<std::string> simulation_row(const StudySpec& spec, const std::vector
       v["fit_rate"] = f.rate;
       v["fit_e_inf"] = f.e_inf;
     }
-    if ((spec.worst_segments > 0 || spec.worst_switches > 0) && res.completed()) worst_case(spec, p, v);
+    if ((spec.worst_segments > 0 || spec.worst_switches > 0 || spec.worst_gradient_segments > 0) && res.completed())
+      worst_case(spec, p, v, not_converged);
     // Never a plain result: the row keeps its numbers, its status says they are not converged.
     if (!not_converged.empty()) status = not_converged;
   } catch (const InputError& e) {
@@ -935,7 +978,6 @@ long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRu
   }
   const auto t0 = std::chrono::steady_clock::now();
   double last_report = -1e9;
-  const bool tty = ::isatty(2);
   // A resume inside a group first completes that group here, so that the items are whole groups.
   const long aligned = std::min(total, (start + group - 1) / group * group);
   long done = start;
@@ -949,9 +991,10 @@ long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRu
     stream.write(text);
     done = std::min(total, (first + static_cast<long>(rows.size())) * group);
     const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (options.progress && (done == total || el - last_report >= (tty ? 1.0 : 10.0))) {
-      std::fprintf(stderr, "study %s: %ld/%ld points (%.0f%%), %.2f s\n", spec.name.c_str(), done, total,
-                   100.0 * static_cast<double>(done) / static_cast<double>(total), el);
+    if (options.progress && (done == total || el - last_report >= detail::progress_interval())) {
+      std::fprintf(stderr, "study %s: %ld/%ld points (%.0f%%), %.2f s%s\n", spec.name.c_str(), done, total,
+                   100.0 * static_cast<double>(done) / static_cast<double>(total), el,
+                   detail::time_left(el, done - start, total - done).c_str());
       last_report = el;
     }
   };

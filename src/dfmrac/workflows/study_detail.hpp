@@ -2,6 +2,7 @@
 // Internal to the study engine (study.cpp, study_sampling.cpp, study_worst.cpp); not installed.
 #include <toml++/toml.h>
 
+#include <cmath>
 #include <functional>
 #include <string>
 #include <vector>
@@ -31,17 +32,33 @@ using SignalObjective = std::function<double(const Signal&)>;
 /// The largest value `f` returned over piecewise-constant signals of amplitude `amplitude` on
 /// `segments` equal intervals of [0, duration_s] with values in [-1, 1], found by NLopt (DIRECT-L
 /// for two thirds of `evaluations`, then BOBYQA from the best point). The largest seen, not the
-/// last; NaN once `f` returned NaN (a diverged run is worse than any, and its size unknown).
-double search_piecewise(const SignalObjective& f, double amplitude, double duration_s, int segments, int evaluations);
+/// last; NaN once `f` returned NaN (a diverged run is worse than any, and its size unknown). `best`,
+/// when given, receives the signal of the largest.
+double search_piecewise(const SignalObjective& f, double amplitude, double duration_s, int segments, int evaluations,
+                        Signal* best = nullptr);
 /// The same over bang-bang signals of amplitude `amplitude` with `switches` switching times in
 /// [0, duration_s]: BOBYQA from `starts` starts (equal spacing, then fixed pseudo-random times).
 double search_bang_bang(const SignalObjective& f, double amplitude, double duration_s, int switches, int starts,
-                        int evaluations_per_start);
+                        int evaluations_per_start, Signal* best = nullptr);
 /// search_piecewise of the tail max |e| of p with W(t) = W0 w* v(t); w* is the bound of p's W(t)
-/// signal, so Theorem 1's w* is unchanged.
-double worst_piecewise(const Problem& p, int segments, int evaluations);
+/// signal, so Theorem 1's w* is unchanged. Its runs have no step check (the caller checks `best`).
+double worst_piecewise(const Problem& p, int segments, int evaluations, Signal* best = nullptr);
 /// search_bang_bang of the tail max |e| of p with W(t) = +-W0 w*.
-double worst_bang_bang(const Problem& p, int switches, int starts, int evaluations_per_start);
+double worst_bang_bang(const Problem& p, int switches, int starts, int evaluations_per_start, Signal* best = nullptr);
+
+/// The gradient search (docs/theory.md section 6): W(t) = W0 w* v(t) with v piecewise constant on
+/// `segments` equal pieces, maximising the tail max |e| by NLopt's MMA with the adjoint gradient
+/// (sim/tail_gradient.hpp), `evaluations` runs and gradients from one start: the greedy drive_error
+/// policy decided at each piece's start (each piece's mean of it where a piece is not whole steps).
+/// value: the largest tail max |e| it saw (NaN once a run diverged); start_value: the start's; values:
+/// the pieces' values of the largest, and signal its W(t) signal. Throws InputError when p is outside
+/// the scalar row.
+struct GradientSearch {
+  double value = NAN, start_value = NAN;
+  std::vector<double> values;
+  Signal signal;
+};
+GradientSearch worst_gradient(const Problem& p, int segments, int evaluations);
 
 /// Stages both files, computed from the final CSV text (header and rows).
 /// The design is saltelli or morris: the study writes OUT.sensitivity.csv.

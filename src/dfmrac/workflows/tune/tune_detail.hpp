@@ -84,7 +84,7 @@ struct Shared {
   std::chrono::steady_clock::time_point t0;
   bool progress = true;
   std::atomic<int> made{0};
-  double best_cost = INFINITY, last_report = -1e9;
+  double best_cost = INFINITY, last_report = 0.0;  // the first line after progress_interval()
 
   double elapsed() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); }
   /// Streams the record to the .partial history and reports progress (thread-safe; nothing on a

@@ -93,6 +93,17 @@ std::string cost_cell(const ScenarioCost& c) {
   return c.diverged ? "diverged at t = " + num(c.end_fraction) + " T" : num(c.cost);
 }
 
+// The best point against the start in one scenario: the ratio of their costs, flagged where the best
+// point made the scenario worse (a higher cost, or a divergence the start did not have).
+std::string change_cell(const ScenarioCost& start, const ScenarioCost& best) {
+  if (best.diverged) return start.diverged ? "both diverged" : "WORSE: diverges";
+  if (start.diverged) return "better: completes";
+  if (start.cost == best.cost) return "1";
+  if (start.cost == 0.0) return "WORSE: cost from 0";
+  const double q = best.cost / start.cost;
+  return num(q) + (q > 1.0 ? " (WORSE)" : "");
+}
+
 // A cost term's cell: empty where the run diverged (the term is unknown, NaN).
 std::string term_cell(const ScenarioCost& c, double v) { return c.diverged ? "" : num(v); }
 
@@ -108,6 +119,19 @@ std::string scenario_label(const TuneScenario& sc) {
   std::string sets;
   for (const auto& o : sc.overrides) sets += (sets.empty() ? " " : ", ") + o;
   return fs::path(sc.path).filename().string() + sets;
+}
+
+// The scenarios the best point made worse than the start, as a sentence ("" when none).
+std::string worse_note(const TuneSpec& spec, const TuneResult& r) {
+  std::string list;
+  for (std::size_t s = 0; s < spec.scenarios.size(); ++s) {
+    const std::string c = change_cell(r.start.scenarios[s], r.best.scenarios[s]);
+    if (c.find("WORSE") == std::string::npos) continue;
+    list += (list.empty() ? "" : "; ") + scenario_label(spec.scenarios[s]) + " (" +
+            (c.find(" (WORSE)") != std::string::npos ? c.substr(0, c.find(" (WORSE)")) + " x the start's cost" : c) +
+            ")";
+  }
+  return list.empty() ? "" : "The best point is worse than the start in: " + list + ".\n";
 }
 
 }  // namespace
@@ -156,16 +180,18 @@ std::string report(const TuneSpec& spec, const TuneResult& r) {
     }
   }
   if (spec.refine.enabled) os << "\nRefinement (Ceres Levenberg-Marquardt): " << r.refine_report << "\n";
-  os << "\n| scenario | weight | cost start | cost best | track start | track best | TV(u) start | TV(u) best | int "
-        "udot^2 start | int udot^2 best | limit s start | limit s best |\n"
-     << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  os << "\n| scenario | weight | cost start | cost best | best / start | track start | track best | TV(u) start | "
+        "TV(u) best | int udot^2 start | int udot^2 best | limit s start | limit s best |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (std::size_t s = 0; s < spec.scenarios.size(); ++s) {
     const ScenarioCost &a = r.start.scenarios[s], &b = r.best.scenarios[s];
     os << "| " << scenario_label(spec.scenarios[s]) << " | " << num(spec.scenarios[s].weight) << " | " << cost_cell(a)
-       << " | " << cost_cell(b) << " | " << term_cell(a, a.track) << " | " << term_cell(b, b.track) << " | "
-       << term_cell(a, a.tv) << " | " << term_cell(b, b.tv) << " | " << term_cell(a, a.udot) << " | "
-       << term_cell(b, b.udot) << " | " << term_cell(a, a.limit) << " | " << term_cell(b, b.limit) << " |\n";
+       << " | " << cost_cell(b) << " | " << change_cell(a, b) << " | " << term_cell(a, a.track) << " | "
+       << term_cell(b, b.track) << " | " << term_cell(a, a.tv) << " | " << term_cell(b, b.tv) << " | "
+       << term_cell(a, a.udot) << " | " << term_cell(b, b.udot) << " | " << term_cell(a, a.limit) << " | "
+       << term_cell(b, b.limit) << " |\n";
   }
+  if (const std::string worse = worse_note(spec, r); !worse.empty()) os << "\n" << worse;
   for (std::size_t s = 0; s < spec.scenarios.size(); ++s) {
     if (!spec.scenarios[s].step_check) continue;
     auto cell = [](const ScenarioCost& c) {

@@ -6,6 +6,7 @@
 #include <nlopt.hpp>
 
 #include "dfmrac/core/interrupt.hpp"
+#include "dfmrac/core/progress.hpp"
 #include "dfmrac/error.hpp"
 #include "dfmrac/output/fingerprint.hpp"
 #include "dfmrac/signals.hpp"
@@ -62,10 +63,15 @@ void Shared::log(const Record& r) {
       }
     }
     best_cost = std::min(best_cost, r.ev.objective);
+    // No line for the first evaluation (the command's last line gives the total): a short run prints
+    // none, a long one a line every progress_interval() with what is left of the budget.
     const double el = elapsed();
-    if (progress && el - last_report >= 2.0) {
-      std::fprintf(stderr, "tune %s: %d evaluations, best objective %.6g, %.1f s\n", spec->name.c_str(), k, best_cost,
-                   el);
+    if (progress && el - last_report >= detail::progress_interval()) {
+      const int budget = spec->evaluations;  // the search's; a refinement after it has its own
+      const std::string count =
+          k <= budget ? std::to_string(k) + " of at most " + std::to_string(budget) : std::to_string(k) + " (refining)";
+      std::fprintf(stderr, "tune %s: %s evaluations, best objective %.6g, %.1f s%s\n", spec->name.c_str(),
+                   count.c_str(), best_cost, el, detail::time_left(el, k, budget - k).c_str());
       last_report = el;
     }
   }
