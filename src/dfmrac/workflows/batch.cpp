@@ -199,9 +199,11 @@ void table_heads(const BatchFile& batch, const Problem& first, bool checked, std
   if (batch.step_response)
     for (int i : batch.states) {
       const std::string k = std::to_string(i + 1);
-      extra_csv += ",step_overshoot_pct_" + k + ",step_rise_time_s_" + k + ",step_settling_time_s_" + k +
-                   ",step_peak_time_s_" + k;
-      limit_md += " overshoot % x_" + k + " | rise (s) x_" + k + " | settling (s) x_" + k + " | peak (s) x_" + k + " |";
+      for (const char* f : {"step_overshoot_pct_", "step_rise_time_s_", "step_settling_time_s_", "step_peak_time_s_"})
+        extra_csv.append(",").append(f).append(k);
+      for (const char* f : {" overshoot % x_", " | rise (s) x_", " | settling (s) x_", " | peak (s) x_"})
+        limit_md.append(f).append(k);
+      limit_md += " |";
       extra_sep += "---|---|---|---|";
     }
   csv << "name,caption,law,modification,status,t_end_s,max_e,rms_e,max_e_last_half,max_u,tv_u,rigorous_e_bound,step_s"

@@ -172,7 +172,11 @@ std::string report(const TuneSpec& spec, const TuneResult& r) {
       const TuneConstraint& k = spec.constraints[c];
       std::string st;
       for (int i : k.states) st += (st.empty() ? "" : ", ") + std::to_string(i + 1);
-      if (k.at_least()) st = "channel " + std::to_string(k.channel + 1) + (st.empty() ? "" : "; states " + st);
+      if (k.at_least()) {
+        std::string channel = "channel " + std::to_string(k.channel + 1);
+        if (!st.empty()) channel.append("; states ").append(st);
+        st = channel;
+      }
       os << "| " << k.name() << " | " << (st.empty() ? "all" : st) << " | " << (k.at_least() ? "at least " : "")
          << num(k.max) << " | " << constraint_cell(spec, r.start, r.start_x, c) << " | "
          << constraint_cell(spec, r.best, r.best_x, c) << " | " << (r.best.constraints[c] <= 0.0 ? "yes" : "no")

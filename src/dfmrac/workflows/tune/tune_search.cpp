@@ -188,8 +188,7 @@ StartOutcome run_start(const TuneSpec& spec, Shared& shared, const ReplayCache& 
     const std::size_t d = spec.variables.size();
     std::vector<double> u = start_on_cube(spec);
     if (k > 0)
-      for (std::size_t i = 0; i < d; ++i)
-        u[i] = hash_uniform(spec.seed, static_cast<std::uint64_t>(k * 1000 + static_cast<int>(i)));
+      for (std::size_t i = 0; i < d; ++i) u[i] = hash_uniform(spec.seed, static_cast<std::uint64_t>(k) * 1000 + i);
     r.run(u);
   }
   return {std::move(r.records), r.cached, r.stop, r.error};
