@@ -2,12 +2,13 @@
 //
 //   dfmrac.simulate(scenario, set=None) -> Result
 //   dfmrac.bounds(scenario, set=None)   -> dict (the Theorem 1 bound of summary.json's "bounds")
-//   dfmrac.study(file, out, threads=0, resume=False) -> dict of pandas DataFrames (rows, stats, ...;
-//                                                       without pandas, dicts of numpy arrays)
-//   dfmrac.tune(file, out, set=None, threads=0, resume=False) -> dict (best and start points, history)
-//   dfmrac.margin(file, out, threads=0)              -> pandas DataFrame (margins.csv)
+//   dfmrac.study(file, out=None, set=None, threads=0, resume=False) -> dict of pandas DataFrames (rows,
+//                                                       stats, ...; without pandas, dicts of numpy arrays)
+//   dfmrac.tune(file, out=None, set=None, threads=0, resume=False) -> dict (best and start points, history)
+//   dfmrac.margin(file, out=None, set=None, threads=0) -> pandas DataFrame (margins.csv)
 //
-// study, tune and margin are the program's commands: they write the same files, byte for byte, and
+// study, tune and margin are the program's commands: they write the same files, byte for byte (with
+// out = None in a temporary folder that is removed: the results come back as data only), and
 // run without the GIL; Ctrl-C stops a study or a tuning run as the program's does (the stream is
 // kept and resume=True continues it) and raises KeyboardInterrupt.
 //
@@ -18,6 +19,7 @@
 // numbers are those of `dfmrac simulate`: the metrics and the
 // bounds are its summary.json, parsed, so a window the run never reached is None, never 0.
 #include <pybind11/eigen.h>
+#include <pybind11/eval.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 #include <toml++/toml.h>
@@ -30,6 +32,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <exception>
+#include <filesystem>
 #include <mutex>
 #include <sstream>
 #include <string>
@@ -188,10 +191,21 @@ dfmrac::Problem build(const py::object& scenario, const std::vector<std::string>
   return dfmrac::load_scenario(s, sets);
 }
 
+// Tables inside `n`, at any depth, written inline ({k = v, ...}): a dict given as one --set value.
+void make_inline(toml::node& n) {
+  if (toml::table* t = n.as_table()) {
+    t->is_inline(true);
+    for (auto&& [k, v] : *t) make_inline(v);
+  } else if (toml::array* a = n.as_array()) {
+    for (auto& v : *a) make_inline(v);
+  }
+}
+
 std::string toml_literal(const py::handle& v, const std::string& key) {
   std::ostringstream out;
   toml::table t;
   emit(v, key, [&](auto&& node) { t.insert_or_assign("v", std::move(node)); });
+  make_inline(*t.get("v"));
   out << t;  // "v = <literal>"
   const std::string line = out.str();
   return line.substr(line.find('=') + 2);
@@ -203,9 +217,7 @@ std::vector<std::string> overrides(const py::object& set) {
   if (py::isinstance<py::dict>(set)) {
     for (const auto& [k, v] : set.cast<py::dict>()) {
       const std::string key = py::str(k);
-      if (py::isinstance<py::dict>(v))
-        throw InputError("set[" + key + "]: a table is not allowed as a value; set its keys one by one");
-      std::string lit = toml_literal(v, "set[" + key + "]");
+      std::string lit = toml_literal(v, "set[" + key + "]");  // a dict: an inline table, replacing the table
       while (!lit.empty() && (lit.back() == '\n' || lit.back() == ' ')) lit.pop_back();
       out.push_back(key + "=" + lit);
     }
@@ -286,11 +298,11 @@ std::shared_ptr<const dfmrac::ParsedScenario> with_callables(
   return copy;
 }
 
-py::dict result_dict(const py::object& scenario, const std::vector<std::string>& sets, const dfmrac::Problem& p,
-                     const dfmrac::SimulationResult& res);
+py::object result_dict(const py::object& scenario, const std::vector<std::string>& sets, const dfmrac::Problem& p,
+                       const dfmrac::SimulationResult& res);
 
-py::dict run(const py::object& scenario, const py::object& set, const py::object& dynamics,
-             const py::object& uncertainty) {
+py::object run(const py::object& scenario, const py::object& set, const py::object& dynamics,
+               const py::object& uncertainty) {
   const dfmrac::InputScope inputs;
   const std::vector<std::string> sets = overrides(set);
   dfmrac::Problem p = build(scenario, sets);
@@ -323,8 +335,8 @@ py::list run_many(const py::object& scenario, const py::list& members) {
   return out;
 }
 
-py::dict result_dict(const py::object& scenario, const std::vector<std::string>& sets, const dfmrac::Problem& p,
-                     const dfmrac::SimulationResult& res) {
+py::object result_dict(const py::object& scenario, const std::vector<std::string>& sets, const dfmrac::Problem& p,
+                       const dfmrac::SimulationResult& res) {
   const py::object summary =
       py::module_::import("json").attr("loads")(dfmrac::summary_json(p, res, source_name(scenario), sets));
   py::dict out;
@@ -353,7 +365,10 @@ py::dict result_dict(const py::object& scenario, const std::vector<std::string>&
   design["closed_loop_poles"] = Eigen::VectorXcd(Eigen::EigenSolver<Eigen::MatrixXd>(p.Am, false).eigenvalues());
   out["design"] = design;
   out["summary"] = summary;
-  return out;
+  py::object result = py::module_::import("dfmrac").attr("Result")(out);
+  result.attr("basis_size") = p.s();
+  result.attr("has_w_true") = !p.has_delta();
+  return result;
 }
 
 // Runs `work` on a worker thread without the GIL while this thread polls Python's signals every
@@ -429,13 +444,65 @@ py::object read_csv(const std::string& path) {
   return std::move(out);
 }
 
-py::dict study(const py::object& file_arg, const py::object& out_arg, const py::object& threads, bool resume,
-               const py::object& dynamics, const py::object& uncertainty) {
+// A study, tuning or margin file argument: a path (str or os.PathLike), read as the program reads it,
+// or TOML text or a dict, whose relative paths start from the working folder ("<string>" and "<dict>"
+// name them in messages).
+struct FileArg {
+  std::string path, text;
+  bool from_text = false;
+};
+FileArg file_of(const py::object& v) {
+  FileArg f;
+  if (py::isinstance<py::dict>(v)) {
+    std::ostringstream os;
+    os << to_toml_table(v.cast<py::dict>(), "");
+    return {"<dict>", os.str(), true};
+  }
+  if (py::isinstance<py::str>(v) && is_toml_text(v.cast<std::string>()))
+    return {"<string>", v.cast<std::string>(), true};
+  if (!py::isinstance<py::str>(v) && !py::hasattr(v, "__fspath__"))
+    throw InputError("file = " + shown(v) + ": allowed are a path (str or pathlib.Path), TOML text or a dict");
+  f.path = path_arg(v, "file");
+  return f;
+}
+
+// Where a command writes: `out`, or with out = None a new temporary folder (its `leaf` inside), removed
+// with everything in it when this ends, so that nothing is left on disk and the results come back as
+// data only.
+class OutArg {
+ public:
+  OutArg(const py::object& out, const char* leaf, bool resume) {
+    if (!out.is_none()) {
+      path = path_arg(out, "out");
+      return;
+    }
+    if (resume) throw InputError("resume = True: needs out, the output of the run to continue");
+    dir_ = py::module_::import("tempfile").attr("mkdtemp")(py::arg("prefix") = "dfmrac_").cast<std::string>();
+    path = dir_ + "/" + leaf;
+  }
+  ~OutArg() {
+    std::error_code ec;
+    if (!dir_.empty()) std::filesystem::remove_all(dir_, ec);
+  }
+  OutArg(const OutArg&) = delete;
+  OutArg& operator=(const OutArg&) = delete;
+  bool temporary() const { return !dir_.empty(); }
+  std::string path;
+
+ private:
+  std::string dir_;
+};
+
+py::dict study(const py::object& file_arg, const py::object& out_arg, const py::object& set, const py::object& threads,
+               bool resume, const py::object& dynamics, const py::object& uncertainty) {
   const dfmrac::InputScope inputs;
-  const std::string file = path_arg(file_arg, "file"), out = path_arg(out_arg, "out");
+  const FileArg file = file_of(file_arg);
+  const OutArg out_dir(out_arg, "study.csv", resume);
+  const std::string& out = out_dir.path;
   dfmrac::StudyRunOptions o;
   o.threads = threads_arg(threads);
-  dfmrac::StudySpec spec = dfmrac::load_study(file);
+  dfmrac::StudySpec spec = file.from_text ? dfmrac::parse_study(file.text, file.path, overrides(set))
+                                          : dfmrac::load_study(file.path, overrides(set));
   if (!(dynamics.is_none() && uncertainty.is_none())) {
     if (spec.kind == "bounds") throw InputError("dynamics, uncertainty: a bounds study simulates nothing");
     spec.scenario = with_callables(spec.scenario, dynamics, uncertainty, resume);
@@ -458,10 +525,13 @@ py::dict study(const py::object& file_arg, const py::object& out_arg, const py::
 py::dict tune(const py::object& file_arg, const py::object& out_arg, const py::object& set, const py::object& threads,
               bool resume, const py::object& dynamics, const py::object& uncertainty) {
   const dfmrac::InputScope inputs;
-  const std::string file = path_arg(file_arg, "file"), out = path_arg(out_arg, "out");
+  const FileArg file = file_of(file_arg);
+  const OutArg out_dir(out_arg, "tune", resume);
+  const std::string& out = out_dir.path;
   dfmrac::TuneRunOptions o;
   o.threads = threads_arg(threads);
-  dfmrac::TuneSpec spec = dfmrac::load_tune(file, overrides(set));
+  dfmrac::TuneSpec spec = file.from_text ? dfmrac::parse_tune(file.text, file.path, overrides(set))
+                                         : dfmrac::load_tune(file.path, overrides(set));
   for (auto& sc : spec.scenarios) sc.parsed = with_callables(sc.parsed, dynamics, uncertainty, resume);
   o.resume = resume;
   o.progress = false;
@@ -480,16 +550,22 @@ py::dict tune(const py::object& file_arg, const py::object& out_arg, const py::o
   r["evaluations"] = res.evaluations;
   r["stop_reason"] = dfmrac::stop_name(res.stop);
   r["history"] = read_csv(out + "/history.csv");
-  r["best_toml"] = out + "/best.toml";
-  r["report"] = out + "/report.md";
+  r["best_toml_text"] = dfmrac::read_text_file(out + "/best.toml");
+  r["report_text"] = dfmrac::read_text_file(out + "/report.md");
+  r["best_toml"] = out_dir.temporary() ? py::object(py::none()) : py::object(py::str(out + "/best.toml"));
+  r["report"] = out_dir.temporary() ? py::object(py::none()) : py::object(py::str(out + "/report.md"));
   return r;
 }
 
-py::object margin(const py::object& file_arg, const py::object& out_arg, const py::object& threads_obj) {
+py::object margin(const py::object& file_arg, const py::object& out_arg, const py::object& set,
+                  const py::object& threads_obj) {
   const dfmrac::InputScope inputs;
-  const std::string file = path_arg(file_arg, "file"), out = path_arg(out_arg, "out");
+  const FileArg file = file_of(file_arg);
+  const OutArg out_dir(out_arg, "margin", false);
+  const std::string& out = out_dir.path;
   const int threads = threads_arg(threads_obj);
-  const dfmrac::MarginStudy ms = dfmrac::load_margin_study(file);
+  const dfmrac::MarginStudy ms = file.from_text ? dfmrac::parse_margin_study(file.text, file.path, overrides(set))
+                                                : dfmrac::load_margin_study(file.path, overrides(set));
   run_interruptible([&] { dfmrac::run_margin_study(ms, out, threads); });
   return read_csv(out + "/margins.csv");
 }
@@ -502,6 +578,41 @@ PYBIND11_MODULE(dfmrac, m) {
   py::register_exception<dfmrac::IoError>(m, "IoError", PyExc_OSError);
   py::register_exception<dfmrac::Interrupted>(m, "Interrupted", PyExc_KeyboardInterrupt);
   m.attr("__version__") = dfmrac::kVersion;
+  // simulate()'s result: still a dict, with to_pandas() as python-control's TimeResponseData has.
+  py::exec(R"py(
+class Result(dict):
+    """simulate()'s result: a dict of its arrays (t, r, x, xm, e, u, w_hat, w_true, ...), metrics,
+    bounds and design; to_pandas() gives the trajectory as a pandas DataFrame."""
+    basis_size = 1
+    has_w_true = True
+
+    def to_pandas(self):
+        """The trajectory with trajectory.csv's columns (t, r_i, x_i, xm_i, e_i, u_i, act_i,
+        what_i_j, w_i_j, dhat_i) and values, one row per recorded sample."""
+        import numpy
+        import pandas
+        t = numpy.asarray(self["t"])
+        cols = {"t": t}
+
+        def add(name, key, pairs=False):
+            a = numpy.asarray(self[key]).reshape(len(t), -1)
+            for k in range(a.shape[1]):
+                s = self.basis_size
+                cols[f"{name}_{k % s + 1}_{k // s + 1}" if pairs else f"{name}_{k + 1}"] = a[:, k]
+
+        for name in ("r", "x", "xm", "e", "u"):
+            add(name, name)
+        if "act" in self:
+            add("act", "act")
+        add("what", "w_hat", True)
+        if self.has_w_true:
+            add("w", "w_true", True)
+        if "d_hat" in self:
+            add("dhat", "d_hat")
+        return pandas.DataFrame(cols)
+)py",
+           m.attr("__dict__"));
+  m.attr("Result").attr("__module__") = "dfmrac";
   m.def("simulate", &run, py::arg("scenario"), py::arg("set") = py::none(), py::arg("dynamics") = py::none(),
         py::arg("uncertainty") = py::none(),
         "Runs a scenario (path, TOML text or dict) with optional overrides; dynamics = f(t, x) -> n numbers\n"
@@ -619,19 +730,26 @@ PYBIND11_MODULE(dfmrac, m) {
       .def_property_readonly("reference_state", &dfmrac::Controller::reference_state,
                              "the reference model's state at the next sample")
       .def_property_readonly("input_estimate", &dfmrac::Controller::input_estimate);
-  m.def("study", &study, py::arg("file"), py::arg("out"), py::arg("threads") = py::int_(0), py::arg("resume") = false,
-        py::arg("dynamics") = py::none(), py::arg("uncertainty") = py::none(),
-        "Runs a study file (grid or sampled) as `dfmrac study FILE --out OUT` does, writing the same files;\n"
-        "dynamics and uncertainty, callables f(t, x) as for simulate, are the truth of every point (no resume then);\n"
-        "returns {rows, points, evaluated} and, for a sampled study, stats and probabilities (pandas\n"
-        "DataFrames of OUT, OUT.stats.csv, OUT.probabilities.csv; without pandas, dicts of numpy arrays).\n"
-        "Empty cells are NaN.");
-  m.def("tune", &tune, py::arg("file"), py::arg("out"), py::arg("set") = py::none(), py::arg("threads") = py::int_(0),
-        py::arg("resume") = false, py::arg("dynamics") = py::none(), py::arg("uncertainty") = py::none(),
-        "Runs a tuning file as `dfmrac tune FILE --out OUT [--set ...]` does (set: overrides of the\n"
-        "tuning file's own keys, e.g. {\"tune.evaluations\": 300}); returns the best and start points\n"
-        "({key: value}), their costs, the evaluation count, the stop reason, the history (DataFrame)\n"
-        "and the paths of best.toml and report.md.");
-  m.def("margin", &margin, py::arg("file"), py::arg("out"), py::arg("threads") = py::int_(0),
-        "Runs a margin study as `dfmrac margin FILE --out OUT` does; returns margins.csv as a DataFrame.");
+  m.def("study", &study, py::arg("file"), py::arg("out") = py::none(), py::arg("set") = py::none(),
+        py::arg("threads") = py::int_(0), py::arg("resume") = false, py::arg("dynamics") = py::none(),
+        py::arg("uncertainty") = py::none(),
+        "Runs a study (a file path, TOML text or a dict) as `dfmrac study FILE --out OUT [--set ...]` does,\n"
+        "writing the same files; with out = None it writes nothing that stays (a temporary folder, removed).\n"
+        "set: scenario overrides, as study --set. dynamics and uncertainty, callables f(t, x) as for simulate,\n"
+        "are the truth of every point (no resume then); returns {rows, points, evaluated} and, for a sampled\n"
+        "study, stats and probabilities (pandas DataFrames of OUT, OUT.stats.csv, OUT.probabilities.csv;\n"
+        "without pandas, dicts of numpy arrays). Empty cells are NaN.");
+  m.def("tune", &tune, py::arg("file"), py::arg("out") = py::none(), py::arg("set") = py::none(),
+        py::arg("threads") = py::int_(0), py::arg("resume") = false, py::arg("dynamics") = py::none(),
+        py::arg("uncertainty") = py::none(),
+        "Runs a tuning (a file path, TOML text or a dict) as `dfmrac tune FILE --out OUT [--set ...]` does\n"
+        "(set: overrides of the tuning file's own keys, e.g. {\"tune.evaluations\": 300}); with out = None\n"
+        "nothing stays on disk. Returns the best and start points ({key: value}), their costs, the\n"
+        "evaluation count, the stop reason, the history (DataFrame), best.toml and report.md as text\n"
+        "(best_toml_text, report_text) and their paths (best_toml, report; None with out = None).");
+  m.def("margin", &margin, py::arg("file"), py::arg("out") = py::none(), py::arg("set") = py::none(),
+        py::arg("threads") = py::int_(0),
+        "Runs a margin study (a file path, TOML text or a dict) as `dfmrac margin FILE --out OUT [--set ...]`\n"
+        "does (set: scenario overrides of every run); returns margins.csv as a DataFrame; with out = None\n"
+        "nothing stays on disk.");
 }

@@ -60,6 +60,9 @@ struct MarginStudy {
 
 /// `scenario_overrides` ("key=value", as `margin --set`) apply to every run's scenario, after its own.
 MarginStudy load_margin_study(const std::string& path, const std::vector<std::string>& scenario_overrides = {});
+/// Parses margin-study text; `path` names it in messages and is the folder scenario files are relative to.
+MarginStudy parse_margin_study(const std::string& text, const std::string& path,
+                               const std::vector<std::string>& scenario_overrides = {});
 
 /// Evaluates every (run, channel) pair in parallel (OpenMP) and writes OUT/margins.csv and
 /// OUT/margins.md whole. `executor` (executor.hpp) says where the bisections run; null: this process.

@@ -116,8 +116,9 @@ struct TuneSpec {
 /// read: tune.algorithm, tune.evaluations, cost.tv_weight, variable[0].upper, ... Relative paths in
 /// the file stay relative to the file.
 TuneSpec load_tune(const std::string& path, const std::vector<std::string>& overrides = {});
-/// Parses tuning text; `path` names it in messages and is the folder scenario files are relative to.
-TuneSpec parse_tune(const std::string& text, const std::string& path);
+/// Parses tuning text, with `overrides` as load_tune's; `path` names it in messages and is the folder
+/// scenario files are relative to.
+TuneSpec parse_tune(const std::string& text, const std::string& path, const std::vector<std::string>& overrides = {});
 
 /// The cost of one scenario and its terms.
 struct ScenarioCost {

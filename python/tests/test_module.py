@@ -170,7 +170,7 @@ def test_loop_analysis_refuses_a_bad_query_and_reports_what_it_does_not_cover():
     (VIA, {"law.dfmrac.gamma2": -1}, ["law.dfmrac.gamma2", "-1"]),
     (VIA, {"law.dfmrac.tau_s": "soon"}, ["law.dfmrac.tau_s"]),
     (VIA, {"no.such.key": 1}, ["unknown key 'no'"]),
-    (VIA, {"law.dfmrac": {"omega1": 0.5}}, ["law.dfmrac", "one by one"]),
+    (VIA, {"law.dfmrac": {"omega1": 0.5}}, ["missing key 'law.dfmrac.gamma2'"]),  # a dict replaces the table
     (VIA, {"run.duration_s": None}, ["run.duration_s", "None"]),
     ({"plant": {"A": [[object()]]}}, None, ["plant.A[0][0]"]),
     ("no_such_file.toml", None, ["no_such_file.toml"]),
@@ -450,3 +450,76 @@ def test_the_other_laws_report_their_guarantee_as_the_program_does(tmp_path, law
     assert got["summary"][key] == want[key]
     assert (want[key]["convergence"] if law == "cl_mrac" else want[key])["applicable"] is True
     assert "applicable" not in got["summary"]["bounds"] or got["summary"]["bounds"]["applicable"] is False
+
+
+# Issue 31: results as python-control's users expect them, inputs as data, outputs only where asked.
+@pytest.mark.parametrize("scenario,sets", [(VIA, ("run.duration_s=3",)), (VIC, ("run.duration_s=3",))])
+def test_to_pandas_has_the_trajectory_csvs_columns_and_values(tmp_path, scenario, sets):
+    _, traj = program_run(tmp_path, scenario, *sets)
+    got = dfmrac.simulate(scenario, set=list(sets))
+    assert isinstance(got, dict)  # still the dict it was
+    df = got.to_pandas()
+    assert list(df.columns) == list(traj)  # the same names in the same order (what_i_j, w_i_j, dhat_i)
+    for name in traj:
+        np.testing.assert_allclose(df[name].to_numpy(), traj[name], rtol=6e-10, atol=1e-300)
+    assert len(df) == len(got["t"]) and np.abs(df["e_1"]).max() > 1e-4
+
+
+def files_under(folder):
+    return sorted(os.path.relpath(os.path.join(d, f), folder) for d, _, fs in os.walk(folder) for f in fs)
+
+
+def temporary_folders():
+    import tempfile
+    return {f for f in os.listdir(tempfile.gettempdir()) if f.startswith("dfmrac_")}
+
+
+def test_a_study_as_a_dict_or_text_without_out_returns_the_files_rows_and_leaves_nothing(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    text = ('[study]\nkind = "simulation"\nscenario = "%s"\nset = ["run.duration_s=4.0"]\n'
+            'outputs = ["max_e_tail", "rigorous_e_bound"]\n[[axis]]\nname = "gamma2"\nvalues = [50.0, 400.0]\n' % VIA)
+    (tmp_path / "s.toml").write_text(text)
+    want = dfmrac.study("s.toml", "files.csv", set={"law.dfmrac.omega1": 0.4})["rows"]
+    before, folders = files_under(tmp_path), temporary_folders()
+    as_dict = {"study": {"kind": "simulation", "scenario": VIA, "set": ["run.duration_s=4.0"],
+                         "outputs": ["max_e_tail", "rigorous_e_bound"]},
+               "axis": [{"name": "gamma2", "values": [50.0, 400.0]}]}
+    for form in (text, as_dict):
+        got = dfmrac.study(form, set={"law.dfmrac.omega1": 0.4})
+        assert got["rows"].equals(want)
+        assert got["rows"]["max_e_tail"][1] < got["rows"]["max_e_tail"][0]  # a larger gamma2, a smaller error
+    assert files_under(tmp_path) == before  # nothing written beside the inputs
+    assert temporary_folders() == folders  # and the temporary folder is gone
+    with pytest.raises(ValueError, match="resume = True: needs out"):
+        dfmrac.study(text, resume=True)
+
+
+def test_a_tuning_and_a_margin_study_as_text_without_out(tmp_path):
+    tune = ('[tune]\nname = "t"\nalgorithm = "LN_BOBYQA"\nevaluations = 6\n'
+            '[[variable]]\nkey = "law.dfmrac.gamma2"\nlower = 20.0\nupper = 2000.0\nscale = "log"\nstart = 200.0\n'
+            '[[scenario]]\nfile = "%s"\nset = ["run.duration_s=3.0"]\n' % VIA)
+    (tmp_path / "t.toml").write_text(tune)
+    want = dfmrac.tune(str(tmp_path / "t.toml"), str(tmp_path / "t"), set={"tune.evaluations": 5})
+    folders = temporary_folders()
+    got = dfmrac.tune(tune, set={"tune.evaluations": 5})
+    assert got["best_toml"] is None and got["report"] is None  # no file stays
+    # The same file but for its first line, which names the tuning's source ("<string>" here).
+    assert got["best_toml_text"].split("\n", 1)[1] == read(tmp_path / "t" / "best.toml").decode().split("\n", 1)[1]
+    assert got["report_text"] == read(tmp_path / "t" / "report.md").decode() == want["report_text"]
+    assert got["history"].equals(want["history"]) and got["evaluations"] == 5
+    margin = {"margin": {"max_delay_s": 0.2, "tolerance": 0.2, "channels": [1]},
+              "run": [{"name": "a", "scenario": VIA, "set": ["run.duration_s=5.0"]}]}
+    table = dfmrac.margin(margin, set={"law.dfmrac.gamma2": 800.0})
+    (tmp_path / "m.toml").write_text('[margin]\nmax_delay_s = 0.2\ntolerance = 0.2\nchannels = [1]\n'
+                                     '[[run]]\nname = "a"\nscenario = "%s"\nset = ["run.duration_s=5.0"]\n' % VIA)
+    assert table.equals(dfmrac.margin(str(tmp_path / "m.toml"), str(tmp_path / "m"), set=["law.dfmrac.gamma2=800"]))
+    assert temporary_folders() == folders
+
+
+def test_set_replaces_a_table_with_a_dict():
+    sine = {"kind": "sine", "amplitude": 0.5, "freq_rad_s": 2.0}
+    by_dict = dfmrac.simulate(VIA, set={"uncertainty.signal": sine, "run.duration_s": 3})
+    by_text = dfmrac.simulate(VIA, set=['uncertainty.signal={kind="sine", amplitude=0.5, freq_rad_s=2.0}',
+                                        "run.duration_s=3"])
+    assert by_dict["metrics"] == by_text["metrics"]
+    np.testing.assert_allclose(by_dict["w_true"][:, 0], 0.5 * np.sin(2.0 * by_dict["t"]), rtol=1e-14, atol=1e-15)

@@ -115,7 +115,12 @@ DelayMarginResult stability_delay_margin(const Problem& base, int channel, doubl
 }
 
 MarginStudy load_margin_study(const std::string& path, const std::vector<std::string>& scenario_overrides) {
-  const toml::table root = detail::parse_toml(read_text_file(path), path);
+  return parse_margin_study(read_text_file(path), path, scenario_overrides);
+}
+
+MarginStudy parse_margin_study(const std::string& text, const std::string& path,
+                               const std::vector<std::string>& scenario_overrides) {
+  const toml::table root = detail::parse_toml(text, path);
   const fs::path base = fs::path(path).parent_path();
   MarginStudy s;
   try {

@@ -109,13 +109,7 @@ int max_state(const TuneConstraint& a, const TuneConstraint& b) {
 }  // namespace
 
 TuneSpec load_tune(const std::string& path, const std::vector<std::string>& overrides) {
-  const std::string text = read_text_file(path);
-  if (overrides.empty()) return parse_tune(text, path);
-  toml::table root = detail::parse_toml(text, path);
-  for (const auto& o : overrides) detail::apply_override(root, o);
-  std::ostringstream os;
-  os << toml::toml_formatter{root};
-  return parse_tune(os.str(), path);
+  return parse_tune(read_text_file(path), path, overrides);
 }
 
 namespace {
@@ -380,7 +374,14 @@ void check_against_scenarios(const std::string& path, TuneSpec& spec) {
 
 }  // namespace
 
-TuneSpec parse_tune(const std::string& text, const std::string& path) {
+TuneSpec parse_tune(const std::string& text, const std::string& path, const std::vector<std::string>& overrides) {
+  if (!overrides.empty()) {  // the file's own keys changed first, then read as a file of that text
+    toml::table root = detail::parse_toml(text, path);
+    for (const auto& o : overrides) detail::apply_override(root, o);
+    std::ostringstream os;
+    os << toml::toml_formatter{root};
+    return parse_tune(os.str(), path);
+  }
   const toml::table root = detail::parse_toml(text, path);
   const fs::path base = fs::path(path).parent_path();
   TuneSpec spec;
