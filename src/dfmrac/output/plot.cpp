@@ -30,16 +30,24 @@ const char* const kColours[kMaxPlotRuns] = {"#0072B2", "#D55E00", "#009E73", "#C
                                             "#E69F00", "#56B4E9", "#000000", "#F0E442"};
 
 struct Run {
-  std::string folder, trajectory, label, status;
+  std::string folder, trajectory, label, status, caption;
   std::vector<std::string> state_titles, input_titles;  // "x_1: alpha (rad)"; empty: unnamed
   std::vector<std::string> overrides, columns;
   std::string scenario;
   double t_end = 0.0, duration = 0.0;
+  std::vector<std::vector<double>> values;  // by column, read only to clip the panels (load_values)
   int count(const std::string& prefix) const {
     return static_cast<int>(
         std::count_if(columns.begin(), columns.end(), [&](const std::string& c) { return c.rfind(prefix, 0) == 0; }));
   }
 };
+
+// A column of a panel and its line: 1 solid, 2 dashed, 4 dash-dot.
+struct Curve {
+  std::string column;
+  int dash = 1;
+};
+using Curves = std::vector<std::vector<Curve>>;  // per run
 
 // A gnuplot single-quoted string: quotes doubled; control characters (which could end the
 // string's line) are refused, so no text of the inputs becomes gnuplot commands.
@@ -100,26 +108,29 @@ std::string terminal_for(const std::string& out, int rows) {
   throw InputError("plot: --out = '" + one_line(out) + "': need a .png, .svg or .pdf file");
 }
 
-// One panel: `ys` columns of every run against t, the first solid and any second dashed.
-void panel(std::ostringstream& gp, const std::vector<Run>& runs, const std::string& title,
-           const std::vector<std::vector<std::string>>& ys, bool legend) {
+// One panel: each run's curves against t; `yrange` (gnuplot's "[lo:hi]", or "" for its own) clips a
+// diverged run's blow-up; `absolute` draws |y| on a log scale.
+void panel(std::ostringstream& gp, const std::vector<Run>& runs, const std::string& title, const Curves& curves,
+           bool legend, const std::string& yrange, bool absolute = false) {
   gp << "set title " << quoted(title, "a title") << "\n";
   gp << (legend ? "set key top right opaque box samplen 2\n" : "unset key\n");
-  gp << "unset arrow\n";
+  gp << "unset arrow\n" << (yrange.empty() ? "set autoscale y\n" : "set yrange " + yrange + "\n");
+  gp << (absolute ? "set logscale y\nset format y '%g'\n" : "unset logscale y\nset format y '% h'\n");
   for (std::size_t k = 0; k < runs.size(); ++k)
     if (runs[k].status != "completed")
       gp << "set arrow from " << format_number(runs[k].t_end) << ", graph 0 to " << format_number(runs[k].t_end)
          << ", graph 1 nohead dt 3 lw 1.5 lc rgb '" << kColours[k] << "'\n";
   std::string plot;
   for (std::size_t k = 0; k < runs.size(); ++k) {
-    for (std::size_t c = 0; c < ys[k].size(); ++c) {
+    for (std::size_t c = 0; c < curves[k].size(); ++c) {
+      const std::string col = "column(" + quoted(curves[k][c].column, "a column") + ")";
       plot += plot.empty() ? "plot " : ", ";
-      plot += quoted(runs[k].trajectory, "a trajectory path") + " using 1:(column(" + quoted(ys[k][c], "a column") +
-              ")) with lines lw 1.4 dt " + std::to_string(c == 0 ? 1 : 2) + " lc rgb '" + kColours[k] + "'";
+      plot += quoted(runs[k].trajectory, "a trajectory path") + " using 1:(" + (absolute ? "abs(" + col + ")" : col) +
+              ") with lines lw 1.4 dt " + std::to_string(curves[k][c].dash) + " lc rgb '" + kColours[k] + "'";
       plot += legend && c == 0 ? " title " + quoted(runs[k].label, "a label") : " notitle";
     }
   }
-  if (legend && ys[0].size() > 1) plot += ", NaN with lines dt 2 lc rgb 'gray' title 'reference model (dashed)'";
+  if (legend && curves[0].size() > 1) plot += ", NaN with lines dt 2 lc rgb 'gray' title 'reference model (dashed)'";
   gp << plot << "\n";
 }
 
@@ -146,10 +157,67 @@ std::vector<std::string> plot_labels(const std::vector<std::string>& folders,
 
 namespace {
 
-// The run folders, of one size (states and inputs), each labelled by what sets it apart.
+// The fields of a CSV line, as csv_field quotes them ("..." with "" for a quote).
+std::vector<std::string> csv_fields(const std::string& line) {
+  std::vector<std::string> out(1);
+  bool quoted_field = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted_field && c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+      out.back() += '"', ++i;
+    } else if (c == '"') {
+      quoted_field = !quoted_field;
+    } else if (c == ',' && !quoted_field) {
+      out.emplace_back();
+    } else if (c != '\r') {
+      out.back() += c;
+    }
+  }
+  return out;
+}
+
+// The run folders of `folders` with their captions: a run folder as it is (no caption), a batch's
+// output folder (metrics.csv, no summary.json) as its runs in their order, with their captions.
+std::vector<std::pair<std::string, std::string>> run_folders(const std::vector<std::string>& folders) {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const std::string& f : folders) {
+    const fs::path metrics = fs::path(f) / "metrics.csv";
+    if (fs::is_regular_file(fs::path(f) / "summary.json") || !fs::is_regular_file(metrics)) {
+      out.emplace_back(f, "");
+      continue;
+    }
+    std::istringstream lines(read_text_file(metrics.string()));
+    std::string line;
+    std::getline(lines, line);
+    const std::vector<std::string> head = csv_fields(line);
+    const auto name = std::find(head.begin(), head.end(), "name") - head.begin();
+    const auto caption = std::find(head.begin(), head.end(), "caption") - head.begin();
+    if (name == static_cast<long>(head.size()))
+      throw InputError("plot: '" + metrics.string() + "': not a batch's metrics.csv (no name column)");
+    while (std::getline(lines, line)) {
+      const std::vector<std::string> row = csv_fields(line);
+      if (static_cast<std::size_t>(name) >= row.size()) continue;
+      out.emplace_back((fs::path(f) / row[static_cast<std::size_t>(name)]).string(),
+                       static_cast<std::size_t>(caption) < row.size() ? row[static_cast<std::size_t>(caption)] : "");
+    }
+  }
+  return out;
+}
+
+// A legend label of at most 60 characters (a longer one overflows the legend box).
+std::string fitted(const std::string& label) { return label.size() <= 60 ? label : label.substr(0, 57) + "..."; }
+
+// The run folders, of one size (states and inputs), each labelled by its caption or by what sets it apart.
 std::vector<Run> read_runs(const std::vector<std::string>& folders) {
+  const std::vector<std::pair<std::string, std::string>> named = run_folders(folders);
+  if (static_cast<int>(named.size()) > kMaxPlotRuns)
+    throw InputError("plot: " + std::to_string(named.size()) + " runs: at most " + std::to_string(kMaxPlotRuns) +
+                     " in one figure (name a batch's run folders one by one to choose)");
   std::vector<Run> runs;
-  for (const auto& f : folders) runs.push_back(read_run(f));
+  for (const auto& [folder, caption] : named) {
+    runs.push_back(read_run(folder));
+    runs.back().caption = caption;
+  }
   const int n = runs[0].count("x_"), m = runs[0].count("u_");
   for (const Run& r : runs)
     if (r.count("x_") != n || r.count("u_") != m)
@@ -157,41 +225,96 @@ std::vector<Run> read_runs(const std::vector<std::string>& folders) {
                        std::to_string(r.count("u_")) + " inputs, '" + runs[0].folder + "' " + std::to_string(n) +
                        " and " + std::to_string(m) + ": only runs of one size share panels");
   std::vector<std::vector<std::string>> overrides;
-  std::vector<std::string> scenarios;
+  std::vector<std::string> scenarios, paths;
   for (const Run& r : runs) {
     overrides.push_back(r.overrides);
     scenarios.push_back(r.scenario);
+    paths.push_back(r.folder);
   }
-  const std::vector<std::string> labels = plot_labels(folders, overrides, scenarios);
-  for (std::size_t k = 0; k < runs.size(); ++k) runs[k].label = labels[k];
+  const std::vector<std::string> labels = plot_labels(paths, overrides, scenarios);
+  for (std::size_t k = 0; k < runs.size(); ++k)
+    runs[k].label = fitted(runs[k].caption.empty() ? labels[k] : runs[k].caption);
   return runs;
 }
 
-// The gnuplot script that draws `runs` into `figure` with `terminal`: per state x_i with x_m,i and
-// e_i, then u and W_hat; a note per diverged run.
-std::string plot_script(const std::vector<Run>& runs, const std::string& terminal, const std::string& figure) {
-  const int n = runs[0].count("x_"), rows = n + 1;
-  double t_max = 0.0;
-  for (const Run& r : runs) t_max = std::max(t_max, r.duration);
+// Every column of r's trajectory, as numbers (an empty cell: NaN).
+void load_values(Run& r) {
+  r.values.assign(r.columns.size(), {});
+  std::istringstream lines(read_text_file(r.trajectory));
+  std::string line;
+  std::getline(lines, line);
+  while (std::getline(lines, line)) {
+    std::size_t start = 0;
+    for (std::size_t c = 0; c < r.columns.size(); ++c) {
+      const std::size_t comma = std::min(line.find(',', start), line.size());
+      const std::string cell = line.substr(start, comma - start);
+      r.values[c].push_back(cell.empty() ? NAN : std::strtod(cell.c_str(), nullptr));
+      start = comma + 1;
+    }
+  }
+}
+
+// The y range of a panel when some run diverged: that of the completed runs' curves over the window,
+// padded by 5 %, as gnuplot's "[lo:hi]"; "" (gnuplot's own range) when none diverged or none completed.
+std::string clipped(const std::vector<Run>& runs, const Curves& curves, double from, double to, bool absolute) {
+  const bool any_diverged = std::any_of(runs.begin(), runs.end(), [](const Run& r) { return r.status != "completed"; });
+  double lo = INFINITY, hi = -INFINITY;
+  for (std::size_t k = 0; k < runs.size() && any_diverged; ++k) {
+    const Run& r = runs[k];
+    if (r.status != "completed" || r.values.empty()) continue;
+    const std::vector<double>& t = r.values[0];
+    for (const Curve& c : curves[k]) {
+      const auto col = std::find(r.columns.begin(), r.columns.end(), c.column) - r.columns.begin();
+      for (std::size_t i = 0; i < t.size(); ++i) {
+        const double y = absolute ? std::fabs(r.values[static_cast<std::size_t>(col)][i])
+                                  : r.values[static_cast<std::size_t>(col)][i];
+        if (t[i] < from || t[i] > to || !std::isfinite(y) || (absolute && y <= 0.0)) continue;
+        lo = std::min(lo, y), hi = std::max(hi, y);
+      }
+    }
+  }
+  if (!(lo <= hi)) return "";
+  if (absolute) return "[" + format_number(lo / 2.0) + ":" + format_number(hi * 2.0) + "]";
+  const double pad = hi > lo ? 0.05 * (hi - lo) : std::max(1e-12, 0.05 * std::fabs(hi));
+  return "[" + format_number(lo - pad) + ":" + format_number(hi + pad) + "]";
+}
+
+// The columns of r that start with `prefix`, each drawn with `dash`.
+std::vector<Curve> curves_of(const Run& r, const std::string& prefix, int dash) {
+  std::vector<Curve> c;
+  for (const auto& col : r.columns)
+    if (col.rfind(prefix, 0) == 0) c.push_back({col, dash});
+  return c;
+}
+
+// What the figure's top line says: each diverged run, when it diverged, and its dotted line.
+std::string divergence_notes(const std::vector<Run>& runs) {
+  std::string notes;
+  for (const Run& r : runs)
+    if (r.status != "completed")
+      notes += (notes.empty() ? "" : "; ") + r.label + ": " + r.status + " at t = " + format_number(r.t_end) +
+               " s (dotted line; the ranges are the completed runs')";
+  return notes;
+}
+
+// The gnuplot script that draws `runs` into `figure` with `terminal`: per state drawn x_i with x_m,i
+// and e_i, then u and W_hat with the true W, over the window [from, to].
+std::string plot_script(const std::vector<Run>& runs, const std::string& terminal, const std::string& figure,
+                        const std::vector<int>& states, double from, double to, bool log_error) {
+  const int rows = static_cast<int>(states.size()) + 1;
   std::ostringstream gp;
   gp << "set terminal " << terminal << "\nset output " << quoted(figure, "the output path") << "\n"
      << "set datafile separator comma\nset datafile columnheaders\nset grid lc rgb '#dddddd'\n"
-     << "set xrange [0:" << format_number(t_max) << "]\nset xlabel 't (s)'\n"
-     << "set multiplot layout " << rows << ",2\n";
-  auto per_run = [&](auto names) {
-    std::vector<std::vector<std::string>> ys;
-    for (const Run& r : runs) ys.push_back(names(r));
-    return ys;
+     << "set xrange [" << format_number(from) << ":" << format_number(to) << "]\nset xlabel 't (s)'\n"
+     << "set multiplot layout " << rows << ",2 title " << quoted(divergence_notes(runs), "a note") << "\n";
+  auto per_run = [&](auto of) {
+    Curves c;
+    for (const Run& r : runs) c.push_back(of(r));
+    return c;
   };
-  // A note per diverged run at the top of the figure (screen coordinates), drawn with the first panel.
-  for (std::size_t k = 0; k < runs.size(); ++k)
-    if (runs[k].status != "completed")
-      gp << "set label " << k + 1 << " "
-         << quoted(
-                runs[k].label + ": " + runs[k].status + " at t = " + format_number(runs[k].t_end) + " s (dotted line)",
-                "a note")
-         << " at screen 0.01, screen " << format_number(1.0 - 0.1 / rows * (0.4 + static_cast<double>(k)))
-         << " tc rgb '" << kColours[k] << "'\n";
+  auto draw = [&](const std::string& title, const Curves& c, bool legend, bool absolute = false) {
+    panel(gp, runs, title, c, legend, clipped(runs, c, from, to, absolute), absolute);
+  };
   // The first run's labels name the panels (runs of one scenario share them).
   const Run& first = runs.front();
   auto named = [&](int i) {
@@ -199,28 +322,31 @@ std::string plot_script(const std::vector<Run>& runs, const std::string& termina
     return k < first.state_titles.size() && !first.state_titles[k].empty() ? ": " + first.state_titles[k]
                                                                            : std::string();
   };
-  for (int i = 1; i <= n; ++i) {
+  for (std::size_t row = 0; row < states.size(); ++row) {
+    const int i = states[row] + 1;
     const std::string s = std::to_string(i);
-    panel(gp, runs, "x_" + s + named(i) + " (solid) and x_m," + s + " (dashed)", per_run([&](const Run&) {
-            return std::vector<std::string>{"x_" + s, "xm_" + s};
-          }),
-          i == 1);
-    if (i == 1) gp << "unset label\n";
-    panel(gp, runs, "e_" + s + " = x_" + s + " - x_m," + s + named(i),
-          per_run([&](const Run&) { return std::vector<std::string>{"e_" + s}; }), false);
+    draw("x_" + s + named(i) + " (solid) and x_m," + s + " (dashed)", per_run([&](const Run&) {
+           return std::vector<Curve>{{"x_" + s, 1}, {"xm_" + s, 2}};
+         }),
+         row == 0);
+    draw((log_error ? "|e_" + s + "| (log scale), e_" : "e_") + s + " = x_" + s + " - x_m," + s + named(i),
+         per_run([&](const Run&) {
+           return std::vector<Curve>{{"e_" + s, 1}};
+         }),
+         false, log_error);
   }
-  auto columns_from = [](const Run& r, const std::string& prefix) {
-    std::vector<std::string> c;
-    for (const auto& col : r.columns)
-      if (col.rfind(prefix, 0) == 0) c.push_back(col);
-    return c;
-  };
   std::string inputs;
   for (const auto& name : first.input_titles) inputs += (inputs.empty() ? ": " : ", ") + name;
-  panel(gp, runs, "u (every input" + inputs + ")", per_run([&](const Run& r) { return columns_from(r, "u_"); }), false);
-  panel(gp, runs, "W_hat (every entry)", per_run([&](const Run& r) { return columns_from(r, "what_"); }), false);
+  draw("u (every input" + inputs + ")", per_run([&](const Run& r) { return curves_of(r, "u_", 1); }), false);
+  const bool truth = first.count("w_") > 0;  // no true W where uncertainty.delta is the truth
+  draw(truth ? "W_hat (solid) and the true W (dash-dot), every entry" : "W_hat (every entry)",
+       per_run([&](const Run& r) {
+         std::vector<Curve> c = curves_of(r, "what_", 1), w = curves_of(r, "w_", 4);
+         c.insert(c.end(), w.begin(), w.end());
+         return c;
+       }),
+       false);
   gp << "unset multiplot\nset output\n";
-
   return gp.str();
 }
 
@@ -257,16 +383,36 @@ void render(const std::string& script_text, const std::string& dir, const std::s
   unregister_temporary(tmp);
 }
 
+// The states to draw (0-based, each within the runs' n), checked.
+std::vector<int> plot_states(const PlotOptions& o, int n) {
+  std::vector<int> states = o.states;
+  if (states.empty())
+    for (int i = 0; i < n; ++i) states.push_back(i);
+  for (int i : states)
+    if (i < 0 || i >= n)
+      throw InputError("plot: --states " + std::to_string(i + 1) + ": the runs have states 1.." + std::to_string(n));
+  return states;
+}
+
 }  // namespace
 
-void plot_runs(const std::vector<std::string>& folders, const std::string& out) {
+int plot_runs(const std::vector<std::string>& folders, const std::string& out, const PlotOptions& o) {
   if (folders.empty()) throw InputError("plot: name at least one run folder");
   if (static_cast<int>(folders.size()) > kMaxPlotRuns)
     throw InputError("plot: " + std::to_string(folders.size()) + " runs: at most " + std::to_string(kMaxPlotRuns) +
                      " in one figure");
-  const std::vector<Run> runs = read_runs(folders);
-  const int rows = runs[0].count("x_") + 1;
-  const std::string terminal = terminal_for(out, rows);
+  std::vector<Run> runs = read_runs(folders);
+  const std::vector<int> states = plot_states(o, runs[0].count("x_"));
+  double longest = 0.0;
+  for (const Run& r : runs) longest = std::max(longest, r.duration);
+  const double to = o.to_s < 0.0 ? longest : o.to_s;
+  if (!(o.from_s >= 0.0 && o.from_s < to))
+    throw InputError("plot: --from " + format_number(o.from_s) + " --to " + format_number(to) +
+                     ": need 0 <= from < to (the runs last " + format_number(longest) + " s)");
+  if (std::any_of(runs.begin(), runs.end(), [](const Run& r) { return r.status != "completed"; }))
+    for (Run& r : runs)
+      if (r.status == "completed") load_values(r);
+  const std::string terminal = terminal_for(out, static_cast<int>(states.size()) + 1);
   const fs::path parent = fs::path(out).parent_path();
   if (!parent.empty()) ensure_writable_dir(parent.string());
   check_output_file(out);
@@ -277,7 +423,9 @@ void plot_runs(const std::vector<std::string>& folders, const std::string& out) 
   if (fd < 0) throw IoError("plot: cannot create a temporary beside '" + out + "' (" + std::strerror(errno) + ")");
   ::close(fd);
   register_temporary(tmp);
-  render(plot_script(runs, terminal, fs::absolute(tmp).string()), parent.empty() ? "." : parent.string(), tmp, out);
+  render(plot_script(runs, terminal, fs::absolute(tmp).string(), states, o.from_s, to, o.log_error),
+         parent.empty() ? "." : parent.string(), tmp, out);
+  return static_cast<int>(runs.size());
 }
 
 }  // namespace dfmrac

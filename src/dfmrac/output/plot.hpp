@@ -1,10 +1,12 @@
 #pragma once
 // `dfmrac plot`: one figure of several simulate or batch run folders (RUN/trajectory.csv and
-// RUN/summary.json) without writing a gnuplot script. For n states it has n + 1 rows of two
-// panels: x_i with x_m,i (dashed) and e_i for each state, then u and the weights W_hat. Each run has
-// one colour; the legend names it by the overrides in which the runs differ (or by its folder); a
-// diverged run's divergence time is marked in every panel with a note. gnuplot draws it (run without
-// a shell, io.hpp); the figure is written whole or not at all.
+// RUN/summary.json; a batch's output folder stands for its runs, labelled by their captions) without
+// writing a gnuplot script. For each state drawn it has a row of two panels, x_i with x_m,i (dashed)
+// and e_i, then a row with u and the weights W_hat (solid) beside the true W (dash-dot). Each run has
+// one colour; the legend names it by its caption, or by the overrides in which the runs differ (or
+// by its folder). A diverged run's divergence time is marked in every panel and named above them,
+// and the panels' ranges are the completed runs', so that its blow-up does not flatten them. gnuplot
+// draws it (run without a shell, io.hpp); the figure is written whole or not at all.
 #include <string>
 #include <vector>
 
@@ -13,10 +15,20 @@ namespace dfmrac {
 /// At most this many runs in one figure (one distinguishable colour each).
 constexpr int kMaxPlotRuns = 8;
 
+/// What to draw: the states (0-based; empty: all), the time window [from_s, to_s] (to_s < 0: to the
+/// longest run's end), and |e_i| on a log scale.
+struct PlotOptions {
+  std::vector<int> states;
+  double from_s = 0.0, to_s = -1.0;
+  bool log_error = false;
+};
+
 /// Draws `runs` into `out` (.png, .svg or .pdf, from its extension). InputError for a folder that
-/// is not a run (no readable summary.json or trajectory.csv), runs of different sizes, more than
-/// kMaxPlotRuns runs or another extension; IoError if gnuplot fails or `out` cannot be written.
-void plot_runs(const std::vector<std::string>& runs, const std::string& out);
+/// is neither a run nor a batch's output (no readable summary.json and trajectory.csv, or
+/// metrics.csv), runs of different sizes, more than kMaxPlotRuns runs, a state or window outside the
+/// runs, or another extension; IoError if gnuplot fails or `out` cannot be written.
+/// Returns the number of runs drawn.
+int plot_runs(const std::vector<std::string>& runs, const std::string& out, const PlotOptions& options = {});
 
 /// The legend label of each run: the overrides (provenance.overrides, and the scenario file when
 /// the runs' scenarios differ) that not every run shares, joined by ", "; the folder name when
