@@ -25,6 +25,7 @@
 #include <toml++/toml.h>
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -207,7 +208,10 @@ std::string toml_literal(const py::handle& v, const std::string& key) {
   emit(v, key, [&](auto&& node) { t.insert_or_assign("v", std::move(node)); });
   make_inline(*t.get("v"));
   out << t;  // "v = <literal>"
-  const std::string line = out.str();
+  std::string line = out.str();
+  // The formatter breaks a long array over lines; a --set value is one line. (A newline inside a
+  // string is written escaped, "\\n", so every raw newline here is such a break.)
+  std::replace(line.begin(), line.end(), '\n', ' ');
   return line.substr(line.find('=') + 2);
 }
 
@@ -301,10 +305,41 @@ std::shared_ptr<const dfmrac::ParsedScenario> with_callables(
 py::object result_dict(const py::object& scenario, const std::vector<std::string>& sets, const dfmrac::Problem& p,
                        const dfmrac::SimulationResult& res);
 
+// r = (t, values) as the override of reference.signals: one table signal (kind = "table") per
+// reference channel, as python-control's forced_response(sys, T, U) takes its input. values has shape
+// (N,), (N, rdim) or (rdim, N) for N times.
+std::string reference_override(const py::object& r) {
+  if (!py::isinstance<py::tuple>(r) && !py::isinstance<py::list>(r))
+    throw InputError("r = " + shown(r) + ": need (t, values), two arrays");
+  const py::sequence pair = r.cast<py::sequence>();
+  if (pair.size() != 2) throw InputError("r: need (t, values), two arrays");
+  const py::module_ np = py::module_::import("numpy");
+  const py::array t = np.attr("asarray")(pair[0], py::arg("dtype") = "float64");
+  py::array v = np.attr("asarray")(pair[1], py::arg("dtype") = "float64");
+  if (t.ndim() != 1 || t.shape(0) < 1) throw InputError("r: t must be a non-empty 1-D array of times");
+  const py::ssize_t n = t.shape(0);
+  if (v.ndim() == 1 && v.shape(0) == n) v = v.attr("reshape")(n, 1);
+  if (v.ndim() != 2 || (v.shape(0) != n && v.shape(1) != n))
+    throw InputError("r: values has shape " + shown(py::cast<py::object>(v).attr("shape")) +
+                     ": need (N,), (N, rdim) or (rdim, N) for the N = " + std::to_string(n) + " times");
+  if (v.shape(0) != n) v = v.attr("T");
+  py::list signals;
+  const py::object columns = v.attr("T").attr("tolist")();
+  for (const py::handle column : columns) {
+    py::dict s;
+    s["kind"] = "table";
+    s["times_s"] = t.attr("tolist")();
+    s["values"] = column;
+    signals.append(s);
+  }
+  return "reference.signals=" + toml_literal(signals, "r");
+}
+
 py::object run(const py::object& scenario, const py::object& set, const py::object& dynamics,
-               const py::object& uncertainty) {
+               const py::object& uncertainty, const py::object& r) {
   const dfmrac::InputScope inputs;
-  const std::vector<std::string> sets = overrides(set);
+  std::vector<std::string> sets = overrides(set);
+  if (!r.is_none()) sets.push_back(reference_override(r));
   dfmrac::Problem p = build(scenario, sets);
   attach_callables(p, dynamics, uncertainty);
   dfmrac::SimulationResult res;
@@ -614,13 +649,15 @@ class Result(dict):
            m.attr("__dict__"));
   m.attr("Result").attr("__module__") = "dfmrac";
   m.def("simulate", &run, py::arg("scenario"), py::arg("set") = py::none(), py::arg("dynamics") = py::none(),
-        py::arg("uncertainty") = py::none(),
+        py::arg("uncertainty") = py::none(), py::arg("r") = py::none(),
         "Runs a scenario (path, TOML text or dict) with optional overrides; dynamics = f(t, x) -> n numbers\n"
         "replaces the plant's A x and uncertainty = delta(t, x) -> m numbers its W(t)' sigma(x) + b (the\n"
         "truth; the scenario's basis stays the estimator's, and no bound is reported). Returns a dict with the\n"
         "numpy arrays t, r, x, xm, e, u, w_hat, w_true (d_hat with the input law, act with actuators),\n"
         "status, message, metrics and bounds (as summary.json), and the design (A, B, Am, Bm, K1, K2,\n"
-        "P, closed_loop_poles = eig(Am)).");
+        "P, closed_loop_poles = eig(Am)). r = (t, values): the reference input as arrays, as python-control's\n"
+        "forced_response(sys, T, U) takes it (values of shape (N,), (N, rdim) or (rdim, N); linear between\n"
+        "the points, held after the last; the run's length stays run.duration_s).");
   m.def("simulate_many", &run_many, py::arg("scenario"), py::arg("members"),
         "simulate(scenario, set=m) of each override dict m of `members`, as a list, with the same results:\n"
         "members of VI.A's row (one state, input and basis function; none, MRAC or DF-MRAC's original row)\n"

@@ -14,6 +14,8 @@
 //   feedback  +-a chosen from the closed loop's state at the grid points, held for hold_s (0: one
 //             step): an adversary for W(t) only (docs/theory.md, section 6). It is not a function
 //             of t: the kernel decides its value (kernel.hpp, feedback_weight) and operator() is NaN.
+//   table     a v(t), v linear between the points (t_k, v_k), v_0 before t_0 and the last v after
+//             the last t (a measured or computed signal: python-control's forced_response(T, U))
 //
 // A Signal is an immutable value; evaluation is const and allocation-free.
 #include <algorithm>
@@ -26,7 +28,19 @@
 namespace dfmrac {
 
 struct Signal {
-  enum class Kind { kConstant, kStep, kSquare, kSine, kChirp, kNoise, kDoublet, kPiecewise, kBangBang, kFeedback };
+  enum class Kind {
+    kConstant,
+    kStep,
+    kSquare,
+    kSine,
+    kChirp,
+    kNoise,
+    kDoublet,
+    kPiecewise,
+    kBangBang,
+    kFeedback,
+    kTable
+  };
   /// The feedback adversary's switching function f; W(t) = W0 a sgn(f) (docs/theory.md, section 6):
   /// drive_error f = sigma' W0 Lambda B'P e (raises e'Pe fastest), oppose_estimate f = -<W0, W_hat>
   /// (makes |W~| largest), lyapunov f = sigma' W0 Lambda B'P e - sum_j <W0_j, W_hat_j> / gamma2_j
@@ -45,16 +59,21 @@ struct Signal {
   double hold_s = 0.05;          ///< noise, piecewise: sample-and-hold interval; feedback: decision interval
   double width_s = 1.0;          ///< doublet half-width
   std::uint64_t seed = 1;        ///< noise seed
-  std::vector<double> values;    ///< piecewise values v_k (hold_s each)
+  std::vector<double> values;    ///< piecewise values v_k (hold_s each); table values at times_s
+  std::vector<double> times_s;   ///< table: the times t_k, increasing
   std::vector<double> switch_s;  ///< bang_bang switching times, non-decreasing
 
   double operator()(double t) const;
   /// piecewise: the index k of the value in force at t (0 before 0, the last after the last piece).
   std::size_t piecewise_index(double t) const;
+  /// table: v(t) linearly interpolated between (times_s, values), held before the first time and after
+  /// the last (the amplitude not applied).
+  double table_at(double t) const;
   /// sup_t |s(t)|; used for w* in the bounds.
   double bound() const;
   /// Throws InputError naming `key` (e.g. "uncertainty.signal") if a parameter is out of range.
   void validate(const std::string& key) const;
+  void validate_table(const std::string& key) const;
 
   static Kind kind_from_string(const std::string& name, const std::string& key);
   static const char* kind_name(Kind k);
@@ -63,6 +82,14 @@ struct Signal {
 
 /// Uniform [0,1) from (seed, index): splitmix64 finaliser on a combined key.
 double hash_uniform(std::uint64_t seed, std::uint64_t index);
+
+inline double Signal::table_at(double t) const {
+  if (t <= times_s.front()) return values.front();
+  if (t >= times_s.back()) return values.back();
+  const std::size_t k = static_cast<std::size_t>(std::upper_bound(times_s.begin(), times_s.end(), t) - times_s.begin());
+  const double t0 = times_s[k - 1], t1 = times_s[k];
+  return values[k - 1] + (t - t0) / (t1 - t0) * (values[k] - values[k - 1]);
+}
 
 inline std::size_t Signal::piecewise_index(double t) const {
   const double k = std::floor(t / hold_s);
@@ -105,6 +132,8 @@ inline double Signal::operator()(double t) const {
     }
     case Kind::kFeedback:
       return NAN;  // decided by the kernel from the state
+    case Kind::kTable:
+      return amplitude * table_at(t);
   }
   return 0.0;
 }

@@ -523,3 +523,35 @@ def test_set_replaces_a_table_with_a_dict():
                                         "run.duration_s=3"])
     assert by_dict["metrics"] == by_text["metrics"]
     np.testing.assert_allclose(by_dict["w_true"][:, 0], 0.5 * np.sin(2.0 * by_dict["t"]), rtol=1e-14, atol=1e-15)
+
+
+def test_r_as_arrays_is_the_same_run_as_the_signal_it_samples():
+    # A constant as a two-point table is the constant signal, to the bit; a sine sampled every 1 ms
+    # and interpolated linearly moves the run by the interpolation error only (h^2 / 8 of its
+    # curvature: about 5e-7 of r here).
+    sets = {"run.duration_s": 4, "reference.signals": {"kind": "constant", "amplitude": 0.7}}
+    const = dfmrac.simulate(VIA, set=sets)
+    table = dfmrac.simulate(VIA, set={"run.duration_s": 4}, r=([0.0, 100.0], [0.7, 0.7]))
+    no_step = lambda m: {k: v for k, v in m.items() if k != "step_response"}  # a table is not a step command
+    assert no_step(table["metrics"]) == no_step(const["metrics"])
+    np.testing.assert_array_equal(table["x"], const["x"])
+    t = np.linspace(0.0, 4.0, 4001)
+    sine = dfmrac.simulate(VIA, set={"run.duration_s": 4,
+                                     "reference.signals": {"kind": "sine", "amplitude": 1.0, "freq_rad_s": 2.0}})
+    sampled = dfmrac.simulate(VIA, set={"run.duration_s": 4}, r=(t, np.sin(2.0 * t)))
+    assert np.abs(sampled["x"] - sine["x"]).max() < 1e-5 * np.abs(sine["x"]).max()
+    assert np.abs(sampled["x"] - sine["x"]).max() > 0.0  # a table, not the sine itself
+    np.testing.assert_allclose(sampled["r"][:, 0], np.interp(sampled["t"], t, np.sin(2.0 * t)), rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("r, words", [
+    (([0.0, 1.0], [1.0, 2.0, 3.0]), ["values has shape", "N = 2"]),
+    (([], []), ["non-empty 1-D array"]),
+    (([0.0, 0.0], [1.0, 2.0]), ["reference.signals", "times_s[1] = 0"]),
+    ("ramp", ["r = 'ramp'", "(t, values)"]),
+])
+def test_bad_r_arrays_are_value_errors(r, words):
+    with pytest.raises(ValueError) as err:
+        dfmrac.simulate(VIA, r=r)
+    for w in words:
+        assert w in str(err.value), (w, str(err.value))

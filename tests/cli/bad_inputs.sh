@@ -39,6 +39,8 @@ expect 2 "law.kind: need a string" "$(o)" -- simulate "$sc" --set law.kind=3 --o
 expect 2 "law.Q" "$(o)" -- simulate "$sc" --set 'law.Q=[[-2.0]]' --out "$(o)"
 expect 2 "uncertainty.signal.kind" "$(o)" -- simulate "$sc" --set 'uncertainty.signal.kind="sawtooth"' --out "$(o)"
 expect 2 "uncertainty.signal.period_s = 0" "$(o)" -- simulate "$sc" --set uncertainty.signal.period_s=0.0 --out "$(o)"
+expect 2 "reference.signals[0].times_s[2] = 0.5: need finite times, each > the one before" "$(o)" -- simulate "$sc" --set 'reference.signals={kind="table", times_s=[0.0, 1.0, 0.5], values=[0.0, 1.0, 2.0]}' --out "$(o)"
+expect 2 "reference.signals[0].values has 2 entries: need one per time (3" "$(o)" -- simulate "$sc" --set 'reference.signals={kind="table", times_s=[0.0, 1.0, 2.0], values=[0.0, 1.0]}' --out "$(o)"
 expect 2 "run.step_s = 0" "$(o)" -- simulate "$sc" --set run.step_s=0.0 --out "$(o)"
 expect 2 "run.duration_s" "$(o)" -- simulate "$sc" --set run.duration_s=20.0004 --out "$(o)"
 expect 2 "unknown key 'plnt'" "$(o)" -- simulate "$sc" --set plnt.A=1.0 --out "$(o)"

@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
+#include <vector>
 
 #include "dfmrac/error.hpp"
 #include "dfmrac/signals.hpp"
@@ -61,6 +63,56 @@ TEST(Signals, InvalidParametersNameTheField) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("uncertainty.signal.period_s"), std::string::npos) << e.what();
   }
+}
+
+// table: the points themselves, the straight line between two of them, the first value before the
+// first time and the last after the last; a one-point table is a constant; the bound is the largest
+// point (the line between points never exceeds its ends).
+TEST(Signals, TableInterpolatesLinearlyAndHoldsItsEnds) {
+  Signal s;
+  s.kind = Signal::Kind::kTable;
+  s.amplitude = 2.0;
+  s.times_s = {1.0, 2.0, 4.0};
+  s.values = {0.5, -1.5, 3.0};
+  s.validate("reference.signals");
+  EXPECT_EQ(s(1.0), 1.0);
+  EXPECT_EQ(s(2.0), -3.0);
+  EXPECT_EQ(s(4.0), 6.0);
+  EXPECT_DOUBLE_EQ(s(1.25), 2.0 * (0.5 + 0.25 * (-2.0)));
+  EXPECT_DOUBLE_EQ(s(3.0), 2.0 * (-1.5 + 0.5 * 4.5));
+  EXPECT_EQ(s(-7.0), 1.0);
+  EXPECT_EQ(s(0.999), 1.0);
+  EXPECT_EQ(s(4.001), 6.0);
+  EXPECT_EQ(s(1e9), 6.0);
+  EXPECT_EQ(s.bound(), 6.0);
+  s.times_s = {3.0};
+  s.values = {0.25};
+  EXPECT_EQ(s(0.0), 0.5);
+  EXPECT_EQ(s(10.0), 0.5);
+}
+
+TEST(Signals, ABadTableIsNamedWithItsEntry) {
+  auto error_of = [](std::vector<double> t, std::vector<double> v) {
+    Signal s;
+    s.kind = Signal::Kind::kTable;
+    s.times_s = std::move(t);
+    s.values = std::move(v);
+    try {
+      s.validate("reference.signals");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(error_of({}, {}).find("reference.signals.times_s: need at least one time"), std::string::npos);
+  EXPECT_NE(error_of({0.0, 1.0}, {1.0}).find("reference.signals.values has 1 entries: need one per time (2"),
+            std::string::npos);
+  EXPECT_NE(error_of({0.0, 1.0, 1.0}, {1.0, 2.0, 3.0}).find("reference.signals.times_s[2] = 1: need finite times"),
+            std::string::npos);
+  EXPECT_NE(error_of({0.0, NAN}, {1.0, 2.0}).find("times_s[1] = nan"), std::string::npos);
+  EXPECT_NE(error_of({0.0, 1.0}, {1.0, INFINITY}).find("reference.signals.values[1] = inf: need a finite number"),
+            std::string::npos);
+  EXPECT_EQ(error_of({0.0, 1.0}, {1.0, 2.0}), "");
 }
 
 }  // namespace

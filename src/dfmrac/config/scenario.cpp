@@ -51,6 +51,8 @@ Signal read_signal(const toml::node& node, const std::string& key) {
   s.values.assign(v.data(), v.data() + v.size());
   const Eigen::VectorXd sw = r.vector("switch_s");
   s.switch_s.assign(sw.data(), sw.data() + sw.size());
+  const Eigen::VectorXd ts = r.vector("times_s");
+  s.times_s.assign(ts.data(), ts.data() + ts.size());
   return s;
 }
 

@@ -40,6 +40,11 @@ std::vector<SchemaTable> signal_tables() {
         {{"hold_s", "number > 0", "0.05", "the hold time h"}, {"values", "vector", kReq, "v_0, v_1, ..."}}),
       t("bang_bang", "`+a`, changing sign at each switching time.",
         {{"switch_s", "vector of times >= 0, non-decreasing", kReq, "t_1, t_2, ..."}}),
+      t("table",
+        "`a v(t)`: v linear between the points (t_k, v_k), v_0 before t_0 and the last value after the last "
+        "time (a measured or computed signal; Python's simulate(..., r=(t, r)) writes one).",
+        {{"times_s", "vector of finite times, increasing", kReq, "t_0, t_1, ..."},
+         {"values", "vector, one per time", kReq, "v_0, v_1, ..."}}),
       t("feedback",
         "`+a` or `-a` = `a sgn(f)`, decided from the closed loop's state at a grid point and held; "
         "`uncertainty.signal` only (an adversary for W(t); docs/theory.md section 6).",

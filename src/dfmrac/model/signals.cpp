@@ -16,7 +16,7 @@ double hash_uniform(std::uint64_t seed, std::uint64_t index) {
 }
 
 double Signal::bound() const {
-  if (kind != Kind::kPiecewise) return std::fabs(amplitude);
+  if (kind != Kind::kPiecewise && kind != Kind::kTable) return std::fabs(amplitude);  // linear: its largest point
   double m = 0.0;
   for (double v : values) m = std::max(m, std::fabs(v));
   return std::fabs(amplitude) * m;
@@ -38,6 +38,22 @@ void need_finite(double v, const std::string& key, const char* field) {
   }
 }
 }  // namespace
+
+// table: as many finite values as times, the times finite and strictly increasing.
+void Signal::validate_table(const std::string& key) const {
+  if (times_s.empty()) throw InputError(key + ".times_s: need at least one time");
+  if (values.size() != times_s.size())
+    throw InputError(key + ".values has " + std::to_string(values.size()) + " entries: need one per time (" +
+                     std::to_string(times_s.size()) + " in times_s)");
+  for (std::size_t i = 0; i < times_s.size(); ++i) {
+    std::ostringstream os;
+    if (!std::isfinite(times_s[i]) || (i > 0 && !(times_s[i] > times_s[i - 1])))
+      os << key << ".times_s[" << i << "] = " << times_s[i] << ": need finite times, each > the one before";
+    else if (!std::isfinite(values[i]))
+      os << key << ".values[" << i << "] = " << values[i] << ": need a finite number";
+    if (!os.str().empty()) throw InputError(os.str());
+  }
+}
 
 void Signal::validate(const std::string& key) const {
   need_finite(amplitude, key, "amplitude");
@@ -80,6 +96,9 @@ void Signal::validate(const std::string& key) const {
           throw InputError(os.str());
         }
       break;
+    case Kind::kTable:
+      validate_table(key);
+      break;
     case Kind::kFeedback:
       if (!(hold_s >= 0.0) || !std::isfinite(hold_s)) {
         std::ostringstream os;
@@ -103,9 +122,10 @@ Signal::Kind Signal::kind_from_string(const std::string& name, const std::string
   if (name == "piecewise") return Kind::kPiecewise;
   if (name == "bang_bang") return Kind::kBangBang;
   if (name == "feedback") return Kind::kFeedback;
+  if (name == "table") return Kind::kTable;
   throw InputError(key + ".kind = \"" + name +
                    "\": unknown signal (allowed: constant, step, square, sine, chirp, noise, doublet, piecewise, "
-                   "bang_bang, feedback)");
+                   "bang_bang, feedback, table)");
 }
 
 const char* Signal::kind_name(Kind k) {
@@ -130,6 +150,8 @@ const char* Signal::kind_name(Kind k) {
       return "bang_bang";
     case Kind::kFeedback:
       return "feedback";
+    case Kind::kTable:
+      return "table";
   }
   return "?";
 }

@@ -25,7 +25,8 @@ bool same_signal(const Signal& a, const Signal& b) {
   return a.kind == b.kind && a.policy == b.policy && a.amplitude == b.amplitude && a.time_s == b.time_s &&
          a.period_s == b.period_s && a.freq_rad_s == b.freq_rad_s && a.phase_rad == b.phase_rad &&
          a.f0_rad_s == b.f0_rad_s && a.f1_rad_s == b.f1_rad_s && a.sweep_s == b.sweep_s && a.hold_s == b.hold_s &&
-         a.width_s == b.width_s && a.seed == b.seed && a.values == b.values && a.switch_s == b.switch_s;
+         a.width_s == b.width_s && a.seed == b.seed && a.values == b.values && a.switch_s == b.switch_s &&
+         a.times_s == b.times_s;
 }
 
 // The lane writes its samples straight into the result (trimmed in lane_result), and x at every grid
