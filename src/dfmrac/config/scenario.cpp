@@ -506,6 +506,7 @@ void keep_states(const std::vector<int>& keep, Problem& p) {
   for (auto* names : {&p.state_names, &p.state_units}) {
     if (names->empty()) continue;
     std::vector<std::string> kept;
+    kept.reserve(keep.size());
     for (int k : keep) kept.push_back((*names)[static_cast<std::size_t>(k)]);
     *names = kept;
   }

@@ -10,8 +10,10 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <initializer_list>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <string_view>
 
 #include "dfmrac/config/input_files.hpp"
 #include "dfmrac/core/interrupt.hpp"
@@ -204,6 +206,13 @@ std::vector<std::pair<std::string, std::string>> run_folders(const std::vector<s
   return out;
 }
 
+// The concatenation of `parts`, in one string.
+std::string cat(std::initializer_list<std::string_view> parts) {
+  std::string s;
+  for (std::string_view p : parts) s.append(p);
+  return s;
+}
+
 // A legend label of at most 60 characters (a longer one overflows the legend box).
 std::string fitted(const std::string& label) { return label.size() <= 60 ? label : label.substr(0, 57) + "..."; }
 
@@ -325,11 +334,11 @@ std::string plot_script(const std::vector<Run>& runs, const std::string& termina
   for (std::size_t row = 0; row < states.size(); ++row) {
     const int i = states[row] + 1;
     const std::string s = std::to_string(i);
-    draw("x_" + s + named(i) + " (solid) and x_m," + s + " (dashed)", per_run([&](const Run&) {
+    draw(cat({"x_", s, named(i), " (solid) and x_m,", s, " (dashed)"}), per_run([&](const Run&) {
            return std::vector<Curve>{{"x_" + s, 1}, {"xm_" + s, 2}};
          }),
          row == 0);
-    draw((log_error ? "|e_" + s + "| (log scale), e_" : "e_") + s + " = x_" + s + " - x_m," + s + named(i),
+    draw(cat({log_error ? cat({"|e_", s, "| (log scale), e_"}) : "e_", s, " = x_", s, " - x_m,", s, named(i)}),
          per_run([&](const Run&) {
            return std::vector<Curve>{{"e_" + s, 1}};
          }),
