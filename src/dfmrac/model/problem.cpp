@@ -113,8 +113,19 @@ void need_positive_entries(const Eigen::VectorXd& v, const std::string& key) {
     if (!(v(i) > 0.0)) throw InputError(key + "[" + std::to_string(i) + "] = " + num(v(i)) + ": need > 0");
 }
 
-void need_nonnegative(double v, const std::string& key) {
-  if (!(v >= 0.0) || !std::isfinite(v)) throw InputError(key + " = " + num(v) + ": need a finite value >= 0");
+// The bounds of one parameter, with the catalogue's one-line message "key = v: need ...": `note`
+// follows it (" (0: no servo)").
+void need_nonnegative(double v, const std::string& key, const char* note = "") {
+  if (!(v >= 0.0) || !std::isfinite(v)) throw InputError(key + " = " + num(v) + ": need a finite value >= 0" + note);
+}
+void need_finite_positive(double v, const std::string& key) {
+  if (!(v > 0.0) || !std::isfinite(v)) throw InputError(key + " = " + num(v) + ": need a finite value > 0");
+}
+void need_positive(double v, const std::string& key) {  // infinity allowed (no limit)
+  if (!(v > 0.0)) throw InputError(key + " = " + num(v) + ": need > 0");
+}
+void need_not_negative(double v, const std::string& key) {  // infinity allowed
+  if (!(v >= 0.0)) throw InputError(key + " = " + num(v) + ": need >= 0");
 }
 
 bool is_identity(const Eigen::MatrixXd& M) {
@@ -250,7 +261,7 @@ void Problem::validate_initial_state_and_damage() {
     need_size(damage.B, n, m, "damage.B");
     if (damage.d0.size() == 0) damage.d0 = Eigen::VectorXd::Zero(n);
     need_size(damage.d0, n, 1, "damage.d0");
-    if (!(damage.time_s >= 0.0)) throw InputError("damage.time_s = " + num(damage.time_s) + ": need >= 0");
+    need_not_negative(damage.time_s, "damage.time_s");
   }
 }
 
@@ -263,13 +274,12 @@ void Problem::validate_actuators() {
   for (std::size_t i = 0; i < actuators.size(); ++i) {
     const Actuator& a = actuators[i];
     const std::string k = "actuators.channels[" + std::to_string(i) + "]";
-    if (!(a.bandwidth_rad_s >= 0.0) || !std::isfinite(a.bandwidth_rad_s))
-      throw InputError(k + ".bandwidth_rad_s = " + num(a.bandwidth_rad_s) + ": need a finite value >= 0 (0: no servo)");
-    if (!(a.rate_limit > 0.0)) throw InputError(k + ".rate_limit = " + num(a.rate_limit) + ": need > 0");
+    need_nonnegative(a.bandwidth_rad_s, k + ".bandwidth_rad_s", " (0: no servo)");
+    need_positive(a.rate_limit, k + ".rate_limit");
     if (a.bandwidth_rad_s == 0.0 && std::isfinite(a.rate_limit))
       throw InputError(k + ".rate_limit = " + num(a.rate_limit) + ": a rate limit needs a servo (bandwidth_rad_s > 0)");
     if (!(a.min < a.max)) throw InputError(k + ": min = " + num(a.min) + ", max = " + num(a.max) + ": need min < max");
-    if (!(a.delay_s >= 0.0)) throw InputError(k + ".delay_s = " + num(a.delay_s) + ": need >= 0");
+    need_not_negative(a.delay_s, k + ".delay_s");
   }
 }
 
@@ -286,10 +296,8 @@ void Problem::validate_reference() {
 // The [run] table's step and duration, and the step-grid conditions other tables put on them
 // (the damage time, hold times, delays, the sample-and-hold mode).
 void Problem::validate_run() {
-  if (!(run.step_s > 0.0) || !std::isfinite(run.step_s))
-    throw InputError("run.step_s = " + num(run.step_s) + ": need a finite value > 0");
-  if (!(run.duration_s > 0.0) || !std::isfinite(run.duration_s))
-    throw InputError("run.duration_s = " + num(run.duration_s) + ": need a finite value > 0");
+  need_finite_positive(run.step_s, "run.step_s");
+  need_finite_positive(run.duration_s, "run.duration_s");
   if (steps() < 1)
     throw InputError("run.duration_s = " + num(run.duration_s) +
                      ": need at least one step of run.step_s = " + num(run.step_s));
@@ -345,8 +353,7 @@ void Problem::validate_run() {
 // The [run] table's outputs: the divergence limit, the recording, the tail and the settling band.
 void Problem::validate_run_outputs() {
   const Eigen::Index n = A.rows(), m = B.cols(), rd = static_cast<Eigen::Index>(r.size());
-  if (!(run.divergence_limit > 0.0))
-    throw InputError("run.divergence_limit = " + num(run.divergence_limit) + ": need > 0");
+  need_positive(run.divergence_limit, "run.divergence_limit");
   need_nonnegative(run.record_every_s, "run.record_every_s");
   if (!(run.step_tolerance > 0.0 && run.step_tolerance < 1.0))
     throw InputError("run.step_tolerance = " + num(run.step_tolerance) + ": need a relative change in (0, 1)");
@@ -438,10 +445,8 @@ void Problem::validate_concurrent() {
   if (!(law.cl_points >= 1 && law.cl_points <= LawOptions::kMaxClPoints))
     throw InputError("law.cl.points = " + std::to_string(law.cl_points) + ": need 1 to " +
                      std::to_string(LawOptions::kMaxClPoints));
-  if (!(law.cl_min_spacing >= 0.0) || !std::isfinite(law.cl_min_spacing))
-    throw InputError("law.cl.min_spacing = " + num(law.cl_min_spacing) + ": need a finite value >= 0");
-  if (!(law.cl_weight >= 0.0) || !std::isfinite(law.cl_weight))
-    throw InputError("law.cl.weight = " + num(law.cl_weight) + ": need a finite value >= 0");
+  need_nonnegative(law.cl_min_spacing, "law.cl.min_spacing");
+  need_nonnegative(law.cl_weight, "law.cl.weight");
   const Eigen::JacobiSVD<Eigen::MatrixXd> svd(B);
   const Eigen::VectorXd sv = svd.singularValues();
   if (sv.size() < B.cols() || !(sv(sv.size() - 1) > 1e-12 * sv(0)))
@@ -456,20 +461,16 @@ void Problem::validate_concurrent() {
 // L1 adaptive control (docs/theory.md section 12): the gains and the projection sets, the initial
 // estimates inside them; the control u = K1 x + u_f needs G = I and no modification or input law.
 void LawOptions::check_l1_settings() const {
-  if (!(l1_gamma >= 0.0) || !std::isfinite(l1_gamma))
-    throw InputError("law.l1.gamma = " + num(l1_gamma) + ": need a finite value >= 0 (0: no adaptation)");
+  need_nonnegative(l1_gamma, "law.l1.gamma", " (0: no adaptation)");
   for (Eigen::Index j = 0; j < l1_k.size(); ++j)
     if (!(l1_k(j) > 0.0) || !std::isfinite(l1_k(j)))
       throw InputError("law.l1.k = " + format_matrix(l1_k.transpose()) + ": need finite entries > 0");
-  if (!(l1_theta_max > 0.0) || !std::isfinite(l1_theta_max))
-    throw InputError("law.l1.theta_max = " + num(l1_theta_max) + ": need a finite value > 0");
-  if (!(l1_sigma_max >= 0.0) || !std::isfinite(l1_sigma_max))
-    throw InputError("law.l1.sigma_max = " + num(l1_sigma_max) + ": need a finite value >= 0");
+  need_finite_positive(l1_theta_max, "law.l1.theta_max");
+  need_nonnegative(l1_sigma_max, "law.l1.sigma_max");
   if (!(l1_omega_min > 0.0 && l1_omega_min <= l1_omega_max && std::isfinite(l1_omega_max)))
     throw InputError("law.l1.omega = [" + num(l1_omega_min) + ", " + num(l1_omega_max) +
                      "]: need 0 < omega_min <= omega_max, finite");
-  if (!(l1_epsilon > 0.0) || !std::isfinite(l1_epsilon))
-    throw InputError("law.l1.epsilon = " + num(l1_epsilon) + ": need a finite value > 0");
+  need_finite_positive(l1_epsilon, "law.l1.epsilon");
 }
 
 void Problem::validate_l1() {
