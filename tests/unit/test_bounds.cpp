@@ -5,6 +5,7 @@
 
 #include "dfmrac/bounds.hpp"
 #include "dfmrac/error.hpp"
+#include "support/matchers.hpp"
 
 namespace dfmrac {
 namespace {
@@ -23,7 +24,7 @@ BoundsDesign via() {
 // The spec's table prints 3-4 significant digits: agree to 1e-3 relative, or to half a unit in
 // the last printed digit where that is coarser.
 void expect_rel(double got, double want, const char* what, double last_digit = 0.0) {
-  EXPECT_NEAR(got, want, std::max(1e-3 * std::fabs(want), 0.5 * last_digit)) << what;
+  EXPECT_TRUE(test::RelNear(got, want, 1e-3, 0.5 * last_digit)) << what;
 }
 
 TEST(Bounds, SpecTableRowOne) {

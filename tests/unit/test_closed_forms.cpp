@@ -13,6 +13,7 @@
 #include "dfmrac/bounds.hpp"
 #include "dfmrac/error.hpp"
 #include "dfmrac/linalg.hpp"
+#include "support/matchers.hpp"
 #include "support/test_util.hpp"
 
 namespace dfmrac {
@@ -21,9 +22,7 @@ namespace {
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
-void expect_rel(double got, double want, double tol = 1e-12) {
-  EXPECT_NEAR(got, want, tol * std::max(1.0, std::abs(want))) << "want " << want;
-}
+void expect_rel(double got, double want, double tol = 1e-12) { EXPECT_TRUE(test::RelNear(got, want, tol, tol)); }
 
 TEST(Care, ScalarClosedFormWithRNotOne) {
   // 2 a X - X^2 b^2 / r + q = 0  =>  X = r (a + sqrt(a^2 + b^2 q / r)) / b^2, K = b X / r.

@@ -7,6 +7,7 @@
 #include "dfmrac/basis.hpp"
 #include "dfmrac/sim/history.hpp"
 #include "dfmrac/sim/laws.hpp"
+#include "support/matchers.hpp"
 #include "support/test_util.hpp"
 
 namespace dfmrac {
@@ -51,7 +52,7 @@ TEST(ImplicitSolve, SigmaAndE) {
   MatrixXd W = d.R;
   laws::solve_scalar_leak(W, d.k, d.gamma2);
   // W = R + (-k W) Gamma2
-  EXPECT_LT((W - (d.R - d.k * W * d.gamma2.asDiagonal())).norm(), 1e-14);
+  EXPECT_TRUE(test::MatrixNear(W, d.R - d.k * W * d.gamma2.asDiagonal(), 1e-14));
 }
 
 TEST(ImplicitSolve, AlrWithTheSigmoidBasisJacobian) {
@@ -67,11 +68,11 @@ TEST(ImplicitSolve, AlrWithTheSigmoidBasisJacobian) {
   VectorXd sd(4), sig(4);
   b.eval(x, sig);
   b.jacobian_gram_diagonal(sig, sd);
-  EXPECT_LT((MatrixXd(sd.asDiagonal()) - S).norm(), 1e-15);  // it is diagonal
-  EXPECT_LE(sd.maxCoeff(), 0.25);                            // s* = 1/4 (Remark 10)
+  EXPECT_TRUE(test::MatrixNear(MatrixXd(sd.asDiagonal()), S, 1e-15));  // it is diagonal
+  EXPECT_LE(sd.maxCoeff(), 0.25);                                      // s* = 1/4 (Remark 10)
   MatrixXd W = d.R;
   laws::solve_alr(W, sd, d.k, d.gamma2);
-  EXPECT_LT((W - (d.R - d.k * S * W * d.gamma2.asDiagonal())).norm(), 1e-14);
+  EXPECT_TRUE(test::MatrixNear(W, d.R - d.k * S * W * d.gamma2.asDiagonal(), 1e-14));
 }
 
 TEST(ImplicitSolve, Optimal) {
@@ -81,7 +82,7 @@ TEST(ImplicitSolve, Optimal) {
   Eigen::PartialPivLU<MatrixXd> lu(2);
   laws::solve_optimal(W, d.sigma, d.M0, d.k, d.gamma2, lu, mm, z, zt);
   const MatrixXd M = d.k * d.sigma * d.sigma.transpose() * W * d.M0;
-  EXPECT_LT((W - (d.R + M * d.gamma2.asDiagonal())).norm(), 1e-13);
+  EXPECT_TRUE(test::MatrixNear(W, d.R + M * d.gamma2.asDiagonal(), 1e-13));
 }
 
 TEST(ImplicitSolve, Q) {
@@ -89,7 +90,7 @@ TEST(ImplicitSolve, Q) {
   MatrixXd W = d.R;
   laws::solve_q(W, d.q, d.c, d.k, d.gamma2);
   const MatrixXd M = -d.k * d.q * (W.transpose() * d.q - d.c).transpose();
-  EXPECT_LT((W - (d.R + M * d.gamma2.asDiagonal())).norm(), 1e-13);
+  EXPECT_TRUE(test::MatrixNear(W, d.R + M * d.gamma2.asDiagonal(), 1e-13));
 }
 
 // A sampled-data loop: scalar plant x' = -x + (u + w x) advanced by forward Euler with u held,
