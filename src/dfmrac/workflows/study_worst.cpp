@@ -85,7 +85,8 @@ std::vector<double> greedy_values(const Problem& p, const TailGradient& f) {
   q.w_signal.kind = Signal::Kind::kFeedback;
   q.w_signal.policy = Signal::Policy::kDriveError;
   q.w_signal.amplitude = p.w_signal.bound();
-  q.w_signal.hold_s = std::fabs(per_piece - std::round(per_piece)) < 1e-9 ? hold : 0.0;
+  const double whole = std::round(per_piece);  // a whole number of steps, as the kernel counts them
+  q.w_signal.hold_s = whole >= 1.0 && std::fabs(per_piece - whole) < 1e-9 ? whole * h : 0.0;
   q.run.record_every_s = h;
   std::vector<double> v(f.pieces(), 0.0), count(f.pieces(), 0.0);
   const SimulationResult r = simulate(q);
