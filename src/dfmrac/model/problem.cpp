@@ -367,7 +367,8 @@ void Problem::validate_run_outputs() {
     if (every < 1)
       throw InputError("run.record_every_s = " + num(run.record_every_s) + ": need 0 or at least run.step_s");
     const auto rows = static_cast<double>(recorded_samples(every));
-    const double cols = static_cast<double>(rd + 2 * n + 2 * m + 2 * basis.size() * m + G.cols() + 2);
+    const double cols =
+        static_cast<double>(rd) + 2.0 * n + 2.0 * m + 2.0 * basis.size() * m + static_cast<double>(G.cols()) + 2.0;
     if (rows * cols > 1.25e8) {
       std::ostringstream os;
       os << "run.record_every_s = " << run.record_every_s << ": " << rows << " samples x " << cols
@@ -448,7 +449,7 @@ void Problem::validate_concurrent() {
   need_nonnegative(law.cl_min_spacing, "law.cl.min_spacing");
   need_nonnegative(law.cl_weight, "law.cl.weight");
   const Eigen::JacobiSVD<Eigen::MatrixXd> svd(B);
-  const Eigen::VectorXd sv = svd.singularValues();
+  const Eigen::VectorXd& sv = svd.singularValues();
   if (sv.size() < B.cols() || !(sv(sv.size() - 1) > 1e-12 * sv(0)))
     throw InputError("law.kind = \"cl_mrac\": plant.B = " + format_matrix(B) +
                      " has not full column rank, so the recorded model error B^+ (xdot - A x) - u is not defined");
