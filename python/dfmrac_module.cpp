@@ -136,7 +136,7 @@ toml::array to_toml_array(const py::handle& seq, const std::string& key, int dep
   int i = 0;
   for (const auto& x : seq)
     emit(
-        x, key + "[" + std::to_string(i++) + "]", [&](auto&& node) { a.push_back(std::move(node)); }, depth);
+        x, dfmrac::element_key(key, i++), [&](auto&& node) { a.push_back(std::move(node)); }, depth);
   return a;
 }
 

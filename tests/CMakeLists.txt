@@ -69,6 +69,7 @@ add_test(NAME tutorial_numbers COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/tuto
 
 # dfmrac plot: PNG/SVG/PDF figures, legends, divergence marks, refusals (needs gnuplot).
 add_test(NAME plot_command COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/plot.sh $<TARGET_FILE:dfmrac> ${PROJECT_SOURCE_DIR})
+add_test(NAME default_figures COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/figures.sh $<TARGET_FILE:dfmrac> ${PROJECT_SOURCE_DIR})
 
 # The program under MPI, 2 ranks (issue 12): the one-process bytes, a killed rank, SIGTERM, errors.
 if(DFMRAC_MPI AND MPIEXEC_EXECUTABLE)

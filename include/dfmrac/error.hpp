@@ -32,6 +32,13 @@ inline std::string one_line(const std::string& text) {
   return out;
 }
 
+/// The key of element `i` (0-based, as C++ counts) of the array `key`, as every message and every
+/// `--set` path writes it: 1-based, as the files number states, channels and members
+/// (`element_key("actuators.channels", 0)` is "actuators.channels[1]").
+inline std::string element_key(const std::string& key, std::size_t i) {
+  return key + "[" + std::to_string(i + 1) + "]";
+}
+
 /// Bad input: a scenario key, a value out of range, a matrix of the wrong size. Exit code 2.
 class InputError : public std::runtime_error {
  public:

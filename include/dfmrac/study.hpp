@@ -89,7 +89,16 @@ struct StudyRunOptions {
   bool progress = true;  ///< progress lines on stderr
   /// Where the points are computed (executor.hpp); null: this process's threads.
   const Executor* executor = nullptr;
+  /// Also draw the default figure (study_figure_path) when gnuplot is on PATH: a grid's outputs
+  /// against its first axis, a curve per value of its second; a sampled study's histograms. The
+  /// program turns it on (`--no-figure` turns it off).
+  bool figure = false;
+  /// If not null, set to the default figure's path when one was drawn (else left as it is).
+  std::string* figure_drawn = nullptr;
 };
+
+/// The default figure of the study written to `csv_path`: OUT.png for OUT.csv, else csv_path + ".png".
+std::string study_figure_path(const std::string& csv_path);
 
 /// Writes the grid to `csv_path`, streamed to csv_path + ".partial" (a fingerprint line of the
 /// inputs, the header, then each row with its checksum), written whole when complete, with

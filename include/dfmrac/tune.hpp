@@ -113,7 +113,7 @@ struct TuneSpec {
 };
 
 /// `overrides` ("key=value", as the command's --set) change the tuning file's own keys before it is
-/// read: tune.algorithm, tune.evaluations, cost.tv_weight, variable[0].upper, ... Relative paths in
+/// read: tune.algorithm, tune.evaluations, cost.tv_weight, variable[1].upper (1-based), ... Relative paths in
 /// the file stay relative to the file.
 TuneSpec load_tune(const std::string& path, const std::vector<std::string>& overrides = {});
 /// Parses tuning text, with `overrides` as load_tune's; `path` names it in messages and is the folder
@@ -177,6 +177,9 @@ struct TuneResult {
   double refine_from = 0.0;    ///< the objective the refinement started from (if it ran)
   TuneStop stop = TuneStop::kEvaluationBudget;
   std::string refine_report;
+  /// The default figure drawn (OUT/tuning.png), or "" (a plot script was given, TuneRunOptions::figure
+  /// was off, or gnuplot is not on PATH).
+  std::string figure;
 };
 
 struct TuneRunOptions {
@@ -185,13 +188,17 @@ struct TuneRunOptions {
   /// Where the evaluations and starts are computed (executor.hpp); null: this process's threads.
   /// Under MPI every rank calls run_tune: rank 0 runs the search and writes, the others serve it.
   const Executor* executor = nullptr;
+  /// Without a plot script (tune.plot), also draw the default figure OUT/tuning.png when gnuplot is
+  /// on PATH: the cost per evaluation and, per scenario, the cost's states at the start and best
+  /// points (at most 4 of each). The program turns it on (`--no-figure` turns it off).
+  bool figure = false;
 };
 
 /// Runs the search and writes OUT/best.toml (the first scenario with the best gains, a file that
 /// `dfmrac simulate` accepts), OUT/history.csv (every evaluation, its cost and terms), OUT/report.md
-/// (the cost breakdown at the start and best points), and, when a plot script is given, the
-/// start/best trajectories of the first scenario and the plots. Ctrl-C or the time limit stop the
-/// search and still write the best point so far. --resume replays OUT/history.csv(.partial).
+/// (the cost breakdown at the start and best points), and, when a plot script is given or the
+/// default figure is on, scenarios.csv, the start/best trajectories of every scenario and the figure. Ctrl-C or the
+/// time limit stop the search and still write the best point so far. --resume replays OUT/history.csv(.partial).
 TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const TuneRunOptions& options);
 
 }  // namespace dfmrac

@@ -172,7 +172,7 @@ def test_loop_analysis_refuses_a_bad_query_and_reports_what_it_does_not_cover():
     (VIA, {"no.such.key": 1}, ["unknown key 'no'"]),
     (VIA, {"law.dfmrac": {"omega1": 0.5}}, ["missing key 'law.dfmrac.gamma2'"]),  # a dict replaces the table
     (VIA, {"run.duration_s": None}, ["run.duration_s", "None"]),
-    ({"plant": {"A": [[object()]]}}, None, ["plant.A[0][0]"]),
+    ({"plant": {"A": [[object()]]}}, None, ["plant.A[1][1]"]),
     ("no_such_file.toml", None, ["no_such_file.toml"]),
     (42, None, ["scenario", "42"]),
 ])
@@ -547,7 +547,7 @@ def test_r_as_arrays_is_the_same_run_as_the_signal_it_samples():
 @pytest.mark.parametrize("r, words", [
     (([0.0, 1.0], [1.0, 2.0, 3.0]), ["values has shape", "N = 2"]),
     (([], []), ["non-empty 1-D array"]),
-    (([0.0, 0.0], [1.0, 2.0]), ["reference.signals", "times_s[1] = 0"]),
+    (([0.0, 0.0], [1.0, 2.0]), ["reference.signals", "times_s[2] = 0"]),
     ("ramp", ["r = 'ramp'", "(t, values)"]),
 ])
 def test_bad_r_arrays_are_value_errors(r, words):

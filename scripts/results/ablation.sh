@@ -8,7 +8,7 @@ cd "$(dirname "$0")/../.."
 out=results/ablation
 mkdir -p "$out"
 for s in studies/ablation/*.toml; do
-  build/dfmrac study "$s" --out "$out/$(basename "$s" .toml).csv"
+  build/dfmrac study "$s" --no-figure --out "$out/$(basename "$s" .toml).csv"
 done
 gnuplot -e "dir='$out'" studies/ablation/ablation.gp
 echo "ablation: results in $(pwd)/$out"

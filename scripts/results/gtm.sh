@@ -6,12 +6,12 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 build/dfmrac batch studies/gtm/gtm.toml --step-check --out results/gtm
-build/dfmrac batch studies/gtm/gtm_full_plant.toml --step-check --out results/gtm/full_plant
+build/dfmrac batch studies/gtm/gtm_full_plant.toml --step-check --no-figure --out results/gtm/full_plant
 build/dfmrac margin studies/gtm/margins.toml --out results/gtm
 /usr/bin/python3 scripts/results/gtm_loop.py  # loop_margins.md: the linear margins beside margins.csv
 # Sobol indices of the left-wingtip case (sensitivity/: the rows, OUT.sensitivity.csv, the figure).
 mkdir -p results/gtm/sensitivity
-build/dfmrac study studies/gtm/sensitivity.toml --out results/gtm/sensitivity/sensitivity.csv >/dev/null
+build/dfmrac study studies/gtm/sensitivity.toml --no-figure --out results/gtm/sensitivity/sensitivity.csv >/dev/null
 gnuplot -e "dir='results/gtm/sensitivity'" studies/gtm/sensitivity.gp
 build/dfmrac batch studies/gtm/gamma_sweep.toml --step-check --out results/gtm/gamma_sweep
 build/dfmrac margin studies/margins/delayed_first_order.toml --out results/margins
@@ -21,7 +21,7 @@ build/dfmrac margin studies/margins/delayed_first_order.toml --out results/margi
 ens=results/gtm/ensembles
 mkdir -p "$ens"
 runs="nominal_dfmrac nominal_alr lw_dfmrac lw_alr lw_rud10ms_dfmrac lw_rud10ms_alr vt_dfmrac vt_alr vt_realloc_dfmrac vt_realloc_alr lw_alr_printed_gains"
-for r in $runs; do build/dfmrac study "studies/gtm/ensembles/$r.toml" --out "$ens/$r.csv" >/dev/null; done
+for r in $runs; do build/dfmrac study "studies/gtm/ensembles/$r.toml" --no-figure --out "$ens/$r.csv" >/dev/null; done
 {
   echo "# GTM ensembles"
   echo

@@ -62,7 +62,7 @@ def main():
                "|---|---|---|---|---|---|---|---|---|"]
         for law, name in LAWS:
             out = os.path.join(OUT, prefix + law)
-            run("tune", os.path.join(STUDIES, prefix + law + ".toml"), "--out", out, "--no-progress")
+            run("tune", os.path.join(STUDIES, prefix + law + ".toml"), "--out", out, "--no-progress", "--no-figure")
             with open(os.path.join(out, "report.md")) as f:
                 gains, bound, cost, track = best_row(f.read())
             sim = os.path.join(out, "best_run")

@@ -7,7 +7,7 @@ cd "$(dirname "$0")/../.."
 out=results/robustness
 mkdir -p "$out"
 for s in vi_a_designs vi_a_lambda gtm_left_wingtip_nominal gtm_left_wingtip_paper gtm_left_wingtip_tuned; do
-  build/dfmrac study "studies/robustness/$s.toml" --out "$out/$s.csv"
+  build/dfmrac study "studies/robustness/$s.toml" --no-figure --out "$out/$s.csv"
 done
 gnuplot -e "dir='$out'" studies/robustness/robustness.gp
 echo "robustness: results in $(pwd)/$out"

@@ -19,7 +19,7 @@ build/dfmrac tune studies/tuning/gtm_robust.toml --set 'tune.combine="max"' --se
 build/dfmrac margin studies/tuning/gtm_margins.toml --out "$out/gtm_margins"
 # (d) The certified tuning's file with its bound constraint relaxed: the unconstrained optimum, whose
 # report still gives its rigorous bound.
-build/dfmrac tune studies/tuning/via_certified.toml --set 'constraint[0].max=1e6' --set 'tune.name="via_uncertified"' --out "$out/via_uncertified" --no-progress
+build/dfmrac tune studies/tuning/via_certified.toml --set 'constraint[1].max=1e6' --set 'tune.name="via_uncertified"' --out "$out/via_uncertified" --no-progress
 # (c) Pareto front: one tuning per TV weight; the best point's (track, TV) from each history.
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
 front="$out/pareto.csv.partial"
@@ -27,7 +27,7 @@ echo "tv_weight,track,tv,gamma2,omega1,tau_s" >"$front"
 for w in 0 1e-6 1e-5 1e-4 1e-3 1e-2 1e-1; do
   sed -e "s/^tv_weight = .*/tv_weight = $w/" -e 's/^plot = .*//' -e "s|\"../scenarios/|\"$(pwd)/studies/scenarios/|" \
       studies/tuning/via_dfmrac.toml >"$tmp/w.toml"
-  build/dfmrac tune "$tmp/w.toml" --out "$tmp/w$w" --no-progress >/dev/null
+  build/dfmrac tune "$tmp/w.toml" --no-figure --out "$tmp/w$w" --no-progress >/dev/null
   # The best row of the history (columns found by name in its header).
   awk -F, -v w="$w" 'NR == 1 { for (i = 1; i <= NF; ++i) c[$i] = i; next }
                      best == "" || $c["objective"] < best { best = $c["objective"];

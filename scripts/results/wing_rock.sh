@@ -6,8 +6,8 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 out=results/wing_rock
 mkdir -p "$out"
-build/dfmrac batch studies/wing_rock/bases.toml --step-check --out "$out/bases"
-build/dfmrac study studies/wing_rock/tau_gamma2.toml --out "$out/tau_gamma2.csv"
+build/dfmrac batch studies/wing_rock/bases.toml --step-check --no-figure --out "$out/bases"
+build/dfmrac study studies/wing_rock/tau_gamma2.toml --no-figure --out "$out/tau_gamma2.csv"
 rm -rf "$out/tune"
 build/dfmrac tune studies/wing_rock/tune.toml --out "$out/tune"
 gnuplot -e "dir='$out'" studies/wing_rock/wing_rock.gp

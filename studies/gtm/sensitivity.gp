@@ -7,7 +7,7 @@ set datafile separator ","
 set terminal pngcairo size 1500,480 font "Sans,10" noenhanced
 set grid ytics
 set key outside bottom center horizontal
-vars = "law.dfmrac.gamma2 law.dfmrac.omega1 law.dfmrac.tau_s damage.time_s actuators.channels[2].delay_s"
+vars = "law.dfmrac.gamma2 law.dfmrac.omega1 law.dfmrac.tau_s damage.time_s actuators.channels[3].delay_s"
 labels = "gamma2 Omega1 tau t_damage delay_r"
 N = words(vars)
 set xrange [0.5:N + 0.5]

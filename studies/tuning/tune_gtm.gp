@@ -7,6 +7,14 @@ set datafile separator ","
 set grid
 stats dir."/scenarios.csv" using 1 nooutput
 N = STATS_records
+# The panels are the GTM's p, q, r (states 4 to 6): on a smaller plant say so and draw nothing
+# (the default figure, with tune.plot left out, draws any plant).
+undefine STATS_*
+stats dir."/best/trajectory_1.csv" using (column("x_6")) nooutput
+if (!exists("STATS_min")) {
+  print "error: tune_gtm.gp draws the GTM's p, q, r (states 4 to 6) and this plant has fewer than 6 states; leave tune.plot out for the default figure of any plant"
+  exit status 3
+}
 set table $labels
 plot dir."/scenarios.csv" skip 1 using (sprintf("%s%s; best %s", strcol(2), column(6) == 1 ? " (start diverged)" : "", \
      column(7) == 1 ? "diverged" : "completed")) with table

@@ -29,8 +29,8 @@ expect 2 "law.dfmrac.gama2" "$(o)" -- simulate "$sc" --set law.dfmrac.gama2=300 
 expect 2 "law.dfmrac.omega1" "$(o)" -- simulate "$sc" --set law.dfmrac.omega1=1.5 --out "$(o)"
 expect 2 "need < 1" "$(o)" -- simulate "$sc" --set law.dfmrac.omega1=-1.0 --out "$(o)"
 expect 2 "law.dfmrac.tau_s = 0.0105" "$(o)" -- simulate "$sc" --set law.dfmrac.tau_s=0.0105 --out "$(o)"
-expect 2 "law.dfmrac.gamma2[0] = -1" "$(o)" -- simulate "$sc" --set law.dfmrac.gamma2=-1 --out "$(o)"
-expect 2 "plant.A[0][0] = nan" "$(o)" -- simulate "$sc" --set 'plant.A=[[nan]]' --out "$(o)"
+expect 2 "law.dfmrac.gamma2[1] = -1" "$(o)" -- simulate "$sc" --set law.dfmrac.gamma2=-1 --out "$(o)"
+expect 2 "plant.A[1][1] = nan" "$(o)" -- simulate "$sc" --set 'plant.A=[[nan]]' --out "$(o)"
 expect 2 "plant.A is 1 x 2" "$(o)" -- simulate "$sc" --set 'plant.A=[[1.0, 2.0]]' --out "$(o)"
 expect 2 "not Hurwitz" "$(o)" -- simulate "$src/studies/scenarios/vi_b_printed.toml" --out "$(o)"
 expect 2 "cannot read" "$(o)" -- simulate "$work/missing.toml" --out "$(o)"
@@ -39,22 +39,22 @@ expect 2 "law.kind: need a string" "$(o)" -- simulate "$sc" --set law.kind=3 --o
 expect 2 "law.Q" "$(o)" -- simulate "$sc" --set 'law.Q=[[-2.0]]' --out "$(o)"
 expect 2 "uncertainty.signal.kind" "$(o)" -- simulate "$sc" --set 'uncertainty.signal.kind="sawtooth"' --out "$(o)"
 expect 2 "uncertainty.signal.period_s = 0" "$(o)" -- simulate "$sc" --set uncertainty.signal.period_s=0.0 --out "$(o)"
-expect 2 "reference.signals[0].times_s[2] = 0.5: need finite times, each > the one before" "$(o)" -- simulate "$sc" --set 'reference.signals={kind="table", times_s=[0.0, 1.0, 0.5], values=[0.0, 1.0, 2.0]}' --out "$(o)"
-expect 2 "reference.signals[0].values has 2 entries: need one per time (3" "$(o)" -- simulate "$sc" --set 'reference.signals={kind="table", times_s=[0.0, 1.0, 2.0], values=[0.0, 1.0]}' --out "$(o)"
+expect 2 "reference.signals[1].times_s[3] = 0.5: need finite times, each > the one before" "$(o)" -- simulate "$sc" --set 'reference.signals={kind="table", times_s=[0.0, 1.0, 0.5], values=[0.0, 1.0, 2.0]}' --out "$(o)"
+expect 2 "reference.signals[1].values has 2 entries: need one per time (3" "$(o)" -- simulate "$sc" --set 'reference.signals={kind="table", times_s=[0.0, 1.0, 2.0], values=[0.0, 1.0]}' --out "$(o)"
 expect 2 "run.step_s = 0" "$(o)" -- simulate "$sc" --set run.step_s=0.0 --out "$(o)"
 expect 2 "run.duration_s" "$(o)" -- simulate "$sc" --set run.duration_s=20.0004 --out "$(o)"
 expect 2 "unknown key 'plnt'" "$(o)" -- simulate "$sc" --set plnt.A=1.0 --out "$(o)"
 expect 2 "give both K1 and K2" "$(o)" -- simulate "$sc" --set 'nominal.K1=[[-1.0]]' --out "$(o)"
-expect 2 "law.input.phi[0] = 1.5" "$(o)" -- simulate "$vic" --set law.input.phi=1.5 --out "$(o)"
+expect 2 "law.input.phi[1] = 1.5" "$(o)" -- simulate "$vic" --set law.input.phi=1.5 --out "$(o)"
 expect 2 "uncertainty.states" "$(o)" -- simulate "$sc" --set 'uncertainty.states=[4]' --out "$(o)"
 expect 2 "law.mrac.gamma" "$(o)" -- simulate "$sc" --set law.kind=mrac --set law.mrac.gamma=0.0 --out "$(o)"
-expect 2 "actuators.channels[0].delay_s" "$(o)" -- simulate "$sc" --set 'actuators={channels=[{delay_s=0.0005}]}' --out "$(o)"
+expect 2 "actuators.channels[1].delay_s" "$(o)" -- simulate "$sc" --set 'actuators={channels=[{delay_s=0.0005}]}' --out "$(o)"
 expect 2 "min < max" "$(o)" -- simulate "$sc" --set 'actuators={channels=[{min=1.0, max=-1.0}]}' --out "$(o)"
 expect 2 "need 0 < tau_s <= run.duration_s" "$(o)" -- simulate "$sc" --set law.dfmrac.tau_s=1e7 --out "$(o)"
 expect 2 "need at most 1e9" "$(o)" -- simulate "$sc" --set run.duration_s=1e12 --out "$(o)"
 expect 2 "1 GB" "$(o)" -- simulate "$sc" --set run.duration_s=1e5 --set run.record_every_s=0.0 --out "$(o)"
 expect 2 "need 0 or at least run.step_s" "$(o)" -- simulate "$sc" --set run.record_every_s=1e-13 --out "$(o)"
-expect 2 "run.settle_band[0] = -1" "$(o)" -- simulate "$sc" --set run.settle_band=-1.0 --out "$(o)"
+expect 2 "run.settle_band[1] = -1" "$(o)" -- simulate "$sc" --set run.settle_band=-1.0 --out "$(o)"
 # Found by fuzzing: an allocation G with too few rows reached the LQR design (B G) unchecked.
 expect 2 "allocation.G is 2 x 3" "$(o)" -- simulate "$src/studies/gtm/gtm_left_wingtip.toml" --set 'allocation.G=[[1.0,0.0,0.0],[0.0,1.0,0.0]]' --out "$(o)"
 printf '[plant]\nA = [[1.0]\n' >"$work/syntax.toml"
@@ -114,7 +114,7 @@ $var
 lower = 1.0
 upper = 2.0
 [refine]")" --out "$(o)"
-expect 2 "constraint[0].kind = \"overshot\"" "$(o)" -- tune "$(tune "$var
+expect 2 "constraint[1].kind = \"overshot\"" "$(o)" -- tune "$(tune "$var
 lower = 1.0
 upper = 2.0
 [[constraint]]
@@ -155,11 +155,11 @@ expect 2 "not a regular file" "$(o)" -- simulate "$work/fifo.toml" --out "$(o)"
 expect 2 "plant.A.file = \"/dev/urandom\": cannot read it: not a regular file" "$(o)" -- simulate "$sc" --set 'plant.A={file="/dev/urandom"}' --out "$(o)"
 expect 2 "is a directory" "$(o).csv" -- study "$work/adir" --out "$(o).csv"
 expect 2 "not a regular file" "$(o)" -- tune /dev/zero --out "$(o)"
-expect 2 "uncertainty.states[0] = 4294967297" "$(o)" -- simulate "$sc" --set 'uncertainty.states=[4294967297]' --out "$(o)"
+expect 2 "uncertainty.states[1] = 4294967297" "$(o)" -- simulate "$sc" --set 'uncertainty.states=[4294967297]' --out "$(o)"
 gtm=$src/studies/gtm/gtm_left_wingtip.toml
-expect 2 "plant.integrators[1] = 1: listed twice" "$(o)" -- simulate "$gtm" --set 'plant.integrators=[1, 1]' --out "$(o)"
+expect 2 "plant.integrators[2] = 1: listed twice" "$(o)" -- simulate "$gtm" --set 'plant.integrators=[1, 1]' --out "$(o)"
 expect 2 "listed twice" "$(o)" -- simulate "$gtm" --set 'plant.keep_states=[1, 2, 2]' --out "$(o)"
-expect 2 "nominal.lqr.states[0] = 0" "$(o)" -- simulate "$gtm" --set 'nominal.lqr.states=[0]' --out "$(o)"
+expect 2 "nominal.lqr.states[1] = 0" "$(o)" -- simulate "$gtm" --set 'nominal.lqr.states=[0]' --out "$(o)"
 expect 2 "index '-1'" "$(o)" -- simulate "$sc" --set 'plant.A[-1]=[1.0]' --out "$(o)"
 expect 2 "index '+0'" "$(o)" -- simulate "$sc" --set 'reference.signals[+0].period_s=1.0' --out "$(o)"
 expect 2 "hold_s = 1e-300" "$(o)" -- simulate "$sc" --set 'uncertainty.signal={kind="noise", amplitude=1.0, hold_s=1e-300}' --out "$(o)"
@@ -218,7 +218,7 @@ values = [100.0]
 gradient_segments = 10')" --out "$(o).csv"
 # check: the command's own errors, before anything runs.
 expect 2 "law.dfmrac.tau_s = 0.0105" "" -- check "$sc" --set law.dfmrac.tau_s=0.0105
-expect 2 "law.dfmrac.gamma2[0] = -1: need > 0" "" -- check "$src/studies/tradeoff/psi_vs_alpha.toml" --set law.dfmrac.gamma2=-1
+expect 2 "law.dfmrac.gamma2[1] = -1: need > 0" "" -- check "$src/studies/tradeoff/psi_vs_alpha.toml" --set law.dfmrac.gamma2=-1
 expect 2 "unknown key" "" -- study "$src/studies/robustness/vi_a_designs.toml" --set law.dfmrac.gama2=5 --out "$(o).csv"
 expect 2 "run.step_s" "" -- margin "$src/studies/margins/delayed_first_order.toml" --set run.step_s=-1 --out "$(o)"
 expect 2 "schema: unknown file kind 'scenarios' (allowed: scenario, study, tune or tuning, batch, margin)" "" -- schema scenarios
@@ -234,12 +234,12 @@ expect 2 "sampling.method = \"lhs\": unknown method" "$(o).csv" -- study "$(samp
 count = 10' "$uniform_gamma2")" --out "$(o).csv"
 expect 2 "sampling.count = 10000001" "$(o).csv" -- study "$(sampled 'method = "monte_carlo"
 count = 10000001' "$uniform_gamma2")" --out "$(o).csv"
-expect 2 "variable[0].sd = -1: need sd > 0" "$(o).csv" -- study "$(sampled 'method = "sobol"
+expect 2 "variable[1].sd = -1: need sd > 0" "$(o).csv" -- study "$(sampled 'method = "sobol"
 count = 4' 'name = "gamma2"
 distribution = "normal"
 mean = 100.0
 sd = -1.0')" --out "$(o).csv"
-expect 2 "unknown key 'variable[0].low' (allowed here: name, distribution, mean, sd)" "$(o).csv" -- study "$(sampled 'method = "sobol"
+expect 2 "unknown key 'variable[1].low' (allowed here: name, distribution, mean, sd)" "$(o).csv" -- study "$(sampled 'method = "sobol"
 count = 4' 'name = "gamma2"
 distribution = "normal"
 mean = 100.0
@@ -254,17 +254,17 @@ expect 2 "sampling.at_most.rms_e: 'rms_e' is not an output" "$(o).csv" -- study 
 count = 4
 at_most = { rms_e = 0.1 }' "$uniform_gamma2")" --out "$(o).csv"
 printf '[tune]\nevaluations = 3\n[[variable]]\nkey = "law.dfmrac.gamma2"\nlower = 100.0\nupper = 300.0\n[[scenario]]\nfile = "%s"\nweight = inf\n' "$sc" >"$work/tune_inf.toml"
-expect 2 "scenario[0].weight = inf" "$(o)" -- tune "$work/tune_inf.toml" --out "$(o)"
+expect 2 "scenario[1].weight = inf" "$(o)" -- tune "$work/tune_inf.toml" --out "$(o)"
 printf '[batch]\nstates = [5]\n[[run]]\nname = "a"\nscenario = "%s"\n' "$sc" >"$work/batch_states.toml"
 expect 2 "batch.states: state 5 is beyond run 'a'" "$(o)" -- batch "$work/batch_states.toml" --out "$(o)"
 printf '[batch]\nplot = "missing.gp"\n[[run]]\nname = "a"\nscenario = "%s"\n' "$sc" >"$work/batch_plot.toml"
 expect 3 "missing.gp': not a readable file" "$(o)" -- batch "$work/batch_plot.toml" --out "$(o)"
 printf '[[run]]\nname = "a"\nscenario = "%s"\n' "$sc" >"$work/batch_ok.toml"
-expect 2 "batch.states[0] = 4294967297" "$(o)" -- batch "$(printf '[batch]\nstates = [4294967297]\n[[run]]\nname = "a"\nscenario = "%s"\n' "$sc" >"$work/b64.toml"; echo "$work/b64.toml")" --out "$(o)"
+expect 2 "batch.states[1] = 4294967297" "$(o)" -- batch "$(printf '[batch]\nstates = [4294967297]\n[[run]]\nname = "a"\nscenario = "%s"\n' "$sc" >"$work/b64.toml"; echo "$work/b64.toml")" --out "$(o)"
 
 expect 2 "(checked with law.kind = \"mrac\", although law.kind = \"dfmrac\")" "$(o)" -- simulate "$src/studies/scenarios/vi_b.toml" --set 'law.mrac={gamma=1.0, w_hat0=[[1.0,1.0,1.0,1.0,1.0,1.0,1.0,1.0]]}' --out "$(o)"
 printf '[tune]\nevaluations = 3\n[[variable]]\nkey = "law.dfmrac.tau_s"\nlower = 0.5\nupper = 2.0\nmode = "scale"\nround = "steps"\n[[scenario]]\nfile = "%s"\n' "$sc" >"$work/tune_round_scale.toml"
-expect 2 "variable[0].round = \"steps\": needs mode = \"set\"" "$(o)" -- tune "$work/tune_round_scale.toml" --out "$(o)"
+expect 2 "variable[1].round = \"steps\": needs mode = \"set\"" "$(o)" -- tune "$work/tune_round_scale.toml" --out "$(o)"
 
 # --- issue 10: outputs that cannot be turned against the user; resumes tied to their inputs ---------
 okstudy=$(study '[[axis]]
@@ -295,13 +295,13 @@ printf '[margin]\ntolerance = 0.5\nmax_delay_s = 15.0\nchannels = [1]\n[[run]]\n
 expect 2 "margin.max_delay_s = 15: need at most half of run.duration_s = 20" "$(o)" -- margin "$work/margin_long.toml" --out "$(o)"
 printf '[margin]\ntolerance = 0.5\nmax_delay_s = 1.0\nchannels = [2]\n[[run]]\nname = "a"\nscenario = "%s"\n' "$sc" >"$work/margin_ch.toml"
 expect 2 "margin.channels lists channel 2, beyond its 1 input channel" "$(o)" -- margin "$work/margin_ch.toml" --out "$(o)"
-expect 2 "study.weights[0].kind" "$(o).csv" -- study "$(simstudy 'weights = [{kind = "sawtooth"}]
+expect 2 "study.weights[1].kind" "$(o).csv" -- study "$(simstudy 'weights = [{kind = "sawtooth"}]
 [[axis]]
 name = "gamma2"
 values = [100.0]')" --out "$(o).csv"
 printf 'row,c1\nr1,-1.0\0005\n' >"$work/nul.csv"
 expect 2 "line 2 holds a NUL byte" "$(o)" -- simulate "$sc" --set "plant.A={file=\"$work/nul.csv\"}" --out "$(o)"
-expect 2 "constraint[0].channel = 2: " "$(o)" -- tune "$(tune "$var
+expect 2 "constraint[1].channel = 2: " "$(o)" -- tune "$(tune "$var
 lower = 100.0
 upper = 300.0
 [[constraint]]
@@ -309,7 +309,7 @@ kind = \"delay_margin\"
 channel = 2
 min_s = 0.01
 tolerance = 0.1")" --out "$(o)"
-expect 2 "constraint[0].max = 30: need < run.duration_s = 20" "$(o)" -- tune "$(tune "$var
+expect 2 "constraint[1].max = 30: need < run.duration_s = 20" "$(o)" -- tune "$(tune "$var
 lower = 100.0
 upper = 300.0
 [[constraint]]
@@ -327,7 +327,7 @@ expect 2 "a key more than 64 levels deep" "$(o)" -- simulate "$sc" --set "$(/usr
 
 # Own plants (issue 33): the expression keys, the parameters and the bases; one line naming the key.
 wr=$src/studies/scenarios/wing_rock_rbf.toml
-expect 2 'uncertainty.delta[0] = "x1 +* 2"' "$(o)" -- simulate "$wr" --set 'uncertainty.delta=["x1 +* 2"]' --out "$(o)"
+expect 2 'uncertainty.delta[1] = "x1 +* 2"' "$(o)" -- simulate "$wr" --set 'uncertainty.delta=["x1 +* 2"]' --out "$(o)"
 expect 2 "allowed names: x1 .. x2, t" "$(o)" -- simulate "$wr" --set 'uncertainty.delta=["q * x1"]' --out "$(o)"
 expect 2 "uncertainty.delta: 2 expressions: need 1" "$(o)" -- simulate "$wr" --set 'uncertainty.delta=["x1", "x2"]' --out "$(o)"
 expect 2 "plant.drift: 1 expressions: need 2" "$(o)" -- simulate "$wr" --set 'plant.drift=["x2"]' --out "$(o)"

@@ -57,7 +57,7 @@ check "study --out DIR/ refused before any work (exit $code)" $([ $code = 3 ] &&
 sed 's/^set = \["run.duration_s=1.0"\]$/set = ["run.duration_s=1.0"]\n[[constraint]]\nkind = "delay_margin"\nchannel = 3\nmin_s = 0.01\ntolerance = 0.1/' \
   tdir/best.toml >tchan.toml
 "$bin" tune tchan.toml --out tchan --no-progress >/dev/null 2>err; code=$?
-check "tune: a channel the plant lacks exits 2 ($(cat err))" $([ $code = 2 ] && grep -q "constraint\[0\].channel = 3" err; echo $?)
+check "tune: a channel the plant lacks exits 2 ($(cat err))" $([ $code = 2 ] && grep -q "constraint\[1\].channel = 3" err; echo $?)
 check "tune: and leaves nothing behind" $([ ! -e tchan ]; echo $?)
 
 # 5. A study in which every point failed is not a success (its CSV says why, row by row).

@@ -13,7 +13,7 @@ j = json.load(open(sys.argv[1]))
 m, b = j["metrics"], j["bounds"]
 assert j["status"] == "diverged", j["status"]
 assert m["max_e_last_half"] is None and m["max_e_tail"] is None and m["max_w_tilde_tail"] is None, m
-assert b["applicable"] is False and "actuators.channels[0]" in b["reason"], b
+assert b["applicable"] is False and "actuators.channels[1]" in b["reason"], b
 assert b["theorem"].startswith("Theorem 1") and b["law_row"] is None, b  # no row where no bound is reported
 PY
 check "delayed run: null tail metrics, bound not applicable" $?

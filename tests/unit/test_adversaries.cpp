@@ -164,7 +164,7 @@ TEST(FeedbackAdversary, BadKeysAreNamed) {
     }
     return std::string();
   };
-  EXPECT_NE(error_of({"reference.signals={kind=\"feedback\"}"}).find("reference.signals[0].kind = \"feedback\""),
+  EXPECT_NE(error_of({"reference.signals={kind=\"feedback\"}"}).find("reference.signals[1].kind = \"feedback\""),
             std::string::npos);
   EXPECT_NE(error_of({feedback("drive_error", 0.0015)}).find("uncertainty.signal.hold_s = 0.0015"), std::string::npos);
   EXPECT_NE(error_of({feedback("drive_error", -1.0)}).find("uncertainty.signal.hold_s = -1"), std::string::npos);

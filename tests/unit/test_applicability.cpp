@@ -68,7 +68,7 @@ TEST(Applicability, EachChannelAloneBreakingTheorem1WithdrawsTheBound) {
       expect_withdrawn(m, k, {"plant.lambda=" + one_channel(m, k, "1.0", "0.5")}, "plant.lambda is not 1");
       expect_withdrawn(m, k, {"law.dfmrac.gamma2=" + one_channel(m, k, "200.0", "300.0")}, "gamma2 is not a scalar");
       expect_withdrawn(m, k, {"plant.d0=" + one_channel(m, k, "0.0", "0.1")}, "plant.d0");
-      const std::string key = "actuators.channels[" + std::to_string(k) + "]";
+      const std::string key = element_key("actuators.channels", static_cast<std::size_t>(k));
       expect_withdrawn(m, k, {actuators(m, k, "delay_s = 0.002")}, key);
       expect_withdrawn(m, k, {actuators(m, k, "bandwidth_rad_s = 50.0")}, key);
       expect_withdrawn(m, k, {actuators(m, k, "max = 10.0")}, key);
@@ -105,7 +105,8 @@ TEST(Applicability, EachChannelAloneBreakingTheorem4WithdrawsTheBound) {
                        {input[0], input[1], input[2], input[3], "plant.lambda=" + one_channel(m, k, "0.8", "0.4"),
                         "law.dfmrac.projection_radius=10.0"},
                        "plant.lambda not uniform");
-      expect_withdrawn(m, k, with(actuators(m, k, "delay_s = 0.002")), "actuators.channels[" + std::to_string(k) + "]");
+      expect_withdrawn(m, k, with(actuators(m, k, "delay_s = 0.002")),
+                       element_key("actuators.channels", static_cast<std::size_t>(k)));
     }
   }
 }
@@ -122,7 +123,8 @@ TEST(Applicability, InputLawPhiOutsideRemark11IsRefusedOnEveryChannel) {
           parse_scenario(plant_text(m), "<plant>", sets);
           ADD_FAILURE() << "phi = " << bad << " on channel " << k + 1 << " of " << m << " was accepted";
         } catch (const InputError& e) {
-          EXPECT_NE(std::string(e.what()).find("law.input.phi[" + std::to_string(k) + "]"), std::string::npos)
+          EXPECT_NE(std::string(e.what()).find(element_key("law.input.phi", static_cast<std::size_t>(k))),
+                    std::string::npos)
               << e.what();
         }
       }

@@ -67,7 +67,7 @@ TEST(Check, ABadRunOfABatchOrAnOverrideIsFoundWithoutRunning) {
   // --set as the file's command reads it (issue 31): a study's scenario key, a tuning file's key.
   EXPECT_EQ(error_of(src("studies/tradeoff/psi_vs_alpha.toml"), {"law.dfmrac.gamma2=1"}), "");
   EXPECT_NE(error_of(src("studies/robustness/vi_a_designs.toml"), {"law.dfmrac.gamma2=-5"})
-                .find("law.dfmrac.gamma2[0] = -5: need > 0"),
+                .find("law.dfmrac.gamma2[1] = -5: need > 0"),
             std::string::npos)
       << error_of(src("studies/robustness/vi_a_designs.toml"), {"law.dfmrac.gamma2=-5"});
   EXPECT_NE(check_file(src("studies/tuning/via_dfmrac.toml"), {"tune.evaluations=5"}).summary.find("5 evaluations"),

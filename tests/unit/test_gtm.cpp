@@ -70,8 +70,8 @@ TEST(GtmDesign, CareMatchesTheScalarClosedForm) {
 
 TEST(GtmDesign, IntegratorsRemoveTheSteadyRateErrorForSteps) {
   const std::vector<std::string> steps = {"law.kind=none",
-                                          "reference.signals[0]={kind=\"step\", amplitude=0.05, time_s=1.0}",
-                                          "reference.signals[1]={kind=\"step\", amplitude=0.02, time_s=1.0}"};
+                                          "reference.signals[1]={kind=\"step\", amplitude=0.05, time_s=1.0}",
+                                          "reference.signals[2]={kind=\"step\", amplitude=0.02, time_s=1.0}"};
   const Problem p = load_scenario(gtm("gtm_nominal.toml"), steps);
   // The equilibrium of the nominal closed loop for constant commands has p = p_cmd, q = q_cmd,
   // r = 0 exactly (the integrator rows of (A + B G K1) x + Br r = 0 say so).

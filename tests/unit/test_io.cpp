@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "dfmrac/config/toml_reader.hpp"
 #include "dfmrac/error.hpp"
 #include "dfmrac/output/io.hpp"
 #include "dfmrac/simulator.hpp"
@@ -71,6 +72,25 @@ TEST(Io, UnwritableFolderIsAnIoErrorNamingIt) {
     EXPECT_NE(std::string(e.what()).find((f / "sub").string()), std::string::npos);
   }
   fs::remove(f);
+}
+
+// best.toml's numbers (issue 31): each float the shortest text that reads back to its double, a
+// whole float keeps its ".0", integers, strings (with a quote and digits inside) and keys as they
+// were, and the text parses back to the same table.
+TEST(Io, TomlTextWritesTheShortestFloats) {
+  toml::table t{{"tau_s", 0.007}, {"x0", toml::array{-2.8, 10.0, 1e-300, 0.1 + 0.2}}, {"n", 3}};
+  t.insert("name", "a \"0.0070000000000000001\" b");
+  t.insert("law", toml::table{{"gamma2", 19.999999999999996}, {"omega1", 0.0}});
+  const std::string text = detail::toml_text(t);
+  EXPECT_NE(text.find("tau_s = 0.007\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("x0 = [\n    -2.8,\n    10.0,\n    1e-300,\n    0.30000000000000004\n]"), std::string::npos)
+      << text;
+  EXPECT_NE(text.find("n = 3\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("gamma2 = 19.999999999999996"), std::string::npos) << text;
+  EXPECT_NE(text.find("omega1 = 0.0"), std::string::npos) << text;
+  EXPECT_NE(text.find("name = 'a \"0.0070000000000000001\" b'"), std::string::npos) << text;
+  const toml::table back = detail::parse_toml(text, "round trip");
+  EXPECT_EQ(back, t);
 }
 
 }  // namespace

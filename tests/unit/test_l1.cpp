@@ -234,7 +234,7 @@ TEST(L1, BadSettingsAreNamed) {
   EXPECT_NE(error_of({"law.l1.omega=[2.0, 1.0]"}).find("law.l1.omega = [2, 1]"), std::string::npos);
   EXPECT_NE(error_of({"law.l1.omega=[1.0]"}).find("need [omega_min, omega_max]"), std::string::npos);
   EXPECT_NE(error_of({"law.l1.theta0=[[5.0], [0.0]]"}).find("law.l1.theta0"), std::string::npos);
-  EXPECT_NE(error_of({"law.l1.omega0=[3.0]"}).find("law.l1.omega0[0] = 3"), std::string::npos);
+  EXPECT_NE(error_of({"law.l1.omega0=[3.0]"}).find("law.l1.omega0[1] = 3"), std::string::npos);
   EXPECT_NE(error_of({"run.sample_hold=true"}).find("run.sample_hold = true"), std::string::npos);
   EXPECT_NE(error_of({"law.input.enabled=true", "law.input.phi=0.5", "law.input.gamma=1.0", "law.input.tau_s=0.01"})
                 .find("law.input"),

@@ -408,13 +408,13 @@ void expect_refused(const std::string& extra, const std::string& needle) {
 
 TEST(OwnPlant, BadExpressionsAreRefusedNamingTheKey) {
   const std::string unc = "\n[uncertainty]\n";
-  expect_refused(unc + "delta = [\"x1 +* 2\"]", "uncertainty.delta[0]");
-  expect_refused(unc + "delta = [\"y * x1\"]", "uncertainty.delta[0] = \"y * x1\"");
-  expect_refused(unc + "delta = [\"x3\"]", "uncertainty.delta[0]");
+  expect_refused(unc + "delta = [\"x1 +* 2\"]", "uncertainty.delta[1]");
+  expect_refused(unc + "delta = [\"y * x1\"]", "uncertainty.delta[1] = \"y * x1\"");
+  expect_refused(unc + "delta = [\"x3\"]", "uncertainty.delta[1]");
   expect_refused(unc + "delta = [\"x1\", \"x2\"]", "uncertainty.delta: 2 expressions: need 1");
   expect_refused(unc + "delta = [\"x1, x2\"]", "one expression per entry");
   expect_refused(unc + "delta = [\"  \"]", "an empty expression");
-  expect_refused(unc + "delta = [1.0]", "uncertainty.delta[0]: need a string");
+  expect_refused(unc + "delta = [1.0]", "uncertainty.delta[1]: need a string");
   expect_refused(unc + "delta = [\"x1\"]\nweights = [[1.0], [0.0]]", "give one or the other");
   expect_refused(unc + "delta = [\"" + std::string(5000, '1') + "\"]", "at most 4096");
   expect_refused("\n[parameters]\nx2 = 1.0", "parameters.x2");

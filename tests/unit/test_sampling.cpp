@@ -217,7 +217,7 @@ TEST(Sampling, QuantileFunctionsInvertTheirCdfs) {
 TEST(Sampling, BadParametersAreRefusedByName) {
   auto refused = [](const Distribution& d, const std::string& needle) {
     try {
-      d.validate("variable[2]");
+      d.validate("variable[3]");
     } catch (const InputError& e) {
       return std::string(e.what()).find(needle) != std::string::npos;
     }
@@ -226,11 +226,11 @@ TEST(Sampling, BadParametersAreRefusedByName) {
   Distribution u;
   u.low = 1.0;
   u.high = 1.0;
-  EXPECT_TRUE(refused(u, "variable[2]: uniform needs low < high"));
+  EXPECT_TRUE(refused(u, "variable[3]: uniform needs low < high"));
   Distribution n;
   n.kind = Distribution::Kind::kNormal;
   n.sd = 0.0;
-  EXPECT_TRUE(refused(n, "variable[2].sd = 0"));
+  EXPECT_TRUE(refused(n, "variable[3].sd = 0"));
   Distribution t;
   t.kind = Distribution::Kind::kTruncatedNormal;
   t.low = 40.0;
@@ -240,7 +240,7 @@ TEST(Sampling, BadParametersAreRefusedByName) {
   d.kind = Distribution::Kind::kDiscrete;
   d.values = {1.0, 2.0};
   d.weights = {1.0};
-  EXPECT_TRUE(refused(d, "variable[2].weights: 1 weights for 2 values"));
+  EXPECT_TRUE(refused(d, "variable[3].weights: 1 weights for 2 values"));
   d.weights = {0.0, 0.0};
   EXPECT_TRUE(refused(d, "positive sum"));
   SamplingDesign big = design(SamplingDesign::Method::kSobol, 10, 41);
@@ -494,10 +494,10 @@ TEST(SampledStudy, ADifferentSeedRefusesToResumeAndBadTablesAreRefusedByName) {
   EXPECT_TRUE(refused(
       sim_study("sobol", 4) +
           "[[variable]]\nname = \"law.dfmrac.omega1\"\ndistribution = \"normal\"\nmean = 0.5\nsd = 0.1\nlow = 0.0\n",
-      "variable[3]"));
+      "variable[4]"));
   EXPECT_TRUE(
       refused(sim_study("sobol", 4) + "[[variable]]\nname = \"Lp\"\ndistribution = \"uniform\"\nlow = 0\nhigh = 1\n",
-              "variable[3].name = \"Lp\""));
+              "variable[4].name = \"Lp\""));
 }
 
 }  // namespace

@@ -148,9 +148,37 @@ TEST(Scenario, RunFamily) {
 TEST(Scenario, OverrideSyntax) {
   expect_rejected({"law.dfmrac.gamma2"}, "--set");
   expect_rejected({"=3"}, "--set");
-  expect_rejected({"reference.signals[0].period_s=3.0"}, "not an array");
+  expect_rejected({"reference.signals[1].period_s=3.0"}, "not an array");
   const Problem p = test::load("vi_a_square.toml", {"law.dfmrac.gamma2=300", "law.kind=mrac"});
   EXPECT_EQ(p.law.kind, LawOptions::Kind::kMrac);
+}
+
+// Every index is 1-based, as in the files (issue 31): element k of a --set path is the k-th entry,
+// an element of an element is a matrix entry, and 0 or an index past the end is refused by name.
+TEST(Scenario, ElementPathsAreOneBasedAsInTheFiles) {
+  const Problem base = test::load("vi_b.toml");
+  const Problem p = test::load("vi_b.toml", {"uncertainty.weights[2][1]=1.5"});
+  ASSERT_EQ(p.W0.rows(), 3);
+  EXPECT_EQ(p.W0(1, 0), 1.5);  // row 2, column 1
+  EXPECT_EQ(p.W0(0, 0), base.W0(0, 0));
+  EXPECT_EQ(p.W0(2, 0), base.W0(2, 0));
+  const Problem q = test::load("vi_b.toml", {"uncertainty.weights[3]=[2.5]"});
+  EXPECT_EQ(q.W0(2, 0), 2.5);
+  EXPECT_EQ(q.W0(1, 0), base.W0(1, 0));
+  const std::string gtm = std::string(DFMRAC_SOURCE_DIR) + "/studies/gtm/gtm_left_wingtip.toml";
+  const Problem g0 = load_scenario(gtm, {});
+  const Problem g = load_scenario(gtm, {"actuators.channels[3].delay_s=0.01"});
+  ASSERT_EQ(g.actuators.size(), g0.actuators.size());
+  for (std::size_t i = 0; i < g.actuators.size(); ++i)
+    EXPECT_EQ(g.actuators[i].delay_s, i == 2 ? 0.01 : g0.actuators[i].delay_s) << "channel " << i + 1;
+  expect_rejected({"uncertainty.weights[0][1]=1.5"}, "index '0' in 'weights[0][1]': need a whole number >= 1 (1-based",
+                  "vi_b.toml");
+  expect_rejected({"uncertainty.weights[4]=[1.0]"}, "index 4 outside 'weights' (size 3", "vi_b.toml");
+  expect_rejected({"uncertainty.weights[1][2]=1.0"}, "index 2 outside 'weights[1]' (size 1", "vi_b.toml");
+  expect_rejected({"uncertainty.weights[1]x=1.0"}, "bad index in 'weights[1]x'", "vi_b.toml");
+  // Messages name elements the same way: the first reference signal is reference.signals[1].
+  expect_rejected({"reference.signals={kind=\"table\", times_s=[0.0, 1.0, 0.5], values=[0.0, 1.0, 2.0]}"},
+                  "reference.signals[1].times_s[3] = 0.5");
 }
 
 // Found by fuzzing and review (issue 6): sizes the nominal design and keep_states rely on, limits

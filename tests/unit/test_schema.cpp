@@ -156,10 +156,11 @@ std::string error_of(Read&& read) {
   return "";
 }
 
-// The dotted name a message uses for key k of table `table` ("actuators.channels[]" is entry 0).
+// The dotted name a message uses for key k of table `table` ("actuators.channels[]" is entry 1, as every index a person
+// reads).
 std::string dotted(const std::string& table, const std::string& k) {
   std::string t = table;
-  if (t.size() > 2 && t.compare(t.size() - 2, 2, "[]") == 0) t = t.substr(0, t.size() - 2) + "[0]";
+  if (t.size() > 2 && t.compare(t.size() - 2, 2, "[]") == 0) t = t.substr(0, t.size() - 2) + "[1]";
   return t.empty() ? k : t + "." + k;
 }
 
@@ -234,7 +235,7 @@ TEST(Schema, TheFullScenarioIsValidAndEveryScenarioKeyIsRead) {
       } else if (t.table.empty() && k.key == "parameters") {
         text = with(kFullScenario, "parameters=1");  // a table of numbers: {probe = 1} is a valid one
       } else if (t.table == "actuators.channels[]") {
-        text = with(kFullScenario, "actuators.channels[0]." + k.key + kProbe);
+        text = with(kFullScenario, "actuators.channels[1]." + k.key + kProbe);
       } else {
         text = with(t.table == "nominal" && k.key == "lqr" ? lqr : kFullScenario, key + kProbe);
       }
@@ -273,7 +274,7 @@ TEST(Schema, EveryStudyTuneBatchAndMarginKeyIsRead) {
       for (const SchemaKey& k : t.keys) {
         const std::string key = dotted(t.table, k.key);
         std::string base = kd.base;
-        if (key == "axis[0].values")  // values or from/to/count/scale, not both
+        if (key == "axis[1].values")  // values or from/to/count/scale, not both
           base = std::regex_replace(base, std::regex("from = 10.0\nto = 20.0\ncount = 2\nscale = \"linear\"\n"),
                                     "values = [10.0, 20.0]\n");
         const std::string path = dir.write(kd.file + "_probe.toml", with(base, key + kProbe));
@@ -303,8 +304,8 @@ TEST(Schema, EverySampledDistributionKeyIsRead) {
                              std::regex_replace(p, std::regex("; "), "\n") + "\n";
     ASSERT_NO_THROW(load_study(dir.write("v.toml", base))) << name;
     for (const std::string& k : schema_keys("study", "variable: " + name)) {
-      const std::string path = dir.write("v_probe.toml", with(base, "variable[0]." + k + kProbe));
-      expect_probe_named(error_of([&] { load_study(path); }), "variable[0]." + k, name);
+      const std::string path = dir.write("v_probe.toml", with(base, "variable[1]." + k + kProbe));
+      expect_probe_named(error_of([&] { load_study(path); }), "variable[1]." + k, name);
       ++probed;
     }
   }
@@ -329,7 +330,7 @@ TEST(Schema, EveryKeyOfAResumedFileOrItsScenarioEntersTheFingerprint) {
     const std::size_t colon = table.find(": ");
     if (colon == std::string::npos) return dotted(table, key);
     const std::string kind = table.substr(0, colon);
-    return (kind == "signal" ? std::string("uncertainty.signal") : file == "study" ? "variable[0]" : kind) + "." + key;
+    return (kind == "signal" ? std::string("uncertainty.signal") : file == "study" ? "variable[1]" : kind) + "." + key;
   };
   const std::string study_base = with(kStudyBase, "variable=[{name = \"law.dfmrac.omega1\"}]");
   auto study_print = [](const std::string& study, const std::string& scenario) {

@@ -107,10 +107,10 @@ TEST(Signals, ABadTableIsNamedWithItsEntry) {
   EXPECT_NE(error_of({}, {}).find("reference.signals.times_s: need at least one time"), std::string::npos);
   EXPECT_NE(error_of({0.0, 1.0}, {1.0}).find("reference.signals.values has 1 entries: need one per time (2"),
             std::string::npos);
-  EXPECT_NE(error_of({0.0, 1.0, 1.0}, {1.0, 2.0, 3.0}).find("reference.signals.times_s[2] = 1: need finite times"),
+  EXPECT_NE(error_of({0.0, 1.0, 1.0}, {1.0, 2.0, 3.0}).find("reference.signals.times_s[3] = 1: need finite times"),
             std::string::npos);
-  EXPECT_NE(error_of({0.0, NAN}, {1.0, 2.0}).find("times_s[1] = nan"), std::string::npos);
-  EXPECT_NE(error_of({0.0, 1.0}, {1.0, INFINITY}).find("reference.signals.values[1] = inf: need a finite number"),
+  EXPECT_NE(error_of({0.0, NAN}, {1.0, 2.0}).find("times_s[2] = nan"), std::string::npos);
+  EXPECT_NE(error_of({0.0, 1.0}, {1.0, INFINITY}).find("reference.signals.values[2] = inf: need a finite number"),
             std::string::npos);
   EXPECT_EQ(error_of({0.0, 1.0}, {1.0, 2.0}), "");
 }

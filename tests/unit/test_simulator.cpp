@@ -159,9 +159,9 @@ namespace {
 TEST(BoundApplicability, EachUncoveredSettingIsNamed) {
   const std::string sc = std::string(DFMRAC_SOURCE_DIR) + "/studies/scenarios/vi_a_square.toml";
   const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
-      {{"actuators.channels=[{delay_s=0.01}]"}, "actuators.channels[0]"},
-      {{"actuators.channels=[{min=-5.0, max=5.0}]"}, "actuators.channels[0]"},
-      {{"actuators.channels=[{bandwidth_rad_s=50.0}]"}, "actuators.channels[0]"},
+      {{"actuators.channels=[{delay_s=0.01}]"}, "actuators.channels[1]"},
+      {{"actuators.channels=[{min=-5.0, max=5.0}]"}, "actuators.channels[1]"},
+      {{"actuators.channels=[{bandwidth_rad_s=50.0}]"}, "actuators.channels[1]"},
       {{"damage={time_s=1.0, A=[[-1.5]], B=[[1.0]]}"}, "damage switch"},
       {{"plant.d0=[0.1]"}, "plant.d0"},
       {{"uncertainty.bias=[0.1]"}, "bias"},

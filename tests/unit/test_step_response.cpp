@@ -96,7 +96,7 @@ TEST(StepResponse, AResponseWithoutOvershootHasNoPeakTime) {
 TEST(StepResponse, OnlyAStepCommandHasThem) {
   const SimulationResult sq = simulate(test::load("vi_a_square.toml"));
   EXPECT_EQ(sq.metrics.step_overshoot_pct.size(), 0);
-  EXPECT_NE(sq.metrics.step_response_reason.find("reference.signals[0] is not a step"), std::string::npos);
+  EXPECT_NE(sq.metrics.step_response_reason.find("reference.signals[1] is not a step"), std::string::npos);
   // A step at or after the run's end moves nothing within it.
   const SimulationResult late = simulate(load_scenario(kSecondOrder, {"reference.signals.time_s=12.0"}));
   EXPECT_EQ(late.metrics.step_overshoot_pct.size(), 0);

@@ -8,6 +8,7 @@
 
 #include "dfmrac/bounds.hpp"
 #include "dfmrac/error.hpp"
+#include "dfmrac/linalg.hpp"
 #include "dfmrac/simulator.hpp"
 #include "dfmrac/study.hpp"
 #include "dfmrac/workflows/study_detail.hpp"
@@ -118,7 +119,7 @@ TEST(Study, ControlActivityOutputsEqualTheWorstMembersRun) {
   for (std::size_t i = 0; i < 2; ++i) {
     const std::vector<std::string> row = evaluate_point(spec, spec.point(i));
     ASSERT_EQ(row.back(), "completed");
-    EXPECT_EQ(row[2], "1");  // the square wave is the worse member
+    EXPECT_EQ(row[2], "2");  // the square wave, member 2 (1-based), is the worse one
     const double omega1 = i == 0 ? 0.0 : 0.5;
     const SimulationResult r =
         simulate(test::load("vi_a_square.toml", {"run.duration_s=4.0", "law.dfmrac.omega1=" + std::to_string(omega1),
@@ -223,6 +224,42 @@ TEST(Study, CommandLineOverridesJoinTheStudysOwn) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("duraton_s"), std::string::npos) << e.what();
   }
+}
+
+// The default figure's data (issue 31): a grid's curves are its rows against the first axis, one per
+// value of the second thinned to 8 with the first and last kept, the further axes at their first
+// values (named in the title); a point without a value breaks its curve (an empty line), never
+// joining its neighbours; a sampled study's histogram counts every finite sample once.
+TEST(Study, DefaultFigureDrawsTheRowsItClaims) {
+  const std::string text = "[study]\nname = \"fig\"\nkind = \"bounds\"\nscenario = \"" +
+                           std::string(DFMRAC_SOURCE_DIR) +
+                           "/studies/scenarios/vi_a_square.toml\"\noutputs = [\"psi1\", \"r\"]\n"
+                           "[[axis]]\nname = \"gamma2\"\nvalues = [10.0, 100.0, 1000.0]\n"
+                           "[[axis]]\nname = \"gamma1\"\nvalues = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0]\n"
+                           "[[axis]]\nname = \"alpha_frac\"\nvalues = [0.25, 0.75]\n";
+  const StudySpec spec = parse_study(text, tmp("fig"));
+  // Rows in grid order; output psi1 = 1000 * index, r empty at index 6 (gamma2 = 10, gamma1 #4, af #1).
+  std::string csv = "index,gamma2,gamma1,alpha_frac,psi1,r,status\n";
+  for (long i = 0; i < spec.points(); ++i) {
+    const std::vector<double> p = spec.point(i);
+    csv += std::to_string(i) + "," + format_number(p[0]) + "," + format_number(p[1]) + "," + format_number(p[2]) + "," +
+           std::to_string(1000 * i) + "," + (i == 6 ? "" : "1.5") + ",ok\n";
+  }
+  int rows = 0;
+  const std::string body = detail::study_figure(spec, csv, rows);
+  EXPECT_EQ(rows, 1);
+  EXPECT_NE(body.find("psi1; alpha_frac = 0.25 (8 of 10 curves)"), std::string::npos) << body;
+  EXPECT_NE(body.find("title 'gamma1 = 0.1'"), std::string::npos);
+  EXPECT_NE(body.find("title 'gamma1 = 1'"), std::string::npos);
+  // Curve 0 of psi1 (gamma1 = 0.1, alpha_frac = 0.25): rows 0, 20, 40.
+  EXPECT_NE(body.find("$d0_0 << EOD\n10 0\n100 20000\n1000 40000\nEOD\n"), std::string::npos) << body;
+  // Curve 3 of r is gamma1 index 3 (3 * 9 / 7): row 6 at gamma2 = 10 has no value, an empty line.
+  EXPECT_NE(body.find("$d1_3 << EOD\n\n100 1.5\n1000 1.5\nEOD\n"), std::string::npos) << body;
+  EXPECT_EQ(body.find("alpha_frac = 0.75"), std::string::npos);
+  // A study none of whose outputs has a value has no figure.
+  std::string empty = "index,gamma2,gamma1,alpha_frac,psi1,r,status\n";
+  for (long i = 0; i < spec.points(); ++i) empty += std::to_string(i) + ",1,1,1,,,failed\n";
+  EXPECT_EQ(detail::study_figure(spec, empty, rows), "");
 }
 
 }  // namespace

@@ -8,10 +8,13 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <regex>
 #include <sstream>
+#include <string>
 
 #include "dfmrac/analysis.hpp"
 #include "dfmrac/error.hpp"
+#include "dfmrac/linalg.hpp"
 #include "dfmrac/margin.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/simulator.hpp"
@@ -103,6 +106,24 @@ TEST(Tune, LowersTheCostAndBestFileReproducesItExactly) {
   const SimulationResult s = simulate(p);
   const double cost = s.metrics.ise.sum() + 1e-4 * s.metrics.tv_u;
   EXPECT_EQ(cost, r.best.scenarios[0].cost);
+  // Every number in best.toml is the shortest text that reads back to its double (0.007, not
+  // toml++'s default 0.0070000000000000001), as in the CSV files (issue 31).
+  std::istringstream best(slurp(d / "out" / "best.toml"));
+  std::string text;  // the TOML, without the comment lines (which give the version, 0.2.0)
+  for (std::string line; std::getline(best, line);)
+    if (line.rfind('#', 0) != 0) text += line + "\n";
+  const std::regex number(R"((^|[ \[,])(-?[0-9][0-9.eE+-]*)(?=[\],\n]|$))");
+  int checked = 0;
+  for (auto it = std::sregex_iterator(text.begin(), text.end(), number); it != std::sregex_iterator(); ++it) {
+    std::string tok = (*it)[2];
+    if (tok.find_first_of(".eE") == std::string::npos) continue;  // an integer
+    const std::string shortest = format_number(std::stod(tok));
+    if (tok.size() > 2 && tok.compare(tok.size() - 2, 2, ".0") == 0 && shortest.find('.') == std::string::npos)
+      tok.resize(tok.size() - 2);  // TOML's 10.0 for the double 10
+    EXPECT_EQ(tok, shortest);
+    ++checked;
+  }
+  EXPECT_GT(checked, 5);
   fs::remove_all(d);
 }
 
@@ -323,7 +344,7 @@ TEST(Tune, BadTuningFilesNameTheProblem) {
             std::string::npos);
   EXPECT_NE(tune_error("[tune]\n" + var + "lower = 1.0\nupper = 2.0\n" + sc +
                        "[[constraint]]\nkind = \"overshoot\"\nmax = -1.0\n")
-                .find("constraint[0].max = -1"),
+                .find("constraint[1].max = -1"),
             std::string::npos);
   EXPECT_NE(tune_error("[tune]\n" + var + "lower = 1.0\nupper = 2.0\n" + sc +
                        "[[constraint]]\nkind = \"settling_time\"\nmax = 1.0\n")
@@ -332,7 +353,7 @@ TEST(Tune, BadTuningFilesNameTheProblem) {
   const std::string settle = "[[constraint]]\nkind = \"settling_time\"\nmax = 1.0\n";
   EXPECT_NE(tune_error("[tune]\n" + var + "lower = 1.0\nupper = 2.0\n" + sc + settle + "band = 0.1\n" + settle +
                        "states = [1]\nband = 0.2\n")
-                .find("state 1 already has band 0.1 from constraint[0]"),
+                .find("state 1 already has band 0.1 from constraint[1]"),
             std::string::npos);
   // A variable whose start the scenario rejects (omega1 = 1.5 violates eq. 20).
   EXPECT_NE(
@@ -379,7 +400,7 @@ TEST(Tune, OverridesChangeTheTuningFilesOwnKeys) {
                       "[[variable]]\nkey = \"law.dfmrac.gamma2\"\nlower = 10.0\nupper = 1000.0\n"
                       "[[scenario]]\nfile = \"sc.toml\"\n";
   const TuneSpec t =
-      load_tune(f.string(), {"tune.algorithm=\"LN_SBPLX\"", "tune.evaluations=17", "variable[0].upper=500.0"});
+      load_tune(f.string(), {"tune.algorithm=\"LN_SBPLX\"", "tune.evaluations=17", "variable[1].upper=500.0"});
   EXPECT_EQ(t.algorithm, "LN_SBPLX");
   EXPECT_EQ(t.evaluations, 17);
   EXPECT_EQ(t.variables[0].upper, 500.0);
@@ -398,7 +419,7 @@ TEST(Tune, OverridesChangeTheTuningFilesOwnKeys) {
 TEST(Tune, ABestValueOnABoundIsFlagged) {
   const fs::path d = workdir("bound");
   const fs::path f = write_file(d, known_minimum("LN_BOBYQA", 60));
-  const TuneResult r = run_tune(load_tune(f.string(), {"variable[0].upper=-1.5", "variable[0].start=-2.5"}),
+  const TuneResult r = run_tune(load_tune(f.string(), {"variable[1].upper=-1.5", "variable[1].start=-2.5"}),
                                 (d / "out").string(), quiet());
   ASSERT_EQ(r.best_x[0], -1.5);
   const std::string note = "At a bound: nominal.K1 = -1.5 (upper)";
@@ -548,12 +569,12 @@ TEST(Tune, DelayMarginTuningStopsAtTheSmallestMarginAllowed) {
 
 TEST(Tune, BadDelayMarginConstraintsAreNamed) {
   EXPECT_NE(tune_error(margin_problem(kMargin + "max = 1.0\n"))
-                .find("constraint[0].max: a delay_margin constraint takes min_s"),
+                .find("constraint[1].max: a delay_margin constraint takes min_s"),
             std::string::npos);
-  EXPECT_NE(tune_error(margin_problem("min_s = 0.02\ntolerance = 0.1\n")).find("constraint[0].channel"),
+  EXPECT_NE(tune_error(margin_problem("min_s = 0.02\ntolerance = 0.1\n")).find("constraint[1].channel"),
             std::string::npos);
   EXPECT_NE(
-      tune_error(margin_problem("channel = 1\nmin_s = 0.02\ntolerance = 0.0\n")).find("constraint[0].tolerance = 0"),
+      tune_error(margin_problem("channel = 1\nmin_s = 0.02\ntolerance = 0.0\n")).find("constraint[1].tolerance = 0"),
       std::string::npos);
   EXPECT_NE(tune_error(margin_problem(kMargin + "max_delay_s = 0.01\n")).find("need a finite value >= min_s"),
             std::string::npos);
@@ -563,11 +584,11 @@ TEST(Tune, BadDelayMarginConstraintsAreNamed) {
             std::string::npos);
   // A channel the scenario does not have: named when the file is loaded, before any output exists.
   EXPECT_NE(
-      tune_error(margin_problem("channel = 2\nmin_s = 0.02\ntolerance = 0.1\n")).find("constraint[0].channel = 2: "),
+      tune_error(margin_problem("channel = 2\nmin_s = 0.02\ntolerance = 0.1\n")).find("constraint[1].channel = 2: "),
       std::string::npos);
   // A top delay over half the run cannot show a margin (run.duration_s = 20 s in the scenario).
   EXPECT_NE(tune_error(margin_problem(kMargin + "max_delay_s = 10.5\n"))
-                .find("constraint[0].max_delay_s = 10.5: need at most half"),
+                .find("constraint[1].max_delay_s = 10.5: need at most half"),
             std::string::npos);
 }
 

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "command.hpp"
+#include "dfmrac/output/plot.hpp"
 
 namespace dfmrac::cli {
 namespace {
@@ -15,16 +16,26 @@ struct StudyArgs {
   std::string file, out;
   std::vector<std::string> sets;
   StudyRunOptions options;
-  bool no_progress = false;
+  bool no_progress = false, no_figure = false;
 };
 
 int study_command(StudyArgs a, const Context& ctx) {
   a.options.progress = !a.no_progress;
   a.options.executor = ctx.executor;
+  a.options.figure = !a.no_figure;
+  std::string figure;
+  a.options.figure_drawn = &figure;
   const StudySpec spec = load_study(a.file, a.sets);
   const std::string out_csv = a.out.empty() ? "out/" + spec.name + ".csv" : a.out;
   const long n = run_study(spec, out_csv, a.options);
-  std::printf("%s: %ld of %ld points evaluated; wrote %s\n", spec.name.c_str(), n, spec.points(), out_csv.c_str());
+  if (!ctx.rank0) return 0;
+  std::string note;
+  if (!figure.empty())
+    note = " and the figure " + figure;
+  else if (!a.no_figure && !gnuplot_on_path())
+    note = " (no figure: gnuplot is not on PATH)";
+  std::printf("%s: %ld of %ld points evaluated; wrote %s%s\n", spec.name.c_str(), n, spec.points(), out_csv.c_str(),
+              note.c_str());
   return 0;
 }
 
@@ -44,6 +55,7 @@ Command add_study(CLI::App& app) {
       ->check(thread_range());
   c.app->add_flag("--resume", a->options.resume, "Continue an interrupted run from its .partial file");
   c.app->add_flag("--no-progress", a->no_progress, "Do not print progress on stderr");
+  c.app->add_flag("--no-figure", a->no_figure, "Do not draw the default figure (OUT.png beside OUT.csv)");
   c.run = [a](const Context& ctx) { return study_command(*a, ctx); };
   return c;
 }

@@ -3,11 +3,13 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "command.hpp"
+#include "dfmrac/output/plot.hpp"
 
 namespace dfmrac::cli {
 namespace {
@@ -16,7 +18,7 @@ struct TuneArgs {
   std::string file, out = "out";
   std::vector<std::string> sets;
   TuneRunOptions options;
-  bool no_progress = false;
+  bool no_progress = false, no_figure = false;
 };
 
 // A point's cost as the report gives it: none where a scenario diverged (no cost, not a number).
@@ -27,8 +29,15 @@ std::string cost_text(double cost) {
   return buf;
 }
 
+// What the line says of the default figure: its name, or why there is none.
+std::string figure_note(const std::string& figure, bool not_asked) {
+  if (!figure.empty()) return ", " + std::filesystem::path(figure).filename().string();
+  return not_asked || gnuplot_on_path() ? "" : " (no figure: gnuplot is not on PATH)";
+}
+
 int tune_command(TuneArgs a, const Context& ctx) {
   a.options.progress = !a.no_progress;
+  a.options.figure = !a.no_figure;
   a.options.executor = ctx.executor;
   const TuneSpec ts = load_tune(a.file, a.sets);
   const TuneResult r = run_tune(ts, a.out, a.options);
@@ -36,9 +45,10 @@ int tune_command(TuneArgs a, const Context& ctx) {
   std::printf(
       "%s: %d evaluations (%d of them a point already evaluated, answered from the history), stopped on %s; cost %s "
       "-> %s; wrote %s/best.toml, history.csv, "
-      "report.md\n",
+      "report.md%s\n",
       ts.name.c_str(), r.evaluations, r.cached, stop_name(r.stop), cost_text(r.start.cost).c_str(),
-      cost_text(r.best.cost).c_str(), a.out.c_str());
+      cost_text(r.best.cost).c_str(), a.out.c_str(),
+      figure_note(r.figure, a.no_figure || !ts.plot_script.empty()).c_str());
   if (r.stop == TuneStop::kInterrupted) {
     std::fprintf(stderr,
                  "dfmrac: interrupted after %d evaluations; the best so far is written, and --resume continues\n",
@@ -63,6 +73,8 @@ Command add_tune(CLI::App& app) {
                     "Override a key of the tuning file, e.g. --set tune.evaluations=300 (repeatable)");
   c.app->add_flag("--resume", a->options.resume, "Replay OUT/history.csv(.partial) and continue");
   c.app->add_flag("--no-progress", a->no_progress, "Do not print progress on stderr");
+  c.app->add_flag("--no-figure", a->no_figure,
+                  "Do not draw the default figure OUT/tuning.png (drawn when tune.plot names no script)");
   c.run = [a](const Context& ctx) { return tune_command(*a, ctx); };
   return c;
 }

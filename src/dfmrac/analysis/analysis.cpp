@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "dfmrac/error.hpp"
 #include "dfmrac/linalg.hpp"
 
 namespace dfmrac {
@@ -41,8 +42,8 @@ bool shared_design(const Problem& p, BoundsDesign& d, std::string& why_not) {
     const Actuator& a = p.actuators[i];
     if (a.bandwidth_rad_s > 0.0 || a.delay_s > 0.0 || std::isfinite(a.min) || std::isfinite(a.max) ||
         std::isfinite(a.rate_limit))
-      return no("actuators.channels[" + std::to_string(i) +
-                "] has dynamics, a delay or a limit (Theorem 1 assumes the plant receives u unchanged)");
+      return no(element_key("actuators.channels", i) +
+                " has dynamics, a delay or a limit (Theorem 1 assumes the plant receives u unchanged)");
   }
   if ((p.law.gamma2.array() != p.law.gamma2(0)).any()) return no("law.dfmrac.gamma2 is not a scalar");
   const Eigen::MatrixXd& O = p.law.omega1;

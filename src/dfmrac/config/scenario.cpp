@@ -128,7 +128,7 @@ std::vector<std::string> expression_list(const TableReader& r, const std::string
   std::vector<std::string> v;
   for (std::size_t i = 0; i < a->size(); ++i) {
     const auto* str = (*a)[i].as_string();
-    if (!str) throw InputError(r.key(key) + "[" + std::to_string(i) + "]: need a string (an expression)");
+    if (!str) throw InputError(element_key(r.key(key), i) + ": need a string (an expression)");
     v.push_back(str->get());
   }
   return v;
@@ -293,7 +293,7 @@ void read_actuators(const TableReader& top, Problem& p) {
   const toml::array* a = r.node("channels")->as_array();
   if (!a) throw InputError("actuators.channels: need an array of tables");
   for (std::size_t i = 0; i < a->size(); ++i) {
-    const std::string key = "actuators.channels[" + std::to_string(i) + "]";
+    const std::string key = element_key("actuators.channels", i);
     if (!(*a)[i].is_table()) throw InputError(key + ": need a table");
     TableReader c(*(*a)[i].as_table(), key, schema_keys("scenario", "actuators.channels[]"));
     Actuator act;
@@ -374,10 +374,10 @@ void read_rbf(const TableReader& u, Basis& b) {
   double total = 1.0;
   for (Eigen::Index j = 0; j < k; ++j) {
     if (!(lo(j) <= hi(j)) || !std::isfinite(lo(j)) || !std::isfinite(hi(j)))
-      throw InputError("uncertainty.rbf.grid_min[" + std::to_string(j) + "] = " + format_number(lo(j)) +
+      throw InputError(element_key("uncertainty.rbf.grid_min", j) + " = " + format_number(lo(j)) +
                        ", grid_max = " + format_number(hi(j)) + ": need finite min <= max");
     if (pts.data()[j] == 1 && lo(j) != hi(j))
-      throw InputError("uncertainty.rbf.grid_points[" + std::to_string(j) + "] = 1: needs grid_min = grid_max there");
+      throw InputError(element_key("uncertainty.rbf.grid_points", j) + " = 1: needs grid_min = grid_max there");
     total *= pts.data()[j];
   }
   if (total > Problem::kMaxBasis)
@@ -470,7 +470,7 @@ bool read_reference(const toml::table& root, const std::string& base, Problem& p
   const toml::node* sig = r.node("signals");
   if (const toml::array* a = sig->as_array()) {
     for (std::size_t i = 0; i < a->size(); ++i)
-      p.r.push_back(read_signal((*a)[i], "reference.signals[" + std::to_string(i) + "]"));
+      p.r.push_back(read_signal((*a)[i], element_key("reference.signals", i)));
   } else {
     p.r.push_back(read_signal(*sig, "reference.signals"));
   }

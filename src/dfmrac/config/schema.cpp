@@ -610,7 +610,10 @@ std::string schema_markdown(const std::string& kind) {
            "is refused; every message names the key, the value and what is allowed. `--set key=value` "
            "changes any scenario key. Matrices, vectors, CSV matrices and indices follow the conventions of "
            "docs/scenarios.md; a list of indices given as `[]` is the key left out (`--set plant.integrators=[]` "
-           "unsets it).\n";
+           "unsets it). Every index is 1-based, in the files, in `--set` paths and in messages alike: "
+           "`--set 'actuators.channels[3].delay_s=0.01'` delays the third channel, `--set "
+           "'uncertainty.weights[2][1]=1.5'` sets row 2, column 1 of a matrix, and `[[variable]]` tables are "
+           "`variable[1]`, `variable[2]`, ... in order.\n";
   for (const auto& f : files) {
     if (!file.empty() && f != file) continue;
     out << "\n" << (file.empty() ? "## " : "# ") << f << " files\n";

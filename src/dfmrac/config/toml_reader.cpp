@@ -5,15 +5,19 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <sstream>
+#include <vector>
 
 #include "dfmrac/config/input_files.hpp"
 #include "dfmrac/error.hpp"
+#include "dfmrac/linalg.hpp"
 
 namespace dfmrac::detail {
 
@@ -103,7 +107,7 @@ std::vector<int> TableReader::indices(const std::string& k, long max, const std:
   if (!a) throw InputError(key(k) + ": need an array of 1-based indices (each a " + what + ")");
   if (a->empty()) return out;  // [] is the key left out (issue 31: --set plant.integrators=[] unsets it)
   for (std::size_t i = 0; i < a->size(); ++i) {
-    const std::string ki = key(k) + "[" + std::to_string(i) + "]";
+    const std::string ki = element_key(key(k), i);
     auto v = (*a)[i].as_integer();
     if (!v) throw InputError(ki + ": need an integer (a 1-based " + what + "), got " + type_name((*a)[i]));
     const std::int64_t x = v->get();
@@ -111,7 +115,7 @@ std::vector<int> TableReader::indices(const std::string& k, long max, const std:
       throw InputError(ki + " = " + std::to_string(x) + ": need a " + what + " in [1, " + std::to_string(max) + "]");
     for (std::size_t j = 0; j < i; ++j)
       if (out[j] == x - 1)
-        throw InputError(ki + " = " + std::to_string(x) + ": listed twice (also at [" + std::to_string(j) + "])");
+        throw InputError(ki + " = " + std::to_string(x) + ": listed twice (also at [" + std::to_string(j + 1) + "])");
     out.push_back(static_cast<int>(x - 1));
   }
   return out;
@@ -147,7 +151,7 @@ std::vector<std::string> TableReader::strings(const std::string& k) const {
   if (!a) throw InputError(key(k) + ": need an array of strings, got " + type_name(*n));
   for (std::size_t i = 0; i < a->size(); ++i) {
     auto v = (*a)[i].as_string();
-    if (!v) throw InputError(key(k) + "[" + std::to_string(i) + "]: need a string, got " + type_name((*a)[i]));
+    if (!v) throw InputError(element_key(key(k), i) + ": need a string, got " + type_name((*a)[i]));
     out.push_back(v->get());
   }
   return out;
@@ -259,24 +263,22 @@ Eigen::MatrixXd TableReader::matrix(const std::string& k) const {
     Eigen::MatrixXd M(static_cast<Eigen::Index>(rows->size()), 1);
     for (std::size_t i = 0; i < rows->size(); ++i)
       if (!as_double((*rows)[i], M(static_cast<Eigen::Index>(i), 0)))
-        throw InputError(key(k) + "[" + std::to_string(i) + "]: need a number, got " + type_name((*rows)[i]));
+        throw InputError(element_key(key(k), i) + ": need a number, got " + type_name((*rows)[i]));
     return M;
   }
   const std::size_t cols = (*rows)[0].as_array()->size();
   Eigen::MatrixXd M(static_cast<Eigen::Index>(rows->size()), static_cast<Eigen::Index>(cols));
   for (std::size_t i = 0; i < rows->size(); ++i) {
     const toml::array* row = (*rows)[i].as_array();
-    if (!row)
-      throw InputError(key(k) + "[" + std::to_string(i) + "]: need a row (array), got " + type_name((*rows)[i]));
+    if (!row) throw InputError(element_key(key(k), i) + ": need a row (array), got " + type_name((*rows)[i]));
     if (row->size() != cols) {
       std::ostringstream os;
-      os << key(k) << "[" << i << "] has " << row->size() << " entries: need " << cols << " like row 0";
+      os << element_key(key(k), i) << " has " << row->size() << " entries: need " << cols << " like the first row";
       throw InputError(os.str());
     }
     for (std::size_t j = 0; j < cols; ++j)
       if (!as_double((*row)[j], M(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j))))
-        throw InputError(key(k) + "[" + std::to_string(i) + "][" + std::to_string(j) + "]: need a number, got " +
-                         type_name((*row)[j]));
+        throw InputError(element_key(element_key(key(k), i), j) + ": need a number, got " + type_name((*row)[j]));
   }
   return M;
 }
@@ -386,6 +388,53 @@ void check_nesting(const std::string& text, const std::string& source) {
                      std::to_string(kMaxNesting) + " levels deep (a scenario needs a few)");
 }
 
+namespace {
+
+// The float token of toml++'s output that starts at text[i] (after '=', '[' or ','), rewritten
+// shortest; `end` is set past it. A token without '.', 'e' or 'E' is an integer and stays.
+std::string shortest_float(const std::string& text, std::size_t i, std::size_t& end) {
+  end = text.find_first_not_of("0123456789+-.eE_", i);
+  if (end == std::string::npos) end = text.size();
+  const std::string token = text.substr(i, end - i);
+  if (token.find_first_of(".eE") == std::string::npos) return token;
+  std::string out = format_number(std::strtod(token.c_str(), nullptr));
+  if (out.find_first_of(".eEni") == std::string::npos) out += ".0";  // a TOML float keeps its point
+  return out;
+}
+
+}  // namespace
+
+std::string toml_text(const toml::table& table) {
+  std::ostringstream os;
+  os << toml::toml_formatter{table};
+  const std::string text = os.str();
+  std::string out;
+  out.reserve(text.size());
+  char before = '\n';  // the last character outside a string that is not a blank
+  for (std::size_t i = 0; i < text.size();) {
+    const char c = text[i];
+    if (c == '"' || c == '\'') {  // a string, copied whole (a basic string's escapes included)
+      std::size_t j = i + 1;
+      while (j < text.size() && text[j] != c) j += (c == '"' && text[j] == '\\') ? 2 : 1;
+      j = std::min(j + 1, text.size());
+      out.append(text, i, j - i);
+      before = c;
+      i = j;
+    } else if ((before == '=' || before == '[' || before == ',') &&
+               (std::isdigit(static_cast<unsigned char>(c)) || c == '-' || c == '+')) {
+      std::size_t end = i;
+      out += shortest_float(text, i, end);
+      before = '0';
+      i = end;
+    } else {
+      out += c;
+      if (c != ' ' && c != '\t' && c != '\n') before = c;
+      ++i;
+    }
+  }
+  return out;
+}
+
 toml::table parse_toml(const std::string& text, const std::string& source) {
   check_nesting(text, source);
   try {
@@ -397,75 +446,95 @@ toml::table parse_toml(const std::string& text, const std::string& source) {
   }
 }
 
+namespace {
+
+// One segment of a --set path: a key and its element indices, 1-based as in the files
+// ("weights[2][1]" is the key "weights", then element 2, then element 1 of that).
+struct PathSegment {
+  std::string key;
+  std::vector<std::size_t> indices;  // 1-based
+};
+
+PathSegment parse_segment(const std::string& seg, const std::string& assignment) {
+  const std::string bad = "--set '" + assignment + "': ";
+  PathSegment out;
+  const auto lb = seg.find('[');
+  out.key = seg.substr(0, lb);
+  if (out.key.empty()) throw InputError(bad + "empty key segment");
+  for (std::size_t at = lb; at != std::string::npos && at < seg.size();) {
+    const auto rb = seg.find(']', at);
+    if (seg[at] != '[' || rb == std::string::npos) throw InputError(bad + "bad index in '" + seg + "'");
+    // Digits only: a sign, blanks or a number beyond 9 digits is not an index.
+    const std::string digits = seg.substr(at + 1, rb - at - 1);
+    if (digits.empty() || digits.size() > 9 || digits.find_first_not_of("0123456789") != std::string::npos ||
+        std::stol(digits) < 1)
+      throw InputError(bad + "index '" + digits + "' in '" + seg +
+                       "': need a whole number >= 1 (1-based, as in the files)");
+    out.indices.push_back(static_cast<std::size_t>(std::stol(digits)));
+    at = rb + 1;
+  }
+  return out;
+}
+
+// The element `index` (1-based) of the array `node`, named `where` in errors.
+toml::node* element(toml::node* node, std::size_t index, const std::string& where, const std::string& assignment) {
+  toml::array* arr = node->as_array();
+  if (!arr) throw InputError("--set '" + assignment + "': '" + where + "' is not an array");
+  if (index > arr->size())
+    throw InputError("--set '" + assignment + "': index " + std::to_string(index) + " outside '" + where + "' (size " +
+                     std::to_string(arr->size()) + "; indices are 1-based)");
+  return arr->get(index - 1);
+}
+
+}  // namespace
+
 void apply_override(toml::table& root, const std::string& assignment) {
   const auto eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0)
     throw InputError("--set '" + assignment + "': need key=value, e.g. law.dfmrac.gamma2=300");
   const std::string path = assignment.substr(0, eq), text = assignment.substr(eq + 1);
-  // The value as TOML (numbers, arrays, booleans, quoted strings); otherwise a bare string.
-  toml::table holder;
-  bool parsed = true;
   if (std::count(path.begin(), path.end(), '.') >= kMaxNesting)
     throw InputError("--set '" + one_line(path.substr(0, 60)) + "...': a key more than " + std::to_string(kMaxNesting) +
                      " levels deep");
+  // The value as TOML (numbers, arrays, booleans, quoted strings); otherwise a bare string.
   check_nesting("v = " + text, "--set " + one_line(path.substr(0, 60)));
+  toml::table holder;
   try {
     holder = toml::parse("v = " + text);
   } catch (const toml::parse_error&) {
-    parsed = false;
+    holder = toml::table{};
   }
-  if (parsed && (text.find('\n') != std::string::npos || holder.size() != 1)) parsed = false;
+  if (text.find('\n') != std::string::npos || holder.size() != 1) holder = toml::table{{"v", text}};
+  const toml::node& value = *holder.get("v");
 
-  // Walk the dotted path; segments may carry one [index].
+  // Walk the dotted path, creating missing tables; the last key or element takes the value.
   toml::node* cur = &root;
-  std::size_t start = 0;
-  while (true) {
+  for (std::size_t start = 0;;) {
     const std::size_t dot = path.find('.', start);
-    std::string seg = path.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
-    long index = -1;
-    const auto lb = seg.find('[');
-    if (lb != std::string::npos) {
-      const auto rb = seg.find(']', lb);
-      if (rb == std::string::npos || rb != seg.size() - 1)
-        throw InputError("--set '" + assignment + "': bad index in '" + seg + "'");
-      // Digits only: a sign, blanks or a number beyond 9 digits is not an index.
-      const std::string digits = seg.substr(lb + 1, rb - lb - 1);
-      if (digits.empty() || digits.size() > 9 || digits.find_first_not_of("0123456789") != std::string::npos)
-        throw InputError("--set '" + assignment + "': index '" + digits + "' in '" + seg +
-                         "': need a whole number >= 0 (0-based)");
-      index = std::stol(digits);
-      seg = seg.substr(0, lb);
-    }
-    if (seg.empty()) throw InputError("--set '" + assignment + "': empty key segment");
+    const PathSegment seg = parse_segment(path.substr(start, dot == std::string::npos ? dot : dot - start), assignment);
     toml::table* tbl = cur->as_table();
-    if (!tbl) throw InputError("--set '" + assignment + "': '" + seg + "' is inside a value that is not a table");
+    if (!tbl) throw InputError("--set '" + assignment + "': '" + seg.key + "' is inside a value that is not a table");
     const bool last = dot == std::string::npos;
-    if (last && index < 0) {
-      if (parsed)
-        tbl->insert_or_assign(seg, *holder.get("v"));
-      else
-        tbl->insert_or_assign(seg, text);
+    if (last && seg.indices.empty()) {
+      tbl->insert_or_assign(seg.key, value);
       return;
     }
-    if (!tbl->contains(seg)) {
-      if (index >= 0) throw InputError("--set '" + assignment + "': '" + seg + "' is not in the scenario");
-      tbl->insert(seg, toml::table{});
+    if (!tbl->contains(seg.key)) {
+      if (!seg.indices.empty())
+        throw InputError("--set '" + assignment + "': '" + seg.key + "' is not in the scenario");
+      tbl->insert(seg.key, toml::table{});
     }
-    cur = tbl->get(seg);
-    if (index >= 0) {
-      toml::array* arr = cur->as_array();
-      if (!arr) throw InputError("--set '" + assignment + "': '" + seg + "' is not an array");
-      if (index < 0 || static_cast<std::size_t>(index) >= arr->size())
-        throw InputError("--set '" + assignment + "': index " + std::to_string(index) + " outside '" + seg +
-                         "' (size " + std::to_string(arr->size()) + ")");
-      if (last) {
-        if (parsed)
-          arr->replace(arr->cbegin() + index, *holder.get("v"));
-        else
-          arr->replace(arr->cbegin() + index, text);
+    cur = tbl->get(seg.key);
+    std::string where = seg.key;
+    for (std::size_t k = 0; k < seg.indices.size(); ++k) {
+      toml::node* next = element(cur, seg.indices[k], where, assignment);
+      if (last && k + 1 == seg.indices.size()) {
+        toml::array* arr = cur->as_array();
+        arr->replace(arr->cbegin() + static_cast<std::ptrdiff_t>(seg.indices[k] - 1), value);
         return;
       }
-      cur = arr->get(static_cast<std::size_t>(index));
+      where += "[" + std::to_string(seg.indices[k]) + "]";
+      cur = next;
     }
     start = dot + 1;
   }

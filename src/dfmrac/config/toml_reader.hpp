@@ -55,7 +55,8 @@ class TableReader {
 };
 
 /// Applies one `key.path=value` override; the value is read as TOML, or as a string if it
-/// does not parse. Path segments may index arrays: reference.signals[0].period_s.
+/// does not parse. Path segments may index arrays, 1-based as in the files, and an element of an
+/// element: reference.signals[1].period_s, uncertainty.weights[2][1].
 void apply_override(toml::table& root, const std::string& assignment);
 
 /// The largest input file read (a scenario, a study, a tuning file, a CSV matrix): 64 MiB.
@@ -76,6 +77,11 @@ constexpr int kMaxNesting = 64;
 /// InputError "SOURCE:LINE: ... nested more than 64 levels deep" for text nested deeper (table
 /// headers, dotted keys, inline tables, arrays), found without parsing it.
 void check_nesting(const std::string& text, const std::string& source);
+
+/// `table` as TOML text for a person to read (best.toml): toml++'s layout, with every float written
+/// as the shortest text that reads back to the same double (0.007, where toml++ 3.3, built without
+/// floating-point std::to_chars, writes 0.0070000000000000001).
+std::string toml_text(const toml::table& table);
 
 /// Parses TOML text (after check_nesting); throws InputError with the source, line and the parser's message.
 toml::table parse_toml(const std::string& text, const std::string& source);

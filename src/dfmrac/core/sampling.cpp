@@ -286,8 +286,7 @@ void SamplingDesign::validate(const std::string& key) const {
     throw InputError(key + ".count = " + std::to_string(count) + ": " + std::to_string(count * per) +
                      " rows times the " + std::to_string(variables.size()) + " variables exceeds " +
                      std::to_string(kMaxValues));
-  for (std::size_t j = 0; j < variables.size(); ++j)
-    variables[j].distribution.validate("variable[" + std::to_string(j) + "]");
+  for (std::size_t j = 0; j < variables.size(); ++j) variables[j].distribution.validate(element_key("variable", j));
 }
 
 SamplingDesign::Method SamplingDesign::method_from_string(const std::string& name, const std::string& key) {

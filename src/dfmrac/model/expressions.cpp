@@ -33,7 +33,7 @@ class CompiledList {
     const std::string names =
         "x1 .. x" + std::to_string(n) + (with_t ? ", t" : "") + ", the [parameters] and muparser's functions";
     for (std::size_t i = 0; i < texts.size(); ++i) {
-      const std::string where = key + "[" + std::to_string(i) + "] = \"" + texts[i] + "\"";
+      const std::string where = element_key(key, i) + " = \"" + texts[i] + "\"";
       mu::Parser& p = parsers_[i];
       try {
         for (int k = 0; k < n; ++k) p.DefineVar("x" + std::to_string(k + 1), &vars_[static_cast<std::size_t>(k)]);
@@ -112,7 +112,7 @@ void check_texts(const std::vector<std::string>& texts, std::size_t count, const
     throw InputError(key + ": " + std::to_string(texts.size()) + " expressions: need " + std::to_string(count) +
                      " (one per " + per + ")");
   for (std::size_t i = 0; i < texts.size(); ++i) {
-    const std::string k = key + "[" + std::to_string(i) + "]";
+    const std::string k = element_key(key, i);
     if (texts[i].size() > kMaxExpressionLength)
       throw InputError(k + ": " + std::to_string(texts[i].size()) + " characters: at most " +
                        std::to_string(kMaxExpressionLength));

@@ -103,14 +103,14 @@ void need_size(const Eigen::MatrixXd& M, Eigen::Index rows, Eigen::Index cols, c
     for (Eigen::Index j = 0; j < M.cols(); ++j)
       if (!std::isfinite(M(i, j))) {
         std::ostringstream os;
-        os << key << '[' << i << "][" << j << "] = " << M(i, j) << ": need a finite number";
+        os << element_key(element_key(key, i), j) << " = " << M(i, j) << ": need a finite number";
         throw InputError(os.str());
       }
 }
 
 void need_positive_entries(const Eigen::VectorXd& v, const std::string& key) {
   for (Eigen::Index i = 0; i < v.size(); ++i)
-    if (!(v(i) > 0.0)) throw InputError(key + "[" + std::to_string(i) + "] = " + num(v(i)) + ": need > 0");
+    if (!(v(i) > 0.0)) throw InputError(element_key(key, i) + " = " + num(v(i)) + ": need > 0");
 }
 
 // The bounds of one parameter, with the catalogue's one-line message "key = v: need ...": `note`
@@ -273,7 +273,7 @@ void Problem::validate_actuators() {
                      std::to_string(m) + ")");
   for (std::size_t i = 0; i < actuators.size(); ++i) {
     const Actuator& a = actuators[i];
-    const std::string k = "actuators.channels[" + std::to_string(i) + "]";
+    const std::string k = element_key("actuators.channels", i);
     need_nonnegative(a.bandwidth_rad_s, k + ".bandwidth_rad_s", " (0: no servo)");
     need_positive(a.rate_limit, k + ".rate_limit");
     if (a.bandwidth_rad_s == 0.0 && std::isfinite(a.rate_limit))
@@ -288,7 +288,7 @@ void Problem::validate_reference() {
   const Eigen::Index n = A.rows(), rd = static_cast<Eigen::Index>(r.size());
   need_size(Am, n, n, "reference.Am");
   need_size(Bm, n, rd, "reference.Bm");
-  for (std::size_t i = 0; i < r.size(); ++i) r[i].validate("reference.signals[" + std::to_string(i) + "]");
+  for (std::size_t i = 0; i < r.size(); ++i) r[i].validate(element_key("reference.signals", i));
   if (xm0.size() == 0) xm0 = Eigen::VectorXd::Zero(n);
   need_size(xm0, n, 1, "reference.xm0");
 }
@@ -331,11 +331,11 @@ void Problem::validate_run() {
                        "(the adversary for W(t))");
   };
   no_feedback(unmatched_signal, "uncertainty.unmatched_signal");
-  for (std::size_t i = 0; i < r.size(); ++i) no_feedback(r[i], "reference.signals[" + std::to_string(i) + "]");
+  for (std::size_t i = 0; i < r.size(); ++i) no_feedback(r[i], element_key("reference.signals", i));
   check_hold(unmatched_signal, "uncertainty.unmatched_signal");
-  for (std::size_t i = 0; i < r.size(); ++i) check_hold(r[i], "reference.signals[" + std::to_string(i) + "]");
+  for (std::size_t i = 0; i < r.size(); ++i) check_hold(r[i], element_key("reference.signals", i));
   for (std::size_t i = 0; i < actuators.size(); ++i) {
-    const std::string key = "actuators.channels[" + std::to_string(i) + "].delay_s";
+    const std::string key = element_key("actuators.channels", i) + ".delay_s";
     whole_steps(actuators[i].delay_s, run.step_s, key);
     if (actuators[i].delay_s > run.duration_s)
       throw InputError(key + " = " + num(actuators[i].delay_s) + ": need <= run.duration_s = " + num(run.duration_s));
@@ -384,7 +384,7 @@ void Problem::validate_run_outputs() {
     need_size(run.settle_band, n, 1, "run.settle_band");
     for (Eigen::Index i = 0; i < run.settle_band.size(); ++i)
       if (!(run.settle_band(i) > 0.0) || !std::isfinite(run.settle_band(i)))
-        throw InputError("run.settle_band[" + std::to_string(i) + "] = " + num(run.settle_band(i)) +
+        throw InputError(element_key("run.settle_band", i) + " = " + num(run.settle_band(i)) +
                          ": need a finite value > 0");
   }
 }
@@ -493,10 +493,10 @@ void Problem::validate_l1() {
                        num(law.l1_theta0.col(j).norm()) +
                        ", outside |theta| <= sqrt(1 + epsilon) theta_max = " + num(bound));
     if (!(std::fabs(law.l1_sigma0(j)) <= std::sqrt(1.0 + law.l1_epsilon) * law.l1_sigma_max))
-      throw InputError("law.l1.sigma0[" + std::to_string(j) + "] = " + num(law.l1_sigma0(j)) +
+      throw InputError(element_key("law.l1.sigma0", j) + " = " + num(law.l1_sigma0(j)) +
                        ": outside |sigma| <= sqrt(1 + epsilon) sigma_max");
     if (!(law.l1_omega0(j) >= law.l1_omega_min && law.l1_omega0(j) <= law.l1_omega_max))
-      throw InputError("law.l1.omega0[" + std::to_string(j) + "] = " + num(law.l1_omega0(j)) + ": outside [" +
+      throw InputError(element_key("law.l1.omega0", j) + " = " + num(law.l1_omega0(j)) + ": outside [" +
                        num(law.l1_omega_min) + ", " + num(law.l1_omega_max) + "]");
   }
   if (!(G.rows() == G.cols() && G.isIdentity(0.0)))
@@ -557,7 +557,7 @@ void Problem::validate_input_law() {
   need_size(law.gamma_d, q, 1, "law.input.gamma");
   for (Eigen::Index i = 0; i < q; ++i)
     if (!(std::fabs(law.phi_d(i)) < 1.0) && law.phi_d(i) != 1.0)
-      throw InputError("law.input.phi[" + std::to_string(i) + "] = " + num(law.phi_d(i)) +
+      throw InputError(element_key("law.input.phi", i) + " = " + num(law.phi_d(i)) +
                        ": need |phi| < 1 (eq. 58), or exactly 1 (Remark 11)");
   need_positive_entries(law.gamma_d, "law.input.gamma");
   if (!(law.tau_d_s > 0.0 && law.tau_d_s <= run.duration_s))

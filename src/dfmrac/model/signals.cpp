@@ -48,9 +48,9 @@ void Signal::validate_table(const std::string& key) const {
   for (std::size_t i = 0; i < times_s.size(); ++i) {
     std::ostringstream os;
     if (!std::isfinite(times_s[i]) || (i > 0 && !(times_s[i] > times_s[i - 1])))
-      os << key << ".times_s[" << i << "] = " << times_s[i] << ": need finite times, each > the one before";
+      os << element_key(key + ".times_s", i) << " = " << times_s[i] << ": need finite times, each > the one before";
     else if (!std::isfinite(values[i]))
-      os << key << ".values[" << i << "] = " << values[i] << ": need a finite number";
+      os << element_key(key + ".values", i) << " = " << values[i] << ": need a finite number";
     if (!os.str().empty()) throw InputError(os.str());
   }
 }
@@ -83,7 +83,7 @@ void Signal::validate(const std::string& key) const {
       for (std::size_t i = 0; i < values.size(); ++i)
         if (!std::isfinite(values[i])) {
           std::ostringstream os;
-          os << key << ".values[" << i << "] = " << values[i] << ": need a finite number";
+          os << element_key(key + ".values", i) << " = " << values[i] << ": need a finite number";
           throw InputError(os.str());
         }
       break;
@@ -92,7 +92,8 @@ void Signal::validate(const std::string& key) const {
       for (std::size_t i = 0; i < switch_s.size(); ++i)
         if (!std::isfinite(switch_s[i]) || switch_s[i] < 0.0 || (i > 0 && switch_s[i] < switch_s[i - 1])) {
           std::ostringstream os;
-          os << key << ".switch_s[" << i << "] = " << switch_s[i] << ": need finite times >= 0, each >= the one before";
+          os << element_key(key + ".switch_s", i) << " = " << switch_s[i]
+             << ": need finite times >= 0, each >= the one before";
           throw InputError(os.str());
         }
       break;

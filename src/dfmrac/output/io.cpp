@@ -15,6 +15,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -165,8 +166,42 @@ void check_plot_step(const std::string& script) {
     throw IoError("plot script '" + script + "': gnuplot is not on PATH (install gnuplot-nox)");
 }
 
+namespace {
+
+// The regular files in `dir` and its subfolders (two levels down) with their modification times
+// and sizes: what a plot step changed is what differs afterwards.
+std::map<std::string, std::pair<fs::file_time_type, std::uintmax_t>> file_states(const std::string& dir) {
+  std::map<std::string, std::pair<fs::file_time_type, std::uintmax_t>> states;
+  std::error_code ec;
+  for (auto it = fs::recursive_directory_iterator(dir, ec); !ec && it != fs::recursive_directory_iterator();
+       it.increment(ec)) {
+    if (it.depth() >= 2) it.disable_recursion_pending();
+    if (it->is_regular_file(ec) && !it->is_symlink(ec))
+      states[it->path().string()] = {it->last_write_time(ec), it->file_size(ec)};
+  }
+  return states;
+}
+
+// After a failed plot step: removes the files it created or changed (a half-drawn figure), and
+// names them for the message.
+std::string remove_changed(const std::string& dir,
+                           const std::map<std::string, std::pair<fs::file_time_type, std::uintmax_t>>& before) {
+  std::string removed;
+  for (const auto& [path, state] : file_states(dir)) {
+    const auto was = before.find(path);
+    if (was != before.end() && was->second == state) continue;
+    std::error_code ec;
+    if (fs::remove(path, ec))
+      removed += (removed.empty() ? "" : ", ") + fs::path(path).lexically_relative(dir).string();
+  }
+  return removed.empty() ? "" : "; removed what it had drawn: " + removed;
+}
+
+}  // namespace
+
 void run_plot_step(const std::string& script, const std::string& dir) {
   const std::string abs_script = fs::absolute(script).string();
+  const auto before = file_states(dir);
   // gnuplot's messages go to a temporary file; on failure its first error line is reported.
   char log[] = "/tmp/dfmrac_plot_XXXXXX";
   const int log_fd = ::mkstemp(log);
@@ -203,8 +238,26 @@ void run_plot_step(const std::string& script, const std::string& dir) {
     throw IoError("plot step: cannot start gnuplot (" + std::string(std::strerror(rc)) + "); the data outputs in '" +
                   dir + "' are complete");
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
-    throw IoError("plot step: gnuplot " + abs_script + " failed (" + first_error + "); the data outputs in '" + dir +
-                  "' are complete");
+    throw IoError("plot step: gnuplot " + abs_script + " failed (" + first_error + ")" + remove_changed(dir, before) +
+                  "; the data outputs in '" + dir + "' are complete");
+}
+
+std::vector<std::string> csv_fields(const std::string& line) {
+  std::vector<std::string> out(1);
+  bool quoted_field = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted_field && c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+      out.back() += '"', ++i;
+    } else if (c == '"') {
+      quoted_field = !quoted_field;
+    } else if (c == ',' && !quoted_field) {
+      out.emplace_back();
+    } else if (c != '\r') {
+      out.back() += c;
+    }
+  }
+  return out;
 }
 
 std::string csv_field(const std::string& text) {

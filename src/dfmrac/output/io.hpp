@@ -87,6 +87,8 @@ class AtomicFiles {
   std::vector<std::pair<std::string, std::string>> staged_;  // (temporary, final)
 };
 
+/// The fields of one CSV line as csv_field writes them ("..." with "" for a quote inside).
+std::vector<std::string> csv_fields(const std::string& line);
 /// One CSV field as RFC 4180 writes it: quoted when it holds a comma, a quote, CR or LF, with
 /// quotes doubled (line breaks kept inside the quotes).
 std::string csv_field(const std::string& text);

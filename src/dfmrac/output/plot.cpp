@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -102,7 +103,7 @@ Run read_run(const std::string& folder) {
 
 std::string terminal_for(const std::string& out, int rows) {
   const std::string ext = fs::path(out).extension().string();
-  const int height = 230 * rows;
+  const int height = 230 * rows + 50;  // and the multiplot title
   if (ext == ".png") return "pngcairo noenhanced size 1200," + std::to_string(height) + " font ',10'";
   if (ext == ".svg")
     return "svg noenhanced size 1200," + std::to_string(height) + " font 'sans,10' background '#ffffff'";
@@ -158,25 +159,6 @@ std::vector<std::string> plot_labels(const std::vector<std::string>& folders,
 }
 
 namespace {
-
-// The fields of a CSV line, as csv_field quotes them ("..." with "" for a quote).
-std::vector<std::string> csv_fields(const std::string& line) {
-  std::vector<std::string> out(1);
-  bool quoted_field = false;
-  for (std::size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (quoted_field && c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
-      out.back() += '"', ++i;
-    } else if (c == '"') {
-      quoted_field = !quoted_field;
-    } else if (c == ',' && !quoted_field) {
-      out.emplace_back();
-    } else if (c != '\r') {
-      out.back() += c;
-    }
-  }
-  return out;
-}
 
 // The run folders of `folders` with their captions: a run folder as it is (no caption), a batch's
 // output folder (metrics.csv, no summary.json) as its runs in their order, with their captions.
@@ -306,14 +288,13 @@ std::string divergence_notes(const std::vector<Run>& runs) {
   return notes;
 }
 
-// The gnuplot script that draws `runs` into `figure` with `terminal`: per state drawn x_i with x_m,i
-// and e_i, then u and W_hat with the true W, over the window [from, to].
-std::string plot_script(const std::vector<Run>& runs, const std::string& terminal, const std::string& figure,
-                        const std::vector<int>& states, double from, double to, bool log_error) {
+// The gnuplot script that draws `runs`: per state drawn x_i with x_m,i and e_i, then u and W_hat with
+// the true W, over the window [from, to].
+std::string plot_script(const std::vector<Run>& runs, const std::vector<int>& states, double from, double to,
+                        bool log_error) {
   const int rows = static_cast<int>(states.size()) + 1;
   std::ostringstream gp;
-  gp << "set terminal " << terminal << "\nset output " << quoted(figure, "the output path") << "\n"
-     << "set datafile separator comma\nset datafile columnheaders\nset grid lc rgb '#dddddd'\n"
+  gp << "set datafile separator comma\nset datafile columnheaders\nset grid lc rgb '#dddddd'\n"
      << "set xrange [" << format_number(from) << ":" << format_number(to) << "]\nset xlabel 't (s)'\n"
      << "set multiplot layout " << rows << ",2 title " << quoted(divergence_notes(runs), "a note") << "\n";
   auto per_run = [&](auto of) {
@@ -355,7 +336,7 @@ std::string plot_script(const std::vector<Run>& runs, const std::string& termina
          return c;
        }),
        false);
-  gp << "unset multiplot\nset output\n";
+  gp << "unset multiplot\n";
   return gp.str();
 }
 
@@ -405,6 +386,33 @@ std::vector<int> plot_states(const PlotOptions& o, int n) {
 
 }  // namespace
 
+std::string gnuplot_quoted(const std::string& text, const std::string& what) { return quoted(text, what); }
+
+bool gnuplot_on_path() {
+  const char* path = std::getenv("PATH");
+  if (!path) return false;
+  std::stringstream dirs(path);
+  for (std::string d; std::getline(dirs, d, ':');)
+    if (!d.empty() && ::access((fs::path(d) / "gnuplot").c_str(), X_OK) == 0) return true;
+  return false;
+}
+
+void draw_figure(const std::string& body, int rows, const std::string& out, const std::string& dir) {
+  const std::string terminal = terminal_for(out, rows);
+  const fs::path parent = fs::path(out).parent_path();
+  if (!parent.empty()) ensure_writable_dir(parent.string());
+  check_output_file(out);
+  // gnuplot writes a temporary beside OUT, renamed over it only when gnuplot succeeded.
+  std::string tmp = out + ".tmp.XXXXXX";
+  const int fd = ::mkstemp(tmp.data());
+  if (fd < 0) throw IoError("plot: cannot create a temporary beside '" + out + "' (" + std::strerror(errno) + ")");
+  ::close(fd);
+  register_temporary(tmp);
+  const std::string head =
+      "set terminal " + terminal + "\nset output " + quoted(fs::absolute(tmp).string(), "the output path") + "\n";
+  render(head + body + "set output\n", dir.empty() ? (parent.empty() ? "." : parent.string()) : dir, tmp, out);
+}
+
 int plot_runs(const std::vector<std::string>& folders, const std::string& out, const PlotOptions& o) {
   if (folders.empty()) throw InputError("plot: name at least one run folder");
   if (static_cast<int>(folders.size()) > kMaxPlotRuns)
@@ -421,19 +429,7 @@ int plot_runs(const std::vector<std::string>& folders, const std::string& out, c
   if (std::any_of(runs.begin(), runs.end(), [](const Run& r) { return r.status != "completed"; }))
     for (Run& r : runs)
       if (r.status == "completed") load_values(r);
-  const std::string terminal = terminal_for(out, static_cast<int>(states.size()) + 1);
-  const fs::path parent = fs::path(out).parent_path();
-  if (!parent.empty()) ensure_writable_dir(parent.string());
-  check_output_file(out);
-
-  // gnuplot writes a temporary beside OUT, renamed over it only when gnuplot succeeded.
-  std::string tmp = out + ".tmp.XXXXXX";
-  const int fd = ::mkstemp(tmp.data());
-  if (fd < 0) throw IoError("plot: cannot create a temporary beside '" + out + "' (" + std::strerror(errno) + ")");
-  ::close(fd);
-  register_temporary(tmp);
-  render(plot_script(runs, terminal, fs::absolute(tmp).string(), states, o.from_s, to, o.log_error),
-         parent.empty() ? "." : parent.string(), tmp, out);
+  draw_figure(plot_script(runs, states, o.from_s, to, o.log_error), static_cast<int>(states.size()) + 1, out);
   return static_cast<int>(runs.size());
 }
 

@@ -30,6 +30,21 @@ struct PlotOptions {
 /// Returns the number of runs drawn.
 int plot_runs(const std::vector<std::string>& runs, const std::string& out, const PlotOptions& options = {});
 
+/// True when a `gnuplot` program is on PATH: the commands draw their default figures only then.
+bool gnuplot_on_path();
+
+/// Draws one figure, whole or not at all: `body` is a gnuplot script without its `set terminal` and
+/// `set output`, which are set here from `out`'s extension (.png, .svg or .pdf) for a figure `rows`
+/// panels high. gnuplot runs without a shell in `dir` (empty: `out`'s folder), so that the body's
+/// relative data paths are from there. `out` must be a new or regular file that no run reads
+/// (check_output_file). InputError for another extension; IoError if gnuplot fails, and then `out`
+/// is as it was.
+void draw_figure(const std::string& body, int rows, const std::string& out, const std::string& dir = "");
+
+/// A gnuplot single-quoted string of `text` (InputError naming `what` if it holds a control
+/// character, so no input text can become gnuplot commands).
+std::string gnuplot_quoted(const std::string& text, const std::string& what);
+
 /// The legend label of each run: the overrides (provenance.overrides, and the scenario file when
 /// the runs' scenarios differ) that not every run shares, joined by ", "; the folder name when
 /// there are none. `overrides[k]` and `scenarios[k]` are run k's.

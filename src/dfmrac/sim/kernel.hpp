@@ -38,6 +38,7 @@
 #include <vector>
 
 #include "dfmrac/dynamics.hpp"
+#include "dfmrac/error.hpp"
 #include "dfmrac/problem.hpp"
 #include "dfmrac/sim/history.hpp"
 #include "dfmrac/sim/history_stack.hpp"
@@ -221,7 +222,7 @@ class Kernel {
         act_min(i) = a.min;
         act_max(i) = a.max;
         act_delay_steps[static_cast<std::size_t>(i)] =
-            static_cast<int>(whole_steps(a.delay_s, h, "actuators.channels[" + std::to_string(i) + "].delay_s"));
+            static_cast<int>(whole_steps(a.delay_s, h, element_key("actuators.channels", i) + ".delay_s"));
       }
       w_hold_steps = feedback_w ? std::max(1L, whole_steps(p.w_signal.hold_s, h, "uncertainty.signal.hold_s")) : 1;
       steps = p.steps();

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "dfmrac/error.hpp"
 #include "dfmrac/linalg.hpp"
 #include "dfmrac/problem.hpp"
 #include "dfmrac/simulator.hpp"
@@ -14,8 +15,8 @@ StepCommand step_command(const Problem& p) {
   for (int j = 0; j < p.rdim(); ++j) {
     const Signal& s = p.r[static_cast<std::size_t>(j)];
     if (s.kind != Signal::Kind::kStep && s.kind != Signal::Kind::kConstant) {
-      c.reason = "reference.signals[" + std::to_string(j) +
-                 "] is not a step or a constant: the step-response figures of merit need a step command";
+      c.reason = element_key("reference.signals", j) +
+                 " is not a step or a constant: the step-response figures of merit need a step command";
       return c;
     }
     if (s.kind == Signal::Kind::kStep) c.t0 = std::max(c.t0, s.time_s);

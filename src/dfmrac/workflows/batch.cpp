@@ -48,7 +48,7 @@ BatchFile load_batch(const std::string& path) {
       throw InputError("missing [[run]] entries: need at least one run");
     const toml::array& arr = *runs->as_array();
     for (std::size_t i = 0; i < arr.size(); ++i) {
-      const std::string key = "run[" + std::to_string(i) + "]";
+      const std::string key = element_key("run", i);
       if (!arr[i].is_table()) throw InputError(key + ": need a table");
       detail::TableReader r(*arr[i].as_table(), key, schema_keys("batch", "run[]"));
       r.require("name", "a folder name of letters, digits, '_' or '-'");

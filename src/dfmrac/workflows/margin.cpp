@@ -141,7 +141,7 @@ MarginStudy parse_margin_study(const std::string& text, const std::string& path,
     if (!runs || !runs->is_array() || runs->as_array()->empty()) throw InputError("missing [[run]] entries");
     const toml::array& arr = *runs->as_array();
     for (std::size_t i = 0; i < arr.size(); ++i) {
-      const std::string key = "run[" + std::to_string(i) + "]";
+      const std::string key = element_key("run", i);
       if (!arr[i].is_table()) throw InputError(key + ": need a table");
       detail::TableReader rr(*arr[i].as_table(), key, schema_keys("margin", "run[]"));
       rr.require("name", "a run name");

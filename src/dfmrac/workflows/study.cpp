@@ -26,6 +26,7 @@
 #include "dfmrac/linalg.hpp"
 #include "dfmrac/output/fingerprint.hpp"
 #include "dfmrac/output/io.hpp"
+#include "dfmrac/output/plot.hpp"
 #include "dfmrac/scenario.hpp"
 #include "dfmrac/sim/lanes.hpp"
 #include "dfmrac/sim/tail_gradient.hpp"
@@ -245,10 +246,9 @@ void read_weight_members(const detail::TableReader& r, StudySpec& spec) {
     const toml::array* a = n->as_array();
     if (!a || a->empty()) throw InputError("study.weights: need an array of signal tables");
     for (std::size_t i = 0; i < a->size(); ++i) {
-      if (!(*a)[i].is_table()) throw InputError("study.weights[" + std::to_string(i) + "]: need a signal table");
+      if (!(*a)[i].is_table()) throw InputError(element_key("study.weights", i) + ": need a signal table");
       spec.weights.push_back(inline_toml(*(*a)[i].as_table()));
-      parse_signal_table(spec.weights.back(),
-                         "study.weights[" + std::to_string(i) + "]");  // a bad kind is a file error
+      parse_signal_table(spec.weights.back(), element_key("study.weights", i));  // a bad kind is a file error
     }
   }
   for (const auto& o : spec.outputs)
@@ -316,7 +316,7 @@ void read_axes(const toml::table& root, bool outputs_given, StudySpec& spec) {
   const toml::array& arr = spec.sampling ? empty : *axes->as_array();
   long total = 1;  // the grid's size so far, checked (overflow-safe) before each axis is made
   for (std::size_t i = 0; i < arr.size(); ++i) {
-    const std::string key = "axis[" + std::to_string(i) + "]";
+    const std::string key = element_key("axis", i);
     if (!arr[i].is_table()) throw InputError(key + ": need a table");
     spec.axes.push_back(read_axis(*arr[i].as_table(), key, total, spec));
   }
@@ -680,7 +680,7 @@ std::vector<std::string> simulation_row(const StudySpec& spec, const std::vector
       if (worse) {
         p = std::move(pw);
         res = std::move(rw);
-        v["worst_family_member"] = w;
+        v["worst_family_member"] = w + 1;  // 1-based, as member_max_e_tail_<i>
       }
       // The family's worst; unknown (NaN) as soon as one member never reached the tail.
       const double wt = rw.metrics.max_w_tilde_tail, prev = w > 0 ? v["max_w_tilde_tail"] : wt;
@@ -906,7 +906,7 @@ namespace {
 
 // The output files can be written (and the path names a file, not a folder): refused before the
 // first point.
-void check_study_outputs(const StudySpec& spec, const std::string& csv_path) {
+void check_study_outputs(const StudySpec& spec, const std::string& csv_path, bool figure) {
   const fs::path parent = fs::path(csv_path).parent_path();
   const std::string leaf = fs::path(csv_path).filename().string();
   if (leaf.empty() || leaf == "." || leaf == "..")
@@ -921,6 +921,16 @@ void check_study_outputs(const StudySpec& spec, const std::string& csv_path) {
     check_output_file(sample_probabilities_path(csv_path));
     if (detail::sensitivity_design(spec)) check_output_file(sample_sensitivity_path(csv_path));
   }
+  if (figure) check_output_file(study_figure_path(csv_path));
+}
+
+// The default figure, once the CSV is written: none where no output has a value.
+void draw_study_figure(const StudySpec& spec, const std::string& csv, const std::string& csv_path, std::string* drawn) {
+  int rows = 1;
+  const std::string body = detail::study_figure(spec, csv, rows);
+  if (body.empty()) return;
+  draw_figure(body, rows, study_figure_path(csv_path));
+  if (drawn) *drawn = study_figure_path(csv_path);
 }
 
 // OUT.json: the provenance, the fingerprint and, for a sampled study, its design (nothing thread-
@@ -946,6 +956,11 @@ std::string study_metadata(const StudySpec& spec, const std::string& csv_path, l
 
 }  // namespace
 
+std::string study_figure_path(const std::string& csv_path) {
+  const fs::path p(csv_path);
+  return p.extension() == ".csv" ? fs::path(p).replace_extension(".png").string() : csv_path + ".png";
+}
+
 long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRunOptions& options) {
   const Executor& executor = options.executor ? *options.executor : local_executor();
   detail::lane_isa();  // DFMRAC_LANES, if set, is checked before any work
@@ -965,7 +980,8 @@ long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRu
 
   const std::string header = csv_line(spec.header());
   const std::string partial = csv_path + ".partial";
-  check_study_outputs(spec, csv_path);  // everything that can be checked, before the first point
+  const bool figure = options.figure && gnuplot_on_path();
+  check_study_outputs(spec, csv_path, figure);  // everything that can be checked, before the first point
   PartialStream stream(partial, options.resume);
   long start = 0;
   if (options.resume && !stream.previous().empty()) {
@@ -1019,6 +1035,7 @@ long run_study(const StudySpec& spec, const std::string& csv_path, const StudyRu
   if (const std::string first = all_failed(csv); !first.empty())
     throw InputError("study " + spec.name + ": every one of its " + std::to_string(total) +
                      " points failed (first: " + one_line(first) + "); '" + csv_path + "' lists each reason");
+  if (figure) draw_study_figure(spec, csv, csv_path, options.figure_drawn);
   return total - start;
 }
 

@@ -66,6 +66,10 @@ bool sensitivity_design(const StudySpec& spec);
 void stage_sample_statistics(const StudySpec& spec, const std::string& csv_text, const std::string& csv_path,
                              AtomicFiles& files);
 
+/// The gnuplot body of a finished study's default figure (study_figure.cpp) from its CSV text, for
+/// plot.hpp's draw_figure; `rows` is set to its panel rows. "" when no output has a value.
+std::string study_figure(const StudySpec& spec, const std::string& csv, int& rows);
+
 }  // namespace dfmrac::detail
 
 namespace dfmrac {

@@ -217,10 +217,10 @@ void parse_sampling(const toml::table& root, StudySpec& spec) {
     throw InputError("missing [[variable]]: a sampling study needs at least one variable");
   const toml::array& arr = *vars->as_array();
   for (std::size_t i = 0; i < arr.size(); ++i) {
-    SampledVariable v = parse_variable(arr[i], "variable[" + std::to_string(i) + "]", spec.kind);
+    SampledVariable v = parse_variable(arr[i], element_key("variable", i), spec.kind);
     for (const auto& other : design->variables)
       if (other.name == v.name)
-        throw InputError("variable[" + std::to_string(i) + "].name = \"" + v.name + "\": variable given twice");
+        throw InputError(element_key("variable", i) + ".name = \"" + v.name + "\": variable given twice");
     design->variables.push_back(std::move(v));
   }
   design->validate("sampling");

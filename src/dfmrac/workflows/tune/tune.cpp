@@ -4,6 +4,8 @@
 
 #include <omp.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
@@ -11,6 +13,7 @@
 #include "dfmrac/error.hpp"
 #include "dfmrac/output/fingerprint.hpp"
 #include "dfmrac/output/io.hpp"
+#include "dfmrac/output/plot.hpp"
 #include "dfmrac/simulator.hpp"
 #include "dfmrac/version.hpp"
 #include "dfmrac/workflows/tune/tune_detail.hpp"
@@ -86,19 +89,45 @@ std::string metadata_json(const TuneSpec& spec, const TuneResult& res, const std
 }
 
 // The start and best responses of every scenario, for the plot step (start/trajectory_K.csv).
-void stage_plot_inputs(const TuneSpec& spec, const TuneResult& res, const fs::path& out, AtomicFiles& files) {
+// The start and best runs of every scenario (start/, best/ trajectory_<k>.csv) and scenarios.csv,
+// which a plot script or the default figure reads; returns what the default figure needs of them.
+std::vector<FigureScenario> stage_plot_inputs(const TuneSpec& spec, const TuneResult& res, const fs::path& out,
+                                              AtomicFiles& files) {
   files.stage((out / "scenarios.csv").string(), scenarios_csv(spec, res));
+  std::vector<FigureScenario> figure(spec.scenarios.size());
   for (const auto& [name, x] : {std::pair{"start", res.start_x}, std::pair{"best", res.best_x}}) {
     ensure_output_subdir((out / name).string());
+    const bool best = std::string(name) == "best";
     for (std::size_t k = 0; k < spec.scenarios.size(); ++k) {
       std::vector<std::string> o = spec.scenarios[k].overrides;
       const auto t = tune_overrides(spec, k, x);
       o.insert(o.end(), t.begin(), t.end());
       const Problem p = build_scenario(spec.scenarios[k], o);
-      files.stage((out / name / ("trajectory_" + std::to_string(k + 1) + ".csv")).string(),
-                  trajectory_csv(p, simulate(p)));
+      const SimulationResult r = simulate(p);
+      files.stage((out / name / ("trajectory_" + std::to_string(k + 1) + ".csv")).string(), trajectory_csv(p, r));
+      FigureScenario& f = figure[k];
+      (best ? f.best_completed : f.start_completed) = r.completed();
+      (best ? f.best_t_end : f.start_t_end) = r.t_end;
+      if (!best) continue;
+      f.label = fs::path(spec.scenarios[k].path).filename().string();
+      f.states = figure_states(spec, p.n());
+      add_figure_ranges(f, r);
     }
   }
+  return figure;
+}
+
+// The default figure, OUT/tuning.png (tune_figure.cpp), from the staged runs; "" if not drawn.
+std::string draw_default_figure(const std::vector<FigureScenario>& figure, const std::vector<Record>& all,
+                                const fs::path& out) {
+  double min_cost = INFINITY;
+  for (const Record& r : all)
+    if (std::isfinite(r.ev.cost)) min_cost = std::min(min_cost, r.ev.cost);
+  int rows = 1;
+  const std::string body = tuning_figure(figure, min_cost, rows);
+  const std::string png = (out / "tuning.png").string();
+  draw_figure(body, rows, png, out.string());
+  return png;
 }
 
 }  // namespace
@@ -121,9 +150,11 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
     return {};
   }
   if (!spec.plot_script.empty()) check_plot_step(spec.plot_script);
+  const bool default_figure = spec.plot_script.empty() && options.figure && gnuplot_on_path();
   ensure_writable_dir(out_dir);
   const OutputLock lock(out_dir);
   check_outputs(spec, out);
+  if (default_figure) check_output_file((out / "tuning.png").string());
 
   // Resume: every evaluation already in the history is answered from it, so the deterministic
   // searches retrace their paths without simulating and then continue.
@@ -174,10 +205,12 @@ TuneResult run_tune(const TuneSpec& spec, const std::string& out_dir, const Tune
   files.stage((out / "report.md").string(), report(spec, res));
   files.stage(hist_final, history);
   files.stage((out / "metadata.json").string(), metadata_json(spec, res, history, fp));
-  if (!spec.plot_script.empty()) stage_plot_inputs(spec, res, out, files);
+  std::vector<FigureScenario> figure;
+  if (!spec.plot_script.empty() || default_figure) figure = stage_plot_inputs(spec, res, out, files);
   files.commit();
   hist.remove();
   if (!spec.plot_script.empty()) run_plot_step(spec.plot_script, out_dir);
+  if (default_figure) res.figure = draw_default_figure(figure, all, out);
   return res;
 }
 

@@ -15,6 +15,7 @@
 #include "dfmrac/output/fingerprint.hpp"
 #include "dfmrac/output/io.hpp"
 #include "dfmrac/problem.hpp"
+#include "dfmrac/simulator.hpp"
 #include "dfmrac/tune.hpp"
 
 namespace dfmrac::tune_detail {
@@ -158,6 +159,25 @@ std::string report(const TuneSpec& spec, const TuneResult& r);
 std::string scenarios_csv(const TuneSpec& spec, const TuneResult& r);
 /// The best gains as a scenario file of the first scenario (file references rebased to `out`).
 std::string best_toml(const TuneSpec& spec, const TuneResult& r, const std::filesystem::path& out);
+
+// --- The default figure (tune_figure.cpp) ---
+/// One scenario's panels in OUT/tuning.png: its label, the states drawn (0-based) and each one's y
+/// range (the best run's and the reference model's finite values), and how its two runs ended.
+struct FigureScenario {
+  std::string label;
+  std::vector<int> states;
+  std::vector<double> lo, hi;
+  bool start_completed = true, best_completed = true;
+  double start_t_end = 0.0, best_t_end = 0.0;
+};
+/// The states a scenario of an n-state plant shows: cost.states (else all), at most four.
+std::vector<int> figure_states(const TuneSpec& spec, int n);
+/// Appends the y range of each of sc.states from the best run.
+void add_figure_ranges(FigureScenario& sc, const SimulationResult& best);
+/// The figure's gnuplot body (plot.hpp's draw_figure, run in OUT: it reads history.csv and
+/// start/, best/ trajectory_<k>.csv); `rows` is set to its number of panel rows. The cost axis is
+/// logarithmic when every cost is > 0 (`min_cost`).
+std::string tuning_figure(const std::vector<FigureScenario>& scenarios, double min_cost, int& rows);
 
 }  // namespace dfmrac::tune_detail
 

@@ -233,7 +233,7 @@ std::string best_toml(const TuneSpec& spec, const TuneResult& r, const fs::path&
      << "# Combined cost " << combined_cell(r.best) << "; this scenario's cost " << cost_cell(r.best.scenarios[0])
      << ".\n";
   if (const std::string note = bound_note(spec, r); !note.empty()) bt << "# " << note << "\n";
-  bt << "\n" << toml::toml_formatter{best} << "\n";
+  bt << "\n" << detail::toml_text(best) << "\n";
   return bt.str();
 }
 

@@ -153,7 +153,7 @@ void read_variables(const toml::table& root, TuneSpec& spec) {
   if (!vars || !vars->is_array() || vars->as_array()->empty())
     throw InputError("missing [[variable]]: need at least one");
   for (std::size_t i = 0; i < vars->as_array()->size(); ++i) {
-    const std::string key = "variable[" + std::to_string(i) + "]";
+    const std::string key = element_key("variable", i);
     const toml::node& vn = (*vars->as_array())[i];
     if (!vn.is_table()) throw InputError(key + ": need a table");
     detail::TableReader v(*vn.as_table(), key, schema_keys("tune", "variable[]"));
@@ -195,7 +195,7 @@ void read_scenarios(const toml::table& root, const fs::path& base, TuneSpec& spe
   const toml::node* scs = root.get("scenario");
   if (!scs || !scs->is_array() || scs->as_array()->empty()) throw InputError("missing [[scenario]]: need at least one");
   for (std::size_t i = 0; i < scs->as_array()->size(); ++i) {
-    const std::string key = "scenario[" + std::to_string(i) + "]";
+    const std::string key = element_key("scenario", i);
     const toml::node& sn = (*scs->as_array())[i];
     if (!sn.is_table()) throw InputError(key + ": need a table");
     detail::TableReader s(*sn.as_table(), key, schema_keys("tune", "scenario[]"));
@@ -253,7 +253,7 @@ void read_settling_band(const detail::TableReader& c, const Eigen::VectorXd& ban
         const double a = settle_band_of(tc, state), b = settle_band_of(spec.constraints[j], state);
         if (a > 0.0 && b > 0.0 && a != b)
           throw InputError(c.key("band") + ": state " + std::to_string(state + 1) + " already has band " + num(b) +
-                           " from constraint[" + std::to_string(j) + "]");
+                           " from " + element_key("constraint", j));
       }
 }
 
@@ -307,7 +307,7 @@ TuneConstraint read_constraint(const detail::TableReader& c, const TuneSpec& spe
 void read_constraints(const toml::node& cs, TuneSpec& spec) {
   if (!cs.is_array_of_tables()) throw InputError("constraint: need [[constraint]] tables");
   for (std::size_t i = 0; i < cs.as_array()->size(); ++i) {
-    const std::string key = "constraint[" + std::to_string(i) + "]";
+    const std::string key = element_key("constraint", i);
     detail::TableReader c(*(*cs.as_array())[i].as_table(), key, schema_keys("tune", "constraint[]"));
     spec.constraints.push_back(read_constraint(c, spec));
   }
@@ -353,7 +353,7 @@ void check_against_scenarios(const std::string& path, TuneSpec& spec) {
                          spec.scenarios[s].path);
     for (std::size_t c = 0; c < spec.constraints.size(); ++c) {
       const TuneConstraint& con = spec.constraints[c];
-      const std::string key = path + ": constraint[" + std::to_string(c) + "]";
+      const std::string key = path + ": " + element_key("constraint", c);
       for (int i : con.states)
         if (i >= p.n())
           throw InputError(key + ".states lists state " + std::to_string(i + 1) + ", beyond " + spec.scenarios[s].path);
@@ -460,7 +460,7 @@ Fingerprint tune_fingerprint(const TuneSpec& spec) {
   f.add("the tuning file (besides tune.evaluations and tune.time_limit_s)", os.str());
   for (std::size_t i = 0; i < spec.scenarios.size(); ++i) {
     const TuneScenario& sc = spec.scenarios[i];
-    f.add_toml("the scenario of scenario[" + std::to_string(i) + "]", sc.text, sc.path, sc.overrides, true);
+    f.add_toml("the scenario of " + element_key("scenario", i), sc.text, sc.path, sc.overrides, true);
   }
   f.add_program();
   return f;
