@@ -75,8 +75,12 @@ add_test(NAME default_figures COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/figur
 if(DFMRAC_MPI AND MPIEXEC_EXECUTABLE)
   add_test(NAME mpi_two_ranks COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/mpi.sh $<TARGET_FILE:dfmrac> ${PROJECT_SOURCE_DIR}
            ${MPIEXEC_EXECUTABLE})
-  set_tests_properties(mpi_two_ranks PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+  set_tests_properties(mpi_two_ranks PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE COST 300)
 endif()
+# The longest tests first (CTest runs them in descending COST), so that a parallel run does not end
+# on one of them with the other cores idle; a build's own timings replace these once it has run.
+set_tests_properties(bad_input_catalogue crash_resume reproducible_outputs trust_outputs tutorial_numbers
+                     PROPERTIES COST 100)
 
 # The committed reference trajectories are what tests/reference/reference.py computes (never
 # edited by hand). Needs Debian's Python 3 (standard library only).

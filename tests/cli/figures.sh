@@ -32,6 +32,14 @@ check '[ $rc = 3 ] && [ "$(wc -l <err)" = 1 ] && grep -q "fewer than 6 states; l
 check '[ ! -e gout/tuning.png ] && [ -s gout/best.toml ] && [ -s gout/history.csv ]' \
   "tune_gtm.gp on a 2-state plant left a half-drawn figure, or lost the data outputs"
 
+# A plot script that draws part of a figure and then fails: the half-drawn file is removed and named.
+printf 'set terminal pngcairo\nset output "half.png"\nplot sin(x)\nplot "no_such.csv" using 1:2\n' >bad.gp
+sed "s|^name = \"pitch_tune\"|name = \"pitch_tune\"\nplot = \"bad.gp\"|" t.toml >h.toml
+"$bin" tune h.toml --out hout --no-progress >/dev/null 2>err
+rc=$?
+check '[ $rc = 3 ] && [ "$(wc -l <err)" = 1 ] && grep -q "removed what it had drawn: half.png" err && [ ! -e hout/half.png ] && [ -s hout/history.csv ]' \
+  "a failed plot script left its half-drawn figure (exit $rc, $(head -c 300 err))"
+
 # A grid study: tradeoff curves; a sampled study: histograms; --no-figure: none; OUT without .csv.
 sed "s|\.\./\.\./studies|$src/studies|" "$src/tests/data/study_sim.toml" >s.toml
 "$bin" study s.toml --out grid.csv --no-progress >study.log

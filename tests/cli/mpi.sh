@@ -87,9 +87,11 @@ tune_file() {  # NAME ALGORITHM EVALUATIONS DURATION_S REFINE_ITERATIONS
   return 0
 }
 tune_file mpi_tune LN_BOBYQA 14 2 2 >tune.toml
-tune_evals=400
-[ "${DFMRAC_SLOW_BUILD:-0}" = 1 ] && tune_evals=120
-tune_file mpi_tune_long GN_DIRECT_L "$tune_evals" 20 0 >tune_long.toml
+# Under the sanitizers, 120 evaluations of 5 to 8 s runs instead of 400 of 20 to 23 s: still long enough
+# to kill a rank or send SIGTERM after 30 rows (wait_rows), and three times faster than 20 s runs.
+tune_evals=400 tune_s=20
+[ "${DFMRAC_SLOW_BUILD:-0}" = 1 ] && tune_evals=120 tune_s=5
+tune_file mpi_tune_long GN_DIRECT_L "$tune_evals" "$tune_s" 0 >tune_long.toml
 
 # 1. The same bytes as one process.
 "$bin" study study.toml --out one.csv --threads 1 --no-progress >/dev/null

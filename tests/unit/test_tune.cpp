@@ -61,7 +61,7 @@ std::string known_minimum(const std::string& algorithm, int evaluations) {
          "[[scenario]]\nfile = \"" +
          kScenario +
          "\"\n"
-         "set = [\"law.kind=none\", \"uncertainty.weights=[[0.0]]\", \"run.duration_s=5.0\", "
+         "set = [\"law.kind=none\", \"uncertainty.weights=[[0.0]]\", \"run.duration_s=2.0\", \"run.step_s=0.002\", "
          "\"run.record_every_s=0.0\"]\n";
 }
 
