@@ -512,7 +512,7 @@ class OutArg {
       return;
     }
     if (resume) throw InputError("resume = True: needs out, the output of the run to continue");
-    dir_ = py::module_::import("tempfile").attr("mkdtemp")(py::arg("prefix") = "dfmrac_").cast<std::string>();
+    dir_ = py::module_::import("tempfile").attr("mkdtemp")(py::arg("prefix") = "dfmrac_python_").cast<std::string>();
     path = dir_ + "/" + leaf;
   }
   ~OutArg() {

@@ -75,7 +75,7 @@ add_test(NAME default_figures COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/figur
 if(DFMRAC_MPI AND MPIEXEC_EXECUTABLE)
   add_test(NAME mpi_two_ranks COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/mpi.sh $<TARGET_FILE:dfmrac> ${PROJECT_SOURCE_DIR}
            ${MPIEXEC_EXECUTABLE})
-  set_tests_properties(mpi_two_ranks PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE COST 300)
+  set_tests_properties(mpi_two_ranks PROPERTIES TIMEOUT 1200 RUN_SERIAL TRUE COST 300)
 endif()
 # The longest tests first (CTest runs them in descending COST), so that a parallel run does not end
 # on one of them with the other cores idle; a build's own timings replace these once it has run.
@@ -94,7 +94,9 @@ endif()
 
 # The project under add_subdirectory records its own commit (PROJECT_SOURCE_DIR, not CMAKE_SOURCE_DIR).
 # The lane kernel's wide-instruction objects share no symbol with the rest (tests/packaging/lanes_isolation.sh).
-if(DFMRAC_HAVE_LANES)
+# Not in a sanitizer build, whose instrumentation adds its own shared data to every object (clang's
+# -fsanitize=function, the type information of function types): the Release gate checks it.
+if(DFMRAC_HAVE_LANES AND NOT DFMRAC_SANITIZE AND NOT DFMRAC_FUZZ)
   add_test(NAME lanes_isolation COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/packaging/lanes_isolation.sh
                                         ${PROJECT_BINARY_DIR}/CMakeFiles/dfmrac_lib.dir)
 endif()

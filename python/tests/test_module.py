@@ -470,8 +470,10 @@ def files_under(folder):
 
 
 def temporary_folders():
+    # The module's own temporary folders (dfmrac_python_*): the program's other temporaries
+    # (dfmrac_plot_*, ...) belong to whatever else runs at the same time, a parallel ctest's tests.
     import tempfile
-    return {f for f in os.listdir(tempfile.gettempdir()) if f.startswith("dfmrac_")}
+    return {f for f in os.listdir(tempfile.gettempdir()) if f.startswith("dfmrac_python_")}
 
 
 def test_a_study_as_a_dict_or_text_without_out_returns_the_files_rows_and_leaves_nothing(tmp_path, monkeypatch):

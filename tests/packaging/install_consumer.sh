@@ -20,9 +20,11 @@ compgen -G "$p/lib*/libdfmrac.a" > /dev/null || compgen -G "$p/lib*/libdfmrac.so
 for f in kernel kernel_sizes recorder history integrator laws toml_reader tune_detail; do
   [ ! -e "$p/include/dfmrac/$f.hpp" ] || fail "an internal header is installed: $f.hpp"
 done
-extra=()  # a sanitized library needs its runtime in the consumer's link
-if grep -q '^DFMRAC_SANITIZE:BOOL=ON' "$build/CMakeCache.txt"; then
-  extra=(-DCMAKE_CXX_FLAGS=-fsanitize=address,undefined -DCMAKE_EXE_LINKER_FLAGS=-fsanitize=address,undefined)
+extra=()  # a sanitized library needs its compiler's sanitizer runtime in the consumer's link
+if grep -Eq '^DFMRAC_(SANITIZE|FUZZ):BOOL=ON' "$build/CMakeCache.txt"; then
+  cxx=$(sed -n 's/^CMAKE_CXX_COMPILER:[A-Z]*=//p' "$build/CMakeCache.txt")
+  extra=(-DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_CXX_FLAGS=-fsanitize=address,undefined
+         -DCMAKE_EXE_LINKER_FLAGS=-fsanitize=address,undefined)
 fi
 cmake -S "$src/tests/packaging/consumer" -B "$tmp/consumer" -DCMAKE_PREFIX_PATH="$p" -DCMAKE_BUILD_TYPE=Release "${extra[@]}" \
   > "$tmp/configure.log" 2>&1 || { cat "$tmp/configure.log"; fail "the consumer does not configure"; }

@@ -395,7 +395,7 @@ namespace {
 std::string shortest_float(const std::string& text, std::size_t i, std::size_t& end) {
   end = text.find_first_not_of("0123456789+-.eE_", i);
   if (end == std::string::npos) end = text.size();
-  const std::string token = text.substr(i, end - i);
+  std::string token = text.substr(i, end - i);
   if (token.find_first_of(".eE") == std::string::npos) return token;
   std::string out = format_number(std::strtod(token.c_str(), nullptr));
   if (out.find_first_of(".eEni") == std::string::npos) out += ".0";  // a TOML float keeps its point
@@ -456,20 +456,19 @@ struct PathSegment {
 };
 
 PathSegment parse_segment(const std::string& seg, const std::string& assignment) {
-  const std::string bad = "--set '" + assignment + "': ";
+  const auto refuse = [&](const std::string& why) { throw InputError("--set '" + assignment + "': " + why); };
   PathSegment out;
   const auto lb = seg.find('[');
   out.key = seg.substr(0, lb);
-  if (out.key.empty()) throw InputError(bad + "empty key segment");
+  if (out.key.empty()) refuse("empty key segment");
   for (std::size_t at = lb; at != std::string::npos && at < seg.size();) {
     const auto rb = seg.find(']', at);
-    if (seg[at] != '[' || rb == std::string::npos) throw InputError(bad + "bad index in '" + seg + "'");
+    if (seg[at] != '[' || rb == std::string::npos) refuse("bad index in '" + seg + "'");
     // Digits only: a sign, blanks or a number beyond 9 digits is not an index.
     const std::string digits = seg.substr(at + 1, rb - at - 1);
     if (digits.empty() || digits.size() > 9 || digits.find_first_not_of("0123456789") != std::string::npos ||
         std::stol(digits) < 1)
-      throw InputError(bad + "index '" + digits + "' in '" + seg +
-                       "': need a whole number >= 1 (1-based, as in the files)");
+      refuse("index '" + digits + "' in '" + seg + "': need a whole number >= 1 (1-based, as in the files)");
     out.indices.push_back(static_cast<std::size_t>(std::stol(digits)));
     at = rb + 1;
   }

@@ -139,7 +139,6 @@ void PartialStream::write(const std::string& text) { write_all(fd_, text, path_)
 
 void PartialStream::remove() { ::unlink(path_.c_str()); }
 
-namespace {
 // The program on PATH, or "" (what execvp would run).
 std::string find_on_path(const std::string& name) {
   const char* path = std::getenv("PATH");
@@ -148,14 +147,13 @@ std::string find_on_path(const std::string& name) {
   while (start <= dirs.size()) {
     const std::size_t colon = dirs.find(':', start);
     const std::string d = dirs.substr(start, colon == std::string::npos ? std::string::npos : colon - start);
-    const std::string candidate = (d.empty() ? std::string(".") : d) + "/" + name;
-    if (::access(candidate.c_str(), X_OK) == 0) return candidate;
+    if (std::string candidate = (d.empty() ? std::string(".") : d) + "/" + name; ::access(candidate.c_str(), X_OK) == 0)
+      return candidate;
     if (colon == std::string::npos) break;
     start = colon + 1;
   }
   return "";
 }
-}  // namespace
 
 void check_plot_step(const std::string& script) {
   struct stat st {};

@@ -63,6 +63,9 @@ class PartialStream {
   int fd_ = -1;
 };
 
+/// The program `name` on PATH (what execvp would run), or "".
+std::string find_on_path(const std::string& name);
+
 /// Checks, before any work, that a plot step can run: the script is a readable regular file and
 /// gnuplot is on PATH. IoError otherwise.
 void check_plot_step(const std::string& script);

@@ -388,14 +388,7 @@ std::vector<int> plot_states(const PlotOptions& o, int n) {
 
 std::string gnuplot_quoted(const std::string& text, const std::string& what) { return quoted(text, what); }
 
-bool gnuplot_on_path() {
-  const char* path = std::getenv("PATH");
-  if (!path) return false;
-  std::stringstream dirs(path);
-  for (std::string d; std::getline(dirs, d, ':');)
-    if (!d.empty() && ::access((fs::path(d) / "gnuplot").c_str(), X_OK) == 0) return true;
-  return false;
-}
+bool gnuplot_on_path() { return !find_on_path("gnuplot").empty(); }
 
 void draw_figure(const std::string& body, int rows, const std::string& out, const std::string& dir) {
   const std::string terminal = terminal_for(out, rows);

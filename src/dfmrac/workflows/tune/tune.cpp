@@ -125,7 +125,7 @@ std::string draw_default_figure(const std::vector<FigureScenario>& figure, const
     if (std::isfinite(r.ev.cost)) min_cost = std::min(min_cost, r.ev.cost);
   int rows = 1;
   const std::string body = tuning_figure(figure, min_cost, rows);
-  const std::string png = (out / "tuning.png").string();
+  std::string png = (out / "tuning.png").string();
   draw_figure(body, rows, png, out.string());
   return png;
 }
