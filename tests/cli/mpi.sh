@@ -23,12 +23,14 @@ same_tuning() {
   for f in history.csv best.toml metadata.json; do cmp -s "$1/$f" "$2/$f" || return 1; done
   diff <(grep -v "answered from the history" "$1/report.md") <(grep -v "answered from the history" "$2/report.md") >/dev/null
 }
-# Waits until the stream $1 holds more than $2 lines (the job is under way), for up to 60 s.
+# Waits until the stream $1 holds more than $2 lines (the job is under way), for up to 60 s. The
+# kills and signals below come after the first few rows, so that most of the job is still ahead
+# (clang's sanitizer build finished a 160-point study before a kill sent after 18 rows arrived).
 wait_rows() { for _ in $(seq 600); do [ "$(cat "$1" 2>/dev/null | wc -l)" -gt "$2" ] && return; sleep 0.1; done; }
 
 # Under the sanitizers (DFMRAC_SLOW_BUILD=1) the same checks run on smaller inputs.
 grid_count=60
-[ "${DFMRAC_SLOW_BUILD:-0}" = 1 ] && grid_count=8
+[ "${DFMRAC_SLOW_BUILD:-0}" = 1 ] && grid_count=16
 sed -e "s|^scenario = \"../../|scenario = \"$src/|" -e "s/^count = 60$/count = $grid_count/" \
   "$src/tests/data/study_long.toml" >study.toml
 # For SIGTERM to mpirun, three times as long: mpirun takes about a second to pass the signal on, and
@@ -88,7 +90,7 @@ tune_file() {  # NAME ALGORITHM EVALUATIONS DURATION_S REFINE_ITERATIONS
 }
 tune_file mpi_tune LN_BOBYQA 14 2 2 >tune.toml
 # Under the sanitizers, 120 evaluations of 5 to 8 s runs instead of 400 of 20 to 23 s: still long enough
-# to kill a rank or send SIGTERM after 30 rows (wait_rows), and three times faster than 20 s runs.
+# to kill a rank or send SIGTERM after 5 rows (wait_rows), and three times faster than 20 s runs.
 tune_evals=400 tune_s=20
 [ "${DFMRAC_SLOW_BUILD:-0}" = 1 ] && tune_evals=120 tune_s=5
 tune_file mpi_tune_long GN_DIRECT_L "$tune_evals" "$tune_s" 0 >tune_long.toml
@@ -134,7 +136,7 @@ kill_rank1() {
 }
 mpi -n 2 "$bin" study study.toml --out cut.csv --threads 1 --no-progress >/dev/null 2>&1 &
 job=$!
-wait_rows cut.csv.partial 20
+wait_rows cut.csv.partial 4
 kill_rank1 "study study.toml --out cut.csv"
 wait "$job"; rc=$?
 check '[ $rc != 0 ]' "the job whose rank 1 was killed exited 0"
@@ -145,7 +147,7 @@ check 'cmp -s one.csv cut.csv && [ ! -e cut.csv.partial ]' "the resumed study di
 # The same for a tuning run: rank 1 killed, the history resumes to the uninterrupted bytes.
 mpi -n 2 "$bin" tune tune_long.toml --out tcut --threads 1 --no-progress >/dev/null 2>&1 &
 job=$!
-wait_rows tcut/history.csv.partial 30
+wait_rows tcut/history.csv.partial 6
 kill_rank1 "tune tune_long.toml --out tcut"
 wait "$job"; rc=$?
 check '[ $rc != 0 ] && [ ! -e tcut/history.csv ] && [ -e tcut/history.csv.partial ]' \
@@ -158,7 +160,7 @@ check 'same_tuning long1 tcut' "the resumed tuning run differs from the uninterr
 ASAN_OPTIONS=$mpi_env "$mpiexec" --oversubscribe --allow-run-as-root -n 2 "$bin" study study_term.toml --out int.csv --threads 1 --no-progress \
   >/dev/null 2>int.err &
 job=$!
-wait_rows int.csv.partial 20
+wait_rows int.csv.partial 4
 kill -TERM "$job"
 wait "$job"; rc=$?
 check '[ $rc != 0 ] && [ ! -e int.csv ] && [ -e int.csv.partial ]' "a job ended by SIGTERM: exit $rc, or a final CSV, or no .partial"
@@ -169,7 +171,7 @@ check 'cmp -s term_one.csv int.csv' "the study resumed after SIGTERM differs"
 ASAN_OPTIONS=$mpi_env "$mpiexec" --oversubscribe --allow-run-as-root -n 2 "$bin" tune tune_long.toml --out tint --threads 1 \
   --no-progress >/dev/null 2>tint.err &
 job=$!
-wait_rows tint/history.csv.partial 30
+wait_rows tint/history.csv.partial 6
 kill -TERM "$job"
 wait "$job"; rc=$?
 check '[ $rc != 0 ]' "a tuning run ended by SIGTERM exited 0"
