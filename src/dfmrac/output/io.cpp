@@ -168,8 +168,9 @@ namespace {
 
 // The regular files in `dir` and its subfolders (two levels down) with their modification times
 // and sizes: what a plot step changed is what differs afterwards.
-std::map<std::string, std::pair<fs::file_time_type, std::uintmax_t>> file_states(const std::string& dir) {
-  std::map<std::string, std::pair<fs::file_time_type, std::uintmax_t>> states;
+using FileStates = std::map<std::string, std::pair<fs::file_time_type, std::uintmax_t>>;
+FileStates file_states(const std::string& dir) {
+  FileStates states;
   std::error_code ec;
   for (auto it = fs::recursive_directory_iterator(dir, ec); !ec && it != fs::recursive_directory_iterator();
        it.increment(ec)) {
@@ -182,8 +183,7 @@ std::map<std::string, std::pair<fs::file_time_type, std::uintmax_t>> file_states
 
 // After a failed plot step: removes the files it created or changed (a half-drawn figure), and
 // names them for the message.
-std::string remove_changed(const std::string& dir,
-                           const std::map<std::string, std::pair<fs::file_time_type, std::uintmax_t>>& before) {
+std::string remove_changed(const std::string& dir, const FileStates& before) {
   std::string removed;
   for (const auto& [path, state] : file_states(dir)) {
     const auto was = before.find(path);

@@ -388,6 +388,8 @@ std::vector<int> plot_states(const PlotOptions& o, int n) {
 
 std::string gnuplot_quoted(const std::string& text, const std::string& what) { return quoted(text, what); }
 
+const char* plot_colour(int k) { return kColours[k % kMaxPlotRuns]; }
+
 bool gnuplot_on_path() { return !find_on_path("gnuplot").empty(); }
 
 void draw_figure(const std::string& body, int rows, const std::string& out, const std::string& dir) {

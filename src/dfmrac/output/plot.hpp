@@ -30,6 +30,10 @@ struct PlotOptions {
 /// Returns the number of runs drawn.
 int plot_runs(const std::vector<std::string>& runs, const std::string& out, const PlotOptions& options = {});
 
+/// The colour of curve k (Okabe-Ito, distinguishable also for colour-blind readers; repeats after
+/// kMaxPlotRuns), as `plot` gives each run: other figures use the same palette.
+const char* plot_colour(int k);
+
 /// True when a `gnuplot` program is on PATH: the commands draw their default figures only then.
 bool gnuplot_on_path();
 

@@ -22,36 +22,25 @@ namespace dfmrac::detail {
 namespace {
 
 constexpr std::size_t kOutputs = 6, kCurves = 8, kBins = 20;
-// Okabe-Ito colours, one per curve: distinguishable, also for colour-blind readers.
-const char* const kColours[kCurves] = {"#0072B2", "#D55E00", "#009E73", "#CC79A7",
-                                       "#E69F00", "#56B4E9", "#000000", "#F0E442"};
-
-// The CSV's lines after its header, by row (a study's rows are in index order).
-std::vector<std::string> data_lines(const std::string& csv) {
-  std::vector<std::string> lines;
+// Every output's values, by output and then by row (a study's rows are in index order), each CSV
+// line parsed once; NaN where a cell is empty or not a number.
+using Columns = std::vector<std::vector<double>>;
+Columns output_columns(const StudySpec& spec, const std::string& csv) {
+  Columns cols(spec.outputs.size());
+  const std::size_t first = 1 + spec.axes.size();
   std::istringstream is(csv);
   std::string line;
   std::getline(is, line);  // the header
-  while (std::getline(is, line)) lines.push_back(line);
-  return lines;
-}
-
-double number(const std::string& field) {
-  if (field.empty()) return NAN;
-  char* end = nullptr;
-  const double v = std::strtod(field.c_str(), &end);
-  return end && *end == '\0' ? v : NAN;
-}
-
-// column `c` of the rows `rows` (all rows if empty).
-std::vector<double> column(const std::vector<std::string>& lines, std::size_t c) {
-  std::vector<double> v;
-  v.reserve(lines.size());
-  for (const std::string& l : lines) {
-    const std::vector<std::string> f = csv_fields(l);
-    v.push_back(c < f.size() ? number(f[c]) : NAN);
+  while (std::getline(is, line)) {
+    const std::vector<std::string> f = csv_fields(line);
+    for (std::size_t k = 0; k < cols.size(); ++k) {
+      const std::string cell = first + k < f.size() ? f[first + k] : "";
+      char* end = nullptr;
+      const double v = cell.empty() ? NAN : std::strtod(cell.c_str(), &end);
+      cols[k].push_back(cell.empty() || *end != '\0' ? NAN : v);
+    }
   }
-  return v;
+  return cols;
 }
 
 // A log axis for positive values spread over at least `decades` decades.
@@ -65,14 +54,11 @@ bool spread_positive(const std::vector<double>& v, double decades) {
   return hi > 0.0 && hi >= lo * std::pow(10.0, decades);
 }
 
-// The outputs drawn: the first kOutputs with a finite value in `lines`; their CSV columns.
-std::vector<std::size_t> drawn_outputs(const StudySpec& spec, const std::vector<std::string>& lines) {
+// The outputs drawn: the first kOutputs with a finite value somewhere.
+std::vector<std::size_t> drawn_outputs(const Columns& cols) {
   std::vector<std::size_t> out;
-  const std::size_t first = 1 + spec.axes.size();
-  for (std::size_t k = 0; k < spec.outputs.size() && out.size() < kOutputs; ++k) {
-    const std::vector<double> v = column(lines, first + k);
-    if (std::any_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); })) out.push_back(first + k);
-  }
+  for (std::size_t k = 0; k < cols.size() && out.size() < kOutputs; ++k)
+    if (std::any_of(cols[k].begin(), cols[k].end(), [](double x) { return std::isfinite(x); })) out.push_back(k);
   return out;
 }
 
@@ -92,8 +78,7 @@ std::string heading(const StudySpec& spec, std::size_t outputs_drawn, const std:
 }
 
 // One panel per output: against axis 1, a curve per drawn value of axis 2, further axes at index 0.
-std::string grid_body(const StudySpec& spec, const std::vector<std::string>& lines,
-                      const std::vector<std::size_t>& outputs, const std::vector<std::string>& header) {
+std::string grid_body(const StudySpec& spec, const Columns& cols, const std::vector<std::size_t>& outputs) {
   const std::size_t n0 = spec.axes[0].values.size(), n1 = spec.axes.size() > 1 ? spec.axes[1].values.size() : 1;
   std::size_t inner = 1;  // rows between consecutive values of axis 2 (the axes after it)
   for (std::size_t a = 2; a < spec.axes.size(); ++a) inner *= spec.axes[a].values.size();
@@ -111,8 +96,8 @@ std::string grid_body(const StudySpec& spec, const std::vector<std::string>& lin
       gp << "$d" << o << "_" << c << " << EOD\n";
       for (std::size_t i = 0; i < n0; ++i) {
         const std::size_t row = (i * n1 + curves[c]) * inner;
-        const std::vector<std::string> f = row < lines.size() ? csv_fields(lines[row]) : std::vector<std::string>{};
-        const double y = outputs[o] < f.size() ? number(f[outputs[o]]) : NAN;
+        const std::vector<double>& v = cols[outputs[o]];
+        const double y = row < v.size() ? v[row] : NAN;
         all.push_back(y);
         gp << (std::isfinite(y) ? format_number(spec.axes[0].values[i]) + " " + format_number(y) : "") << "\n";
       }
@@ -120,9 +105,10 @@ std::string grid_body(const StudySpec& spec, const std::vector<std::string>& lin
       const std::string label =
           spec.axes.size() > 1 ? spec.axes[1].name + " = " + format_number(spec.axes[1].values[curves[c]]) : "";
       plot << (c ? ", " : "plot ") << "$d" << o << "_" << c << " using 1:2 with linespoints pt 7 ps 0.4 lw 1.4 lc rgb '"
-           << kColours[c] << "' " << (label.empty() ? "notitle" : "title " + gnuplot_quoted(label, "a label"));
+           << plot_colour(static_cast<int>(c)) << "' "
+           << (label.empty() ? "notitle" : "title " + gnuplot_quoted(label, "a label"));
     }
-    std::string title = header[outputs[o]] + fixed;
+    std::string title = spec.outputs[outputs[o]] + fixed;
     if (curves.size() < n1) title += " (" + std::to_string(curves.size()) + " of " + std::to_string(n1) + " curves)";
     gp << "set title " << gnuplot_quoted(title, "a title") << "\n"
        << (spread_positive(all, 3.0) ? "set logscale y\n" : "unset logscale y\n")
@@ -133,12 +119,12 @@ std::string grid_body(const StudySpec& spec, const std::vector<std::string>& lin
 }
 
 // One histogram per output over the samples; the title gives the samples without a value.
-std::string histogram_body(const std::vector<std::string>& lines, const std::vector<std::size_t>& outputs,
-                           const std::vector<std::string>& header) {
+std::string histogram_body(const StudySpec& spec, const Columns& cols, const std::vector<std::size_t>& outputs) {
   std::ostringstream gp;
   gp << "set style fill solid 0.6 border -1\nunset logscale xy\nunset key\nset ylabel 'samples'\n";
   for (std::size_t o = 0; o < outputs.size(); ++o) {
-    const std::vector<double> v = column(lines, outputs[o]);
+    const std::vector<double>& v = cols[outputs[o]];
+    const std::string& name = spec.outputs[outputs[o]];
     double lo = INFINITY, hi = -INFINITY;
     std::size_t missing = 0;
     for (double x : v)
@@ -153,11 +139,11 @@ std::string histogram_body(const std::vector<std::string>& lines, const std::vec
     gp << "$h" << o << " << EOD\n";
     for (std::size_t b = 0; b < kBins; ++b) gp << format_number(lo + (b + 0.5) * width) << " " << count[b] << "\n";
     gp << "EOD\n";
-    std::string title = header[outputs[o]] + ": " + std::to_string(v.size() - missing) + " samples";
+    std::string title = name + ": " + std::to_string(v.size() - missing) + " samples";
     if (missing) title += ", " + std::to_string(missing) + " without a value";
-    gp << "set title " << gnuplot_quoted(title, "a title") << "\nset xlabel "
-       << gnuplot_quoted(header[outputs[o]], "a name") << "\nset boxwidth " << format_number(width) << "\nplot $h" << o
-       << " using 1:2 with boxes lc rgb '#0072B2'\n";
+    gp << "set title " << gnuplot_quoted(title, "a title") << "\nset xlabel " << gnuplot_quoted(name, "a name")
+       << "\nset boxwidth " << format_number(width) << "\nplot $h" << o << " using 1:2 with boxes lc rgb '"
+       << plot_colour(0) << "'\n";
   }
   return gp.str();
 }
@@ -165,9 +151,8 @@ std::string histogram_body(const std::vector<std::string>& lines, const std::vec
 }  // namespace
 
 std::string study_figure(const StudySpec& spec, const std::string& csv, int& rows) {
-  const std::vector<std::string> lines = data_lines(csv);
-  const std::vector<std::string> header = csv_fields(csv.substr(0, csv.find('\n')));
-  const std::vector<std::size_t> outputs = drawn_outputs(spec, lines);
+  const Columns cols = output_columns(spec, csv);
+  const std::vector<std::size_t> outputs = drawn_outputs(cols);
   if (outputs.empty() || spec.axes.empty()) return "";
   rows = static_cast<int>((outputs.size() + 1) / 2);
   const bool sampled = spec.sampling != nullptr;
@@ -177,8 +162,7 @@ std::string study_figure(const StudySpec& spec, const std::string& csv, int& row
                                sampled ? "each output over the samples" : "each output against " + spec.axes[0].name),
                        "a title")
      << "\n"
-     << (sampled ? histogram_body(lines, outputs, header) : grid_body(spec, lines, outputs, header))
-     << "unset multiplot\n";
+     << (sampled ? histogram_body(spec, cols, outputs) : grid_body(spec, cols, outputs)) << "unset multiplot\n";
   return gp.str();
 }
 
