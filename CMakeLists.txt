@@ -152,6 +152,9 @@ install(FILES ${PROJECT_BINARY_DIR}/dfmracConfig.cmake ${PROJECT_BINARY_DIR}/dfm
 # The Python module (pybind11 and numpy from Debian's packages, for Debian's /usr/bin/python3 unless
 # Python_EXECUTABLE says otherwise); skipped with a message when pybind11 is missing.
 if(DFMRAC_PYTHON AND NOT DFMRAC_FUZZ)
+  # Position-independent whether or not pybind11 is found, so that installing it later (the test
+  # command's packages after the main job's) adds the module without recompiling the library.
+  set_target_properties(dfmrac_lib PROPERTIES POSITION_INDEPENDENT_CODE ON)
   if(NOT Python_EXECUTABLE AND EXISTS /usr/bin/python3)
     set(Python_EXECUTABLE /usr/bin/python3)
   endif()
@@ -159,7 +162,6 @@ if(DFMRAC_PYTHON AND NOT DFMRAC_FUZZ)
   find_package(Python 3 COMPONENTS Interpreter Development.Module)
   find_package(pybind11 CONFIG QUIET)
   if(pybind11_FOUND AND Python_FOUND)
-    set_target_properties(dfmrac_lib PROPERTIES POSITION_INDEPENDENT_CODE ON)
     pybind11_add_module(dfmrac_python python/dfmrac_module.cpp)
     dfmrac_warnings(dfmrac_python)
     set_target_properties(dfmrac_python PROPERTIES OUTPUT_NAME dfmrac LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)

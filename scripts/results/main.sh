@@ -4,8 +4,8 @@
 # short damage-case auto-tuning (results/tuning/).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-bash scripts/dev/deps.sh
-bash scripts/dev/build.sh dfmrac  # the program only; the tests are the test command's
+bash scripts/dev/deps.sh main      # the program's packages only; the test command installs the rest
+DFMRAC_BUILD_TESTS=OFF bash scripts/dev/build.sh dfmrac  # the program only; the tests are the test command's
 build/dfmrac batch studies/paper/paper.toml --step-check --out results/paper
 # A short version of the damage-case auto-tuning (about 20 s): DF-MRAC + ALR gains for the left
 # wingtip case, then robustly over both damage cases with and without the paper's delays.

@@ -34,7 +34,7 @@ std::vector<std::string> unpack_strings(const std::string& bytes) {
 
 std::vector<std::string> compute_chunk(long first, long n, const Executor::Item& item) {
   std::vector<std::string> items(static_cast<std::size_t>(n));
-#pragma omp parallel for schedule(dynamic, 1)
+#pragma omp parallel for schedule(dynamic, 1) if (n > 1)  // one item: no team to spin beside it
   for (long i = 0; i < n; ++i) items[static_cast<std::size_t>(i)] = item(first + i);
   return items;
 }

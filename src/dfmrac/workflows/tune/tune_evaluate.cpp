@@ -249,7 +249,9 @@ TuneEvaluation evaluate_tune(const TuneSpec& spec, const std::vector<double>& x,
 #pragma omp taskloop grainsize(1)
     for (int s = 0; s < n; ++s) one(s);
   } else {
-#pragma omp parallel for schedule(dynamic, 1)
+    // One scenario runs on this thread: a team for it would only spin beside it, taking the core
+    // that other work (a second process, a parallel test) could use.
+#pragma omp parallel for schedule(dynamic, 1) if (n > 1)
     for (int s = 0; s < n; ++s) one(s);
   }
   return tune_detail::combine_scenarios(spec, outcomes, residuals);
