@@ -2,7 +2,9 @@
 # The lint gate (issue 32), first in .ci/run; seconds. Fails on:
 #   - a C++ file that clang-format (.clang-format: Google style, 120 columns) would change;
 #   - an include against the layers (scripts/dev/check_layers.py, docs/architecture.md);
-#   - a pyflakes finding in the Python files.
+#   - a pyflakes finding in the Python files;
+#   - a planted bug of tests/mutants/mutants.toml whose text no longer occurs exactly once in its
+#     file (the code moved on and the mutant would plant nothing: scripts/dev/mutate.py --check).
 # With --tidy [REV], it also runs clang-tidy (.clang-tidy) on the library and program sources that
 # changed since REV (all of them without REV; about 25 s per file), which needs build/ configured
 # (compile_commands.json), and fails on any warning.
@@ -22,6 +24,7 @@ fi
 /usr/bin/python3 scripts/dev/check_layers.py || status=1
 mapfile -t py < <(git ls-files '*.py')
 pyflakes3 "${py[@]}" || status=1
+/usr/bin/python3 scripts/dev/mutate.py --check >/dev/null || status=1
 if [ "${1:-}" = "--tidy" ]; then
   [ -f build/compile_commands.json ] || { echo "lint: --tidy needs a configured build/ (bash scripts/dev/build.sh)"; exit 2; }
   if [ -n "${2:-}" ]; then
@@ -34,5 +37,5 @@ if [ "${1:-}" = "--tidy" ]; then
       2>/dev/null || status=1
   fi
 fi
-[ $status -eq 0 ] && echo "lint: clean (${#cxx[@]} C++ files formatted, layers, ${#py[@]} Python files)"
+[ $status -eq 0 ] && echo "lint: clean (${#cxx[@]} C++ files formatted, layers, ${#py[@]} Python files, the mutants' texts)"
 exit $status
