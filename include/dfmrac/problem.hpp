@@ -53,8 +53,8 @@ struct LawOptions {
   double cl_weight = 1.0;       ///< w_c >= 0 (0: plain MRAC with the stack recorded)
   static constexpr int kMaxClPoints = 1000;
   // L1 adaptive control (docs/theory.md section 12): the state predictor, the projection-based
-  // laws of theta (s x m), sigma (m) and omega (m), and u = K1 x + u_f, u_f = -k D(s) (eta_hat - K2 r)
-  // with D(s) = 1/s, so that C(s) = omega k / (s + omega k).
+  // laws of theta (s x m), sigma (m) and omega (m), and u = G K1 x + u_f, u_f = -k D(s) (eta_hat - G K2 r)
+  // on the plant's m inputs, with D(s) = 1/s, so that C(s) = omega k / (s + omega k).
   double l1_gamma = 0.0;      ///< the adaptation gain Gamma >= 0 (0: no adaptation, the reference system)
   Eigen::VectorXd l1_k;       ///< the filter gain k, m entries > 0
   double l1_theta_max = 0.0;  ///< Theta: |theta_j|_2 <= theta_max for each input j; > 0

@@ -145,8 +145,8 @@ TEST(L1, TheConditionIsReportedOnlyWhereItsAssumptionsHold) {
 // Two inputs (issue 34): two copies of the second-order plant side by side, one input each. G is block
 // diagonal, so its L1 norm is one copy's, at every omega, and L grows with s = 4 (sqrt(4) against
 // sqrt(2)); coupling the copies through B raises the norm; a channel whose truth leaves its set is named.
-TEST(L1, TheConditionForSeveralInputs) {
-  const std::string twin = R"(
+// Two copies of the step plant, one input each.
+const std::string kTwin = R"(
 [plant]
 A = [[0.0, 1.0, 0.0, 0.0], [-1.0, -1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0], [0.0, 0.0, -1.0, -1.0]]
 B = [[0.0, 0.0], [1.0, 0.0], [0.0, 0.0], [0.0, 1.0]]
@@ -174,6 +174,9 @@ omega0 = [1.0, 1.0]
 duration_s = 2.0
 step_s = 1e-3
 )";
+
+TEST(L1, TheConditionForSeveralInputs) {
+  const std::string& twin = kTwin;
   const L1Report one = l1_report(test::load(kStep, kL1));
   const L1Report two = l1_report(parse_scenario(twin, "twin"));
   ASSERT_TRUE(one.applicable) << one.reason;
@@ -190,6 +193,28 @@ step_s = 1e-3
       parse_scenario(twin, "twin", {"uncertainty.weights=[[0.5, 0.0], [-0.3, 0.0], [0.0, 2.5], [0.0, -0.3]]"}));
   EXPECT_FALSE(far.applicable);
   EXPECT_NE(far.reason.find("the true theta of input 2"), std::string::npos) << far.reason;
+}
+
+// An allocation G maps only the nominal gains onto the plant's inputs (u = G K1 x + u_f, the filter
+// on G K2 r; docs/theory.md section 12). With an invertible G the matching gains give G K1 = B^+ (Am - A)
+// and G K2 = B^+ Bm, which are the gains of the same plant without an allocation: the two runs are the
+// same run, and the condition (theta with (G K1)') the same condition. A kernel that used K1 or K2 alone
+// would differ by G^-1.
+TEST(L1, AnAllocationActsThroughTheNominalGainsOnly) {
+  const std::vector<std::string> sets = {"plant.lambda=[0.9, 1.1]", "run.duration_s=3.0"};
+  const Problem plain = parse_scenario(kTwin, "twin", sets);
+  const Problem mixed = parse_scenario(kTwin, "twin", with(sets, {"allocation.G=[[2.0, 0.5], [0.0, 1.0]]"}));
+  ASSERT_GT((mixed.K1 - plain.K1).norm(), 0.1);  // the virtual gains differ
+  const SimulationResult a = simulate(plain), b = simulate(mixed);
+  ASSERT_TRUE(a.completed() && b.completed());
+  ASSERT_EQ(a.t.size(), b.t.size());
+  EXPECT_LT((a.x - b.x).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT((a.u - b.u).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_GT(a.u.cwiseAbs().maxCoeff(), 0.5);  // the inputs move
+  const L1Report ra = l1_report(plain), rb = l1_report(mixed);
+  ASSERT_TRUE(ra.applicable) << ra.reason;  // the true theta, (Lambda - 1) (G K1)' + Lambda W, is inside the set
+  EXPECT_TRUE(rb.applicable) << rb.reason;
+  EXPECT_NEAR(ra.condition, rb.condition, 1e-9);
 }
 
 // The kernel against tests/reference/l1/l1.py, an independent implementation of the predictor,

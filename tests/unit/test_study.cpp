@@ -11,6 +11,7 @@
 #include "dfmrac/linalg.hpp"
 #include "dfmrac/simulator.hpp"
 #include "dfmrac/study.hpp"
+#include "dfmrac/tune.hpp"
 #include "dfmrac/workflows/study_detail.hpp"
 #include "support/files.hpp"
 #include "support/test_util.hpp"
@@ -128,6 +129,36 @@ TEST(Study, ControlActivityOutputsEqualTheWorstMembersRun) {
     EXPECT_NEAR(std::stod(row[1]), r.metrics.udot2, 1e-9 * r.metrics.udot2);
     EXPECT_GT(r.metrics.udot2, 0.0);
   }
+}
+
+// ise is the integral of |e|^2 over the run, ise_<i> that of e_i^2: together they are the tuning
+// cost's tracking term, whichever states the cost names (here state 2 of a 2-state plant).
+TEST(Study, TrackingOutputsAreTheTuningCostsTrackingTerm) {
+  const std::string scenario = test::scenario_path("cl_step.toml");
+  const std::string text =
+      "[study]\nname = \"track\"\nkind = \"simulation\"\nscenario = \"" + scenario +
+      "\"\nset = [\"run.duration_s=3.0\", \"run.tail_start_s=1.5\"]\noutputs = [\"ise\", \"ise_1\", \"ise_2\"]\n"
+      "[[axis]]\nname = \"law.mrac.gamma\"\nvalues = [20.0]\n";
+  const StudySpec spec = parse_study(text, tmp("track"));
+  const std::vector<std::string> row = evaluate_point(spec, spec.point(0));
+  ASSERT_EQ(row.back(), "completed");
+  const SimulationResult r =
+      simulate(test::load("cl_step.toml", {"run.duration_s=3.0", "run.tail_start_s=1.5", "law.mrac.gamma=20.0"}));
+  ASSERT_EQ(r.metrics.ise.size(), 2);
+  EXPECT_GT(r.metrics.ise(0), 0.0);
+  EXPECT_GT(r.metrics.ise(1), 0.0);
+  EXPECT_EQ(std::stod(row[1]), r.metrics.ise(0));  // the shortest text reads back to the same double
+  EXPECT_EQ(std::stod(row[2]), r.metrics.ise(1));
+  EXPECT_EQ(std::stod(row[0]), r.metrics.ise.sum());
+  const TuneSpec tune = parse_tune(
+      "[tune]\nevaluations = 2\n[[variable]]\nkey = \"law.mrac.gamma\"\nlower = 1.0\nupper = 100.0\n"
+      "[[scenario]]\nfile = \"" +
+          scenario +
+          "\"\nset = [\"run.duration_s=3.0\", \"run.tail_start_s=1.5\"]\n"
+          "[cost]\nstates = [2]\ntv_weight = 0.0\n",
+      tmp("track_tune"));
+  const TuneEvaluation ev = evaluate_tune(tune, {20.0});
+  EXPECT_EQ(ev.scenarios.at(0).track, std::stod(row[2]));
 }
 
 // The estimation outputs are the run's RMS of W - W_hat over the tail and its ratio to the RMS of

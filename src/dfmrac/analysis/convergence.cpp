@@ -76,14 +76,15 @@ std::string l1_broken_assumption(const Problem& p) {
   if (nonzero(p.d0) || nonzero(p.unmatched) || nonzero(p.Br)) return "plant.d0, plant.Br or an unmatched term is not 0";
   if (!p.design_states.empty()) return "plant.design_states leaves states out of the design model";
   // The truth, in the predictor's form eta_j = omega_j u_f,j + theta_j' x + sigma_j per input channel:
-  // omega_j = Lambda_j, theta_j = (Lambda_j - 1) K1_j' + Lambda_j W_j, sigma_j = Lambda_j b_j; each
+  // omega_j = Lambda_j, theta_j = (Lambda_j - 1) (G K1)_j' + Lambda_j W_j, sigma_j = Lambda_j b_j; each
   // inside its projection's inner set.
   const double c = 0.5 * (p.law.l1_omega_min + p.law.l1_omega_max);
   const double r = 0.5 * (p.law.l1_omega_max - p.law.l1_omega_min) / std::sqrt(1.0 + p.law.l1_epsilon);
+  const Eigen::MatrixXd gk1 = p.G * p.K1;  // the nominal gain on the plant's inputs
   for (int j = 0; j < p.m(); ++j) {
     const std::string ch = p.m() > 1 ? " of input " + std::to_string(j + 1) : "";
     const double lam = p.lambda(j);
-    const Eigen::VectorXd theta = (lam - 1.0) * p.K1.row(j).transpose() + lam * p.W0.col(j) * p.w_signal(0.0);
+    const Eigen::VectorXd theta = (lam - 1.0) * gk1.row(j).transpose() + lam * p.W0.col(j) * p.w_signal(0.0);
     if (!(theta.norm() <= p.law.l1_theta_max))
       return "the true theta" + ch + " has |theta| = " + format_number(theta.norm()) + " > law.l1.theta_max";
     if (!(std::fabs(lam * p.bias(j)) <= p.law.l1_sigma_max))

@@ -9,6 +9,7 @@
 
 #include "dfmrac/config/schema.hpp"
 #include "dfmrac/config/toml_reader.hpp"
+#include "dfmrac/core/require.hpp"
 #include "dfmrac/error.hpp"
 #include "dfmrac/expressions.hpp"
 #include "dfmrac/linalg.hpp"
@@ -793,8 +794,7 @@ void read_run(const TableReader& top, Problem& p) {
   p.run.divergence_limit = r.number("divergence_limit", p.run.divergence_limit);
   p.run.record_every_s = r.number("record_every_s", p.run.record_every_s);
   p.run.tail_start_s = r.number("tail_start_s", p.run.tail_start_s);
-  if (r.has("tail_start_s") && p.run.tail_start_s < 0.0)
-    throw InputError("run.tail_start_s = " + std::to_string(p.run.tail_start_s) + ": need >= 0");
+  if (r.has("tail_start_s")) detail::require_finite_nonnegative(p.run.tail_start_s, "run.tail_start_s");
   p.run.settle_band = r.vector("settle_band");  // a number: the same band for every state
   p.run.step_band = r.number("step_band", p.run.step_band);
   p.run.step_check = r.boolean("step_check", p.run.step_check);

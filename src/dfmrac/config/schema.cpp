@@ -241,7 +241,8 @@ std::vector<SchemaTable> scenario_design_tables() {
       {"scenario",
        "law.l1",
        "L1 adaptive control (law.kind = \"l1\", docs/theory.md section 12): the state predictor, projection-based "
-       "laws for theta, sigma and omega, and u = K1 x + u_f with u_f' = -k (eta_hat - K2 r). Checked even when "
+       "laws for theta, sigma and omega, and u = G K1 x + u_f with u_f' = -k (eta_hat - G K2 r) on the plant's inputs. "
+       "Checked even when "
        "law.kind is another law.",
        {{"gamma", "number >= 0", kReq, "the adaptation gain Gamma (0: no adaptation)"},
         {"k", "number or m vector, > 0", kReq, "the filter gain: C(s) = omega k / (s + omega k)"},
@@ -335,7 +336,7 @@ std::vector<SchemaTable> study_tables() {
         {"scenario", "path, relative to the study file", kReq, "the base scenario"},
         kSet,
         {"outputs", "array of output names (docs/studies.md)", "all of the kind's",
-         "the columns; max_abs_e_<i> adds the error of state i"},
+         "the columns; max_abs_e_<i> and ise_<i> add the error of state i"},
         {"weights", "array of signal tables (simulation)", "none",
          "a family of weight signals; each point reports the worst member"}}},
       {"study",

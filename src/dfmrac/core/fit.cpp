@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "dfmrac/core/require.hpp"
 #include "dfmrac/error.hpp"
 
 namespace dfmrac {
@@ -23,7 +24,7 @@ struct EnvelopeResidual {
 EnvelopeFit fit_envelope(const std::vector<double>& t, const std::vector<double>& abs_e, double window_s) {
   if (t.size() != abs_e.size() || t.size() < 2)
     throw InputError("envelope fit: need at least two samples of t and |e|");
-  if (!(window_s > 0.0)) throw InputError("fit.window_s: need > 0");
+  detail::require_finite_positive(window_s, "fit.window_s");
   std::vector<double> te, ye;
   double start = t.front(), peak = 0.0, t_peak = t.front();
   for (std::size_t i = 0; i < t.size(); ++i) {

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "dfmrac/core/require.hpp"
 #include "dfmrac/error.hpp"
 #include "dfmrac/linalg.hpp"
 
@@ -113,20 +114,10 @@ void need_positive_entries(const Eigen::VectorXd& v, const std::string& key) {
     if (!(v(i) > 0.0)) throw InputError(element_key(key, i) + " = " + num(v(i)) + ": need > 0");
 }
 
-// The bounds of one parameter, with the catalogue's one-line message "key = v: need ...": `note`
-// follows it (" (0: no servo)").
-void need_nonnegative(double v, const std::string& key, const char* note = "") {
-  if (!(v >= 0.0) || !std::isfinite(v)) throw InputError(key + " = " + num(v) + ": need a finite value >= 0" + note);
-}
-void need_finite_positive(double v, const std::string& key) {
-  if (!(v > 0.0) || !std::isfinite(v)) throw InputError(key + " = " + num(v) + ": need a finite value > 0");
-}
-void need_positive(double v, const std::string& key) {  // infinity allowed (no limit)
-  if (!(v > 0.0)) throw InputError(key + " = " + num(v) + ": need > 0");
-}
-void need_not_negative(double v, const std::string& key) {  // infinity allowed
-  if (!(v >= 0.0)) throw InputError(key + " = " + num(v) + ": need >= 0");
-}
+using detail::require_finite_nonnegative;
+using detail::require_finite_positive;
+using detail::require_nonnegative;
+using detail::require_positive;
 
 bool is_identity(const Eigen::MatrixXd& M) {
   return M.isApprox(Eigen::MatrixXd::Identity(M.rows(), M.cols()), 0.0) ||
@@ -261,7 +252,7 @@ void Problem::validate_initial_state_and_damage() {
     need_size(damage.B, n, m, "damage.B");
     if (damage.d0.size() == 0) damage.d0 = Eigen::VectorXd::Zero(n);
     need_size(damage.d0, n, 1, "damage.d0");
-    need_not_negative(damage.time_s, "damage.time_s");
+    require_nonnegative(damage.time_s, "damage.time_s");
   }
 }
 
@@ -274,12 +265,12 @@ void Problem::validate_actuators() {
   for (std::size_t i = 0; i < actuators.size(); ++i) {
     const Actuator& a = actuators[i];
     const std::string k = element_key("actuators.channels", i);
-    need_nonnegative(a.bandwidth_rad_s, k + ".bandwidth_rad_s", " (0: no servo)");
-    need_positive(a.rate_limit, k + ".rate_limit");
+    require_finite_nonnegative(a.bandwidth_rad_s, k + ".bandwidth_rad_s", " (0: no servo)");
+    require_positive(a.rate_limit, k + ".rate_limit");
     if (a.bandwidth_rad_s == 0.0 && std::isfinite(a.rate_limit))
       throw InputError(k + ".rate_limit = " + num(a.rate_limit) + ": a rate limit needs a servo (bandwidth_rad_s > 0)");
     if (!(a.min < a.max)) throw InputError(k + ": min = " + num(a.min) + ", max = " + num(a.max) + ": need min < max");
-    need_not_negative(a.delay_s, k + ".delay_s");
+    require_nonnegative(a.delay_s, k + ".delay_s");
   }
 }
 
@@ -296,8 +287,8 @@ void Problem::validate_reference() {
 // The [run] table's step and duration, and the step-grid conditions other tables put on them
 // (the damage time, hold times, delays, the sample-and-hold mode).
 void Problem::validate_run() {
-  need_finite_positive(run.step_s, "run.step_s");
-  need_finite_positive(run.duration_s, "run.duration_s");
+  require_finite_positive(run.step_s, "run.step_s");
+  require_finite_positive(run.duration_s, "run.duration_s");
   if (steps() < 1)
     throw InputError("run.duration_s = " + num(run.duration_s) +
                      ": need at least one step of run.step_s = " + num(run.step_s));
@@ -353,8 +344,8 @@ void Problem::validate_run() {
 // The [run] table's outputs: the divergence limit, the recording, the tail and the settling band.
 void Problem::validate_run_outputs() {
   const Eigen::Index n = A.rows(), m = B.cols(), rd = static_cast<Eigen::Index>(r.size());
-  need_positive(run.divergence_limit, "run.divergence_limit");
-  need_nonnegative(run.record_every_s, "run.record_every_s");
+  require_positive(run.divergence_limit, "run.divergence_limit");
+  require_finite_nonnegative(run.record_every_s, "run.record_every_s");
   if (!(run.step_tolerance > 0.0 && run.step_tolerance < 1.0))
     throw InputError("run.step_tolerance = " + num(run.step_tolerance) + ": need a relative change in (0, 1)");
   if (run.tail_start_s < 0.0) run.tail_start_s = 0.5 * run.duration_s;
@@ -446,8 +437,8 @@ void Problem::validate_concurrent() {
   if (!(law.cl_points >= 1 && law.cl_points <= LawOptions::kMaxClPoints))
     throw InputError("law.cl.points = " + std::to_string(law.cl_points) + ": need 1 to " +
                      std::to_string(LawOptions::kMaxClPoints));
-  need_nonnegative(law.cl_min_spacing, "law.cl.min_spacing");
-  need_nonnegative(law.cl_weight, "law.cl.weight");
+  require_finite_nonnegative(law.cl_min_spacing, "law.cl.min_spacing");
+  require_finite_nonnegative(law.cl_weight, "law.cl.weight");
   const Eigen::JacobiSVD<Eigen::MatrixXd> svd(B);
   const Eigen::VectorXd& sv = svd.singularValues();
   if (sv.size() < B.cols() || !(sv(sv.size() - 1) > 1e-12 * sv(0)))
@@ -460,18 +451,19 @@ void Problem::validate_concurrent() {
 }
 
 // L1 adaptive control (docs/theory.md section 12): the gains and the projection sets, the initial
-// estimates inside them; the control u = K1 x + u_f needs G = I and no modification or input law.
+// estimates inside them; the control u = G K1 x + u_f (on the plant's inputs) needs no modification
+// or input law.
 void LawOptions::check_l1_settings() const {
-  need_nonnegative(l1_gamma, "law.l1.gamma", " (0: no adaptation)");
+  require_finite_nonnegative(l1_gamma, "law.l1.gamma", " (0: no adaptation)");
   for (Eigen::Index j = 0; j < l1_k.size(); ++j)
     if (!(l1_k(j) > 0.0) || !std::isfinite(l1_k(j)))
       throw InputError("law.l1.k = " + format_matrix(l1_k.transpose()) + ": need finite entries > 0");
-  need_finite_positive(l1_theta_max, "law.l1.theta_max");
-  need_nonnegative(l1_sigma_max, "law.l1.sigma_max");
+  require_finite_positive(l1_theta_max, "law.l1.theta_max");
+  require_finite_nonnegative(l1_sigma_max, "law.l1.sigma_max");
   if (!(l1_omega_min > 0.0 && l1_omega_min <= l1_omega_max && std::isfinite(l1_omega_max)))
     throw InputError("law.l1.omega = [" + num(l1_omega_min) + ", " + num(l1_omega_max) +
                      "]: need 0 < omega_min <= omega_max, finite");
-  need_finite_positive(l1_epsilon, "law.l1.epsilon");
+  require_finite_positive(l1_epsilon, "law.l1.epsilon");
 }
 
 void Problem::validate_l1() {
@@ -499,8 +491,6 @@ void Problem::validate_l1() {
       throw InputError(element_key("law.l1.omega0", j) + " = " + num(law.l1_omega0(j)) + ": outside [" +
                        num(law.l1_omega_min) + ", " + num(law.l1_omega_max) + "]");
   }
-  if (!(G.rows() == G.cols() && G.isIdentity(0.0)))
-    throw InputError("law.kind = \"l1\": allocation.G must be I (u = K1 x + u_f acts on the plant's inputs)");
   if (run.sample_hold)
     throw InputError(
         "run.sample_hold = true: the L1 law runs in the continuous kernel only (allowed with law.kind = \"l1\": "
@@ -564,7 +554,7 @@ void Problem::validate_input_law() {
     throw InputError("law.input.tau_s = " + num(law.tau_d_s) +
                      ": need 0 < tau_s <= run.duration_s = " + num(run.duration_s) + " (eq. 58)");
   tau_d_steps();
-  need_nonnegative(law.kappa_d, "law.input.kappa");
+  require_finite_nonnegative(law.kappa_d, "law.input.kappa");
 }
 
 void Problem::validate() {
@@ -579,7 +569,7 @@ void Problem::validate() {
   validate_run();
   validate_run_outputs();
   validate_nominal();
-  need_nonnegative(law.kappa, law.integrating() ? "law.mrac.kappa" : "law.dfmrac.kappa");
+  require_finite_nonnegative(law.kappa, law.integrating() ? "law.mrac.kappa" : "law.dfmrac.kappa");
   if (law.integrating()) validate_mrac();
   if (law.kind == LawOptions::Kind::kClMrac) validate_concurrent();
   if (law.kind == LawOptions::Kind::kL1) validate_l1();

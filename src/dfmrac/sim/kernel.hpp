@@ -98,6 +98,7 @@ class Kernel {
   using MatMN = Eigen::Matrix<double, M, N>;
   using MatQN = Eigen::Matrix<double, Qd, N>;
   using MatQR = Eigen::Matrix<double, Qd, R>;
+  using MatMR = Eigen::Matrix<double, M, R>;
   using MatMM = Eigen::Matrix<double, M, M>;
   using MatSM = Eigen::Matrix<double, S, M>;
   using MatSS = Eigen::Matrix<double, S, S>;
@@ -156,6 +157,8 @@ class Kernel {
     // its centre), the tolerance.
     double l1_gamma = 0.0, l1_theta_max = 0.0, l1_sigma_max = 0.0, l1_omega_c = 1.0, l1_omega_r = 0.0, l1_eps = 0.1;
     VecM l1_k;
+    MatMN l1_K1;  // G K1 and G K2: the nominal gains on the plant's inputs (L1 acts there)
+    MatMR l1_K2;
 
     explicit Model(const Problem& p)
         : KernelTerms(kernel_terms(p)),
@@ -233,6 +236,8 @@ class Kernel {
       l1_k = VecM::Zero(m);
       if (l1) {
         l1_gamma = p.law.l1_gamma;
+        l1_K1 = p.G * p.K1;
+        l1_K2 = p.G * p.K2;
         l1_k = p.law.l1_k;
         l1_eps = p.law.l1_epsilon;
         l1_theta_max = p.law.l1_theta_max;
@@ -484,8 +489,8 @@ class Kernel {
       return;
     }
     if constexpr (compiled(part::kL1)) {
-      if (md.l1) {  // u = K1 x + u_f (G = I, so q = m)
-        for (int i = 0; i < md.m; ++i) u(i) = md.K1.row(i).dot(z.x) + st.l1_uf(i);
+      if (md.l1) {  // u = G K1 x + u_f, on the plant's inputs
+        for (int i = 0; i < md.m; ++i) u(i) = md.l1_K1.row(i).dot(z.x) + st.l1_uf(i);
         return;
       }
     }
@@ -595,7 +600,7 @@ class Kernel {
   /// sigma_hat; omega_hat; u_f]': with x~ = x_hat - x and eta_hat_j = omega_hat_j u_f,j + theta_hat_j' sigma
   /// + sigma_hat_j, the predictor x_hat' = Am x_hat + B eta_hat; theta_hat_j' = Gamma Proj(theta_hat_j,
   /// -sigma (B'P x~)_j), sigma_hat_j' = Gamma Proj(sigma_hat_j, -(B'P x~)_j), omega_hat_j' = Gamma
-  /// Proj(omega_hat_j - omega_c, -(B'P x~)_j u_f,j); the filter u_f,j' = -k_j (eta_hat_j - (K2 r)_j).
+  /// Proj(omega_hat_j - omega_c, -(B'P x~)_j u_f,j); the filter u_f,j' = -k_j (eta_hat_j - (G K2 r)_j).
   template <class Sg>
   static void l1_rates(const Model& md, State& st, const Z& z, const VecR& r, const Sg& sigma, Z& dz) {
     const int n = md.n, s = md.s, m = md.m, th = n, sg = n + s * m, om = sg + m, uf = om + m;
@@ -610,7 +615,7 @@ class Kernel {
       dz.win(sg + j) = md.l1_gamma * laws::project(z.win(sg + j), md.l1_sigma_max, md.l1_eps, -st.l1_pbx(j));
       dz.win(om + j) = md.l1_gamma * laws::project(z.win(om + j) - md.l1_omega_c, md.l1_omega_r, md.l1_eps,
                                                    -st.l1_pbx(j) * z.win(uf + j));
-      dz.win(uf + j) = -md.l1_k(j) * (st.l1_eta(j) - md.K2.row(j).dot(r));
+      dz.win(uf + j) = -md.l1_k(j) * (st.l1_eta(j) - md.l1_K2.row(j).dot(r));
     }
     dz.win.segment(0, n).noalias() = md.Am.lazyProduct(z.win.segment(0, n));
     dz.win.segment(0, n).noalias() += md.B.lazyProduct(st.l1_eta);

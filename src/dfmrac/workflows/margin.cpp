@@ -11,6 +11,7 @@
 #include "dfmrac/config/schema.hpp"
 #include "dfmrac/config/toml_reader.hpp"
 #include "dfmrac/core/interrupt.hpp"
+#include "dfmrac/core/require.hpp"
 #include "dfmrac/error.hpp"
 #include "dfmrac/linalg.hpp"
 #include "dfmrac/output/fingerprint.hpp"
@@ -100,7 +101,7 @@ void check_max_delay(double max_delay_s, const Problem& p, const std::string& ke
 DelayMarginResult delay_margin(const Problem& base, int channel, double max_delay_s, double tolerance,
                                const std::vector<int>& states) {
   check_margin_inputs(base, channel, states);
-  if (!(tolerance > 0.0)) throw InputError("margin.tolerance: need > 0");
+  detail::require_finite_positive(tolerance, "margin.tolerance");
   return bisect_delay(base, channel, max_delay_s, [&](const Problem& p) { return within(p, states, tolerance); });
 }
 
@@ -133,8 +134,8 @@ MarginStudy parse_margin_study(const std::string& text, const std::string& path,
     s.name = r.string("name", fs::path(path).stem().string());
     s.max_delay_s = r.number("max_delay_s", s.max_delay_s);
     s.tolerance = r.number("tolerance", 0.0);
-    if (!(s.max_delay_s > 0.0)) throw InputError("margin.max_delay_s: need > 0");
-    if (!(s.tolerance > 0.0)) throw InputError("margin.tolerance: need > 0");
+    detail::require_finite_positive(s.max_delay_s, "margin.max_delay_s");
+    detail::require_finite_positive(s.tolerance, "margin.tolerance");
     s.states = r.indices("states", 1L << 20, "state index");
     s.channels = r.indices("channels", 1L << 20, "channel index");
     const toml::node* runs = root.get("run");

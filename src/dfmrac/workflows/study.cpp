@@ -22,6 +22,7 @@
 #include "dfmrac/core/fit.hpp"
 #include "dfmrac/core/interrupt.hpp"
 #include "dfmrac/core/progress.hpp"
+#include "dfmrac/core/require.hpp"
 #include "dfmrac/error.hpp"
 #include "dfmrac/linalg.hpp"
 #include "dfmrac/output/fingerprint.hpp"
@@ -66,6 +67,7 @@ const std::vector<std::string> kBoundsOutputs = {"gamma1",
 const std::vector<std::string> kSimulationOutputs = {"status_time_s",
                                                      "max_e",
                                                      "rms_e",
+                                                     "ise",
                                                      "max_e_tail",
                                                      "max_w_tilde_tail",
                                                      "rms_w_tilde_tail",
@@ -117,9 +119,11 @@ long indexed_output(const std::string& name, const std::string& prefix) {
 }
 
 // The per-state outputs "<prefix><i>" of state i (1-based, after keep_states and the integrators):
-// max_t |e_i(t)|, and the step-response figures of merit (simulator.hpp, Metrics::step_*).
+// max_t |e_i(t)|, the integral of e_i^2, and the step-response figures of merit (simulator.hpp,
+// Metrics::step_*).
 const std::vector<std::pair<std::string, Eigen::VectorXd Metrics::*>> kStateOutputs = {
     {"max_abs_e_", &Metrics::max_abs_e},
+    {"ise_", &Metrics::ise},
     {"step_overshoot_pct_", &Metrics::step_overshoot_pct},
     {"step_rise_time_s_", &Metrics::step_rise_time_s},
     {"step_settling_time_s_", &Metrics::step_settling_time_s},
@@ -231,8 +235,8 @@ void read_study_table(const detail::TableReader& r, const std::string& path, con
       throw InputError(
           "study.outputs contains '" + o + "': unknown output for a " + spec.kind +
           " study (allowed: " + join(allowed_out) +
-          (sim ? ", max_abs_e_<i>, step_overshoot_pct_<i>, step_rise_time_s_<i>, step_settling_time_s_<i> and "
-                 "step_peak_time_s_<i> for state i, member_max_e_tail_<i> for study.weights[i - 1], step_change "
+          (sim ? ", max_abs_e_<i>, ise_<i>, step_overshoot_pct_<i>, step_rise_time_s_<i>, step_settling_time_s_<i> and "
+                 "step_peak_time_s_<i> for state i, member_max_e_tail_<i> for member i of study.weights, step_change "
                  "(with run.step_check)"
                : "") +
           ")");
@@ -354,7 +358,7 @@ void read_fit(const toml::table& f, StudySpec& spec) {
   if (spec.kind != "simulation") throw InputError("fit: only a simulation study fits envelopes");
   detail::TableReader fr(f, "fit", schema_keys("study", "fit"));
   spec.fit_window_s = fr.number("window_s", 0.1);
-  if (!(spec.fit_window_s > 0.0)) throw InputError("fit.window_s = " + num(spec.fit_window_s) + ": need > 0");
+  detail::require_finite_positive(spec.fit_window_s, "fit.window_s");
 }
 
 // What needs the scenario built: the bounds outputs' columns, a simulation axis that must name a
@@ -607,6 +611,8 @@ void metric_values(const StudySpec& spec, const SimulationResult& res, std::map<
   v["status_time_s"] = res.t_end;
   v["max_e"] = res.metrics.max_e;
   v["rms_e"] = res.metrics.rms_e;
+  // The tuning cost's tracking term with every state and weight 1 (tune/tune_evaluate.cpp).
+  v["ise"] = res.metrics.ise.size() > 0 ? res.metrics.ise.sum() : NAN;
   v["max_e_tail"] = res.metrics.max_e_tail;
   v["max_u"] = res.metrics.max_u;
   v["tv_u"] = res.metrics.tv_u;

@@ -8,6 +8,7 @@
 
 #include "dfmrac/config/schema.hpp"
 #include "dfmrac/config/toml_reader.hpp"
+#include "dfmrac/core/require.hpp"
 #include "dfmrac/error.hpp"
 #include "dfmrac/margin.hpp"
 #include "dfmrac/scenario.hpp"
@@ -85,11 +86,9 @@ TuneConstraint read_delay_margin(const detail::TableReader& c) {
   tc.kind = TuneConstraint::Kind::kDelayMargin;
   tc.channel = static_cast<int>(c.integer_in("channel", 1, 1, 1000)) - 1;
   tc.max = c.number("min_s", 0.0);
-  if (!(tc.max > 0.0) || !std::isfinite(tc.max))
-    throw InputError(c.key("min_s") + " = " + num(tc.max) + ": need a finite value > 0");
+  detail::require_finite_positive(tc.max, c.key("min_s"));
   tc.tolerance = c.number("tolerance", 0.0);
-  if (!(tc.tolerance > 0.0) || !std::isfinite(tc.tolerance))
-    throw InputError(c.key("tolerance") + " = " + num(tc.tolerance) + ": need a finite value > 0");
+  detail::require_finite_positive(tc.tolerance, c.key("tolerance"));
   tc.max_delay_s = c.number("max_delay_s", 0.0);
   if (c.has("max_delay_s") && !(tc.max_delay_s >= tc.max && std::isfinite(tc.max_delay_s)))
     throw InputError(c.key("max_delay_s") + " = " + num(tc.max_delay_s) +
@@ -132,7 +131,7 @@ void read_tune_table(const detail::TableReader& top, const std::string& path, co
   if (ev < 1 || ev > 10000000) throw InputError("tune.evaluations = " + std::to_string(ev) + ": need 1 to 1e7");
   spec.evaluations = static_cast<int>(ev);
   spec.time_limit_s = r.number("time_limit_s", spec.time_limit_s);
-  if (!(spec.time_limit_s > 0.0)) throw InputError("tune.time_limit_s = " + num(spec.time_limit_s) + ": need > 0");
+  detail::require_positive(spec.time_limit_s, "tune.time_limit_s");  // infinity: no limit
   const long seed = r.integer("seed", 1);
   if (seed < 0) throw InputError("tune.seed = " + std::to_string(seed) + ": need >= 0");
   spec.seed = static_cast<unsigned long>(seed);
@@ -221,8 +220,7 @@ void read_cost(const toml::table& c, TuneSpec& spec) {
         std::pair{"udot_weight", &tc.udot_weight}, std::pair{"limit_weight", &tc.limit_weight},
         std::pair{"divergence_floor", &tc.divergence_floor}, std::pair{"constraint_penalty", &tc.constraint_penalty}}) {
     *w = cr.number(name, *w);
-    if (!(*w >= 0.0) || !std::isfinite(*w))
-      throw InputError(std::string("cost.") + name + " = " + num(*w) + ": need a finite value >= 0");
+    detail::require_finite_nonnegative(*w, std::string("cost.") + name);
   }
   if (!(tc.divergence_floor > 0.0))
     throw InputError("cost.divergence_floor = " + num(tc.divergence_floor) +
@@ -283,8 +281,7 @@ TuneConstraint read_constraint(const detail::TableReader& c, const TuneSpec& spe
   c.require("max", "the largest value allowed");
   tc.kind = found->second;
   tc.max = c.number("max", 0.0);
-  if (!(tc.max > 0.0) || !std::isfinite(tc.max))
-    throw InputError(c.key("max") + " = " + num(tc.max) + ": need a finite value > 0");
+  detail::require_finite_positive(tc.max, c.key("max"));
   tc.states = state_list(c, "states");
   const Eigen::VectorXd band = c.vector("band");
   if (tc.kind == TuneConstraint::Kind::kRigorousBound) {
