@@ -10,8 +10,8 @@
    at h/2: where the two differ by more than one step h (and 1 %), the margin is "not converged".
 
 head_to_head.md, head_to_head.csv, ensemble.csv and head_to_head.png are written. Run by
-scripts/results/tuning.sh. With --skip-tuning, step 1's tunings are not run again (their folders must
-exist); everything after them is.
+scripts/results/tuning.sh. With --skip-tuning [vi_a,wing_rock,gtm], step 1's tunings of those plants
+(all without a list) are not run again (their folders must exist); everything after them is.
 """
 import argparse
 import csv
@@ -20,6 +20,7 @@ import os
 import subprocess
 import sys
 import tempfile
+import textwrap
 import tomllib
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -39,25 +40,25 @@ def uniform_about(key, nominal, rel):
 PLANTS = [
     {"prefix": "", "key": "vi_a", "title": "VI.A (studies/scenarios/vi_a_square.toml)", "channel": 1,
      "protocol": "BOBYQA, 120 evaluations against int e^2 dt + 1e-4 TV(u), at h = 0.2 ms",
-     "ensemble": "the true weight's square wave: amplitude in [0.5, 1.5], period in [2.5, 7.5] s",
+     "sample": "the true weight's square wave: amplitude in [0.5, 1.5], period in [2.5, 7.5] s",
      "count": 64,
      "variables": [("uncertainty.signal.amplitude", 0.5, 1.5), ("uncertainty.signal.period_s", 2.5, 7.5)]},
     {"prefix": "wing_rock_", "key": "wing_rock",
      "title": "wing rock, 3 x 3 + 1 Gaussian RBF estimator (studies/scenarios/wing_rock_rbf.toml)", "channel": 1,
      "protocol": "BOBYQA, 60 evaluations against int |e|^2 dt + 1e-3 TV(u), at h = 62.5 us",
-     "ensemble": "the truth's coefficients: w0 within 25 %, w1, w2 and w3 within 30 % of the scenario's",
+     "sample": "the truth's coefficients: w0 within 25 %, w1, w2 and w3 within 30 % of the scenario's",
      "count": 32,
      "variables": [uniform_about("parameters.w0", 0.8, 0.25), uniform_about("parameters.w1", 0.2314, 0.3),
                    uniform_about("parameters.w2", 0.6918, 0.3), uniform_about("parameters.w3", -0.6245, 0.3)]},
     {"prefix": "gtm_", "key": "gtm", "title": "GTM T2, left wingtip off at t = 2 s (studies/gtm/gtm_left_wingtip.toml)",
      "channel": 3,
-     "protocol": "DIRECT-L, 100 evaluations against the roll, pitch and yaw rates' int e^2 dt + 1e-6 TV(u), at "
+     "protocol": "DIRECT-L, 200 evaluations against the roll, pitch and yaw rates' int e^2 dt + 1e-6 TV(u), at "
                  "h = 1 ms; DF-MRAC with the scenario's ALR row and input-uncertainty law, the others without an "
                  "input law; L1 on the six surfaces through the allocation",
-     "ensemble": "the damage's severity in [0.5, 1.5] and a rudder delay of 0, 5, 10, 15 or 20 ms",
+     "sample": "the damage's severity in [0.5, 1.5] and the aileron servo's bandwidth in [20, 45] rad/s (the "
+               "scenario's is 31.4)",
      "count": 32,
-     "variables": [("damage.severity", 0.5, 1.5),
-                   ("actuators.channels[3].delay_s", "discrete", [0.0, 0.005, 0.01, 0.015, 0.02])]},
+     "variables": [("damage.severity", 0.5, 1.5), ("actuators.channels[2].bandwidth_rad_s", 20.0, 45.0)]},
 ]
 
 
@@ -179,7 +180,8 @@ def margins(best_toml, h, channel, tmp, tag):
           for k in ("h", "h2")}
     converged = (at["h"] is not None and at["h2"] is not None
                  and abs(at["h2"] - at["h"]) <= max(h, 0.01 * at["h"]) + 1e-12)
-    return at["h"], at["h2"], converged
+    notes = {k: rows[k]["stability_note"] for k in ("h", "h2")}
+    return at["h"], at["h2"], converged, notes
 
 
 def quantile(values, q):
@@ -221,10 +223,10 @@ def figure(plants, path):
                 row[0].scatter(*zip(*members), s=8, alpha=0.35, color=c)
             row[0].scatter([best["metrics"]["tv_u"]], [best["track"]], s=70, color=c, edgecolor="k", label=name)
             costs = [x for x in p["costs"][law] if x is not None]
-            if mg[1] is not None and costs:
+            if mg[1] is not None and mg[2] and costs:
                 lo, mid, hi = quantile(costs, 0.05), quantile(costs, 0.5), quantile(costs, 0.95)
                 row[1].errorbar([mg[1]], [mid], yerr=[[mid - lo], [hi - mid]], fmt="o", color=c, capsize=4,
-                                markeredgecolor="k", label=name + ("" if mg[2] else " (margin not converged)"))
+                                markeredgecolor="k", label=name)
         row[0].set_xlabel("TV(u)")
         row[0].set_ylabel("tracking term, int e^2 dt over the cost's states")
         row[0].set_yscale("log")
@@ -234,7 +236,10 @@ def figure(plants, path):
         row[1].set_xlabel(f"stability delay margin of channel {p['channel']} (s), at h/2")
         row[1].set_ylabel("tuning cost (median, 5-95 % of the ensemble)")
         row[1].set_yscale("log")
-        row[1].set_title(f"{p['short']}: cost against delay margin", fontsize=10)
+        missing = [name for law, name in LAWS if not p["margin"][law][2]]
+        row[1].set_title(f"{p['short']}: cost against delay margin" +
+                         ("\n" + textwrap.fill(f"(no converged margin: {', '.join(missing)})", 60) if missing else ""),
+                         fontsize=10)
         row[1].legend(fontsize=8)
     fig.tight_layout()
     tmp = path + ".tmp.png"
@@ -252,19 +257,23 @@ def plant_section(p):
         check = f"{'converged' if c['converged'] else 'NOT converged'} ({100 * c['max_relative_change']:.2g} %)"
         md.append(f"| {name} | {b['gains']} | {b['bound']} | {fmt(b['cost'])} | {fmt(b['track'])} | "
                   f"{fmt(m['tv_u'])} | {fmt(m['max_e_tail'])} | {fmt(m['rms_e'])} | {check} |")
-    md += ["", f"Ensemble: {p['count']} plants (Latin hypercube, seed 34) over {p['ensemble']}; the same plants "
+    md += ["", f"Ensemble: {p['count']} plants (Latin hypercube, seed 34) over {p['sample']}; the same plants "
            "for every law, each run at h and again at h/2: a member whose cost moves by more than 1 % at h/2, or "
            "that diverges, is left out (ensemble.csv gives every member).",
            f"Delay margin: the largest added delay on channel {p['channel']} at which the run completes and its error envelope "
            "does not grow (bisection over whole steps up to 0.5 s), at h and h/2.", "",
-           "| law | members converged | cost: median | 5 % | 95 % | delay margin at h (s) | at h/2 (s) | margin |",
-           "|---|---|---|---|---|---|---|---|"]
+           "| law | members converged | diverged | moved at h/2 | cost: median | 5 % | 95 % | delay margin at h (s) | "
+           "at h/2 (s) | margin |",
+           "|---|---|---|---|---|---|---|---|---|---|"]
     for law, name in LAWS:
         costs = [x for x in p["costs"][law] if x is not None]
-        mh, mh2, conv = p["margin"][law]
+        mh, mh2, conv, notes = p["margin"][law]
         q = [quantile(costs, t) for t in (0.5, 0.05, 0.95)] if costs else [None] * 3
-        md.append(f"| {name} | {len(costs)} of {p['count']} | {fmt(q[0])} | {fmt(q[1])} | {fmt(q[2])} | "
-                  f"{fmt(mh)} | {fmt(mh2)} | {'converged' if conv else 'not converged'} |")
+        cells = [fmt(v) if v is not None else f"none ({notes[k]})" for v, k in ((mh, "h"), (mh2, "h2"))]
+        verdict = "converged" if conv else ("not converged" if mh is not None and mh2 is not None else "no margin")
+        count = {v: sum(r["verdict"] == v for r in p["ensemble"][law]) for v in ("diverged", "not converged at h/2")}
+        md.append(f"| {name} | {len(costs)} of {p['count']} | {count['diverged']} | {count['not converged at h/2']} | "
+                  f"{fmt(q[0])} | {fmt(q[1])} | {fmt(q[2])} | {cells[0]} | {cells[1]} | {verdict} |")
     md += ["", "Paired verdicts (cost, member by member, over the members converged for both):", ""]
     names = dict(LAWS)
     for lead, other, decided, k, n in verdicts(p["costs"]):
@@ -279,7 +288,8 @@ def plant_section(p):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--skip-tuning", action="store_true", help="reuse the tunings' folders; run the rest")
+    ap.add_argument("--skip-tuning", nargs="?", const=",".join(p["key"] for p in PLANTS), default="",
+                    help="reuse the tunings' folders of these plants (comma-separated keys; all without a list)")
     args = ap.parse_args()
     os.makedirs(OUT, exist_ok=True)
     md = ["# Head-to-head: four laws, one cost and one budget per plant",
@@ -303,7 +313,7 @@ def main():
             p["weights"] = {"track_weight": cost.get("track_weight", 1.0), "tv_weight": cost.get("tv_weight", 0.0),
                             "states": cost.get("states", [])}
             for law, _ in LAWS:
-                best = tune_and_check(plant["prefix"], law, args.skip_tuning)
+                best = tune_and_check(plant["prefix"], law, plant["key"] in args.skip_tuning.split(","))
                 best_toml = os.path.join(OUT, plant["prefix"] + law, "best.toml")
                 p["best"][law] = best
                 p["ensemble"][law] = ensemble(plant, law, best_toml, p["weights"], best["h"], tmp)
@@ -315,7 +325,7 @@ def main():
                 b, m, c = p["best"][law], p["best"][law]["metrics"], p["best"][law]["check"]
                 costs = [x for x in p["costs"][law] if x is not None]
                 q = [quantile(costs, t) for t in (0.5, 0.05, 0.95)] if costs else [None] * 3
-                mh, mh2, conv = p["margin"][law]
+                mh, mh2, conv, _ = p["margin"][law]
                 csv_rows.append(",".join([plant["key"], law, fmt(b["cost"]), fmt(b["track"]), fmt(m["tv_u"]),
                                           fmt(m["max_e_tail"]), fmt(m["rms_e"]), repr(c["max_relative_change"]),
                                           str(c["converged"]).lower(), str(len(costs)), *map(fmt, q), fmt(mh),
