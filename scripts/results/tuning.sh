@@ -36,7 +36,8 @@ for w in 0 1e-6 1e-5 1e-4 1e-3 1e-2 1e-1; do
 done
 mv "$front" "$out/pareto.csv"
 gnuplot -e "dir='$out'" studies/tuning/pareto.gp
-# (f) Issue 34's head-to-head: DF-MRAC, MRAC, concurrent-learning MRAC and L1 tuned on VI.A with one
-# cost and one budget (head_to_head/head_to_head.md).
+# (f) Issue 34's head-to-head: DF-MRAC, MRAC, concurrent-learning MRAC and L1 tuned on VI.A, wing rock
+# and the GTM left-wingtip case with one cost and one budget per plant, then each best point over an
+# ensemble of sampled plants and its delay margin (head_to_head/head_to_head.md, head_to_head.png).
 /usr/bin/python3 scripts/results/head_to_head.py
 echo "tuning: results in $(pwd)/$out"

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -13,6 +14,7 @@
 #include "dfmrac/convergence.hpp"
 #include "dfmrac/error.hpp"
 #include "dfmrac/scenario.hpp"
+#include "dfmrac/sim/laws.hpp"
 #include "dfmrac/simulator.hpp"
 #include "support/reference_csv.hpp"
 #include "support/test_util.hpp"
@@ -38,6 +40,44 @@ TEST(L1Norm, ClosedForms) {
   EXPECT_NEAR(l1_norm(A, B, C2), 1.5, 1e-6);
   A(1, 0) = 2.0;
   EXPECT_THROW(l1_norm(A, B, C), InputError);
+}
+
+// The projection (docs/theory.md section 12) in the boundary layer sqrt(1 + eps) >= |theta| / theta_max
+// > 1: along theta = |theta| e1 it scales an outward y1 by 1 - f and leaves an inward y as it is (the
+// estimate may always move back into the set); inside the set it never acts. For any true theta* in
+// the set it satisfies (theta_hat - theta*)'(Proj(theta_hat, y) - y) <= 0, the Lyapunov argument's need.
+TEST(L1Projection, ActsOnlyOnOutwardRatesInTheBoundaryLayer) {
+  const double tm = 1.0, eps = 0.1;
+  const Eigen::Vector2d layer(1.02, 0.0), inside(0.5, 0.0);
+  const double f = ((1.0 + eps) * layer.squaredNorm() - tm * tm) / (eps * tm * tm);
+  ASSERT_GT(f, 0.0);
+  Eigen::Vector2d y(1.0, 1.0);
+  laws::project(layer, tm, eps, y);
+  EXPECT_NEAR(y(0), 1.0 - f, 1e-15);
+  EXPECT_EQ(y(1), 1.0);
+  y << -1.0, 1.0;  // inward
+  laws::project(layer, tm, eps, y);
+  EXPECT_EQ(y, Eigen::Vector2d(-1.0, 1.0));
+  y << 1.0, 1.0;
+  laws::project(inside, tm, eps, y);
+  EXPECT_EQ(y, Eigen::Vector2d(1.0, 1.0));
+  EXPECT_NEAR(laws::project(1.02, tm, eps, 1.0), 1.0 - f, 1e-15);
+  EXPECT_EQ(laws::project(1.02, tm, eps, -1.0), -1.0);
+  EXPECT_EQ(laws::project(-1.02, tm, eps, 1.0), 1.0);
+  std::mt19937 g(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int acted = 0;
+  for (int k = 0; k < 20000; ++k) {
+    const Eigen::Vector3d hat = Eigen::Vector3d(u(g), u(g), u(g)).normalized() * (1.0 + 0.0488 * (u(g) + 1.0) / 2.0);
+    Eigen::Vector3d star(u(g), u(g), u(g));
+    if (star.norm() > tm) star *= tm / star.norm() * std::fabs(u(g));
+    const Eigen::Vector3d y0(u(g), u(g), u(g));
+    Eigen::Vector3d py = y0;
+    laws::project(hat, tm, eps, py);
+    acted += py != y0;
+    EXPECT_LE((hat - star).dot(py - y0), 1e-12) << k;
+  }
+  EXPECT_GT(acted, 5000);  // about half of the draws point outward
 }
 
 const std::string kStep = "cl_step.toml";
