@@ -143,9 +143,14 @@ def ensemble(plant, law, best_toml, weights, h, tmp):
     for a, b in zip(rows["h"], rows["h2"]):
         ca, cb = member_cost(a, weights), member_cost(b, weights)
         converged = ca is not None and cb is not None and abs(cb - ca) <= 0.01 * max(abs(ca), abs(cb))
-        members.append(dict(a, cost=ca if converged else None, cost_h2=cb,
-                            verdict="converged" if converged else ("diverged" if ca is None or cb is None
-                                                                   else "not converged at h/2")))
+        if converged:
+            verdict = "converged"
+        elif ca is None and cb is None:
+            verdict = "diverged"  # at h and at h/2
+        else:  # the two runs ended differently, or their costs differ: not a result at h
+            verdict = "not converged at h/2" + (" (diverged at h)" if ca is None else
+                                                " (diverged at h/2)" if cb is None else "")
+        members.append(dict(a, cost=ca if converged else None, cost_h2=cb, verdict=verdict))
     return members
 
 
@@ -258,8 +263,9 @@ def plant_section(p):
         md.append(f"| {name} | {b['gains']} | {b['bound']} | {fmt(b['cost'])} | {fmt(b['track'])} | "
                   f"{fmt(m['tv_u'])} | {fmt(m['max_e_tail'])} | {fmt(m['rms_e'])} | {check} |")
     md += ["", f"Ensemble: {p['count']} plants (Latin hypercube, seed 34) over {p['sample']}; the same plants "
-           "for every law, each run at h and again at h/2: a member whose cost moves by more than 1 % at h/2, or "
-           "that diverges, is left out (ensemble.csv gives every member).",
+           "for every law, each run at h and again at h/2: a member that diverges at both, or whose cost moves by "
+           "more than 1 % at h/2 or that diverges at only one of them (moved at h/2), is left out (ensemble.csv "
+           "gives every member).",
            f"Delay margin: the largest added delay on channel {p['channel']} at which the run completes and its error envelope "
            "does not grow (bisection over whole steps up to 0.5 s), at h and h/2.", "",
            "| law | members converged | diverged | moved at h/2 | cost: median | 5 % | 95 % | delay margin at h (s) | "
@@ -271,8 +277,8 @@ def plant_section(p):
         q = [quantile(costs, t) for t in (0.5, 0.05, 0.95)] if costs else [None] * 3
         cells = [fmt(v) if v is not None else f"none ({notes[k]})" for v, k in ((mh, "h"), (mh2, "h2"))]
         verdict = "converged" if conv else ("not converged" if mh is not None and mh2 is not None else "no margin")
-        count = {v: sum(r["verdict"] == v for r in p["ensemble"][law]) for v in ("diverged", "not converged at h/2")}
-        md.append(f"| {name} | {len(costs)} of {p['count']} | {count['diverged']} | {count['not converged at h/2']} | "
+        count = {v: sum(r["verdict"].startswith(v) for r in p["ensemble"][law]) for v in ("diverged", "not converged")}
+        md.append(f"| {name} | {len(costs)} of {p['count']} | {count['diverged']} | {count['not converged']} | "
                   f"{fmt(q[0])} | {fmt(q[1])} | {fmt(q[2])} | {cells[0]} | {cells[1]} | {verdict} |")
     md += ["", "Paired verdicts (cost, member by member, over the members converged for both):", ""]
     names = dict(LAWS)
@@ -331,9 +337,11 @@ def main():
                                           str(c["converged"]).lower(), str(len(costs)), *map(fmt, q), fmt(mh),
                                           fmt(mh2), str(conv).lower()]))
                 for i, r in enumerate(p["ensemble"][law]):
+                    done = r["status"] == "completed"  # a run that never reached T has no whole-run metrics
                     ens_rows.append(",".join([plant["key"], law, str(i + 1), r["verdict"],
-                                              fmt(member_track(r, p["weights"])), r["tv_u"], r["max_e_tail"],
-                                              fmt(member_cost(r, p["weights"])), fmt(r["cost_h2"])]))
+                                              fmt(member_track(r, p["weights"])), r["tv_u"] if done else "",
+                                              r["max_e_tail"] if done else "", fmt(member_cost(r, p["weights"])),
+                                              fmt(r["cost_h2"])]))
     for name, lines in (("head_to_head.md", md), ("head_to_head.csv", csv_rows), ("ensemble.csv", ens_rows)):
         tmp = os.path.join(OUT, name + ".tmp")
         with open(tmp, "w") as f:

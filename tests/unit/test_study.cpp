@@ -159,6 +159,14 @@ TEST(Study, TrackingOutputsAreTheTuningCostsTrackingTerm) {
       tmp("track_tune"));
   const TuneEvaluation ev = evaluate_tune(tune, {20.0});
   EXPECT_EQ(ev.scenarios.at(0).track, std::stod(row[2]));
+  // A run that never reached T has no integral over [0, T]: empty cells, as the tuner has no cost.
+  const StudySpec diverging =
+      parse_study(text + "[[axis]]\nname = \"run.divergence_limit\"\nvalues = [0.5]\n", tmp("track_diverged"));
+  const std::vector<std::string> cut = evaluate_point(diverging, diverging.point(0));
+  ASSERT_EQ(cut.back().rfind("diverged", 0), 0u) << cut.back();
+  EXPECT_EQ(cut[0], "");
+  EXPECT_EQ(cut[1], "");
+  EXPECT_EQ(cut[2], "");
 }
 
 // The estimation outputs are the run's RMS of W - W_hat over the tail and its ratio to the RMS of

@@ -611,8 +611,9 @@ void metric_values(const StudySpec& spec, const SimulationResult& res, std::map<
   v["status_time_s"] = res.t_end;
   v["max_e"] = res.metrics.max_e;
   v["rms_e"] = res.metrics.rms_e;
-  // The tuning cost's tracking term with every state and weight 1 (tune/tune_evaluate.cpp).
-  v["ise"] = res.metrics.ise.size() > 0 ? res.metrics.ise.sum() : NAN;
+  // The tuning cost's tracking term with every state and weight 1 (tune/tune_evaluate.cpp): an
+  // integral over [0, T], so none for a run that never reached T (as the tuner has none).
+  v["ise"] = res.completed() ? res.metrics.ise.sum() : NAN;
   v["max_e_tail"] = res.metrics.max_e_tail;
   v["max_u"] = res.metrics.max_u;
   v["tv_u"] = res.metrics.tv_u;
@@ -625,7 +626,7 @@ void metric_values(const StudySpec& spec, const SimulationResult& res, std::map<
   const double rms_w = res.metrics.rms_w_tail;
   v["rel_rms_w_tilde_tail"] = rms_w > 0.0 ? res.metrics.rms_w_tilde_tail / rms_w : NAN;
   for (const auto& o : spec.outputs)
-    if (state_output(o) > 0) v[o] = state_value(res.metrics, o);
+    if (state_output(o) > 0) v[o] = res.completed() || !indexed_output(o, "ise_") ? state_value(res.metrics, o) : NAN;
 }
 
 // The bound outputs of a point's problem p and its run res, into v.
